@@ -1,0 +1,18 @@
+//! What a robot is: its URDF, its `robot.toml` (servos, bus IDs, gains, legs, feet),
+//! the servo firmware law that turns register values into joint stiffness, and the
+//! analytic leg kinematics (forward kinematics, foot Jacobian, inverse kinematics).
+//!
+//! Nothing here knows about the simulator: planners and the simulator both read a
+//! [`RobotModel`], which is constant for the life of a run.
+
+mod description;
+mod error;
+mod kinematics;
+mod model;
+mod servo;
+
+pub use description::{JointSpec, LegSpec, RobotDescription, ServoModelSpec};
+pub use error::RobotError;
+pub use kinematics::{IkError, LegKinematics};
+pub use model::{find_robot, known_robots, Joint, Leg, RobotModel, ROBOTS_DIR};
+pub use servo::{ServoLaw, GOAL_PWM_FULL, KP_PER_REGISTER_PER_STALL};

@@ -1,0 +1,372 @@
+//! `RobotModel`: a robot's URDF and `robot.toml`, loaded and validated together.
+
+use crate::description::RobotDescription;
+use crate::kinematics::LegKinematics;
+use crate::servo::ServoLaw;
+use crate::RobotError;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Folder holding one sub-folder per robot, each with a `robot.toml`.
+pub const ROBOTS_DIR: &str = env!("CARGO_MANIFEST_DIR");
+
+/// The robots shipped in [`ROBOTS_DIR`], by folder name.
+pub fn known_robots() -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(ROBOTS_DIR)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter(|e| e.path().join("robot.toml").is_file())
+        .filter_map(|e| e.file_name().to_str().map(str::to_owned))
+        .collect();
+    names.sort();
+    names
+}
+
+/// Resolves a robot reference: a path to a `robot.toml` (relative to `base`), or the
+/// name of a robot shipped in [`ROBOTS_DIR`].
+pub fn find_robot(reference: &str, base: &Path) -> Result<PathBuf, RobotError> {
+    if reference.ends_with(".toml") {
+        return Ok(base.join(reference));
+    }
+    let path = Path::new(ROBOTS_DIR).join(reference).join("robot.toml");
+    if !reference.is_empty() && !reference.contains(['/', '\\']) && path.is_file() {
+        Ok(path)
+    } else {
+        Err(RobotError::Unknown { name: reference.to_owned(), known: known_robots() })
+    }
+}
+
+/// One actuated joint, as the simulator and the planners see it.
+#[derive(Debug, Clone)]
+pub struct Joint {
+    pub name: String,
+    /// Servo model name, e.g. `MX-106`.
+    pub servo: String,
+    pub model_number: u16,
+    /// Bus IDs of the servos driving the joint.
+    pub ids: Vec<u8>,
+    pub p_gain: u16,
+    pub goal_pwm: u16,
+    /// The joint-level firmware law (stiffness, damping, torque limit, backlash).
+    pub law: ServoLaw,
+    /// `[lower, upper]`, rad.
+    pub limits: [f64; 2],
+}
+
+/// One leg: its joints (indices into [`RobotModel::joints`]), foot and kinematics.
+#[derive(Debug, Clone)]
+pub struct Leg {
+    pub name: String,
+    pub foot: String,
+    pub foot_link: String,
+    pub joints: [usize; 3],
+    pub kinematics: LegKinematics,
+}
+
+/// A robot: constant for the life of a run, shared by planners and the simulator.
+#[derive(Debug, Clone)]
+pub struct RobotModel {
+    pub name: String,
+    /// The `robot.toml` it was loaded from.
+    pub description_path: PathBuf,
+    pub urdf_path: PathBuf,
+    pub urdf: urdf_rs::Robot,
+    pub body_link: String,
+    pub joints: Vec<Joint>,
+    pub legs: Vec<Leg>,
+    /// Sum of all link masses, kg.
+    pub total_mass: f64,
+}
+
+impl RobotModel {
+    /// Loads and validates `robot.toml` and the URDF it names.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, RobotError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io { path: path.into(), source })?;
+        let desc: RobotDescription =
+            toml::from_str(&text).map_err(|e| RobotError::Toml { path: path.into(), message: e.to_string() })?;
+        let urdf_path = path.parent().unwrap_or(Path::new(".")).join(&desc.urdf);
+        let urdf_text =
+            std::fs::read_to_string(&urdf_path).map_err(|source| RobotError::Io { path: urdf_path.clone(), source })?;
+        let urdf = urdf_rs::read_from_string(&urdf_text)
+            .map_err(|e| RobotError::Urdf { path: urdf_path.clone(), message: e.to_string() })?;
+        Self::from_parts(path, desc, urdf_path, urdf)
+    }
+
+    /// Validates a parsed description against its URDF.
+    pub fn from_parts(
+        path: &Path,
+        desc: RobotDescription,
+        urdf_path: PathBuf,
+        urdf: urdf_rs::Robot,
+    ) -> Result<Self, RobotError> {
+        // Every link has an inertia: rapier takes mass only from <inertial>.
+        let mut total_mass = 0.0;
+        for link in &urdf.links {
+            let i = &link.inertial;
+            let diag = [i.inertia.ixx, i.inertia.iyy, i.inertia.izz];
+            if i.mass.value <= 0.0 || diag.iter().any(|d| *d <= 0.0) {
+                return Err(RobotError::invalid(
+                    &urdf_path,
+                    format!("link `{}`", link.name),
+                    "has no <inertial> with a positive mass and inertia; every link needs one",
+                ));
+            }
+            total_mass += i.mass.value;
+        }
+        if !urdf.links.iter().any(|l| l.name == desc.body_link) {
+            return Err(RobotError::invalid(path, "body_link", format!("`{}` is not a link of {}", desc.body_link, urdf_path.display())));
+        }
+
+        // Every actuated joint has a servo, and every servo entry a joint.
+        let urdf_joints: BTreeMap<&str, &urdf_rs::Joint> = urdf.joints.iter().map(|j| (j.name.as_str(), j)).collect();
+        for j in &urdf.joints {
+            let actuated = matches!(j.joint_type, urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous);
+            if actuated && !desc.joints.contains_key(&j.name) {
+                return Err(RobotError::invalid(path, format!("joints.{}", j.name), "missing: the URDF joint has no servo"));
+            }
+        }
+        let mut ids: BTreeMap<u8, String> = BTreeMap::new();
+        let mut joints = Vec::new();
+        for (name, spec) in &desc.joints {
+            let field = |f: &str| format!("joints.{name}.{f}");
+            if !urdf_joints.contains_key(name.as_str()) {
+                return Err(RobotError::invalid(path, format!("joints.{name}"), format!("no joint `{name}` in {}", urdf_path.display())));
+            }
+            let model = desc.servo_models.get(&spec.servo).ok_or_else(|| {
+                RobotError::invalid(path, field("servo"), format!("unknown servo model `{}`; [servo_models] has {:?}", spec.servo, desc.servo_models.keys().collect::<Vec<_>>()))
+            })?;
+            if model.stall_torque <= 0.0 || model.no_load_speed <= 0.0 {
+                return Err(RobotError::invalid(path, format!("servo_models.{}", spec.servo), "stall_torque and no_load_speed must be positive"));
+            }
+            if spec.ids.is_empty() {
+                return Err(RobotError::invalid(path, field("ids"), "a joint needs at least one servo ID"));
+            }
+            for id in &spec.ids {
+                if *id > 252 {
+                    return Err(RobotError::invalid(path, field("ids"), format!("ID {id} is outside 0..=252")));
+                }
+                if let Some(other) = ids.insert(*id, name.clone()) {
+                    return Err(RobotError::invalid(path, field("ids"), format!("ID {id} is already used by joint {other}")));
+                }
+            }
+            if !(spec.limits[0] < spec.limits[1]) {
+                return Err(RobotError::invalid(path, field("limits"), "lower limit must be below upper limit"));
+            }
+            if spec.torque_limit <= 0.0 {
+                return Err(RobotError::invalid(path, field("torque_limit"), "must be positive"));
+            }
+            if spec.p_gain == 0 || spec.p_gain > 16383 {
+                return Err(RobotError::invalid(path, field("p_gain"), "must be in 1..=16383 (Position P Gain register)"));
+            }
+            if spec.backlash < 0.0 {
+                return Err(RobotError::invalid(path, field("backlash"), "must not be negative"));
+            }
+            let mut law = ServoLaw::from_registers(
+                spec.ids.len(),
+                model.stall_torque,
+                model.no_load_speed,
+                spec.p_gain,
+                spec.goal_pwm,
+                spec.torque_limit,
+            );
+            law.backlash = spec.backlash;
+            joints.push(Joint {
+                name: name.clone(),
+                servo: spec.servo.clone(),
+                model_number: model.model_number,
+                ids: spec.ids.clone(),
+                p_gain: spec.p_gain,
+                goal_pwm: spec.goal_pwm,
+                law,
+                limits: spec.limits,
+            });
+        }
+
+        let mut legs = Vec::new();
+        for (i, spec) in desc.legs.iter().enumerate() {
+            let field = format!("legs[{i}] ({})", spec.name);
+            let mut idx = [0usize; 3];
+            for k in 0..3 {
+                idx[k] = joints.iter().position(|j| j.name == spec.joints[k]).ok_or_else(|| {
+                    RobotError::invalid(path, format!("{field}.joints"), format!("`{}` is not in [joints]", spec.joints[k]))
+                })?;
+            }
+            let kinematics = leg_kinematics(path, &urdf_path, &urdf, &field, spec, &idx, &joints, &desc.body_link)?;
+            legs.push(Leg {
+                name: spec.name.clone(),
+                foot: spec.foot.clone(),
+                foot_link: spec.foot_link.clone(),
+                joints: idx,
+                kinematics,
+            });
+        }
+        if legs.is_empty() {
+            return Err(RobotError::invalid(path, "legs", "a robot needs at least one leg"));
+        }
+
+        Ok(RobotModel {
+            name: desc.name,
+            description_path: path.to_path_buf(),
+            urdf_path,
+            urdf,
+            body_link: desc.body_link,
+            joints,
+            legs,
+            total_mass,
+        })
+    }
+
+    /// Index of a joint by name.
+    pub fn joint_index(&self, name: &str) -> Option<usize> {
+        self.joints.iter().position(|j| j.name == name)
+    }
+
+    /// Joint stiffnesses of a leg, `k = diag(k_i)` of eq 4.6, N·m/rad.
+    pub fn leg_joint_stiffness(&self, leg: usize) -> [f64; 3] {
+        self.legs[leg].joints.map(|j| self.joints[j].law.stiffness)
+    }
+}
+
+fn pose(o: &urdf_rs::Pose) -> Isometry3<f64> {
+    Isometry3::from_parts(
+        Translation3::new(o.xyz[0], o.xyz[1], o.xyz[2]),
+        UnitQuaternion::from_euler_angles(o.rpy[0], o.rpy[1], o.rpy[2]),
+    )
+}
+
+/// Reads a leg's geometry from the URDF and checks it has the coxa-femur-tibia shape
+/// the analytic kinematics assume.
+#[allow(clippy::too_many_arguments)]
+fn leg_kinematics(
+    path: &Path,
+    urdf_path: &Path,
+    urdf: &urdf_rs::Robot,
+    field: &str,
+    spec: &crate::LegSpec,
+    idx: &[usize; 3],
+    joints: &[Joint],
+    body: &str,
+) -> Result<LegKinematics, RobotError> {
+    let bad = |what: String| RobotError::invalid(urdf_path, format!("{field}"), what);
+    let uj: Vec<&urdf_rs::Joint> = spec
+        .joints
+        .iter()
+        .map(|n| urdf.joints.iter().find(|j| &j.name == n).expect("checked above"))
+        .collect();
+    if uj[0].parent.link != body {
+        return Err(bad(format!("joint {} must hang from the body link `{body}`", uj[0].name)));
+    }
+    for k in 1..3 {
+        if uj[k].parent.link != uj[k - 1].child.link {
+            return Err(bad(format!("joint {} must follow joint {}", uj[k].name, uj[k - 1].name)));
+        }
+    }
+    if uj[2].child.link != spec.foot_link {
+        return Err(RobotError::invalid(path, format!("{field}.foot_link"), format!("`{}` is not the child of {}", spec.foot_link, uj[2].name)));
+    }
+    let axis = |j: &urdf_rs::Joint, want: usize| -> Result<f64, RobotError> {
+        let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
+        let n = a.norm();
+        if n < 1e-9 || (a[want].abs() / n - 1.0).abs() > 1e-6 {
+            return Err(bad(format!("joint {} axis must be ±{} for the analytic leg kinematics", j.name, ["x", "y", "z"][want])));
+        }
+        Ok(a[want].signum())
+    };
+    let along_x = |j: &urdf_rs::Joint| -> Result<f64, RobotError> {
+        let o = &j.origin;
+        if o.xyz[1].abs() > 1e-9 || o.xyz[2].abs() > 1e-9 || o.rpy.iter().any(|r| r.abs() > 1e-9) || o.xyz[0] <= 0.0 {
+            return Err(bad(format!("joint {} origin must be a pure +x offset from the previous joint", j.name)));
+        }
+        Ok(o.xyz[0])
+    };
+    let axis_sign = [axis(uj[0], 2)?, axis(uj[1], 1)?, axis(uj[2], 1)?];
+    let coxa = along_x(uj[1])?;
+    let femur = along_x(uj[2])?;
+    let foot_link = urdf.links.iter().find(|l| l.name == spec.foot_link).expect("child link exists");
+    let foot = foot_link
+        .collision
+        .iter()
+        .find(|c| c.name.as_deref() == Some(spec.foot.as_str()))
+        .ok_or_else(|| RobotError::invalid(path, format!("{field}.foot"), format!("link `{}` has no <collision name=\"{}\">", spec.foot_link, spec.foot)))?;
+    let radius = match foot.geometry {
+        urdf_rs::Geometry::Sphere { radius } if radius > 0.0 => radius,
+        _ => return Err(bad(format!("foot `{}` must be a sphere", spec.foot))),
+    };
+    let o = &foot.origin;
+    if o.xyz[1].abs() > 1e-9 || o.xyz[2].abs() > 1e-9 || o.xyz[0] <= 0.0 {
+        return Err(bad(format!("foot `{}` must sit on the +x axis of `{}`", spec.foot, spec.foot_link)));
+    }
+    Ok(LegKinematics {
+        name: spec.name.clone(),
+        hip: pose(&uj[0].origin),
+        axis_sign,
+        lengths: [coxa, femur, o.xyz[0]],
+        foot_radius: radius,
+        joint_names: idx.map(|j| joints[j].name.clone()),
+        limits: idx.map(|j| joints[j].limits),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn silvia() -> RobotModel {
+        RobotModel::load(find_robot("silvia", Path::new(".")).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn silvia_matches_table_3_1() {
+        let r = silvia();
+        assert_eq!(r.legs.len(), 6);
+        assert_eq!(r.joints.len(), 18);
+        assert!((r.total_mass - 10.3).abs() < 1e-9, "{}", r.total_mass);
+        for leg in &r.legs {
+            let [c, f, t] = leg.kinematics.lengths;
+            assert_eq!((c, f, t), (0.057, 0.195, 0.375));
+            assert!((leg.kinematics.foot_radius - 0.015).abs() < 1e-12);
+        }
+        let ids: std::collections::BTreeSet<u8> = r.joints.iter().flat_map(|j| j.ids.clone()).collect();
+        assert_eq!(ids.len(), 36);
+        for j in &r.joints {
+            assert!((100.0..=150.0).contains(&j.law.stiffness), "{} {}", j.name, j.law.stiffness);
+            assert_eq!(j.law.torque_max, 25.0);
+        }
+    }
+
+    #[test]
+    fn unknown_robot_lists_the_known_ones() {
+        let e = find_robot("hexapod9000", Path::new(".")).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("hexapod9000") && msg.contains("silvia"), "{msg}");
+    }
+
+    #[test]
+    fn a_link_without_inertia_is_rejected() {
+        let dir = Path::new(ROBOTS_DIR).join("silvia");
+        let urdf = std::fs::read_to_string(dir.join("silvia.urdf")).unwrap();
+        let start = urdf.find("<link name=\"LF_tibia\">").unwrap();
+        let i0 = start + urdf[start..].find("<inertial>").unwrap();
+        let i1 = i0 + urdf[i0..].find("</inertial>").unwrap() + "</inertial>".len();
+        let broken = format!("{}{}", &urdf[..i0], &urdf[i1..]);
+        let robot = urdf_rs::read_from_string(&broken).unwrap();
+        let text = std::fs::read_to_string(dir.join("robot.toml")).unwrap();
+        let desc = toml::from_str(&text).unwrap();
+        let e = RobotModel::from_parts(&dir.join("robot.toml"), desc, dir.join("silvia.urdf"), robot).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("silvia.urdf") && msg.contains("LF_tibia") && msg.contains("inertial"), "{msg}");
+    }
+
+    #[test]
+    fn duplicate_ids_are_rejected() {
+        let dir = Path::new(ROBOTS_DIR).join("silvia");
+        let text = std::fs::read_to_string(dir.join("robot.toml")).unwrap().replacen("ids = [3, 4]", "ids = [1, 4]", 1);
+        let desc = toml::from_str(&text).unwrap();
+        let urdf = urdf_rs::read_file(dir.join("silvia.urdf")).unwrap();
+        let msg = RobotModel::from_parts(&dir.join("robot.toml"), desc, dir.join("silvia.urdf"), urdf).unwrap_err().to_string();
+        assert!(msg.contains("ID 1 is already used"), "{msg}");
+    }
+}
