@@ -1,1 +1,24 @@
+//! Where the robot is and what it must do.
+//!
+//! A [`World`] (ground, walls, steps, obstacles, friction patches) is the one source of
+//! world geometry: the simulator builds its colliders from it and the planners take
+//! their contact regions from [`World::contact_surfaces`]. A [`Scenario`] names a
+//! robot and a world, an initial stance, a task, a duration and success criteria.
 
+mod error;
+mod geometry;
+mod scenario;
+mod surfaces;
+mod world;
+
+pub use error::WorldError;
+pub use geometry::{Face, Pose};
+pub use scenario::{FootPlacement, PhysicsSettings, Scenario, Stance, SuccessCriteria, Task};
+pub use surfaces::{ContactSurface, SurfaceKind};
+pub use world::{Chimney, Ground, Obstacle, FrictionPatch, Step, Wall, WallShape, World};
+
+/// Reads a TOML file into `T`, naming the file in every error.
+pub(crate) fn read_toml<T: serde::de::DeserializeOwned>(path: &std::path::Path) -> Result<T, WorldError> {
+    let text = std::fs::read_to_string(path).map_err(|source| WorldError::Io { path: path.into(), source })?;
+    toml::from_str(&text).map_err(|e| WorldError::Toml { path: path.into(), message: e.to_string() })
+}

@@ -1,0 +1,264 @@
+//! A scenario: robot + world + initial stance + task + duration + success criteria,
+//! runnable as it is by `chimney run`.
+
+use crate::world::World;
+use crate::WorldError;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    /// A robot shipped in `robots/` by name (e.g. `silvia`), or a path to a robot.toml
+    /// relative to this file.
+    pub robot: String,
+    /// Path of the world file, relative to this file.
+    pub world: String,
+    /// Seed of every random choice in a run (initial jitter).
+    #[serde(default)]
+    pub seed: u64,
+    /// Simulated time, s.
+    pub duration: f64,
+    pub stance: Stance,
+    pub task: Task,
+    pub success: SuccessCriteria,
+    #[serde(default)]
+    pub physics: PhysicsSettings,
+    /// Where the scenario was read from (set on load).
+    #[serde(skip)]
+    pub path: PathBuf,
+}
+
+/// The initial stance: body pose and a foothold for every leg, pushed into the walls.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct Stance {
+    /// Body (URDF body link frame) position, m.
+    pub body_position: [f64; 3],
+    #[serde(default)]
+    pub body_yaw_deg: f64,
+    /// Each foot is commanded this far into its wall, m, along the wall normal.
+    pub push: f64,
+    /// Time over which the push is ramped in, gravity off, s.
+    #[serde(default = "default_push_ramp")]
+    pub push_ramp: f64,
+    /// Time over which gravity is then ramped in, s.
+    #[serde(default = "default_gravity_ramp")]
+    pub gravity_ramp: f64,
+    /// Uniform random offset of the initial body position, ±m per axis (from `seed`).
+    #[serde(default)]
+    pub jitter: f64,
+    /// Foothold per leg name.
+    pub feet: BTreeMap<String, FootPlacement>,
+}
+
+/// A foothold: on wall `wall`, where the line through the body point `(x, ·, z)` (body
+/// frame, yawed with the body) along the body's y axis meets the wall's face.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FootPlacement {
+    pub wall: String,
+    pub x: f64,
+    pub z: f64,
+}
+
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum Task {
+    /// Stay braced for the whole duration.
+    Hold,
+}
+
+/// What must hold for a run to succeed. Measured after the stance is loaded (push and
+/// gravity ramps done).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SuccessCriteria {
+    /// Largest mean body speed over the hold (creep), m/s.
+    pub max_creep_speed: f64,
+    /// Largest distance any foot may slide along its wall, m.
+    pub max_slip: f64,
+    /// The body below this height is a fall, m.
+    pub min_body_height: f64,
+    /// Largest |τ|/τ_max any joint may reach (1.0 = saturating is allowed).
+    #[serde(default = "one")]
+    pub max_torque_ratio: f64,
+}
+
+/// Simulator settings; the defaults are the ones rapier-notes.md found to hold a braced
+/// robot without creep.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PhysicsSettings {
+    /// Time step, s.
+    #[serde(default = "default_dt")]
+    pub dt: f64,
+    /// Solver iterations (substeps) per step.
+    #[serde(default = "default_substeps")]
+    pub substeps: usize,
+    /// Solve friction in the position-bias pass too (stops creep).
+    #[serde(default = "yes")]
+    pub friction_in_bias_pass: bool,
+    /// Natural frequency of contact softness, Hz (stiff contacts).
+    #[serde(default = "default_contact_frequency")]
+    pub contact_frequency: f64,
+    #[serde(default = "default_gravity")]
+    pub gravity: f64,
+    /// Any body faster than this ends the run as unstable, m/s.
+    #[serde(default = "default_max_speed")]
+    pub max_speed: f64,
+}
+
+impl Default for PhysicsSettings {
+    fn default() -> Self {
+        PhysicsSettings {
+            dt: default_dt(),
+            substeps: default_substeps(),
+            friction_in_bias_pass: true,
+            contact_frequency: default_contact_frequency(),
+            gravity: default_gravity(),
+            max_speed: default_max_speed(),
+        }
+    }
+}
+
+fn default_push_ramp() -> f64 {
+    0.3
+}
+fn default_gravity_ramp() -> f64 {
+    0.3
+}
+fn one() -> f64 {
+    1.0
+}
+fn yes() -> bool {
+    true
+}
+fn default_dt() -> f64 {
+    0.001
+}
+fn default_substeps() -> usize {
+    1
+}
+fn default_contact_frequency() -> f64 {
+    1000.0
+}
+fn default_gravity() -> f64 {
+    9.81
+}
+fn default_max_speed() -> f64 {
+    20.0
+}
+
+impl Scenario {
+    /// Reads and checks a scenario file (not yet its robot or world).
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, WorldError> {
+        let path = path.as_ref();
+        let mut s: Scenario = crate::read_toml(path)?;
+        s.path = path.to_path_buf();
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Folder the scenario's relative paths start from.
+    pub fn base_dir(&self) -> &Path {
+        self.path.parent().unwrap_or(Path::new("."))
+    }
+
+    /// The world file this scenario names.
+    pub fn world_path(&self) -> PathBuf {
+        self.base_dir().join(&self.world)
+    }
+
+    /// Loads the world file this scenario names, and checks the footholds against it.
+    pub fn load_world(&self) -> Result<World, WorldError> {
+        let world = World::load(self.world_path())?;
+        for (leg, foot) in &self.stance.feet {
+            if world.wall_index(&foot.wall).is_none() {
+                return Err(WorldError::invalid(
+                    &self.path,
+                    format!("stance.feet.{leg}.wall"),
+                    format!("no wall `{}` in {}", foot.wall, self.world_path().display()),
+                ));
+            }
+        }
+        Ok(world)
+    }
+
+    /// Time at which the stance is loaded and the success criteria start to apply, s.
+    pub fn settle_time(&self) -> f64 {
+        self.stance.push_ramp + self.stance.gravity_ramp
+    }
+
+    pub fn validate(&self) -> Result<(), WorldError> {
+        let bad = |field: &str, msg: &str| Err(WorldError::invalid(&self.path, field, msg));
+        if !(self.duration > 0.0 && self.duration.is_finite()) {
+            return bad("duration", "must be a positive number of seconds");
+        }
+        let p = &self.physics;
+        if !(p.dt > 0.0 && p.dt <= 0.01) {
+            return bad("physics.dt", "must be in (0, 0.01] s");
+        }
+        if p.substeps == 0 || p.substeps > 64 {
+            return bad("physics.substeps", "must be in 1..=64");
+        }
+        if !(p.contact_frequency > 0.0) {
+            return bad("physics.contact_frequency", "must be positive");
+        }
+        if !(p.max_speed > 0.0) {
+            return bad("physics.max_speed", "must be positive");
+        }
+        let st = &self.stance;
+        if !(st.push >= 0.0 && st.push < 0.2) {
+            return bad("stance.push", "must be in [0, 0.2) m");
+        }
+        if !(st.push_ramp >= 0.0 && st.gravity_ramp >= 0.0 && st.jitter >= 0.0) {
+            return bad("stance", "push_ramp, gravity_ramp and jitter must not be negative");
+        }
+        if st.feet.is_empty() {
+            return bad("stance.feet", "needs a foothold for at least one leg");
+        }
+        let c = &self.success;
+        if !(c.max_creep_speed >= 0.0 && c.max_slip >= 0.0 && c.max_torque_ratio > 0.0) {
+            return bad("success", "max_creep_speed and max_slip must be >= 0, max_torque_ratio > 0");
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DIR: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios");
+
+    #[test]
+    fn every_shipped_scenario_loads_with_its_world() {
+        let mut n = 0;
+        for e in std::fs::read_dir(DIR).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "toml") {
+                let s = Scenario::load(&p).unwrap_or_else(|e| panic!("{e}"));
+                s.load_world().unwrap_or_else(|e| panic!("{e}"));
+                n += 1;
+            }
+        }
+        assert!(n >= 1);
+    }
+
+    #[test]
+    fn a_missing_field_names_the_file_and_field() {
+        let dir = std::env::temp_dir().join(format!("chimney-scn-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = std::fs::read_to_string(format!("{DIR}/brace.toml")).unwrap();
+        let broken: String = text.lines().filter(|l| !l.starts_with("duration")).map(|l| format!("{l}\n")).collect();
+        let p = dir.join("broken.toml");
+        std::fs::write(&p, broken).unwrap();
+        let e = Scenario::load(&p).unwrap_err().to_string();
+        assert!(e.contains("broken.toml") && e.contains("duration"), "{e}");
+    }
+}

@@ -1,0 +1,181 @@
+//! Contact surfaces: the convex polygons (with normal and μ) that planners choose
+//! footholds from. They come from the same [`World`] the simulator builds colliders from.
+
+use crate::world::World;
+use nalgebra::{Point3, Vector3};
+use serde::Serialize;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SurfaceKind {
+    Ground,
+    Wall,
+    Step,
+    Obstacle,
+}
+
+/// A convex planar contact region.
+#[derive(Debug, Clone, Serialize)]
+pub struct ContactSurface {
+    /// E.g. `left`, `left/step0/top`, `box1/+x`.
+    pub name: String,
+    pub kind: SurfaceKind,
+    /// Corners, counter-clockwise seen from the free side, m.
+    pub polygon: Vec<Point3<f64>>,
+    /// Outward unit normal.
+    pub normal: Vector3<f64>,
+    pub mu: f64,
+}
+
+impl World {
+    /// Every contact surface of the world. A wall face is split into rectangles along
+    /// the edges of its friction patches and steps, so that each surface is convex and
+    /// has one μ; the parts covered by a step are left out and the step's own faces added.
+    pub fn contact_surfaces(&self) -> Vec<ContactSurface> {
+        let mut out = Vec::new();
+        if let Some(g) = &self.ground {
+            let s = 50.0;
+            let z = g.height;
+            out.push(ContactSurface {
+                name: "ground".into(),
+                kind: SurfaceKind::Ground,
+                polygon: vec![Point3::new(-s, -s, z), Point3::new(s, -s, z), Point3::new(s, s, z), Point3::new(-s, s, z)],
+                normal: Vector3::z(),
+                mu: g.mu,
+            });
+        }
+        for (wi, wall) in self.walls.iter().enumerate() {
+            let Some(face) = wall.face() else { continue };
+            let (hw, h) = (0.5 * face.width, face.height);
+            let steps: Vec<_> = self.steps.iter().enumerate().filter(|(_, s)| s.wall == wall.name).collect();
+            let mut us = vec![-hw, hw];
+            let mut vs = vec![0.0, h];
+            for p in self.patches.iter().filter(|p| p.wall == wall.name) {
+                us.extend(p.u);
+                vs.extend(p.v);
+            }
+            for (_, s) in &steps {
+                us.extend([s.u - 0.5 * s.width, s.u + 0.5 * s.width]);
+                vs.extend([s.v, s.v + s.height]);
+            }
+            let clean = |mut xs: Vec<f64>, lo: f64, hi: f64| {
+                xs.retain(|x| (lo..=hi).contains(x));
+                xs.sort_by(f64::total_cmp);
+                xs.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+                xs
+            };
+            let (us, vs) = (clean(us, -hw, hw), clean(vs, 0.0, h));
+            let mut cell = 0;
+            for vj in vs.windows(2) {
+                for ui in us.windows(2) {
+                    let (uc, vc) = (0.5 * (ui[0] + ui[1]), 0.5 * (vj[0] + vj[1]));
+                    let covered = steps.iter().any(|(_, s)| (uc - s.u).abs() < 0.5 * s.width && vc > s.v && vc < s.v + s.height);
+                    if covered {
+                        continue;
+                    }
+                    let name = if us.len() == 2 && vs.len() == 2 { wall.name.clone() } else { format!("{}/{cell}", wall.name) };
+                    cell += 1;
+                    out.push(ContactSurface {
+                        name,
+                        kind: SurfaceKind::Wall,
+                        polygon: face.rectangle(ui[0], ui[1], vj[0], vj[1], 0.0),
+                        normal: face.normal,
+                        mu: self.wall_mu_at(wi, &face.point(uc, vc, 0.0)),
+                    });
+                }
+            }
+            for (si, s) in steps {
+                let mu = s.mu.unwrap_or(wall.mu);
+                let (u0, u1, v0, v1, d) = (s.u - 0.5 * s.width, s.u + 0.5 * s.width, s.v, s.v + s.height, s.depth);
+                let name = |part: &str| format!("{}/step{si}/{part}", wall.name);
+                out.push(ContactSurface {
+                    name: name("front"),
+                    kind: SurfaceKind::Step,
+                    polygon: face.rectangle(u0, u1, v0, v1, d),
+                    normal: face.normal,
+                    mu,
+                });
+                out.push(ContactSurface {
+                    name: name("top"),
+                    kind: SurfaceKind::Step,
+                    polygon: vec![face.point(u0, v1, 0.0), face.point(u1, v1, 0.0), face.point(u1, v1, d), face.point(u0, v1, d)],
+                    normal: face.v,
+                    mu,
+                });
+            }
+        }
+        for o in &self.obstacles {
+            let iso = o.pose.isometry();
+            let h = Vector3::from(o.size) * 0.5;
+            // Four sides and the top; the bottom faces down and is never stood on.
+            for (axis, sign, tag) in [(0, 1.0, "+x"), (0, -1.0, "-x"), (1, 1.0, "+y"), (1, -1.0, "-y"), (2, 1.0, "top")] {
+                let mut n = Vector3::zeros();
+                n[axis] = sign;
+                let (a, b) = ((axis + 1) % 3, (axis + 2) % 3);
+                let mut ea = Vector3::zeros();
+                ea[a] = h[a];
+                let mut eb = Vector3::zeros();
+                eb[b] = h[b];
+                let c = n.component_mul(&h);
+                let mut corners = [c - ea - eb, c + ea - eb, c + ea + eb, c - ea + eb];
+                if sign < 0.0 {
+                    corners.reverse();
+                }
+                out.push(ContactSurface {
+                    name: format!("{}/{tag}", o.name),
+                    kind: SurfaceKind::Obstacle,
+                    polygon: corners.iter().map(|p| iso * Point3::from(*p)).collect(),
+                    normal: iso.rotation * n,
+                    mu: o.mu,
+                });
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::world::{FrictionPatch, Step};
+    use crate::World;
+    use std::path::Path;
+
+    fn world() -> World {
+        let mut w: World = toml::from_str("[chimney]\ndistance = 1.23\nmu = 1.0\n").unwrap();
+        w.expand_and_validate(Path::new("t.toml")).unwrap();
+        w
+    }
+
+    #[test]
+    fn plain_walls_are_one_surface_each() {
+        let s = world().contact_surfaces();
+        assert_eq!(s.len(), 2);
+        for c in &s {
+            assert_eq!(c.mu, 1.0);
+            // Polygon is planar, on the face, and wound counter-clockwise about the normal.
+            let e1 = c.polygon[1] - c.polygon[0];
+            let e2 = c.polygon[2] - c.polygon[1];
+            assert!((e1.cross(&e2).normalize() - c.normal).norm() < 1e-12);
+            assert!((c.polygon[0].y.abs() - 0.615).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn patches_and_steps_split_the_wall_into_convex_cells() {
+        let mut w = world();
+        w.patches.push(FrictionPatch { wall: "left".into(), u: [-0.2, 0.2], v: [0.5, 1.0], mu: 0.3 });
+        w.steps.push(Step { wall: "right".into(), u: 0.0, v: 0.6, width: 4.0, height: 0.2, depth: 0.04, mu: None });
+        let s = w.contact_surfaces();
+        let left: Vec<_> = s.iter().filter(|c| c.name.starts_with("left")).collect();
+        assert_eq!(left.len(), 9);
+        assert_eq!(left.iter().filter(|c| c.mu == 0.3).count(), 1);
+        let area: f64 = left.iter().map(|c| (c.polygon[1] - c.polygon[0]).norm() * (c.polygon[3] - c.polygon[0]).norm()).sum();
+        assert!((area - 9.0).abs() < 1e-9, "{area}");
+        // The step spans the wall: below and above it, then its front and top.
+        let right: Vec<_> = s.iter().filter(|c| c.name.starts_with("right")).collect();
+        assert_eq!(right.len(), 4, "{:?}", right.iter().map(|c| &c.name).collect::<Vec<_>>());
+        let top = right.iter().find(|c| c.name.ends_with("top")).unwrap();
+        assert!((top.normal - nalgebra::Vector3::z()).norm() < 1e-12);
+        assert!((top.polygon[0].z - 0.8).abs() < 1e-12);
+    }
+}
