@@ -23,6 +23,7 @@ LEGS = [
     ("RR", (-0.19, -0.11, 0.0), -120.0),
 ]
 JOINT_LIMITS = {"coxa": (-1.05, 1.05), "femur": (-1.6, 1.6), "tibia": (-0.5, 2.7)}
+REST = (0.0, -1.2, 2.4)  # joint angles of a leg with no foothold: folded up, clear of the walls
 P_GAIN = 850          # Position P Gain register (addr 84); see README.md
 TORQUE_LIMIT = 25.0   # N·m per joint pair (Table 3.1)
 
@@ -94,7 +95,7 @@ def robot_toml():
     sid = 1
     for name, _, _ in LEGS:
         out.append(f'[[legs]]\nname = "{name}"\njoints = ["{name}_coxa", "{name}_femur", "{name}_tibia"]\n'
-                   f'foot = "{name}_foot"\nfoot_link = "{name}_tibia"\n\n')
+                   f'foot = "{name}_foot"\nfoot_link = "{name}_tibia"\nrest = [{REST[0]}, {REST[1]}, {REST[2]}]\n\n')
     for name, _, _ in LEGS:
         for part in ("coxa", "femur", "tibia"):
             lo, hi = JOINT_LIMITS[part]

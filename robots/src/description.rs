@@ -46,6 +46,9 @@ pub struct LegSpec {
     pub foot: String,
     /// URDF link that carries the foot sphere.
     pub foot_link: String,
+    /// Joint angles of the leg when it has no foothold (folded clear of the walls), rad.
+    #[serde(default)]
+    pub rest: [f64; 3],
 }
 
 /// One actuated joint: the servos that drive it and how they are set.

@@ -62,6 +62,8 @@ pub struct Leg {
     pub foot: String,
     pub foot_link: String,
     pub joints: [usize; 3],
+    /// Joint angles when the leg has no foothold, rad.
+    pub rest: [f64; 3],
     pub kinematics: LegKinematics,
 }
 
@@ -200,6 +202,7 @@ impl RobotModel {
                 foot: spec.foot.clone(),
                 foot_link: spec.foot_link.clone(),
                 joints: idx,
+                rest: spec.rest,
                 kinematics,
             });
         }

@@ -1,1 +1,20 @@
+//! The simulated world and hardware: rapier physics hosting the robot and the walls,
+//! compliant P-controlled servos, sensors, and the scenario loop behind `chimney run`.
+//!
+//! This is the only crate that knows rapier. The data flow of one run:
+//! `Scenario` → [`stance`] (footholds, inverse kinematics) → [`physics::Physics`]
+//! (rapier world from the `RobotModel` and `World`) → [`run::run_scenario`] (step,
+//! measure with [`sensors`], judge with [`metrics`]) → [`run::RunResult`].
 
+pub mod cli;
+mod convert;
+pub mod error;
+pub mod metrics;
+pub mod physics;
+pub mod run;
+pub mod sensors;
+pub mod servo;
+pub mod stance;
+
+pub use error::SimError;
+pub use run::{run, run_scenario, RunOptions, RunResult, Setup};

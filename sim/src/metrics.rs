@@ -1,0 +1,209 @@
+//! Judging a run: slip, fall, lost feet, over-torque and creep against the scenario's
+//! success criteria. A [`Monitor`] is fed once per step and keeps what a result needs.
+
+use crate::sensors::FootContact;
+use nalgebra::{Point3, Vector3};
+use serde::Serialize;
+use worlds::SuccessCriteria;
+
+/// How long a foot may be without contact before it counts as lost, s.
+pub const FOOT_LOST_AFTER: f64 = 0.05;
+/// Creep is measured from this long after the stance is loaded, s (elastic settling).
+pub const CREEP_WINDOW_DELAY: f64 = 0.5;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FailureKind {
+    /// NaN or exploding velocity: the simulation itself failed.
+    Unstable,
+    /// The body fell below the success height.
+    Fall,
+    /// A foot with a foothold lost contact.
+    FootLost,
+    /// A foot slid along its wall more than allowed.
+    Slip,
+    /// A servo was asked for more than its torque limit allows.
+    OverTorque,
+    /// The body crept faster than allowed.
+    Creep,
+}
+
+/// One failure, the first time it happened.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Failure {
+    pub kind: FailureKind,
+    /// Simulated time, s.
+    pub time: f64,
+    pub detail: String,
+}
+
+/// Per-foot summary.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FootMetrics {
+    pub leg: String,
+    /// Largest slide of the foot along its wall since the stance was loaded, m.
+    pub max_slip: f64,
+    /// Largest `|f_t|/f_n` seen after loading.
+    pub max_friction_used: f64,
+    /// Contact at the end of the run.
+    pub final_contact: FootContact,
+}
+
+/// Per-joint summary.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct JointMetrics {
+    pub joint: String,
+    /// Largest |τ| the servo delivered after loading, N·m.
+    pub peak_torque: f64,
+    /// Largest |demand| / τ_max after loading (> 1: saturated).
+    pub peak_torque_ratio: f64,
+    pub torque_max: f64,
+    pub final_torque: f64,
+}
+
+/// Watches one run.
+pub struct Monitor {
+    criteria: SuccessCriteria,
+    legs: Vec<String>,
+    joints: Vec<String>,
+    has_foothold: Vec<bool>,
+    /// When the criteria start to apply (stance loaded), s.
+    pub settle_time: f64,
+    foot_ref: Vec<Option<(Point3<f64>, Vector3<f64>)>>,
+    foot_lost_since: Vec<Option<f64>>,
+    pub feet: Vec<FootMetrics>,
+    pub joint_metrics: Vec<JointMetrics>,
+    pub failures: Vec<Failure>,
+    creep_start: Option<(f64, Point3<f64>)>,
+    pub min_body_height: f64,
+}
+
+impl Monitor {
+    pub fn new(criteria: SuccessCriteria, legs: Vec<String>, has_foothold: Vec<bool>, joints: Vec<(String, f64)>, settle_time: f64) -> Self {
+        let n = legs.len();
+        Monitor {
+            criteria,
+            feet: legs
+                .iter()
+                .map(|l| FootMetrics { leg: l.clone(), max_slip: 0.0, max_friction_used: 0.0, final_contact: empty_contact() })
+                .collect(),
+            joint_metrics: joints
+                .iter()
+                .map(|(j, m)| JointMetrics { joint: j.clone(), peak_torque: 0.0, peak_torque_ratio: 0.0, torque_max: *m, final_torque: 0.0 })
+                .collect(),
+            legs,
+            joints: joints.into_iter().map(|(j, _)| j).collect(),
+            has_foothold,
+            settle_time,
+            foot_ref: vec![None; n],
+            foot_lost_since: vec![None; n],
+            failures: Vec::new(),
+            creep_start: None,
+            min_body_height: f64::INFINITY,
+        }
+    }
+
+    fn fail(&mut self, kind: FailureKind, time: f64, detail: String) {
+        if !self.failures.iter().any(|f| f.kind == kind) {
+            self.failures.push(Failure { kind, time, detail });
+        }
+    }
+
+    /// Whether the run must stop now (instability or a fall: nothing after is meaningful).
+    pub fn must_stop(&self) -> bool {
+        self.failures.iter().any(|f| matches!(f.kind, FailureKind::Unstable | FailureKind::Fall))
+    }
+
+    /// Instability check, every step: `max_speed` is the fastest link speed (NaN if any
+    /// state is not finite).
+    pub fn check_stability(&mut self, time: f64, max_speed: f64, limit: f64) {
+        if max_speed.is_nan() {
+            self.fail(FailureKind::Unstable, time, "a body state became NaN or infinite".into());
+        } else if max_speed > limit {
+            self.fail(FailureKind::Unstable, time, format!("a link moved at {max_speed:.1} m/s, beyond the {limit} m/s bound"));
+        }
+    }
+
+    /// One step's measurements.
+    pub fn observe(
+        &mut self,
+        time: f64,
+        body: Point3<f64>,
+        feet: &[(FootContact, Point3<f64>)],
+        torques: &[(f64, f64)], // (delivered, demand) per joint
+    ) {
+        self.min_body_height = self.min_body_height.min(body.z);
+        for (i, (c, _)) in feet.iter().enumerate() {
+            self.feet[i].final_contact = *c;
+        }
+        for (i, (tau, _)) in torques.iter().enumerate() {
+            self.joint_metrics[i].final_torque = *tau;
+        }
+        if time < self.settle_time {
+            return;
+        }
+        if body.z < self.criteria.min_body_height {
+            self.fail(FailureKind::Fall, time, format!("body at {:.3} m, below {} m", body.z, self.criteria.min_body_height));
+        }
+        if self.creep_start.is_none() && time >= self.settle_time + CREEP_WINDOW_DELAY {
+            self.creep_start = Some((time, body));
+        }
+        for (i, (c, centre)) in feet.iter().enumerate() {
+            if !self.has_foothold[i] {
+                continue;
+            }
+            let fm = &mut self.feet[i];
+            fm.max_friction_used = fm.max_friction_used.max(c.friction_used());
+            if c.in_contact() {
+                self.foot_lost_since[i] = None;
+                let n = Vector3::from(c.normal);
+                let (p0, n0) = *self.foot_ref[i].get_or_insert((*centre, n));
+                let d = centre - p0;
+                let slide = (d - n0 * d.dot(&n0)).norm();
+                fm.max_slip = fm.max_slip.max(slide);
+                if slide > self.criteria.max_slip {
+                    let leg = self.legs[i].clone();
+                    self.fail(FailureKind::Slip, time, format!("foot {leg} slid {:.1} mm, more than {:.1} mm", slide * 1e3, self.criteria.max_slip * 1e3));
+                }
+            } else {
+                let since = *self.foot_lost_since[i].get_or_insert(time);
+                if time - since >= FOOT_LOST_AFTER {
+                    let leg = self.legs[i].clone();
+                    self.fail(FailureKind::FootLost, time, format!("foot {leg} lost contact at {since:.3} s"));
+                }
+            }
+        }
+        for (i, (tau, demand)) in torques.iter().enumerate() {
+            let jm = &mut self.joint_metrics[i];
+            jm.peak_torque = jm.peak_torque.max(tau.abs());
+            let limit = jm.torque_max;
+            let ratio = demand.abs() / limit;
+            jm.peak_torque_ratio = jm.peak_torque_ratio.max(ratio);
+            if ratio > self.criteria.max_torque_ratio {
+                let j = self.joints[i].clone();
+                self.fail(FailureKind::OverTorque, time, format!("joint {j} asked for {:.1} N·m, limit {limit:.1} N·m", demand.abs()));
+            }
+        }
+    }
+
+    /// Mean body speed over the creep window, m/s; `None` if the run ended before it.
+    pub fn creep_speed(&self, end_time: f64, body: Point3<f64>) -> Option<f64> {
+        let (t0, p0) = self.creep_start?;
+        (end_time > t0 + 1e-9).then(|| (body - p0).norm() / (end_time - t0))
+    }
+
+    /// Closes the run: checks creep and returns the failures.
+    pub fn finish(&mut self, end_time: f64, body: Point3<f64>) -> Option<f64> {
+        let creep = self.creep_speed(end_time, body);
+        if let Some(v) = creep {
+            if v > self.criteria.max_creep_speed && !self.must_stop() {
+                self.fail(FailureKind::Creep, end_time, format!("body crept at {:.3} mm/s, more than {:.3} mm/s", v * 1e3, self.criteria.max_creep_speed * 1e3));
+            }
+        }
+        creep
+    }
+}
+
+fn empty_contact() -> FootContact {
+    FootContact { touching: None, force: [0.0; 3], normal: [0.0; 3], normal_force: 0.0, tangential_force: 0.0, mu: 0.0 }
+}

@@ -1,0 +1,397 @@
+//! The rapier world: one multibody for the robot (from its URDF) and fixed colliders
+//! for the world, with the settings rapier-notes.md measured for compliant legged robots.
+
+use crate::convert::{to_glam, to_na, to_na_point};
+use crate::servo::Servo;
+use crate::SimError;
+use nalgebra::{Isometry3, Point3, Vector3};
+use rapier3d::prelude::*;
+use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
+use robots::RobotModel;
+use worlds::{PhysicsSettings, WallShape, World};
+
+const ROBOT_GROUP: Group = Group::GROUP_1;
+const WORLD_GROUP: Group = Group::GROUP_2;
+
+/// What a world collider is, stored in its `user_data`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Touchable {
+    Ground,
+    Wall(usize),
+    Step(usize),
+    Obstacle(usize),
+}
+
+impl Touchable {
+    fn encode(self) -> u128 {
+        match self {
+            Touchable::Ground => 1 << 64,
+            Touchable::Wall(i) => (2 << 64) | i as u128,
+            Touchable::Step(i) => (3 << 64) | i as u128,
+            Touchable::Obstacle(i) => (4 << 64) | i as u128,
+        }
+    }
+    fn decode(data: u128) -> Option<Self> {
+        let i = (data & u64::MAX as u128) as usize;
+        match data >> 64 {
+            1 => Some(Touchable::Ground),
+            2 => Some(Touchable::Wall(i)),
+            3 => Some(Touchable::Step(i)),
+            4 => Some(Touchable::Obstacle(i)),
+            _ => None,
+        }
+    }
+}
+
+/// One actuated joint of the robot in rapier.
+#[derive(Debug, Clone, Copy)]
+pub struct JointHandle {
+    pub handle: MultibodyJointHandle,
+    /// The child link's body.
+    pub body: RigidBodyHandle,
+}
+
+/// The simulated world of one run (the mutable state; the `RobotModel` and `World`
+/// stay constant).
+pub struct Physics {
+    pub params: IntegrationParameters,
+    pub gravity: f64,
+    pipeline: PhysicsPipeline,
+    islands: IslandManager,
+    broad_phase: BroadPhaseBvh,
+    pub narrow_phase: NarrowPhase,
+    pub bodies: RigidBodySet,
+    pub colliders: ColliderSet,
+    impulse_joints: ImpulseJointSet,
+    pub multibody_joints: MultibodyJointSet,
+    soft_bodies: SoftBodySet,
+    ccd: CCDSolver,
+    hooks: FrictionPatches,
+    /// The robot's body (multibody root).
+    pub body: RigidBodyHandle,
+    /// Every link body of the robot.
+    pub links: Vec<RigidBodyHandle>,
+    /// Per `RobotModel::joints` entry.
+    pub joints: Vec<JointHandle>,
+    /// Per `RobotModel::legs` entry: the foot sphere collider.
+    pub feet: Vec<ColliderHandle>,
+    /// Simulated time, s.
+    pub time: f64,
+}
+
+/// Sets the friction of contacts with walls that have friction patches, from the
+/// contact point (`World::wall_mu_at`).
+struct FrictionPatches {
+    world: World,
+}
+
+impl PhysicsHooks for FrictionPatches {
+    fn modify_solver_contacts(&self, ctx: &mut ContactModificationContext) {
+        let wall = [ctx.collider1, ctx.collider2]
+            .iter()
+            .find_map(|h| match Touchable::decode(ctx.colliders[*h].user_data) {
+                Some(Touchable::Wall(i)) => Some(i),
+                _ => None,
+            });
+        let (Some(wall), ModifiableContacts::Rigid(m)) = (wall, &mut ctx.contacts) else { return };
+        let Some(c) = m.solver_contacts.first() else { return };
+        let p = to_na_point(c.anchor1); // world-space inside the hook
+        *m.friction = self.world.wall_mu_at(wall, &p) as f32;
+    }
+}
+
+/// Options for building the robot, beyond the scenario.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BuildOptions {
+    /// Fix the body in place (a test rig) instead of letting it float.
+    pub fixed_base: bool,
+}
+
+impl Physics {
+    /// Builds the rapier world: the world's colliders, and the robot as one multibody
+    /// with its body at `body_pose` and its joints at `q` (per `RobotModel::joints`).
+    pub fn new(
+        robot: &RobotModel,
+        world: &World,
+        settings: &PhysicsSettings,
+        body_pose: &Isometry3<f64>,
+        q: &[f64],
+        options: BuildOptions,
+    ) -> Result<Self, SimError> {
+        let mut params = IntegrationParameters::default();
+        params.dt = settings.dt as f32;
+        params.num_solver_iterations = settings.substeps;
+        params.friction_in_bias_pass = settings.friction_in_bias_pass;
+        params.static_contact_softness.natural_frequency = settings.contact_frequency as f32;
+        params.contact_softness.natural_frequency = settings.contact_frequency as f32;
+
+        let mut bodies = RigidBodySet::new();
+        let mut colliders = ColliderSet::new();
+        add_world_colliders(world, &mut bodies, &mut colliders);
+
+        // The robot: rapier3d-urdf builds links and joints; masses come only from <inertial>
+        // (validated by RobotModel::load).
+        let options_urdf = UrdfLoaderOptions {
+            create_colliders_from_collision_shapes: true,
+            create_colliders_from_visual_shapes: false,
+            apply_imported_mass_props: true,
+            enable_joint_collisions: false,
+            make_roots_fixed: options.fixed_base,
+            collider_blueprint: ColliderBuilder::default()
+                .density(0.0)
+                .friction(1.0e3)
+                .friction_combine_rule(CoefficientCombineRule::Min)
+                .restitution(0.0)
+                .restitution_combine_rule(CoefficientCombineRule::Max)
+                .collision_groups(InteractionGroups::new(ROBOT_GROUP, WORLD_GROUP, InteractionTestMode::And)),
+            rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
+            shift: to_pose(body_pose),
+            ..Default::default()
+        };
+        let urdf_robot = UrdfRobot::from_robot(&robot.urdf, options_urdf, robot.urdf_path.parent().unwrap_or(std::path::Path::new(".")));
+        let link_index: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
+        let joint_index: Vec<usize> = urdf_robot.joints.iter().map(|j| j.urdf_joint_index).collect();
+        let mut multibody_joints = MultibodyJointSet::new();
+        let handles = urdf_robot.insert_using_multibody_joints(
+            &mut bodies,
+            &mut colliders,
+            &mut multibody_joints,
+            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
+        );
+        let urdf_err = |message: String| SimError::Urdf { path: robot.urdf_path.clone(), message };
+        let body_urdf = robot.urdf.links.iter().position(|l| l.name == robot.body_link).expect("validated");
+        let body = link_index
+            .iter()
+            .position(|i| *i == body_urdf)
+            .map(|k| handles.links[k].body)
+            .ok_or_else(|| urdf_err(format!("body link `{}` was dropped by the loader", robot.body_link)))?;
+        let mut joints = Vec::new();
+        for j in &robot.joints {
+            let ui = robot.urdf.joints.iter().position(|u| u.name == j.name).expect("validated");
+            let k = joint_index.iter().position(|i| *i == ui).ok_or_else(|| urdf_err(format!("joint `{}` was dropped by the loader", j.name)))?;
+            let h = &handles.joints[k];
+            let handle = h.joint.ok_or_else(|| urdf_err(format!("joint `{}` is not a multibody joint", j.name)))?;
+            joints.push(JointHandle { handle, body: h.link2 });
+        }
+        let mut feet = Vec::new();
+        for leg in &robot.legs {
+            let link_urdf = robot.urdf.links.iter().position(|l| l.name == leg.foot_link).expect("validated");
+            let k = link_index.iter().position(|i| *i == link_urdf).expect("foot link has a body");
+            // The foot sphere is the only ball collider of its link.
+            let foot = handles.links[k]
+                .colliders
+                .iter()
+                .map(|c| c.handle)
+                .find(|h| colliders[*h].shape().as_ball().is_some())
+                .ok_or_else(|| urdf_err(format!("link `{}` has no sphere collider for foot `{}`", leg.foot_link, leg.foot)))?;
+            feet.push(foot);
+        }
+        let links = handles.links.iter().map(|l| l.body).collect();
+
+        let mut physics = Physics {
+            params,
+            gravity: settings.gravity,
+            pipeline: PhysicsPipeline::new(),
+            islands: IslandManager::new(),
+            broad_phase: BroadPhaseBvh::new(),
+            narrow_phase: NarrowPhase::new(),
+            bodies,
+            colliders,
+            impulse_joints: ImpulseJointSet::new(),
+            multibody_joints,
+            soft_bodies: SoftBodySet::new(),
+            ccd: CCDSolver::new(),
+            hooks: FrictionPatches { world: world.clone() },
+            body,
+            links,
+            joints,
+            feet,
+            time: 0.0,
+        };
+        physics.set_joint_positions(q);
+        // No hidden damping: the servo's back-EMF term is the joints' only damping.
+        if let Some((mb, _)) = physics.multibody_joints.get_mut(physics.joints[0].handle) {
+            mb.damping_mut().fill(0.0);
+        }
+        Ok(physics)
+    }
+
+    /// Puts the joints at `q` (rad) and updates the link poses; velocities unchanged.
+    pub fn set_joint_positions(&mut self, q: &[f64]) {
+        let Some((mb, _)) = self.multibody_joints.get_mut(self.joints[0].handle) else { return };
+        let mut disp = vec![0.0f32; mb.ndofs()];
+        for (jh, qi) in self.joints.iter().zip(q) {
+            let Some((mb, link_id)) = self.multibody_joints.get(jh.handle) else { continue };
+            let link = mb.link(link_id).expect("link of its own multibody");
+            let current = link.joint().coords()[3];
+            disp[link.assembly_id()] = *qi as f32 - current;
+        }
+        let (mb, _) = self.multibody_joints.get_mut(self.joints[0].handle).expect("checked above");
+        mb.apply_displacements(&disp);
+        mb.forward_kinematics(&self.bodies, true);
+        mb.update_rigid_bodies(&mut self.bodies, true);
+    }
+
+    /// Joint position (rad) and speed (rad/s) of every actuated joint.
+    pub fn joint_states(&self, out: &mut [(f64, f64)]) {
+        for (jh, o) in self.joints.iter().zip(out.iter_mut()) {
+            if let Some((mb, link_id)) = self.multibody_joints.get(jh.handle) {
+                let link = mb.link(link_id).expect("link of its own multibody");
+                *o = (link.joint().coords()[3] as f64, mb.joint_velocity(link)[0] as f64);
+            }
+        }
+    }
+
+    /// Sends each servo's law to its rapier motor.
+    pub fn command_servos(&mut self, servos: &[Servo]) {
+        for (jh, s) in self.joints.iter().zip(servos) {
+            let (target, k, c, max) = s.motor_command();
+            if let Some((mb, link_id)) = self.multibody_joints.get_mut(jh.handle) {
+                let data = &mut mb.link_mut(link_id).expect("link of its own multibody").joint.data;
+                data.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
+                data.set_motor(JointAxis::AngX, target as f32, 0.0, k as f32, c as f32);
+                data.set_motor_max_force(JointAxis::AngX, max as f32);
+            }
+        }
+    }
+
+    /// Advances by one time step with gravity scaled by `gravity_scale`.
+    pub fn step(&mut self, gravity_scale: f64) {
+        let g = Vector::new(0.0, 0.0, -(self.gravity * gravity_scale) as f32);
+        self.pipeline.step(
+            g,
+            &self.params,
+            &mut self.islands,
+            &mut self.broad_phase,
+            &mut self.narrow_phase,
+            &mut self.bodies,
+            &mut self.colliders,
+            &mut self.impulse_joints,
+            &mut self.multibody_joints,
+            &mut self.soft_bodies,
+            &mut self.ccd,
+            &self.hooks,
+            &(),
+        );
+        self.time += self.params.dt as f64;
+    }
+
+    /// Body pose in the world.
+    pub fn body_pose(&self) -> Isometry3<f64> {
+        from_pose(self.bodies[self.body].position())
+    }
+
+    /// Body linear (m/s) and angular (rad/s) velocity in the world.
+    pub fn body_velocity(&self) -> (Vector3<f64>, Vector3<f64>) {
+        let b = &self.bodies[self.body];
+        (to_na(b.linvel()), to_na(b.angvel()))
+    }
+
+    /// World position of a foot sphere's centre.
+    pub fn foot_center(&self, leg: usize) -> Point3<f64> {
+        // From the body pose: a collider's own pose is only synced at the next step.
+        let c = &self.colliders[self.feet[leg]];
+        let parent = c.parent().expect("feet are attached to links");
+        let local = c.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
+        to_na_point((self.bodies[parent].position() * local).translation)
+    }
+
+    /// The fastest linear speed of any robot link, and whether any state is not finite.
+    pub fn max_link_speed(&self) -> f64 {
+        let mut fastest = 0.0f64;
+        for h in &self.links {
+            let b = &self.bodies[*h];
+            let v = b.linvel().length() as f64;
+            let p = b.position().translation;
+            if !v.is_finite() || !p.is_finite() || !b.angvel().is_finite() {
+                return f64::NAN;
+            }
+            fastest = fastest.max(v);
+        }
+        fastest
+    }
+
+    /// What a collider is, if it belongs to the world.
+    pub fn touchable(&self, h: ColliderHandle) -> Option<Touchable> {
+        Touchable::decode(self.colliders.get(h)?.user_data)
+    }
+}
+
+fn to_pose(iso: &Isometry3<f64>) -> Pose {
+    let q = iso.rotation.coords; // (i, j, k, w)
+    Pose::from_parts(
+        to_glam(&iso.translation.vector),
+        Rotation::from_xyzw(q.x as f32, q.y as f32, q.z as f32, q.w as f32).normalize(),
+    )
+}
+
+fn from_pose(p: &Pose) -> Isometry3<f64> {
+    let r = p.rotation;
+    Isometry3::from_parts(
+        nalgebra::Translation3::from(to_na(p.translation)),
+        nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(r.w as f64, r.x as f64, r.y as f64, r.z as f64)),
+    )
+}
+
+fn world_collider(shape: SharedShape, pose: Pose, mu: f64, restitution: f64, what: Touchable) -> Collider {
+    ColliderBuilder::new(shape)
+        .position(pose)
+        .friction(mu as f32)
+        .friction_combine_rule(CoefficientCombineRule::Min)
+        .restitution(restitution as f32)
+        .restitution_combine_rule(CoefficientCombineRule::Max)
+        .collision_groups(InteractionGroups::new(WORLD_GROUP, ROBOT_GROUP, InteractionTestMode::And))
+        .user_data(what.encode())
+        .build()
+}
+
+/// A box with half extents along the face's `(u, v, normal)`, centred at `centre`.
+fn face_box_pose(face: &worlds::Face, centre: Point3<f64>) -> Pose {
+    let rot = nalgebra::Rotation3::from_basis_unchecked(&[face.u, face.v, face.normal]);
+    to_pose(&Isometry3::from_parts(centre.into(), nalgebra::UnitQuaternion::from_rotation_matrix(&rot)))
+}
+
+fn add_world_colliders(world: &World, bodies: &mut RigidBodySet, colliders: &mut ColliderSet) {
+    let fixed = bodies.insert(RigidBodyBuilder::fixed());
+    if let Some(g) = &world.ground {
+        let c = world_collider(
+            SharedShape::halfspace(Vector::Z),
+            Pose::from_translation(Vector::new(0.0, 0.0, g.height as f32)),
+            g.mu,
+            g.restitution,
+            Touchable::Ground,
+        );
+        colliders.insert_with_parent(c, fixed, bodies);
+    }
+    for (i, w) in world.walls.iter().enumerate() {
+        let face = w.face().expect("validated");
+        let (shape, pose) = match w.shape {
+            WallShape::Plane => (
+                SharedShape::halfspace(to_glam(&face.normal)),
+                Pose::from_translation(to_glam(&face.origin.coords)),
+            ),
+            WallShape::Box => {
+                let centre = face.point(0.0, 0.5 * face.height, -0.5 * w.thickness);
+                let half = [0.5 * face.width, 0.5 * face.height, 0.5 * w.thickness].map(|x| x as f32);
+                (SharedShape::cuboid(half[0], half[1], half[2]), face_box_pose(&face, centre))
+            }
+        };
+        let mut c = world_collider(shape, pose, w.mu, w.restitution, Touchable::Wall(i));
+        if world.patches.iter().any(|p| p.wall == w.name) {
+            c.set_active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
+        }
+        colliders.insert_with_parent(c, fixed, bodies);
+    }
+    for (i, s) in world.steps.iter().enumerate() {
+        let (centre, half, face) = s.placement(world).expect("validated");
+        let mu = s.mu.unwrap_or(world.walls[world.wall_index(&s.wall).expect("validated")].mu);
+        let shape = SharedShape::cuboid(half[0] as f32, half[1] as f32, half[2] as f32);
+        let c = world_collider(shape, face_box_pose(&face, centre), mu, 0.0, Touchable::Step(i));
+        colliders.insert_with_parent(c, fixed, bodies);
+    }
+    for (i, o) in world.obstacles.iter().enumerate() {
+        let shape = SharedShape::cuboid((0.5 * o.size[0]) as f32, (0.5 * o.size[1]) as f32, (0.5 * o.size[2]) as f32);
+        let c = world_collider(shape, to_pose(&o.pose.isometry()), o.mu, 0.0, Touchable::Obstacle(i));
+        colliders.insert_with_parent(c, fixed, bodies);
+    }
+}

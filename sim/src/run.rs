@@ -1,0 +1,275 @@
+//! The scenario loop: load, place the stance, step with the servos in the loop,
+//! measure, judge. A [`Setup`] (robot, world, scenario) is constant and can feed many
+//! runs; each run builds its own [`Physics`] state.
+
+use crate::metrics::{Failure, FootMetrics, JointMetrics, Monitor};
+use crate::physics::{BuildOptions, Physics};
+use crate::sensors::{self, BodyState, FootContact};
+use crate::servo::Servo;
+use crate::stance::{plan_stance, StancePlan};
+use crate::SimError;
+use robots::RobotModel;
+use serde::Serialize;
+use std::path::Path;
+use worlds::{Scenario, World};
+
+/// Everything a run needs, loaded and validated: constant for the life of the run.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    pub scenario: Scenario,
+    pub robot: RobotModel,
+    pub world: World,
+}
+
+impl Setup {
+    /// Loads a scenario file and the robot and world it names.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, SimError> {
+        Self::from_scenario(Scenario::load(path)?)
+    }
+
+    pub fn from_scenario(scenario: Scenario) -> Result<Self, SimError> {
+        let robot_path = robots::find_robot(&scenario.robot, scenario.base_dir()).map_err(|e| match e {
+            robots::RobotError::Unknown { name, known } => SimError::Stance {
+                path: scenario.path.clone(),
+                field: "robot".into(),
+                message: format!("unknown robot `{name}`: known robots are {known:?} (or give a path to a robot.toml)"),
+            },
+            e => e.into(),
+        })?;
+        let robot = RobotModel::load(robot_path)?;
+        let world = scenario.load_world()?;
+        Ok(Setup { scenario, robot, world })
+    }
+}
+
+/// How to run, beyond what the scenario says.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Override of the scenario's duration, s.
+    pub duration: Option<f64>,
+    /// Rate of the trace in the result, Hz of simulated time (0 = no trace).
+    pub trace_rate: f64,
+    pub build: BuildOptions,
+    /// Show progress on stderr (only when it is a terminal).
+    pub progress: bool,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        RunOptions { duration: None, trace_rate: 50.0, build: BuildOptions::default(), progress: false }
+    }
+}
+
+/// One sample of the trace.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct TraceSample {
+    pub time: f64,
+    pub body: BodyState,
+    /// Per leg: normal and tangential force, N.
+    pub foot_normal_force: Vec<f64>,
+    pub foot_tangential_force: Vec<f64>,
+    /// Per joint: delivered torque, N·m.
+    pub joint_torque: Vec<f64>,
+}
+
+/// Whether the success criteria held, and why not.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Outcome {
+    pub success: bool,
+    /// One line: the first failure, or that every criterion held.
+    pub reason: String,
+    pub failures: Vec<Failure>,
+}
+
+/// Everything a run produced. Deterministic: no wall-clock time in it.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct RunResult {
+    pub scenario: String,
+    pub robot: String,
+    pub seed: u64,
+    pub outcome: Outcome,
+    /// Simulated time reached, s.
+    pub sim_time: f64,
+    pub steps: u64,
+    pub dt: f64,
+    /// When the stance was loaded and the criteria began to apply, s.
+    pub settle_time: f64,
+    pub body_start: [f64; 3],
+    pub body_end: BodyState,
+    /// Mean body speed over the creep window, m/s.
+    pub creep_speed: Option<f64>,
+    pub min_body_height: f64,
+    /// Sum of the feet's normal forces at the end, N.
+    pub total_normal_force: f64,
+    pub feet: Vec<FootMetrics>,
+    pub joints: Vec<JointMetrics>,
+    pub trace: Vec<TraceSample>,
+}
+
+/// A smooth 0→1 ramp over `[0, 1]`.
+fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+/// The state of a run in progress: physics, servos, monitor.
+pub struct Run<'a> {
+    pub setup: &'a Setup,
+    pub stance: StancePlan,
+    pub physics: Physics,
+    pub servos: Vec<Servo>,
+    joint_state: Vec<(f64, f64)>,
+    pub monitor: Monitor,
+    pub steps: u64,
+}
+
+impl<'a> Run<'a> {
+    /// Builds the world and places the robot with its feet touching their footholds.
+    pub fn new(setup: &'a Setup, build: BuildOptions) -> Result<Self, SimError> {
+        let sc = &setup.scenario;
+        let stance = plan_stance(&setup.robot, &setup.world, sc)?;
+        let physics = Physics::new(&setup.robot, &setup.world, &sc.physics, &stance.body_pose, &stance.q_touch, build)?;
+        let servos = setup.robot.joints.iter().zip(&stance.q_touch).map(|(j, q)| Servo::new(j.law, *q)).collect();
+        let monitor = Monitor::new(
+            sc.success.clone(),
+            setup.robot.legs.iter().map(|l| l.name.clone()).collect(),
+            stance.footholds.iter().map(Option::is_some).collect(),
+            setup.robot.joints.iter().map(|j| (j.name.clone(), j.law.torque_max)).collect(),
+            sc.settle_time(),
+        );
+        let n = setup.robot.joints.len();
+        Ok(Run { setup, stance, physics, servos, joint_state: vec![(0.0, 0.0); n], monitor, steps: 0 })
+    }
+
+    /// The stance controller: ramps each goal from touching to pushed over the push ramp.
+    fn stance_goals(&mut self, t: f64) {
+        let st = &self.setup.scenario.stance;
+        let s = if st.push_ramp > 0.0 { smoothstep(t / st.push_ramp) } else { 1.0 };
+        for (i, servo) in self.servos.iter_mut().enumerate() {
+            servo.goal = self.stance.q_touch[i] + s * (self.stance.q_push[i] - self.stance.q_touch[i]);
+        }
+    }
+
+    /// Gravity scale at time t: off during the push ramp, then ramped in.
+    fn gravity_scale(&self, t: f64) -> f64 {
+        let st = &self.setup.scenario.stance;
+        let t = t - st.push_ramp;
+        if t < 0.0 {
+            0.0
+        } else if st.gravity_ramp > 0.0 {
+            smoothstep(t / st.gravity_ramp)
+        } else {
+            1.0
+        }
+    }
+
+    fn read_servos(&mut self) {
+        self.physics.joint_states(&mut self.joint_state);
+        for (s, (q, w)) in self.servos.iter_mut().zip(&self.joint_state) {
+            s.position = *q;
+            s.velocity = *w;
+        }
+    }
+
+    /// The contact of every foot, and its centre.
+    pub fn feet(&self) -> Vec<(FootContact, nalgebra::Point3<f64>)> {
+        (0..self.setup.robot.legs.len())
+            .map(|i| (sensors::foot_contact(&self.physics, i), sensors::foot_position(&self.physics, i)))
+            .collect()
+    }
+
+    /// One control + physics step, then measurement.
+    pub fn step(&mut self) {
+        let t = self.physics.time;
+        self.read_servos();
+        self.stance_goals(t);
+        self.physics.command_servos(&self.servos);
+        self.physics.step(self.gravity_scale(t));
+        self.steps += 1;
+        self.read_servos();
+        let t = self.physics.time;
+        let max_speed = self.physics.max_link_speed();
+        self.monitor.check_stability(t, max_speed, self.setup.scenario.physics.max_speed);
+        if self.monitor.must_stop() {
+            return;
+        }
+        let feet = self.feet();
+        let torques: Vec<(f64, f64)> = self.servos.iter().map(|s| (s.torque(), s.demand())).collect();
+        let body = self.physics.body_pose().translation.vector.into();
+        self.monitor.observe(t, body, &feet, &torques);
+    }
+
+    fn sample(&self) -> TraceSample {
+        let feet = self.feet();
+        TraceSample {
+            time: self.physics.time,
+            body: sensors::body_state(&self.physics),
+            foot_normal_force: feet.iter().map(|(c, _)| c.normal_force).collect(),
+            foot_tangential_force: feet.iter().map(|(c, _)| c.tangential_force).collect(),
+            joint_torque: self.servos.iter().map(Servo::torque).collect(),
+        }
+    }
+}
+
+/// Runs a scenario to its end (or to a physical failure that ends it early).
+pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
+    let sc = &setup.scenario;
+    let duration = options.duration.unwrap_or(sc.duration);
+    let mut run = Run::new(setup, options.build)?;
+    let dt = sc.physics.dt;
+    let total_steps = (duration / dt).round() as u64;
+    let trace_every = if options.trace_rate > 0.0 { ((1.0 / options.trace_rate) / dt).round().max(1.0) as u64 } else { 0 };
+    let mut trace = Vec::new();
+    let progress = options.progress && std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let started = std::time::Instant::now();
+    let mut last_report = started;
+    if trace_every > 0 {
+        trace.push(run.sample());
+    }
+    while run.steps < total_steps && !run.monitor.must_stop() {
+        run.step();
+        if trace_every > 0 && run.steps % trace_every == 0 {
+            trace.push(run.sample());
+        }
+        if progress && last_report.elapsed().as_secs_f64() > 0.5 {
+            last_report = std::time::Instant::now();
+            eprint!("\r  t = {:.2} / {:.2} s", run.physics.time, duration);
+        }
+    }
+    if progress && started.elapsed().as_secs_f64() > 0.5 {
+        eprintln!("\r  t = {:.2} / {:.2} s", run.physics.time, duration);
+    }
+    let end = sensors::body_state(&run.physics);
+    let creep = run.monitor.finish(run.physics.time, end.position.into());
+    let failures = run.monitor.failures.clone();
+    let success = failures.is_empty() && run.physics.time + 0.5 * dt >= sc.settle_time();
+    let reason = match failures.first() {
+        Some(f) => format!("{:?} at {:.3} s: {}", f.kind, f.time, f.detail),
+        None if success => "every success criterion held".into(),
+        None => format!("the run ended at {:.3} s, before the stance was loaded ({:.3} s)", run.physics.time, sc.settle_time()),
+    };
+    let feet = run.monitor.feet.clone();
+    Ok(RunResult {
+        scenario: sc.name.clone(),
+        robot: setup.robot.name.clone(),
+        seed: sc.seed,
+        outcome: Outcome { success, reason, failures },
+        sim_time: run.physics.time,
+        steps: run.steps,
+        dt,
+        settle_time: sc.settle_time(),
+        body_start: run.stance.body_pose.translation.vector.into(),
+        body_end: end,
+        creep_speed: creep,
+        min_body_height: run.monitor.min_body_height,
+        total_normal_force: feet.iter().map(|f| f.final_contact.normal_force).sum(),
+        feet,
+        joints: run.monitor.joint_metrics.clone(),
+        trace,
+    })
+}
+
+/// Loads and runs a scenario file.
+pub fn run_scenario(path: impl AsRef<Path>, options: &RunOptions) -> Result<RunResult, SimError> {
+    run(&Setup::load(path)?, options)
+}

@@ -1,0 +1,122 @@
+//! What the simulator measures: foot contact forces (as a foot force sensor would
+//! read them) and the body state (as the IMU and a motion-capture system would).
+
+use crate::convert::to_na;
+use crate::physics::{Physics, Touchable};
+use nalgebra::{Point3, Vector3};
+use rapier3d::prelude::*;
+use rapier3d::utils::OrthonormalBasis;
+use serde::Serialize;
+
+/// The contact of one foot, summed over everything it touches.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct FootContact {
+    /// What the foot touches (the one carrying the largest normal force).
+    pub touching: Option<Touchable>,
+    /// Total force of the world on the foot, N (world frame).
+    pub force: [f64; 3],
+    /// Unit contact normal, out of the surface toward the foot.
+    pub normal: [f64; 3],
+    /// Normal force `nᵀf`, N (>= 0).
+    pub normal_force: f64,
+    /// Tangential force `|f − (nᵀf) n|`, N.
+    pub tangential_force: f64,
+    /// Friction coefficient the contact uses.
+    pub mu: f64,
+}
+
+impl FootContact {
+    pub fn in_contact(&self) -> bool {
+        self.normal_force > 0.0
+    }
+
+    /// Friction used, `μ_c = |f_t| / f_n` (0 without contact).
+    pub fn friction_used(&self) -> f64 {
+        if self.normal_force > 0.0 {
+            self.tangential_force / self.normal_force
+        } else {
+            0.0
+        }
+    }
+
+    pub fn force(&self) -> Vector3<f64> {
+        Vector3::from(self.force)
+    }
+}
+
+/// Contact of foot `leg`, from the impulses of the last step. Rapier stores, per contact
+/// point, the whole-step normal impulse and the tangent impulses in the solver's tangent
+/// basis (built from the normal by `orthonormal_vector`), all applied to collider 1.
+pub fn foot_contact(physics: &Physics, leg: usize) -> FootContact {
+    let foot = physics.feet[leg];
+    let inv_dt = 1.0 / physics.params.dt as f64;
+    let mut force = Vector3::zeros();
+    let mut best: Option<(f64, Touchable, Vector3<f64>, f64)> = None;
+    for pair in physics.narrow_phase.contact_pairs_with(foot) {
+        let Some(rigid) = pair.rigid() else { continue };
+        let (other, sign) = if pair.collider1 == foot { (pair.collider2, 1.0) } else { (pair.collider1, -1.0) };
+        let Some(what) = physics.touchable(other) else { continue };
+        let mut pair_force = Vector3::zeros();
+        let mut pair_normal_impulse = 0.0;
+        let mut mu = 0.0;
+        for m in rigid.solver_manifolds() {
+            let n = m.data.normal; // from collider 1 toward collider 2
+            let dir1 = -n; // direction of the normal impulse on collider 1
+            let t1 = dir1.orthonormal_vector();
+            let t2 = dir1.cross(t1);
+            let mut on1 = Vector::ZERO;
+            for p in &m.points {
+                on1 += dir1 * p.data.impulse + t1 * p.data.tangent_impulse.x + t2 * p.data.tangent_impulse.y;
+                pair_normal_impulse += p.data.impulse as f64;
+            }
+            pair_force += to_na(on1) * sign * inv_dt;
+            mu = m.data.friction as f64;
+        }
+        if pair_normal_impulse > 0.0 {
+            force += pair_force;
+            let normal = pair_force.try_normalize(1e-12).map_or(Vector3::zeros(), |_| {
+                // The surface normal toward the foot: minus the manifold normal seen from the foot.
+                let n = rigid.solver_manifolds().first().map_or(Vector3::zeros(), |m| to_na(m.data.normal));
+                n * -sign
+            });
+            if best.is_none_or(|b| pair_normal_impulse > b.0) {
+                best = Some((pair_normal_impulse, what, normal, mu));
+            }
+        }
+    }
+    match best {
+        None => FootContact { touching: None, force: [0.0; 3], normal: [0.0; 3], normal_force: 0.0, tangential_force: 0.0, mu: 0.0 },
+        Some((_, what, normal, mu)) => {
+            let fn_ = force.dot(&normal).max(0.0);
+            let ft = (force - normal * force.dot(&normal)).norm();
+            FootContact { touching: Some(what), force: force.into(), normal: normal.into(), normal_force: fn_, tangential_force: ft, mu }
+        }
+    }
+}
+
+/// Body state in the world frame.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct BodyState {
+    pub position: [f64; 3],
+    /// Roll, pitch, yaw, rad.
+    pub rpy: [f64; 3],
+    pub linear_velocity: [f64; 3],
+    pub angular_velocity: [f64; 3],
+}
+
+pub fn body_state(physics: &Physics) -> BodyState {
+    let pose = physics.body_pose();
+    let (v, w) = physics.body_velocity();
+    let (r, p, y) = pose.rotation.euler_angles();
+    BodyState {
+        position: pose.translation.vector.into(),
+        rpy: [r, p, y],
+        linear_velocity: v.into(),
+        angular_velocity: w.into(),
+    }
+}
+
+/// A foot's position for slip tracking: the foot-sphere centre, m.
+pub fn foot_position(physics: &Physics, leg: usize) -> Point3<f64> {
+    physics.foot_center(leg)
+}

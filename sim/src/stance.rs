@@ -1,0 +1,105 @@
+//! The initial stance: footholds on the walls from the scenario, and the joint angles
+//! that put each foot on its foothold (touching) and pushed into its wall (the goal).
+
+use crate::SimError;
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use robots::RobotModel;
+use worlds::{Scenario, World};
+
+/// One leg's foothold.
+#[derive(Debug, Clone)]
+pub struct Foothold {
+    pub wall: usize,
+    /// Contact point on the wall face, world frame, m.
+    pub contact: Point3<f64>,
+    /// Outward wall normal (toward the robot), world frame.
+    pub normal: Vector3<f64>,
+    /// Joint angles with the foot touching the wall, rad.
+    pub q_touch: [f64; 3],
+    /// Joint angles with the foot commanded `push` into the wall, rad.
+    pub q_push: [f64; 3],
+}
+
+/// The stance a run starts from.
+#[derive(Debug, Clone)]
+pub struct StancePlan {
+    pub body_pose: Isometry3<f64>,
+    /// Per `RobotModel::legs`; `None` for a leg without a foothold (it rests at `Leg::rest`).
+    pub footholds: Vec<Option<Foothold>>,
+    /// Per `RobotModel::joints`: touching and pushed joint angles.
+    pub q_touch: Vec<f64>,
+    pub q_push: Vec<f64>,
+    pub push: f64,
+}
+
+/// A small deterministic generator (SplitMix64) for the scenario's seed.
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [-1, 1).
+    pub fn symmetric(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+/// Footholds and joint angles for the scenario's stance.
+pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Result<StancePlan, SimError> {
+    let st = &scenario.stance;
+    let err = |field: String, message: String| SimError::Stance { path: scenario.path.clone(), field, message };
+    for name in st.feet.keys() {
+        if !robot.legs.iter().any(|l| &l.name == name) {
+            let legs: Vec<_> = robot.legs.iter().map(|l| l.name.as_str()).collect();
+            return Err(err(format!("stance.feet.{name}"), format!("{} has no leg `{name}`; its legs are {legs:?}", robot.name)));
+        }
+    }
+    let mut rng = SplitMix64(scenario.seed);
+    let jitter = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * st.jitter;
+    let body_pose = Isometry3::from_parts(
+        Translation3::from(Vector3::from(st.body_position) + jitter),
+        UnitQuaternion::from_euler_angles(0.0, 0.0, st.body_yaw_deg.to_radians()),
+    );
+    let inv = body_pose.inverse();
+    let mut footholds = Vec::new();
+    let mut q_touch = vec![0.0; robot.joints.len()];
+    let mut q_push = vec![0.0; robot.joints.len()];
+    for leg in &robot.legs {
+        let Some(place) = st.feet.get(&leg.name) else {
+            for k in 0..3 {
+                q_touch[leg.joints[k]] = leg.rest[k];
+                q_push[leg.joints[k]] = leg.rest[k];
+            }
+            footholds.push(None);
+            continue;
+        };
+        let field = format!("stance.feet.{}", leg.name);
+        let wall = world.wall_index(&place.wall).expect("checked by Scenario::load_world");
+        let face = world.walls[wall].face().expect("validated");
+        let through = body_pose * Point3::new(place.x, 0.0, place.z);
+        let across = body_pose.rotation * Vector3::y();
+        let contact = face
+            .intersect_line(&through, &across)
+            .ok_or_else(|| err(field.clone(), format!("the body's y axis never meets wall `{}`", place.wall)))?;
+        let (u, v, _) = face.coordinates(&contact);
+        if !face.contains(u, v) {
+            return Err(err(field.clone(), format!("foothold ({u:.3}, {v:.3}) m is off the face of wall `{}`", place.wall)));
+        }
+        let toward = inv.rotation * -face.normal; // from the foot centre to its contact point, body frame
+        let kin = &leg.kinematics;
+        let ik = |p: Point3<f64>| kin.inverse_contact(&(inv * p), &toward).map_err(|e| err(field.clone(), e.to_string()));
+        let touch = ik(contact)?;
+        let push = ik(contact - face.normal * st.push)?;
+        for k in 0..3 {
+            q_touch[leg.joints[k]] = touch[k];
+            q_push[leg.joints[k]] = push[k];
+        }
+        footholds.push(Some(Foothold { wall, contact, normal: face.normal, q_touch: touch, q_push: push }));
+    }
+    Ok(StancePlan { body_pose, footholds, q_touch, q_push, push: st.push })
+}
