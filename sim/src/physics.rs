@@ -242,15 +242,15 @@ impl Physics {
         }
     }
 
-    /// Sends each servo's law to its rapier motor.
+    /// Sets each joint's implicit spring and damping to deliver its servo's law.
     pub fn command_servos(&mut self, servos: &[Servo]) {
         for (jh, s) in self.joints.iter().zip(servos) {
-            let (target, k, c, max) = s.motor_command();
+            let (rest, k, b) = s.spring_command();
             if let Some((mb, link_id)) = self.multibody_joints.get_mut(jh.handle) {
-                let data = &mut mb.link_mut(link_id).expect("link of its own multibody").joint.data;
-                data.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
-                data.set_motor(JointAxis::AngX, target as f32, 0.0, k as f32, c as f32);
-                data.set_motor_max_force(JointAxis::AngX, max as f32);
+                let link = mb.link_mut(link_id).expect("link of its own multibody");
+                link.joint.set_spring(3, k as f32, rest as f32); // 3 = AngX, the revolute DoF
+                let dof = link.assembly_id();
+                mb.damping_mut()[dof] = b as f32;
             }
         }
     }

@@ -1,12 +1,14 @@
-//! A joint's servo: the firmware law of `robots::ServoLaw` run on a rapier multibody
-//! joint motor.
+//! A joint's servo: the firmware law of `robots::ServoLaw` on a rapier multibody joint.
 //!
-//! Rapier's `MotorModel::ForceBased` motor is an implicit spring-damper,
-//! `tau = k (target − q) − c q̇`, clamped at `max_force`: with `k` the servo stiffness,
-//! `c` its back-EMF damping and `max_force` its torque limit, it is the firmware law
-//! integrated implicitly (stable at any stiffness). Rapier does not report the motor
-//! torque of a multibody, so the servo reports its own, from the same law and state.
-//! Backlash is a dead band: inside it the motor target follows the joint.
+//! The law `tau = clamp(k (goal − q) − b q̇, ±tau_max)` runs as the joint's own implicit
+//! spring (`MultibodyJoint::set_spring`) and damping (`Multibody::damping_mut`), which
+//! rapier integrates in the generalized dynamics (backward Euler, as MuJoCo does): stable
+//! at any stiffness and exact at rest. A `ForceBased` motor was tried first: it is a
+//! velocity constraint without warm start, and one solver iteration left the delivered
+//! torque 3-5 % off the law in a static push (see the single-leg test). When the law
+//! saturates, the spring's rest point is moved so that it gives exactly `±tau_max` at the
+//! current state. Rapier does not report these torques, so the servo reports its own,
+//! from the same law and state. Backlash is a dead band of the position error.
 
 use robots::ServoLaw;
 use serde::Serialize;
@@ -48,13 +50,21 @@ impl Servo {
         }
     }
 
-    /// `(target, stiffness, damping, max_torque)` for the rapier motor.
-    pub fn motor_command(&self) -> (f64, f64, f64, f64) {
+    /// `(rest, stiffness, damping)` of the implicit joint spring that delivers the law at
+    /// the last measured state.
+    pub fn spring_command(&self) -> (f64, f64, f64) {
         if !self.torque_enabled {
-            return (self.position, 0.0, 0.0, 0.0);
+            return (self.position, 0.0, 0.0);
         }
-        let e = self.goal - self.position;
-        let target = self.position + self.law.effective_error(e);
-        (target, self.law.stiffness, self.law.damping, self.law.torque_max)
+        let law = &self.law;
+        let e = law.effective_error(self.goal - self.position);
+        let demand = law.stiffness * e - law.damping * self.velocity;
+        let rest = if demand.abs() <= law.torque_max {
+            self.position + e
+        } else {
+            // k (rest − q) − b ω = ±tau_max
+            self.position + (law.torque_max.copysign(demand) + law.damping * self.velocity) / law.stiffness
+        };
+        (rest, law.stiffness, law.damping)
     }
 }
