@@ -30,13 +30,13 @@ enum Command {
         /// Scenario file (TOML): robot, world, stance, task, duration, success criteria.
         scenario: PathBuf,
         /// Simulated time to run, s (default: the scenario's duration).
-        #[arg(long, value_name = "S")]
+        #[arg(long, value_name = "S", allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Write the full result (metrics, per-foot and per-joint data, trace) as JSON.
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
         /// Trace sample rate in the JSON, Hz of simulated time (0: no trace).
-        #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+        #[arg(long, value_name = "HZ", default_value_t = 50.0, allow_negative_numbers = true)]
         trace_rate: f64,
     },
 }

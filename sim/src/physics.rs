@@ -75,8 +75,10 @@ pub struct Physics {
     pub joints: Vec<JointHandle>,
     /// Per `RobotModel::legs` entry: the foot sphere collider.
     pub feet: Vec<ColliderHandle>,
-    /// Simulated time, s.
+    /// Simulated time, s (`steps · dt`, in f64).
     pub time: f64,
+    dt: f64,
+    steps: u64,
 }
 
 /// Sets the friction of contacts with walls that have friction patches, from the
@@ -207,6 +209,8 @@ impl Physics {
             joints,
             feet,
             time: 0.0,
+            dt: settings.dt,
+            steps: 0,
         };
         physics.set_joint_positions(q);
         // No hidden damping: the servo's back-EMF term is the joints' only damping.
@@ -273,7 +277,8 @@ impl Physics {
             &self.hooks,
             &(),
         );
-        self.time += self.params.dt as f64;
+        self.steps += 1;
+        self.time = self.steps as f64 * self.dt;
     }
 
     /// Body pose in the world.

@@ -1,0 +1,113 @@
+//! The `chimney` binary: exit codes, JSON output, and clear errors on bad input.
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn chimney(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_chimney")).args(args).current_dir(common::root()).output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Writes a copy of brace.toml into `dir` with `edit` applied, pointing at the shipped world.
+fn scenario_copy(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> String {
+    let text = std::fs::read_to_string(common::brace()).unwrap();
+    let world = common::root().join("worlds/worlds/parallel_walls.toml");
+    let text = text.replace("world = \"../worlds/parallel_walls.toml\"", &format!("world = \"{}\"", world.display()));
+    let path = dir.join(name);
+    std::fs::write(&path, edit(text)).unwrap();
+    path.to_str().unwrap().to_owned()
+}
+
+#[test]
+fn run_succeeds_and_writes_the_json_result() {
+    let dir = common::scratch("cli-json");
+    let json = dir.join("out.json");
+    let o = chimney(&["run", "worlds/scenarios/brace.toml", "--duration", "1.5", "--json", json.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("SUCCESS"), "{stdout}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["outcome"]["success"], true);
+    assert!((v["sim_time"].as_f64().unwrap() - 1.5).abs() < 1e-9);
+    assert_eq!(v["feet"].as_array().unwrap().len(), 6);
+    assert_eq!(v["joints"].as_array().unwrap().len(), 18);
+    // The feet carry the robot: their normal forces are tens of newtons each.
+    for f in v["feet"].as_array().unwrap() {
+        assert!(f["final_contact"]["normal_force"].as_f64().unwrap() > 10.0, "{f}");
+    }
+}
+
+#[test]
+fn a_failing_scenario_exits_1_with_the_reason() {
+    let dir = common::scratch("cli-fail");
+    let world = dir.join("slippery.toml");
+    std::fs::write(&world, "[chimney]\ndistance = 1.23\nmu = 0.2\n").unwrap();
+    let scn = scenario_copy(&dir, "slide.toml", |t| {
+        t.lines()
+            .map(|l| if l.starts_with("world = ") { format!("world = \"{}\"", world.display()) } else { l.to_owned() })
+            .collect::<Vec<_>>()
+            .join("\n")
+    });
+    let o = chimney(&["run", &scn, "--duration", "2"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("FAILURE") && (stdout.contains("Fall") || stdout.contains("Slip")), "{stdout}");
+}
+
+#[test]
+fn a_missing_field_is_exit_2_naming_file_and_field() {
+    let dir = common::scratch("cli-missing");
+    let scn = scenario_copy(&dir, "no_duration.toml", |t| t.lines().filter(|l| !l.starts_with("duration")).collect::<Vec<_>>().join("\n"));
+    let o = chimney(&["run", &scn]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("no_duration.toml") && e.contains("duration"), "{e}");
+    assert!(!e.contains("panicked"), "{e}");
+}
+
+#[test]
+fn an_unknown_robot_is_exit_2() {
+    let dir = common::scratch("cli-robot");
+    let scn = scenario_copy(&dir, "robot.toml", |t| t.replace("robot = \"silvia\"", "robot = \"octopod\""));
+    let o = chimney(&["run", &scn]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("unknown robot `octopod`") && e.contains("silvia") && e.contains("robot.toml"), "{e}");
+}
+
+#[test]
+fn a_urdf_link_without_inertia_is_exit_2() {
+    let dir = common::scratch("cli-urdf");
+    let silvia = Path::new(robots::ROBOTS_DIR).join("silvia");
+    let urdf = std::fs::read_to_string(silvia.join("silvia.urdf")).unwrap();
+    let start = urdf.find("<link name=\"RR_femur\">").unwrap();
+    let i0 = start + urdf[start..].find("<inertial>").unwrap();
+    let i1 = i0 + urdf[i0..].find("</inertial>").unwrap() + "</inertial>".len();
+    std::fs::write(dir.join("silvia.urdf"), format!("{}{}", &urdf[..i0], &urdf[i1..])).unwrap();
+    std::fs::copy(silvia.join("robot.toml"), dir.join("robot.toml")).unwrap();
+    let scn = scenario_copy(&dir, "scn.toml", |t| t.replace("robot = \"silvia\"", "robot = \"robot.toml\""));
+    let o = chimney(&["run", &scn]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("silvia.urdf") && e.contains("RR_femur") && e.contains("inertial"), "{e}");
+}
+
+#[test]
+fn bad_flags_and_missing_files_are_exit_2() {
+    let o = chimney(&["run", "worlds/scenarios/brace.toml", "--duration", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--duration"));
+    let o = chimney(&["run", "worlds/scenarios/brace.toml", "--no-such-flag"]);
+    assert_eq!(o.status.code(), Some(2));
+    let o = chimney(&["run", "nowhere.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("nowhere.toml"));
+    let o = chimney(&["--help"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("Exit codes"));
+}
