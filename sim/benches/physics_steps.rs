@@ -1,1 +1,72 @@
-fn main(){}
+//! Physics steps per second of the braced SiLVIA, single thread, with the real-time
+//! factor at dt = 1 ms. Target (issue 2): at least 10x real time with the no-creep
+//! settings (1 substep + friction_in_bias_pass). Baseline measured in the same run:
+//! rapier's default of 4 substeps, so the ratio shows what the settings buy.
+//!
+//! Run: `cargo bench -p sim --bench physics_steps` (add `-- --steps N` to change the length).
+
+use sim::run::{Run, Setup};
+use std::time::Instant;
+
+struct Measured {
+    full_steps_per_s: f64,
+    physics_steps_per_s: f64,
+}
+
+fn measure(setup: &Setup, steps: usize) -> Measured {
+    // Load the stance first: the timed part is the braced hold.
+    let mut run = Run::new(setup, Default::default()).unwrap();
+    while run.physics.time < setup.scenario.settle_time() {
+        run.step();
+    }
+    // Full loop: servos, physics, sensing and the monitor, as `chimney run` does.
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        run.step();
+    }
+    let full = steps as f64 / t0.elapsed().as_secs_f64();
+    // Physics alone: rapier's step with the servo springs held.
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        run.physics.step(1.0);
+    }
+    let physics = steps as f64 / t0.elapsed().as_secs_f64();
+    assert!(run.monitor.failures.is_empty(), "the braced robot must hold during the bench: {:?}", run.monitor.failures);
+    Measured { full_steps_per_s: full, physics_steps_per_s: physics }
+}
+
+fn main() {
+    let mut steps = 10_000usize;
+    let args: Vec<String> = std::env::args().collect();
+    if let Some(i) = args.iter().position(|a| a == "--steps") {
+        steps = args.get(i + 1).and_then(|s| s.parse().ok()).expect("--steps N");
+    }
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds/scenarios/brace.toml");
+    let setup = Setup::load(path).unwrap();
+    let dt = setup.scenario.physics.dt;
+    let mut baseline = setup.clone();
+    baseline.scenario.physics.substeps = 4;
+
+    let _warm = measure(&setup, steps / 10);
+    let ours = measure(&setup, steps);
+    let base = measure(&baseline, steps);
+    println!("braced SiLVIA, dt = {} ms, {} steps, single thread", dt * 1e3, steps);
+    println!(
+        "  chimney settings ({} substep, friction_in_bias_pass={}): {:8.0} steps/s full loop ({:5.1}x real time), {:8.0} steps/s physics only ({:5.1}x)",
+        setup.scenario.physics.substeps,
+        setup.scenario.physics.friction_in_bias_pass,
+        ours.full_steps_per_s,
+        ours.full_steps_per_s * dt,
+        ours.physics_steps_per_s,
+        ours.physics_steps_per_s * dt
+    );
+    println!(
+        "  baseline (4 substeps):                          {:8.0} steps/s full loop ({:5.1}x real time), {:8.0} steps/s physics only ({:5.1}x)",
+        base.full_steps_per_s,
+        base.full_steps_per_s * dt,
+        base.physics_steps_per_s,
+        base.physics_steps_per_s * dt
+    );
+    println!("  speed-up over baseline: {:.2}x; sensing + monitor overhead: {:.1} %", ours.full_steps_per_s / base.full_steps_per_s, (ours.physics_steps_per_s / ours.full_steps_per_s - 1.0) * 100.0);
+    println!("  target: >= 10x real time -> {}", if ours.full_steps_per_s * dt >= 10.0 { "met" } else { "NOT met" });
+}

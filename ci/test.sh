@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The README's test command, plus the main job on the default scenario.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+echo "== cargo test --release --workspace"
+cargo test --release --workspace
+echo "== cargo run --release (default scenario)"
+cargo run --release
