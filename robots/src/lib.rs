@@ -5,6 +5,9 @@
 //! Nothing here knows about the simulator: planners and the simulator both read a
 //! [`RobotModel`], which is constant for the life of a run.
 
+// `!(x > 0.0)` is deliberate: it rejects NaN too.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 mod description;
 mod error;
 mod kinematics;

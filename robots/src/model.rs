@@ -253,7 +253,7 @@ fn leg_kinematics(
     joints: &[Joint],
     body: &str,
 ) -> Result<LegKinematics, RobotError> {
-    let bad = |what: String| RobotError::invalid(urdf_path, format!("{field}"), what);
+    let bad = |what: String| RobotError::invalid(urdf_path, field, what);
     let uj: Vec<&urdf_rs::Joint> = spec
         .joints
         .iter()

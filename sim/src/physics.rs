@@ -120,12 +120,16 @@ impl Physics {
         q: &[f64],
         options: BuildOptions,
     ) -> Result<Self, SimError> {
-        let mut params = IntegrationParameters::default();
-        params.dt = settings.dt as f32;
-        params.num_solver_iterations = settings.substeps;
-        params.friction_in_bias_pass = settings.friction_in_bias_pass;
-        params.static_contact_softness.natural_frequency = settings.contact_frequency as f32;
-        params.contact_softness.natural_frequency = settings.contact_frequency as f32;
+        let defaults = IntegrationParameters::default();
+        let stiff = |s: SpringCoefficients<f32>| SpringCoefficients { natural_frequency: settings.contact_frequency as f32, ..s };
+        let params = IntegrationParameters {
+            dt: settings.dt as f32,
+            num_solver_iterations: settings.substeps,
+            friction_in_bias_pass: settings.friction_in_bias_pass,
+            static_contact_softness: stiff(defaults.static_contact_softness),
+            contact_softness: stiff(defaults.contact_softness),
+            ..defaults
+        };
 
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
@@ -398,5 +402,64 @@ fn add_world_colliders(world: &World, bodies: &mut RigidBodySet, colliders: &mut
         let shape = SharedShape::cuboid((0.5 * o.size[0]) as f32, (0.5 * o.size[1]) as f32, (0.5 * o.size[2]) as f32);
         let c = world_collider(shape, to_pose(&o.pose.isometry()), o.mu, 0.0, Touchable::Obstacle(i));
         colliders.insert_with_parent(c, fixed, bodies);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use worlds::{Obstacle, Step};
+
+    /// The colliders and the planners' contact surfaces come from the same World and agree.
+    #[test]
+    fn colliders_match_the_contact_surfaces() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../worlds/worlds/parallel_walls.toml");
+        let mut world = World::load(&path).unwrap();
+        world.steps.push(Step { wall: "right".into(), u: 0.1, v: 0.6, width: 1.0, height: 0.2, depth: 0.04, mu: Some(0.7) });
+        world.obstacles.push(Obstacle { name: "box".into(), pose: worlds::Pose { position: [0.3, 0.0, 1.5], rpy_deg: [0.0, 0.0, 30.0] }, size: [0.2, 0.3, 0.1], mu: 0.5 });
+        let robot = RobotModel::load(robots::find_robot("silvia", std::path::Path::new(".")).unwrap()).unwrap();
+        let q = vec![0.0; robot.joints.len()];
+        let pose = Isometry3::translation(0.0, 0.0, 2.5);
+        let physics = Physics::new(&robot, &world, &PhysicsSettings::default(), &pose, &q, BuildOptions::default()).unwrap();
+        let surfaces = world.contact_surfaces();
+        let bounds = |prefix: &str, kind: worlds::SurfaceKind| {
+            let mut lo = Vector3::repeat(f64::INFINITY);
+            let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+            for s in surfaces.iter().filter(|s| s.name.starts_with(prefix) && s.kind == kind) {
+                for p in &s.polygon {
+                    lo = lo.inf(&p.coords);
+                    hi = hi.sup(&p.coords);
+                }
+            }
+            (lo, hi)
+        };
+        let mut seen = 0;
+        for (_, c) in physics.colliders.iter() {
+            use worlds::SurfaceKind as K;
+            let (prefix, kind, mu) = match Touchable::decode(c.user_data) {
+                Some(Touchable::Wall(i)) => (world.walls[i].name.clone(), K::Wall, world.walls[i].mu),
+                Some(Touchable::Step(_)) => ("right/step0".to_string(), K::Step, 0.7),
+                Some(Touchable::Obstacle(_)) => ("box/".to_string(), K::Obstacle, 0.5),
+                _ => continue,
+            };
+            seen += 1;
+            assert!((c.friction() as f64 - mu).abs() < 1e-6);
+            let aabb = c.compute_aabb();
+            let (lo, hi) = bounds(&prefix, kind);
+            let (clo, chi) = (to_na(aabb.mins), to_na(aabb.maxs));
+            // Surfaces are the free faces: they bound the collider except for the wall's back.
+            for k in 0..3 {
+                let free_lo = (clo[k] - lo[k]).abs() < 1e-4;
+                let free_hi = (chi[k] - hi[k]).abs() < 1e-4;
+                assert!(free_lo || free_hi, "{prefix} axis {k}: collider {clo}..{chi}, surfaces {lo}..{hi}");
+            }
+        }
+        assert_eq!(seen, 4);
+        // The middle of the step's front face lies on the step collider's surface.
+        let front = surfaces.iter().find(|s| s.name == "right/step0/front").unwrap();
+        let centre = front.polygon.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / 4.0;
+        let step = physics.colliders.iter().find(|(_, c)| Touchable::decode(c.user_data) == Some(Touchable::Step(0))).unwrap().1;
+        let d = step.shape().distance_to_point(step.position(), to_glam(&(centre + front.normal * 0.01)), true);
+        assert!((d - 0.01).abs() < 1e-5, "{d}");
     }
 }

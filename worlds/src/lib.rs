@@ -5,6 +5,9 @@
 //! their contact regions from [`World::contact_surfaces`]. A [`Scenario`] names a
 //! robot and a world, an initial stance, a task, a duration and success criteria.
 
+// `!(x > 0.0)` is deliberate: it rejects NaN too.
+#![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
+
 mod error;
 mod geometry;
 mod scenario;

@@ -1,0 +1,101 @@
+//! World elements and run mechanics beyond the plain brace: friction patches, non-parallel
+//! walls, instability detection, and gear backlash.
+
+mod common;
+
+use sim::physics::BuildOptions;
+use sim::run::{run, Run, RunOptions, Setup};
+use sim::sensors::foot_contact;
+use worlds::FrictionPatch;
+
+fn brace() -> Setup {
+    Setup::load(common::brace()).unwrap()
+}
+
+#[test]
+fn a_friction_patch_sets_the_mu_of_the_feet_on_it() {
+    let mut setup = brace();
+    // Covers the left wall's front foothold (x = 0.28 m is u = 0.28 on the left wall).
+    setup.world.patches.push(FrictionPatch { wall: "left".into(), u: [0.2, 0.4], v: [0.5, 0.9], mu: 0.6 });
+    let mut run = Run::new(&setup, Default::default()).unwrap();
+    while run.physics.time < 1.0 {
+        run.step();
+    }
+    for (i, leg) in setup.robot.legs.iter().enumerate() {
+        let c = foot_contact(&run.physics, i);
+        let want = if leg.name == "LF" { 0.6 } else { 1.0 };
+        assert!((c.mu - want).abs() < 1e-6, "foot {} uses mu {} (want {want})", leg.name, c.mu);
+        assert!(c.friction_used() <= c.mu + 1e-3, "foot {} beyond its friction cone", leg.name);
+    }
+}
+
+#[test]
+fn a_patch_too_slippery_for_a_foot_makes_it_slide() {
+    let mut setup = brace();
+    // The whole left wall at mu 0.05: the left feet cannot hold their share.
+    setup.world.patches.push(FrictionPatch { wall: "left".into(), u: [-1.5, 1.5], v: [0.0, 3.0], mu: 0.05 });
+    let r = run(&setup, &RunOptions { duration: Some(3.0), trace_rate: 0.0, ..Default::default() }).unwrap();
+    assert!(!r.outcome.success);
+    let kinds: Vec<_> = r.outcome.failures.iter().map(|f| f.kind).collect();
+    assert!(kinds.contains(&sim::metrics::FailureKind::Slip), "{kinds:?}");
+}
+
+#[test]
+fn braced_between_walls_at_alpha_10_deg_it_holds() {
+    let mut setup = brace();
+    let dir = common::scratch("alpha");
+    let world = dir.join("alpha10.toml");
+    std::fs::write(&world, "[chimney]\ndistance = 1.23\nalpha_deg = 10.0\nmu = 1.0\n").unwrap();
+    setup.world = worlds::World::load(&world).unwrap();
+    let r = run(&setup, &RunOptions { duration: Some(3.0), trace_rate: 0.0, ..Default::default() }).unwrap();
+    assert!(r.outcome.success, "{}", r.outcome.reason);
+    // The walls close in toward +x, so their normals push the robot back along -x, which friction must hold.
+    let fx: f64 = r.feet.iter().map(|f| f.final_contact.force[0]).sum();
+    let fn_x: f64 = r.feet.iter().map(|f| f.final_contact.normal[0] * f.final_contact.normal_force).sum();
+    assert!(fn_x < -1.0, "normal forces should push toward -x, got {fn_x}");
+    assert!(fx.abs() < 0.02 * setup.robot.total_mass * 9.81, "net horizontal force {fx}");
+}
+
+#[test]
+fn exploding_velocities_end_the_run_as_unstable() {
+    let mut setup = brace();
+    setup.scenario.physics.max_speed = 1e-4; // the push ramp alone moves faster than this
+    let r = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
+    assert!(!r.outcome.success);
+    assert_eq!(r.outcome.failures[0].kind, sim::metrics::FailureKind::Unstable);
+    assert!(r.sim_time < 0.3, "the run should stop at once, ran {} s", r.sim_time);
+    assert!(r.outcome.reason.contains("Unstable"), "{}", r.outcome.reason);
+}
+
+/// Gear backlash (section 4.3) is a dead band of the position error: each joint's
+/// torque drops by `k·band/2`, so the foot force drops by `J⁻ᵀ (k·band/2·sign)`.
+#[test]
+fn backlash_shifts_the_zero_force_point() {
+    let one_leg = |band: f64| {
+        let mut setup = brace();
+        setup.scenario.stance.feet.retain(|k, _| k == "LM");
+        setup.scenario.physics.gravity = 0.0;
+        let leg = setup.robot.legs.iter().position(|l| l.name == "LM").unwrap();
+        for j in setup.robot.legs[leg].joints {
+            setup.robot.joints[j].law.backlash = band;
+        }
+        let mut run = Run::new(&setup, BuildOptions { fixed_base: true }).unwrap();
+        while run.physics.time < 1.5 {
+            run.step();
+        }
+        let torques = setup.robot.legs[leg].joints.map(|j| run.servos[j].torque());
+        (foot_contact(&run.physics, leg).force(), torques)
+    };
+    let (f0, t0) = one_leg(0.0);
+    let band = 0.01;
+    let (f1, t1) = one_leg(band);
+    let k = brace().robot.joints[0].law.stiffness;
+    for j in 1..3 {
+        // Femur and tibia carry the push; each loses k·band/2 of torque.
+        let drop = t0[j].abs() - t1[j].abs();
+        assert!((drop - k * band / 2.0).abs() < 0.05 * k * band / 2.0, "joint {j}: dropped {drop}, expected {}", k * band / 2.0);
+    }
+    let shift = (f0 - f1).norm() / f0.norm();
+    println!("force without backlash {:.2} N, with {:.2} N ({:.1} % less)", f0.norm(), f1.norm(), shift * 100.0);
+    assert!(f1.norm() < f0.norm());
+}
