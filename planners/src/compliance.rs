@@ -1,19 +1,117 @@
-//! The compliance (stiffness) model of dissertation chapter 4.
+//! The compliance (stiffness) model of dissertation chapter 4: limb stiffness by the
+//! virtual joint method (eq 4.7) and the whole-body stiffness that gives the body's
+//! deflection and every foot's force from the commanded wall deflections (eq 4.13-4.18).
+//!
+//! Frames: every vector is in world-aligned axes; foot positions `r_i` are relative to
+//! the body reference point (the body link origin), and the body deflection
+//! `δCM = [δd, δθ]` is the small translation and rotation of that point.
 
-use nalgebra::Matrix3;
+use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
+use std::ops::AddAssign;
 
 /// Limb stiffness by the virtual joint method, eq 4.7: `K = (J k⁻¹ Jᵀ)⁻¹`, with `J` the
 /// 3x3 foot Jacobian at the contact point (eq 4.2) and `k = diag(k_i)` the joint
 /// stiffnesses (eq 4.6, N·m/rad). Returns N/m, or `None` at a singular posture.
 pub fn limb_stiffness(jacobian: &Matrix3<f64>, joint_stiffness: &[f64; 3]) -> Option<Matrix3<f64>> {
-    let k_inv = Matrix3::from_diagonal(&nalgebra::Vector3::from(joint_stiffness.map(|k| 1.0 / k)));
+    let k_inv = Matrix3::from_diagonal(&Vector3::from(joint_stiffness.map(|k| 1.0 / k)));
     (jacobian * k_inv * jacobian.transpose()).try_inverse()
+}
+
+/// `P_i` of eq 4.13: the cross-product matrix of `r_i`, so that `P_i f = r_i × f`.
+pub fn cross_matrix(r: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
+}
+
+/// One foot in contact, as the whole-body model sees it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootCompliance {
+    /// `r_i`: contact point relative to the body reference point, m.
+    pub position: Vector3<f64>,
+    /// `K_i`, N/m (eq 4.7, rotated to world axes).
+    pub stiffness: Matrix3<f64>,
+    /// Force the leg's own weight takes off the foot, N: with the leg's generalized
+    /// gravity force `τ_g`, its joints deflect by `k⁻¹τ_g` and the foot force becomes
+    /// `f_i = K_i(δ_wall − [I Pᵀ]δCM) − K_i J k⁻¹ τ_g`. The dissertation's legs are
+    /// massless (offset zero); SiLVIA's weigh 1.1 kg each.
+    pub weight_offset: Vector3<f64>,
+}
+
+impl FootCompliance {
+    /// `[I Pᵢᵀ]` of eq 4.12: how the body deflection moves this foot rigidly.
+    pub fn rigid_map(&self) -> SMatrix<f64, 3, 6> {
+        let mut m = SMatrix::<f64, 3, 6>::zeros();
+        m.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+        m.fixed_view_mut::<3, 3>(0, 3).copy_from(&cross_matrix(&self.position).transpose());
+        m
+    }
+
+    /// Eq 4.14: the wall's force on the foot for wall deflection `wall` (m: the
+    /// commanded foot position is `contact − wall`) and body deflection `body`.
+    pub fn force(&self, wall: &Vector3<f64>, body: &Vector6<f64>) -> Vector3<f64> {
+        self.stiffness * (wall - self.rigid_map() * body) - self.weight_offset
+    }
+}
+
+/// Whole-body stiffness `A` of eq 4.18, for the feet in contact.
+pub fn whole_body_stiffness(feet: &[FootCompliance]) -> Matrix6<f64> {
+    let mut a = Matrix6::zeros();
+    for f in feet {
+        let k = f.stiffness;
+        let p = cross_matrix(&f.position);
+        a.fixed_view_mut::<3, 3>(0, 0).add_assign(&k);
+        a.fixed_view_mut::<3, 3>(0, 3).add_assign(&(k * p.transpose()));
+        a.fixed_view_mut::<3, 3>(3, 0).add_assign(&(p * k));
+        a.fixed_view_mut::<3, 3>(3, 3).add_assign(&(p * k * p.transpose()));
+    }
+    a
+}
+
+/// The right-hand side of eq 4.17 less the load: `Σ [Kᵢδᵢ − gᵢ; Pᵢ(Kᵢδᵢ − gᵢ)]`.
+fn wall_term(feet: &[FootCompliance], walls: &[Vector3<f64>]) -> Vector6<f64> {
+    let mut b = Vector6::zeros();
+    for (f, w) in feet.iter().zip(walls) {
+        let kd = f.stiffness * w - f.weight_offset;
+        b.fixed_rows_mut::<3>(0).add_assign(&kd);
+        b.fixed_rows_mut::<3>(3).add_assign(&(cross_matrix(&f.position) * kd));
+    }
+    b
+}
+
+/// The solution of the compliance model for one posture and set of wall deflections.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComplianceSolution {
+    /// `δCM = [δd, δθ]` (m, rad).
+    pub body_deflection: Vector6<f64>,
+    /// The wall's force on each foot, N.
+    pub forces: Vec<Vector3<f64>>,
+}
+
+/// Solves eq 4.17 for the body deflection under `load = [F_tot; M_tot]` (N, N·m about
+/// the body reference point) and the wall deflections, then eq 4.14 for each foot's
+/// force. Any number of feet; `None` if `A` is singular (fewer than 2-3 feet, or
+/// degenerate geometry).
+pub fn solve(feet: &[FootCompliance], load: &Vector6<f64>, walls: &[Vector3<f64>]) -> Option<ComplianceSolution> {
+    assert_eq!(feet.len(), walls.len(), "one wall deflection per foot");
+    let a = whole_body_stiffness(feet);
+    let body = a.lu().solve(&(load + wall_term(feet, walls)))?;
+    if !body.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let forces = feet.iter().zip(walls).map(|(f, w)| f.force(w, &body)).collect();
+    Some(ComplianceSolution { body_deflection: body, forces })
+}
+
+/// The load of gravity on a robot of mass `mass` (kg) whose centre of mass is at `com`
+/// relative to the body reference point: `[F_tot; M_tot]` of eq 4.15-4.16.
+pub fn gravity_load(mass: f64, com: &Vector3<f64>, g: f64) -> Vector6<f64> {
+    let f = Vector3::new(0.0, 0.0, -mass * g);
+    let m = com.cross(&f);
+    Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use nalgebra::Vector3;
 
     #[test]
     fn stiffness_reproduces_joint_springs() {
@@ -34,5 +132,57 @@ mod tests {
     fn singular_posture_has_no_stiffness() {
         let j = Matrix3::new(1.0, 2.0, 0.0, 2.0, 4.0, 0.0, 0.0, 0.0, 1.0);
         assert!(limb_stiffness(&j, &[1.0, 1.0, 1.0]).is_none());
+    }
+
+    fn feet(n: usize) -> Vec<FootCompliance> {
+        (0..n)
+            .map(|i| {
+                let a = i as f64 * std::f64::consts::TAU / n as f64;
+                let k = Matrix3::new(3000.0, 200.0, -100.0, 200.0, 1500.0, 300.0, -100.0, 300.0, 2000.0);
+                FootCompliance { position: Vector3::new(0.5 * a.cos(), 0.6 * a.sin(), -0.1), stiffness: k, weight_offset: Vector3::new(0.0, 0.0, 0.5 * i as f64) }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn solution_is_in_static_equilibrium_for_any_number_of_feet() {
+        for n in [3, 4, 5, 6, 8] {
+            let feet = feet(n);
+            let load = gravity_load(10.3, &Vector3::new(0.01, -0.02, 0.0), 9.81);
+            let walls: Vec<_> = feet.iter().map(|f| -f.position.normalize() * 0.02).collect();
+            let s = solve(&feet, &load, &walls).unwrap();
+            // Eq 4.15-4.16: forces and moments balance the load.
+            let total: Vector3<f64> = s.forces.iter().sum();
+            let moment: Vector3<f64> = feet.iter().zip(&s.forces).map(|(f, fi)| f.position.cross(fi)).sum();
+            assert!((total + load.fixed_rows::<3>(0)).norm() < 1e-9, "{n} feet: {total}");
+            assert!((moment + load.fixed_rows::<3>(3)).norm() < 1e-9, "{n} feet: {moment}");
+        }
+    }
+
+    #[test]
+    fn a_rigid_body_motion_of_the_walls_moves_the_body_without_forces() {
+        // If every wall deflection is what a small rigid motion of the body would give,
+        // the body follows it and no foot is deformed (no load, no leg weight).
+        let mut feet = feet(6);
+        for f in &mut feet {
+            f.weight_offset = Vector3::zeros();
+        }
+        let motion = Vector6::new(0.003, -0.002, 0.001, 0.01, -0.02, 0.015);
+        let walls: Vec<_> = feet.iter().map(|f| f.rigid_map() * motion).collect();
+        let s = solve(&feet, &Vector6::zeros(), &walls).unwrap();
+        assert!((s.body_deflection - motion).norm() < 1e-12);
+        assert!(s.forces.iter().all(|f| f.norm() < 1e-9));
+    }
+
+    #[test]
+    fn two_feet_on_a_line_cannot_hold_a_moment() {
+        let mut f = feet(2);
+        f[0].position = Vector3::new(0.5, 0.0, 0.0);
+        f[1].position = Vector3::new(-0.5, 0.0, 0.0);
+        // Rotation about the line through both feet is unresisted: A is singular.
+        for x in &mut f {
+            x.stiffness = Matrix3::identity() * 1000.0;
+        }
+        assert!(solve(&f, &Vector6::zeros(), &[Vector3::zeros(), Vector3::zeros()]).is_none());
     }
 }

@@ -1,5 +1,6 @@
-//! What the robot's computer runs: the compliance model, and later the posture and
-//! force planners and the controllers. Planners see the robot only through `robots`
-//! and the world only through `worlds`; they never depend on the simulator.
+//! What the robot's computer runs: the compliance model, and the planners and
+//! controllers built on it. Planners see the robot only through `robots` and the world
+//! only through `worlds`; they never depend on the simulator.
 
 pub mod compliance;
+pub mod contact;

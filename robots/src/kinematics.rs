@@ -31,6 +31,10 @@ pub struct LegKinematics {
     /// Joint names and limits `[lower, upper]`, rad.
     pub joint_names: [String; 3],
     pub limits: [[f64; 2]; 3],
+    /// Mass (kg) and centre of mass (in the link's own frame, m) of the coxa, femur
+    /// and tibia links, from the URDF `<inertial>`s.
+    pub link_masses: [f64; 3],
+    pub link_coms: [Vector3<f64>; 3],
 }
 
 /// Position and axis of each joint, and the foot-sphere centre, in the body frame.
@@ -41,6 +45,8 @@ pub struct LegFrames {
     pub foot_center: Point3<f64>,
     /// Pose of the foot link (the tibia) in the body frame.
     pub foot_link: Isometry3<f64>,
+    /// Poses of the coxa, femur and tibia link frames in the body frame.
+    pub links: [Isometry3<f64>; 3],
 }
 
 impl LegKinematics {
@@ -67,6 +73,11 @@ impl LegKinematics {
             joint_axes: [a1, a2, a3],
             foot_center: t4 * Point3::new(t, 0.0, 0.0),
             foot_link: t4,
+            links: [
+                t1 * Isometry3::from_parts(Translation3::identity(), r1),
+                t2 * Isometry3::from_parts(Translation3::identity(), r2),
+                t4,
+            ],
         }
     }
 
@@ -92,6 +103,25 @@ impl LegKinematics {
             j.set_column(k, &fr.joint_axes[k].cross(&(p - fr.joint_origins[k])));
         }
         j
+    }
+
+    /// Centres of mass of the three links in the body frame, m.
+    pub fn link_centers_of_mass(&self, q: &[f64; 3]) -> [Point3<f64>; 3] {
+        let fr = self.frames(q);
+        [0, 1, 2].map(|k| fr.links[k] * Point3::from(self.link_coms[k]))
+    }
+
+    /// Generalized gravity force on the leg's joints (N·m) for gravity `g` given in the
+    /// body frame (m/s²): `τ_g,j = Σ_{l ≥ j} (a_j × (c_l − o_j)) · m_l g`. The joint
+    /// springs must supply `−τ_g` to hold the leg's own weight.
+    pub fn gravity_torque(&self, q: &[f64; 3], g: &Vector3<f64>) -> Vector3<f64> {
+        let fr = self.frames(q);
+        let coms = self.link_centers_of_mass(q);
+        Vector3::from_fn(|j, _| {
+            (j..3)
+                .map(|l| fr.joint_axes[j].cross(&(coms[l] - fr.joint_origins[j])).dot(&(g * self.link_masses[l])))
+                .sum()
+        })
     }
 
     /// Inverse kinematics for the foot-sphere centre (body frame, m), knee up.
@@ -156,6 +186,8 @@ mod tests {
             foot_radius: 0.015,
             joint_names: ["a".into(), "b".into(), "c".into()],
             limits: [[-3.0, 3.0]; 3],
+            link_masses: [0.4, 0.45, 0.25],
+            link_coms: [Vector3::new(0.03, 0.0, 0.0), Vector3::new(0.12, 0.0, 0.0), Vector3::new(0.15, 0.0, 0.0)],
         }
     }
 
@@ -197,6 +229,26 @@ mod tests {
             qm[k] -= h;
             let col = (body_point(&qp) - body_point(&qm)) / (2.0 * h);
             assert!((col - j.column(k)).norm() < 1e-5, "column {k}: {col} vs {}", j.column(k));
+        }
+    }
+
+    #[test]
+    fn gravity_torque_is_the_gradient_of_potential_energy() {
+        let l = leg();
+        let g = Vector3::new(0.0, 0.0, -9.81);
+        let potential = |q: &[f64; 3]| -> f64 {
+            let c = l.link_centers_of_mass(q);
+            (0..3).map(|k| -l.link_masses[k] * g.dot(&c[k].coords)).sum()
+        };
+        let q = [0.3, -0.6, 1.4];
+        let tau = l.gravity_torque(&q, &g);
+        let h = 1e-6;
+        for j in 0..3 {
+            let (mut qp, mut qm) = (q, q);
+            qp[j] += h;
+            qm[j] -= h;
+            let generalized = -(potential(&qp) - potential(&qm)) / (2.0 * h);
+            assert!((generalized - tau[j]).abs() < 1e-6, "joint {j}: {generalized} vs {}", tau[j]);
         }
     }
 

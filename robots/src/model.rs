@@ -227,6 +227,28 @@ impl RobotModel {
         self.joints.iter().position(|j| j.name == name)
     }
 
+    /// Mass of the body link, kg, and its centre of mass in the body frame, m.
+    pub fn body_inertial(&self) -> (f64, nalgebra::Point3<f64>) {
+        let l = self.urdf.links.iter().find(|l| l.name == self.body_link).expect("validated");
+        let o = &l.inertial.origin.xyz;
+        (l.inertial.mass.value, nalgebra::Point3::new(o[0], o[1], o[2]))
+    }
+
+    /// Centre of mass of the whole robot in the body frame, m, with every joint at `q`
+    /// (per [`RobotModel::joints`]).
+    pub fn center_of_mass(&self, q: &[f64]) -> nalgebra::Point3<f64> {
+        let (mb, cb) = self.body_inertial();
+        let mut sum = cb.coords * mb;
+        for leg in &self.legs {
+            let ql = leg.joints.map(|j| q[j]);
+            let coms = leg.kinematics.link_centers_of_mass(&ql);
+            for k in 0..3 {
+                sum += coms[k].coords * leg.kinematics.link_masses[k];
+            }
+        }
+        nalgebra::Point3::from(sum / self.total_mass)
+    }
+
     /// Joint stiffnesses of a leg, `k = diag(k_i)` of eq 4.6, N·m/rad.
     pub fn leg_joint_stiffness(&self, leg: usize) -> [f64; 3] {
         self.legs[leg].joints.map(|j| self.joints[j].law.stiffness)
@@ -302,7 +324,17 @@ fn leg_kinematics(
     if o.xyz[1].abs() > 1e-9 || o.xyz[2].abs() > 1e-9 || o.xyz[0] <= 0.0 {
         return Err(bad(format!("foot `{}` must sit on the +x axis of `{}`", spec.foot, spec.foot_link)));
     }
+    let inertial = |link: &str| {
+        let l = urdf.links.iter().find(|l| l.name == link).expect("joint child exists");
+        let o = &l.inertial.origin.xyz;
+        (l.inertial.mass.value, Vector3::new(o[0], o[1], o[2]))
+    };
+    let (m0, c0) = inertial(&uj[0].child.link);
+    let (m1, c1) = inertial(&uj[1].child.link);
+    let (m2, c2) = inertial(&uj[2].child.link);
     Ok(LegKinematics {
+        link_masses: [m0, m1, m2],
+        link_coms: [c0, c1, c2],
         name: spec.name.clone(),
         hip: pose(&uj[0].origin),
         axis_sign,

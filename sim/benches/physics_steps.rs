@@ -1,6 +1,6 @@
 //! Physics steps per second of the braced SiLVIA, single thread, with the real-time
 //! factor at dt = 1 ms. Target (issue 2): at least 10x real time with the no-creep
-//! settings (1 substep + friction_in_bias_pass). Baseline measured in the same run:
+//! settings (1 substep, contact recycling and friction_in_bias_pass off). Baseline measured in the same run:
 //! rapier's default of 4 substeps, so the ratio shows what the settings buy.
 //!
 //! Run: `cargo bench -p sim --bench physics_steps` (add `-- --steps N` to change the length).

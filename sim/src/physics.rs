@@ -75,6 +75,8 @@ pub struct Physics {
     pub joints: Vec<JointHandle>,
     /// Per `RobotModel::legs` entry: the foot sphere collider.
     pub feet: Vec<ColliderHandle>,
+    /// Rest coordinates of the body's free joint (the pose a holding hand keeps).
+    hold_rest: Option<[f32; 6]>,
     /// Simulated time, s (`steps · dt`, in f64).
     pub time: f64,
     dt: f64,
@@ -125,6 +127,8 @@ impl Physics {
         let params = IntegrationParameters {
             dt: settings.dt as f32,
             num_solver_iterations: settings.substeps,
+            num_internal_pgs_iterations: settings.pgs_iterations,
+            contact_recycling: settings.contact_recycling,
             friction_in_bias_pass: settings.friction_in_bias_pass,
             static_contact_softness: stiff(defaults.static_contact_softness),
             contact_softness: stiff(defaults.contact_softness),
@@ -212,11 +216,17 @@ impl Physics {
             links,
             joints,
             feet,
+            hold_rest: None,
             time: 0.0,
             dt: settings.dt,
             steps: 0,
         };
         physics.set_joint_positions(q);
+        if !options.fixed_base {
+            let (mb, _) = physics.multibody_joints.get(physics.joints[0].handle).expect("robot multibody");
+            let c = mb.root().joint().coords();
+            physics.hold_rest = Some([c[0], c[1], c[2], c[3], c[4], c[5]]);
+        }
         // No hidden damping: the servo's back-EMF term is the joints' only damping.
         if let Some((mb, _)) = physics.multibody_joints.get_mut(physics.joints[0].handle) {
             mb.damping_mut().fill(0.0);
@@ -260,6 +270,24 @@ impl Physics {
                 let dof = link.assembly_id();
                 mb.damping_mut()[dof] = b as f32;
             }
+        }
+    }
+
+    /// A hand holding the body at its initial pose: an implicit spring-damper on the
+    /// body's six free coordinates, `linear` N/m and `angular` N·m/rad, critically
+    /// damped for `mass` kg and `inertia` kg·m². Zero stiffness lets go. (Section 4.2:
+    /// "a human is holding the robot body while its limbs stretch out", then releases it.)
+    pub fn hold_body(&mut self, linear: f64, angular: f64, mass: f64, inertia: f64) {
+        let Some(rest) = self.hold_rest else { return };
+        let Some((mb, _)) = self.multibody_joints.get_mut(self.joints[0].handle) else { return };
+        let root = mb.root_mut();
+        for a in 0..6 {
+            let k = if a < 3 { linear } else { angular };
+            root.joint.set_spring(a, k as f32, rest[a]);
+        }
+        let (cl, ca) = (2.0 * (linear * mass).sqrt(), 2.0 * (angular * inertia).sqrt());
+        for a in 0..6 {
+            mb.damping_mut()[a] = if a < 3 { cl } else { ca } as f32;
         }
     }
 

@@ -121,7 +121,15 @@ pub struct Run<'a> {
     joint_state: Vec<(f64, f64)>,
     pub monitor: Monitor,
     pub steps: u64,
+    hand_released: bool,
 }
+
+/// Stiffness of the hand that holds the body during the push, N/m (30x the legs').
+const HAND_STIFFNESS: f64 = 1.0e6;
+/// Its angular stiffness per linear stiffness, N·m/rad per N/m.
+const HAND_ANGULAR_PER_LINEAR: f64 = 0.1;
+/// Inertia used to damp the hand's rotation critically, kg·m².
+const HAND_INERTIA: f64 = 0.3;
 
 impl<'a> Run<'a> {
     /// Builds the world and places the robot with its feet touching their footholds.
@@ -129,7 +137,10 @@ impl<'a> Run<'a> {
         let sc = &setup.scenario;
         let stance = plan_stance(&setup.robot, &setup.world, sc)?;
         let physics = Physics::new(&setup.robot, &setup.world, &sc.physics, &stance.body_pose, &stance.q_touch, build)?;
-        let servos = setup.robot.joints.iter().zip(&stance.q_touch).map(|(j, q)| Servo::new(j.law, *q)).collect();
+        let mut servos: Vec<Servo> = setup.robot.joints.iter().zip(&stance.q_touch).map(|(j, q)| Servo::new(j.law, *q)).collect();
+        for (s, g) in servos.iter_mut().zip(&stance.q_hover) {
+            s.goal = *g;
+        }
         let monitor = Monitor::new(
             sc.success.clone(),
             setup.robot.legs.iter().map(|l| l.name.clone()).collect(),
@@ -138,29 +149,36 @@ impl<'a> Run<'a> {
             sc.settle_time(),
         );
         let n = setup.robot.joints.len();
-        Ok(Run { setup, stance, physics, servos, joint_state: vec![(0.0, 0.0); n], monitor, steps: 0 })
+        Ok(Run { setup, stance, physics, servos, joint_state: vec![(0.0, 0.0); n], monitor, steps: 0, hand_released: false })
     }
 
-    /// The stance controller: ramps each goal from touching to pushed over the push ramp.
+    /// The stance controller: ramps each goal from hovering at the foothold (holding the
+    /// leg's weight) to pushed into the wall over the push ramp.
     fn stance_goals(&mut self, t: f64) {
         let st = &self.setup.scenario.stance;
         let s = if st.push_ramp > 0.0 { smoothstep(t / st.push_ramp) } else { 1.0 };
         for (i, servo) in self.servos.iter_mut().enumerate() {
-            servo.goal = self.stance.q_touch[i] + s * (self.stance.q_push[i] - self.stance.q_touch[i]);
+            servo.goal = self.stance.q_hover[i] + s * (self.stance.q_push[i] - self.stance.q_hover[i]);
         }
     }
 
-    /// Gravity scale at time t: off during the push ramp, then ramped in.
-    fn gravity_scale(&self, t: f64) -> f64 {
+    /// The holding hand: stiff during the push ramp, then let go over the release time
+    /// with its stiffness falling geometrically from `HAND_STIFFNESS` to 1 N/m, then zero.
+    fn hand(&mut self, t: f64) {
         let st = &self.setup.scenario.stance;
-        let t = t - st.push_ramp;
-        if t < 0.0 {
+        let s = if t < st.push_ramp {
             0.0
-        } else if st.gravity_ramp > 0.0 {
-            smoothstep(t / st.gravity_ramp)
+        } else if st.release > 0.0 {
+            (t - st.push_ramp) / st.release
         } else {
             1.0
+        };
+        let k = if s >= 1.0 { 0.0 } else { HAND_STIFFNESS * HAND_STIFFNESS.powf(-s) };
+        if s > 1.0 && self.hand_released {
+            return;
         }
+        self.hand_released = s >= 1.0;
+        self.physics.hold_body(k, k * HAND_ANGULAR_PER_LINEAR, self.setup.robot.total_mass, HAND_INERTIA);
     }
 
     fn read_servos(&mut self) {
@@ -184,7 +202,8 @@ impl<'a> Run<'a> {
         self.read_servos();
         self.stance_goals(t);
         self.physics.command_servos(&self.servos);
-        self.physics.step(self.gravity_scale(t));
+        self.hand(t);
+        self.physics.step(1.0);
         self.steps += 1;
         self.read_servos();
         let t = self.physics.time;

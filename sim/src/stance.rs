@@ -28,6 +28,9 @@ pub struct StancePlan {
     pub footholds: Vec<Option<Foothold>>,
     /// Per `RobotModel::joints`: touching and pushed joint angles.
     pub q_touch: Vec<f64>,
+    /// Goals that hold each leg still at `q_touch` against its own weight: where the push
+    /// ramp starts, so that no foot sags off its foothold before the push builds up.
+    pub q_hover: Vec<f64>,
     pub q_push: Vec<f64>,
     pub push: f64,
 }
@@ -101,5 +104,33 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
         }
         footholds.push(Some(Foothold { wall, contact, normal: face.normal, q_touch: touch, q_push: push }));
     }
-    Ok(StancePlan { body_pose, footholds, q_touch, q_push, push: st.push })
+    // Gravity compensation: k (goal − q) = −τ_g  =>  goal = q − τ_g / k.
+    let g_body = inv.rotation * Vector3::new(0.0, 0.0, -scenario.physics.gravity);
+    let mut q_hover = q_touch.clone();
+    for (li, leg) in robot.legs.iter().enumerate() {
+        let ql = leg.joints.map(|j| q_touch[j]);
+        let tau_g = leg.kinematics.gravity_torque(&ql, &g_body);
+        let k = robot.leg_joint_stiffness(li);
+        for j in 0..3 {
+            q_hover[leg.joints[j]] = ql[j] - tau_g[j] / k[j];
+        }
+    }
+    Ok(StancePlan { body_pose, footholds, q_touch, q_hover, q_push, push: st.push })
+}
+
+impl StancePlan {
+    /// The stance as the planners see it: body pose and the contacts, with the normal
+    /// and μ of the world at each foothold.
+    pub fn posture(&self, world: &World) -> planners::contact::Posture {
+        let contacts = self
+            .footholds
+            .iter()
+            .enumerate()
+            .filter_map(|(leg, f)| {
+                let f = f.as_ref()?;
+                Some(planners::contact::Contact { leg, point: f.contact, normal: f.normal, mu: world.wall_mu_at(f.wall, &f.contact) })
+            })
+            .collect();
+        planners::contact::Posture { body: self.body_pose, contacts }
+    }
 }

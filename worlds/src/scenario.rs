@@ -43,12 +43,13 @@ pub struct Stance {
     pub body_yaw_deg: f64,
     /// Each foot is commanded this far into its wall, m, along the wall normal.
     pub push: f64,
-    /// Time over which the push is ramped in, gravity off, s.
+    /// Time over which the push is ramped in while a hand holds the body still, s
+    /// (state 1 of section 4.2).
     #[serde(default = "default_push_ramp")]
     pub push_ramp: f64,
-    /// Time over which gravity is then ramped in, s.
-    #[serde(default = "default_gravity_ramp")]
-    pub gravity_ramp: f64,
+    /// Time over which the hand then lets go, s (state 2: the walls take the weight).
+    #[serde(default = "default_release")]
+    pub release: f64,
     /// Uniform random offset of the initial body position, ±m per axis (from `seed`).
     #[serde(default)]
     pub jitter: f64,
@@ -100,8 +101,19 @@ pub struct PhysicsSettings {
     /// Solver iterations (substeps) per step.
     #[serde(default = "default_substeps")]
     pub substeps: usize,
-    /// Solve friction in the position-bias pass too (stops creep).
-    #[serde(default = "yes")]
+    /// Projected Gauss-Seidel iterations per substep (contacts and joint limits; the
+    /// multibody's servo springs are in its dynamics and need none).
+    #[serde(default = "default_pgs_iterations")]
+    pub pgs_iterations: usize,
+    /// Let rapier reuse a contact's geometry while the pair barely moves. Off: with it on,
+    /// a loaded foot slid 7.5 mm down its wall while the body settled, at 38 % of its
+    /// friction budget (no speed gain measured).
+    #[serde(default)]
+    pub contact_recycling: bool,
+    /// Solve friction in the position-bias pass too. Needed against creep with contact
+    /// recycling on (rapier-notes.md); with recycling off it causes a 0.07-0.09 mm/s creep
+    /// instead, and without it the braced robot does not move (measured: 0.0000 mm/s).
+    #[serde(default)]
     pub friction_in_bias_pass: bool,
     /// Natural frequency of contact softness, Hz (stiff contacts).
     #[serde(default = "default_contact_frequency")]
@@ -118,7 +130,9 @@ impl Default for PhysicsSettings {
         PhysicsSettings {
             dt: default_dt(),
             substeps: default_substeps(),
-            friction_in_bias_pass: true,
+            pgs_iterations: default_pgs_iterations(),
+            contact_recycling: false,
+            friction_in_bias_pass: false,
             contact_frequency: default_contact_frequency(),
             gravity: default_gravity(),
             max_speed: default_max_speed(),
@@ -129,7 +143,7 @@ impl Default for PhysicsSettings {
 fn default_push_ramp() -> f64 {
     0.3
 }
-fn default_gravity_ramp() -> f64 {
+fn default_release() -> f64 {
     0.3
 }
 fn one() -> f64 {
@@ -142,6 +156,9 @@ fn default_dt() -> f64 {
     0.001
 }
 fn default_substeps() -> usize {
+    1
+}
+fn default_pgs_iterations() -> usize {
     1
 }
 fn default_contact_frequency() -> f64 {
@@ -191,7 +208,7 @@ impl Scenario {
 
     /// Time at which the stance is loaded and the success criteria start to apply, s.
     pub fn settle_time(&self) -> f64 {
-        self.stance.push_ramp + self.stance.gravity_ramp
+        self.stance.push_ramp + self.stance.release
     }
 
     pub fn validate(&self) -> Result<(), WorldError> {
@@ -206,6 +223,9 @@ impl Scenario {
         if p.substeps == 0 || p.substeps > 64 {
             return bad("physics.substeps", "must be in 1..=64");
         }
+        if p.pgs_iterations == 0 || p.pgs_iterations > 64 {
+            return bad("physics.pgs_iterations", "must be in 1..=64");
+        }
         if !(p.contact_frequency > 0.0) {
             return bad("physics.contact_frequency", "must be positive");
         }
@@ -216,8 +236,8 @@ impl Scenario {
         if !(st.push >= 0.0 && st.push < 0.2) {
             return bad("stance.push", "must be in [0, 0.2) m");
         }
-        if !(st.push_ramp >= 0.0 && st.gravity_ramp >= 0.0 && st.jitter >= 0.0) {
-            return bad("stance", "push_ramp, gravity_ramp and jitter must not be negative");
+        if !(st.push_ramp >= 0.0 && st.release >= 0.0 && st.jitter >= 0.0) {
+            return bad("stance", "push_ramp, release and jitter must not be negative");
         }
         if st.feet.is_empty() {
             return bad("stance.feet", "needs a foothold for at least one leg");

@@ -1,0 +1,230 @@
+//! A posture as the planners see it: the body pose and the feet in contact, each on a
+//! contact surface of the world (point, normal, μ). From it, the compliance model's
+//! inputs: joint angles by inverse kinematics, contact Jacobians, limb stiffnesses, and
+//! the gravity load.
+
+use crate::compliance::{gravity_load, limb_stiffness, FootCompliance};
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3, Vector6};
+use robots::{IkError, RobotModel};
+use worlds::{ContactSurface, World};
+
+/// One foot in contact.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Contact {
+    /// Index into `RobotModel::legs`.
+    pub leg: usize,
+    /// Contact point on the surface, world frame, m.
+    pub point: Point3<f64>,
+    /// Unit normal of the surface, out of it toward the robot.
+    pub normal: Vector3<f64>,
+    pub mu: f64,
+}
+
+/// The body pose and the feet in contact; legs not in contact rest at `Leg::rest`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Posture {
+    pub body: Isometry3<f64>,
+    pub contacts: Vec<Contact>,
+}
+
+/// Why a posture cannot be modelled.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PostureError {
+    #[error(transparent)]
+    Kinematics(#[from] IkError),
+    #[error("leg {leg}: singular posture, the limb has no stiffness in some direction")]
+    Singular { leg: String },
+    #[error("no contact surface of the world holds the point {point:?} (within {tolerance} m)")]
+    NoSurface { point: [f64; 3], tolerance: f64 },
+}
+
+/// The surface of `surfaces` holding `point` (within `tolerance` of its plane and inside
+/// its polygon), preferring the nearest plane.
+pub fn surface_at<'a>(surfaces: &'a [ContactSurface], point: &Point3<f64>, tolerance: f64) -> Option<&'a ContactSurface> {
+    surfaces
+        .iter()
+        .filter_map(|s| {
+            let d = (point - s.polygon[0]).dot(&s.normal);
+            if d.abs() > tolerance {
+                return None;
+            }
+            let p = point - s.normal * d;
+            let n = s.polygon.len();
+            let inside = (0..n).all(|i| {
+                let (a, b) = (s.polygon[i], s.polygon[(i + 1) % n]);
+                (b - a).cross(&(p - a)).dot(&s.normal) >= -1e-9
+            });
+            inside.then_some((d.abs(), s))
+        })
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, s)| s)
+}
+
+impl Contact {
+    /// The contact of leg `leg` at `point`, with the normal and μ of the world's surface there.
+    pub fn on(world: &World, leg: usize, point: Point3<f64>) -> Result<Self, PostureError> {
+        let surfaces = world.contact_surfaces();
+        let tolerance = 1e-3;
+        let s = surface_at(&surfaces, &point, tolerance)
+            .ok_or(PostureError::NoSurface { point: point.into(), tolerance })?;
+        Ok(Contact { leg, point, normal: s.normal, mu: s.mu })
+    }
+}
+
+/// The compliance model's view of a posture.
+#[derive(Debug, Clone)]
+pub struct PostureModel {
+    /// Joint angles, per `RobotModel::joints`, rad.
+    pub q: Vec<f64>,
+    /// Per contact (same order as `Posture::contacts`).
+    pub feet: Vec<FootCompliance>,
+    /// Contact Jacobians `J_i` in world axes (`τ_i = J_iᵀ f_i`, eq 4.3).
+    pub jacobians: Vec<Matrix3<f64>>,
+    /// Torque limit of each contact leg's joints, N·m.
+    pub torque_max: Vec<[f64; 3]>,
+    /// Gravity on the whole robot at its centre of mass, `[F_tot; M_tot]` about the body origin.
+    pub load: Vector6<f64>,
+    /// Centre of mass relative to the body origin, world axes, m.
+    pub com: Vector3<f64>,
+}
+
+impl Posture {
+    /// Joint angles: inverse kinematics for the contact legs (foot sphere touching its
+    /// point), the rest pose for the others.
+    pub fn joint_angles(&self, robot: &RobotModel) -> Result<Vec<f64>, IkError> {
+        let mut q = vec![0.0; robot.joints.len()];
+        let inv = self.body.inverse();
+        for leg in &robot.legs {
+            for k in 0..3 {
+                q[leg.joints[k]] = leg.rest[k];
+            }
+        }
+        for c in &self.contacts {
+            let leg = &robot.legs[c.leg];
+            let toward = inv.rotation * -c.normal;
+            let ql = leg.kinematics.inverse_contact(&(inv * c.point), &toward)?;
+            for k in 0..3 {
+                q[leg.joints[k]] = ql[k];
+            }
+        }
+        Ok(q)
+    }
+
+    /// Builds the compliance model at this posture under gravity `g` (m/s², downward).
+    pub fn model(&self, robot: &RobotModel, g: f64) -> Result<PostureModel, PostureError> {
+        let q = self.joint_angles(robot)?;
+        let rot = self.body.rotation.to_rotation_matrix();
+        let g_body = self.body.rotation.inverse() * Vector3::new(0.0, 0.0, -g);
+        let mut feet = Vec::new();
+        let mut jacobians = Vec::new();
+        let mut torque_max = Vec::new();
+        for c in &self.contacts {
+            let leg = &robot.legs[c.leg];
+            let ql = leg.joints.map(|j| q[j]);
+            let toward = self.body.rotation.inverse() * -c.normal;
+            let j_body = leg.kinematics.contact_jacobian(&ql, &toward);
+            let k = robot.leg_joint_stiffness(c.leg);
+            let k_body = limb_stiffness(&j_body, &k).ok_or_else(|| PostureError::Singular { leg: leg.name.clone() })?;
+            let j_world = rot * j_body;
+            let k_world = rot * k_body * rot.transpose();
+            // The leg's weight deflects its joints by k⁻¹τ_g, which moves the foot by J k⁻¹ τ_g.
+            let tau_g = leg.kinematics.gravity_torque(&ql, &g_body);
+            let sag = j_world * Vector3::new(tau_g.x / k[0], tau_g.y / k[1], tau_g.z / k[2]);
+            feet.push(FootCompliance {
+                position: c.point.coords - self.body.translation.vector,
+                stiffness: k_world,
+                weight_offset: k_world * sag,
+            });
+            jacobians.push(j_world);
+            torque_max.push(leg.joints.map(|j| robot.joints[j].law.torque_max));
+        }
+        let com = rot * robot.center_of_mass(&q).coords;
+        let load = gravity_load(robot.total_mass, &com, g);
+        Ok(PostureModel { q, feet, jacobians, torque_max, load, com })
+    }
+}
+
+/// Moves a body pose by a small deflection `[δd, δθ]` (translation, then rotation about
+/// the body origin by the rotation vector δθ in world axes).
+pub fn deflect(body: &Isometry3<f64>, deflection: &Vector6<f64>) -> Isometry3<f64> {
+    let d = deflection.fixed_rows::<3>(0).into_owned();
+    let w = deflection.fixed_rows::<3>(3).into_owned();
+    Isometry3::from_parts(
+        nalgebra::Translation3::from(body.translation.vector + d),
+        nalgebra::UnitQuaternion::from_scaled_axis(w) * body.rotation,
+    )
+}
+
+/// The static equilibrium of a braced posture: where the body settles and what each foot
+/// pushes, for feet commanded to `commanded` (contact points in the body frame, one per
+/// contact) while the walls hold them at their contact points.
+#[derive(Debug, Clone)]
+pub struct Equilibrium {
+    /// Where the body settles.
+    pub body: Isometry3<f64>,
+    /// The wall's force on each contact foot, N.
+    pub forces: Vec<Vector3<f64>>,
+    /// The model at the settled body pose.
+    pub model: PostureModel,
+    /// Newton iterations taken, and the final force/moment residual (N, N·m).
+    pub iterations: usize,
+    pub residual: f64,
+}
+
+impl Posture {
+    /// This posture with the body at `body`.
+    pub fn with_body(&self, body: Isometry3<f64>) -> Posture {
+        Posture { body, contacts: self.contacts.clone() }
+    }
+
+    /// The wall's force on each contact foot with the body at this pose and the feet
+    /// commanded to `commanded` (body frame), without linearizing: each leg's joints sit
+    /// where the foot touches its point, and its springs give
+    /// `f = J(θ)⁻ᵀ (k (θ − θ_cmd) − τ_g(θ))` (eq 4.3-4.5 with the leg's weight).
+    pub fn foot_forces(&self, robot: &RobotModel, model: &PostureModel, commanded: &[Point3<f64>], g: f64) -> Result<Vec<Vector3<f64>>, PostureError> {
+        let rot = self.body.rotation;
+        let g_body = rot.inverse() * Vector3::new(0.0, 0.0, -g);
+        let mut out = Vec::with_capacity(self.contacts.len());
+        for (c, cmd) in self.contacts.iter().zip(commanded) {
+            let leg = &robot.legs[c.leg];
+            let q = leg.joints.map(|j| model.q[j]);
+            let toward = rot.inverse() * -c.normal;
+            let q_cmd = leg.kinematics.inverse_contact(cmd, &toward)?;
+            let j = leg.kinematics.contact_jacobian(&q, &toward);
+            let k = robot.leg_joint_stiffness(c.leg);
+            let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
+            let tau = Vector3::from_fn(|i, _| k[i] * (q[i] - q_cmd[i]) - tau_g[i]);
+            let jt_inv = j.transpose().try_inverse().ok_or_else(|| PostureError::Singular { leg: leg.name.clone() })?;
+            out.push(rot * (jt_inv * tau));
+        }
+        Ok(out)
+    }
+
+    /// The exact static equilibrium (eq 4.15-4.16) with nonlinear leg forces, found by
+    /// Newton's method with the whole-body stiffness `A` (eq 4.18) as the Jacobian. The
+    /// dissertation's single linearization (`compliance::solve`) is 8 % off in total push
+    /// for a braced SiLVIA, whose body rises 2.5 cm under a 2 cm push; this is within
+    /// 0.5 % per foot of the simulator (tests/compliance.rs).
+    pub fn equilibrium(&self, robot: &RobotModel, commanded: &[Point3<f64>], g: f64) -> Result<Equilibrium, PostureError> {
+        const MAX_ITERATIONS: usize = 20;
+        const TOLERANCE: f64 = 1e-6; // N and N·m
+        let mut posture = self.clone();
+        for it in 0.. {
+            let model = posture.model(robot, g)?;
+            let forces = posture.foot_forces(robot, &model, commanded, g)?;
+            let mut residual = model.load;
+            for (f, foot) in forces.iter().zip(&model.feet) {
+                let m = foot.position.cross(f);
+                residual += Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+            }
+            let r = residual.norm();
+            if r < TOLERANCE || it == MAX_ITERATIONS {
+                return Ok(Equilibrium { body: posture.body, forces, model, iterations: it, residual: r });
+            }
+            let a = crate::compliance::whole_body_stiffness(&model.feet);
+            let step = a.lu().solve(&residual).ok_or(PostureError::Singular { leg: "(whole body)".into() })?;
+            posture = posture.with_body(deflect(&posture.body, &step));
+        }
+        unreachable!("the loop returns")
+    }
+}
