@@ -82,6 +82,9 @@ pub struct PostureModel {
     pub jacobians: Vec<Matrix3<f64>>,
     /// Torque limit of each contact leg's joints, N·m.
     pub torque_max: Vec<[f64; 3]>,
+    /// Generalized gravity force on each contact leg's joints (its own weight), N·m:
+    /// the servos deliver `−(Jᵀf + τ_g)`.
+    pub gravity_torques: Vec<Vector3<f64>>,
     /// Gravity on the whole robot at its centre of mass, `[F_tot; M_tot]` about the body origin.
     pub load: Vector6<f64>,
     /// Centre of mass relative to the body origin, world axes, m.
@@ -118,6 +121,7 @@ impl Posture {
         let mut feet = Vec::new();
         let mut jacobians = Vec::new();
         let mut torque_max = Vec::new();
+        let mut gravity_torques = Vec::new();
         for c in &self.contacts {
             let leg = &robot.legs[c.leg];
             let ql = leg.joints.map(|j| q[j]);
@@ -136,11 +140,12 @@ impl Posture {
                 weight_offset: k_world * sag,
             });
             jacobians.push(j_world);
+            gravity_torques.push(tau_g);
             torque_max.push(leg.joints.map(|j| robot.joints[j].law.torque_max));
         }
         let com = rot * robot.center_of_mass(&q).coords;
         let load = gravity_load(robot.total_mass, &com, g);
-        Ok(PostureModel { q, feet, jacobians, torque_max, load, com })
+        Ok(PostureModel { q, feet, jacobians, torque_max, gravity_torques, load, com })
     }
 }
 

@@ -4,3 +4,4 @@
 
 pub mod compliance;
 pub mod contact;
+pub mod force;

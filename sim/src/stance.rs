@@ -33,6 +33,8 @@ pub struct StancePlan {
     pub q_hover: Vec<f64>,
     pub q_push: Vec<f64>,
     pub push: f64,
+    /// The force plan the push follows, when the scenario asks for one.
+    pub force_plan: Option<planners::force::ForcePlan>,
 }
 
 /// A small deterministic generator (SplitMix64) for the scenario's seed.
@@ -115,7 +117,25 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
             q_hover[leg.joints[j]] = ql[j] - tau_g[j] / k[j];
         }
     }
-    Ok(StancePlan { body_pose, footholds, q_touch, q_hover, q_push, push: st.push })
+    let mut plan = StancePlan { body_pose, footholds, q_touch, q_hover, q_push, push: st.push, force_plan: None };
+    if let Some(spec) = &st.force_plan {
+        let settings = planners::force::ForceSettings { s_mu: spec.s_mu, weight: spec.weight, relinearizations: spec.relinearizations, gravity: scenario.physics.gravity };
+        let posture = plan.posture(world);
+        let fp = planners::force::plan_forces(robot, &posture, &settings).map_err(|e| err("stance.force_plan".into(), e.to_string()))?;
+        for (c, cmd) in posture.contacts.iter().zip(&fp.commanded) {
+            let leg = &robot.legs[c.leg];
+            let toward = inv.rotation * -c.normal;
+            let q = leg.kinematics.inverse_contact(cmd, &toward).map_err(|e| err("stance.force_plan".into(), e.to_string()))?;
+            for k in 0..3 {
+                plan.q_push[leg.joints[k]] = q[k];
+            }
+            if let Some(f) = plan.footholds[c.leg].as_mut() {
+                f.q_push = q;
+            }
+        }
+        plan.force_plan = Some(fp);
+    }
+    Ok(plan)
 }
 
 impl StancePlan {

@@ -55,6 +55,36 @@ pub struct Stance {
     pub jitter: f64,
     /// Foothold per leg name.
     pub feet: BTreeMap<String, FootPlacement>,
+    /// If present, each foot is commanded the deflection the force planner (section
+    /// 5.1.4) plans for this stance, instead of the uniform `push`.
+    pub force_plan: Option<ForcePlanSpec>,
+}
+
+/// Settings of the force planner for a stance.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ForcePlanSpec {
+    /// Friction safety factor S_μ.
+    #[serde(default = "default_s_mu")]
+    pub s_mu: f64,
+    /// Weight w of the total normal force in the objective, 1/N.
+    #[serde(default = "default_weight")]
+    pub weight: f64,
+    /// Solves about the predicted deflected posture after the first (0: the
+    /// dissertation's single linearization).
+    #[serde(default = "default_relinearizations")]
+    pub relinearizations: usize,
+}
+
+fn default_relinearizations() -> usize {
+    2
+}
+
+fn default_s_mu() -> f64 {
+    1.8
+}
+fn default_weight() -> f64 {
+    1e-3
 }
 
 /// A foothold: on wall `wall`, where the line through the body point `(x, ·, z)` (body
@@ -149,9 +179,6 @@ fn default_release() -> f64 {
 fn one() -> f64 {
     1.0
 }
-fn yes() -> bool {
-    true
-}
 fn default_dt() -> f64 {
     0.001
 }
@@ -238,6 +265,14 @@ impl Scenario {
         }
         if !(st.push_ramp >= 0.0 && st.release >= 0.0 && st.jitter >= 0.0) {
             return bad("stance", "push_ramp, release and jitter must not be negative");
+        }
+        if let Some(fp) = &st.force_plan {
+            if !(fp.s_mu >= 1.0 && fp.s_mu.is_finite()) {
+                return bad("stance.force_plan.s_mu", "must be a number >= 1");
+            }
+            if !(fp.weight >= 0.0 && fp.weight.is_finite()) {
+                return bad("stance.force_plan.weight", "must be >= 0");
+            }
         }
         if st.feet.is_empty() {
             return bad("stance.feet", "needs a foothold for at least one leg");

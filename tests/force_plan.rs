@@ -1,0 +1,141 @@
+//! The SOCP force planner (section 5.1.4) against the simulator, its infeasibility
+//! reports, and the safety factors it claims.
+
+mod common;
+
+use planners::contact::Posture;
+use planners::force::{plan_forces, ConstraintFamily, ForcePlanError, ForceSettings};
+use sim::run::{Run, Setup};
+use worlds::ForcePlanSpec;
+
+fn brace_posture() -> (Setup, Posture) {
+    let setup = Setup::load(common::brace()).unwrap();
+    let posture = {
+        let run = Run::new(&setup, Default::default()).unwrap();
+        run.stance.posture(&setup.world)
+    };
+    (setup, posture)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+/// Runs the brace stance with its push from the force planner; returns the median
+/// errors of foot force and of each leg's peak joint torque, plan against simulation.
+fn execute(relinearizations: usize, weight: f64) -> (f64, f64) {
+    let mut setup = Setup::load(common::brace()).unwrap();
+    setup.scenario.stance.force_plan = Some(ForcePlanSpec { s_mu: 1.8, weight, relinearizations });
+    let mut run = Run::new(&setup, Default::default()).unwrap();
+    let plan = run.stance.force_plan.clone().unwrap();
+    while run.physics.time < 3.0 {
+        run.step();
+    }
+    assert!(run.monitor.failures.is_empty(), "{:?}", run.monitor.failures);
+    let feet = run.feet();
+    let mut force_errors = Vec::new();
+    let mut torque_errors = Vec::new();
+    for (c, &leg) in plan.legs.iter().enumerate() {
+        let f_sim = feet[leg].0.force();
+        let f_plan = plan.forces[c];
+        let e = (f_sim - f_plan).norm() / f_plan.norm();
+        let l = &setup.robot.legs[leg];
+        let peak_sim = l.joints.iter().map(|&j| run.servos[j].torque().abs()).fold(0.0, f64::max);
+        let peak_plan = plan.torques[c].amax();
+        let et = (peak_sim - peak_plan).abs() / peak_plan;
+        println!("{}: plan {:7.2} {:7.2} {:7.2} N, sim {:7.2} {:7.2} {:7.2} N ({:4.1} %); peak torque plan {peak_plan:5.2} sim {peak_sim:5.2} N·m ({:4.1} %)", l.name, f_plan.x, f_plan.y, f_plan.z, f_sim.x, f_sim.y, f_sim.z, e * 100.0, et * 100.0);
+        force_errors.push(e);
+        torque_errors.push(et);
+    }
+    let (mf, mt) = (median(force_errors), median(torque_errors));
+    println!("w {weight}, {relinearizations} re-linearizations: median error foot force {:.2} %, peak joint torque {:.2} %; S_tau {:.3}, S_mu {:.3}, {} solves", mf * 100.0, mt * 100.0, plan.s_tau, plan.s_mu, plan.solves);
+    (mf, mt)
+}
+
+#[test]
+fn the_simulator_executing_the_plan_gets_the_planned_forces() {
+    for weight in [1e-3, 0.02] {
+        let (mf, mt) = execute(2, weight);
+        assert!(mf < 0.10 && mt < 0.10, "median errors {mf} {mt}");
+    }
+    // The dissertation's single linearization, for the record (not asserted tightly).
+    let (mf, mt) = execute(0, 1e-3);
+    assert!(mf < 0.5 && mt < 0.5, "median errors {mf} {mt}");
+}
+
+#[test]
+fn the_dissertations_single_linearization_is_a_fair_first_guess() {
+    let (setup, posture) = brace_posture();
+    let one = plan_forces(&setup.robot, &posture, &ForceSettings { relinearizations: 0, ..Default::default() }).unwrap();
+    let three = plan_forces(&setup.robot, &posture, &ForceSettings::default()).unwrap();
+    // Both honour the same safety factors.
+    assert!(one.s_mu >= 1.8 - 1e-4 && three.s_mu >= 1.8 - 1e-4);
+    println!("body rise: one solve {:.4} m, three {:.4} m", one.body_deflection.z, three.body_deflection.z);
+    let total = |p: &planners::force::ForcePlan| p.forces.iter().zip(&posture.contacts).map(|(f, c)| f.dot(&c.normal)).sum::<f64>();
+    let diff = (total(&one) - total(&three)).abs() / total(&three);
+    println!("total push: one solve {:.1} N, three {:.1} N ({:.1} % apart)", total(&one), total(&three), diff * 100.0);
+    assert!(diff < 0.3);
+}
+
+#[test]
+fn reported_safety_factors_are_the_ones_the_solution_achieves() {
+    let (setup, posture) = brace_posture();
+    let plan = plan_forces(&setup.robot, &posture, &ForceSettings::default()).unwrap();
+    let model = posture.with_body(posture.body).model(&setup.robot, 9.81).unwrap();
+    // Torque: every |τ| ≤ τ_max / S_τ, with equality at the worst joint.
+    let mut tightest: f64 = 0.0;
+    for (t, m) in plan.torques.iter().zip(&model.torque_max) {
+        for k in 0..3 {
+            assert!(t[k].abs() <= m[k] / plan.s_tau + 1e-9);
+            tightest = tightest.max(t[k].abs() * plan.s_tau / m[k]);
+        }
+    }
+    assert!((tightest - 1.0).abs() < 1e-9);
+    assert!(plan.s_tau >= 1.0);
+    // Friction: every |f_t| ≤ (μ / S_μ) f_n, with equality at the worst foot, S_μ ≥ 1.8.
+    let mut tight: f64 = 0.0;
+    for (f, c) in plan.forces.iter().zip(&posture.contacts) {
+        let fn_ = f.dot(&c.normal);
+        let ft = (f - c.normal * fn_).norm();
+        assert!(fn_ > 0.0);
+        assert!(ft <= c.mu / plan.s_mu * fn_ + 1e-9);
+        tight = tight.max(ft * plan.s_mu / (c.mu * fn_));
+    }
+    assert!((tight - 1.0).abs() < 1e-9);
+    assert!(plan.s_mu >= 1.8 - 1e-4, "{}", plan.s_mu);
+    // The forces balance the weight (eq 4.15) and τ = Jᵀf (eq 4.3) at the settled pose.
+    let sum: nalgebra::Vector3<f64> = plan.forces.iter().sum();
+    assert!((sum.z - setup.robot.total_mass * 9.81).abs() < 1e-3 * sum.z, "{sum}");
+    // A larger weight on the normal force pushes harder and trades S_τ for S_μ.
+    let harder = plan_forces(&setup.robot, &posture, &ForceSettings { weight: 0.02, ..Default::default() }).unwrap();
+    assert!(harder.s_mu > plan.s_mu && harder.s_tau < plan.s_tau, "{} {} / {} {}", harder.s_mu, plan.s_mu, harder.s_tau, plan.s_tau);
+}
+
+#[test]
+fn low_friction_is_reported_as_friction_infeasible() {
+    let (setup, mut posture) = brace_posture();
+    for c in &mut posture.contacts {
+        c.mu = 0.05;
+    }
+    match plan_forces(&setup.robot, &posture, &ForceSettings::default()) {
+        Err(ForcePlanError::Infeasible { family, message }) => {
+            assert_eq!(family, ConstraintFamily::Friction, "{message}");
+            assert!(message.contains("friction"), "{message}");
+        }
+        other => panic!("expected friction-infeasible, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_tiny_torque_limit_is_reported_as_torque_infeasible() {
+    let (mut setup, posture) = brace_posture();
+    for j in &mut setup.robot.joints {
+        j.law.torque_max = 0.5;
+    }
+    match plan_forces(&setup.robot, &posture, &ForceSettings::default()) {
+        Err(ForcePlanError::Infeasible { family, message }) => assert_eq!(family, ConstraintFamily::Torque, "{message}"),
+        other => panic!("expected torque-infeasible, got {other:?}"),
+    }
+}
