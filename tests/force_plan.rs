@@ -50,7 +50,7 @@ fn execute(relinearizations: usize, weight: f64) -> (f64, f64) {
         torque_errors.push(et);
     }
     let (mf, mt) = (median(force_errors), median(torque_errors));
-    println!("w {weight}, {relinearizations} re-linearizations: median error foot force {:.2} %, peak joint torque {:.2} %; S_tau {:.3}, S_mu {:.3}, {} solves", mf * 100.0, mt * 100.0, plan.s_tau, plan.s_mu, plan.solves);
+    println!("w {weight}, {relinearizations} Newton steps: median error foot force {:.2} %, peak joint torque {:.2} %; S_tau {:.3}, S_mu {:.3}", mf * 100.0, mt * 100.0, plan.s_tau, plan.s_mu);
     (mf, mt)
 }
 
@@ -66,13 +66,19 @@ fn the_simulator_executing_the_plan_gets_the_planned_forces() {
 }
 
 #[test]
-fn the_dissertations_single_linearization_is_a_fair_first_guess() {
+fn newton_steps_refine_the_commands_not_the_forces() {
     let (setup, posture) = brace_posture();
     let one = plan_forces(&setup.robot, &posture, &ForceSettings { relinearizations: 0, ..Default::default() }).unwrap();
     let three = plan_forces(&setup.robot, &posture, &ForceSettings::default()).unwrap();
     // Both honour the same safety factors.
     assert!(one.s_mu >= 1.8 - 1e-4 && three.s_mu >= 1.8 - 1e-4);
-    println!("body rise: one solve {:.4} m, three {:.4} m", one.body_deflection.z, three.body_deflection.z);
+    // Same forces (one program); the commands differ by the Newton steps.
+    for (a, b) in one.forces.iter().zip(&three.forces) {
+        assert!((a - b).norm() < 1e-9);
+    }
+    let moved: f64 = one.deflections.iter().zip(&three.deflections).map(|(a, b)| (a - b).norm()).fold(0.0, f64::max);
+    println!("commands moved by the Newton steps: up to {:.2} mm", moved * 1e3);
+    assert!(moved > 1e-5 && moved < 0.01);
     let total = |p: &planners::force::ForcePlan| p.forces.iter().zip(&posture.contacts).map(|(f, c)| f.dot(&c.normal)).sum::<f64>();
     let diff = (total(&one) - total(&three)).abs() / total(&three);
     println!("total push: one solve {:.1} N, three {:.1} N ({:.1} % apart)", total(&one), total(&three), diff * 100.0);
@@ -138,4 +144,37 @@ fn a_tiny_torque_limit_is_reported_as_torque_infeasible() {
         Err(ForcePlanError::Infeasible { family, message }) => assert_eq!(family, ConstraintFamily::Torque, "{message}"),
         other => panic!("expected torque-infeasible, got {other:?}"),
     }
+}
+
+#[test]
+fn twelve_critical_instants_between_two_postures() {
+    let (setup, from) = brace_posture();
+    let rise = nalgebra::Vector3::new(0.0, 0.0, 0.1);
+    let mut to = from.clone();
+    to.body.translation.vector += rise;
+    for c in &mut to.contacts {
+        c.point += rise;
+    }
+    let order: Vec<usize> = (0..6).collect();
+    let instants = planners::force::critical_instants(&setup.robot, &from, &to, &order).unwrap();
+    assert_eq!(instants.len(), 12);
+    let plans = planners::force::plan_instants(&setup.robot, &instants, &ForceSettings::default());
+    let weight = setup.robot.total_mass * 9.81;
+    for (i, (inst, plan)) in instants.iter().zip(&plans).enumerate() {
+        let plan = plan.as_ref().unwrap_or_else(|e| panic!("{}: {e}", inst.label));
+        let lifting = i % 2 == 0;
+        assert_eq!(inst.posture.contacts.len(), if lifting { 5 } else { 6 }, "{}", inst.label);
+        assert_eq!(inst.label.starts_with("lift"), lifting);
+        let sum: nalgebra::Vector3<f64> = plan.forces.iter().sum();
+        assert!((sum.z - weight).abs() < 1e-3 * weight, "{}: {sum}", inst.label);
+        assert!(plan.s_mu >= 1.8 - 1e-4 && plan.s_tau >= 1.0, "{}", inst.label);
+        // The body moves its share of the way up each push.
+        let z = inst.posture.body.translation.z - from.body.translation.z;
+        let expect = 0.1 * ((i + 1) / 2) as f64 / 6.0;
+        assert!((z - expect).abs() < 1e-12, "{}: {z} vs {expect}", inst.label);
+        println!("{:9} {} contacts: S_tau {:.2}, S_mu {:.2}, total push {:.1} N", inst.label, inst.posture.contacts.len(), plan.s_tau, plan.s_mu, plan.forces.iter().zip(&inst.posture.contacts).map(|(f, c)| f.dot(&c.normal)).sum::<f64>());
+    }
+    // Standing on five feet costs safety: the lowest S_τ is at a lift.
+    let worst = plans.iter().enumerate().min_by(|a, b| a.1.as_ref().unwrap().s_tau.total_cmp(&b.1.as_ref().unwrap().s_tau)).unwrap().0;
+    assert!(worst % 2 == 0, "lowest S_tau at {}", instants[worst].label);
 }

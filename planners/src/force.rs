@@ -13,18 +13,28 @@
 //! Decision variables δCM (6), fᵢ, δᵢ = δᵢ_wall, τᵢ (3 each per contact), S_τ_inv.
 //! `τ_g,ᵢ` is the torque of leg i's own weight (zero for the dissertation's massless
 //! legs): with it, planned and simulated peak joint torques agree within 1 %.
-//! The dissertation linearizes once at the commanded posture (fᵢ⁰ = the legs' own
-//! weight, δᵢ the whole wall deflection). A braced SiLVIA's body rises 2.5 cm under its
-//! push, which moves the legs enough to put that plan 8-15 % off the forces it gets, so
-//! we re-linearize: each further solve is the same program about the body pose and foot
-//! commands the previous one predicted (fᵢ⁰ the exact leg forces there, δᵢ a change of
-//! command), a sequential convex program. `relinearizations = 0` is the dissertation's.
+//!
+//! Solved form. Eq 4.14 only defines δᵢ (`δᵢ = Kᵢ⁻¹(fᵢ − fᵢ⁰) + [I Pᵢᵀ]δCM`), and with it
+//! substituted eq 4.17 is the static equilibrium `Σfᵢ + F = 0, ΣPᵢfᵢ + M = 0`
+//! (eq 4.15-4.16). So the optimum depends on the forces only, and is the same for every
+//! body deflection δCM: the program is degenerate in δCM. We take δCM = 0 — the feet are
+//! commanded so that the body stays where the posture puts it — which leaves the 3N + 1
+//! variables `[f; S_τ_inv]` (19 for six feet, not 61) with τ substituted into the torque
+//! limits, and recover δᵢ and τᵢ from the forces.
+//!
+//! With the body held where the posture puts it, the joint angles, Jacobians, equilibrium
+//! and torques are those of the posture exactly, so the program is exact and solved once.
+//! Only the map from planned forces to foot commands is linear in the dissertation
+//! (eq 4.14 with the limb stiffness, fᵢ⁰ = the legs' own weight): a push of centimetres
+//! puts that 2-3 % off the forces the simulator then gets, so we take further Newton
+//! steps on the commands with the exact leg forces (`relinearizations`, default 2:
+//! 0.2 % off). `relinearizations = 0` is the dissertation's linear map.
 
-use crate::contact::{deflect, Posture, PostureError, PostureModel};
-use crate::compliance::{cross_matrix, whole_body_stiffness};
+use crate::contact::{Posture, PostureError, PostureModel};
+use crate::compliance::cross_matrix;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
-use nalgebra::{Isometry3, Point3, Vector3, Vector6};
+use nalgebra::{Isometry3, Point3, Vector3};
 use robots::RobotModel;
 
 /// Settings of the force planner.
@@ -34,7 +44,9 @@ pub struct ForceSettings {
     pub s_mu: f64,
     /// Weight `w` of the total normal force in the objective, 1/N.
     pub weight: f64,
-    /// Further solves about the predicted deflected posture (0 = one solve).
+    /// Newton steps on the foot commands after the first, linear one (eq 4.14 with the
+    /// limb stiffness), each about the exact leg forces at the previous commands. 0 is the
+    /// dissertation's linear model.
     pub relinearizations: usize,
     /// Gravity, m/s².
     pub gravity: f64,
@@ -83,14 +95,10 @@ pub struct ForcePlan {
     /// Commanded deflection of each foot into its wall, world frame, m: the commanded
     /// point (with the body at the posture's pose) minus the contact point.
     pub deflections: Vec<Vector3<f64>>,
-    /// Where the body settles, and its deflection from the posture's pose `[δd, δθ]`.
-    pub body: Isometry3<f64>,
-    pub body_deflection: Vector6<f64>,
     /// Safety factors the solution achieves: `min τ_max/|τ|` and `min μ nᵀf / |f_t|`.
     pub s_tau: f64,
     pub s_mu: f64,
-    /// Clarabel solves, their total interior-point iterations, and total solve time, s.
-    pub solves: usize,
+    /// Clarabel's interior-point iterations and solve time, s.
     pub solver_iterations: u32,
     pub solve_time: f64,
 }
@@ -102,9 +110,8 @@ struct Families {
     friction: bool,
 }
 
-/// The SOCP about one linearization point.
+/// The SOCP about one linearization point, in Clarabel's form `A z + s = b, s ∈ K`.
 struct Program {
-    n: usize,
     p: CscMatrix<f64>,
     q: Vec<f64>,
     a: CscMatrix<f64>,
@@ -112,21 +119,8 @@ struct Program {
     cones: Vec<SupportedConeT<f64>>,
 }
 
-// Variable layout.
-fn v_delta(i: usize) -> usize {
-    i
-}
 fn v_force(c: usize, k: usize) -> usize {
-    6 + 3 * c + k
-}
-fn v_wall(n: usize, c: usize, k: usize) -> usize {
-    6 + 3 * n + 3 * c + k
-}
-fn v_torque(n: usize, c: usize, k: usize) -> usize {
-    6 + 6 * n + 3 * c + k
-}
-fn v_s(n: usize) -> usize {
-    6 + 9 * n
+    3 * c + k
 }
 
 struct Rows {
@@ -150,69 +144,39 @@ impl Rows {
     }
 }
 
-fn build(posture: &Posture, model: &PostureModel, f0: &[Vector3<f64>], settings: &ForceSettings, fam: Families) -> Program {
+fn build(posture: &Posture, model: &PostureModel, settings: &ForceSettings, fam: Families) -> Program {
     let n = posture.contacts.len();
-    let nv = v_s(n) + 1;
+    let s = 3 * n; // S_τ_inv
+    let nv = s + 1;
     let mut rows = Rows { i: vec![], j: vec![], v: vec![], b: vec![] };
     let mut cones = Vec::new();
-    let a_body = whole_body_stiffness(&model.feet);
+    // Eq 4.17 with eq 4.14 substituted = eq 4.15-4.16: Σ f = −F, Σ P f = −M.
+    for r in 0..3 {
+        let e: Vec<_> = (0..n).map(|c| (v_force(c, r), 1.0)).collect();
+        rows.row(&e, -model.load[r]);
+    }
     let ps: Vec<_> = model.feet.iter().map(|f| cross_matrix(&f.position)).collect();
-
-    // Eq 4.17: A δCM − Σ [K; PK] δ = load + Σ [f⁰; P f⁰].
-    let mut rhs = model.load;
-    for (c, f) in f0.iter().enumerate() {
-        let pf = ps[c] * f;
-        rhs += Vector6::new(f.x, f.y, f.z, pf.x, pf.y, pf.z);
+    for r in 0..3 {
+        let e: Vec<_> = (0..n).flat_map(|c| (0..3).map(move |k| (c, k))).map(|(c, k)| (v_force(c, k), ps[c][(r, k)])).collect();
+        rows.row(&e, -model.load[3 + r]);
     }
-    for r in 0..6 {
-        let mut e: Vec<(usize, f64)> = (0..6).map(|k| (v_delta(k), a_body[(r, k)])).collect();
-        for c in 0..n {
-            let k = model.feet[c].stiffness;
-            let blk = if r < 3 { k } else { ps[c] * k };
-            for col in 0..3 {
-                e.push((v_wall(n, c, col), -blk[(r % 3, col)]));
-            }
-        }
-        rows.row(&e, rhs[r]);
-    }
-    // Eq 4.14: f − K δ + K [I Pᵀ] δCM = f⁰.
-    for c in 0..n {
-        let foot = &model.feet[c];
-        let kr = foot.stiffness * foot.rigid_map();
-        for r in 0..3 {
-            let mut e = vec![(v_force(c, r), 1.0)];
-            for col in 0..3 {
-                e.push((v_wall(n, c, col), -foot.stiffness[(r, col)]));
-            }
-            for k in 0..6 {
-                e.push((v_delta(k), kr[(r, k)]));
-            }
-            rows.row(&e, f0[c][r]);
-        }
-    }
-    // Eq 4.3 with the leg's weight: τ − Jᵀ f = τ_g.
-    for c in 0..n {
-        let jt = model.jacobians[c].transpose();
-        for r in 0..3 {
-            let mut e = vec![(v_torque(n, c, r), 1.0)];
-            for col in 0..3 {
-                e.push((v_force(c, col), -jt[(r, col)]));
-            }
-            rows.row(&e, model.gravity_torques[c][r]);
-        }
-    }
-    cones.push(SupportedConeT::ZeroConeT(rows.b.len()));
+    cones.push(SupportedConeT::ZeroConeT(6));
 
     let nonneg_start = rows.b.len();
-    let s = v_s(n);
     rows.row(&[(s, -1.0)], 0.0); // S_τ_inv ≥ 0
     if fam.torque {
         rows.row(&[(s, 1.0)], 1.0); // S_τ_inv ≤ 1
+        // Eq 4.3 with the leg's weight, τ = Jᵀf + τ_g, in |τ| ≤ τ_max S_τ_inv.
         for c in 0..n {
+            let jt = model.jacobians[c].transpose();
+            let tg = model.gravity_torques[c];
             for k in 0..3 {
                 let tmax = model.torque_max[c][k];
-                rows.row(&[(v_torque(n, c, k), 1.0), (s, -tmax)], 0.0);
-                rows.row(&[(v_torque(n, c, k), -1.0), (s, -tmax)], 0.0);
+                for sign in [1.0, -1.0] {
+                    let mut e: Vec<(usize, f64)> = (0..3).map(|col| (v_force(c, col), sign * jt[(k, col)])).collect();
+                    e.push((s, -tmax));
+                    rows.row(&e, -sign * tg[k]);
+                }
             }
         }
     }
@@ -243,14 +207,7 @@ fn build(posture: &Posture, model: &PostureModel, f0: &[Vector3<f64>], settings:
         }
     }
     let m = rows.b.len();
-    Program {
-        n,
-        p: CscMatrix::zeros((nv, nv)),
-        q,
-        a: CscMatrix::new_from_triplets(m, nv, rows.i, rows.j, rows.v),
-        b: rows.b,
-        cones,
-    }
+    Program { p: CscMatrix::zeros((nv, nv)), q, a: CscMatrix::new_from_triplets(m, nv, rows.i, rows.j, rows.v), b: rows.b, cones }
 }
 
 struct Solved {
@@ -279,82 +236,66 @@ fn infeasible(status: SolverStatus) -> bool {
 /// Plans the contact forces of `posture` (all its contacts hold).
 pub fn plan_forces(robot: &RobotModel, posture: &Posture, settings: &ForceSettings) -> Result<ForcePlan, ForcePlanError> {
     let g = settings.gravity;
-    let nominal = posture.body;
-    let inv = nominal.inverse();
-    // Linearization point: feet commanded at their contact points, body at its pose.
+    let body = posture.body;
+    let inv = body.inverse();
+    // The model depends on the body pose and contact points only, which the plan keeps.
+    let model = posture.model(robot, g)?;
+    // First linearization point: feet commanded at their contact points.
     let mut commanded: Vec<Point3<f64>> = posture.contacts.iter().map(|c| inv * c.point).collect();
-    let mut current = posture.clone();
-    let (mut solves, mut iterations, mut time) = (0, 0, 0.0);
     let all = Families { torque: true, friction: true };
-    for round in 0..=settings.relinearizations {
-        let model = current.model(robot, g)?;
-        let f0 = current.foot_forces(robot, &model, &commanded, g)?;
-        let prog = build(&current, &model, &f0, settings, all);
-        let sol = match solve(&prog) {
-            Ok(s) => s,
-            Err(status) if infeasible(status) => return Err(diagnose(&current, &model, &f0, settings)),
-            Err(status) => return Err(ForcePlanError::Solver(format!("{status:?}"))),
-        };
-        solves += 1;
-        iterations += sol.iterations;
-        time += sol.time;
-        let n = prog.n;
-        let x = &sol.x;
-        let delta = Vector6::from_fn(|i, _| x[v_delta(i)]);
-        let rot = current.body.rotation;
-        // A change of wall deflection δ is the command moved by −δ (world), in the body frame.
-        for (c, cmd) in commanded.iter_mut().enumerate() {
-            let dw = Vector3::new(x[v_wall(n, c, 0)], x[v_wall(n, c, 1)], x[v_wall(n, c, 2)]);
-            *cmd -= rot.inverse() * dw;
-        }
-        let body = deflect(&current.body, &delta);
-        let done = round == settings.relinearizations;
-        if done {
-            let forces: Vec<Vector3<f64>> = (0..n).map(|c| Vector3::new(x[v_force(c, 0)], x[v_force(c, 1)], x[v_force(c, 2)])).collect();
-            let torques: Vec<Vector3<f64>> = (0..n).map(|c| Vector3::new(x[v_torque(n, c, 0)], x[v_torque(n, c, 1)], x[v_torque(n, c, 2)])).collect();
-            let s_tau = torques
-                .iter()
-                .zip(&model.torque_max)
-                .flat_map(|(t, m)| (0..3).map(move |k| m[k] / t[k].abs()))
-                .fold(f64::INFINITY, f64::min);
-            let s_mu = posture
-                .contacts
-                .iter()
-                .zip(&forces)
-                .map(|(c, f)| {
-                    let fn_ = f.dot(&c.normal);
-                    let ft = (f - c.normal * fn_).norm();
-                    c.mu * fn_ / ft
-                })
-                .fold(f64::INFINITY, f64::min);
-            let deflections = posture.contacts.iter().zip(&commanded).map(|(c, cmd)| nominal * cmd - c.point).collect();
-            let d = body.translation.vector - nominal.translation.vector;
-            let w = (body.rotation * nominal.rotation.inverse()).scaled_axis();
-            return Ok(ForcePlan {
-                legs: posture.contacts.iter().map(|c| c.leg).collect(),
-                forces,
-                torques,
-                commanded,
-                deflections,
-                body,
-                body_deflection: Vector6::new(d.x, d.y, d.z, w.x, w.y, w.z),
-                s_tau,
-                s_mu,
-                solves,
-                solver_iterations: iterations,
-                solve_time: time,
-            });
-        }
-        current = current.with_body(body);
+    let sol = match solve(&build(posture, &model, settings, all)) {
+        Ok(s) => s,
+        Err(status) if infeasible(status) => return Err(diagnose(posture, &model, settings)),
+        Err(status) => return Err(ForcePlanError::Solver(format!("{status:?}"))),
+    };
+    let n = posture.contacts.len();
+    let forces: Vec<Vector3<f64>> = (0..n).map(|c| Vector3::new(sol.x[v_force(c, 0)], sol.x[v_force(c, 1)], sol.x[v_force(c, 2)])).collect();
+    // The commands that produce these forces: eq 4.14 with δCM = 0 gives δᵢ = Kᵢ⁻¹(fᵢ − fᵢ⁰),
+    // a change of command by −δᵢ; repeated with fᵢ⁰ the exact leg forces at the commands.
+    let mut k_inv = Vec::with_capacity(n);
+    for (c, foot) in model.feet.iter().enumerate() {
+        k_inv.push(foot.stiffness.try_inverse().ok_or_else(|| PostureError::Singular { leg: robot.legs[posture.contacts[c].leg].name.clone() })?);
     }
-    unreachable!("the loop returns on its last round")
+    for _ in 0..=settings.relinearizations {
+        let f0 = posture.foot_forces(robot, &model, &commanded, g)?;
+        for (c, cmd) in commanded.iter_mut().enumerate() {
+            *cmd -= body.rotation.inverse() * (k_inv[c] * (forces[c] - f0[c]));
+        }
+    }
+    let torques: Vec<Vector3<f64>> = forces.iter().enumerate().map(|(c, f)| model.jacobians[c].transpose() * f + model.gravity_torques[c]).collect();
+    let s_tau = torques
+        .iter()
+        .zip(&model.torque_max)
+        .flat_map(|(t, m)| (0..3).map(move |k| m[k] / t[k].abs()))
+        .fold(f64::INFINITY, f64::min);
+    let s_mu = posture
+        .contacts
+        .iter()
+        .zip(&forces)
+        .map(|(c, f)| {
+            let fn_ = f.dot(&c.normal);
+            c.mu * fn_ / (f - c.normal * fn_).norm()
+        })
+        .fold(f64::INFINITY, f64::min);
+    let deflections = posture.contacts.iter().zip(&commanded).map(|(c, cmd)| body * cmd - c.point).collect();
+    Ok(ForcePlan {
+        legs: posture.contacts.iter().map(|c| c.leg).collect(),
+        forces,
+        torques,
+        commanded,
+        deflections,
+        s_tau,
+        s_mu,
+        solver_iterations: sol.iterations,
+        solve_time: sol.time,
+    })
 }
 
 /// Which family an infeasible program fails on: re-solve without the friction cones,
 /// then without the torque limits.
-fn diagnose(posture: &Posture, model: &PostureModel, f0: &[Vector3<f64>], settings: &ForceSettings) -> ForcePlanError {
+fn diagnose(posture: &Posture, model: &PostureModel, settings: &ForceSettings) -> ForcePlanError {
     // Unbounded (dual infeasible) means feasible: without torque limits, pushing harder is free.
-    let feasible = |fam| match solve(&build(posture, model, f0, settings, fam)) {
+    let feasible = |fam| match solve(&build(posture, model, settings, fam)) {
         Ok(_) => true,
         Err(status) => matches!(status, SolverStatus::DualInfeasible | SolverStatus::AlmostDualInfeasible),
     };
@@ -371,4 +312,59 @@ fn diagnose(posture: &Posture, model: &PostureModel, f0: &[Vector3<f64>], settin
         (ConstraintFamily::TorqueAndFriction, "neither the torque limits nor the friction cones alone can be met".into())
     };
     ForcePlanError::Infeasible { family, message }
+}
+
+/// One of the critical instants of section 5.1.4 between two postures.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CriticalInstant {
+    /// E.g. "lift LF" or "push 3/6".
+    pub label: String,
+    pub posture: Posture,
+}
+
+/// The critical instants of a one-leg-at-a-time gait from `from` to `to` (section 5.1.4):
+/// for each leg of `order` in turn, the instant after it lifts (the others hold; the body
+/// where the previous push left it) and the instant after the body is pushed its share
+/// of the way to `to` (the leg now on its new foothold). Both postures must hold every
+/// leg of `order`. 6 legs give 12 instants.
+pub fn critical_instants(robot: &RobotModel, from: &Posture, to: &Posture, order: &[usize]) -> Result<Vec<CriticalInstant>, String> {
+    let contact = |p: &Posture, leg: usize| p.contacts.iter().find(|c| c.leg == leg).cloned();
+    for &leg in order {
+        if contact(from, leg).is_none() || contact(to, leg).is_none() {
+            return Err(format!("leg {} must be in contact in both postures", robot.legs.get(leg).map_or("?", |l| l.name.as_str())));
+        }
+    }
+    let n = order.len();
+    let body_at = |s: f64| {
+        let t = from.body.translation.vector.lerp(&to.body.translation.vector, s);
+        Isometry3::from_parts(t.into(), from.body.rotation.slerp(&to.body.rotation, s))
+    };
+    // Contacts once the first `moved` legs of `order` have moved, without `lifted`.
+    let feet = |moved: usize, lifted: Option<usize>| -> Vec<crate::contact::Contact> {
+        from.contacts
+            .iter()
+            .filter(|c| Some(c.leg) != lifted)
+            .map(|c| match order.iter().position(|&l| l == c.leg) {
+                Some(k) if k < moved => contact(to, c.leg).expect("checked"),
+                _ => c.clone(),
+            })
+            .collect()
+    };
+    let mut instants = Vec::with_capacity(2 * n);
+    for (k, &leg) in order.iter().enumerate() {
+        instants.push(CriticalInstant {
+            label: format!("lift {}", robot.legs[leg].name),
+            posture: Posture { body: body_at(k as f64 / n as f64), contacts: feet(k, Some(leg)) },
+        });
+        instants.push(CriticalInstant {
+            label: format!("push {}/{n}", k + 1),
+            posture: Posture { body: body_at((k + 1) as f64 / n as f64), contacts: feet(k + 1, None) },
+        });
+    }
+    Ok(instants)
+}
+
+/// Plans every instant; each result says whether that instant is feasible.
+pub fn plan_instants(robot: &RobotModel, instants: &[CriticalInstant], settings: &ForceSettings) -> Vec<Result<ForcePlan, ForcePlanError>> {
+    instants.iter().map(|i| plan_forces(robot, &i.posture, settings)).collect()
 }
