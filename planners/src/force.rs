@@ -81,7 +81,7 @@ pub enum ForcePlanError {
 }
 
 /// A force plan for one posture.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ForcePlan {
     /// Legs in contact, in the posture's order.
     pub legs: Vec<usize>,

@@ -138,5 +138,15 @@ fn print_summary(r: &RunResult, wall: f64) {
         println!("peak torque: {} {:.2} N·m of {:.1} N·m ({:.0} %)", j.joint, j.peak_torque, j.torque_max, j.peak_torque_ratio * 100.0);
     }
     println!("sum of normal forces {:.1} N", r.total_normal_force);
+    if let Some(p) = &r.force_plan {
+        let achieved = r
+            .feet
+            .iter()
+            .filter(|f| f.final_contact.normal_force > 0.0)
+            .map(|f| f.final_contact.mu / f.final_contact.friction_used())
+            .fold(f64::INFINITY, f64::min);
+        let peak = r.joints.iter().map(|j| j.torque_max / j.final_torque.abs()).fold(f64::INFINITY, f64::min);
+        println!("force plan: S_tau {:.2}, S_mu {:.2} planned; {peak:.2}, {achieved:.2} in the simulation", p.s_tau, p.s_mu);
+    }
     println!("{}: {}", if r.outcome.success { "SUCCESS" } else { "FAILURE" }, r.outcome.reason);
 }

@@ -103,6 +103,8 @@ pub struct RunResult {
     pub total_normal_force: f64,
     pub feet: Vec<FootMetrics>,
     pub joints: Vec<JointMetrics>,
+    /// The force plan the stance followed, if the scenario asked for one.
+    pub force_plan: Option<planners::force::ForcePlan>,
     pub trace: Vec<TraceSample>,
 }
 
@@ -284,6 +286,7 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
         total_normal_force: feet.iter().map(|f| f.final_contact.normal_force).sum(),
         feet,
         joints: run.monitor.joint_metrics.clone(),
+        force_plan: run.stance.force_plan.clone(),
         trace,
     })
 }
