@@ -8,6 +8,7 @@
 
 pub mod cli;
 mod convert;
+pub mod dynamixel;
 pub mod error;
 pub mod metrics;
 pub mod physics;

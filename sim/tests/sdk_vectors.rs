@@ -1,0 +1,111 @@
+//! Replays every exchange of sdk-vectors.json (recorded from the official ROBOTIS
+//! dynamixel-sdk 4.1.0) byte for byte against the emulated bus, error statuses on.
+
+use sim::dynamixel::table::HARDWARE_ERROR_STATUS;
+use sim::dynamixel::{Bus, BusSettings, Device, Model};
+
+fn hex(s: &str) -> Vec<u8> {
+    (0..s.len()).step_by(2).map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap()).collect()
+}
+
+fn to_hex(b: &[u8]) -> String {
+    b.iter().map(|x| format!("{x:02x}")).collect()
+}
+
+fn vectors() -> Vec<serde_json::Value> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/sdk-vectors.json");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    v["vectors"].as_array().unwrap().clone()
+}
+
+/// The initial bus of the recording: ID 1 XM430-W350, ID 2 MX-106, ID 3 XM430-W350.
+fn recorded_bus(settings: BusSettings) -> Bus {
+    let mut bus = Bus::new(1_000_000, settings);
+    bus.add(Device::new(Model::Xm430W350, 1));
+    bus.add(Device::new(Model::Mx106, 2));
+    bus.add(Device::new(Model::Xm430W350, 3));
+    bus
+}
+
+#[test]
+fn every_recorded_exchange_replays_byte_for_byte() {
+    let mut bus = recorded_bus(BusSettings { answer_errors: true });
+    let mut checked = 0;
+    for v in vectors() {
+        let name = v["name"].as_str().unwrap();
+        if v["inject"].as_bool() == Some(true) {
+            // "set Hardware Error Status(70)=0x20 (overload) on ID3"
+            bus.devices.get_mut(&3).unwrap().table.set(HARDWARE_ERROR_STATUS, 0x20);
+            continue;
+        }
+        let request = hex(v["request_hex"].as_str().unwrap());
+        let t = bus.transact(&request);
+        assert_eq!(to_hex(&t.response), v["expected_response_hex"].as_str().unwrap(), "vector {name}: {}", v["what"]);
+        // Servos drop a partial packet after a silence; the recording waited between exchanges.
+        bus.silence();
+        checked += 1;
+    }
+    assert_eq!(checked, 57);
+}
+
+#[test]
+fn firmware_default_is_silence_on_crc_errors_and_unknown_instructions() {
+    let mut bus = recorded_bus(BusSettings::default());
+    for name in ["bad_crc_ping", "unknown_instruction", "length_too_short"] {
+        let v = vectors().into_iter().find(|v| v["name"] == name).unwrap();
+        let t = bus.transact(&hex(v["request_hex"].as_str().unwrap()));
+        assert!(t.response.is_empty(), "{name}: {}", to_hex(&t.response));
+        bus.silence();
+    }
+    // A good ping still answers.
+    let t = bus.transact(&hex("fffffd0001030001194e"));
+    assert_eq!(to_hex(&t.response), "fffffd000107005500fc032e1d43");
+}
+
+#[test]
+fn rejected_packets_change_nothing() {
+    let mut bus = recorded_bus(BusSettings { answer_errors: true });
+    let before: Vec<Vec<u8>> = bus.devices.values().map(|d| d.read(0, 147).unwrap()).collect();
+    for name in ["write_read_only", "write_goal_over_limit", "write_partial_item", "write_bad_operating_mode", "bad_crc_sync_write", "read_wrong_param_count", "length_too_short"] {
+        let v = vectors().into_iter().find(|v| v["name"] == name).unwrap();
+        bus.transact(&hex(v["request_hex"].as_str().unwrap()));
+        bus.silence();
+    }
+    let after: Vec<Vec<u8>> = bus.devices.values().map(|d| d.read(0, 147).unwrap()).collect();
+    assert_eq!(before, after);
+}
+
+#[test]
+fn transaction_time_follows_the_wire_formula() {
+    // 18-servo sync write of goal positions + sync read of present positions at 1 Mbps,
+    // Return Delay Time 0: (104 + 32 + 18 x 15) bytes x 10 bits / 1e6 = 4.06 ms.
+    let mut bus = Bus::new(1_000_000, BusSettings::default());
+    for id in 1..=18 {
+        let mut d = Device::new(Model::Mx106, id);
+        d.table.set(sim::dynamixel::table::RETURN_DELAY_TIME, 0);
+        bus.add(d);
+    }
+    let mut params = vec![116, 0, 4, 0];
+    for id in 1..=18u8 {
+        params.push(id);
+        params.extend(2048i32.to_le_bytes());
+    }
+    let write = sim::dynamixel::codec::encode(0xFE, 0x83, &params);
+    let mut rparams = vec![132, 0, 4, 0];
+    rparams.extend(1..=18u8);
+    let read = sim::dynamixel::codec::encode(0xFE, 0x82, &rparams);
+    assert_eq!((write.len(), read.len()), (104, 32));
+    let tw = bus.transact(&write);
+    let tr = bus.transact(&read);
+    assert!(tw.response.is_empty());
+    assert_eq!(tr.response.len(), 18 * 15);
+    let total = tw.duration + tr.duration;
+    assert!((total - 4.06e-3).abs() < 1e-9, "{total}");
+    // With the default Return Delay Time (250 x 2 us) each of the 18 replies waits 0.5 ms more.
+    let mut slow = Bus::new(1_000_000, BusSettings::default());
+    for id in 1..=18 {
+        slow.add(Device::new(Model::Mx106, id));
+    }
+    let t = slow.transact(&read);
+    assert!((t.duration - (tr.duration + 18.0 * 500e-6)).abs() < 1e-9);
+}
