@@ -4,4 +4,5 @@
 
 pub mod compliance;
 pub mod contact;
+pub mod control;
 pub mod force;

@@ -91,7 +91,10 @@ def robot_toml():
            '# Each joint is driven by a pair of MX-106 (2.0 firmware) whose torques add.\n',
            '# stall_torque is per servo: section 3.1 gives "approximately 25.0 Nm" per pair.\n',
            '[servo_models.MX-106]\nmodel_number = 321\nfirmware = "2.0"\nstall_torque = 12.5\n',
-           'no_load_speed = 4.712   # rad/s (45 rpm)\n\n']
+           'no_load_speed = 4.712   # rad/s (45 rpm)\nstall_current = 5.2     # A (datasheet, 12 V)\n\n',
+           '# Two RS-485 chains of 18 servos at 1 Mbps, Return Delay Time 0 (section 3.2).\n',
+           '[[buses]]\nname = "left"\nbaud = 1000000\nreturn_delay_time = 0\n\n',
+           '[[buses]]\nname = "right"\nbaud = 1000000\nreturn_delay_time = 0\n\n']
     sid = 1
     for name, _, _ in LEGS:
         out.append(f'[[legs]]\nname = "{name}"\njoints = ["{name}_coxa", "{name}_femur", "{name}_tibia"]\n'
@@ -99,7 +102,8 @@ def robot_toml():
     for name, _, _ in LEGS:
         for part in ("coxa", "femur", "tibia"):
             lo, hi = JOINT_LIMITS[part]
-            out.append(f'[joints.{name}_{part}]\nservo = "MX-106"\nids = [{sid}, {sid + 1}]\n'
+            bus = "left" if name.startswith("L") else "right"
+            out.append(f'[joints.{name}_{part}]\nservo = "MX-106"\nbus = "{bus}"\nids = [{sid}, {sid + 1}]\n'
                        f'p_gain = {P_GAIN}\ntorque_limit = {TORQUE_LIMIT}\nlimits = [{lo}, {hi}]\n\n')
             sid += 2
     return "".join(out)

@@ -19,6 +19,21 @@ pub struct RobotDescription {
     pub legs: Vec<LegSpec>,
     /// One entry per actuated URDF joint.
     pub joints: BTreeMap<String, JointSpec>,
+    /// The Dynamixel buses (RS-485 chains) the servos hang on.
+    #[serde(default)]
+    pub buses: Vec<BusSpec>,
+}
+
+/// One RS-485 chain.
+#[derive(Debug, Clone, Deserialize, serde::Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BusSpec {
+    pub name: String,
+    /// Bits per second.
+    pub baud: u32,
+    /// Return Delay Time register (2 µs units) the servos are configured with.
+    #[serde(default)]
+    pub return_delay_time: u8,
 }
 
 /// Electrical and mechanical facts of one servo model.
@@ -33,6 +48,13 @@ pub struct ServoModelSpec {
     pub stall_torque: f64,
     /// No-load speed, rad/s.
     pub no_load_speed: f64,
+    /// Stall current at the same voltage, A (Present Current follows torque linearly).
+    #[serde(default = "default_stall_current")]
+    pub stall_current: f64,
+}
+
+fn default_stall_current() -> f64 {
+    5.2
 }
 
 /// One leg: its three joints from body to foot, and its foot.
@@ -59,6 +81,8 @@ pub struct JointSpec {
     pub servo: String,
     /// Dynamixel bus IDs of the servos that drive this joint together (their torques add).
     pub ids: Vec<u8>,
+    /// Name of the bus (`[[buses]]`) the servos are on; the first bus if absent.
+    pub bus: Option<String>,
     /// Position P Gain register value (control table address 84).
     pub p_gain: u16,
     /// Torque limit of the joint (all its servos together), N·m.

@@ -14,7 +14,7 @@ mod kinematics;
 mod model;
 mod servo;
 
-pub use description::{JointSpec, LegSpec, RobotDescription, ServoModelSpec};
+pub use description::{BusSpec, JointSpec, LegSpec, RobotDescription, ServoModelSpec};
 pub use error::RobotError;
 pub use kinematics::{IkError, LegKinematics};
 pub use model::{find_robot, known_robots, Joint, Leg, RobotModel, ROBOTS_DIR};

@@ -53,6 +53,14 @@ pub struct Joint {
     pub law: ServoLaw,
     /// `[lower, upper]`, rad.
     pub limits: [f64; 2],
+    /// Index into [`RobotModel::buses`].
+    pub bus: usize,
+    /// One servo's stall torque (N·m), no-load speed (rad/s), stall current (A).
+    pub stall_torque: f64,
+    pub no_load_speed: f64,
+    pub stall_current: f64,
+    /// The torque limit of the whole joint, N·m (robot.toml).
+    pub torque_limit: f64,
 }
 
 /// One leg: its joints (indices into [`RobotModel::joints`]), foot and kinematics.
@@ -78,6 +86,8 @@ pub struct RobotModel {
     pub body_link: String,
     pub joints: Vec<Joint>,
     pub legs: Vec<Leg>,
+    /// The Dynamixel buses; a robot.toml without `[[buses]]` gets one at 1 Mbps.
+    pub buses: Vec<crate::BusSpec>,
     /// Sum of all link masses, kg.
     pub total_mass: f64,
 }
@@ -130,6 +140,11 @@ impl RobotModel {
                 return Err(RobotError::invalid(path, format!("joints.{}", j.name), "missing: the URDF joint has no servo"));
             }
         }
+        let buses = if desc.buses.is_empty() {
+            vec![crate::BusSpec { name: "bus".into(), baud: 1_000_000, return_delay_time: 0 }]
+        } else {
+            desc.buses.clone()
+        };
         let mut ids: BTreeMap<u8, String> = BTreeMap::new();
         let mut joints = Vec::new();
         for (name, spec) in &desc.joints {
@@ -175,7 +190,18 @@ impl RobotModel {
                 spec.torque_limit,
             );
             law.backlash = spec.backlash;
+            let bus = match &spec.bus {
+                None => 0,
+                Some(b) => buses.iter().position(|x| &x.name == b).ok_or_else(|| {
+                    RobotError::invalid(path, field("bus"), format!("no [[buses]] entry named `{b}`"))
+                })?,
+            };
             joints.push(Joint {
+                bus,
+                stall_torque: model.stall_torque,
+                no_load_speed: model.no_load_speed,
+                stall_current: model.stall_current,
+                torque_limit: spec.torque_limit,
                 name: name.clone(),
                 servo: spec.servo.clone(),
                 model_number: model.model_number,
@@ -218,6 +244,7 @@ impl RobotModel {
             body_link: desc.body_link,
             joints,
             legs,
+            buses,
             total_mass,
         })
     }

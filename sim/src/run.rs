@@ -6,7 +6,10 @@ use crate::metrics::{Failure, FootMetrics, JointMetrics, Monitor};
 use crate::physics::{BuildOptions, Physics};
 use crate::sensors::{self, BodyState, FootContact};
 use crate::servo::Servo;
+use crate::dynamixel::hardware::RobotHardware;
+use crate::dynamixel::BusSettings;
 use crate::stance::{plan_stance, StancePlan};
+use planners::control::stance::StanceController;
 use crate::SimError;
 use robots::RobotModel;
 use serde::Serialize;
@@ -105,11 +108,13 @@ pub struct RunResult {
     pub joints: Vec<JointMetrics>,
     /// The force plan the stance followed, if the scenario asked for one.
     pub force_plan: Option<planners::force::ForcePlan>,
+    /// The buses, when they are in the loop.
+    pub bus: Option<BusMetrics>,
     pub trace: Vec<TraceSample>,
 }
 
 /// A smooth 0→1 ramp over `[0, 1]`.
-fn smoothstep(x: f64) -> f64 {
+pub(crate) fn smoothstep(x: f64) -> f64 {
     let x = x.clamp(0.0, 1.0);
     x * x * (3.0 - 2.0 * x)
 }
@@ -124,6 +129,27 @@ pub struct Run<'a> {
     pub monitor: Monitor,
     pub steps: u64,
     hand_released: bool,
+    /// The servos as Dynamixels on their buses, when the bus is in the loop.
+    pub hardware: Option<RobotHardware>,
+    /// The stance controller (drives the buses when they are in the loop).
+    pub controller: StanceController,
+    next_cycle: f64,
+    last_cycle: f64,
+    pub bus_metrics: BusMetrics,
+}
+
+/// What the buses did in a run.
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+pub struct BusMetrics {
+    /// Control cycles run.
+    pub cycles: u64,
+    /// Mean time between cycles, s, and the control rate it gives, Hz.
+    pub mean_period: f64,
+    pub rate: f64,
+    /// Longest wire time of one cycle on one bus, s.
+    pub max_wire_time: f64,
+    /// Bytes on all buses.
+    pub bytes: u64,
 }
 
 /// Stiffness of the hand that holds the body during the push, N/m (30x the legs').
@@ -151,7 +177,29 @@ impl<'a> Run<'a> {
             sc.settle_time(),
         );
         let n = setup.robot.joints.len();
-        Ok(Run { setup, stance, physics, servos, joint_state: vec![(0.0, 0.0); n], monitor, steps: 0, hand_released: false })
+        let controller = StanceController::new(&setup.robot, stance.q_hover.clone(), stance.q_push.clone(), sc.stance.push_ramp);
+        let hardware = sc.bus.in_loop.then(|| RobotHardware::new(&setup.robot, BusSettings { answer_errors: sc.bus.answer_errors }));
+        if hardware.is_some() {
+            // Power-on: torque off until the controller enables it.
+            for s in &mut servos {
+                s.torque_enabled = false;
+            }
+        }
+        Ok(Run {
+            setup,
+            stance,
+            physics,
+            servos,
+            joint_state: vec![(0.0, 0.0); n],
+            monitor,
+            steps: 0,
+            hand_released: false,
+            hardware,
+            controller,
+            next_cycle: 0.0,
+            last_cycle: 0.0,
+            bus_metrics: BusMetrics::default(),
+        })
     }
 
     /// The stance controller: ramps each goal from hovering at the foothold (holding the
@@ -191,6 +239,31 @@ impl<'a> Run<'a> {
         }
     }
 
+    /// One control cycle through the buses: present values from the joints, the
+    /// controller's packets, then goals and gains back to the joints. The next cycle
+    /// starts when the slowest bus is free and the host has done its work.
+    fn bus_cycle(&mut self, t: f64) {
+        let robot = &self.setup.robot;
+        let hw = self.hardware.as_mut().expect("bus in the loop");
+        hw.sense(robot, &self.servos, t - self.last_cycle);
+        hw.begin_cycle();
+        let mut ports = hw.ports();
+        let mut dyn_ports: Vec<&mut dyn planners::control::ServoBus> = ports.iter_mut().map(|p| p as &mut dyn planners::control::ServoBus).collect();
+        // The emulated bus cannot fail to carry a packet; a controller error is a bug.
+        self.controller.cycle(t, &mut dyn_ports).expect("the stance controller's packets are well formed");
+        let bytes: u64 = ports.iter().map(|p| p.bytes).sum();
+        drop(ports);
+        hw.actuate(robot, &mut self.servos);
+        let wire = hw.busy.iter().copied().fold(0.0, f64::max);
+        let period = wire + self.setup.scenario.bus.host_overhead;
+        let m = &mut self.bus_metrics;
+        m.cycles += 1;
+        m.bytes += bytes;
+        m.max_wire_time = m.max_wire_time.max(wire);
+        self.last_cycle = t;
+        self.next_cycle = t + period.max(self.setup.scenario.physics.dt);
+    }
+
     /// The contact of every foot, and its centre.
     pub fn feet(&self) -> Vec<(FootContact, nalgebra::Point3<f64>)> {
         (0..self.setup.robot.legs.len())
@@ -202,7 +275,13 @@ impl<'a> Run<'a> {
     pub fn step(&mut self) {
         let t = self.physics.time;
         self.read_servos();
-        self.stance_goals(t);
+        if self.hardware.is_some() {
+            if t >= self.next_cycle - 1e-9 {
+                self.bus_cycle(t);
+            }
+        } else {
+            self.stance_goals(t);
+        }
         self.physics.command_servos(&self.servos);
         self.hand(t);
         self.physics.step(1.0);
@@ -287,6 +366,14 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
         feet,
         joints: run.monitor.joint_metrics.clone(),
         force_plan: run.stance.force_plan.clone(),
+        bus: run.hardware.is_some().then(|| {
+            let mut m = run.bus_metrics.clone();
+            if m.cycles > 1 {
+                m.mean_period = run.last_cycle / (m.cycles - 1) as f64;
+                m.rate = 1.0 / m.mean_period;
+            }
+            m
+        }),
         trace,
     })
 }

@@ -16,7 +16,7 @@ mod world;
 
 pub use error::WorldError;
 pub use geometry::{Face, Pose};
-pub use scenario::{FootPlacement, ForcePlanSpec, PhysicsSettings, Scenario, Stance, SuccessCriteria, Task};
+pub use scenario::{BusConfig, FootPlacement, ForcePlanSpec, PhysicsSettings, Scenario, Stance, SuccessCriteria, Task};
 pub use surfaces::{ContactSurface, SurfaceKind};
 pub use world::{Chimney, Ground, Obstacle, FrictionPatch, Step, Wall, WallShape, World};
 

@@ -28,6 +28,8 @@ pub struct Scenario {
     pub success: SuccessCriteria,
     #[serde(default)]
     pub physics: PhysicsSettings,
+    #[serde(default)]
+    pub bus: BusConfig,
     /// Where the scenario was read from (set on load).
     #[serde(skip)]
     pub path: PathBuf,
@@ -118,6 +120,35 @@ pub struct SuccessCriteria {
     /// Largest |τ|/τ_max any joint may reach (1.0 = saturating is allowed).
     #[serde(default = "one")]
     pub max_torque_ratio: f64,
+}
+
+/// The Dynamixel buses in the loop.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BusConfig {
+    /// Controllers reach the servos only through the emulated buses (true), or set the
+    /// joint goals directly (false: for comparison).
+    #[serde(default = "default_true")]
+    pub in_loop: bool,
+    /// Time the controller's computer spends per cycle beyond the wire, s.
+    #[serde(default = "default_host_overhead")]
+    pub host_overhead: f64,
+    /// Answer CRC errors and unknown instructions with an error status (the firmware is silent).
+    #[serde(default)]
+    pub answer_errors: bool,
+}
+
+impl Default for BusConfig {
+    fn default() -> Self {
+        BusConfig { in_loop: true, host_overhead: default_host_overhead(), answer_errors: false }
+    }
+}
+
+fn default_true() -> bool {
+    true
+}
+fn default_host_overhead() -> f64 {
+    0.002
 }
 
 /// Simulator settings; the defaults are the ones rapier-notes.md found to hold a braced
@@ -276,6 +307,9 @@ impl Scenario {
         }
         if st.feet.is_empty() {
             return bad("stance.feet", "needs a foothold for at least one leg");
+        }
+        if !(self.bus.host_overhead >= 0.0 && self.bus.host_overhead < 1.0) {
+            return bad("bus.host_overhead", "must be in [0, 1) s");
         }
         let c = &self.success;
         if !(c.max_creep_speed >= 0.0 && c.max_slip >= 0.0 && c.max_torque_ratio > 0.0) {

@@ -5,6 +5,7 @@
 pub mod bus;
 pub mod codec;
 pub mod device;
+pub mod hardware;
 pub mod table;
 
 pub use bus::{Bus, BusSettings, Transaction};

@@ -1,0 +1,171 @@
+//! The robot's servos as Dynamixels on its buses, bound to the simulated joints:
+//! present values come from the physics, goals and gains go back to the joint servos.
+
+use super::bus::{Bus, BusSettings};
+use super::codec::{encode, inst, Frame, Parser, BROADCAST, STATUS};
+use super::device::Device;
+use super::table::{self, Model};
+use crate::servo::Servo;
+use planners::control::{radians_to_ticks, ticks_to_radians, BusError, ServoBus};
+use robots::{RobotModel, ServoLaw, KP_PER_REGISTER_PER_STALL};
+
+/// How long a servo may be asked for more than its torque limit before it latches the
+/// overload bit of Hardware Error Status and its shutdown turns the torque off, s
+/// (POLICY: the firmware integrates current; the e-Manual gives no time).
+pub const OVERLOAD_AFTER: f64 = 5.0;
+
+/// The buses of a robot and which servo drives which joint.
+#[derive(Debug, Clone)]
+pub struct RobotHardware {
+    pub buses: Vec<Bus>,
+    /// Per joint: (bus, id) of each servo.
+    joints: Vec<Vec<(usize, u8)>>,
+    /// Per joint: how long it has been saturated, s.
+    saturated_for: Vec<f64>,
+    /// Wire time of the current cycle on each bus, s.
+    pub busy: Vec<f64>,
+}
+
+impl RobotHardware {
+    /// Every servo of `robot` at power-on, with the EEPROM settings the robot was
+    /// configured with (ID, baud, Return Delay Time).
+    pub fn new(robot: &RobotModel, settings: BusSettings) -> Self {
+        let mut buses: Vec<Bus> = robot.buses.iter().map(|b| Bus::new(b.baud, settings)).collect();
+        let mut joints = Vec::new();
+        for j in &robot.joints {
+            let model = Model::from_number(j.model_number).unwrap_or(Model::Mx106);
+            let mut list = Vec::new();
+            for &id in &j.ids {
+                let mut d = Device::new(model, id);
+                d.ideal = false;
+                d.table.set(table::RETURN_DELAY_TIME, robot.buses[j.bus].return_delay_time as i64);
+                buses[j.bus].add(d);
+                list.push((j.bus, id));
+            }
+            joints.push(list);
+        }
+        let n = buses.len();
+        RobotHardware { buses, saturated_for: vec![0.0; joints.len()], joints, busy: vec![0.0; n] }
+    }
+
+    /// Present values from the joints: position, velocity, current (each servo of a
+    /// joint carries its share of the torque), PWM; overload after saturating too long.
+    pub fn sense(&mut self, robot: &RobotModel, servos: &[Servo], dt: f64) {
+        for (j, servo) in servos.iter().enumerate() {
+            let joint = &robot.joints[j];
+            let share = servo.torque() / joint.ids.len() as f64;
+            let saturated = servo.torque_enabled && servo.demand().abs() > servo.law.torque_max * 1.0001;
+            self.saturated_for[j] = if saturated { self.saturated_for[j] + dt } else { 0.0 };
+            let overloaded = self.saturated_for[j] >= OVERLOAD_AFTER;
+            for &(b, id) in &self.joints[j] {
+                let d = self.buses[b].devices.get_mut(&id).expect("added");
+                let t = &mut d.table;
+                let unit = t.model.current_unit();
+                t.set(table::PRESENT_POSITION, radians_to_ticks(servo.position) as i64);
+                t.set(table::PRESENT_VELOCITY, (servo.velocity * 60.0 / (2.0 * std::f64::consts::PI) / 0.229).round() as i64);
+                t.set(table::PRESENT_CURRENT, (share / joint.stall_torque * joint.stall_current / unit).round() as i64);
+                t.set(table::PRESENT_PWM, (share / joint.stall_torque * 885.0).round().clamp(-885.0, 885.0) as i64);
+                t.set(table::MOVING, (servo.velocity.abs() > 0.01) as i64);
+                if overloaded {
+                    t.set(table::HARDWARE_ERROR_STATUS, t.get(table::HARDWARE_ERROR_STATUS) | 0x20);
+                    t.set(table::TORQUE_ENABLE, 0); // Shutdown (63) holds the overload bit
+                }
+            }
+        }
+    }
+
+    /// The joint servo laws from the control tables: each servo with torque on adds
+    /// `Kp_eff = 0.0057548 · P · tau_stall`, its back-EMF damping and its torque
+    /// (`tau_stall · GoalPWM / 885`); the goal is their stiffness-weighted mean.
+    pub fn actuate(&self, robot: &RobotModel, servos: &mut [Servo]) {
+        for (j, servo) in servos.iter_mut().enumerate() {
+            let joint = &robot.joints[j];
+            let (mut k, mut b, mut tmax, mut kg, mut on) = (0.0, 0.0, 0.0, 0.0, false);
+            for &(bus, id) in &self.joints[j] {
+                let t = &self.buses[bus].devices[&id].table;
+                if t.get(table::TORQUE_ENABLE) == 0 {
+                    continue;
+                }
+                on = true;
+                let p = t.get(table::POSITION_P_GAIN) as f64;
+                let pwm = (t.get(table::GOAL_PWM).unsigned_abs() as f64).min(t.get(36) as f64);
+                let ki = KP_PER_REGISTER_PER_STALL * p * joint.stall_torque;
+                k += ki;
+                b += joint.stall_torque / joint.no_load_speed;
+                tmax += joint.stall_torque * pwm / 885.0;
+                kg += ki * ticks_to_radians(t.get(table::GOAL_POSITION) as i32);
+            }
+            servo.torque_enabled = on;
+            if on {
+                servo.law = ServoLaw { stiffness: k, damping: b, torque_max: tmax.min(joint.torque_limit), backlash: joint.law.backlash };
+                if k > 0.0 {
+                    servo.goal = kg / k;
+                }
+            }
+        }
+    }
+
+    /// A port onto every bus, in order, for a controller; wire time adds to `busy`.
+    pub fn ports(&mut self) -> Vec<Port<'_>> {
+        self.buses.iter_mut().zip(self.busy.iter_mut()).map(|(bus, busy)| Port { bus, busy, bytes: 0 }).collect()
+    }
+
+    /// Starts a control cycle: clears the wire time.
+    pub fn begin_cycle(&mut self) {
+        self.busy.iter_mut().for_each(|b| *b = 0.0);
+    }
+}
+
+/// One bus as a controller sees it: instructions become packets on the emulated wire.
+pub struct Port<'a> {
+    bus: &'a mut Bus,
+    busy: &'a mut f64,
+    /// Bytes sent and received through this port.
+    pub bytes: u64,
+}
+
+impl Port<'_> {
+    fn send(&mut self, packet: &[u8]) -> Vec<u8> {
+        let t = self.bus.transact(packet);
+        *self.busy += t.duration;
+        self.bytes += (packet.len() + t.response.len()) as u64;
+        t.response
+    }
+}
+
+impl ServoBus for Port<'_> {
+    fn sync_write(&mut self, addr: u16, len: u16, data: &[(u8, Vec<u8>)]) -> Result<(), BusError> {
+        let mut params = Vec::with_capacity(4 + data.len() * (1 + len as usize));
+        params.extend_from_slice(&addr.to_le_bytes());
+        params.extend_from_slice(&len.to_le_bytes());
+        for (id, d) in data {
+            if d.len() != len as usize {
+                return Err(BusError::Io(format!("sync write to ID {id}: {} bytes for a {len}-byte item", d.len())));
+            }
+            params.push(*id);
+            params.extend_from_slice(d);
+        }
+        self.send(&encode(BROADCAST, inst::SYNC_WRITE, &params));
+        Ok(())
+    }
+
+    fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Vec<u8>>>, BusError> {
+        let mut params = Vec::with_capacity(4 + ids.len());
+        params.extend_from_slice(&addr.to_le_bytes());
+        params.extend_from_slice(&len.to_le_bytes());
+        params.extend_from_slice(ids);
+        let response = self.send(&encode(BROADCAST, inst::SYNC_READ, &params));
+        let mut out = vec![None; ids.len()];
+        for frame in Parser::new().feed(&response) {
+            if let Frame::Packet(p) = frame {
+                // Status: error byte then data; accept it unless it reports an error (the alert bit is not one).
+                if p.kind == STATUS && p.payload.first().is_some_and(|e| e & 0x7F == 0) {
+                    if let Some(k) = ids.iter().position(|&i| i == p.id) {
+                        out[k] = Some(p.payload[1..].to_vec());
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+}
