@@ -38,6 +38,14 @@ enum Command {
         /// Trace sample rate in the JSON, Hz of simulated time (0: no trace).
         #[arg(long, value_name = "HZ", default_value_t = 50.0, allow_negative_numbers = true)]
         trace_rate: f64,
+        /// Expose each Dynamixel bus on a pseudo-terminal (paths printed) for the ROBOTIS
+        /// SDK or your robot code; the scenario's controller is off and the body is held
+        /// on a stand. Runs in real time unless --realtime-factor says otherwise.
+        #[arg(long)]
+        dxl_pty: bool,
+        /// Pace the run: simulated seconds per wall-clock second (1 = real time).
+        #[arg(long, value_name = "X", allow_negative_numbers = true)]
+        realtime_factor: Option<f64>,
     },
 }
 
@@ -51,10 +59,16 @@ pub fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    let (scenario, duration, json, trace_rate) = match cli.command {
-        Some(Command::Run { scenario, duration, json, trace_rate }) => (scenario, duration, json, trace_rate),
-        None => (default_scenario(), None, None, 50.0),
+    let (scenario, duration, json, trace_rate, dxl_pty, realtime_factor) = match cli.command {
+        Some(Command::Run { scenario, duration, json, trace_rate, dxl_pty, realtime_factor }) => (scenario, duration, json, trace_rate, dxl_pty, realtime_factor),
+        None => (default_scenario(), None, None, 50.0, false, None),
     };
+    if let Some(x) = realtime_factor {
+        if !(x > 0.0 && x.is_finite()) {
+            eprintln!("error: --realtime-factor: must be a positive number, got {x}");
+            return ExitCode::from(2);
+        }
+    }
     if let Some(d) = duration {
         if !(d > 0.0 && d.is_finite()) {
             eprintln!("error: --duration: must be a positive number of seconds, got {d}");
@@ -65,7 +79,8 @@ pub fn main() -> ExitCode {
         eprintln!("error: --trace-rate: must be >= 0 Hz, got {trace_rate}");
         return ExitCode::from(2);
     }
-    match run(&scenario, duration, json.as_deref(), trace_rate) {
+    let extra = Extra { dxl_pty, realtime_factor };
+    match run(&scenario, duration, json.as_deref(), trace_rate, extra) {
         Ok(result) => ExitCode::from(if result.outcome.success { 0 } else { 1 }),
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -83,12 +98,18 @@ fn default_scenario() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..").join(DEFAULT_SCENARIO)
 }
 
-fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::path::Path>, trace_rate: f64) -> anyhow::Result<RunResult> {
+/// Options of `chimney run` beyond the basic ones.
+struct Extra {
+    dxl_pty: bool,
+    realtime_factor: Option<f64>,
+}
+
+fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::path::Path>, trace_rate: f64, extra: Extra) -> anyhow::Result<RunResult> {
     use anyhow::Context;
     let setup = Setup::load(scenario)?;
     let sc = &setup.scenario;
     println!("chimney: {} ({}), robot {}, world {}", sc.name, scenario.display(), setup.robot.name, sc.world_path().display());
-    let options = RunOptions { duration, trace_rate, progress: true, ..Default::default() };
+    let options = RunOptions { duration, trace_rate, progress: !extra.dxl_pty, dxl_pty: extra.dxl_pty, realtime_factor: extra.realtime_factor, ..Default::default() };
     let started = std::time::Instant::now();
     let result = crate::run::run(&setup, &options)?;
     let wall = started.elapsed().as_secs_f64();

@@ -59,6 +59,8 @@ pub struct JointMetrics {
     pub peak_torque_ratio: f64,
     pub torque_max: f64,
     pub final_torque: f64,
+    /// Joint angle at the end, rad.
+    pub final_position: f64,
 }
 
 /// Watches one run.
@@ -89,7 +91,7 @@ impl Monitor {
                 .collect(),
             joint_metrics: joints
                 .iter()
-                .map(|(j, m)| JointMetrics { joint: j.clone(), peak_torque: 0.0, peak_torque_ratio: 0.0, torque_max: *m, final_torque: 0.0 })
+                .map(|(j, m)| JointMetrics { joint: j.clone(), peak_torque: 0.0, peak_torque_ratio: 0.0, torque_max: *m, final_torque: 0.0, final_position: 0.0 })
                 .collect(),
             legs,
             joints: joints.into_iter().map(|(j, _)| j).collect(),
@@ -131,7 +133,11 @@ impl Monitor {
         body: Point3<f64>,
         feet: &[(FootContact, Point3<f64>)],
         torques: &[(f64, f64)], // (delivered, demand) per joint
+        positions: &[f64],
     ) {
+        for (m, q) in self.joint_metrics.iter_mut().zip(positions) {
+            m.final_position = *q;
+        }
         self.min_body_height = self.min_body_height.min(body.z);
         for (i, (c, _)) in feet.iter().enumerate() {
             self.feet[i].final_contact = *c;

@@ -55,11 +55,16 @@ pub struct RunOptions {
     pub build: BuildOptions,
     /// Show progress on stderr (only when it is a terminal).
     pub progress: bool,
+    /// Expose each bus on a pseudo-terminal for outside clients (the ROBOTIS SDK, robot
+    /// code): the scenario's own controller is off and the body stays on its stand.
+    pub dxl_pty: bool,
+    /// Pace the run against the wall clock: 1.0 is real time (default with `dxl_pty`).
+    pub realtime_factor: Option<f64>,
 }
 
 impl Default for RunOptions {
     fn default() -> Self {
-        RunOptions { duration: None, trace_rate: 50.0, build: BuildOptions::default(), progress: false }
+        RunOptions { duration: None, trace_rate: 50.0, build: BuildOptions::default(), progress: false, dxl_pty: false, realtime_factor: None }
     }
 }
 
@@ -136,6 +141,11 @@ pub struct Run<'a> {
     next_cycle: f64,
     last_cycle: f64,
     pub bus_metrics: BusMetrics,
+    /// Outside clients' pseudo-terminals, one per bus (then no internal controller).
+    #[cfg(unix)]
+    pub ptys: Vec<crate::dynamixel::pty::Pty>,
+    /// Keep the body on its stand for the whole run.
+    pub hold_body: bool,
 }
 
 /// What the buses did in a run.
@@ -199,6 +209,9 @@ impl<'a> Run<'a> {
             next_cycle: 0.0,
             last_cycle: 0.0,
             bus_metrics: BusMetrics::default(),
+            #[cfg(unix)]
+            ptys: Vec::new(),
+            hold_body: false,
         })
     }
 
@@ -223,6 +236,7 @@ impl<'a> Run<'a> {
         } else {
             1.0
         };
+        let s = if self.hold_body { 0.0 } else { s };
         let k = if s >= 1.0 { 0.0 } else { HAND_STIFFNESS * HAND_STIFFNESS.powf(-s) };
         if s > 1.0 && self.hand_released {
             return;
@@ -237,6 +251,28 @@ impl<'a> Run<'a> {
             s.position = *q;
             s.velocity = *w;
         }
+    }
+
+    /// Outside clients: present values from the joints, each pty's bytes through its
+    /// bus, answers back, then goals and gains to the joints.
+    #[cfg(unix)]
+    fn serve_ptys(&mut self) {
+        let robot = &self.setup.robot;
+        let dt = self.setup.scenario.physics.dt;
+        let hw = self.hardware.as_mut().expect("ptys serve the hardware");
+        hw.sense(robot, &self.servos, dt);
+        for (k, pty) in self.ptys.iter_mut().enumerate() {
+            let bytes = pty.read_available();
+            if bytes.is_empty() {
+                continue;
+            }
+            let t = hw.buses[k].transact(&bytes);
+            self.bus_metrics.bytes += (bytes.len() + t.response.len()) as u64;
+            if !t.response.is_empty() {
+                let _ = pty.write_all(&t.response);
+            }
+        }
+        hw.actuate(robot, &mut self.servos);
     }
 
     /// One control cycle through the buses: present values from the joints, the
@@ -275,7 +311,10 @@ impl<'a> Run<'a> {
     pub fn step(&mut self) {
         let t = self.physics.time;
         self.read_servos();
-        if self.hardware.is_some() {
+        #[cfg(unix)]
+        if !self.ptys.is_empty() {
+            self.serve_ptys();
+        } else if self.hardware.is_some() {
             if t >= self.next_cycle - 1e-9 {
                 self.bus_cycle(t);
             }
@@ -296,7 +335,8 @@ impl<'a> Run<'a> {
         let feet = self.feet();
         let torques: Vec<(f64, f64)> = self.servos.iter().map(|s| (s.torque(), s.demand())).collect();
         let body = self.physics.body_pose().translation.vector.into();
-        self.monitor.observe(t, body, &feet, &torques);
+        let positions: Vec<f64> = self.servos.iter().map(|s| s.position).collect();
+        self.monitor.observe(t, body, &feet, &torques, &positions);
     }
 
     fn sample(&self) -> TraceSample {
@@ -317,6 +357,24 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
     let duration = options.duration.unwrap_or(sc.duration);
     let mut run = Run::new(setup, options.build)?;
     let dt = sc.physics.dt;
+    #[cfg(unix)]
+    if options.dxl_pty {
+        run.hold_body = true;
+        if run.hardware.is_none() {
+            run.hardware = Some(RobotHardware::new(&setup.robot, BusSettings { answer_errors: sc.bus.answer_errors }));
+            for s in &mut run.servos {
+                s.torque_enabled = false;
+            }
+        }
+        for b in &setup.robot.buses {
+            let pty = crate::dynamixel::pty::Pty::open().map_err(|e| SimError::Stance { path: sc.path.clone(), field: "--dxl-pty".into(), message: e.to_string() })?;
+            println!("bus {} ({} baud): {}", b.name, b.baud, pty.path);
+            run.ptys.push(pty);
+        }
+        use std::io::Write;
+        let _ = std::io::stdout().flush();
+    }
+    let pace = options.realtime_factor.or(options.dxl_pty.then_some(1.0));
     let total_steps = (duration / dt).round() as u64;
     let trace_every = if options.trace_rate > 0.0 { ((1.0 / options.trace_rate) / dt).round().max(1.0) as u64 } else { 0 };
     let mut trace = Vec::new();
@@ -328,6 +386,13 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
     }
     while run.steps < total_steps && !run.monitor.must_stop() {
         run.step();
+        if let Some(rtf) = pace {
+            let due = run.physics.time / rtf;
+            let now = started.elapsed().as_secs_f64();
+            if due > now {
+                std::thread::sleep(std::time::Duration::from_secs_f64(due - now));
+            }
+        }
         if trace_every > 0 && run.steps % trace_every == 0 {
             trace.push(run.sample());
         }

@@ -6,6 +6,8 @@ pub mod bus;
 pub mod codec;
 pub mod device;
 pub mod hardware;
+#[cfg(unix)]
+pub mod pty;
 pub mod table;
 
 pub use bus::{Bus, BusSettings, Transaction};
