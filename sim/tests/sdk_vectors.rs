@@ -136,3 +136,38 @@ fn the_controller_reads_the_simulated_joints_through_the_bus() {
     let cycles_expected = (1.0f64 / 0.007).ceil() as u64;
     assert!((m.cycles as i64 - cycles_expected as i64).abs() <= 1, "{} cycles", m.cycles);
 }
+
+/// The fuzzer's property over a fixed corpus: the recorded requests, each mutated many
+/// times (bit flips, truncations, splices), and random bytes. Deterministic.
+#[test]
+fn parser_and_bus_survive_a_mutated_corpus() {
+    let seeds: Vec<Vec<u8>> = vectors().iter().filter_map(|v| v["request_hex"].as_str()).map(hex).collect();
+    let mut state = 0x2545_F491_4F6C_DD1Du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let mut inputs = 0;
+    for round in 0..400 {
+        for seed in &seeds {
+            let mut d = seed.clone();
+            match round % 4 {
+                0 => {
+                    let i = next() as usize % d.len();
+                    d[i] ^= 1 << (next() % 8);
+                }
+                1 => d.truncate(next() as usize % (d.len() + 1)),
+                2 => {
+                    let other = &seeds[next() as usize % seeds.len()];
+                    d.extend_from_slice(&other[..next() as usize % (other.len() + 1)]);
+                }
+                _ => d = (0..next() % 64).map(|_| next() as u8).collect(),
+            }
+            sim::dynamixel::fuzzing::check(&d);
+            inputs += 1;
+        }
+    }
+    assert!(inputs > 20_000);
+}

@@ -5,6 +5,7 @@
 pub mod bus;
 pub mod codec;
 pub mod device;
+pub mod fuzzing;
 pub mod hardware;
 #[cfg(unix)]
 pub mod pty;
