@@ -171,3 +171,15 @@ fn parser_and_bus_survive_a_mutated_corpus() {
     }
     assert!(inputs > 20_000);
 }
+
+#[test]
+fn a_joint_servo_supports_the_position_modes_only() {
+    let mut d = Device::new(Model::Mx106, 1);
+    d.ideal = false;
+    assert_eq!(d.write(11, &[4]), Ok(()));
+    assert_eq!(d.write(11, &[3]), Ok(()));
+    for mode in [0u8, 1, 5, 16] {
+        assert_eq!(d.write(11, &[mode]), Err(0x04), "mode {mode}");
+    }
+    assert_eq!(d.table.get(11), 3);
+}

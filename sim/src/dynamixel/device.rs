@@ -57,6 +57,7 @@ impl Device {
     /// WRITE from the bus: checked whole, applied whole or not at all.
     pub fn write(&mut self, addr: u16, data: &[u8]) -> Result<(), u8> {
         self.table.check_write(addr, data)?;
+        self.check_supported(addr, data)?;
         self.table.write(addr, data);
         self.after_write();
         Ok(())
@@ -69,8 +70,20 @@ impl Device {
         }
     }
 
+    /// A servo bound to a simulated joint emulates the position modes only: 3 (position)
+    /// and 4 (extended position). Other modes answer with a Data Range Error.
+    fn check_supported(&self, addr: u16, data: &[u8]) -> Result<(), u8> {
+        let at = OPERATING_MODE as usize;
+        let (start, end) = (addr as usize, addr as usize + data.len());
+        if !self.ideal && (start..end).contains(&at) && !matches!(data[at - start], 3 | 4) {
+            return Err(err::DATA_RANGE);
+        }
+        Ok(())
+    }
+
     pub fn reg_write(&mut self, addr: u16, data: &[u8]) -> Result<(), u8> {
         self.table.check_write(addr, data)?;
+        self.check_supported(addr, data)?;
         self.registered = Some((addr, data.to_vec()));
         self.table.set(REGISTERED_INSTRUCTION, 1);
         Ok(())
