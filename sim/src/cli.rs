@@ -46,6 +46,14 @@ enum Command {
         /// Pace the run: simulated seconds per wall-clock second (1 = real time).
         #[arg(long, value_name = "X", allow_negative_numbers = true)]
         realtime_factor: Option<f64>,
+        /// Stream the run to Rerun: a file (`out.rrd`), `spawn` (starts the viewer, from
+        /// `pip install rerun-sdk==0.36.3`) or `connect[=URL]` (a running viewer).
+        /// Needs a build with `--features rerun`.
+        #[arg(long, value_name = "SINK")]
+        rerun: Option<String>,
+        /// Rerun logging rate, Hz of simulated time.
+        #[arg(long, value_name = "HZ", default_value_t = 60.0, allow_negative_numbers = true)]
+        rerun_rate: f64,
     },
 }
 
@@ -59,10 +67,16 @@ pub fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    let (scenario, duration, json, trace_rate, dxl_pty, realtime_factor) = match cli.command {
-        Some(Command::Run { scenario, duration, json, trace_rate, dxl_pty, realtime_factor }) => (scenario, duration, json, trace_rate, dxl_pty, realtime_factor),
-        None => (default_scenario(), None, None, 50.0, false, None),
+    let (scenario, duration, json, trace_rate, dxl_pty, realtime_factor, rerun, rerun_rate) = match cli.command {
+        Some(Command::Run { scenario, duration, json, trace_rate, dxl_pty, realtime_factor, rerun, rerun_rate }) => {
+            (scenario, duration, json, trace_rate, dxl_pty, realtime_factor, rerun, rerun_rate)
+        }
+        None => (default_scenario(), None, None, 50.0, false, None, None, 60.0),
     };
+    if !(rerun_rate > 0.0 && rerun_rate.is_finite()) {
+        eprintln!("error: --rerun-rate: must be a positive number of Hz, got {rerun_rate}");
+        return ExitCode::from(2);
+    }
     if let Some(x) = realtime_factor {
         if !(x > 0.0 && x.is_finite()) {
             eprintln!("error: --realtime-factor: must be a positive number, got {x}");
@@ -79,7 +93,7 @@ pub fn main() -> ExitCode {
         eprintln!("error: --trace-rate: must be >= 0 Hz, got {trace_rate}");
         return ExitCode::from(2);
     }
-    let extra = Extra { dxl_pty, realtime_factor };
+    let extra = Extra { dxl_pty, realtime_factor, rerun: rerun.map(|s| (s, rerun_rate)) };
     match run(&scenario, duration, json.as_deref(), trace_rate, extra) {
         Ok(result) => ExitCode::from(if result.outcome.success { 0 } else { 1 }),
         Err(e) => {
@@ -102,6 +116,7 @@ fn default_scenario() -> PathBuf {
 struct Extra {
     dxl_pty: bool,
     realtime_factor: Option<f64>,
+    rerun: Option<(String, f64)>,
 }
 
 fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::path::Path>, trace_rate: f64, extra: Extra) -> anyhow::Result<RunResult> {
@@ -109,7 +124,7 @@ fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::pat
     let setup = Setup::load(scenario)?;
     let sc = &setup.scenario;
     println!("chimney: {} ({}), robot {}, world {}", sc.name, scenario.display(), setup.robot.name, sc.world_path().display());
-    let options = RunOptions { duration, trace_rate, progress: !extra.dxl_pty, dxl_pty: extra.dxl_pty, realtime_factor: extra.realtime_factor, ..Default::default() };
+    let options = RunOptions { duration, trace_rate, progress: !extra.dxl_pty, dxl_pty: extra.dxl_pty, realtime_factor: extra.realtime_factor, rerun: extra.rerun, ..Default::default() };
     let started = std::time::Instant::now();
     let result = crate::run::run(&setup, &options)?;
     let wall = started.elapsed().as_secs_f64();

@@ -12,6 +12,8 @@ pub mod dynamixel;
 pub mod error;
 pub mod metrics;
 pub mod physics;
+#[cfg(feature = "rerun")]
+pub mod record;
 pub mod run;
 pub mod sensors;
 pub mod servo;

@@ -69,8 +69,9 @@ pub struct Physics {
     hooks: FrictionPatches,
     /// The robot's body (multibody root).
     pub body: RigidBodyHandle,
-    /// Every link body of the robot.
+    /// Every link body of the robot, and its URDF link name.
     pub links: Vec<RigidBodyHandle>,
+    pub link_names: Vec<String>,
     /// Per `RobotModel::joints` entry.
     pub joints: Vec<JointHandle>,
     /// Per `RobotModel::legs` entry: the foot sphere collider.
@@ -197,6 +198,7 @@ impl Physics {
             feet.push(foot);
         }
         let links = handles.links.iter().map(|l| l.body).collect();
+        let link_names = link_index.iter().map(|&i| robot.urdf.links[i].name.clone()).collect();
 
         let mut physics = Physics {
             params,
@@ -214,6 +216,7 @@ impl Physics {
             hooks: FrictionPatches { world: world.clone() },
             body,
             links,
+            link_names,
             joints,
             feet,
             hold_rest: None,
@@ -322,6 +325,11 @@ impl Physics {
     pub fn body_velocity(&self) -> (Vector3<f64>, Vector3<f64>) {
         let b = &self.bodies[self.body];
         (to_na(b.linvel()), to_na(b.angvel()))
+    }
+
+    /// World pose of a rigid body.
+    pub fn pose_of(&self, h: RigidBodyHandle) -> Isometry3<f64> {
+        from_pose(self.bodies[h].position())
     }
 
     /// World position of a foot sphere's centre.

@@ -60,11 +60,14 @@ pub struct RunOptions {
     pub dxl_pty: bool,
     /// Pace the run against the wall clock: 1.0 is real time (default with `dxl_pty`).
     pub realtime_factor: Option<f64>,
+    /// Stream the run to Rerun: the sink (`out.rrd`, `spawn`, `connect[=URL]`) and the
+    /// logging rate in Hz of sim time. Needs the `rerun` feature.
+    pub rerun: Option<(String, f64)>,
 }
 
 impl Default for RunOptions {
     fn default() -> Self {
-        RunOptions { duration: None, trace_rate: 50.0, build: BuildOptions::default(), progress: false, dxl_pty: false, realtime_factor: None }
+        RunOptions { duration: None, trace_rate: 50.0, build: BuildOptions::default(), progress: false, dxl_pty: false, realtime_factor: None, rerun: None }
     }
 }
 
@@ -146,6 +149,8 @@ pub struct Run<'a> {
     pub ptys: Vec<crate::dynamixel::pty::Pty>,
     /// Keep the body on its stand for the whole run.
     pub hold_body: bool,
+    /// The feet's contacts measured at the end of the last step.
+    pub last_feet: Vec<(FootContact, nalgebra::Point3<f64>)>,
 }
 
 /// What the buses did in a run.
@@ -212,6 +217,7 @@ impl<'a> Run<'a> {
             #[cfg(unix)]
             ptys: Vec::new(),
             hold_body: false,
+            last_feet: Vec::new(),
         })
     }
 
@@ -337,6 +343,7 @@ impl<'a> Run<'a> {
         let body = self.physics.body_pose().translation.vector.into();
         let positions: Vec<f64> = self.servos.iter().map(|s| s.position).collect();
         self.monitor.observe(t, body, &feet, &torques, &positions);
+        self.last_feet = feet;
     }
 
     fn sample(&self) -> TraceSample {
@@ -375,6 +382,19 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
         let _ = std::io::stdout().flush();
     }
     let pace = options.realtime_factor.or(options.dxl_pty.then_some(1.0));
+    let bad_rerun = |message: String| SimError::Stance { path: sc.path.clone(), field: "--rerun".into(), message };
+    #[cfg(feature = "rerun")]
+    let mut recorder = match &options.rerun {
+        Some((sink, rate)) => {
+            let sink = crate::record::Sink::parse(sink).map_err(bad_rerun)?;
+            Some(crate::record::Recorder::new(&sink, *rate, &run)?)
+        }
+        None => None,
+    };
+    #[cfg(not(feature = "rerun"))]
+    if options.rerun.is_some() {
+        return Err(bad_rerun("this chimney was built without Rerun: build with `--features rerun` (cargo run --release --features rerun -- ...)".into()));
+    }
     let total_steps = (duration / dt).round() as u64;
     let trace_every = if options.trace_rate > 0.0 { ((1.0 / options.trace_rate) / dt).round().max(1.0) as u64 } else { 0 };
     let mut trace = Vec::new();
@@ -386,6 +406,10 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
     }
     while run.steps < total_steps && !run.monitor.must_stop() {
         run.step();
+        #[cfg(feature = "rerun")]
+        if let Some(r) = recorder.as_mut() {
+            r.observe(&run);
+        }
         if let Some(rtf) = pace {
             let due = run.physics.time / rtf;
             let now = started.elapsed().as_secs_f64();
@@ -403,6 +427,10 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
     }
     if progress && started.elapsed().as_secs_f64() > 0.5 {
         eprintln!("\r  t = {:.2} / {:.2} s", run.physics.time, duration);
+    }
+    #[cfg(feature = "rerun")]
+    if let Some(r) = recorder {
+        r.finish();
     }
     let end = sensors::body_state(&run.physics);
     let creep = run.monitor.finish(run.physics.time, end.position.into());
