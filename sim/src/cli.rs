@@ -25,6 +25,47 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Run every point of a parameter sweep (plan-only or simulated), in parallel,
+    /// resumable (finished points are skipped), shardable (--shard or the Slurm /
+    /// Kubernetes index in the environment); writes JSON lines, CSV and a map.
+    Batch {
+        /// Sweep file (TOML): base scenario, mode, parameters (see worlds/sweeps/).
+        sweep: PathBuf,
+        /// Worker threads (default: all cores).
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// Run only shard K of N (0-based), e.g. 2/8; also read from SLURM_ARRAY_TASK_ID +
+        /// SLURM_ARRAY_TASK_COUNT or JOB_COMPLETION_INDEX + CHIMNEY_SHARDS.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Output folder (default: out/<sweep name>).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        /// Stop after this many new points (resume later by running the same command).
+        #[arg(long, value_name = "M")]
+        max_points: Option<usize>,
+    },
+    /// Merge result files (or folders of them, e.g. the shards') into one results.jsonl,
+    /// results.csv and map.png.
+    Merge {
+        /// Result files (.jsonl) or folders holding them.
+        inputs: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Draw the feasible-region map of a results file as a PNG (x: α, y: μ).
+    Plot {
+        /// results.jsonl of a sweep.
+        results: PathBuf,
+        /// PNG to write (default: map.png beside the results).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// A simulate-mode results file of the same sweep: also draw where plan and
+        /// simulation agree (agreement.png).
+        #[arg(long, value_name = "SIM_RESULTS")]
+        agreement: Option<PathBuf>,
+    },
     /// Run a scenario headless and print a summary.
     Run {
         /// Scenario file (TOML): robot, world, stance, task, duration, success criteria.
@@ -72,6 +113,9 @@ pub fn main() -> ExitCode {
             (scenario, duration, json, trace_rate, dxl_pty, realtime_factor, rerun, rerun_rate)
         }
         None => (default_scenario(), None, None, 50.0, false, None, None, 60.0),
+        Some(Command::Batch { sweep, jobs, shard, out, max_points }) => return batch(&sweep, jobs, shard, out, max_points),
+        Some(Command::Merge { inputs, out }) => return merge(&inputs, &out),
+        Some(Command::Plot { results, out, agreement }) => return plot(&results, out, agreement),
     };
     if !(rerun_rate > 0.0 && rerun_rate.is_finite()) {
         eprintln!("error: --rerun-rate: must be a positive number of Hz, got {rerun_rate}");
@@ -185,4 +229,105 @@ fn print_summary(r: &RunResult, wall: f64) {
         println!("force plan: S_tau {:.2}, S_mu {:.2} planned; {peak:.2}, {achieved:.2} in the simulation", p.s_tau, p.s_mu);
     }
     println!("{}: {}", if r.outcome.success { "SUCCESS" } else { "FAILURE" }, r.outcome.reason);
+}
+
+fn batch(sweep_path: &std::path::Path, jobs: Option<usize>, shard: Option<String>, out: Option<PathBuf>, max_points: Option<usize>) -> ExitCode {
+    use crate::batch::{run_batch, BatchOptions, Shard};
+    let sweep = match worlds::Sweep::load(sweep_path) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let shard = match shard.map(|s| Shard::parse(&s).map(Some)).unwrap_or_else(Shard::from_env) {
+        Ok(s) => s.unwrap_or(Shard::ALL),
+        Err(e) => {
+            eprintln!("error: --shard: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if jobs == 0 {
+        eprintln!("error: --jobs: must be at least 1");
+        return ExitCode::from(2);
+    }
+    let out_dir = out.unwrap_or_else(|| PathBuf::from("out").join(&sweep.name));
+    let options = BatchOptions { jobs, shard, out_dir: out_dir.clone(), max_points, progress: true };
+    println!("chimney batch: {} ({:?} mode), {} points, shard {}/{}, {jobs} jobs -> {}", sweep.name, sweep.mode, sweep.points().len(), shard.index, shard.count, out_dir.display());
+    match run_batch(&sweep, &options) {
+        Ok(s) => {
+            let count = |f: &dyn Fn(&crate::batch::PointResult) -> bool| s.results.iter().filter(|r| f(r)).count();
+            println!("{} points in this shard: {} already done, {} run now; {} good, {} not", s.points, s.skipped, s.ran, count(&|r| r.outcome.good()), count(&|r| !r.outcome.good()));
+            println!("results: {} and {}", s.jsonl.display(), s.csv.display());
+            if shard.count == 1 {
+                let map = out_dir.join("map.png");
+                match crate::plot::feasibility_map(&map, &s.results) {
+                    Ok(()) => println!("map: {}", map.display()),
+                    Err(e) => eprintln!("warning: {}: cannot draw the map: {e}", map.display()),
+                }
+            } else {
+                println!("merge the shards with: chimney merge {} --out {}", out_dir.display(), out_dir.display());
+            }
+            ExitCode::from(0)
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn merge(inputs: &[PathBuf], out: &std::path::Path) -> ExitCode {
+    if inputs.is_empty() {
+        eprintln!("error: give result files or folders to merge");
+        return ExitCode::from(2);
+    }
+    for i in inputs {
+        if !i.exists() {
+            eprintln!("error: {}: no such file or folder", i.display());
+            return ExitCode::from(2);
+        }
+    }
+    match crate::batch::merge(inputs, out) {
+        Ok(r) => {
+            let map = out.join("map.png");
+            let _ = crate::plot::feasibility_map(&map, &r);
+            println!("merged {} points into {} (and results.csv, map.png)", r.len(), out.join("results.jsonl").display());
+            ExitCode::from(0)
+        }
+        Err(e) => {
+            eprintln!("error: merge: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn plot(results: &std::path::Path, out: Option<PathBuf>, agreement: Option<PathBuf>) -> ExitCode {
+    let r = crate::batch::read_results(results);
+    if r.is_empty() {
+        eprintln!("error: {}: no results in it", results.display());
+        return ExitCode::from(2);
+    }
+    let dir = results.parent().unwrap_or(std::path::Path::new("."));
+    let out = out.unwrap_or_else(|| dir.join("map.png"));
+    if let Err(e) = crate::plot::feasibility_map(&out, &r) {
+        eprintln!("error: {}: {e}", out.display());
+        return ExitCode::from(2);
+    }
+    println!("map: {}", out.display());
+    if let Some(sim) = agreement {
+        let s = crate::batch::read_results(&sim);
+        if s.is_empty() {
+            eprintln!("error: {}: no results in it", sim.display());
+            return ExitCode::from(2);
+        }
+        let a = dir.join("agreement.png");
+        if let Err(e) = crate::plot::agreement_map(&a, &r, &s) {
+            eprintln!("error: {}: {e}", a.display());
+            return ExitCode::from(2);
+        }
+        println!("agreement map: {}", a.display());
+    }
+    ExitCode::from(0)
 }

@@ -6,12 +6,14 @@
 //! (rapier world from the `RobotModel` and `World`) → [`run::run_scenario`] (step,
 //! measure with [`sensors`], judge with [`metrics`]) → [`run::RunResult`].
 
+pub mod batch;
 pub mod cli;
 mod convert;
 pub mod dynamixel;
 pub mod error;
 pub mod metrics;
 pub mod physics;
+pub mod plot;
 #[cfg(feature = "rerun")]
 pub mod record;
 pub mod run;

@@ -96,7 +96,10 @@ impl Recorder {
     /// Opens the sink, logs the static scene and the layout; `rate` is in Hz of sim time.
     pub fn new(sink: &Sink, rate: f64, run: &Run) -> Result<Self, SimError> {
         let sc = &run.setup.scenario;
-        let builder = RecordingStreamBuilder::new("chimney").recording_id(format!("chimney-{}-{}", sc.name, sc.seed));
+        // Rows arrive in batches (`send_columns` about once a second): let the batcher wake
+        // once a second instead of every 8 ms.
+        let batching = rerun::log::ChunkBatcherConfig { flush_tick: std::time::Duration::from_secs(1), ..rerun::log::ChunkBatcherConfig::DEFAULT };
+        let builder = RecordingStreamBuilder::new("chimney").recording_id(format!("chimney-{}-{}", sc.name, sc.seed)).batcher_config(batching);
         let err = |e: rerun::RecordingStreamError| SimError::Stance { path: sc.path.clone(), field: "--rerun".into(), message: e.to_string() };
         let rec = match sink {
             Sink::File(p) => builder.save(p).map_err(err)?,

@@ -121,12 +121,6 @@ pub struct RunResult {
     pub trace: Vec<TraceSample>,
 }
 
-/// A smooth 0→1 ramp over `[0, 1]`.
-pub(crate) fn smoothstep(x: f64) -> f64 {
-    let x = x.clamp(0.0, 1.0);
-    x * x * (3.0 - 2.0 * x)
-}
-
 /// The state of a run in progress: physics, servos, monitor.
 pub struct Run<'a> {
     pub setup: &'a Setup,
@@ -221,13 +215,10 @@ impl<'a> Run<'a> {
         })
     }
 
-    /// The stance controller: ramps each goal from hovering at the foothold (holding the
-    /// leg's weight) to pushed into the wall over the push ramp.
+    /// Direct control (no bus): the stance controller's goals set the joints at once.
     fn stance_goals(&mut self, t: f64) {
-        let st = &self.setup.scenario.stance;
-        let s = if st.push_ramp > 0.0 { smoothstep(t / st.push_ramp) } else { 1.0 };
-        for (i, servo) in self.servos.iter_mut().enumerate() {
-            servo.goal = self.stance.q_hover[i] + s * (self.stance.q_push[i] - self.stance.q_hover[i]);
+        for (servo, goal) in self.servos.iter_mut().zip(self.controller.goals(t)) {
+            servo.goal = goal;
         }
     }
 

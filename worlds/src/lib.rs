@@ -12,12 +12,14 @@ mod error;
 mod geometry;
 mod scenario;
 mod surfaces;
+mod sweep;
 mod world;
 
 pub use error::WorldError;
 pub use geometry::{Face, Pose};
 pub use scenario::{BusConfig, FootPlacement, ForcePlanSpec, PhysicsSettings, Scenario, Stance, SuccessCriteria, Task};
 pub use surfaces::{ContactSurface, SurfaceKind};
+pub use sweep::{ParamRange, RandomSampling, Sweep, SweepMode, SweepParams, SweepPoint};
 pub use world::{Chimney, Ground, Obstacle, FrictionPatch, Step, Wall, WallShape, World};
 
 /// Reads a TOML file into `T`, naming the file in every error.

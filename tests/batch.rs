@@ -1,0 +1,139 @@
+//! Sweeps: the same results whatever the parallelism, sharding or interruptions; clear
+//! errors; the map; and Fig 5.7's physics: more friction never makes a posture infeasible.
+
+mod common;
+
+use sim::batch::{merge, run_batch, BatchOptions, PointOutcome, PointResult, Shard};
+use std::path::{Path, PathBuf};
+use worlds::Sweep;
+
+fn small_sweep(dir: &Path, mode: &str) -> Sweep {
+    let scenario = common::root().join("worlds/scenarios/brace.toml");
+    let text = format!(
+        "name = 'small'\nscenario = '{}'\nmode = '{mode}'\n[params]\nalpha_deg = {{ from = 0.0, to = 40.0, steps = 3 }}\nmu = {{ from = 0.1, to = 0.9, steps = 3 }}\n",
+        scenario.display()
+    );
+    let path = dir.join("small.toml");
+    std::fs::write(&path, text).unwrap();
+    Sweep::load(&path).unwrap()
+}
+
+fn options(out: PathBuf, jobs: usize, shard: Shard) -> BatchOptions {
+    BatchOptions { jobs, shard, out_dir: out, max_points: None, progress: false }
+}
+
+/// Results without the wall time, by index.
+fn strip(mut r: Vec<PointResult>) -> Vec<PointResult> {
+    r.sort_by_key(|p| p.index);
+    for p in &mut r {
+        p.wall_time = 0.0;
+    }
+    r
+}
+
+#[test]
+fn jobs_shards_and_merges_give_the_same_results() {
+    let dir = common::scratch("batch-same");
+    let sweep = small_sweep(&dir, "plan");
+    let one = strip(run_batch(&sweep, &options(dir.join("j1"), 1, Shard::ALL)).unwrap().results);
+    let two = strip(run_batch(&sweep, &options(dir.join("j2"), 2, Shard::ALL)).unwrap().results);
+    assert_eq!(one.len(), 9);
+    assert_eq!(one, two);
+    for k in 0..3 {
+        let s = run_batch(&sweep, &options(dir.join("shards"), 2, Shard { index: k, count: 3 })).unwrap();
+        assert_eq!(s.ran, 3);
+    }
+    let merged = strip(merge(&[dir.join("shards")], &dir.join("merged")).unwrap());
+    assert_eq!(one, merged);
+    assert_eq!(strip(sim::batch::read_results(&dir.join("merged/results.jsonl"))), one);
+    // Both outcomes occur: the sweep is not trivial.
+    assert!(one.iter().any(|r| r.outcome == PointOutcome::Feasible) && one.iter().any(|r| r.outcome != PointOutcome::Feasible));
+}
+
+#[test]
+fn an_interrupted_and_resumed_sweep_gives_the_same_results() {
+    let dir = common::scratch("batch-resume");
+    let sweep = small_sweep(&dir, "plan");
+    let whole = strip(run_batch(&sweep, &options(dir.join("whole"), 2, Shard::ALL)).unwrap().results);
+    let mut first = options(dir.join("parts"), 2, Shard::ALL);
+    first.max_points = Some(4);
+    let part = run_batch(&sweep, &first).unwrap();
+    assert_eq!((part.ran, part.results.len()), (4, 4));
+    // A line cut short by the interruption is ignored and its point run again.
+    let jsonl = dir.join("parts/results.jsonl");
+    let mut text = std::fs::read_to_string(&jsonl).unwrap();
+    text.push_str("{\"index\": 8, \"mode\": \"pl");
+    std::fs::write(&jsonl, text).unwrap();
+    let rest = run_batch(&sweep, &options(dir.join("parts"), 2, Shard::ALL)).unwrap();
+    assert_eq!((rest.skipped, rest.ran), (4, 5));
+    assert_eq!(strip(rest.results), whole);
+}
+
+#[test]
+fn a_simulated_sweep_judges_success_and_failure() {
+    let dir = common::scratch("batch-sim");
+    let scenario = common::root().join("worlds/scenarios/brace.toml");
+    let text = format!("name = 'sim'\nscenario = '{}'\nmode = 'simulate'\n[params]\nmu = {{ from = 0.15, to = 1.0, steps = 2 }}\n", scenario.display());
+    std::fs::write(dir.join("sim.toml"), text).unwrap();
+    let mut sweep = Sweep::load(dir.join("sim.toml")).unwrap();
+    sweep.path = dir.join("sim.toml");
+    let r = strip(run_batch(&sweep, &options(dir.join("out"), 2, Shard::ALL)).unwrap().results);
+    assert_eq!(r[0].outcome, PointOutcome::Failure, "mu 0.15 slides: {}", r[0].reason);
+    assert_eq!(r[1].outcome, PointOutcome::Success, "mu 1.0 holds: {}", r[1].reason);
+    assert!(r[1].metrics["creep_speed"] < 1e-4);
+}
+
+#[test]
+fn a_bad_parameter_name_is_a_clear_error() {
+    let dir = common::scratch("batch-bad");
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, "name = 'bad'\nscenario = 'x.toml'\nmode = 'plan'\n[params]\nfriction = { from = 0.1, to = 1.0, steps = 3 }\n").unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_chimney")).args(["batch", path.to_str().unwrap()]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("bad.toml") && e.contains("friction") && e.contains("mu"), "{e}");
+}
+
+#[test]
+fn the_fig_5_7_sweep_draws_a_map_and_friction_is_monotone() {
+    let dir = common::scratch("batch-fig57");
+    let sweep = Sweep::load(common::root().join("worlds/sweeps/alpha_mu.toml")).unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_chimney"))
+        .args(["batch", "worlds/sweeps/alpha_mu.toml", "--jobs", "2", "--out"])
+        .arg(dir.join("out"))
+        .current_dir(common::root())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let results = sim::batch::read_results(&dir.join("out/results.jsonl"));
+    assert_eq!(results.len(), sweep.points().len());
+    assert_eq!(results.len(), 400);
+    // The PNG is there, with the right size (IHDR width and height).
+    let png = std::fs::read(dir.join("out/map.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+    let w = u32::from_be_bytes(png[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(png[20..24].try_into().unwrap());
+    assert_eq!((w, h), (sim::plot::WIDTH, sim::plot::HEIGHT));
+    // At fixed alpha, feasibility is monotone in mu.
+    let mut alphas: Vec<f64> = results.iter().map(|r| r.params["alpha_deg"]).collect();
+    alphas.sort_by(f64::total_cmp);
+    alphas.dedup();
+    let mut kinds = std::collections::BTreeSet::new();
+    for a in alphas {
+        let mut row: Vec<&PointResult> = results.iter().filter(|r| r.params["alpha_deg"] == a).collect();
+        row.sort_by(|x, y| x.params["mu"].total_cmp(&y.params["mu"]));
+        let first = row.iter().position(|r| r.outcome == PointOutcome::Feasible);
+        if let Some(i) = first {
+            assert!(row[i..].iter().all(|r| r.outcome == PointOutcome::Feasible), "alpha {a}: feasibility lost at higher mu");
+        }
+        kinds.extend(row.iter().map(|r| r.outcome));
+    }
+    // Fig 5.7 has all three regions.
+    assert!(kinds.contains(&PointOutcome::Feasible) && kinds.contains(&PointOutcome::InfeasibleForce) && kinds.contains(&PointOutcome::InfeasibleKinematics), "{kinds:?}");
+}
+
+#[test]
+fn shards_come_from_the_cluster_environment() {
+    assert_eq!(Shard::parse("2/8").unwrap(), Shard { index: 2, count: 8 });
+    assert!(Shard::parse("8/8").is_err() && Shard::parse("x").is_err());
+}
