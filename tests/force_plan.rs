@@ -170,7 +170,7 @@ fn twelve_critical_instants_between_two_postures() {
         assert!(plan.s_mu >= 1.8 - 1e-4 && plan.s_tau >= 1.0, "{}", inst.label);
         // The body moves its share of the way up each push.
         let z = inst.posture.body.translation.z - from.body.translation.z;
-        let expect = 0.1 * ((i + 1) / 2) as f64 / 6.0;
+        let expect = 0.1 * i.div_ceil(2) as f64 / 6.0;
         assert!((z - expect).abs() < 1e-12, "{}: {z} vs {expect}", inst.label);
         println!("{:9} {} contacts: S_tau {:.2}, S_mu {:.2}, total push {:.1} N", inst.label, inst.posture.contacts.len(), plan.s_tau, plan.s_mu, plan.forces.iter().zip(&inst.posture.contacts).map(|(f, c)| f.dot(&c.normal)).sum::<f64>());
     }

@@ -6,6 +6,8 @@
 //! (rapier world from the `RobotModel` and `World`) → [`run::run_scenario`] (step,
 //! measure with [`sensors`], judge with [`metrics`]) → [`run::RunResult`].
 
+#![allow(clippy::needless_range_loop, clippy::type_complexity)]
+
 pub mod batch;
 pub mod cli;
 mod convert;

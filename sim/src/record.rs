@@ -73,9 +73,14 @@ struct Columns {
     scalars: Vec<(String, usize, Vec<f64>)>,
     /// Per leg: force arrows (vector, origin) and cone strips, with instances per row
     /// (0 rows while the foot is off the wall).
-    arrows: Vec<(Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<usize>)>,
-    cones: Vec<(Vec<Vec<[f32; 3]>>, Vec<usize>)>,
+    arrows: Vec<ArrowColumns>,
+    cones: Vec<ConeColumns>,
 }
+
+/// Force arrows of one foot: vectors, origins, instances per row.
+type ArrowColumns = (Vec<[f32; 3]>, Vec<[f32; 3]>, Vec<usize>);
+/// Friction-cone strips of one foot and strips per row.
+type ConeColumns = (Vec<Vec<[f32; 3]>>, Vec<usize>);
 
 /// Logged rows buffered before they are sent.
 const ROWS_PER_SEND: usize = 64;
@@ -231,7 +236,7 @@ impl Recorder {
     pub fn observe(&mut self, run: &Run) {
         let t = run.physics.time;
         self.log_events(run);
-        if run.steps % self.every != 0 {
+        if !run.steps.is_multiple_of(self.every) {
             return;
         }
         self.columns.times.push(t);

@@ -143,8 +143,7 @@ impl Bus {
                     _ => err::DATA_LENGTH,
                 };
                 // The status goes out under the ID the servo had.
-                let reply = if code == 0 { Some(super::codec::status(id, d.error_byte(0), &[])) } else { d.status_if(AnswerKind::Other, code, &[]) };
-                reply
+                if code == 0 { Some(super::codec::status(id, d.error_byte(0), &[])) } else { d.status_if(AnswerKind::Other, code, &[]) }
             }),
             inst::REBOOT => self.unicast(id, |d| {
                 let reply = d.status_if(AnswerKind::Other, 0, &[]);
