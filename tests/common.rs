@@ -18,3 +18,40 @@ pub fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// The pinned Python clients the tests drive chimney with (the official ROBOTIS SDK and
+/// the Rerun SDK + CLI), from PyPI.
+pub const PYTHON_PACKAGES: [&str; 2] = ["dynamixel-sdk==4.1.0", "rerun-sdk==0.36.3"];
+
+/// A Python with those packages: `CHIMNEY_PYTHON` if set (`.ci/run` sets it), otherwise
+/// the venv `.ci/run` uses (`~/.cache/chimney/venv`), created and filled on first use, so
+/// that the README's test command works on a fresh machine too.
+pub fn python() -> String {
+    static PYTHON: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    PYTHON
+        .get_or_init(|| {
+            if let Ok(p) = std::env::var("CHIMNEY_PYTHON") {
+                return p;
+            }
+            let home = std::env::var("HOME").unwrap_or_else(|_| ".".into());
+            let venv = PathBuf::from(home).join(".cache/chimney/venv");
+            let py = venv.join("bin/python");
+            let ok = |py: &std::path::Path| {
+                std::process::Command::new(py).args(["-c", "import dynamixel_sdk, rerun"]).output().is_ok_and(|o| o.status.success())
+            };
+            if !ok(&py) {
+                if !py.is_file() {
+                    let s = std::process::Command::new("python3").args(["-m", "venv"]).arg(&venv).status().expect("python3 (to make a venv for the test clients)");
+                    assert!(s.success(), "python3 -m venv {}", venv.display());
+                }
+                let s = std::process::Command::new(venv.join("bin/pip"))
+                    .args(["install", "--quiet", "--disable-pip-version-check"])
+                    .args(PYTHON_PACKAGES)
+                    .status()
+                    .expect("pip");
+                assert!(s.success(), "pip install {PYTHON_PACKAGES:?} into {}", venv.display());
+            }
+            py.to_string_lossy().into_owned()
+        })
+        .clone()
+}

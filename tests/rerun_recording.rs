@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use std::process::Command;
 
 fn python() -> String {
-    std::env::var("CHIMNEY_PYTHON").unwrap_or_else(|_| "python3".into())
+    common::python()
 }
 
 /// The `rerun` CLI next to the Python that has rerun-sdk.

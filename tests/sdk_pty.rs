@@ -9,7 +9,7 @@ use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 
 fn python() -> String {
-    std::env::var("CHIMNEY_PYTHON").unwrap_or_else(|_| "python3".into())
+    common::python()
 }
 
 #[test]
