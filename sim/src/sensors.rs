@@ -74,11 +74,9 @@ pub fn foot_contact(physics: &Physics, leg: usize) -> FootContact {
         }
         if pair_normal_impulse > 0.0 {
             force += pair_force;
-            let normal = pair_force.try_normalize(1e-12).map_or(Vector3::zeros(), |_| {
-                // The surface normal toward the foot: minus the manifold normal seen from the foot.
-                let n = rigid.solver_manifolds().first().map_or(Vector3::zeros(), |m| to_na(m.data.normal));
-                n * -sign
-            });
+            // The surface normal toward the foot: the manifold normal points from collider 1 to 2.
+            let manifold_normal = rigid.solver_manifolds().first().map_or(Vector3::zeros(), |m| to_na(m.data.normal));
+            let normal = if pair_force.norm() > 1e-12 { manifold_normal * -sign } else { Vector3::zeros() };
             if best.is_none_or(|b| pair_normal_impulse > b.0) {
                 best = Some((pair_normal_impulse, what, normal, mu));
             }

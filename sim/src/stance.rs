@@ -4,7 +4,7 @@
 use crate::SimError;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use robots::RobotModel;
-use worlds::{Scenario, World};
+use worlds::{Scenario, SplitMix64, World};
 
 /// One leg's foothold.
 #[derive(Debug, Clone)]
@@ -35,23 +35,6 @@ pub struct StancePlan {
     pub push: f64,
     /// The force plan the push follows, when the scenario asks for one.
     pub force_plan: Option<planners::force::ForcePlan>,
-}
-
-/// A small deterministic generator (SplitMix64) for the scenario's seed.
-pub struct SplitMix64(pub u64);
-
-impl SplitMix64 {
-    pub fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [-1, 1).
-    pub fn symmetric(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    }
 }
 
 /// Footholds and joint angles for the scenario's stance.

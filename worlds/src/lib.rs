@@ -10,6 +10,7 @@
 
 mod error;
 mod geometry;
+mod rng;
 mod scenario;
 mod surfaces;
 mod sweep;
@@ -17,6 +18,7 @@ mod world;
 
 pub use error::WorldError;
 pub use geometry::{Face, Pose};
+pub use rng::SplitMix64;
 pub use scenario::{BusConfig, FootPlacement, ForcePlanSpec, PhysicsSettings, Scenario, Stance, SuccessCriteria, Task};
 pub use surfaces::{ContactSurface, SurfaceKind};
 pub use sweep::{ParamRange, RandomSampling, Sweep, SweepMode, SweepParams, SweepPoint};

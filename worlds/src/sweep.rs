@@ -145,15 +145,8 @@ impl Sweep {
     pub fn points(&self) -> Vec<SweepPoint> {
         let params = self.params.list();
         if let Some(r) = &self.random {
-            let mut state = r.seed.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut next = move || {
-                // SplitMix64
-                state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-                let mut z = state;
-                z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-                z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-                ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-            };
+            let mut rng = crate::SplitMix64(r.seed.wrapping_add(0x9E37_79B9_7F4A_7C15));
+            let mut next = move || rng.unit();
             return (0..r.samples)
                 .map(|index| SweepPoint { index, values: params.iter().map(|(n, p)| (n.to_string(), p.from + (p.to - p.from) * next())).collect() })
                 .collect();
