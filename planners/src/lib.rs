@@ -6,3 +6,5 @@ pub mod compliance;
 pub mod contact;
 pub mod control;
 pub mod force;
+pub mod mip;
+pub mod posture;

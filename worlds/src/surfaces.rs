@@ -48,15 +48,19 @@ impl World {
             let Some(face) = wall.face() else { continue };
             let (hw, h) = (0.5 * face.width, face.height);
             let steps: Vec<_> = self.steps.iter().enumerate().filter(|(_, s)| s.wall == wall.name).collect();
+            // Rectangles of the face that feet cannot use: steps (their own faces are
+            // added below) and obstacles touching the face.
+            let mut covered_by: Vec<[f64; 4]> = steps.iter().map(|(_, s)| [s.u - 0.5 * s.width, s.u + 0.5 * s.width, s.v, s.v + s.height]).collect();
+            covered_by.extend(self.obstacles.iter().filter_map(|o| obstacle_footprint(o, &face)));
             let mut us = vec![-hw, hw];
             let mut vs = vec![0.0, h];
             for p in self.patches.iter().filter(|p| p.wall == wall.name) {
                 us.extend(p.u);
                 vs.extend(p.v);
             }
-            for (_, s) in &steps {
-                us.extend([s.u - 0.5 * s.width, s.u + 0.5 * s.width]);
-                vs.extend([s.v, s.v + s.height]);
+            for r in &covered_by {
+                us.extend([r[0], r[1]]);
+                vs.extend([r[2], r[3]]);
             }
             let clean = |mut xs: Vec<f64>, lo: f64, hi: f64| {
                 xs.retain(|x| (lo..=hi).contains(x));
@@ -65,24 +69,38 @@ impl World {
                 xs
             };
             let (us, vs) = (clean(us, -hw, hw), clean(vs, 0.0, h));
-            let mut cell = 0;
+            // Grid cells, then each row's neighbouring free cells of equal μ merged into
+            // one rectangle: fewer, larger regions for the posture planner.
+            let mut cells: Vec<(f64, f64, f64, f64, f64)> = Vec::new();
             for vj in vs.windows(2) {
+                let mut run: Option<(f64, f64, f64)> = None; // (u0, u1, μ)
                 for ui in us.windows(2) {
                     let (uc, vc) = (0.5 * (ui[0] + ui[1]), 0.5 * (vj[0] + vj[1]));
-                    let covered = steps.iter().any(|(_, s)| (uc - s.u).abs() < 0.5 * s.width && vc > s.v && vc < s.v + s.height);
-                    if covered {
-                        continue;
+                    let covered = covered_by.iter().any(|r| uc > r[0] && uc < r[1] && vc > r[2] && vc < r[3]);
+                    let mu = (!covered).then(|| self.wall_mu_at(wi, &face.point(uc, vc, 0.0)));
+                    match (run, mu) {
+                        (Some((u0, _, m)), Some(mu)) if m == mu => run = Some((u0, ui[1], m)),
+                        (r, mu) => {
+                            if let Some((u0, u1, m)) = r {
+                                cells.push((u0, u1, vj[0], vj[1], m));
+                            }
+                            run = mu.map(|m| (ui[0], ui[1], m));
+                        }
                     }
-                    let name = if us.len() == 2 && vs.len() == 2 { wall.name.clone() } else { format!("{}/{cell}", wall.name) };
-                    cell += 1;
-                    out.push(ContactSurface {
-                        name,
-                        kind: SurfaceKind::Wall,
-                        polygon: face.rectangle(ui[0], ui[1], vj[0], vj[1], 0.0),
-                        normal: face.normal,
-                        mu: self.wall_mu_at(wi, &face.point(uc, vc, 0.0)),
-                    });
                 }
+                if let Some((u0, u1, m)) = run {
+                    cells.push((u0, u1, vj[0], vj[1], m));
+                }
+            }
+            let single = cells.len() == 1 && steps.is_empty();
+            for (cell, &(u0, u1, v0, v1, mu)) in cells.iter().enumerate() {
+                out.push(ContactSurface {
+                    name: if single { wall.name.clone() } else { format!("{}/{cell}", wall.name) },
+                    kind: SurfaceKind::Wall,
+                    polygon: face.rectangle(u0, u1, v0, v1, 0.0),
+                    normal: face.normal,
+                    mu,
+                });
             }
             for (si, s) in steps {
                 let mu = s.mu.unwrap_or(wall.mu);
@@ -134,6 +152,32 @@ impl World {
     }
 }
 
+/// The rectangle `[u0, u1, v0, v1]` of `face` that an obstacle touching it (within 1 cm)
+/// covers, if it does.
+fn obstacle_footprint(o: &crate::world::Obstacle, face: &crate::geometry::Face) -> Option<[f64; 4]> {
+    let iso = o.pose.isometry();
+    let h = Vector3::from(o.size) * 0.5;
+    let corners: Vec<(f64, f64, f64)> = (0..8)
+        .map(|k| {
+            let c = Vector3::new(if k & 1 == 0 { -h.x } else { h.x }, if k & 2 == 0 { -h.y } else { h.y }, if k & 4 == 0 { -h.z } else { h.z });
+            face.coordinates(&(iso * Point3::from(c)))
+        })
+        .collect();
+    let w_min = corners.iter().map(|c| c.2).fold(f64::INFINITY, f64::min);
+    let w_max = corners.iter().map(|c| c.2).fold(f64::NEG_INFINITY, f64::max);
+    if w_min > 0.01 || w_max < 0.0 {
+        return None;
+    }
+    let mut r = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+    for c in &corners {
+        r[0] = r[0].min(c.0);
+        r[1] = r[1].max(c.0);
+        r[2] = r[2].min(c.1);
+        r[3] = r[3].max(c.1);
+    }
+    Some(r)
+}
+
 #[cfg(test)]
 mod tests {
     use crate::world::{FrictionPatch, Step};
@@ -167,7 +211,8 @@ mod tests {
         w.steps.push(Step { wall: "right".into(), u: 0.0, v: 0.6, width: 4.0, height: 0.2, depth: 0.04, mu: None });
         let s = w.contact_surfaces();
         let left: Vec<_> = s.iter().filter(|c| c.name.starts_with("left")).collect();
-        assert_eq!(left.len(), 9);
+        // Rows: below the patch, beside-patch-beside, above it.
+        assert_eq!(left.len(), 5);
         assert_eq!(left.iter().filter(|c| c.mu == 0.3).count(), 1);
         let area: f64 = left.iter().map(|c| (c.polygon[1] - c.polygon[0]).norm() * (c.polygon[3] - c.polygon[0]).norm()).sum();
         assert!((area - 9.0).abs() < 1e-9, "{area}");
@@ -177,5 +222,25 @@ mod tests {
         let top = right.iter().find(|c| c.name.ends_with("top")).unwrap();
         assert!((top.normal - nalgebra::Vector3::z()).norm() < 1e-12);
         assert!((top.polygon[0].z - 0.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn an_obstacle_on_a_wall_leaves_three_regions_around_it() {
+        let mut w = world();
+        // A ledge on the left wall (face at y = 0.615) covering x < 0.1, z in [1.0, 1.2].
+        w.obstacles.push(crate::world::Obstacle {
+            name: "ledge".into(),
+            pose: crate::geometry::Pose { position: [-0.7, 0.565, 1.1], rpy_deg: [0.0; 3] },
+            size: [1.6, 0.1, 0.2],
+            mu: 1.0,
+        });
+        let s = w.contact_surfaces();
+        let left: Vec<_> = s.iter().filter(|c| c.name.starts_with("left")).collect();
+        assert_eq!(left.len(), 3, "{:?}", left.iter().map(|c| &c.name).collect::<Vec<_>>());
+        let beside = left.iter().find(|c| c.polygon.iter().all(|p| p.z >= 1.0 - 1e-9 && p.z <= 1.2 + 1e-9)).unwrap();
+        let xmin = beside.polygon.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
+        assert!((xmin - 0.1).abs() < 1e-9, "{xmin}");
+        // The right wall is untouched.
+        assert_eq!(s.iter().filter(|c| c.name.starts_with("right")).count(), 1);
     }
 }

@@ -1,0 +1,481 @@
+//! The posture planner of dissertation section 5.1.3: M rounds of body pose and six
+//! footholds from a start posture toward a goal, each foot in one convex contact region
+//! per round, as a mixed-integer convex program (solved by [`crate::mip`]).
+//!
+//! ```text
+//! minimize   Σᵢ (pᵢ[M] − gᵢ)ᵀ W_g (pᵢ[M] − gᵢ) + Σⱼ (J_COM + J_ROT + J_S)
+//! subject to Δp_min ≤ p_B[j] − p_B[j−1] ≤ Δp_max            (body step, per axis)
+//!            ΔP_min ≤ pᵢ[j] − pᵢ[j−1] ≤ ΔP_max              (foot step, per axis)
+//!            ΔΘ_min ≤ Θ[j] − Θ[j−1] ≤ ΔΘ_max                (rotation step)
+//!            ‖pᵢ[j] − p_B[j] − R(Θ[j]) vᵢ‖ ≤ ΔFK            (workspace ball)
+//!            H_r,i[j] ⇒ pᵢ[j] ∈ region r (big-M),  Σ_r H_r,i[j] = 1
+//! ```
+//!
+//! with `R(Θ) = I + [Θ]×`, the linearised rotation of eq 5.5 (valid for the small turns of
+//! climbing: under 3 % error below 10°), `J_COM = w_B ‖Δp_B‖²`, `J_ROT = w_R ‖ΔΘ‖²`,
+//! `J_S = w_S Σᵢ ‖Δpᵢ‖²`. The step bounds are the dissertation's per-axis vectors; the
+//! body point is the body frame's origin (SiLVIA's centre of mass is within 1 mm of it
+//! in the braced postures) and `vᵢ` the foot's nominal place in the body frame. The goal
+//! `gᵢ = goal_body · vᵢ`. Regions are the wall-like faces of
+//! [`worlds::World::contact_surfaces`] shrunk by a margin, each foot choosing among the
+//! faces turned toward it.
+
+use crate::contact::{Contact, Posture};
+use crate::mip::{self, BranchSettings, MipError, MipSolution, Program, Sense};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use worlds::{ContactSurface, SurfaceKind, World};
+
+/// A convex contact region: a polygon on a plane `nᵀp = d`, as half-planes `aᵀp ≤ b`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Region {
+    pub name: String,
+    pub normal: Vector3<f64>,
+    pub offset: f64,
+    /// Inward edge half-planes `aᵀp ≤ b` (already shrunk by the margin).
+    pub edges: Vec<(Vector3<f64>, f64)>,
+    pub mu: f64,
+    /// Axis-aligned bounds of the shrunk polygon.
+    pub min: Point3<f64>,
+    pub max: Point3<f64>,
+}
+
+impl Region {
+    /// `surface` shrunk by `margin` on every edge; `None` if nothing is left.
+    pub fn from_surface(surface: &ContactSurface, margin: f64) -> Option<Region> {
+        let n = surface.normal;
+        let poly = &surface.polygon;
+        let mut edges = Vec::new();
+        for k in 0..poly.len() {
+            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+            let inward = n.cross(&(b - a)).normalize();
+            // inwardᵀ(p − a) ≥ margin  ⇔  −inwardᵀp ≤ −inwardᵀa − margin
+            edges.push((-inward, -inward.dot(&a.coords) - margin));
+        }
+        // Shrunk corners: for a rectangle (our walls and steps) each corner moves by the
+        // margin along both of its edges' inward normals.
+        let mut corners = Vec::new();
+        for k in 0..poly.len() {
+            let prev = -edges[(k + poly.len() - 1) % poly.len()].0;
+            let next = -edges[k].0;
+            corners.push(poly[k] + (prev + next) * margin);
+        }
+        let inside = corners.iter().all(|c| edges.iter().all(|(a, b)| a.dot(&c.coords) <= b + 1e-9));
+        if !inside {
+            return None;
+        }
+        let mut min = corners[0];
+        let mut max = corners[0];
+        for c in &corners {
+            min = min.inf(c);
+            max = max.sup(c);
+        }
+        Some(Region { name: surface.name.clone(), normal: n, offset: n.dot(&poly[0].coords), edges, mu: surface.mu, min, max })
+    }
+
+    /// Whether `p` lies in the region (within `tol` of its plane and edges).
+    pub fn contains(&self, p: &Point3<f64>, tol: f64) -> bool {
+        (self.normal.dot(&p.coords) - self.offset).abs() <= tol && self.edges.iter().all(|(a, b)| a.dot(&p.coords) <= b + tol)
+    }
+}
+
+/// The regions feet may stand on: faces of walls and steps that are close to vertical,
+/// shrunk by `margin` (m) so that a foot is never planned on an edge.
+pub fn wall_regions(world: &World, margin: f64) -> Vec<Region> {
+    world
+        .contact_surfaces()
+        .iter()
+        .filter(|s| matches!(s.kind, SurfaceKind::Wall | SurfaceKind::Step) && s.normal.z.abs() < 0.5)
+        .filter_map(|s| Region::from_surface(s, margin))
+        .collect()
+}
+
+/// Settings of the posture planner: step bounds, workspace, weights.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PostureSettings {
+    pub rounds: usize,
+    /// Largest body step per round along x, y, z, m (the bound is symmetric).
+    pub body_step: [f64; 3],
+    /// Largest foot step per round along x, y, z, m.
+    pub foot_step: [f64; 3],
+    /// Largest change of roll, pitch, yaw per round, rad.
+    pub rotation_step: [f64; 3],
+    /// Largest roll, pitch, yaw at any round, rad (the linearisation needs them small).
+    pub rotation_max: [f64; 3],
+    /// Radius ΔFK of each foot's workspace ball about its nominal place, m.
+    pub workspace_radius: f64,
+    /// Weights: goal W_g, body step W_COM, rotation step W_ROT, foot step W_S.
+    pub w_goal: f64,
+    pub w_body: f64,
+    pub w_rotation: f64,
+    /// Foot step weight per world axis (W_s = diag): y, across the chimney, is 0 by
+    /// default, as every swing lifts the foot off its wall anyway.
+    pub w_foot: [f64; 3],
+    /// Regions shrink by this much on every edge, m.
+    pub margin: f64,
+    /// Relative optimality gap at which branch-and-bound stops.
+    pub gap: f64,
+    pub max_nodes: usize,
+    /// How "foot i is in region r" is written: big-M (the dissertation's) or the convex
+    /// hull of the regions (tighter relaxations, far fewer branch-and-bound nodes).
+    pub formulation: RegionFormulation,
+}
+
+/// The disjunctive constraint "foot in one of its regions".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RegionFormulation {
+    /// `H ⇒ Ap ≤ b` as `Ap ≤ b + M(1 − H)`, M from the foot's bounds.
+    BigM,
+    /// `p = Σ q_r`, `A_r q_r ≤ b_r H_r` (Balas): the relaxation is the regions' convex hull.
+    Hull,
+}
+
+impl Default for PostureSettings {
+    fn default() -> Self {
+        PostureSettings {
+            rounds: 6,
+            body_step: [0.08, 0.03, 0.12],
+            foot_step: [0.12, 0.06, 0.15],
+            rotation_step: [0.03, 0.03, 0.06],
+            rotation_max: [0.1, 0.1, 0.25],
+            workspace_radius: 0.09,
+            w_goal: 100.0,
+            w_body: 1.0,
+            w_rotation: 1.0,
+            w_foot: [1.0, 0.0, 1.0],
+            margin: 0.03,
+            gap: 1e-4,
+            max_nodes: 5_000,
+            formulation: RegionFormulation::Hull,
+        }
+    }
+}
+
+/// What to plan: from a start posture (every foot in contact) toward a goal body pose.
+#[derive(Debug, Clone)]
+pub struct PostureProblem {
+    pub start: Posture,
+    pub goal_body: Isometry3<f64>,
+    /// Nominal place of each contact foot in the body frame (centre of its workspace
+    /// ball), in the order of `start.contacts`.
+    pub nominal: Vec<Point3<f64>>,
+    pub regions: Vec<Region>,
+}
+
+/// One planned round: body pose and the foothold of each foot (same order as the start).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct PlannedRound {
+    pub body_position: [f64; 3],
+    /// Roll, pitch, yaw `Θ = [α, β, γ]`, rad.
+    pub rotation: [f64; 3],
+    pub feet: Vec<[f64; 3]>,
+    /// Index into `PosturePlan::regions` of each foot's region.
+    pub regions: Vec<usize>,
+}
+
+/// The planned postures and what the solver proved.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct PosturePlan {
+    /// Round 0 is the start; rounds 1..=M are planned.
+    pub rounds: Vec<PlannedRound>,
+    pub legs: Vec<usize>,
+    pub region_names: Vec<String>,
+    #[serde(skip)]
+    pub region_data: Vec<Region>,
+    pub solution: MipSolution,
+    /// Size of the program.
+    pub variables: usize,
+    pub binaries: usize,
+    pub constraints: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PosturePlanError {
+    #[error("leg {leg}: no contact region faces it within reach")]
+    NoRegion { leg: usize },
+    #[error("the start foot of leg {leg} at {point:?} is in none of its regions")]
+    StartOutside { leg: usize, point: [f64; 3] },
+    #[error("posture plan: {0}")]
+    Solver(#[from] MipError),
+}
+
+/// Indices of the program's variables.
+struct Layout {
+    body: Vec<[usize; 3]>,
+    theta: Vec<[usize; 3]>,
+    feet: Vec<Vec<[usize; 3]>>,
+    /// (round, foot) → [(region, binary variable or None if forced)]
+    choice: Vec<Vec<Vec<(usize, Option<usize>)>>>,
+}
+
+/// Roll, pitch, yaw of a rotation.
+fn rpy(q: &UnitQuaternion<f64>) -> [f64; 3] {
+    let (r, p, y) = q.euler_angles();
+    [r, p, y]
+}
+
+/// The body pose of a planned round (the exact rotation of its roll, pitch, yaw).
+pub fn body_pose(round: &PlannedRound) -> Isometry3<f64> {
+    let [r, p, y] = round.rotation;
+    Isometry3::from_parts(Translation3::from(Vector3::from(round.body_position)), UnitQuaternion::from_euler_angles(r, p, y))
+}
+
+impl PostureProblem {
+    /// The candidate regions of each foot: faces turned toward it (normal against the
+    /// foot's horizontal offset from the body).
+    fn candidates(&self) -> Vec<Vec<usize>> {
+        self.nominal
+            .iter()
+            .map(|v| {
+                let out = (self.start.body.rotation * Vector3::new(v.x, v.y, 0.0)).normalize();
+                (0..self.regions.len()).filter(|&r| self.regions[r].normal.dot(&out) < -0.5).collect()
+            })
+            .collect()
+    }
+
+    /// Builds the mixed-integer program.
+    fn build(&self, s: &PostureSettings) -> Result<(Program, Layout), PosturePlanError> {
+        let m = s.rounds;
+        let nf = self.start.contacts.len();
+        let mut p = Program::default();
+        let inf = f64::INFINITY;
+        let body0 = self.start.body.translation.vector;
+        let theta0 = rpy(&self.start.body.rotation);
+        let candidates = self.candidates();
+        for (i, c) in candidates.iter().enumerate() {
+            if c.is_empty() {
+                return Err(PosturePlanError::NoRegion { leg: self.start.contacts[i].leg });
+            }
+            let p0 = self.start.contacts[i].point;
+            if !c.iter().any(|&r| self.regions[r].contains(&p0, 2e-3 + s.margin)) {
+                return Err(PosturePlanError::StartOutside { leg: self.start.contacts[i].leg, point: p0.into() });
+            }
+        }
+        let mut lay = Layout { body: vec![], theta: vec![], feet: vec![vec![]; m + 1], choice: vec![vec![]; m + 1] };
+        for j in 1..=m {
+            lay.body.push([0, 1, 2].map(|k| p.var(format!("body{j}_{k}"), -inf, inf)));
+            lay.theta.push([0, 1, 2].map(|k| p.var(format!("theta{j}_{k}"), -s.rotation_max[k], s.rotation_max[k])));
+            for i in 0..nf {
+                let p0 = self.start.contacts[i].point;
+                // Bounds: reachable by the step bounds, and inside the union of its regions.
+                let (mut lo, mut hi) = (Point3::from([inf; 3]), Point3::from([-inf; 3]));
+                for &r in &candidates[i] {
+                    lo = lo.inf(&self.regions[r].min);
+                    hi = hi.sup(&self.regions[r].max);
+                }
+                let reach = Vector3::from(s.foot_step) * j as f64;
+                let lo = lo.sup(&(p0 - reach));
+                let hi = hi.inf(&(p0 + reach));
+                let v = [0, 1, 2].map(|k| p.var(format!("foot{j}_{i}_{k}"), lo[k].min(hi[k]), hi[k].max(lo[k])));
+                lay.feet[j].push(v);
+            }
+        }
+        let b = |j: usize| if j == 0 { None } else { Some(lay.body[j - 1]) };
+        let th = |j: usize| if j == 0 { None } else { Some(lay.theta[j - 1]) };
+        let ft = |j: usize, i: usize| if j == 0 { None } else { Some(lay.feet[j][i]) };
+        // Step bounds and step costs.
+        let step = |p: &mut Program, name: &str, cur: [usize; 3], prev: Option<[usize; 3]>, prev0: [f64; 3], bound: [f64; 3], w: [f64; 3]| {
+            for k in 0..3 {
+                let (terms, c) = match prev {
+                    Some(pv) => (vec![(cur[k], 1.0), (pv[k], -1.0)], 0.0),
+                    None => (vec![(cur[k], 1.0)], -prev0[k]),
+                };
+                p.row(format!("{name}_max{k}"), terms.clone(), Sense::Le, bound[k] - c);
+                p.row(format!("{name}_min{k}"), terms.clone(), Sense::Ge, -bound[k] - c);
+                if w[k] > 0.0 {
+                    p.add_square(&terms, c, w[k]);
+                }
+            }
+        };
+        for j in 1..=m {
+            step(&mut p, &format!("body{j}"), b(j).unwrap(), b(j - 1), body0.into(), s.body_step, [s.w_body; 3]);
+            step(&mut p, &format!("rot{j}"), th(j).unwrap(), th(j - 1), theta0, s.rotation_step, [s.w_rotation; 3]);
+            for i in 0..nf {
+                let p0: [f64; 3] = self.start.contacts[i].point.into();
+                step(&mut p, &format!("foot{j}_{i}"), ft(j, i).unwrap(), ft(j - 1, i), p0, s.foot_step, s.w_foot);
+            }
+        }
+        // Workspace balls: u = pᵢ − p_B − vᵢ + [vᵢ]×Θ, ‖u‖ ≤ ΔFK.
+        for j in 1..=m {
+            let (bj, tj) = (b(j).unwrap(), th(j).unwrap());
+            for i in 0..nf {
+                let v = self.nominal[i].coords;
+                let vx = crate::compliance::cross_matrix(&v);
+                let f = ft(j, i).unwrap();
+                let components = (0..3)
+                    .map(|k| {
+                        let mut terms = vec![(f[k], 1.0), (bj[k], -1.0)];
+                        terms.extend((0..3).map(|l| (tj[l], vx[(k, l)])));
+                        (terms, -v[k])
+                    })
+                    .collect();
+                p.cone(format!("ws{j}_{i}"), components, s.workspace_radius);
+            }
+        }
+        // Regions (big-M over the foot's variable bounds).
+        for j in 1..=m {
+            for i in 0..nf {
+                let f = ft(j, i).unwrap();
+                let (lo, hi) = ([0, 1, 2].map(|k| p.lower[f[k]]), [0, 1, 2].map(|k| p.upper[f[k]]));
+                let big_m = |a: &Vector3<f64>, b: f64| (0..3).map(|k| (a[k] * lo[k]).max(a[k] * hi[k])).sum::<f64>() - b;
+                // Regions this foot can reach this round at all.
+                let reachable: Vec<usize> = candidates[i]
+                    .iter()
+                    .copied()
+                    .filter(|&r| (0..3).all(|k| self.regions[r].min[k] <= hi[k] + 1e-9 && self.regions[r].max[k] >= lo[k] - 1e-9))
+                    .collect();
+                if reachable.is_empty() {
+                    return Err(PosturePlanError::NoRegion { leg: self.start.contacts[i].leg });
+                }
+                let forced = reachable.len() == 1;
+                let mut group = Vec::new();
+                let hull = s.formulation == RegionFormulation::Hull && !forced;
+                // Hull: p = Σ_r q_r, each q_r in its region scaled by H_r.
+                let mut sum_terms: Vec<(usize, f64)> = Vec::new();
+                let mut parts = Vec::new();
+                if hull {
+                    for &r in &reachable {
+                        let q = [0, 1, 2].map(|k| p.var(format!("q{j}_{i}_{r}_{k}"), lo[k].min(0.0), hi[k].max(0.0)));
+                        parts.push(q);
+                    }
+                    for k in 0..3 {
+                        let mut terms = vec![(f[k], 1.0)];
+                        terms.extend(parts.iter().map(|q| (q[k], -1.0)));
+                        sum_terms = terms;
+                        p.row(format!("hull{j}_{i}_{k}"), sum_terms.clone(), Sense::Eq, 0.0);
+                    }
+                }
+                let _ = &sum_terms;
+                for (ri, &r) in reachable.iter().enumerate() {
+                    let reg = &self.regions[r];
+                    let h = (!forced).then(|| p.binary_var(format!("H{j}_{i}_{}", reg.name)));
+                    let mut rows: Vec<(Vector3<f64>, f64)> = reg.edges.clone();
+                    rows.push((reg.normal, reg.offset));
+                    rows.push((-reg.normal, -reg.offset));
+                    for (e, (a, bb)) in rows.into_iter().enumerate() {
+                        let name = format!("reg{j}_{i}_{r}_{e}");
+                        match h {
+                            Some(h) if hull => {
+                                // aᵀq_r ≤ b H_r
+                                let mut terms: Vec<(usize, f64)> = (0..3).map(|k| (parts[ri][k], a[k])).collect();
+                                terms.push((h, -bb));
+                                p.row(name, terms, Sense::Le, 0.0);
+                            }
+                            Some(h) => {
+                                // aᵀp ≤ b + M(1 − H), M over the foot's bounds
+                                let mm = big_m(&a, bb);
+                                if mm > 0.0 {
+                                    let mut terms: Vec<(usize, f64)> = (0..3).map(|k| (f[k], a[k])).collect();
+                                    terms.push((h, mm));
+                                    p.row(name, terms, Sense::Le, bb + mm);
+                                }
+                            }
+                            None => p.row(name, (0..3).map(|k| (f[k], a[k])).collect(), Sense::Le, bb),
+                        }
+                    }
+                    if let (Some(h), true) = (h, hull) {
+                        // q_r within the foot's bounds scaled by H_r.
+                        for k in 0..3 {
+                            p.row(format!("qb{j}_{i}_{r}_{k}"), vec![(parts[ri][k], 1.0), (h, -hi[k])], Sense::Le, 0.0);
+                            p.row(format!("qa{j}_{i}_{r}_{k}"), vec![(parts[ri][k], 1.0), (h, -lo[k])], Sense::Ge, 0.0);
+                        }
+                    }
+                    group.push((r, h));
+                }
+                let hs: Vec<usize> = group.iter().filter_map(|g| g.1).collect();
+                if !hs.is_empty() {
+                    p.row(format!("one{j}_{i}"), hs.iter().map(|&h| (h, 1.0)).collect(), Sense::Eq, 1.0);
+                    p.one_hot.push(hs);
+                }
+                lay.choice[j].push(group);
+            }
+        }
+        // Goal: the feet of the last round at the goal body pose's nominal places.
+        for i in 0..nf {
+            let g = self.goal_body * self.nominal[i];
+            let f = ft(m, i).unwrap();
+            for k in 0..3 {
+                p.add_square(&[(f[k], 1.0)], -g[k], s.w_goal);
+            }
+        }
+        Ok((p, lay))
+    }
+
+    /// The program of this problem (for export and inspection).
+    pub fn program(&self, settings: &PostureSettings) -> Result<Program, PosturePlanError> {
+        Ok(self.build(settings)?.0)
+    }
+
+    /// Plans the rounds.
+    pub fn solve(&self, settings: &PostureSettings) -> Result<PosturePlan, PosturePlanError> {
+        let (prog, lay) = self.build(settings)?;
+        let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, ..BranchSettings::default() };
+        let sol = mip::solve(&prog, &branch)?;
+        let x = &sol.x;
+        let nf = self.start.contacts.len();
+        let mut rounds = vec![PlannedRound {
+            body_position: self.start.body.translation.vector.into(),
+            rotation: rpy(&self.start.body.rotation),
+            feet: self.start.contacts.iter().map(|c| c.point.into()).collect(),
+            regions: self
+                .start
+                .contacts
+                .iter()
+                .map(|c| (0..self.regions.len()).find(|&r| self.regions[r].contains(&c.point, 2e-3 + settings.margin)).unwrap_or(0))
+                .collect(),
+        }];
+        for j in 1..=settings.rounds {
+            let mut feet = Vec::new();
+            let mut regions = Vec::new();
+            for i in 0..nf {
+                let group = &lay.choice[j][i];
+                let (r, _) = *group.iter().max_by(|a, b| a.1.map_or(1.0, |h| x[h]).total_cmp(&b.1.map_or(1.0, |h| x[h]))).expect("a foot has a region");
+                let reg = &self.regions[r];
+                // On the region's plane exactly (the solver is within its tolerance).
+                let f = Vector3::from(lay.feet[j][i].map(|v| x[v]));
+                let on = f - reg.normal * (reg.normal.dot(&f) - reg.offset);
+                feet.push(on.into());
+                regions.push(r);
+            }
+            rounds.push(PlannedRound {
+                body_position: lay.body[j - 1].map(|v| x[v]),
+                rotation: lay.theta[j - 1].map(|v| x[v]),
+                feet,
+                regions,
+            });
+        }
+        Ok(PosturePlan {
+            rounds,
+            legs: self.start.contacts.iter().map(|c| c.leg).collect(),
+            region_names: self.regions.iter().map(|r| r.name.clone()).collect(),
+            region_data: self.regions.clone(),
+            variables: prog.names.len(),
+            binaries: prog.binaries(),
+            constraints: prog.rows.len() + prog.cones.len(),
+            solution: sol,
+        })
+    }
+}
+
+impl PosturePlan {
+    /// The posture of round `j`, with each contact's normal and μ from its region.
+    pub fn posture(&self, j: usize) -> Posture {
+        let r = &self.rounds[j];
+        Posture {
+            body: body_pose(r),
+            contacts: self
+                .legs
+                .iter()
+                .zip(&r.feet)
+                .zip(&r.regions)
+                .map(|((&leg, p), &reg)| Contact { leg, point: Point3::from(*p), normal: self.region_data[reg].normal, mu: self.region_data[reg].mu })
+                .collect(),
+        }
+    }
+
+    /// Height the body gains from the start to the last round, m.
+    pub fn climb(&self) -> f64 {
+        self.rounds.last().map_or(0.0, |r| r.body_position[2]) - self.rounds[0].body_position[2]
+    }
+}
