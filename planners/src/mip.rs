@@ -273,6 +273,7 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, MipE
     let mut best: Option<(f64, Vec<f64>)> = None;
     let fractional = |x: &[f64]| -> Option<usize> {
         // The binary with the largest value among those not yet integral.
+        // (Most-fractional and first-index branching were no better here.)
         (0..x.len()).filter(|&j| p.binary[j] && x[j] > tol && x[j] < 1.0 - tol).max_by(|&a, &b| x[a].total_cmp(&x[b]))
     };
     let close = |best: &Option<(f64, Vec<f64>)>, bound: f64| best.as_ref().is_some_and(|(v, _)| v - bound <= settings.gap * v.abs().max(1.0));

@@ -146,7 +146,7 @@ impl Default for PostureSettings {
             w_foot: [1.0, 0.0, 1.0],
             margin: 0.03,
             gap: 1e-4,
-            max_nodes: 5_000,
+            max_nodes: 2_000,
             formulation: RegionFormulation::Hull,
         }
     }
