@@ -27,7 +27,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// errors of foot force and of each leg's peak joint torque, plan against simulation.
 fn execute(relinearizations: usize, weight: f64) -> (f64, f64) {
     let mut setup = Setup::load(common::brace()).unwrap();
-    setup.scenario.stance.force_plan = Some(ForcePlanSpec { s_mu: 1.8, weight, relinearizations });
+    setup.scenario.stance.force_plan = Some(ForcePlanSpec { s_mu: 1.8, weight, relinearizations, min_normal_force: 0.0 });
     let mut run = Run::new(&setup, Default::default()).unwrap();
     let plan = run.stance.force_plan.clone().unwrap();
     while run.physics.time < 3.0 {

@@ -7,7 +7,7 @@
 //!             fᵢ = fᵢ⁰ + Kᵢ(δᵢ − [I Pᵢᵀ] δCM)                                  (eq 4.14)
 //!             τᵢ = Jᵢᵀ fᵢ + τ_g,ᵢ                                               (eq 4.3)
 //!             0 ≤ S_τ_inv ≤ 1,  |τᵢ| ≤ S_τ_inv τ_max
-//!             nᵢᵀfᵢ ≥ 0,  ‖fᵢ − (nᵢᵀfᵢ)nᵢ‖ ≤ (μᵢ/S_μ) nᵢᵀfᵢ
+//!             nᵢᵀfᵢ ≥ f_min,  ‖fᵢ − (nᵢᵀfᵢ)nᵢ‖ ≤ (μᵢ/S_μ) nᵢᵀfᵢ    (f_min = 0 in the text)
 //! ```
 //!
 //! Decision variables δCM (6), fᵢ, δᵢ = δᵢ_wall, τᵢ (3 each per contact), S_τ_inv.
@@ -50,11 +50,13 @@ pub struct ForceSettings {
     pub relinearizations: usize,
     /// Gravity, m/s².
     pub gravity: f64,
+    /// Least normal force of each foot, N (`nᵢᵀfᵢ ≥ f_min`; the dissertation's is 0).
+    pub min_normal: f64,
 }
 
 impl Default for ForceSettings {
     fn default() -> Self {
-        ForceSettings { s_mu: 1.8, weight: 1e-3, relinearizations: 2, gravity: 9.81 }
+        ForceSettings { s_mu: 1.8, weight: 1e-3, relinearizations: 2, gravity: 9.81, min_normal: 0.0 }
     }
 }
 
@@ -182,7 +184,7 @@ fn build(posture: &Posture, model: &PostureModel, settings: &ForceSettings, fam:
     }
     for (c, contact) in posture.contacts.iter().enumerate() {
         let nrm = contact.normal;
-        rows.row(&(0..3).map(|k| (v_force(c, k), -nrm[k])).collect::<Vec<_>>(), 0.0); // nᵀf ≥ 0
+        rows.row(&(0..3).map(|k| (v_force(c, k), -nrm[k])).collect::<Vec<_>>(), -settings.min_normal); // nᵀf ≥ f_min
     }
     cones.push(SupportedConeT::NonnegativeConeT(rows.b.len() - nonneg_start));
 

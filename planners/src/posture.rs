@@ -164,7 +164,7 @@ pub struct PostureProblem {
 }
 
 /// One planned round: body pose and the foothold of each foot (same order as the start).
-#[derive(Debug, Clone, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PlannedRound {
     pub body_position: [f64; 3],
     /// Roll, pitch, yaw `Θ = [α, β, γ]`, rad.

@@ -2,7 +2,7 @@
 //! success criteria. A [`Monitor`] is fed once per step and keeps what a result needs.
 
 use crate::sensors::FootContact;
-use nalgebra::{Point3, Vector3};
+use nalgebra::Point3;
 use serde::Serialize;
 use worlds::SuccessCriteria;
 
@@ -26,6 +26,12 @@ pub enum FailureKind {
     OverTorque,
     /// The body crept faster than allowed.
     Creep,
+    /// A climb did not reach its goal (too little height, unfinished rounds).
+    ClimbShort,
+    /// Simulated foot forces strayed from the planned ones beyond the task's tolerance.
+    ForceMismatch,
+    /// The plan could not be followed (a foothold out of reach at run time).
+    Plan,
 }
 
 /// One failure, the first time it happened.
@@ -41,7 +47,9 @@ pub struct Failure {
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct FootMetrics {
     pub leg: String,
-    /// Largest slide of the foot along its wall since the stance was loaded, m.
+    /// Largest slide of the foot along its wall while it held a foothold, m: the sliding
+    /// speed of the foot's material point at the contact, integrated (rolling, which
+    /// moves the foot's centre but does not slide, is not slip).
     pub max_slip: f64,
     /// Largest `|f_t|/f_n` seen after loading.
     pub max_friction_used: f64,
@@ -71,13 +79,17 @@ pub struct Monitor {
     has_foothold: Vec<bool>,
     /// When the criteria start to apply (stance loaded), s.
     pub settle_time: f64,
-    foot_ref: Vec<Option<(Point3<f64>, Vector3<f64>)>>,
+    /// Slide integrated since each foot took its foothold, m (`None`: not yet in contact).
+    foot_ref: Vec<Option<f64>>,
+    last_time: Option<f64>,
     foot_lost_since: Vec<Option<f64>>,
     pub feet: Vec<FootMetrics>,
     pub joint_metrics: Vec<JointMetrics>,
     pub failures: Vec<Failure>,
     creep_start: Option<(f64, Point3<f64>)>,
     pub min_body_height: f64,
+    /// Whether the body must hold still (creep is judged); off for climbs.
+    pub check_creep: bool,
 }
 
 impl Monitor {
@@ -98,11 +110,28 @@ impl Monitor {
             has_foothold,
             settle_time,
             foot_ref: vec![None; n],
+            last_time: None,
             foot_lost_since: vec![None; n],
             failures: Vec::new(),
             creep_start: None,
             min_body_height: f64::INFINITY,
+            check_creep: true,
         }
+    }
+
+    /// A foot leaves its foothold (`false`: no longer judged) or takes a new one (`true`:
+    /// slip is measured from where it is then).
+    pub fn set_foothold(&mut self, leg: usize, on: bool) {
+        if self.has_foothold[leg] != on {
+            self.has_foothold[leg] = on;
+            self.foot_ref[leg] = None;
+            self.foot_lost_since[leg] = None;
+        }
+    }
+
+    /// Records a failure found outside the monitor (the first of each kind is kept).
+    pub fn record(&mut self, kind: FailureKind, time: f64, detail: String) {
+        self.fail(kind, time, detail);
     }
 
     fn fail(&mut self, kind: FailureKind, time: f64, detail: String) {
@@ -132,9 +161,12 @@ impl Monitor {
         time: f64,
         body: Point3<f64>,
         feet: &[(FootContact, Point3<f64>)],
+        sliding: &[f64], // tangential speed of each foot at its contact, m/s
         torques: &[(f64, f64)], // (delivered, demand) per joint
         positions: &[f64],
     ) {
+        let dt = self.last_time.map_or(0.0, |l| time - l);
+        self.last_time = Some(time);
         for (m, q) in self.joint_metrics.iter_mut().zip(positions) {
             m.final_position = *q;
         }
@@ -154,7 +186,7 @@ impl Monitor {
         if self.creep_start.is_none() && time >= self.settle_time + CREEP_WINDOW_DELAY {
             self.creep_start = Some((time, body));
         }
-        for (i, (c, centre)) in feet.iter().enumerate() {
+        for (i, (c, _)) in feet.iter().enumerate() {
             if !self.has_foothold[i] {
                 continue;
             }
@@ -162,10 +194,9 @@ impl Monitor {
             fm.max_friction_used = fm.max_friction_used.max(c.friction_used());
             if c.in_contact() {
                 self.foot_lost_since[i] = None;
-                let n = Vector3::from(c.normal);
-                let (p0, n0) = *self.foot_ref[i].get_or_insert((*centre, n));
-                let d = centre - p0;
-                let slide = (d - n0 * d.dot(&n0)).norm();
+                let slid = self.foot_ref[i].get_or_insert(0.0);
+                *slid += sliding[i] * dt;
+                let slide = *slid;
                 fm.max_slip = fm.max_slip.max(slide);
                 if slide > self.criteria.max_slip {
                     let leg = self.legs[i].clone();
@@ -201,7 +232,7 @@ impl Monitor {
     /// Closes the run: checks creep and returns the failures.
     pub fn finish(&mut self, end_time: f64, body: Point3<f64>) -> Option<f64> {
         let creep = self.creep_speed(end_time, body);
-        if let Some(v) = creep {
+        if let Some(v) = creep.filter(|_| self.check_creep) {
             if v > self.criteria.max_creep_speed && !self.must_stop() {
                 self.fail(FailureKind::Creep, end_time, format!("body crept at {:.3} mm/s, more than {:.3} mm/s", v * 1e3, self.criteria.max_creep_speed * 1e3));
             }

@@ -341,6 +341,12 @@ impl Physics {
         to_na_point((self.bodies[parent].position() * local).translation)
     }
 
+    /// Velocity of the material point of foot `leg` at `point` (world), m/s.
+    pub fn foot_point_velocity(&self, leg: usize, point: &Point3<f64>) -> Vector3<f64> {
+        let parent = self.colliders[self.feet[leg]].parent().expect("feet are attached to links");
+        to_na(self.bodies[parent].velocity_at_point(crate::convert::to_glam(&point.coords)))
+    }
+
     /// The fastest linear speed of any robot link, and whether any state is not finite.
     pub fn max_link_speed(&self) -> f64 {
         let mut fastest = 0.0f64;

@@ -2,14 +2,17 @@
 //! measure, judge. A [`Setup`] (robot, world, scenario) is constant and can feed many
 //! runs; each run builds its own [`Physics`] state.
 
-use crate::metrics::{Failure, FootMetrics, JointMetrics, Monitor};
+use crate::metrics::{Failure, FailureKind, FootMetrics, JointMetrics, Monitor};
 use crate::physics::{BuildOptions, Physics};
 use crate::sensors::{self, BodyState, FootContact};
 use crate::servo::Servo;
 use crate::dynamixel::hardware::RobotHardware;
 use crate::dynamixel::BusSettings;
 use crate::stance::{plan_stance, StancePlan};
+use planners::control::climb::ClimbController;
+use planners::control::gait::PhaseKind;
 use planners::control::stance::StanceController;
+use crate::climb::{ClimbMetrics, ClimbPlan, InstantRecord};
 use crate::SimError;
 use robots::RobotModel;
 use serde::Serialize;
@@ -118,6 +121,8 @@ pub struct RunResult {
     pub force_plan: Option<planners::force::ForcePlan>,
     /// The buses, when they are in the loop.
     pub bus: Option<BusMetrics>,
+    /// What a climbing task did.
+    pub climb: Option<ClimbMetrics>,
     pub trace: Vec<TraceSample>,
 }
 
@@ -145,6 +150,12 @@ pub struct Run<'a> {
     pub hold_body: bool,
     /// The feet's contacts measured at the end of the last step.
     pub last_feet: Vec<(FootContact, nalgebra::Point3<f64>)>,
+    /// A climbing task's plan and its controller (takes over from the stance).
+    pub climb_plan: Option<ClimbPlan>,
+    pub climber: Option<ClimbController>,
+    /// The critical instants measured so far.
+    pub instants: Vec<InstantRecord>,
+    next_phase: usize,
 }
 
 /// What the buses did in a run.
@@ -188,6 +199,19 @@ impl<'a> Run<'a> {
         let n = setup.robot.joints.len();
         let controller = StanceController::new(&setup.robot, stance.q_hover.clone(), stance.q_push.clone(), sc.stance.push_ramp);
         let hardware = sc.bus.in_loop.then(|| RobotHardware::new(&setup.robot, BusSettings { answer_errors: sc.bus.answer_errors }));
+        let mut monitor = monitor;
+        let (climb_plan, climber) = match &sc.task {
+            worlds::Task::Climb(task) => {
+                let plan = crate::climb::plan_climb(setup, task, &stance)?;
+                let mut servos = planners::control::servos::ServoGroup::new(&setup.robot);
+                servos.started = true; // the stance controller powers them up
+                let start = sc.settle_time() + crate::climb::HOLD_BEFORE;
+                let c = ClimbController::new(&setup.robot, plan.schedule.clone(), plan.gait, start, servos, stance.q_push.clone());
+                monitor.check_creep = false;
+                (Some(plan), Some(c))
+            }
+            worlds::Task::Hold => (None, None),
+        };
         if hardware.is_some() {
             // Power-on: torque off until the controller enables it.
             for s in &mut servos {
@@ -212,12 +236,71 @@ impl<'a> Run<'a> {
             ptys: Vec::new(),
             hold_body: false,
             last_feet: Vec::new(),
+            climb_plan,
+            climber,
+            instants: Vec::new(),
+            next_phase: 0,
         })
+    }
+
+    /// Whether the climb controller has taken over at `t`.
+    fn climbing(&self, t: f64) -> bool {
+        self.climber.as_ref().is_some_and(|c| t >= c.start_time)
+    }
+
+    /// After a step of a climb: feet off and on their footholds as the gait moves them,
+    /// and the forces of each critical instant whose phase just ended.
+    fn follow_climb(&mut self, t: f64, feet: &[(FootContact, nalgebra::Point3<f64>)]) {
+        let Some(c) = self.climber.as_ref() else { return };
+        let tau = t - c.start_time;
+        let Some(k) = c.schedule.phase_index(tau) else { return };
+        let phase = &c.schedule.phases[k];
+        if tau >= 0.0 {
+            for li in 0..self.setup.robot.legs.len() {
+                let moving = phase.leg == li && matches!(phase.kind, PhaseKind::Unload | PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place | PhaseKind::Load);
+                self.monitor.set_foothold(li, !moving);
+            }
+        }
+        while self.next_phase < c.schedule.phases.len() && c.schedule.phases[self.next_phase].end <= tau {
+            let p = &c.schedule.phases[self.next_phase];
+            self.next_phase += 1;
+            let Some(i) = p.instant else { continue };
+            let inst = &c.schedule.instants[i];
+            let (mut planned, mut simulated, mut errors, mut normals, mut mus, mut fs) = (vec![], vec![], vec![], vec![], vec![], vec![]);
+            for (ci, contact) in inst.posture.contacts.iter().enumerate() {
+                let fp = inst.plan.forces[ci];
+                let f = feet[contact.leg].0.force();
+                errors.push((f - fp).norm() / fp.norm().max(1e-9));
+                planned.push(fp.into());
+                simulated.push(f.into());
+                normals.push(contact.normal);
+                mus.push(contact.mu);
+                fs.push(f);
+            }
+            self.instants.push(InstantRecord {
+                round: inst.round,
+                label: inst.label.clone(),
+                time: t,
+                legs: inst.posture.contacts.iter().map(|c| self.setup.robot.legs[c.leg].name.clone()).collect(),
+                planned,
+                simulated,
+                errors,
+                planned_s_mu: inst.plan.s_mu,
+                simulated_s_mu: crate::climb::friction_safety(&fs, &normals, &mus),
+                planned_s_tau: inst.plan.s_tau,
+            });
+        }
     }
 
     /// Direct control (no bus): the stance controller's goals set the joints at once.
     fn stance_goals(&mut self, t: f64) {
-        for (servo, goal) in self.servos.iter_mut().zip(self.controller.goals(t)) {
+        let goals = if self.climbing(t) {
+            let imu = Some(sensors::imu(&self.physics));
+            self.climber.as_mut().expect("climbing").goals(t, imu)
+        } else {
+            self.controller.goals(t)
+        };
+        for (servo, goal) in self.servos.iter_mut().zip(goals) {
             servo.goal = goal;
         }
     }
@@ -283,7 +366,10 @@ impl<'a> Run<'a> {
         let mut ports = hw.ports();
         let mut dyn_ports: Vec<&mut dyn planners::control::ServoBus> = ports.iter_mut().map(|p| p as &mut dyn planners::control::ServoBus).collect();
         // The emulated bus cannot fail to carry a packet; a controller error is a bug.
-        self.controller.cycle(t, &mut dyn_ports).expect("the stance controller's packets are well formed");
+        match self.climber.as_mut().filter(|c| t >= c.start_time) {
+            Some(c) => c.cycle(t, Some(sensors::imu(&self.physics)), &mut dyn_ports).expect("the climb controller's packets are well formed"),
+            None => self.controller.cycle(t, &mut dyn_ports).expect("the stance controller's packets are well formed"),
+        }
         let bytes: u64 = ports.iter().map(|p| p.bytes).sum();
         drop(ports);
         hw.actuate(robot, &mut self.servos);
@@ -333,7 +419,21 @@ impl<'a> Run<'a> {
         let torques: Vec<(f64, f64)> = self.servos.iter().map(|s| (s.torque(), s.demand())).collect();
         let body = self.physics.body_pose().translation.vector.into();
         let positions: Vec<f64> = self.servos.iter().map(|s| s.position).collect();
-        self.monitor.observe(t, body, &feet, &torques, &positions);
+        self.follow_climb(t, &feet);
+        let sliding: Vec<f64> = feet
+            .iter()
+            .enumerate()
+            .map(|(i, (c, centre))| {
+                if !c.in_contact() {
+                    return 0.0;
+                }
+                let n = nalgebra::Vector3::from(c.normal);
+                let r = self.setup.robot.legs[i].kinematics.foot_radius;
+                let v = self.physics.foot_point_velocity(i, &(centre - n * r));
+                (v - n * v.dot(&n)).norm()
+            })
+            .collect();
+        self.monitor.observe(t, body, &feet, &sliding, &torques, &positions);
         self.last_feet = feet;
     }
 
@@ -386,6 +486,11 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
     if options.rerun.is_some() {
         return Err(bad_rerun("this chimney was built without Rerun: build with `--features rerun` (cargo run --release --features rerun -- ...)".into()));
     }
+    // A climb runs until its schedule is done (and a hold after), within the duration.
+    let duration = match (&run.climber, options.duration) {
+        (Some(c), None) => duration.min(c.start_time + c.schedule.duration + crate::climb::HOLD_AFTER),
+        _ => duration,
+    };
     let total_steps = (duration / dt).round() as u64;
     let trace_every = if options.trace_rate > 0.0 { ((1.0 / options.trace_rate) / dt).round().max(1.0) as u64 } else { 0 };
     let mut trace = Vec::new();
@@ -424,6 +529,12 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
         r.finish();
     }
     let end = sensors::body_state(&run.physics);
+    let climb = climb_metrics(&run, &end);
+    if let Some(m) = &climb {
+        if !run.monitor.must_stop() {
+            judge_climb(&mut run, m);
+        }
+    }
     let creep = run.monitor.finish(run.physics.time, end.position.into());
     let failures = run.monitor.failures.clone();
     let success = failures.is_empty() && run.physics.time + 0.5 * dt >= sc.settle_time();
@@ -450,6 +561,7 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
         feet,
         joints: run.monitor.joint_metrics.clone(),
         force_plan: run.stance.force_plan.clone(),
+        climb,
         bus: run.hardware.is_some().then(|| {
             let mut m = run.bus_metrics.clone();
             if m.cycles > 1 {
@@ -460,6 +572,70 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
         }),
         trace,
     })
+}
+
+/// A climb's metrics, and its own success criteria judged into the monitor.
+fn climb_metrics(run: &Run, end: &sensors::BodyState) -> Option<ClimbMetrics> {
+    let (plan, c) = (run.climb_plan.as_ref()?, run.climber.as_ref()?);
+    let _ = c;
+    let t = run.physics.time;
+    let tau = t - c.start_time;
+    let per_round = plan.gait.leg_time() * plan.order.len() as f64;
+    let rounds_planned = plan.plan.rounds.len() - 1;
+    let rounds_done = if tau <= 0.0 { 0 } else { ((tau + 1e-9) / per_round).floor() as usize }.min(rounds_planned);
+    let height_climbed = end.position[2] - run.stance.body_pose.translation.z;
+    let errors: Vec<f64> = run.instants.iter().flat_map(|i| i.errors.iter().copied()).collect();
+    let (median, p90) = crate::climb::percentiles(errors);
+    let peak = run.monitor.joint_metrics.iter().map(|j| j.peak_torque_ratio).fold(0.0, f64::max);
+    let (planned_s_tau, planned_s_mu) = plan.schedule.lowest_safety_factors();
+    let leg_of = &plan.plan.legs;
+    let duration = plan.schedule.duration;
+    let m = ClimbMetrics {
+        height_climbed,
+        planned_climb: plan.plan.climb(),
+        rounds_planned,
+        rounds_done,
+        max_slip: run.monitor.feet.iter().map(|f| f.max_slip).fold(0.0, f64::max),
+        peak_torque_ratio: peak,
+        planned_s_tau,
+        planned_s_mu,
+        simulated_s_tau: 1.0 / peak.max(1e-12),
+        simulated_s_mu: run.instants.iter().map(|i| i.simulated_s_mu).fold(f64::INFINITY, f64::min),
+        force_error_median: median,
+        force_error_p90: p90,
+        max_yaw_deg: plan.plan.rounds.iter().map(|r| r.rotation[2].abs()).fold(0.0, f64::max).to_degrees(),
+        regions_used: plan.regions_used(run.setup.robot.legs.len(), leg_of),
+        speed: if duration > 0.0 { plan.plan.climb() / duration * 60.0 } else { 0.0 },
+        posture_variables: plan.plan.variables,
+        posture_binaries: plan.plan.binaries,
+        posture_constraints: plan.plan.constraints,
+        posture_solution: plan.plan.solution.clone(),
+        force_plans: plan.schedule.instants.len() + 1,
+        force_plan_time: plan.schedule.force_time,
+        rounds: plan.plan.rounds.clone(),
+        instants: run.instants.clone(),
+    };
+    Some(m)
+}
+
+/// Judges a climb's own criteria (height, rounds, force agreement) into the monitor.
+fn judge_climb(run: &mut Run, m: &ClimbMetrics) {
+    let Some(plan) = run.climb_plan.as_ref() else { return };
+    let t = run.physics.time;
+    let task = plan.task.clone();
+    if m.rounds_done < m.rounds_planned {
+        run.monitor.record(FailureKind::ClimbShort, t, format!("the run ended after {} of {} rounds", m.rounds_done, m.rounds_planned));
+    }
+    if m.height_climbed < task.min_climb {
+        run.monitor.record(FailureKind::ClimbShort, t, format!("climbed {:.3} m, less than {} m", m.height_climbed, task.min_climb));
+    }
+    if m.force_error_median > task.max_force_error {
+        run.monitor.record(
+            FailureKind::ForceMismatch,
+            t,
+            format!("simulated foot forces {:.1} % off the plan (median), more than {:.1} %", 100.0 * m.force_error_median, 100.0 * task.max_force_error),
+        );
+    }
 }
 
 /// Loads and runs a scenario file.

@@ -118,3 +118,8 @@ pub fn body_state(physics: &Physics) -> BodyState {
 pub fn foot_position(physics: &Physics, leg: usize) -> Point3<f64> {
     physics.foot_center(leg)
 }
+
+/// The IMU's orientation reading: the body's rotation in the world.
+pub fn imu(physics: &Physics) -> nalgebra::UnitQuaternion<f64> {
+    physics.body_pose().rotation
+}

@@ -102,7 +102,7 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
     }
     let mut plan = StancePlan { body_pose, footholds, q_touch, q_hover, q_push, push: st.push, force_plan: None };
     if let Some(spec) = &st.force_plan {
-        let settings = planners::force::ForceSettings { s_mu: spec.s_mu, weight: spec.weight, relinearizations: spec.relinearizations, gravity: scenario.physics.gravity };
+        let settings = force_settings(Some(spec), scenario.physics.gravity);
         let posture = plan.posture(world);
         let fp = planners::force::plan_forces(robot, &posture, &settings).map_err(|e| err("stance.force_plan".into(), e.to_string()))?;
         for (c, cmd) in posture.contacts.iter().zip(&fp.commanded) {
@@ -119,6 +119,16 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
         plan.force_plan = Some(fp);
     }
     Ok(plan)
+}
+
+/// The force planner's settings from a scenario's `[stance.force_plan]` (its defaults
+/// without one).
+pub fn force_settings(spec: Option<&worlds::ForcePlanSpec>, gravity: f64) -> planners::force::ForceSettings {
+    let d = planners::force::ForceSettings { gravity, ..Default::default() };
+    match spec {
+        Some(f) => planners::force::ForceSettings { s_mu: f.s_mu, weight: f.weight, relinearizations: f.relinearizations, min_normal: f.min_normal_force, ..d },
+        None => d,
+    }
 }
 
 impl StancePlan {

@@ -122,7 +122,7 @@ fn the_controller_reads_the_simulated_joints_through_the_bus() {
     }
     let tick = 2.0 * std::f64::consts::PI / 4096.0;
     for (j, s) in run.servos.iter().enumerate() {
-        let read = run.controller.present[j].expect("every joint answers");
+        let read = run.controller.servos.present[j].expect("every joint answers");
         // Read at the last cycle (at most one period ago) and quantised to ticks; the braced joints barely move.
         assert!((read - s.position).abs() <= 0.5 * tick + 1e-4, "{}: read {read}, joint {}", setup.robot.joints[j].name, s.position);
         assert!(s.torque_enabled);

@@ -19,7 +19,7 @@ mod world;
 pub use error::WorldError;
 pub use geometry::{Face, Pose};
 pub use rng::SplitMix64;
-pub use scenario::{BusConfig, FootPlacement, ForcePlanSpec, PhysicsSettings, Scenario, Stance, SuccessCriteria, Task};
+pub use scenario::{BusConfig, ClimbTask, FootPlacement, ForcePlanSpec, PhysicsSettings, Scenario, Stance, SuccessCriteria, Task};
 pub use surfaces::{ContactSurface, SurfaceKind};
 pub use sweep::{ParamRange, RandomSampling, Sweep, SweepMode, SweepParams, SweepPoint};
 pub use world::{Chimney, Ground, Obstacle, FrictionPatch, Step, Wall, WallShape, World};

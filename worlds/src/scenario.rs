@@ -76,6 +76,10 @@ pub struct ForcePlanSpec {
     /// dissertation's single linearization).
     #[serde(default = "default_relinearizations")]
     pub relinearizations: usize,
+    /// Least normal force of every foot in contact, N (0: the dissertation's `nᵀf ≥ 0`).
+    /// A climb needs some: a foot planned nearly unloaded slides under the smallest error.
+    #[serde(default)]
+    pub min_normal_force: f64,
 }
 
 fn default_relinearizations() -> usize {
@@ -104,6 +108,46 @@ pub struct FootPlacement {
 pub enum Task {
     /// Stay braced for the whole duration.
     Hold,
+    /// Climb (section 5.1): plan postures toward a goal, plan the forces of every
+    /// critical instant, and execute the one-leg gait in the loop.
+    Climb(ClimbTask),
+}
+
+/// What a climb must do and how it is planned.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ClimbTask {
+    /// Goal body pose relative to the start: this much higher, m ...
+    pub height: f64,
+    /// ... and shifted this much along x, m, and turned to this yaw, deg.
+    #[serde(default)]
+    pub goal_x: f64,
+    #[serde(default)]
+    pub goal_yaw_deg: f64,
+    /// Success: the body rose at least this much, m.
+    pub min_climb: f64,
+    /// The order the legs move in each round (default LF, RM, LR, RF, LM, RR).
+    #[serde(default = "default_order")]
+    pub order: Vec<String>,
+    /// Success: median relative error of simulated against planned foot forces at the
+    /// critical instants at most this.
+    #[serde(default = "default_force_error")]
+    pub max_force_error: f64,
+    /// Posture planner settings (`planners::posture::PostureSettings`: rounds, step
+    /// bounds, workspace_radius, weights, margin, gap, max_nodes, formulation).
+    #[serde(default)]
+    pub posture: toml::Table,
+    /// Gait settings (`planners::control::gait::GaitSettings`: unload, lift, swing,
+    /// place, push in s; lift_height in m; imu_kp, imu_ki).
+    #[serde(default)]
+    pub gait: toml::Table,
+}
+
+fn default_order() -> Vec<String> {
+    ["LF", "RM", "LR", "RF", "LM", "RR"].map(String::from).to_vec()
+}
+fn default_force_error() -> f64 {
+    0.25
 }
 
 /// What must hold for a run to succeed. Measured after the stance is loaded (push and
@@ -310,6 +354,17 @@ impl Scenario {
         }
         if !(self.bus.host_overhead >= 0.0 && self.bus.host_overhead < 1.0) {
             return bad("bus.host_overhead", "must be in [0, 1) s");
+        }
+        if let Task::Climb(c) = &self.task {
+            if !(c.height.is_finite() && c.min_climb.is_finite()) {
+                return bad("task.height", "height and min_climb must be numbers (m)");
+            }
+            if c.order.is_empty() {
+                return bad("task.order", "must name the legs in the order they move");
+            }
+            if !(c.max_force_error > 0.0) {
+                return bad("task.max_force_error", "must be positive");
+            }
         }
         let c = &self.success;
         if !(c.max_creep_speed >= 0.0 && c.max_slip >= 0.0 && c.max_torque_ratio > 0.0) {

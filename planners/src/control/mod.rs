@@ -2,6 +2,9 @@
 //! through a [`ServoBus`]: Dynamixel instructions out, status data in. The simulator
 //! serves it with an emulated bus (byte-exact packets); on the robot, an SDK port would.
 
+pub mod climb;
+pub mod gait;
+pub mod servos;
 pub mod stance;
 
 use std::f64::consts::PI;

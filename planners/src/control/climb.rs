@@ -1,0 +1,134 @@
+//! The climbing controller: follows a gait [`Schedule`], turning each foot's commanded
+//! contact point into joint goals by inverse kinematics in the body frame of the
+//! reference pose, with the body posture regulated by a PI law on the IMU orientation
+//! (section 5.1.5). It reaches the servos only through the bus.
+
+use super::gait::{GaitSettings, Schedule};
+use super::servos::ServoGroup;
+use super::stance::smoothstep;
+use super::{BusError, ServoBus};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use robots::RobotModel;
+
+/// Largest integral of the orientation error, rad·s (anti-windup).
+const MAX_INTEGRAL: f64 = 0.05;
+
+pub struct ClimbController {
+    robot: RobotModel,
+    pub schedule: Schedule,
+    gait: GaitSettings,
+    /// When the climb starts, s of run time.
+    pub start_time: f64,
+    pub servos: ServoGroup,
+    integral: Vector3<f64>,
+    last_time: Option<f64>,
+    goals: Vec<f64>,
+}
+
+impl ClimbController {
+    /// Takes over `servos` (already powered up by the stance) at `start_time`, from the
+    /// goals `current`.
+    pub fn new(robot: &RobotModel, schedule: Schedule, gait: GaitSettings, start_time: f64, servos: ServoGroup, current: Vec<f64>) -> Self {
+        ClimbController { robot: robot.clone(), schedule, gait, start_time, servos, integral: Vector3::zeros(), last_time: None, goals: current }
+    }
+
+    /// The reference body pose at run time `t` (before the posture regulator).
+    pub fn reference_body(&self, t: f64) -> Option<Isometry3<f64>> {
+        let tau = t - self.start_time;
+        let p = &self.schedule.phases[self.schedule.phase_index(tau)?];
+        Some(p.at(smoothstep((tau - p.start) / (p.end - p.start))).0)
+    }
+
+    /// Joint goals at run time `t`, with the body orientation `imu` if there is one.
+    pub fn goals(&mut self, t: f64, imu: Option<UnitQuaternion<f64>>) -> Vec<f64> {
+        let tau = t - self.start_time;
+        let Some(k) = self.schedule.phase_index(tau) else { return self.goals.clone() };
+        let phase = &self.schedule.phases[k];
+        let s = smoothstep((tau - phase.start) / (phase.end - phase.start));
+        let (reference, targets) = phase.at(s);
+        // PI on the orientation error e = log(R_imu R_ref⁻¹): command the body frame
+        // rotated against it, so the legs' springs turn the body back.
+        let dt = self.last_time.map_or(0.0, |l| (t - l).max(0.0));
+        self.last_time = Some(t);
+        let mut body = reference;
+        if let Some(q) = imu {
+            let e = (q * reference.rotation.inverse()).scaled_axis();
+            self.integral = (self.integral + e * dt).map(|v| v.clamp(-MAX_INTEGRAL, MAX_INTEGRAL));
+            let u = -(e * self.gait.imu_kp + self.integral * self.gait.imu_ki);
+            body.rotation = UnitQuaternion::from_scaled_axis(u) * reference.rotation;
+        }
+        // The moving leg is placed from where the body is (leg odometry on the stance
+        // feet), so that it lands on its foothold even when the body is off its reference.
+        let estimate = self.odometry(phase);
+        let inv = body.inverse();
+        let g_body = inv.rotation * Vector3::new(0.0, 0.0, -9.81);
+        for (li, leg) in self.robot.legs.iter().enumerate() {
+            let frame = match estimate {
+                // Where the body is, not where it is commanded: the IMU's rotation.
+                Some(est) if phase.airborne && phase.leg == li => Isometry3::from_parts(est.translation, imu.unwrap_or(est.rotation)).inverse(),
+                _ => inv,
+            };
+            let toward = frame.rotation * phase.toward[li];
+            let Ok(q) = leg.kinematics.inverse_contact(&(frame * targets[li]), &toward) else { continue };
+            let mut q = q;
+            if phase.airborne && phase.leg == li {
+                // Hold the leg's own weight: k (goal − q) = −τ_g.
+                let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
+                let k = self.robot.leg_joint_stiffness(li);
+                for j in 0..3 {
+                    q[j] -= tau_g[j] / k[j];
+                }
+            }
+            for j in 0..3 {
+                self.goals[leg.joints[j]] = q[j];
+            }
+        }
+        self.goals.clone()
+    }
+
+    /// The body pose that best fits the stance feet: their contact points from the joint
+    /// angles read back over the bus (forward kinematics, body frame) against their
+    /// footholds (world), by the Kabsch method. `None` before the first read-back.
+    fn odometry(&self, phase: &super::gait::Phase) -> Option<Isometry3<f64>> {
+        let (reference, _) = phase.at(0.0);
+        let mut body_pts = Vec::new();
+        let mut world_pts = Vec::new();
+        for (li, leg) in self.robot.legs.iter().enumerate() {
+            if phase.airborne && phase.leg == li {
+                continue;
+            }
+            let q = [0, 1, 2].map(|j| self.servos.present[leg.joints[j]]);
+            let [Some(a), Some(b), Some(c)] = q else { return None };
+            let toward = reference.rotation.inverse() * phase.toward[li];
+            body_pts.push(leg.kinematics.contact_point(&[a, b, c], &toward).coords);
+            world_pts.push(phase.footholds[li].coords);
+        }
+        if body_pts.len() < 3 {
+            return None;
+        }
+        let k = body_pts.len() as f64;
+        let (cb, cw) = (body_pts.iter().sum::<Vector3<f64>>() / k, world_pts.iter().sum::<Vector3<f64>>() / k);
+        let mut h = nalgebra::Matrix3::zeros();
+        for (b, w) in body_pts.iter().zip(&world_pts) {
+            h += (b - cb) * (w - cw).transpose();
+        }
+        let svd = h.svd(true, true);
+        let (u, vt) = (svd.u?, svd.v_t?);
+        let mut d = nalgebra::Matrix3::identity();
+        d[(2, 2)] = (vt.transpose() * u.transpose()).determinant().signum();
+        let r = nalgebra::Rotation3::from_matrix_unchecked(vt.transpose() * d * u.transpose());
+        let t = cw - r * cb;
+        Some(Isometry3::from_parts(t.into(), UnitQuaternion::from_rotation_matrix(&r)))
+    }
+
+    /// One control cycle at run time `t` on every bus.
+    pub fn cycle(&mut self, t: f64, imu: Option<UnitQuaternion<f64>>, buses: &mut [&mut dyn ServoBus]) -> Result<(), BusError> {
+        let goals = self.goals(t, imu);
+        self.servos.exchange(&goals, buses)
+    }
+
+    /// Whether the schedule has run out at run time `t`.
+    pub fn done(&self, t: f64) -> bool {
+        t - self.start_time >= self.schedule.duration
+    }
+}

@@ -1,0 +1,249 @@
+//! The climbing gait of dissertation section 5.1.4 as a timed schedule: between two
+//! planned postures, one leg at a time unloads, lifts, swings to its next foothold,
+//! places and pushes; then the body is pushed its share of the way up (1/6 per leg).
+//!
+//! Every phase ramps each foot's commanded contact point (world frame) and the body's
+//! reference pose from one value to the next. The commands at the end of an unload and
+//! of a push are those of the force plan of that critical instant
+//! ([`crate::force::critical_instants`]): the feet are commanded to the planned
+//! deflections, so compliance produces the planned forces.
+
+use crate::contact::Posture;
+use crate::force::{critical_instants, plan_forces, ForcePlan, ForceSettings};
+use crate::posture::PosturePlan;
+use nalgebra::{Isometry3, Point3, Vector3};
+use robots::RobotModel;
+
+/// Durations of the gait's phases and the swing height.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GaitSettings {
+    /// Shift the load off the leg, s.
+    pub unload: f64,
+    /// Lift the foot off the wall, s.
+    pub lift: f64,
+    /// Move it to the next foothold, clear of the wall, s.
+    pub swing: f64,
+    /// Put it on the wall, s.
+    pub place: f64,
+    /// Press it to its planned deflection, the body still, s.
+    pub load: f64,
+    /// Push it to its planned deflection while the body moves up its share, s.
+    pub push: f64,
+    /// Hold still after each push (the pushed instant's forces are measured at its end), s.
+    pub settle: f64,
+    /// How far the swinging foot clears the farther of its two surfaces, m.
+    pub lift_height: f64,
+    /// Body posture regulator on the IMU orientation (section 5.1.5): proportional
+    /// (1) and integral (1/s) gains; 0 and 0 turn it off.
+    pub imu_kp: f64,
+    pub imu_ki: f64,
+}
+
+impl Default for GaitSettings {
+    fn default() -> Self {
+        GaitSettings { unload: 0.4, lift: 0.3, swing: 0.6, place: 0.3, load: 0.3, push: 0.5, settle: 0.2, lift_height: 0.05, imu_kp: 0.3, imu_ki: 1.0 }
+    }
+}
+
+impl GaitSettings {
+    /// Time one leg's move takes, s.
+    pub fn leg_time(&self) -> f64 {
+        self.unload + self.lift + self.swing + self.place + self.load + self.push + self.settle
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PhaseKind {
+    Unload,
+    Lift,
+    Swing,
+    Place,
+    Load,
+    Push,
+    Settle,
+}
+
+/// One ramp of the schedule.
+#[derive(Debug, Clone)]
+pub struct Phase {
+    pub kind: PhaseKind,
+    /// The round it moves toward (1-based) and the leg that moves.
+    pub round: usize,
+    pub leg: usize,
+    /// Start and end, s from the start of the climb.
+    pub start: f64,
+    pub end: f64,
+    /// Body reference pose at the start and end.
+    pub body: [Isometry3<f64>; 2],
+    /// Per robot leg: commanded contact point (world) at the start and end.
+    pub targets: Vec<[Point3<f64>; 2]>,
+    /// Per robot leg: unit direction from the foot centre to its contact (world).
+    pub toward: Vec<Vector3<f64>>,
+    /// Per robot leg: the foothold it stands on (or last stood on), world.
+    pub footholds: Vec<Point3<f64>>,
+    /// Whether the moving leg is off the wall (its weight is then compensated).
+    pub airborne: bool,
+    /// The critical instant reached at the end of this phase (index into `instants`).
+    pub instant: Option<usize>,
+}
+
+/// A critical instant with its force plan.
+#[derive(Debug, Clone)]
+pub struct PlannedInstant {
+    pub round: usize,
+    pub label: String,
+    pub posture: Posture,
+    pub plan: ForcePlan,
+}
+
+/// The whole climb.
+#[derive(Debug, Clone)]
+pub struct Schedule {
+    pub phases: Vec<Phase>,
+    pub instants: Vec<PlannedInstant>,
+    /// The start posture's force plan (the stance the climb starts from).
+    pub start: ForcePlan,
+    pub duration: f64,
+    /// Wall time of all force plans, s.
+    pub force_time: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GaitError {
+    #[error("round {round}, instant `{label}`: {message}")]
+    Instant { round: usize, label: String, message: String },
+    #[error("round {round}: {message}")]
+    Round { round: usize, message: String },
+}
+
+fn lerp_pose(a: &Isometry3<f64>, b: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
+    let t = a.translation.vector.lerp(&b.translation.vector, s);
+    Isometry3::from_parts(t.into(), a.rotation.slerp(&b.rotation, s))
+}
+
+impl Phase {
+    /// Body reference and per-leg targets at fraction `s` ∈ [0, 1] of the phase.
+    pub fn at(&self, s: f64) -> (Isometry3<f64>, Vec<Point3<f64>>) {
+        let body = lerp_pose(&self.body[0], &self.body[1], s);
+        (body, self.targets.iter().map(|[a, b]| a + (b - a) * s).collect())
+    }
+}
+
+/// The schedule of a posture plan: force plans for every critical instant, then phases.
+/// `order` lists the legs (robot leg indices) in the order they move each round.
+pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: &ForceSettings, gait: &GaitSettings) -> Result<Schedule, GaitError> {
+    let started = std::time::Instant::now();
+    let nlegs = robot.legs.len();
+    let start_posture = plan.posture(0);
+    let start = plan_forces(robot, &start_posture, force).map_err(|e| GaitError::Round { round: 0, message: format!("start posture: {e}") })?;
+    // Current commanded contact point and contact direction of every leg.
+    let mut targets = vec![Point3::origin(); nlegs];
+    let mut toward = vec![Vector3::zeros(); nlegs];
+    for (c, contact) in start_posture.contacts.iter().enumerate() {
+        targets[contact.leg] = start_posture.body * start.commanded[c];
+        toward[contact.leg] = -contact.normal;
+    }
+    let mut body = start_posture.body;
+    let mut phases = Vec::new();
+    let mut instants = Vec::new();
+    let mut t = 0.0;
+    let mut footholds: Vec<Point3<f64>> = vec![Point3::origin(); nlegs];
+    for c in &start_posture.contacts {
+        footholds[c.leg] = c.point;
+    }
+    let mut push_phase = |kind, round, leg, dt: f64, body_end: Isometry3<f64>, ends: &[Point3<f64>], toward: &[Vector3<f64>], footholds: &[Point3<f64>], airborne, instant, body: &mut Isometry3<f64>, targets: &mut Vec<Point3<f64>>| {
+        phases.push(Phase {
+            kind,
+            round,
+            leg,
+            start: t,
+            end: t + dt,
+            body: [*body, body_end],
+            targets: targets.iter().zip(ends).map(|(a, b)| [*a, *b]).collect(),
+            toward: toward.to_vec(),
+            footholds: footholds.to_vec(),
+            airborne,
+            instant,
+        });
+        t += dt;
+        *body = body_end;
+        targets.copy_from_slice(ends);
+    };
+    for round in 1..plan.rounds.len() {
+        let (from, to) = (plan.posture(round - 1), plan.posture(round));
+        let crit = critical_instants(robot, &from, &to, order).map_err(|message| GaitError::Round { round, message })?;
+        for (k, &leg) in order.iter().enumerate() {
+            let planned: Vec<ForcePlan> = crit[2 * k..2 * k + 2]
+                .iter()
+                .map(|i| plan_forces(robot, &i.posture, force).map_err(|e| GaitError::Instant { round, label: i.label.clone(), message: e.to_string() }))
+                .collect::<Result<_, _>>()?;
+            let world_commands = |inst: &crate::force::CriticalInstant, fp: &ForcePlan, into: &mut Vec<Point3<f64>>| {
+                for (c, contact) in inst.posture.contacts.iter().enumerate() {
+                    into[contact.leg] = inst.posture.body * fp.commanded[c];
+                }
+            };
+            let a = from.contacts.iter().find(|c| c.leg == leg).expect("every leg is in both postures");
+            let b = to.contacts.iter().find(|c| c.leg == leg).expect("every leg is in both postures");
+            // Unload: the others take the load (instant "lift"), the leg goes to touching.
+            let mut ends = targets.clone();
+            world_commands(&crit[2 * k], &planned[0], &mut ends);
+            ends[leg] = a.point;
+            let lift_body = crit[2 * k].posture.body;
+            instants.push(PlannedInstant { round, label: crit[2 * k].label.clone(), posture: crit[2 * k].posture.clone(), plan: planned[0].clone() });
+            push_phase(PhaseKind::Unload, round, leg, gait.unload, lift_body, &ends, &toward, &footholds, false, None, &mut body, &mut targets);
+            // Lift, swing, place, clear of the farther surface by lift_height.
+            let n = a.normal;
+            let clear = n.dot(&a.point.coords).max(n.dot(&b.point.coords)) + gait.lift_height;
+            let a_up = a.point + n * (clear - n.dot(&a.point.coords));
+            let b_up = b.point + n * (clear - n.dot(&b.point.coords));
+            // (The lift instant's forces are measured at the end of the lift.)
+            let lift_instant = instants.len() - 1;
+            for (kind, p, dt) in [(PhaseKind::Lift, a_up, gait.lift), (PhaseKind::Swing, b_up, gait.swing), (PhaseKind::Place, b.point, gait.place)] {
+                let mut ends = targets.clone();
+                ends[leg] = p;
+                if kind == PhaseKind::Place {
+                    toward[leg] = -b.normal;
+                }
+                if kind == PhaseKind::Place {
+                    footholds[leg] = b.point;
+                }
+                let instant = (kind == PhaseKind::Lift).then_some(lift_instant);
+                push_phase(kind, round, leg, dt, body, &ends, &toward, &footholds, true, instant, &mut body, &mut targets);
+            }
+            // Load: the placed foot pressed to its planned deflection; then push: every
+            // foot to its planned deflection as the body moves its share.
+            let mut ends = targets.clone();
+            world_commands(&crit[2 * k + 1], &planned[1], &mut ends);
+            // Pressed along the normal first, so that friction holds before the foot takes
+            // its share of the weight (else it slides toward its command while light).
+            let mut loaded = targets.clone();
+            let deflection = ends[leg] - b.point;
+            loaded[leg] = b.point + b.normal * deflection.dot(&b.normal);
+            push_phase(PhaseKind::Load, round, leg, 0.5 * gait.load, body, &loaded, &toward, &footholds, false, None, &mut body, &mut targets);
+            loaded[leg] = ends[leg];
+            push_phase(PhaseKind::Load, round, leg, 0.5 * gait.load, body, &loaded, &toward, &footholds, false, None, &mut body, &mut targets);
+            instants.push(PlannedInstant { round, label: crit[2 * k + 1].label.clone(), posture: crit[2 * k + 1].posture.clone(), plan: planned[1].clone() });
+            push_phase(PhaseKind::Push, round, leg, gait.push, crit[2 * k + 1].posture.body, &ends, &toward, &footholds, false, None, &mut body, &mut targets);
+            let ends = targets.clone();
+            push_phase(PhaseKind::Settle, round, leg, gait.settle, body, &ends, &toward, &footholds, false, Some(instants.len() - 1), &mut body, &mut targets);
+        }
+    }
+    Ok(Schedule { phases, instants, start, duration: t, force_time: started.elapsed().as_secs_f64() })
+}
+
+impl Schedule {
+    /// The phase running at `t` s after the climb's start (the last one after the end).
+    pub fn phase_index(&self, t: f64) -> Option<usize> {
+        if self.phases.is_empty() {
+            return None;
+        }
+        Some(self.phases.partition_point(|p| p.end <= t).min(self.phases.len() - 1))
+    }
+
+    /// Lowest planned safety factors over every instant: (S_τ, S_μ).
+    pub fn lowest_safety_factors(&self) -> (f64, f64) {
+        self.instants.iter().fold((f64::INFINITY, f64::INFINITY), |(a, b), i| (a.min(i.plan.s_tau), b.min(i.plan.s_mu)))
+    }
+}
