@@ -19,9 +19,9 @@ pub fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-/// The pinned Python clients the tests drive chimney with (the official ROBOTIS SDK and
-/// the Rerun SDK + CLI), from PyPI.
-pub const PYTHON_PACKAGES: [&str; 2] = ["dynamixel-sdk==4.1.0", "rerun-sdk==0.36.3"];
+/// The pinned Python clients the tests drive chimney with (the official ROBOTIS SDK, the
+/// Rerun SDK + CLI, and SCIP as an independent MIP solver), from PyPI.
+pub const PYTHON_PACKAGES: [&str; 3] = ["dynamixel-sdk==4.1.0", "rerun-sdk==0.36.3", "pyscipopt==6.3.0"];
 
 /// A Python with those packages: `CHIMNEY_PYTHON` if set (`.ci/run` sets it), otherwise
 /// the venv `.ci/run` uses (`~/.cache/chimney/venv`), created and filled on first use, so
@@ -37,7 +37,7 @@ pub fn python() -> String {
             let venv = PathBuf::from(home).join(".cache/chimney/venv");
             let py = venv.join("bin/python");
             let ok = |py: &std::path::Path| {
-                std::process::Command::new(py).args(["-c", "import dynamixel_sdk, rerun"]).output().is_ok_and(|o| o.status.success())
+                std::process::Command::new(py).args(["-c", "import dynamixel_sdk, rerun, pyscipopt"]).output().is_ok_and(|o| o.status.success())
             };
             if !ok(&py) {
                 if !py.is_file() {

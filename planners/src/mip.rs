@@ -385,8 +385,9 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, MipE
 /// programs: `QUADOBJ` (upper triangle of Q, objective `cᵀx + ½xᵀQx`), one `QCMATRIX`
 /// per cone written as `Σ u_k² ≤ r²` over auxiliary columns `u_k = a_kᵀx + c_k` (`E`
 /// rows), an `L` row with right-hand side r²; and binaries
-/// between `MARKER INTORG/INTEND`. The objective constant is given in a comment and as
-/// the negated right-hand side of the objective row (HiGHS and SCIP read it as an offset).
+/// between `MARKER INTORG/INTEND`. The objective constant `c₀` is left out (readers
+/// disagree on the sign of an objective offset) and given in a comment: add it to the
+/// solver's optimum.
 pub fn to_mps(p: &Program, name: &str) -> String {
     let mut s = String::new();
     let row_name = |i: usize| format!("R{i}");
@@ -450,7 +451,6 @@ pub fn to_mps(p: &Program, name: &str) -> String {
         let _ = writeln!(s, " {} {row} 1", col(n + k));
     }
     let _ = writeln!(s, "RHS");
-    let _ = writeln!(s, " rhs obj {:.17e}", -p.constant);
     for (i, r) in p.rows.iter().enumerate() {
         if r.rhs != 0.0 {
             let _ = writeln!(s, " rhs {} {:.17e}", row_name(i), r.rhs);

@@ -66,6 +66,20 @@ enum Command {
         #[arg(long, value_name = "SIM_RESULTS")]
         agreement: Option<PathBuf>,
     },
+    /// Plan a climbing scenario without simulating it: the posture plan (mixed-integer,
+    /// section 5.1.3) with its optimality gap, nodes and time, and the force plan of
+    /// every critical instant (section 5.1.4). Optionally export the posture program
+    /// as MPS for any MIP solver.
+    Plan {
+        /// Scenario file with `[task] kind = "climb"`.
+        scenario: PathBuf,
+        /// Write the posture program in MPS (QUADOBJ, QCMATRIX for the workspace balls).
+        #[arg(long, value_name = "FILE")]
+        mps: Option<PathBuf>,
+        /// Write the plan (rounds, footholds, regions, solver statistics) as JSON.
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+    },
     /// Run a scenario headless and print a summary.
     Run {
         /// Scenario file (TOML): robot, world, stance, task, duration, success criteria.
@@ -116,6 +130,15 @@ pub fn main() -> ExitCode {
         Some(Command::Batch { sweep, jobs, shard, out, max_points }) => return batch(&sweep, jobs, shard, out, max_points),
         Some(Command::Merge { inputs, out }) => return merge(&inputs, &out),
         Some(Command::Plot { results, out, agreement }) => return plot(&results, out, agreement),
+        Some(Command::Plan { scenario, mps, json }) => {
+            return match plan(&scenario, mps.as_deref(), json.as_deref()) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("error: {e:#}");
+                    ExitCode::from(2)
+                }
+            }
+        }
     };
     if !(rerun_rate > 0.0 && rerun_rate.is_finite()) {
         eprintln!("error: --rerun-rate: must be a positive number of Hz, got {rerun_rate}");
@@ -181,6 +204,63 @@ fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::pat
     Ok(result)
 }
 
+fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<&std::path::Path>) -> anyhow::Result<()> {
+    use anyhow::Context;
+    let setup = Setup::load(scenario)?;
+    let worlds::Task::Climb(task) = &setup.scenario.task else {
+        anyhow::bail!("{}: task: `chimney plan` plans climbs; this scenario's task is {:?}", scenario.display(), setup.scenario.task);
+    };
+    let stance = crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario)?;
+    if let Some(path) = mps {
+        let (problem, settings, _, _) = crate::climb::posture_problem(&setup, task, &stance)?;
+        let program = problem.program(&settings).map_err(|e| anyhow::anyhow!("{}: task: {e}", scenario.display()))?;
+        std::fs::write(path, planners::mip::to_mps(&program, &setup.scenario.name)).with_context(|| format!("{}: cannot write", path.display()))?;
+        println!("posture program written to {} (objective constant {:.12e})", path.display(), program.constant);
+    }
+    let started = std::time::Instant::now();
+    let climb = crate::climb::plan_climb(&setup, task, &stance)?;
+    let total = started.elapsed().as_secs_f64();
+    let (p, sol) = (&climb.plan, &climb.plan.solution);
+    println!(
+        "posture plan: {} rounds, {} variables ({} binary), {} constraints; objective {:.6}, gap {:.2e}{}, {} nodes, {:.3} s",
+        p.rounds.len() - 1,
+        p.variables,
+        p.binaries,
+        p.constraints,
+        sol.objective,
+        sol.gap,
+        if sol.proven { " (proven)" } else { " (NOT proven: node limit)" },
+        sol.nodes,
+        sol.time
+    );
+    let names: Vec<&str> = setup.robot.legs.iter().map(|l| l.name.as_str()).collect();
+    for (j, r) in p.rounds.iter().enumerate() {
+        let regions: Vec<String> = r.regions.iter().zip(&p.legs).map(|(&g, &l)| format!("{}:{}", names[l], p.region_names[g])).collect();
+        println!(
+            "  round {j}: body ({:.3}, {:.3}, {:.3}) m, yaw {:.1}°, {}",
+            r.body_position[0],
+            r.body_position[1],
+            r.body_position[2],
+            r.rotation[2].to_degrees(),
+            regions.join(" ")
+        );
+    }
+    let (s_tau, s_mu) = climb.schedule.lowest_safety_factors();
+    println!(
+        "force plans: {} instants in {:.3} s, lowest S_tau {s_tau:.2}, S_mu {s_mu:.2}; whole plan {total:.3} s; gait {:.1} s for {:.3} m ({:.2} m/min)",
+        climb.schedule.instants.len() + 1,
+        climb.schedule.force_time,
+        climb.schedule.duration,
+        p.climb(),
+        p.climb() / climb.schedule.duration * 60.0
+    );
+    if let Some(path) = json {
+        std::fs::write(path, serde_json::to_string_pretty(p)?).with_context(|| format!("{}: cannot write", path.display()))?;
+        println!("plan written to {}", path.display());
+    }
+    Ok(())
+}
+
 fn print_summary(r: &RunResult, wall: f64) {
     println!(
         "simulated {:.3} s in {} steps of {} ms: {:.2} s wall, {:.1}x real time",
@@ -227,6 +307,41 @@ fn print_summary(r: &RunResult, wall: f64) {
             .fold(f64::INFINITY, f64::min);
         let peak = r.joints.iter().map(|j| j.torque_max / j.final_torque.abs()).fold(f64::INFINITY, f64::min);
         println!("force plan: S_tau {:.2}, S_mu {:.2} planned; {peak:.2}, {achieved:.2} in the simulation", p.s_tau, p.s_mu);
+    }
+    if let Some(c) = &r.climb {
+        let sol = &c.posture_solution;
+        println!(
+            "climb: {:.3} m of {:.3} m planned, {}/{} rounds at {:.2} m/min; max slip {:.2} mm; peak torque {:.0} % of the limit",
+            c.height_climbed,
+            c.planned_climb,
+            c.rounds_done,
+            c.rounds_planned,
+            c.speed,
+            c.max_slip * 1e3,
+            c.peak_torque_ratio * 100.0
+        );
+        println!(
+            "  safety factors: planned S_tau {:.2}, S_mu {:.2}; simulated {:.2}, {:.2}; forces vs plan: median {:.1} %, 90th pct {:.1} % over {} instants",
+            c.planned_s_tau,
+            c.planned_s_mu,
+            c.simulated_s_tau,
+            c.simulated_s_mu,
+            c.force_error_median * 100.0,
+            c.force_error_p90 * 100.0,
+            c.instants.len()
+        );
+        println!(
+            "  posture plan: {} variables ({} binary), gap {:.2e}{}, {} nodes, {:.3} s; {} force plans in {:.3} s; max yaw {:.1}°",
+            c.posture_variables,
+            c.posture_binaries,
+            sol.gap,
+            if sol.proven { " (proven)" } else { " (not proven)" },
+            sol.nodes,
+            sol.time,
+            c.force_plans,
+            c.force_plan_time,
+            c.max_yaw_deg
+        );
     }
     println!("{}: {}", if r.outcome.success { "SUCCESS" } else { "FAILURE" }, r.outcome.reason);
 }

@@ -33,8 +33,8 @@ fn settings<T: serde::de::DeserializeOwned>(setup: &Setup, field: &str, table: &
         .map_err(|e: toml::de::Error| SimError::Stance { path: setup.scenario.path.clone(), field: field.into(), message: e.message().to_string() })
 }
 
-/// Plans the climb of `task` from the stance.
-pub fn plan_climb(setup: &Setup, task: &ClimbTask, stance: &StancePlan) -> Result<ClimbPlan, SimError> {
+/// The posture planner's problem and settings for `task` from the stance.
+pub fn posture_problem(setup: &Setup, task: &ClimbTask, stance: &StancePlan) -> Result<(PostureProblem, PostureSettings, GaitSettings, Vec<usize>), SimError> {
     let sc = &setup.scenario;
     let err = |field: &str, message: String| SimError::Stance { path: sc.path.clone(), field: field.into(), message };
     let posture_settings: PostureSettings = settings(setup, "task.posture", &task.posture)?;
@@ -59,7 +59,15 @@ pub fn plan_climb(setup: &Setup, task: &ClimbTask, stance: &StancePlan) -> Resul
     let goal_body = start.body
         * Isometry3::from_parts(Translation3::new(task.goal_x, 0.0, task.height), UnitQuaternion::from_euler_angles(0.0, 0.0, task.goal_yaw_deg.to_radians()));
     let regions = wall_regions(&setup.world, posture_settings.margin);
-    let problem = PostureProblem { start, goal_body, nominal, regions };
+    Ok((PostureProblem { start, goal_body, nominal, regions }, posture_settings, gait, order))
+}
+
+/// Plans the climb of `task` from the stance: postures, then the force plan of every
+/// critical instant and the gait's schedule.
+pub fn plan_climb(setup: &Setup, task: &ClimbTask, stance: &StancePlan) -> Result<ClimbPlan, SimError> {
+    let sc = &setup.scenario;
+    let err = |field: &str, message: String| SimError::Stance { path: sc.path.clone(), field: field.into(), message };
+    let (problem, posture_settings, gait, order) = posture_problem(setup, task, stance)?;
     let plan = problem.solve(&posture_settings).map_err(|e| err("task", e.to_string()))?;
     let force = crate::stance::force_settings(sc.stance.force_plan.as_ref(), sc.physics.gravity);
     let schedule = gait::schedule(&setup.robot, &plan, &order, &force, &gait).map_err(|e| err("task", format!("force plan: {e}")))?;

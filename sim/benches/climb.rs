@@ -1,0 +1,76 @@
+//! Climbing benchmarks (issue 7).
+//! - The posture plan of the 8-round obstacle scenario, and the whole plan (posture plan
+//!   + the force plans of its 96 critical instants + the start). Dissertation Table 5.1
+//!   (Gurobi, i7-8750H): 420 ms and 1.38 s. Targets: <= 100 ms and <= 150 ms.
+//! - The wall time of each simulated climb, and its real-time factor.
+//!
+//! Run: `cargo bench -p sim --bench climb` (`-- plan` for the planning part only).
+
+use sim::run::{run, RunOptions, Setup};
+use std::time::Instant;
+
+fn scenario(name: &str) -> Setup {
+    Setup::load(format!("{}/../worlds/scenarios/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+fn plan(name: &str) -> (f64, f64, sim::climb::ClimbPlan) {
+    let setup = scenario(name);
+    let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
+    let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario).unwrap();
+    let t = Instant::now();
+    let p = sim::climb::plan_climb(&setup, task, &stance).unwrap();
+    let whole = t.elapsed().as_secs_f64();
+    (p.plan.solution.time, whole, p)
+}
+
+fn main() {
+    let plan_only = std::env::args().any(|a| a == "plan");
+    // Median of 3 (each plan is deterministic; only the time varies).
+    let mut runs: Vec<(f64, f64, sim::climb::ClimbPlan)> = (0..3).map(|_| plan("climb_obstacle.toml")).collect();
+    runs.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let (posture, whole, p) = &runs[1];
+    let sol = &p.plan.solution;
+    println!(
+        "obstacle posture plan, {} rounds, {} variables ({} binary), {} constraints: {:.3} s, {} nodes, gap {:.3} ({}) -> {:.1}x the 100 ms target, {:.2}x Gurobi's 420 ms",
+        p.plan.rounds.len() - 1,
+        p.plan.variables,
+        p.plan.binaries,
+        p.plan.constraints,
+        posture,
+        sol.nodes,
+        sol.gap,
+        if sol.proven { "proven" } else { "node limit, not proven" },
+        posture / 0.1,
+        posture / 0.42
+    );
+    println!(
+        "obstacle whole plan ({} force plans in {:.3} s): {:.3} s -> {:.1}x the 150 ms target, {:.2}x the dissertation's 1.38 s",
+        p.schedule.instants.len() + 1,
+        p.schedule.force_time,
+        whole,
+        whole / 0.15,
+        whole / 1.38
+    );
+    for name in ["climb_parallel.toml", "climb_step.toml", "climb_angled.toml"] {
+        let (posture, whole, p) = plan(name);
+        println!("{name}: posture plan {:.3} s ({} binaries, {} nodes, gap {:.1e}), whole plan {whole:.3} s", posture, p.plan.binaries, p.plan.solution.nodes, p.plan.solution.gap);
+    }
+    if plan_only {
+        return;
+    }
+    for name in ["climb_parallel.toml", "climb_step.toml", "climb_obstacle.toml", "climb_angled.toml"] {
+        let setup = scenario(name);
+        let t = Instant::now();
+        let r = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
+        let wall = t.elapsed().as_secs_f64();
+        let c = r.climb.as_ref().unwrap();
+        println!(
+            "{name}: {:.1} s simulated ({:.3} m, {} rounds, {}) in {wall:.2} s wall -> {:.1}x real time",
+            r.sim_time,
+            c.height_climbed,
+            c.rounds_done,
+            if r.outcome.success { "success" } else { "FAILURE" },
+            r.sim_time / wall
+        );
+    }
+}

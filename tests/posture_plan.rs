@@ -1,0 +1,125 @@
+//! The posture planner (section 5.1.3) on the shipped climbing worlds: the plan obeys
+//! its constraints, finds what the worlds force (the step, the turn), is proven optimal,
+//! and an independent solver (SCIP, from its MPS export) finds the same optimum.
+
+mod common;
+
+use nalgebra::{Matrix3, Vector3};
+use planners::posture::{PosturePlan, PostureProblem, PostureSettings, RegionFormulation};
+use sim::climb::posture_problem;
+use sim::run::Setup;
+use worlds::Task;
+
+fn problem(scenario: &str, edit: impl Fn(&mut toml::Table)) -> (Setup, PostureProblem, PostureSettings) {
+    let mut setup = Setup::load(common::root().join("worlds/scenarios").join(scenario)).unwrap();
+    let Task::Climb(task) = &mut setup.scenario.task else { panic!("{scenario} is a climb") };
+    edit(&mut task.posture);
+    let task = task.clone();
+    let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario).unwrap();
+    let (p, s, _, _) = posture_problem(&setup, &task, &stance).unwrap();
+    (setup, p, s)
+}
+
+/// Every round within its step bounds, every foot in its region and workspace ball.
+fn check_constraints(problem: &PostureProblem, s: &PostureSettings, plan: &PosturePlan) {
+    let tol = 1e-6;
+    for j in 1..plan.rounds.len() {
+        let (a, b) = (&plan.rounds[j - 1], &plan.rounds[j]);
+        for k in 0..3 {
+            assert!((b.body_position[k] - a.body_position[k]).abs() <= s.body_step[k] + tol, "round {j} body step {k}");
+            assert!((b.rotation[k] - a.rotation[k]).abs() <= s.rotation_step[k] + tol, "round {j} rotation step {k}");
+            assert!(b.rotation[k].abs() <= s.rotation_max[k] + tol);
+        }
+        let theta = Vector3::from(b.rotation);
+        let r_lin = Matrix3::identity() + planners::compliance::cross_matrix(&theta); // eq 5.5
+        for (i, f) in b.feet.iter().enumerate() {
+            for k in 0..3 {
+                assert!((f[k] - a.feet[i][k]).abs() <= s.foot_step[k] + tol, "round {j} foot {i} step {k}");
+            }
+            let region = &plan.region_data[b.regions[i]];
+            assert!(region.contains(&(*f).into(), 1e-6), "round {j} foot {i} outside {}", region.name);
+            let ball = Vector3::from(*f) - Vector3::from(b.body_position) - r_lin * problem.nominal[i].coords;
+            assert!(ball.norm() <= s.workspace_radius + 1e-6, "round {j} foot {i}: {} m from its workspace centre", ball.norm());
+        }
+    }
+}
+
+#[test]
+fn the_step_plan_uses_the_step_and_is_proven_optimal_in_both_formulations() {
+    let (_, p, s) = problem("climb_step.toml", |_| {});
+    let hull = p.solve(&s).unwrap();
+    let big_m = p.solve(&PostureSettings { formulation: RegionFormulation::BigM, ..s }).unwrap();
+    println!(
+        "step, 6 rounds: hull {} vars {} nodes {:.3} s; big-M {} vars {} nodes {:.3} s; objective {:.9} / {:.9}",
+        hull.variables, hull.solution.nodes, hull.solution.time, big_m.variables, big_m.solution.nodes, big_m.solution.time, hull.solution.objective, big_m.solution.objective
+    );
+    assert!(hull.solution.proven && big_m.solution.proven);
+    assert!(hull.solution.gap <= s.gap && hull.solution.bound <= hull.solution.objective + 1e-9);
+    assert!((hull.solution.objective - big_m.solution.objective).abs() <= 1e-5 * hull.solution.objective.abs().max(1.0));
+    check_constraints(&p, &s, &hull);
+    // Every foot goes below the step, onto its front (40 mm nearer), and above it.
+    for (i, _) in hull.legs.iter().enumerate() {
+        let names: Vec<&str> = hull.rounds.iter().map(|r| hull.region_names[r.regions[i]].as_str()).collect();
+        assert!(names.iter().any(|n| n.contains("step")), "foot {i}: {names:?}");
+        let on_step = hull.rounds.iter().find(|r| hull.region_names[r.regions[i]].contains("step")).unwrap();
+        assert!((on_step.feet[i][1].abs() - 0.575).abs() < 1e-6, "the step's front is 40 mm out of the wall");
+    }
+    assert!(hull.climb() >= 0.5, "plans {:.3} m", hull.climb());
+}
+
+#[test]
+fn the_obstacle_plan_turns_the_body_and_uses_three_regions_per_wall() {
+    let (_, p, s) = problem("climb_obstacle.toml", |_| {});
+    let plan = p.solve(&s).unwrap();
+    let sol = &plan.solution;
+    println!("obstacle, 8 rounds: {} vars ({} binary), {} nodes, {:.3} s, gap {:.3} (proven: {})", plan.variables, plan.binaries, sol.nodes, sol.time, sol.gap, sol.proven);
+    check_constraints(&p, &s, &plan);
+    let yaw = plan.rounds.iter().map(|r| r.rotation[2].abs()).fold(0.0, f64::max).to_degrees();
+    assert!(yaw > 3.0, "the body turns only {yaw:.2}°");
+    for (i, _) in plan.legs.iter().enumerate() {
+        let mut used: Vec<usize> = plan.rounds.iter().map(|r| r.regions[i]).collect();
+        used.dedup();
+        assert_eq!(used.len(), 3, "foot {i} regions {used:?}");
+    }
+    // The bound is a true lower bound and the gap is what it says.
+    assert!(sol.bound <= sol.objective + 1e-9);
+    assert!((sol.gap - (sol.objective - sol.bound) / sol.objective.abs().max(1.0)).abs() < 1e-12);
+}
+
+#[test]
+fn parallel_and_angled_plans_need_no_branching_and_climb() {
+    for sc in ["climb_parallel.toml", "climb_angled.toml"] {
+        let (_, p, s) = problem(sc, |_| {});
+        let plan = p.solve(&s).unwrap();
+        assert_eq!(plan.binaries, 0, "{sc}: one region per foot");
+        assert!(plan.solution.proven);
+        check_constraints(&p, &s, &plan);
+        assert!(plan.climb() >= 0.5, "{sc}: plans {:.3} m", plan.climb());
+    }
+}
+
+/// The exported model solved by SCIP (pyscipopt 6.3, from PyPI) gives our optimum.
+#[test]
+fn scip_finds_the_same_optimum_from_the_mps_export() {
+    for formulation in ["hull", "big-m"] {
+        // Three rounds of the step climb: 30 binaries, small enough for SCIP on the
+        // conic model (on all six rounds it does not close the gap in 10 minutes).
+        let (_, p, s) = problem("climb_step.toml", |t| {
+            t.insert("rounds".into(), toml::Value::Integer(3));
+            t.insert("formulation".into(), toml::Value::String(formulation.into()));
+        });
+        let program = p.program(&s).unwrap();
+        let ours = p.solve(&s).unwrap();
+        assert!(ours.binaries > 0 && ours.solution.proven);
+        let dir = common::scratch(&format!("mps-{formulation}"));
+        let mps = dir.join("step3.mps");
+        std::fs::write(&mps, planners::mip::to_mps(&program, "step3")).unwrap();
+        let out = std::process::Command::new(common::python()).arg(common::root().join("tests/python/solve_mps.py")).arg(&mps).arg("120").output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let scip = v["objective"].as_f64().unwrap() + program.constant;
+        println!("{formulation}: ours {:.9} ({} nodes, {:.3} s), SCIP {scip:.9} ({} nodes, {} s, {})", ours.solution.objective, ours.solution.nodes, ours.solution.time, v["nodes"], v["time"], v["status"]);
+        assert!(v["status"] == "optimal" || v["status"] == "gaplimit", "SCIP proves its optimum: {v}");
+        assert!((scip - ours.solution.objective).abs() <= 1e-6 * ours.solution.objective.abs().max(1.0), "SCIP {scip} vs ours {}", ours.solution.objective);
+    }
+}
