@@ -216,6 +216,14 @@ impl Recorder {
             let vectors: Vec<[f32; 3]> = plan.forces.iter().map(|f| v3(&(f * ARROW_PER_NEWTON as f64))).collect();
             rec.log_static("/plan/forces", &rerun::Arrows3D::from_vectors(vectors).with_origins(origins).with_colors([rerun::Color::from_rgb(250, 200, 0)]))?;
         }
+        if let Some(climb) = &run.climb_plan {
+            // The posture plan: the body's path through its rounds and every foothold.
+            let path: Vec<[f32; 3]> = climb.plan.rounds.iter().map(|r| r.body_position.map(|x| x as f32)).collect();
+            rec.log_static("/plan/body_path", &rerun::LineStrips3D::new([path.clone()]).with_colors([rerun::Color::from_rgb(250, 200, 0)]))?;
+            rec.log_static("/plan/rounds", &rerun::Points3D::new(path).with_radii([0.012]).with_labels((0..climb.plan.rounds.len()).map(|j| format!("round {j}"))))?;
+            let feet: Vec<[f32; 3]> = climb.plan.rounds.iter().flat_map(|r| r.feet.iter().map(|f| f.map(|x| x as f32))).collect();
+            rec.log_static("/plan/climb_footholds", &rerun::Points3D::new(feet).with_radii([0.008]).with_colors([rerun::Color::from_rgb(250, 140, 0)]))?;
+        }
         // The layout: the 3D view beside torque, feet and the events.
         use rerun::blueprint::{Blueprint, BlueprintActivation, Horizontal, Spatial3DView, TextLogView, TimeSeriesView, Vertical};
         let bp = Blueprint::new(Horizontal::new([
