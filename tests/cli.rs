@@ -111,3 +111,27 @@ fn bad_flags_and_missing_files_are_exit_2() {
     assert_eq!(o.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&o.stdout).contains("Exit codes"));
 }
+
+#[test]
+fn plan_prints_the_proof_and_exports_the_program() {
+    let dir = common::scratch("cli-plan");
+    let mps = dir.join("step.mps");
+    let json = dir.join("plan.json");
+    let o = chimney(&["plan", "worlds/scenarios/climb_step.toml", "--mps", mps.to_str().unwrap(), "--json", json.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("(proven)") && stdout.contains("84 binary") && stdout.contains("73 instants"), "{stdout}");
+    let text = std::fs::read_to_string(&mps).unwrap();
+    for section in ["ROWS", "COLUMNS", "'INTORG'", "RHS", "BOUNDS", "QUADOBJ", "QCMATRIX", "ENDATA"] {
+        assert!(text.contains(section), "MPS lacks {section}");
+    }
+    // 6 rounds x 6 feet workspace balls, one quadratic constraint each.
+    assert_eq!(text.matches("QCMATRIX").count(), 36);
+    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(plan["rounds"].as_array().unwrap().len(), 7);
+    assert_eq!(plan["solution"]["proven"], true);
+    // A scenario whose task is not a climb: exit 2 naming the field.
+    let o = chimney(&["plan", "worlds/scenarios/brace.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("brace.toml") && stderr(&o).contains("task"), "{}", stderr(&o));
+}
