@@ -45,18 +45,25 @@ fn check_constraints(problem: &PostureProblem, s: &PostureSettings, plan: &Postu
 }
 
 #[test]
-fn the_step_plan_uses_the_step_and_is_proven_optimal_in_both_formulations() {
+fn the_step_plan_uses_the_step_and_is_proven_optimal_in_every_formulation() {
     let (_, p, s) = problem("climb_step.toml", |_| {});
-    let hull = p.solve(&s).unwrap();
-    let big_m = p.solve(&PostureSettings { formulation: RegionFormulation::BigM, ..s }).unwrap();
-    println!(
-        "step, 6 rounds: hull {} vars {} nodes {:.3} s; big-M {} vars {} nodes {:.3} s; objective {:.9} / {:.9}",
-        hull.variables, hull.solution.nodes, hull.solution.time, big_m.variables, big_m.solution.nodes, big_m.solution.time, hull.solution.objective, big_m.solution.objective
-    );
-    assert!(hull.solution.proven && big_m.solution.proven);
-    assert!(hull.solution.gap <= s.gap && hull.solution.bound <= hull.solution.objective + 1e-9);
-    assert!((hull.solution.objective - big_m.solution.objective).abs() <= 1e-5 * hull.solution.objective.abs().max(1.0));
-    check_constraints(&p, &s, &hull);
+    assert_eq!(s.formulation, RegionFormulation::Gcs, "the default");
+    let plans: Vec<_> = [RegionFormulation::Gcs, RegionFormulation::Hull, RegionFormulation::BigM]
+        .into_iter()
+        .map(|formulation| {
+            let plan = p.solve(&PostureSettings { formulation, ..s }).unwrap();
+            let sol = &plan.solution;
+            println!("step, 6 rounds, {formulation:?}: {} vars, {} nodes, {:.3} s, objective {:.9}", plan.variables, sol.nodes, sol.time, sol.objective);
+            assert!(sol.proven && sol.gap <= s.gap && sol.bound <= sol.objective + 1e-9);
+            check_constraints(&p, &s, &plan);
+            plan
+        })
+        .collect();
+    // The same optimum, within the gap each search closes to.
+    for other in &plans[1..] {
+        assert!((other.solution.objective - plans[0].solution.objective).abs() <= 2.0 * s.gap * plans[0].solution.objective.abs());
+    }
+    let hull = &plans[0];
     // Every foot goes below the step, onto its front (40 mm nearer), and above it.
     for (i, _) in hull.legs.iter().enumerate() {
         let names: Vec<&str> = hull.rounds.iter().map(|r| hull.region_names[r.regions[i]].as_str()).collect();
@@ -83,7 +90,32 @@ fn the_obstacle_plan_turns_the_body_and_uses_three_regions_per_wall() {
     }
     // The bound is a true lower bound and the gap is what it says.
     assert!(sol.bound <= sol.objective + 1e-9);
-    assert!((sol.gap - (sol.objective - sol.bound) / sol.objective.abs().max(1.0)).abs() < 1e-12);
+    assert!((sol.gap - (sol.objective - sol.bound) / sol.objective.abs()).abs() < 1e-12);
+}
+
+/// The path formulation proves the 8-round obstacle plan optimal (toward a 0.6 m goal;
+/// toward the scenario's 0.65 m it does not close within 2000 nodes), and its optimum
+/// is below every incumbent the hull formulation finds.
+#[test]
+fn the_path_formulation_proves_the_obstacle_plan_optimal() {
+    let (setup, mut p, s) = problem("climb_obstacle.toml", |t| {
+        t.insert("formulation".into(), toml::Value::String("gcs".into()));
+        t.insert("max_nodes".into(), toml::Value::Integer(3000));
+    });
+    let start = p.start.body;
+    p.goal_body = start * nalgebra::Isometry3::translation(0.0, 0.0, 0.6);
+    let _ = setup;
+    let gcs = p.solve(&s).unwrap();
+    let sol = &gcs.solution;
+    println!("obstacle, 8 rounds, paths: {} vars ({} binary), {} nodes, {:.3} s, objective {:.6}, gap {:.1e}", gcs.variables, gcs.binaries, sol.nodes, sol.time, sol.objective, sol.gap);
+    assert!(sol.proven && sol.gap <= s.gap, "gap {}", sol.gap);
+    check_constraints(&p, &s, &gcs);
+    let hull = p.solve(&PostureSettings { formulation: RegionFormulation::Hull, max_nodes: 400, ..s }).unwrap();
+    println!("hull, 400 nodes: objective {:.6}, bound {:.6}", hull.solution.objective, hull.solution.bound);
+    assert!(sol.objective <= hull.solution.objective * (1.0 + 1e-9));
+    assert!(hull.solution.bound <= sol.objective * (1.0 + s.gap), "a bound above the optimum");
+    let yaw = gcs.rounds.iter().map(|r| r.rotation[2].abs()).fold(0.0, f64::max).to_degrees();
+    assert!(yaw > 3.0, "the body turns only {yaw:.2}°");
 }
 
 #[test]
@@ -101,12 +133,13 @@ fn parallel_and_angled_plans_need_no_branching_and_climb() {
 /// The exported model solved by SCIP (pyscipopt 6.3, from PyPI) gives our optimum.
 #[test]
 fn scip_finds_the_same_optimum_from_the_mps_export() {
-    for formulation in ["hull", "big-m"] {
+    for formulation in ["gcs", "hull", "big-m"] {
         // Three rounds of the step climb: 30 binaries, small enough for SCIP on the
         // conic model (on all six rounds it does not close the gap in 10 minutes).
         let (_, p, s) = problem("climb_step.toml", |t| {
             t.insert("rounds".into(), toml::Value::Integer(3));
             t.insert("formulation".into(), toml::Value::String(formulation.into()));
+            t.insert("gap".into(), toml::Value::Float(1e-9));
         });
         let program = p.program(&s).unwrap();
         let ours = p.solve(&s).unwrap();
@@ -120,6 +153,6 @@ fn scip_finds_the_same_optimum_from_the_mps_export() {
         let scip = v["objective"].as_f64().unwrap() + program.constant;
         println!("{formulation}: ours {:.9} ({} nodes, {:.3} s), SCIP {scip:.9} ({} nodes, {} s, {})", ours.solution.objective, ours.solution.nodes, ours.solution.time, v["nodes"], v["time"], v["status"]);
         assert!(v["status"] == "optimal" || v["status"] == "gaplimit", "SCIP proves its optimum: {v}");
-        assert!((scip - ours.solution.objective).abs() <= 1e-6 * ours.solution.objective.abs().max(1.0), "SCIP {scip} vs ours {}", ours.solution.objective);
+        assert!((scip - ours.solution.objective).abs() <= 1e-6 * ours.solution.objective.abs(), "SCIP {scip} vs ours {}", ours.solution.objective);
     }
 }

@@ -25,8 +25,9 @@ fn main() {
     let regions = wall_regions(&world, 0.03);
     for r in &regions { println!("region {} n={:?} min={:?} max={:?}", r.name, r.normal.as_slice(), r.min.coords.as_slice(), r.max.coords.as_slice()); }
     let problem = PostureProblem { start, goal_body: Isometry3::translation(0.0, 0.0, z0 + 0.6), nominal, regions };
-    let mut s = PostureSettings { rounds, ..Default::default() };
+    let mut s = PostureSettings { rounds, max_nodes: std::env::var("NODES").ok().and_then(|v| v.parse().ok()).unwrap_or(2000), ..Default::default() };
     if std::env::var("BIGM").is_ok() { s.formulation = RegionFormulation::BigM; }
+    if std::env::var("GCS").is_ok() { s.formulation = RegionFormulation::Gcs; }
     let t = std::time::Instant::now();
     let plan = problem.solve(&s).unwrap();
     println!("time {:?} nodes {} gap {} obj {} vars {} bins {} cons {}", t.elapsed(), plan.solution.nodes, plan.solution.gap, plan.solution.objective, plan.variables, plan.binaries, plan.constraints);

@@ -40,6 +40,16 @@ pub struct Cone {
     pub radius: f64,
 }
 
+/// `Σ (a_kᵀx + c_k)² ≤ t·y` with `t, y ≥ 0` (a rotated cone; `‖Δ‖²/y ≤ t` is the
+/// perspective of a squared step).
+#[derive(Debug, Clone)]
+pub struct RotatedCone {
+    pub name: String,
+    pub t: usize,
+    pub y: usize,
+    pub components: Vec<(Vec<(usize, f64)>, f64)>,
+}
+
 /// A mixed-integer second-order cone program.
 #[derive(Debug, Clone, Default)]
 pub struct Program {
@@ -49,6 +59,7 @@ pub struct Program {
     pub binary: Vec<bool>,
     pub rows: Vec<Row>,
     pub cones: Vec<Cone>,
+    pub rotated: Vec<RotatedCone>,
     /// Upper-triangle entries `(i ≤ j, Q_ij)` of `Q` (summed when repeated).
     pub quadratic: BTreeMap<(usize, usize), f64>,
     pub linear: Vec<f64>,
@@ -81,6 +92,10 @@ impl Program {
 
     pub fn cone(&mut self, name: impl Into<String>, components: Vec<(Vec<(usize, f64)>, f64)>, radius: f64) {
         self.cones.push(Cone { name: name.into(), components, radius });
+    }
+
+    pub fn rotated_cone(&mut self, name: impl Into<String>, t: usize, y: usize, components: Vec<(Vec<(usize, f64)>, f64)>) {
+        self.rotated.push(RotatedCone { name: name.into(), t, y, components });
     }
 
     /// Adds `weight · (Σ aₖ x_k + c)²` to the objective.
@@ -120,7 +135,7 @@ pub enum MipError {
 /// Branch-and-bound settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BranchSettings {
-    /// Stop when `(incumbent − bound) ≤ gap · max(1, |incumbent|)`.
+    /// Stop when `(incumbent − bound) ≤ gap · |incumbent|`.
     pub gap: f64,
     pub max_nodes: usize,
     /// A binary within this of 0 or 1 counts as integral.
@@ -141,7 +156,7 @@ pub struct MipSolution {
     pub objective: f64,
     /// The best lower bound: `objective` is optimal within `gap` of it.
     pub bound: f64,
-    /// Relative optimality gap `(objective − bound) / max(1, |objective|)`.
+    /// Relative optimality gap `(objective − bound) / |objective|`.
     pub gap: f64,
     /// Branch-and-bound nodes (relaxations) solved, heuristic solves included.
     pub nodes: usize,
@@ -155,6 +170,10 @@ struct Relaxation {
     x: Vec<f64>,
     value: f64,
 }
+
+/// Interior-point tolerances of each relaxation: well inside the 1e-4 gap a search
+/// closes at, looser than Clarabel's 1e-8 defaults (fewer iterations per node).
+const TOL: f64 = 1e-7;
 
 /// Solves the continuous relaxation with variable bounds `lower`, `upper`.
 fn relax(p: &Program, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>, MipError> {
@@ -207,6 +226,15 @@ fn relax(p: &Program, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>
         }
         cones.push(SupportedConeT::SecondOrderConeT(1 + c.components.len()));
     }
+    for c in &p.rotated {
+        // ‖(t − y, 2a)‖ ≤ t + y  ⇔  ‖a‖² ≤ t·y.
+        push(&[(c.t, -1.0), (c.y, -1.0)], 0.0, &mut b);
+        push(&[(c.t, -1.0), (c.y, 1.0)], 0.0, &mut b);
+        for (terms, k) in &c.components {
+            push(&terms.iter().map(|&(j, v)| (j, -2.0 * v)).collect::<Vec<_>>(), 2.0 * k, &mut b);
+        }
+        cones.push(SupportedConeT::SecondOrderConeT(2 + c.components.len()));
+    }
     let a = CscMatrix::new_from_triplets(b.len(), n, ri, rj, rv);
     let (qi, qj, qv): (Vec<_>, Vec<_>, Vec<_>) = {
         let mut t = (Vec::new(), Vec::new(), Vec::new());
@@ -220,9 +248,9 @@ fn relax(p: &Program, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>
     let pm = CscMatrix::new_from_triplets(n, n, qi, qj, qv);
     let settings = DefaultSettings {
         verbose: false,
-        tol_gap_abs: 1e-7,
-        tol_gap_rel: 1e-7,
-        tol_feas: 1e-7,
+        tol_gap_abs: TOL,
+        tol_gap_rel: TOL,
+        tol_feas: TOL,
         tol_ktratio: 1e-5,
         presolve_enable: false,
         ..DefaultSettings::default()
@@ -276,7 +304,7 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, MipE
         // (Most-fractional and first-index branching were no better here.)
         (0..x.len()).filter(|&j| p.binary[j] && x[j] > tol && x[j] < 1.0 - tol).max_by(|&a, &b| x[a].total_cmp(&x[b]))
     };
-    let close = |best: &Option<(f64, Vec<f64>)>, bound: f64| best.as_ref().is_some_and(|(v, _)| v - bound <= settings.gap * v.abs().max(1.0));
+    let close = |best: &Option<(f64, Vec<f64>)>, bound: f64| best.as_ref().is_some_and(|(v, _)| v - bound <= settings.gap * v.abs().max(1e-9));
 
     let root = relax(p, &p.lower, &p.upper)?;
     nodes += 1;
@@ -345,17 +373,27 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, MipE
         }
         let j = fractional(&node.x).expect("only fractional nodes are queued");
         let mut children = Vec::new();
-        for value in [1.0, 0.0] {
+        // Both children's relaxations at once, on two threads.
+        let bounds = [1.0, 0.0].map(|value| {
             let (mut lo, mut hi) = (node.lower.clone(), node.upper.clone());
             lo[j] = value;
             hi[j] = value;
-            nodes += 1;
-            let Some(r) = relax(p, &lo, &hi)? else { continue };
-            if best.as_ref().is_some_and(|(v, _)| r.value >= *v - settings.gap * v.abs().max(1.0)) {
+            (value, lo, hi)
+        });
+        let solved: Vec<Result<Option<Relaxation>, MipError>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = bounds.iter().map(|(_, lo, hi)| scope.spawn(move || relax(p, lo, hi))).collect();
+            handles.into_iter().map(|h| h.join().expect("a relaxation thread panicked")).collect()
+        });
+        nodes += 2;
+        for ((value, lo, hi), r) in bounds.into_iter().zip(solved) {
+            let Some(r) = r? else { continue };
+            if best.as_ref().is_some_and(|(v, _)| r.value >= *v - settings.gap * v.abs().max(1e-9)) {
                 continue;
             }
             if fractional(&r.x).is_none() {
-                best = Some((r.value, r.x));
+                if best.as_ref().is_none_or(|(v, _)| r.value < *v) {
+                    best = Some((r.value, r.x));
+                }
             } else {
                 if value == 1.0 && nodes % 8 == 0 {
                     round(&r.x, &lo, &hi, &mut nodes, &mut best)?;
@@ -377,7 +415,7 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, MipE
         return if heap.is_empty() { Err(MipError::Infeasible) } else { Err(MipError::Limit { nodes, time }) };
     };
     let bound = if heap.is_empty() { bound.min(objective) } else { heap.iter().map(|n| n.bound).fold(f64::INFINITY, f64::min).min(objective) };
-    let gap = (objective - bound).max(0.0) / objective.abs().max(1.0);
+    let gap = (objective - bound).max(0.0) / objective.abs().max(1e-9);
     Ok(MipSolution { x, objective, bound, gap, nodes, proven: heap.is_empty() || gap <= settings.gap, time })
 }
 
@@ -393,7 +431,7 @@ pub fn to_mps(p: &Program, name: &str) -> String {
     let row_name = |i: usize| format!("R{i}");
     let cone_name = |i: usize| format!("Q{i}");
     let col = |j: usize| format!("x{j}");
-    let _ = writeln!(s, "* {name}: {} variables ({} binary), {} rows, {} cones", p.names.len(), p.binaries(), p.rows.len(), p.cones.len());
+    let _ = writeln!(s, "* {name}: {} variables ({} binary), {} rows, {} cones, {} rotated cones", p.names.len(), p.binaries(), p.rows.len(), p.cones.len(), p.rotated.len());
     let _ = writeln!(s, "* objective constant {:.17e}", p.constant);
     let _ = writeln!(s, "NAME {name}\nROWS\n N obj");
     for (i, r) in p.rows.iter().enumerate() {
@@ -404,7 +442,7 @@ pub fn to_mps(p: &Program, name: &str) -> String {
         };
         let _ = writeln!(s, " {t} {}", row_name(i));
     }
-    for i in 0..p.cones.len() {
+    for i in 0..p.cones.len() + p.rotated.len() {
         let _ = writeln!(s, " L {}", cone_name(i));
     }
     // Auxiliary columns: u = a x + c, written as the row u − a x = c.
@@ -417,9 +455,10 @@ pub fn to_mps(p: &Program, name: &str) -> String {
         }
     }
     let mut cone_cols: Vec<Vec<usize>> = Vec::new();
-    for (ci, c) in p.cones.iter().enumerate() {
+    let all: Vec<&Vec<(Vec<(usize, f64)>, f64)>> = p.cones.iter().map(|c| &c.components).chain(p.rotated.iter().map(|c| &c.components)).collect();
+    for (ci, components) in all.iter().enumerate() {
         let mut cols = Vec::new();
-        for (k, (terms, constant)) in c.components.iter().enumerate() {
+        for (k, (terms, constant)) in components.iter().enumerate() {
             let row = format!("U{ci}_{k}");
             for &(j, v) in terms {
                 by_col[j].push((row.clone(), -v));
@@ -501,6 +540,10 @@ pub fn to_mps(p: &Program, name: &str) -> String {
         let _ = writeln!(s, "QCMATRIX {}", cone_name(i));
         for &v in cols {
             let _ = writeln!(s, " {} {} 1", col(v), col(v));
+        }
+        if let Some(r) = i.checked_sub(p.cones.len()).map(|k| &p.rotated[k]) {
+            // − t·y, as the symmetric pair of the full matrix.
+            let _ = writeln!(s, " {} {} -0.5\n {} {} -0.5", col(r.t), col(r.y), col(r.y), col(r.t));
         }
     }
     let _ = writeln!(s, "ENDATA");

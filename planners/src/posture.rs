@@ -129,6 +129,13 @@ pub enum RegionFormulation {
     BigM,
     /// `p = Σ q_r`, `A_r q_r ≤ b_r H_r` (Balas): the relaxation is the regions' convex hull.
     Hull,
+    /// Hull, plus each foot's region sequence as a path through a graph of convex sets
+    /// (Marcucci, Petersen, von Wrangel, Tedrake, "Motion planning around obstacles with
+    /// convex optimization", 2023): per pair of rounds and pair of regions one step apart,
+    /// a flow `y`, copies of the two positions scaled by it, and the step cost in
+    /// perspective form `‖Δ‖²_W / y ≤ t`. The same integer program; a relaxation that
+    /// cannot mix positions of sequences the foot could not walk.
+    Gcs,
 }
 
 impl Default for PostureSettings {
@@ -147,7 +154,7 @@ impl Default for PostureSettings {
             margin: 0.03,
             gap: 1e-4,
             max_nodes: 2_000,
-            formulation: RegionFormulation::Hull,
+            formulation: RegionFormulation::Gcs,
         }
     }
 }
@@ -207,6 +214,8 @@ struct Layout {
     feet: Vec<Vec<[usize; 3]>>,
     /// (round, foot) → [(region, binary variable or None if forced)]
     choice: Vec<Vec<Vec<(usize, Option<usize>)>>>,
+    /// (round, foot) → the hull's position parts, aligned with `choice` (empty if forced).
+    parts: Vec<Vec<Vec<[usize; 3]>>>,
 }
 
 /// Roll, pitch, yaw of a rotation.
@@ -252,7 +261,7 @@ impl PostureProblem {
                 return Err(PosturePlanError::StartOutside { leg: self.start.contacts[i].leg, point: p0.into() });
             }
         }
-        let mut lay = Layout { body: vec![], theta: vec![], feet: vec![vec![]; m + 1], choice: vec![vec![]; m + 1] };
+        let mut lay = Layout { body: vec![], theta: vec![], feet: vec![vec![]; m + 1], choice: vec![vec![]; m + 1], parts: vec![vec![]; m + 1] };
         for j in 1..=m {
             lay.body.push([0, 1, 2].map(|k| p.var(format!("body{j}_{k}"), -inf, inf)));
             lay.theta.push([0, 1, 2].map(|k| p.var(format!("theta{j}_{k}"), -s.rotation_max[k], s.rotation_max[k])));
@@ -293,7 +302,9 @@ impl PostureProblem {
             step(&mut p, &format!("rot{j}"), th(j).unwrap(), th(j - 1), theta0, s.rotation_step, [s.w_rotation; 3]);
             for i in 0..nf {
                 let p0: [f64; 3] = self.start.contacts[i].point.into();
-                step(&mut p, &format!("foot{j}_{i}"), ft(j, i).unwrap(), ft(j - 1, i), p0, s.foot_step, s.w_foot);
+                // (With paths, the foot step cost is on the path edges instead.)
+                let w = if s.formulation == RegionFormulation::Gcs { [0.0; 3] } else { s.w_foot };
+                step(&mut p, &format!("foot{j}_{i}"), ft(j, i).unwrap(), ft(j - 1, i), p0, s.foot_step, w);
             }
         }
         // Workspace balls: u = pᵢ − p_B − vᵢ + [vᵢ]×Θ, ‖u‖ ≤ ΔFK.
@@ -331,6 +342,8 @@ impl PostureProblem {
                 let forced = reachable.len() == 1;
                 let mut group = Vec::new();
                 let hull = s.formulation == RegionFormulation::Hull && !forced;
+                // Paths: the region rows sit on the path edges' copies (see `paths`).
+                let on_paths = s.formulation == RegionFormulation::Gcs && !forced;
                 // Hull: p = Σ_r q_r, each q_r in its region scaled by H_r.
                 let mut sum_terms: Vec<(usize, f64)> = Vec::new();
                 let mut parts = Vec::new();
@@ -350,6 +363,10 @@ impl PostureProblem {
                 for (ri, &r) in reachable.iter().enumerate() {
                     let reg = &self.regions[r];
                     let h = (!forced).then(|| p.binary_var(format!("H{j}_{i}_{}", reg.name)));
+                    if on_paths {
+                        group.push((r, h));
+                        continue;
+                    }
                     let mut rows: Vec<(Vector3<f64>, f64)> = reg.edges.clone();
                     rows.push((reg.normal, reg.offset));
                     rows.push((-reg.normal, -reg.offset));
@@ -389,7 +406,11 @@ impl PostureProblem {
                     p.one_hot.push(hs);
                 }
                 lay.choice[j].push(group);
+                lay.parts[j].push(parts);
             }
+        }
+        if s.formulation == RegionFormulation::Gcs {
+            self.paths(&mut p, s, &lay, &candidates);
         }
         // Goal: the feet of the last round at the goal body pose's nominal places.
         for i in 0..nf {
@@ -400,6 +421,120 @@ impl PostureProblem {
             }
         }
         Ok((p, lay))
+    }
+
+    /// The path formulation's edges (see [`RegionFormulation::Gcs`]).
+    fn paths(&self, p: &mut Program, s: &PostureSettings, lay: &Layout, candidates: &[Vec<usize>]) {
+        /// Where one side of an edge is: the start point, a hull part with its binary, or
+        /// the foot itself (one region only).
+        #[derive(Clone, Copy)]
+        enum Side {
+            Start,
+            Choice(usize),
+            Forced,
+        }
+        let in_region = |p: &mut Program, name: &str, v: [usize; 3], y: usize, reg: &Region| {
+            for (e, (a, b)) in reg.edges.iter().enumerate() {
+                let mut terms: Vec<(usize, f64)> = (0..3).map(|k| (v[k], a[k])).collect();
+                terms.push((y, -b));
+                p.row(format!("{name}_e{e}"), terms, Sense::Le, 0.0);
+            }
+            let mut terms: Vec<(usize, f64)> = (0..3).map(|k| (v[k], reg.normal[k])).collect();
+            terms.push((y, -reg.offset));
+            p.row(format!("{name}_n"), terms, Sense::Eq, 0.0);
+        };
+        let m = s.rounds;
+        for i in 0..self.start.contacts.len() {
+            let p0 = self.start.contacts[i].point;
+            let r0 = candidates[i].iter().copied().find(|&r| self.regions[r].contains(&p0, 2e-3 + s.margin)).expect("checked in build");
+            let side = |j: usize| -> Vec<(usize, Side)> {
+                if j == 0 {
+                    return vec![(r0, Side::Start)];
+                }
+                lay.choice[j][i].iter().map(|&(r, h)| (r, h.map_or(Side::Forced, Side::Choice))).collect()
+            };
+            // Per region of the current round: the copies of the edges that arrive there.
+            let mut arriving: Vec<Vec<[usize; 3]>> = Vec::new();
+            for j in 0..m {
+                let (from, to) = (side(j), side(j + 1));
+                let near = |a: usize, b: usize| {
+                    let (ra, rb) = (&self.regions[a], &self.regions[b]);
+                    (0..3).all(|k| (rb.min[k] - ra.max[k]).max(ra.min[k] - rb.max[k]) <= s.foot_step[k] + 1e-9)
+                };
+                // Edges: (from index, to index, y, a, b).
+                let mut edges = Vec::new();
+                for (fa, &(ra, sa)) in from.iter().enumerate() {
+                    for (tb, &(rb, _)) in to.iter().enumerate() {
+                        if !near(ra, rb) {
+                            continue;
+                        }
+                        let name = format!("path{j}_{i}_{ra}_{rb}");
+                        let y = p.var(format!("{name}_y"), 0.0, 1.0);
+                        let a = [0, 1, 2].map(|k| p.var(format!("{name}_a{k}"), -f64::INFINITY, f64::INFINITY));
+                        let b = [0, 1, 2].map(|k| p.var(format!("{name}_b{k}"), -f64::INFINITY, f64::INFINITY));
+                        let t = p.var(format!("{name}_t"), 0.0, f64::INFINITY);
+                        match sa {
+                            Side::Start => {
+                                for k in 0..3 {
+                                    p.row(format!("{name}_a{k}"), vec![(a[k], 1.0), (y, -p0[k])], Sense::Eq, 0.0);
+                                }
+                            }
+                            _ => in_region(p, &format!("{name}_a"), a, y, &self.regions[ra]),
+                        }
+                        in_region(p, &format!("{name}_b"), b, y, &self.regions[rb]);
+                        let mut components = Vec::new();
+                        for k in 0..3 {
+                            p.row(format!("{name}_max{k}"), vec![(b[k], 1.0), (a[k], -1.0), (y, -s.foot_step[k])], Sense::Le, 0.0);
+                            p.row(format!("{name}_min{k}"), vec![(b[k], 1.0), (a[k], -1.0), (y, s.foot_step[k])], Sense::Ge, 0.0);
+                            if s.w_foot[k] > 0.0 {
+                                let w = s.w_foot[k].sqrt();
+                                components.push((vec![(b[k], w), (a[k], -w)], 0.0));
+                            }
+                        }
+                        p.rotated_cone(format!("{name}_cost"), t, y, components);
+                        p.linear[t] += 1.0;
+                        edges.push((fa, tb, y, a, b));
+                    }
+                }
+                // Flow conservation per region (Σ y = H, or 1), and the foot at each end
+                // is the sum of its edges' copies.
+                for (end, list) in [(0, &from), (1, &to)] {
+                    for (idx, &(_, sd)) in list.iter().enumerate() {
+                        let mut flow: Vec<(usize, f64)> = edges.iter().filter(|e| if end == 0 { e.0 == idx } else { e.1 == idx }).map(|e| (e.2, 1.0)).collect();
+                        let name = format!("flow{j}_{i}_{end}_{idx}");
+                        match sd {
+                            Side::Choice(h) => {
+                                flow.push((h, -1.0));
+                                p.row(name, flow, Sense::Eq, 0.0);
+                            }
+                            Side::Start | Side::Forced => p.row(name, flow, Sense::Eq, 1.0),
+                        }
+                    }
+                    let round = j + end;
+                    for k in 0..3 {
+                        let mut terms: Vec<(usize, f64)> = edges.iter().map(|e| (if end == 0 { e.3[k] } else { e.4[k] }, 1.0)).collect();
+                        if round == 0 {
+                            p.row(format!("at{round}_{i}_{end}_{k}"), terms, Sense::Eq, p0[k]);
+                        } else {
+                            terms.push((lay.feet[round][i][k], -1.0));
+                            p.row(format!("at{round}_{i}_{end}_{k}"), terms, Sense::Eq, 0.0);
+                        }
+                    }
+                }
+                // Each region's copies agree across a round: what arrives in region r at
+                // round j is what leaves it (the graph-of-convex-sets vertex).
+                if j > 0 {
+                    for (idx, _) in from.iter().enumerate() {
+                        for k in 0..3 {
+                            let mut terms: Vec<(usize, f64)> = edges.iter().filter(|e| e.0 == idx).map(|e| (e.3[k], 1.0)).collect();
+                            terms.extend(arriving[idx].iter().map(|b| (b[k], -1.0)));
+                            p.row(format!("vertex{j}_{i}_{idx}_{k}"), terms, Sense::Eq, 0.0);
+                        }
+                    }
+                }
+                arriving = (0..to.len()).map(|idx| edges.iter().filter(|e| e.1 == idx).map(|e| e.4).collect()).collect();
+            }
+        }
     }
 
     /// The program of this problem (for export and inspection).

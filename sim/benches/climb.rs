@@ -51,6 +51,28 @@ fn main() {
         whole / 0.15,
         whole / 1.38
     );
+    // The same 8 rounds in the path formulation toward a 0.6 m goal, which it proves optimal.
+    {
+        let setup = scenario("climb_obstacle.toml");
+        let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
+        let mut task = task.clone();
+        task.posture.insert("formulation".into(), toml::Value::String("gcs".into()));
+        task.posture.insert("max_nodes".into(), toml::Value::Integer(3000));
+        task.height = 0.6;
+        let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario).unwrap();
+        let (problem, settings, _, _) = sim::climb::posture_problem(&setup, &task, &stance).unwrap();
+        let plan = problem.solve(&settings).unwrap();
+        let sol = &plan.solution;
+        println!(
+            "obstacle posture plan, path formulation, 0.6 m goal: {} variables, {:.3} s, {} nodes, gap {:.1e} ({}) -> {:.1}x the 100 ms target",
+            plan.variables,
+            sol.time,
+            sol.nodes,
+            sol.gap,
+            if sol.proven { "proven" } else { "not proven" },
+            sol.time / 0.1
+        );
+    }
     for name in ["climb_parallel.toml", "climb_step.toml", "climb_angled.toml"] {
         let (posture, whole, p) = plan(name);
         println!("{name}: posture plan {:.3} s ({} binaries, {} nodes, gap {:.1e}), whole plan {whole:.3} s", posture, p.plan.binaries, p.plan.solution.nodes, p.plan.solution.gap);
