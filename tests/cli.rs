@@ -125,8 +125,12 @@ fn plan_prints_the_proof_and_exports_the_program() {
     for section in ["ROWS", "COLUMNS", "'INTORG'", "RHS", "BOUNDS", "QUADOBJ", "QCMATRIX", "ENDATA"] {
         assert!(text.contains(section), "MPS lacks {section}");
     }
-    // 6 rounds x 6 feet workspace balls, one quadratic constraint each.
-    assert_eq!(text.matches("QCMATRIX").count(), 36);
+    // 6 rounds x 6 feet workspace balls, and the path formulation's perspective step
+    // costs (rotated cones): one quadratic constraint each.
+    let header = text.lines().next().unwrap();
+    let rotated: usize = header.split(", ").find(|p| p.ends_with("rotated cones")).and_then(|p| p.split(' ').next()).unwrap().parse().unwrap();
+    assert!(header.contains(", 36 cones,") && rotated > 0, "{header}");
+    assert_eq!(text.matches("QCMATRIX").count(), 36 + rotated);
     let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert_eq!(plan["rounds"].as_array().unwrap().len(), 7);
     assert_eq!(plan["solution"]["proven"], true);
