@@ -1,6 +1,6 @@
 //! Regression tests on climbing (section 5.1.5): SiLVIA climbs each shipped scenario in
 //! the simulator, through the Dynamixel bus, following its posture and force plans.
-//! Each asserts the goal is reached, no fall, no foot slides more than 2 mm while it
+//! Each asserts the goal is reached, no fall, no foot slides more than 1 mm while it
 //! holds, peak joint torque within the limit, and simulated foot forces within a stated
 //! tolerance of the planned ones at the critical instants.
 
@@ -9,12 +9,12 @@ mod common;
 use sim::run::{run, RunOptions, Setup};
 
 /// Median relative error of simulated against planned foot forces, over every measured
-/// critical instant, at most this (measured: 4.5-9 %).
-const FORCE_MEDIAN: f64 = 0.15;
-/// 90th percentile (measured: 12-27 %).
-const FORCE_P90: f64 = 0.35;
-/// Slip of any foot while it holds, m (measured: 0.6-1.5 mm).
-const MAX_SLIP: f64 = 0.002;
+/// critical instant, at most this (measured: 1.6-2.6 %).
+const FORCE_MEDIAN: f64 = 0.05;
+/// 90th percentile (measured: 3.2-4.8 %).
+const FORCE_P90: f64 = 0.10;
+/// Slip of any foot while it holds, m (measured: 0.59-0.66 mm).
+const MAX_SLIP: f64 = 0.001;
 
 fn climb(scenario: &str) -> sim::climb::ClimbMetrics {
     let setup = Setup::load(common::root().join("worlds/scenarios").join(scenario)).unwrap();
@@ -35,8 +35,10 @@ fn climb(scenario: &str) -> sim::climb::ClimbMetrics {
     assert!(c.force_error_median <= FORCE_MEDIAN && c.force_error_p90 <= FORCE_P90, "{scenario}: forces {:.1} % / {:.1} % off the plan", c.force_error_median * 100.0, c.force_error_p90 * 100.0);
     // Every critical instant was measured: 12 per round.
     assert_eq!(c.instants.len(), 12 * c.rounds_planned);
-    // Feet that hold carry load: the friction safety factor in the simulation stays above 1.
-    assert!(c.simulated_s_mu > 1.0, "{scenario}: simulated S_mu {:.2}", c.simulated_s_mu);
+    // The planned friction safety factor (1.8) holds in the simulation within 10 %.
+    assert!(c.simulated_s_mu > 0.9 * c.planned_s_mu, "{scenario}: simulated S_mu {:.2}", c.simulated_s_mu);
+    // The body ends where the plan puts it, within 3 cm.
+    assert!((c.height_climbed - c.planned_climb).abs() < 0.03, "{scenario}: climbed {:.3} m, planned {:.3} m", c.height_climbed, c.planned_climb);
     c
 }
 

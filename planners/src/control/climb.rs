@@ -23,13 +23,33 @@ pub struct ClimbController {
     integral: Vector3<f64>,
     last_time: Option<f64>,
     goals: Vec<f64>,
+    /// Per leg: where its foothold was measured to be, less where it was planned (world).
+    /// A placed foot settles a few mm off its plan; the legs then push from where the
+    /// feet are, so the error does not carry into the body.
+    offsets: Vec<Vector3<f64>>,
+    phase: Option<usize>,
+    /// Whether to measure footholds at all (see `offsets`).
+    pub measure_footholds: bool,
 }
 
 impl ClimbController {
     /// Takes over `servos` (already powered up by the stance) at `start_time`, from the
     /// goals `current`.
     pub fn new(robot: &RobotModel, schedule: Schedule, gait: GaitSettings, start_time: f64, servos: ServoGroup, current: Vec<f64>) -> Self {
-        ClimbController { robot: robot.clone(), schedule, gait, start_time, servos, integral: Vector3::zeros(), last_time: None, goals: current }
+        let n = robot.legs.len();
+        ClimbController {
+            robot: robot.clone(),
+            schedule,
+            gait,
+            start_time,
+            servos,
+            integral: Vector3::zeros(),
+            last_time: None,
+            goals: current,
+            offsets: vec![Vector3::zeros(); n],
+            phase: None,
+            measure_footholds: true,
+        }
     }
 
     /// The reference body pose at run time `t` (before the posture regulator).
@@ -43,9 +63,23 @@ impl ClimbController {
     pub fn goals(&mut self, t: f64, imu: Option<UnitQuaternion<f64>>) -> Vec<f64> {
         let tau = t - self.start_time;
         let Some(k) = self.schedule.phase_index(tau) else { return self.goals.clone() };
+        if self.phase != Some(k) {
+            self.phase = Some(k);
+            self.enter(k);
+        }
         let phase = &self.schedule.phases[k];
         let s = smoothstep((tau - phase.start) / (phase.end - phase.start));
-        let (reference, targets) = phase.at(s);
+        let (reference, mut targets) = phase.at(s);
+        for (li, t) in targets.iter_mut().enumerate() {
+            if phase.airborne && phase.leg == li {
+                continue;
+            }
+            // The moving leg's measured offset comes in over its push.
+            let w = if phase.leg == li && phase.kind == super::gait::PhaseKind::Push { s } else { 1.0 };
+            if phase.leg != li || phase.kind != super::gait::PhaseKind::Load {
+                *t += self.offsets[li] * w;
+            }
+        }
         // PI on the orientation error e = log(R_imu R_ref⁻¹): command the body frame
         // rotated against it, so the legs' springs turn the body back.
         let dt = self.last_time.map_or(0.0, |l| (t - l).max(0.0));
@@ -59,7 +93,7 @@ impl ClimbController {
         }
         // The moving leg is placed from where the body is (leg odometry on the stance
         // feet), so that it lands on its foothold even when the body is off its reference.
-        let estimate = self.odometry(phase);
+        let estimate = self.odometry(phase, None);
         let inv = body.inverse();
         let g_body = inv.rotation * Vector3::new(0.0, 0.0, -9.81);
         for (li, leg) in self.robot.legs.iter().enumerate() {
@@ -89,19 +123,19 @@ impl ClimbController {
     /// The body pose that best fits the stance feet: their contact points from the joint
     /// angles read back over the bus (forward kinematics, body frame) against their
     /// footholds (world), by the Kabsch method. `None` before the first read-back.
-    fn odometry(&self, phase: &super::gait::Phase) -> Option<Isometry3<f64>> {
+    fn odometry(&self, phase: &super::gait::Phase, without: Option<usize>) -> Option<Isometry3<f64>> {
         let (reference, _) = phase.at(0.0);
         let mut body_pts = Vec::new();
         let mut world_pts = Vec::new();
         for (li, leg) in self.robot.legs.iter().enumerate() {
-            if phase.airborne && phase.leg == li {
+            if (phase.airborne && phase.leg == li) || without == Some(li) {
                 continue;
             }
             let q = [0, 1, 2].map(|j| self.servos.present[leg.joints[j]]);
             let [Some(a), Some(b), Some(c)] = q else { return None };
             let toward = reference.rotation.inverse() * phase.toward[li];
             body_pts.push(leg.kinematics.contact_point(&[a, b, c], &toward).coords);
-            world_pts.push(phase.footholds[li].coords);
+            world_pts.push(phase.footholds[li].coords + self.offsets[li]);
         }
         if body_pts.len() < 3 {
             return None;
@@ -119,6 +153,31 @@ impl ClimbController {
         let r = nalgebra::Rotation3::from_matrix_unchecked(vt.transpose() * d * u.transpose());
         let t = cw - r * cb;
         Some(Isometry3::from_parts(t.into(), UnitQuaternion::from_rotation_matrix(&r)))
+    }
+
+    /// On entering phase `k`: a lifting foot forgets its offset; a foot about to take
+    /// its share of the push (just loaded) is measured: the body by odometry on the
+    /// other feet, the foot by forward kinematics of its joint angles read back.
+    fn enter(&mut self, k: usize) {
+        use super::gait::PhaseKind;
+        let phase = &self.schedule.phases[k];
+        let leg = phase.leg;
+        match phase.kind {
+            PhaseKind::Lift => self.offsets[leg] = Vector3::zeros(),
+            PhaseKind::Push if self.measure_footholds => {
+                let Some(body) = self.odometry(phase, Some(leg)) else { return };
+                let l = &self.robot.legs[leg];
+                let q = [0, 1, 2].map(|j| self.servos.present[l.joints[j]]);
+                let [Some(a), Some(b), Some(c)] = q else { return };
+                let toward = body.rotation.inverse() * phase.toward[leg];
+                let at = body * l.kinematics.contact_point(&[a, b, c], &toward);
+                let off = at - phase.footholds[leg];
+                // Along the wall only: the wall itself is where the plan says.
+                let n = phase.toward[leg];
+                self.offsets[leg] = off - n * off.dot(&n);
+            }
+            _ => {}
+        }
     }
 
     /// One control cycle at run time `t` on every bus.
