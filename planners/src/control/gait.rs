@@ -116,7 +116,12 @@ pub enum GaitError {
     Instant { round: usize, label: String, message: String },
     #[error("round {round}: {message}")]
     Round { round: usize, message: String },
+    #[error("round {round}, {kind:?} of leg {moving}: leg {leg} cannot reach its target: {message}")]
+    Unreachable { round: usize, kind: PhaseKind, moving: String, leg: String, message: String },
 }
+
+/// The least clearance a swing may have over the farther of its two surfaces, m.
+const MIN_CLEARANCE: f64 = 0.01;
 
 fn lerp_pose(a: &Isometry3<f64>, b: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
     let t = a.translation.vector.lerp(&b.translation.vector, s);
@@ -193,11 +198,21 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             let lift_body = crit[2 * k].posture.body;
             instants.push(PlannedInstant { round, label: crit[2 * k].label.clone(), posture: crit[2 * k].posture.clone(), plan: planned[0].clone() });
             push_phase(PhaseKind::Unload, round, leg, gait.unload, lift_body, &ends, &toward, &footholds, false, None, &mut body, &mut targets);
-            // Lift, swing, place, clear of the farther surface by lift_height.
+            // Lift, swing, place, clear of the farther surface by lift_height, or by as
+            // much of it as the leg reaches (down to MIN_CLEARANCE).
             let n = a.normal;
-            let clear = n.dot(&a.point.coords).max(n.dot(&b.point.coords)) + gait.lift_height;
-            let a_up = a.point + n * (clear - n.dot(&a.point.coords));
-            let b_up = b.point + n * (clear - n.dot(&b.point.coords));
+            let inv = body.inverse();
+            let reach = |p: &Point3<f64>, toward: &Vector3<f64>| robot.legs[leg].kinematics.inverse_contact(&(inv * p), &(inv.rotation * toward)).is_ok();
+            let far = n.dot(&a.point.coords).max(n.dot(&b.point.coords));
+            let ups = |h: f64| (a.point + n * (far + h - n.dot(&a.point.coords)), b.point + n * (far + h - n.dot(&b.point.coords)));
+            let mut h = gait.lift_height;
+            while h > MIN_CLEARANCE && !{
+                let (au, bu) = ups(h);
+                reach(&au, &-a.normal) && reach(&bu, &-a.normal) && reach(&bu, &-b.normal)
+            } {
+                h -= 0.0025;
+            }
+            let (a_up, b_up) = ups(h.max(MIN_CLEARANCE));
             // (The lift instant's forces are measured at the end of the lift.)
             let lift_instant = instants.len() - 1;
             for (kind, p, dt) in [(PhaseKind::Lift, a_up, gait.lift), (PhaseKind::Swing, b_up, gait.swing), (PhaseKind::Place, b.point, gait.place)] {
@@ -228,6 +243,19 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             push_phase(PhaseKind::Push, round, leg, gait.push, crit[2 * k + 1].posture.body, &ends, &toward, &footholds, false, None, &mut body, &mut targets);
             let ends = targets.clone();
             push_phase(PhaseKind::Settle, round, leg, gait.settle, body, &ends, &toward, &footholds, false, Some(instants.len() - 1), &mut body, &mut targets);
+        }
+    }
+    // Every foot must reach every target the schedule gives it (inverse kinematics with
+    // the joint limits), at both ends of every phase.
+    for p in &phases {
+        for s in [0.0, 1.0] {
+            let (body, targets) = p.at(s);
+            let inv = body.inverse();
+            for (li, leg) in robot.legs.iter().enumerate() {
+                if let Err(e) = leg.kinematics.inverse_contact(&(inv * targets[li]), &(inv.rotation * p.toward[li])) {
+                    return Err(GaitError::Unreachable { round: p.round, kind: p.kind, moving: robot.legs[p.leg].name.clone(), leg: leg.name.clone(), message: e.to_string() });
+                }
+            }
         }
     }
     Ok(Schedule { phases, instants, start, duration: t, force_time: started.elapsed().as_secs_f64() })
