@@ -61,6 +61,7 @@ fn climbs_over_a_step_on_both_walls() {
 #[test]
 fn climbs_past_an_obstacle_turning_its_body() {
     let c = climb("climb_obstacle.toml");
+    assert!(c.posture_solution.proven, "the executed plan is proven optimal");
     assert!(c.max_yaw_deg > 3.0, "the body turned only {:.1}°", c.max_yaw_deg);
     assert!(c.regions_used.iter().all(|r| r.len() == 3), "{:?}", c.regions_used);
 }

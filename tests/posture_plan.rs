@@ -74,12 +74,17 @@ fn the_step_plan_uses_the_step_and_is_proven_optimal_in_every_formulation() {
     assert!(hull.climb() >= 0.5, "plans {:.3} m", hull.climb());
 }
 
+/// The 8-round obstacle plan: proven optimal by the path formulation, turns the body,
+/// uses three regions per wall; the hull formulation's best after 400 nodes is worse
+/// and its bound below the optimum.
 #[test]
-fn the_obstacle_plan_turns_the_body_and_uses_three_regions_per_wall() {
+fn the_obstacle_plan_is_proven_optimal_turns_the_body_and_uses_three_regions_per_wall() {
     let (_, p, s) = problem("climb_obstacle.toml", |_| {});
     let plan = p.solve(&s).unwrap();
     let sol = &plan.solution;
-    println!("obstacle, 8 rounds: {} vars ({} binary), {} nodes, {:.3} s, gap {:.3} (proven: {})", plan.variables, plan.binaries, sol.nodes, sol.time, sol.gap, sol.proven);
+    println!("obstacle, 8 rounds, {:?}: {} vars ({} binary), {} nodes, {:.3} s, objective {:.6}, gap {:.1e}", s.formulation, plan.variables, plan.binaries, sol.nodes, sol.time, sol.objective, sol.gap);
+    assert!(sol.proven && sol.gap <= s.gap, "gap {}", sol.gap);
+    assert!((sol.gap - (sol.objective - sol.bound) / sol.objective.abs()).abs() < 1e-12);
     check_constraints(&p, &s, &plan);
     let yaw = plan.rounds.iter().map(|r| r.rotation[2].abs()).fold(0.0, f64::max).to_degrees();
     assert!(yaw > 3.0, "the body turns only {yaw:.2}°");
@@ -88,34 +93,10 @@ fn the_obstacle_plan_turns_the_body_and_uses_three_regions_per_wall() {
         used.dedup();
         assert_eq!(used.len(), 3, "foot {i} regions {used:?}");
     }
-    // The bound is a true lower bound and the gap is what it says.
-    assert!(sol.bound <= sol.objective + 1e-9);
-    assert!((sol.gap - (sol.objective - sol.bound) / sol.objective.abs()).abs() < 1e-12);
-}
-
-/// The path formulation proves the 8-round obstacle plan optimal (toward a 0.6 m goal;
-/// toward the scenario's 0.65 m it does not close within 2000 nodes), and its optimum
-/// is below every incumbent the hull formulation finds.
-#[test]
-fn the_path_formulation_proves_the_obstacle_plan_optimal() {
-    let (setup, mut p, s) = problem("climb_obstacle.toml", |t| {
-        t.insert("formulation".into(), toml::Value::String("gcs".into()));
-        t.insert("max_nodes".into(), toml::Value::Integer(3000));
-    });
-    let start = p.start.body;
-    p.goal_body = start * nalgebra::Isometry3::translation(0.0, 0.0, 0.6);
-    let _ = setup;
-    let gcs = p.solve(&s).unwrap();
-    let sol = &gcs.solution;
-    println!("obstacle, 8 rounds, paths: {} vars ({} binary), {} nodes, {:.3} s, objective {:.6}, gap {:.1e}", gcs.variables, gcs.binaries, sol.nodes, sol.time, sol.objective, sol.gap);
-    assert!(sol.proven && sol.gap <= s.gap, "gap {}", sol.gap);
-    check_constraints(&p, &s, &gcs);
     let hull = p.solve(&PostureSettings { formulation: RegionFormulation::Hull, max_nodes: 400, ..s }).unwrap();
-    println!("hull, 400 nodes: objective {:.6}, bound {:.6}", hull.solution.objective, hull.solution.bound);
+    println!("hull, 400 nodes: objective {:.6}, bound {:.6}, proven {}", hull.solution.objective, hull.solution.bound, hull.solution.proven);
     assert!(sol.objective <= hull.solution.objective * (1.0 + 1e-9));
     assert!(hull.solution.bound <= sol.objective * (1.0 + s.gap), "a bound above the optimum");
-    let yaw = gcs.rounds.iter().map(|r| r.rotation[2].abs()).fold(0.0, f64::max).to_degrees();
-    assert!(yaw > 3.0, "the body turns only {yaw:.2}°");
 }
 
 #[test]

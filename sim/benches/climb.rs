@@ -27,17 +27,19 @@ fn main() {
     let plan_only = std::env::args().any(|a| a == "plan");
     // Median of 3 (each plan is deterministic; only the time varies).
     let mut runs: Vec<(f64, f64, sim::climb::ClimbPlan)> = (0..3).map(|_| plan("climb_obstacle.toml")).collect();
+    runs.sort_by(|a, b| a.0.total_cmp(&b.0));
     runs.sort_by(|a, b| a.1.total_cmp(&b.1));
     let (posture, whole, p) = &runs[1];
     let sol = &p.plan.solution;
     println!(
-        "obstacle posture plan, {} rounds, {} variables ({} binary), {} constraints: {:.3} s, {} nodes, gap {:.3} ({}) -> {:.1}x the 100 ms target, {:.2}x Gurobi's 420 ms",
+        "obstacle posture plan (path formulation), {} rounds, {} variables ({} binary), {} constraints: {:.3} s, {} nodes, objective {:.6}, gap {:.1e} ({}) -> {:.1}x the 100 ms target, {:.2}x Gurobi's 420 ms",
         p.plan.rounds.len() - 1,
         p.plan.variables,
         p.plan.binaries,
         p.plan.constraints,
         posture,
         sol.nodes,
+        sol.objective,
         sol.gap,
         if sol.proven { "proven" } else { "node limit, not proven" },
         posture / 0.1,
@@ -51,23 +53,23 @@ fn main() {
         whole / 0.15,
         whole / 1.38
     );
-    // The same 8 rounds in the path formulation toward a 0.6 m goal, which it proves optimal.
+    // The same 8 rounds in the hull formulation, with a 400-node budget, for comparison.
     {
         let setup = scenario("climb_obstacle.toml");
         let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
         let mut task = task.clone();
-        task.posture.insert("formulation".into(), toml::Value::String("gcs".into()));
-        task.posture.insert("max_nodes".into(), toml::Value::Integer(3000));
-        task.height = 0.6;
+        task.posture.insert("formulation".into(), toml::Value::String("hull".into()));
+        task.posture.insert("max_nodes".into(), toml::Value::Integer(400));
         let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario).unwrap();
         let (problem, settings, _, _) = sim::climb::posture_problem(&setup, &task, &stance).unwrap();
         let plan = problem.solve(&settings).unwrap();
         let sol = &plan.solution;
         println!(
-            "obstacle posture plan, path formulation, 0.6 m goal: {} variables, {:.3} s, {} nodes, gap {:.1e} ({}) -> {:.1}x the 100 ms target",
+            "obstacle posture plan, hull formulation, 400-node budget: {} variables, {:.3} s, {} nodes, objective {:.6}, gap {:.1e} ({}) -> {:.1}x the 100 ms target",
             plan.variables,
             sol.time,
             sol.nodes,
+            sol.objective,
             sol.gap,
             if sol.proven { "proven" } else { "not proven" },
             sol.time / 0.1

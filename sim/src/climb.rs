@@ -114,6 +114,9 @@ pub struct ClimbMetrics {
     /// percentile of the relative error.
     pub force_error_median: f64,
     pub force_error_p90: f64,
+    /// Control cycles in which a leg's target was out of its reach, per leg (it kept its
+    /// last goal); 0 when the plan is followed.
+    pub unreachable_cycles: Vec<u64>,
     /// Largest body yaw reached, deg (the obstacle scenario turns).
     pub max_yaw_deg: f64,
     /// Region names each foot used, per leg.

@@ -577,7 +577,6 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
 /// A climb's metrics, and its own success criteria judged into the monitor.
 fn climb_metrics(run: &Run, end: &sensors::BodyState) -> Option<ClimbMetrics> {
     let (plan, c) = (run.climb_plan.as_ref()?, run.climber.as_ref()?);
-    let _ = c;
     let t = run.physics.time;
     let tau = t - c.start_time;
     let per_round = plan.gait.leg_time() * plan.order.len() as f64;
@@ -603,6 +602,7 @@ fn climb_metrics(run: &Run, end: &sensors::BodyState) -> Option<ClimbMetrics> {
         simulated_s_mu: run.instants.iter().map(|i| i.simulated_s_mu).fold(f64::INFINITY, f64::min),
         force_error_median: median,
         force_error_p90: p90,
+        unreachable_cycles: c.unreachable.clone(),
         max_yaw_deg: plan.plan.rounds.iter().map(|r| r.rotation[2].abs()).fold(0.0, f64::max).to_degrees(),
         regions_used: plan.regions_used(run.setup.robot.legs.len(), leg_of),
         speed: if duration > 0.0 { plan.plan.climb() / duration * 60.0 } else { 0.0 },

@@ -30,6 +30,10 @@ pub struct ClimbController {
     phase: Option<usize>,
     /// Whether to measure footholds at all (see `offsets`).
     pub measure_footholds: bool,
+    /// Control cycles in which a leg's target was out of its reach (it then keeps its
+    /// last goal), per leg, and the first time of one (s of run time).
+    pub unreachable: Vec<u64>,
+    pub first_unreachable: Option<(f64, usize)>,
 }
 
 impl ClimbController {
@@ -49,6 +53,8 @@ impl ClimbController {
             offsets: vec![Vector3::zeros(); n],
             phase: None,
             measure_footholds: true,
+            unreachable: vec![0; n],
+            first_unreachable: None,
         }
     }
 
@@ -103,7 +109,11 @@ impl ClimbController {
                 _ => inv,
             };
             let toward = frame.rotation * phase.toward[li];
-            let Ok(q) = leg.kinematics.inverse_contact(&(frame * targets[li]), &toward) else { continue };
+            let Ok(q) = leg.kinematics.inverse_contact(&(frame * targets[li]), &toward) else {
+                self.unreachable[li] += 1;
+                self.first_unreachable.get_or_insert((t, li));
+                continue;
+            };
             let mut q = q;
             if phase.airborne && phase.leg == li {
                 // Hold the leg's own weight: k (goal − q) = −τ_g.

@@ -34,6 +34,9 @@ pub struct GaitSettings {
     pub settle: f64,
     /// How far the swinging foot clears the farther of its two surfaces, m.
     pub lift_height: f64,
+    /// How far into the wall the foot is placed, m, so that it touches before it is
+    /// loaded (compliance and the body estimate leave it a few mm off).
+    pub place_depth: f64,
     /// Body posture regulator on the IMU orientation (section 5.1.5): proportional
     /// (1) and integral (1/s) gains; 0 and 0 turn it off.
     pub imu_kp: f64,
@@ -42,7 +45,7 @@ pub struct GaitSettings {
 
 impl Default for GaitSettings {
     fn default() -> Self {
-        GaitSettings { unload: 0.4, lift: 0.3, swing: 0.6, place: 0.3, load: 0.3, push: 0.5, settle: 0.2, lift_height: 0.05, imu_kp: 0.3, imu_ki: 1.0 }
+        GaitSettings { unload: 0.4, lift: 0.3, swing: 0.6, place: 0.3, load: 0.3, push: 0.5, settle: 0.2, lift_height: 0.05, place_depth: 0.004, imu_kp: 0.3, imu_ki: 1.0 }
     }
 }
 
@@ -215,7 +218,7 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             let (a_up, b_up) = ups(h.max(MIN_CLEARANCE));
             // (The lift instant's forces are measured at the end of the lift.)
             let lift_instant = instants.len() - 1;
-            for (kind, p, dt) in [(PhaseKind::Lift, a_up, gait.lift), (PhaseKind::Swing, b_up, gait.swing), (PhaseKind::Place, b.point, gait.place)] {
+            for (kind, p, dt) in [(PhaseKind::Lift, a_up, gait.lift), (PhaseKind::Swing, b_up, gait.swing), (PhaseKind::Place, b.point - b.normal * gait.place_depth, gait.place)] {
                 let mut ends = targets.clone();
                 ends[leg] = p;
                 if kind == PhaseKind::Place {
@@ -235,7 +238,7 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             // its share of the weight (else it slides toward its command while light).
             let mut loaded = targets.clone();
             let deflection = ends[leg] - b.point;
-            loaded[leg] = b.point + b.normal * deflection.dot(&b.normal);
+            loaded[leg] = b.point + b.normal * deflection.dot(&b.normal).min(-gait.place_depth);
             push_phase(PhaseKind::Load, round, leg, 0.5 * gait.load, body, &loaded, &toward, &footholds, false, None, &mut body, &mut targets);
             loaded[leg] = ends[leg];
             push_phase(PhaseKind::Load, round, leg, 0.5 * gait.load, body, &loaded, &toward, &footholds, false, None, &mut body, &mut targets);
