@@ -2,6 +2,8 @@
 //! its constraints, finds what the worlds force (the step, the turn), is proven optimal,
 //! and an independent solver (SCIP, from its MPS export) finds the same optimum.
 
+#![allow(clippy::needless_range_loop)]
+
 mod common;
 
 use nalgebra::{Matrix3, Vector3};

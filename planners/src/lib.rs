@@ -2,6 +2,9 @@
 //! controllers built on it. Planners see the robot only through `robots` and the world
 //! only through `worlds`; they never depend on the simulator.
 
+// Index loops over joints and axes read as the formulas do; nested plan tables are named in place.
+#![allow(clippy::needless_range_loop, clippy::type_complexity)]
+
 pub mod compliance;
 pub mod contact;
 pub mod control;

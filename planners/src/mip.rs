@@ -346,6 +346,7 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, MipE
     // Until an incumbent exists, dive: the deepest node first ("1" children on top);
     // then best bound first.
     let mut stack: Vec<Node> = Vec::new();
+    let mut since_rounding = 0usize;
     if best.is_none() {
         stack.extend(heap.pop());
     }
@@ -395,7 +396,10 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, MipE
                     best = Some((r.value, r.x));
                 }
             } else {
-                if value == 1.0 && nodes % 8 == 0 {
+                // The rounding heuristic on every fourth "1" child.
+                since_rounding += 1;
+                if value == 1.0 && since_rounding >= 4 {
+                    since_rounding = 0;
                     round(&r.x, &lo, &hi, &mut nodes, &mut best)?;
                 }
                 children.push(Node { bound: r.value.max(node.bound), depth: node.depth + 1, lower: lo, upper: hi, x: r.x });

@@ -1,7 +1,7 @@
 //! Climbing benchmarks (issue 7).
-//! - The posture plan of the 8-round obstacle scenario, and the whole plan (posture plan
-//!   + the force plans of its 96 critical instants + the start). Dissertation Table 5.1
-//!   (Gurobi, i7-8750H): 420 ms and 1.38 s. Targets: <= 100 ms and <= 150 ms.
+//! - The posture plan of the 8-round obstacle scenario, and the whole plan (posture plan,
+//!   the force plans of its 96 critical instants and the start). Dissertation Table
+//!   5.1 (Gurobi, i7-8750H): 420 ms and 1.38 s. Targets: at most 100 ms and 150 ms.
 //! - The wall time of each simulated climb, and its real-time factor.
 //!
 //! Run: `cargo bench -p sim --bench climb` (`-- plan` for the planning part only).
