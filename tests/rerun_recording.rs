@@ -74,3 +74,24 @@ fn recording_never_changes_the_physics() {
     let on = serde_json::to_string(&run(&setup, &on_opts).unwrap()).unwrap();
     assert_eq!(off, on);
 }
+
+/// A climb's recording: the posture plan's body path and footholds (static), and one
+/// event per gait phase.
+#[test]
+fn a_climb_recording_holds_the_plan_and_the_gait_phases() {
+    let setup = Setup::load(common::root().join("worlds/scenarios/climb_parallel.toml")).unwrap();
+    let dir = common::scratch("rerun-climb");
+    let rrd = dir.join("climb.rrd");
+    // 1.1 s of stance, then LF's 2.6 s (8 phases) and RM's first 2.3 s (7 phases).
+    let opts = RunOptions { duration: Some(6.0), trace_rate: 0.0, rerun: Some((rrd.to_str().unwrap().to_owned(), 20.0)), ..Default::default() };
+    run(&setup, &opts).unwrap();
+    let out = Command::new(python()).arg(common::root().join("tests/python/check_rrd.py")).arg(&rrd).output().unwrap();
+    assert!(out.status.success(), "RrdReader: {}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let is_static = |e: &str| v["static"].as_array().unwrap().iter().any(|s| s == e);
+    for e in ["/plan/body_path", "/plan/rounds", "/plan/climb_footholds"] {
+        assert!(is_static(e), "{e}");
+    }
+    let phases = v["rows"]["/events/gait"].as_u64().unwrap_or(0);
+    assert_eq!(phases, 15, "gait phase events");
+}

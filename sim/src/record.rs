@@ -91,6 +91,8 @@ pub struct Recorder {
     every: u64,
     events_seen: usize,
     phase: &'static str,
+    /// The climb gait's phase last logged.
+    gait_phase: Option<usize>,
     s_mu: f64,
     links: Vec<String>,
     legs: Vec<String>,
@@ -131,7 +133,7 @@ impl Recorder {
             ..Default::default()
         };
         let leg_names = run.setup.robot.legs.iter().map(|l| l.name.clone()).collect();
-        let mut r = Recorder { rec, every, events_seen: 0, phase: "", s_mu, links, legs: leg_names, columns };
+        let mut r = Recorder { rec, every, events_seen: 0, phase: "", gait_phase: None, s_mu, links, legs: leg_names, columns };
         r.log_static(run).map_err(err)?;
         r.observe(run);
         Ok(r)
@@ -334,6 +336,17 @@ impl Recorder {
         let st = &run.setup.scenario.stance;
         let t = run.physics.time;
         let phase = if t < st.push_ramp { "push: feet pushed into the walls, body held" } else if t < st.push_ramp + st.release { "release: the walls take the weight" } else { "hold" };
+        if let Some(c) = run.climber.as_ref().filter(|c| t >= c.start_time) {
+            let k = c.schedule.phase_index(t - c.start_time);
+            if k != self.gait_phase {
+                self.gait_phase = k;
+                if let Some(p) = k.map(|k| &c.schedule.phases[k]) {
+                    self.rec.set_duration_secs("sim_time", t);
+                    let text = format!("round {}: {} {:?}", p.round, run.setup.robot.legs[p.leg].name, p.kind);
+                    let _ = self.rec.log("/events/gait", &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::DEBUG));
+                }
+            }
+        }
         let new_failures = run.monitor.failures.len() > self.events_seen;
         if phase == self.phase && !new_failures {
             return;
