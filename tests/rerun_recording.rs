@@ -22,6 +22,13 @@ fn rerun_cli() -> PathBuf {
     }
 }
 
+/// Entities, rows and static data of a recording, as the Python SDK's RrdReader sees it.
+fn read_rrd(rrd: &std::path::Path) -> serde_json::Value {
+    let out = Command::new(python()).arg(common::root().join("tests/python/check_rrd.py")).arg(rrd).output().unwrap();
+    assert!(out.status.success(), "RrdReader: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
 #[test]
 fn a_recording_verifies_and_holds_the_expected_entities() {
     let setup = Setup::load(common::root().join("worlds/scenarios/brace_planned.toml")).unwrap();
@@ -34,9 +41,7 @@ fn a_recording_verifies_and_holds_the_expected_entities() {
     let verify = Command::new(rerun_cli()).args(["rrd", "verify"]).arg(&rrd).output().expect("the rerun CLI (pip install rerun-sdk==0.36.3; .ci/run does)");
     assert!(verify.status.success(), "rerun rrd verify: {}{}", String::from_utf8_lossy(&verify.stdout), String::from_utf8_lossy(&verify.stderr));
 
-    let out = Command::new(python()).arg(common::root().join("tests/python/check_rrd.py")).arg(&rrd).output().unwrap();
-    assert!(out.status.success(), "RrdReader: {}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = read_rrd(&rrd);
     let rows = |e: &str| v["rows"][e].as_u64().unwrap_or(0);
     let is_static = |e: &str| v["static"].as_array().unwrap().iter().any(|s| s == e);
     let logged = (2.0 * 50.0) as u64; // 2 s at 50 Hz (one more: the initial state)
@@ -85,9 +90,7 @@ fn a_climb_recording_holds_the_plan_and_the_gait_phases() {
     // 1.1 s of stance, then LF's 2.6 s (8 phases) and RM's first 2.3 s (7 phases).
     let opts = RunOptions { duration: Some(6.0), trace_rate: 0.0, rerun: Some((rrd.to_str().unwrap().to_owned(), 20.0)), ..Default::default() };
     run(&setup, &opts).unwrap();
-    let out = Command::new(python()).arg(common::root().join("tests/python/check_rrd.py")).arg(&rrd).output().unwrap();
-    assert!(out.status.success(), "RrdReader: {}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = read_rrd(&rrd);
     let is_static = |e: &str| v["static"].as_array().unwrap().iter().any(|s| s == e);
     for e in ["/plan/body_path", "/plan/rounds", "/plan/climb_footholds"] {
         assert!(is_static(e), "{e}");

@@ -214,8 +214,6 @@ struct Layout {
     feet: Vec<Vec<[usize; 3]>>,
     /// (round, foot) → [(region, binary variable or None if forced)]
     choice: Vec<Vec<Vec<(usize, Option<usize>)>>>,
-    /// (round, foot) → the hull's position parts, aligned with `choice` (empty if forced).
-    parts: Vec<Vec<Vec<[usize; 3]>>>,
 }
 
 /// Roll, pitch, yaw of a rotation.
@@ -261,7 +259,7 @@ impl PostureProblem {
                 return Err(PosturePlanError::StartOutside { leg: self.start.contacts[i].leg, point: p0.into() });
             }
         }
-        let mut lay = Layout { body: vec![], theta: vec![], feet: vec![vec![]; m + 1], choice: vec![vec![]; m + 1], parts: vec![vec![]; m + 1] };
+        let mut lay = Layout { body: vec![], theta: vec![], feet: vec![vec![]; m + 1], choice: vec![vec![]; m + 1] };
         for j in 1..=m {
             lay.body.push([0, 1, 2].map(|k| p.var(format!("body{j}_{k}"), -inf, inf)));
             lay.theta.push([0, 1, 2].map(|k| p.var(format!("theta{j}_{k}"), -s.rotation_max[k], s.rotation_max[k])));
@@ -345,7 +343,6 @@ impl PostureProblem {
                 // Paths: the region rows sit on the path edges' copies (see `paths`).
                 let on_paths = s.formulation == RegionFormulation::Gcs && !forced;
                 // Hull: p = Σ_r q_r, each q_r in its region scaled by H_r.
-                let mut sum_terms: Vec<(usize, f64)> = Vec::new();
                 let mut parts = Vec::new();
                 if hull {
                     for &r in &reachable {
@@ -355,11 +352,9 @@ impl PostureProblem {
                     for k in 0..3 {
                         let mut terms = vec![(f[k], 1.0)];
                         terms.extend(parts.iter().map(|q| (q[k], -1.0)));
-                        sum_terms = terms;
-                        p.row(format!("hull{j}_{i}_{k}"), sum_terms.clone(), Sense::Eq, 0.0);
+                        p.row(format!("hull{j}_{i}_{k}"), terms, Sense::Eq, 0.0);
                     }
                 }
-                let _ = &sum_terms;
                 for (ri, &r) in reachable.iter().enumerate() {
                     let reg = &self.regions[r];
                     let h = (!forced).then(|| p.binary_var(format!("H{j}_{i}_{}", reg.name)));
@@ -406,7 +401,6 @@ impl PostureProblem {
                     p.one_hot.push(hs);
                 }
                 lay.choice[j].push(group);
-                lay.parts[j].push(parts);
             }
         }
         if s.formulation == RegionFormulation::Gcs {

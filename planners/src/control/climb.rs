@@ -28,12 +28,9 @@ pub struct ClimbController {
     /// feet are, so the error does not carry into the body.
     offsets: Vec<Vector3<f64>>,
     phase: Option<usize>,
-    /// Whether to measure footholds at all (see `offsets`).
-    pub measure_footholds: bool,
     /// Control cycles in which a leg's target was out of its reach (it then keeps its
-    /// last goal), per leg, and the first time of one (s of run time).
+    /// last goal), per leg.
     pub unreachable: Vec<u64>,
-    pub first_unreachable: Option<(f64, usize)>,
 }
 
 impl ClimbController {
@@ -52,17 +49,8 @@ impl ClimbController {
             goals: current,
             offsets: vec![Vector3::zeros(); n],
             phase: None,
-            measure_footholds: true,
             unreachable: vec![0; n],
-            first_unreachable: None,
         }
-    }
-
-    /// The reference body pose at run time `t` (before the posture regulator).
-    pub fn reference_body(&self, t: f64) -> Option<Isometry3<f64>> {
-        let tau = t - self.start_time;
-        let p = &self.schedule.phases[self.schedule.phase_index(tau)?];
-        Some(p.at(smoothstep((tau - p.start) / (p.end - p.start))).0)
     }
 
     /// Joint goals at run time `t`, with the body orientation `imu` if there is one.
@@ -111,7 +99,6 @@ impl ClimbController {
             let toward = frame.rotation * phase.toward[li];
             let Ok(q) = leg.kinematics.inverse_contact(&(frame * targets[li]), &toward) else {
                 self.unreachable[li] += 1;
-                self.first_unreachable.get_or_insert((t, li));
                 continue;
             };
             let mut q = q;
@@ -174,7 +161,7 @@ impl ClimbController {
         let leg = phase.leg;
         match phase.kind {
             PhaseKind::Lift => self.offsets[leg] = Vector3::zeros(),
-            PhaseKind::Push if self.measure_footholds => {
+            PhaseKind::Push => {
                 let Some(body) = self.odometry(phase, Some(leg)) else { return };
                 let l = &self.robot.legs[leg];
                 let q = [0, 1, 2].map(|j| self.servos.present[l.joints[j]]);
