@@ -3,7 +3,7 @@
 
 mod common;
 
-use sim::run::{run, Run, RunOptions, Setup};
+use sim::{run, Loaded, Run, RunOptions, Setup};
 
 const G: f64 = 9.81;
 
@@ -27,7 +27,7 @@ fn braced_silvia_holds_for_10_s_without_creep() {
 fn foot_forces_balance_the_weight() {
     let setup = Setup::load(common::brace()).unwrap();
     let mut run = Run::new(&setup, Default::default()).unwrap();
-    while run.physics.time < 2.0 {
+    while run.physics().time < 2.0 {
         run.step();
     }
     let feet = run.feet();
@@ -40,26 +40,27 @@ fn foot_forces_balance_the_weight() {
 
 #[test]
 fn at_mu_0_2_it_slides_down_as_coulomb_predicts() {
-    let mut setup = Setup::load(common::brace()).unwrap();
+    let mut setup = Loaded::load(common::brace()).unwrap();
     for w in &mut setup.world.walls {
         w.mu = 0.2;
     }
     setup.scenario.stance.body_position[2] = 2.0;
     setup.scenario.success.min_body_height = 0.3;
     let mass = setup.robot.total_mass;
+    let setup = Setup::plan(setup).unwrap();
     let mut run = Run::new(&setup, Default::default()).unwrap();
     let settle = setup.scenario.settle_time() + 0.05;
     let (mut ts, mut zs, mut fn_sum) = (Vec::new(), Vec::new(), Vec::new());
-    while run.physics.time < settle + 0.4 && !run.monitor.must_stop() {
+    while run.physics().time < settle + 0.4 && !run.monitor().must_stop() {
         run.step();
-        let t = run.physics.time;
+        let t = run.physics().time;
         if t >= settle {
             ts.push(t - settle);
-            zs.push(run.physics.body_pose().translation.z);
+            zs.push(run.physics().body_pose().translation.z);
             fn_sum.push(run.feet().iter().map(|(c, _)| c.normal_force).sum::<f64>());
         }
     }
-    assert!(ts.len() > 300, "the slide ended early: {}", run.monitor.failures.first().map_or("", |f| &f.detail));
+    assert!(ts.len() > 300, "the slide ended early: {}", run.monitor().failures.first().map_or("", |f| &f.detail));
     // Least-squares fit z = z0 + v0 t + a t²/2.
     let a = fit_acceleration(&ts, &zs);
     let normal = fn_sum.iter().sum::<f64>() / fn_sum.len() as f64;
@@ -82,15 +83,16 @@ fn fit_acceleration(t: &[f64], z: &[f64]) -> f64 {
 
 #[test]
 fn same_scenario_and_seed_give_identical_results() {
-    let mut setup = Setup::load(common::brace()).unwrap();
-    setup.scenario.stance.jitter = 0.002;
-    setup.scenario.seed = 7;
+    let mut loaded = Loaded::load(common::brace()).unwrap();
+    loaded.scenario.stance.jitter = 0.002;
+    loaded.scenario.seed = 7;
     let opts = RunOptions { duration: Some(1.5), ..Default::default() };
+    let setup = Setup::plan(loaded.clone()).unwrap();
     let a = serde_json::to_string(&run(&setup, &opts).unwrap()).unwrap();
     let b = serde_json::to_string(&run(&setup, &opts).unwrap()).unwrap();
     assert_eq!(a, b);
     // The seed matters: another seed moves the start.
-    setup.scenario.seed = 8;
-    let c = serde_json::to_string(&run(&setup, &opts).unwrap()).unwrap();
+    loaded.scenario.seed = 8;
+    let c = serde_json::to_string(&run(&Setup::plan(loaded).unwrap(), &opts).unwrap()).unwrap();
     assert_ne!(a, c);
 }

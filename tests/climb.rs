@@ -6,7 +6,7 @@
 
 mod common;
 
-use sim::run::{run, RunOptions, Setup};
+use sim::{run, Loaded, RunOptions, Setup};
 
 /// Median relative error of simulated against planned foot forces, over every measured
 /// critical instant, at most this (measured: 1.6-2.6 %).
@@ -16,7 +16,7 @@ const FORCE_P90: f64 = 0.10;
 /// Slip of any foot while it holds, m (measured: 0.59-0.66 mm).
 const MAX_SLIP: f64 = 0.001;
 
-fn climb(scenario: &str) -> sim::climb::ClimbMetrics {
+fn climb(scenario: &str) -> sim::tasks::climb::ClimbMetrics {
     let setup = Setup::load(common::root().join("worlds/scenarios").join(scenario)).unwrap();
     let r = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
     let c = r.climb.clone().expect("a climb reports its metrics");
@@ -68,7 +68,7 @@ fn climbs_past_an_obstacle_turning_its_body() {
 
 #[test]
 fn climbs_between_walls_at_20_degrees() {
-    let setup = Setup::load(common::root().join("worlds/scenarios/climb_angled.toml")).unwrap();
+    let setup = Loaded::load(common::root().join("worlds/scenarios/climb_angled.toml")).unwrap();
     assert!((setup.world.chimney.as_ref().unwrap().alpha_deg - 20.0).abs() < 1e-12);
     climb("climb_angled.toml");
 }

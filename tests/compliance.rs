@@ -5,13 +5,13 @@ mod common;
 
 use nalgebra::Vector3;
 use planners::compliance;
-use sim::run::{Run, Setup};
+use sim::{Run, Setup};
 
 #[test]
 fn compliance_model_predicts_the_braced_foot_forces() {
     let setup = Setup::load(common::brace()).unwrap();
     let mut run = Run::new(&setup, Default::default()).unwrap();
-    let posture = run.stance.posture(&setup.world);
+    let posture = setup.stance.posture(&setup.world);
     let model = posture.model(&setup.robot, setup.scenario.physics.gravity).unwrap();
     let push = setup.scenario.stance.push;
     let walls: Vec<Vector3<f64>> = posture.contacts.iter().map(|c| c.normal * push).collect();
@@ -21,11 +21,11 @@ fn compliance_model_predicts_the_braced_foot_forces() {
     let commanded: Vec<_> = posture.contacts.iter().map(|c| inv * (c.point - c.normal * push)).collect();
     let settled = posture.equilibrium(&setup.robot, &commanded, setup.scenario.physics.gravity).unwrap();
     println!("equilibrium: {} Newton iterations, residual {:.2e}", settled.iterations, settled.residual);
-    while run.physics.time < 3.0 {
+    while run.physics().time < 3.0 {
         run.step();
     }
-    let sim_body = run.physics.body_pose();
-    let sim_dz = sim_body.translation.z - run.stance.body_pose.translation.z;
+    let sim_body = run.physics().body_pose();
+    let sim_dz = sim_body.translation.z - setup.stance.body_pose.translation.z;
     println!("body rise: linear model {:.5} m, equilibrium {:.5} m, sim {sim_dz:.5} m", linear.body_deflection.z, settled.body.translation.z - posture.body.translation.z);
     let feet = run.feet();
     let report = |name: &str, forces: &[Vector3<f64>]| {

@@ -4,16 +4,14 @@
 mod common;
 
 use planners::contact::Posture;
-use planners::force::{plan_forces, ConstraintFamily, ForcePlanError, ForceSettings};
-use sim::run::{Run, Setup};
+use planners::force::{plan_forces, ConstraintFamily, ForceSettings};
+use planners::PlannerError;
+use sim::{Loaded, Run, Setup};
 use worlds::ForcePlanSpec;
 
 fn brace_posture() -> (Setup, Posture) {
     let setup = Setup::load(common::brace()).unwrap();
-    let posture = {
-        let run = Run::new(&setup, Default::default()).unwrap();
-        run.stance.posture(&setup.world)
-    };
+    let posture = setup.stance.posture(&setup.world);
     (setup, posture)
 }
 
@@ -26,14 +24,15 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Runs the brace stance with its push from the force planner; returns the median
 /// errors of foot force and of each leg's peak joint torque, plan against simulation.
 fn execute(relinearizations: usize, weight: f64) -> (f64, f64) {
-    let mut setup = Setup::load(common::brace()).unwrap();
-    setup.scenario.stance.force_plan = Some(ForcePlanSpec { s_mu: 1.8, weight, relinearizations, min_normal_force: 0.0 });
+    let mut loaded = Loaded::load(common::brace()).unwrap();
+    loaded.scenario.stance.force_plan = Some(ForcePlanSpec { s_mu: 1.8, weight, relinearizations, min_normal_force: 0.0 });
+    let setup = Setup::plan(loaded).unwrap();
     let mut run = Run::new(&setup, Default::default()).unwrap();
-    let plan = run.stance.force_plan.clone().unwrap();
-    while run.physics.time < 3.0 {
+    let plan = setup.stance.force_plan.clone().unwrap();
+    while run.physics().time < 3.0 {
         run.step();
     }
-    assert!(run.monitor.failures.is_empty(), "{:?}", run.monitor.failures);
+    assert!(run.monitor().failures.is_empty(), "{:?}", run.monitor().failures);
     let feet = run.feet();
     let mut force_errors = Vec::new();
     let mut torque_errors = Vec::new();
@@ -42,7 +41,7 @@ fn execute(relinearizations: usize, weight: f64) -> (f64, f64) {
         let f_plan = plan.forces[c];
         let e = (f_sim - f_plan).norm() / f_plan.norm();
         let l = &setup.robot.legs[leg];
-        let peak_sim = l.joints.iter().map(|&j| run.servos[j].torque().abs()).fold(0.0, f64::max);
+        let peak_sim = l.joints.iter().map(|&j| run.servos()[j].torque().abs()).fold(0.0, f64::max);
         let peak_plan = plan.torques[c].amax();
         let et = (peak_sim - peak_plan).abs() / peak_plan;
         println!("{}: plan {:7.2} {:7.2} {:7.2} N, sim {:7.2} {:7.2} {:7.2} N ({:4.1} %); peak torque plan {peak_plan:5.2} sim {peak_sim:5.2} N·m ({:4.1} %)", l.name, f_plan.x, f_plan.y, f_plan.z, f_sim.x, f_sim.y, f_sim.z, e * 100.0, et * 100.0);
@@ -126,7 +125,7 @@ fn low_friction_is_reported_as_friction_infeasible() {
         c.mu = 0.05;
     }
     match plan_forces(&setup.robot, &posture, &ForceSettings::default()) {
-        Err(ForcePlanError::Infeasible { family, message }) => {
+        Err(PlannerError::Infeasible { family, message }) => {
             assert_eq!(family, ConstraintFamily::Friction, "{message}");
             assert!(message.contains("friction"), "{message}");
         }
@@ -141,7 +140,7 @@ fn a_tiny_torque_limit_is_reported_as_torque_infeasible() {
         j.law.torque_max = 0.5;
     }
     match plan_forces(&setup.robot, &posture, &ForceSettings::default()) {
-        Err(ForcePlanError::Infeasible { family, message }) => assert_eq!(family, ConstraintFamily::Torque, "{message}"),
+        Err(PlannerError::Infeasible { family, message }) => assert_eq!(family, ConstraintFamily::Torque, "{message}"),
         other => panic!("expected torque-infeasible, got {other:?}"),
     }
 }

@@ -8,17 +8,17 @@ mod common;
 
 use nalgebra::{Matrix3, Vector3};
 use planners::posture::{PosturePlan, PostureProblem, PostureSettings, RegionFormulation};
-use sim::climb::posture_problem;
-use sim::run::Setup;
+use sim::tasks::climb::posture_problem;
+use sim::Loaded;
 use worlds::Task;
 
-fn problem(scenario: &str, edit: impl Fn(&mut toml::Table)) -> (Setup, PostureProblem, PostureSettings) {
-    let mut setup = Setup::load(common::root().join("worlds/scenarios").join(scenario)).unwrap();
+fn problem(scenario: &str, edit: impl Fn(&mut toml::Table)) -> (Loaded, PostureProblem, PostureSettings) {
+    let mut setup = Loaded::load(common::root().join("worlds/scenarios").join(scenario)).unwrap();
     let Task::Climb(task) = &mut setup.scenario.task else { panic!("{scenario} is a climb") };
     edit(&mut task.posture);
     let task = task.clone();
     let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario).unwrap();
-    let (p, s, _, _) = posture_problem(&setup, &task, &stance).unwrap();
+    let (p, s, _, _) = posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance).unwrap();
     (setup, p, s)
 }
 

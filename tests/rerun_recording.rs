@@ -5,7 +5,7 @@
 
 mod common;
 
-use sim::run::{run, RunOptions, Setup};
+use sim::{run, RunOptions, Setup};
 use std::path::PathBuf;
 use std::process::Command;
 

@@ -6,18 +6,18 @@ mod common;
 use nalgebra::Vector3;
 use planners::compliance::limb_stiffness;
 use sim::physics::BuildOptions;
-use sim::run::{Run, Setup};
+use sim::{Loaded, Run, Setup};
 use sim::sensors::foot_contact;
 
 const LEG: &str = "LM";
 
 fn one_leg_setup(push: f64) -> Setup {
-    let mut setup = Setup::load(common::brace()).unwrap();
-    let sc = &mut setup.scenario;
+    let mut loaded = Loaded::load(common::brace()).unwrap();
+    let sc = &mut loaded.scenario;
     sc.stance.feet.retain(|k, _| k == LEG);
     sc.stance.push = push;
     sc.physics.gravity = 0.0;
-    setup
+    Setup::plan(loaded).unwrap()
 }
 
 /// Runs to rest and returns (run, leg index).
@@ -35,8 +35,8 @@ fn settle(setup: &Setup, seconds: f64) -> (Run<'_>, usize) {
 fn contact_force_matches_limb_stiffness_for_a_2cm_push() {
     let setup = one_leg_setup(0.02);
     let (run, leg) = settle(&setup, 1.5);
-    let hold = run.stance.footholds[leg].as_ref().unwrap();
-    let body = run.stance.body_pose;
+    let hold = setup.stance.footholds[leg].as_ref().unwrap();
+    let body = setup.stance.body_pose;
     let kin = &setup.robot.legs[leg].kinematics;
     let toward = body.rotation.inverse() * -hold.normal;
     let j = kin.contact_jacobian(&hold.q_touch, &toward);
@@ -46,13 +46,13 @@ fn contact_force_matches_limb_stiffness_for_a_2cm_push() {
     // The foot is commanded 2 cm into the wall and held there by it: f = K dx on the wall.
     let dx: Vector3<f64> = -hold.normal * 0.02;
     let predicted_on_foot = -(k_world * dx);
-    let measured = foot_contact(&run.physics, leg).force();
+    let measured = foot_contact(run.physics(), leg).force();
     // The torques the servos report are the ones the wall's force balances: τ = −Jᵀf (eq 4.3).
     let l = &setup.robot.legs[leg];
-    let q = l.joints.map(|jj| run.servos[jj].position);
+    let q = l.joints.map(|jj| run.servos()[jj].position);
     let reaction = kin.contact_jacobian(&q, &toward).transpose() * (r.transpose() * measured);
     for k in 0..3 {
-        let reported = run.servos[l.joints[k]].torque();
+        let reported = run.servos()[l.joints[k]].torque();
         assert!((reported + reaction[k]).abs() < 0.01 * reported.abs().max(1.0), "joint {k}: servo reports {reported}, contact gives {}", -reaction[k]);
     }
     let err = (measured - predicted_on_foot).norm() / predicted_on_foot.norm();
@@ -71,18 +71,18 @@ fn a_push_beyond_the_limit_saturates_at_tau_max() {
         .joints
         .iter()
         .enumerate()
-        .map(|(k, &j)| (k, run.servos[j].demand().abs()))
+        .map(|(k, &j)| (k, run.servos()[j].demand().abs()))
         .max_by(|a, b| a.1.total_cmp(&b.1))
         .unwrap();
     let tau_max = setup.robot.joints[l.joints[k_sat]].law.torque_max;
     assert!(demand > 1.2 * tau_max, "push should ask for more than the limit: {demand} vs {tau_max}");
     // ...and the torque the wall's force makes about it, τ = Jᵀf (eq 4.3), is the limit.
-    let q = l.joints.map(|j| run.servos[j].position);
-    let hold = run.stance.footholds[leg].as_ref().unwrap();
-    let body = run.stance.body_pose;
+    let q = l.joints.map(|j| run.servos()[j].position);
+    let hold = setup.stance.footholds[leg].as_ref().unwrap();
+    let body = setup.stance.body_pose;
     let toward = body.rotation.inverse() * -hold.normal;
     let j = l.kinematics.contact_jacobian(&q, &toward);
-    let f_on_foot_body = body.rotation.inverse() * foot_contact(&run.physics, leg).force();
+    let f_on_foot_body = body.rotation.inverse() * foot_contact(run.physics(), leg).force();
     let tau = j.transpose() * f_on_foot_body;
     let err = (tau[k_sat].abs() - tau_max).abs() / tau_max;
     println!("joint {} demand {demand:.2} N·m, torque from contact {:.3} N·m, limit {tau_max} N·m, error {:.3} %", l.kinematics.joint_names[k_sat], tau[k_sat], err * 100.0);

@@ -4,12 +4,12 @@
 mod common;
 
 use sim::physics::BuildOptions;
-use sim::run::{run, Run, RunOptions, Setup};
+use sim::{run, Loaded, Run, RunOptions, Setup};
 use sim::sensors::foot_contact;
 use worlds::FrictionPatch;
 
-fn brace() -> Setup {
-    Setup::load(common::brace()).unwrap()
+fn brace() -> Loaded {
+    Loaded::load(common::brace()).unwrap()
 }
 
 #[test]
@@ -17,12 +17,13 @@ fn a_friction_patch_sets_the_mu_of_the_feet_on_it() {
     let mut setup = brace();
     // Covers the left wall's front foothold (x = 0.28 m is u = 0.28 on the left wall).
     setup.world.patches.push(FrictionPatch { wall: "left".into(), u: [0.2, 0.4], v: [0.5, 0.9], mu: 0.6 });
+    let setup = Setup::plan(setup).unwrap();
     let mut run = Run::new(&setup, Default::default()).unwrap();
-    while run.physics.time < 1.0 {
+    while run.physics().time < 1.0 {
         run.step();
     }
     for (i, leg) in setup.robot.legs.iter().enumerate() {
-        let c = foot_contact(&run.physics, i);
+        let c = foot_contact(run.physics(), i);
         let want = if leg.name == "LF" { 0.6 } else { 1.0 };
         assert!((c.mu - want).abs() < 1e-6, "foot {} uses mu {} (want {want})", leg.name, c.mu);
         assert!(c.friction_used() <= c.mu + 1e-3, "foot {} beyond its friction cone", leg.name);
@@ -34,7 +35,7 @@ fn a_patch_too_slippery_for_a_foot_makes_it_slide() {
     let mut setup = brace();
     // The whole left wall at mu 0.05: the left feet cannot hold their share.
     setup.world.patches.push(FrictionPatch { wall: "left".into(), u: [-1.5, 1.5], v: [0.0, 3.0], mu: 0.05 });
-    let r = run(&setup, &RunOptions { duration: Some(3.0), trace_rate: 0.0, ..Default::default() }).unwrap();
+    let r = run(&Setup::plan(setup).unwrap(), &RunOptions { duration: Some(3.0), trace_rate: 0.0, ..Default::default() }).unwrap();
     assert!(!r.outcome.success);
     let kinds: Vec<_> = r.outcome.failures.iter().map(|f| f.kind).collect();
     assert!(kinds.contains(&sim::metrics::FailureKind::Slip), "{kinds:?}");
@@ -47,7 +48,7 @@ fn braced_between_walls_at_alpha_10_deg_it_holds() {
     let world = dir.join("alpha10.toml");
     std::fs::write(&world, "[chimney]\ndistance = 1.23\nalpha_deg = 10.0\nmu = 1.0\n").unwrap();
     setup.world = worlds::World::load(&world).unwrap();
-    let r = run(&setup, &RunOptions { duration: Some(3.0), trace_rate: 0.0, ..Default::default() }).unwrap();
+    let r = run(&Setup::plan(setup.clone()).unwrap(), &RunOptions { duration: Some(3.0), trace_rate: 0.0, ..Default::default() }).unwrap();
     assert!(r.outcome.success, "{}", r.outcome.reason);
     // The walls close in toward +x, so their normals push the robot back along -x, which friction must hold.
     let fx: f64 = r.feet.iter().map(|f| f.final_contact.force[0]).sum();
@@ -60,7 +61,7 @@ fn braced_between_walls_at_alpha_10_deg_it_holds() {
 fn exploding_velocities_end_the_run_as_unstable() {
     let mut setup = brace();
     setup.scenario.physics.max_speed = 1e-4; // the push ramp alone moves faster than this
-    let r = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
+    let r = run(&Setup::plan(setup).unwrap(), &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
     assert!(!r.outcome.success);
     assert_eq!(r.outcome.failures[0].kind, sim::metrics::FailureKind::Unstable);
     assert!(r.sim_time < 0.3, "the run should stop at once, ran {} s", r.sim_time);
@@ -79,12 +80,13 @@ fn backlash_shifts_the_zero_force_point() {
         for j in setup.robot.legs[leg].joints {
             setup.robot.joints[j].law.backlash = band;
         }
+        let setup = Setup::plan(setup).unwrap();
         let mut run = Run::new(&setup, BuildOptions { fixed_base: true }).unwrap();
-        while run.physics.time < 1.5 {
+        while run.physics().time < 1.5 {
             run.step();
         }
-        let torques = setup.robot.legs[leg].joints.map(|j| run.servos[j].torque());
-        (foot_contact(&run.physics, leg).force(), torques)
+        let torques = setup.robot.legs[leg].joints.map(|j| run.servos()[j].torque());
+        (foot_contact(run.physics(), leg).force(), torques)
     };
     let (f0, t0) = one_leg(0.0);
     let band = 0.01;

@@ -5,7 +5,8 @@
 
 use crate::compliance::{gravity_load, limb_stiffness, FootCompliance};
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3, Vector6};
-use robots::{IkError, RobotModel};
+use crate::PlannerError;
+use robots::{RobotError, RobotModel};
 use worlds::{ContactSurface, World};
 
 /// One foot in contact.
@@ -25,17 +26,6 @@ pub struct Contact {
 pub struct Posture {
     pub body: Isometry3<f64>,
     pub contacts: Vec<Contact>,
-}
-
-/// Why a posture cannot be modelled.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum PostureError {
-    #[error(transparent)]
-    Kinematics(#[from] IkError),
-    #[error("leg {leg}: singular posture, the limb has no stiffness in some direction")]
-    Singular { leg: String },
-    #[error("no contact surface of the world holds the point {point:?} (within {tolerance} m)")]
-    NoSurface { point: [f64; 3], tolerance: f64 },
 }
 
 /// The surface of `surfaces` holding `point` (within `tolerance` of its plane and inside
@@ -62,11 +52,11 @@ pub fn surface_at<'a>(surfaces: &'a [ContactSurface], point: &Point3<f64>, toler
 
 impl Contact {
     /// The contact of leg `leg` at `point`, with the normal and μ of the world's surface there.
-    pub fn on(world: &World, leg: usize, point: Point3<f64>) -> Result<Self, PostureError> {
+    pub fn on(world: &World, leg: usize, point: Point3<f64>) -> Result<Self, PlannerError> {
         let surfaces = world.contact_surfaces();
         let tolerance = 1e-3;
         let s = surface_at(&surfaces, &point, tolerance)
-            .ok_or(PostureError::NoSurface { point: point.into(), tolerance })?;
+            .ok_or(PlannerError::NoSurface { point: point.into(), tolerance })?;
         Ok(Contact { leg, point, normal: s.normal, mu: s.mu })
     }
 }
@@ -94,9 +84,8 @@ pub struct PostureModel {
 impl Posture {
     /// Joint angles: inverse kinematics for the contact legs (foot sphere touching its
     /// point), the rest pose for the others.
-    pub fn joint_angles(&self, robot: &RobotModel) -> Result<Vec<f64>, IkError> {
+    pub fn joint_angles(&self, robot: &RobotModel) -> Result<Vec<f64>, RobotError> {
         let mut q = vec![0.0; robot.joints.len()];
-        let inv = self.body.inverse();
         for leg in &robot.legs {
             for k in 0..3 {
                 q[leg.joints[k]] = leg.rest[k];
@@ -104,8 +93,7 @@ impl Posture {
         }
         for c in &self.contacts {
             let leg = &robot.legs[c.leg];
-            let toward = inv.rotation * -c.normal;
-            let ql = leg.kinematics.inverse_contact(&(inv * c.point), &toward)?;
+            let ql = leg.kinematics.reach_in(&self.body, &c.point, &-c.normal)?;
             for k in 0..3 {
                 q[leg.joints[k]] = ql[k];
             }
@@ -114,7 +102,7 @@ impl Posture {
     }
 
     /// Builds the compliance model at this posture under gravity `g` (m/s², downward).
-    pub fn model(&self, robot: &RobotModel, g: f64) -> Result<PostureModel, PostureError> {
+    pub fn model(&self, robot: &RobotModel, g: f64) -> Result<PostureModel, PlannerError> {
         let q = self.joint_angles(robot)?;
         let rot = self.body.rotation.to_rotation_matrix();
         let g_body = self.body.rotation.inverse() * Vector3::new(0.0, 0.0, -g);
@@ -128,7 +116,7 @@ impl Posture {
             let toward = self.body.rotation.inverse() * -c.normal;
             let j_body = leg.kinematics.contact_jacobian(&ql, &toward);
             let k = robot.leg_joint_stiffness(c.leg);
-            let k_body = limb_stiffness(&j_body, &k).ok_or_else(|| PostureError::Singular { leg: leg.name.clone() })?;
+            let k_body = limb_stiffness(&j_body, &k).ok_or_else(|| PlannerError::Singular { leg: leg.name.clone() })?;
             let j_world = rot * j_body;
             let k_world = rot * k_body * rot.transpose();
             // The leg's weight deflects its joints by k⁻¹τ_g, which moves the foot by J k⁻¹ τ_g.
@@ -186,7 +174,7 @@ impl Posture {
     /// commanded to `commanded` (body frame), without linearizing: each leg's joints sit
     /// where the foot touches its point, and its springs give
     /// `f = J(θ)⁻ᵀ (k (θ − θ_cmd) − τ_g(θ))` (eq 4.3-4.5 with the leg's weight).
-    pub fn foot_forces(&self, robot: &RobotModel, model: &PostureModel, commanded: &[Point3<f64>], g: f64) -> Result<Vec<Vector3<f64>>, PostureError> {
+    pub fn foot_forces(&self, robot: &RobotModel, model: &PostureModel, commanded: &[Point3<f64>], g: f64) -> Result<Vec<Vector3<f64>>, PlannerError> {
         let rot = self.body.rotation;
         let g_body = rot.inverse() * Vector3::new(0.0, 0.0, -g);
         let mut out = Vec::with_capacity(self.contacts.len());
@@ -199,7 +187,7 @@ impl Posture {
             let k = robot.leg_joint_stiffness(c.leg);
             let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
             let tau = Vector3::from_fn(|i, _| k[i] * (q[i] - q_cmd[i]) - tau_g[i]);
-            let jt_inv = j.transpose().try_inverse().ok_or_else(|| PostureError::Singular { leg: leg.name.clone() })?;
+            let jt_inv = j.transpose().try_inverse().ok_or_else(|| PlannerError::Singular { leg: leg.name.clone() })?;
             out.push(rot * (jt_inv * tau));
         }
         Ok(out)
@@ -210,7 +198,7 @@ impl Posture {
     /// dissertation's single linearization (`compliance::solve`) is 8 % off in total push
     /// for a braced SiLVIA, whose body rises 2.5 cm under a 2 cm push; this is within
     /// 0.5 % per foot of the simulator (tests/compliance.rs).
-    pub fn equilibrium(&self, robot: &RobotModel, commanded: &[Point3<f64>], g: f64) -> Result<Equilibrium, PostureError> {
+    pub fn equilibrium(&self, robot: &RobotModel, commanded: &[Point3<f64>], g: f64) -> Result<Equilibrium, PlannerError> {
         const MAX_ITERATIONS: usize = 20;
         const TOLERANCE: f64 = 1e-6; // N and N·m
         let mut posture = self.clone();
@@ -227,7 +215,7 @@ impl Posture {
                 return Ok(Equilibrium { body: posture.body, forces, model, iterations: it, residual: r });
             }
             let a = crate::compliance::whole_body_stiffness(&model.feet);
-            let step = a.lu().solve(&residual).ok_or(PostureError::Singular { leg: "(whole body)".into() })?;
+            let step = a.lu().solve(&residual).ok_or(PlannerError::Singular { leg: "(whole body)".into() })?;
             posture = posture.with_body(deflect(&posture.body, &step));
         }
         unreachable!("the loop returns")

@@ -30,7 +30,8 @@
 //! steps on the commands with the exact leg forces (`relinearizations`, default 2:
 //! 0.2 % off). `relinearizations = 0` is the dissertation's linear map.
 
-use crate::contact::{Posture, PostureError, PostureModel};
+use crate::contact::{Posture, PostureModel};
+use crate::PlannerError;
 use crate::compliance::cross_matrix;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
@@ -70,16 +71,6 @@ pub enum ConstraintFamily {
     Friction,
     /// Each alone could be met, not both.
     TorqueAndFriction,
-}
-
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ForcePlanError {
-    #[error("force plan infeasible ({family:?}): {message}")]
-    Infeasible { family: ConstraintFamily, message: String },
-    #[error(transparent)]
-    Posture(#[from] PostureError),
-    #[error("the solver stopped with status {0}")]
-    Solver(String),
 }
 
 /// A force plan for one posture.
@@ -236,7 +227,7 @@ fn infeasible(status: SolverStatus) -> bool {
 }
 
 /// Plans the contact forces of `posture` (all its contacts hold).
-pub fn plan_forces(robot: &RobotModel, posture: &Posture, settings: &ForceSettings) -> Result<ForcePlan, ForcePlanError> {
+pub fn plan_forces(robot: &RobotModel, posture: &Posture, settings: &ForceSettings) -> Result<ForcePlan, PlannerError> {
     let g = settings.gravity;
     let body = posture.body;
     let inv = body.inverse();
@@ -248,7 +239,7 @@ pub fn plan_forces(robot: &RobotModel, posture: &Posture, settings: &ForceSettin
     let sol = match solve(&build(posture, &model, settings, all)) {
         Ok(s) => s,
         Err(status) if infeasible(status) => return Err(diagnose(posture, &model, settings)),
-        Err(status) => return Err(ForcePlanError::Solver(format!("{status:?}"))),
+        Err(status) => return Err(PlannerError::Solver(format!("{status:?}"))),
     };
     let n = posture.contacts.len();
     let forces: Vec<Vector3<f64>> = (0..n).map(|c| Vector3::new(sol.x[v_force(c, 0)], sol.x[v_force(c, 1)], sol.x[v_force(c, 2)])).collect();
@@ -256,7 +247,7 @@ pub fn plan_forces(robot: &RobotModel, posture: &Posture, settings: &ForceSettin
     // a change of command by −δᵢ; repeated with fᵢ⁰ the exact leg forces at the commands.
     let mut k_inv = Vec::with_capacity(n);
     for (c, foot) in model.feet.iter().enumerate() {
-        k_inv.push(foot.stiffness.try_inverse().ok_or_else(|| PostureError::Singular { leg: robot.legs[posture.contacts[c].leg].name.clone() })?);
+        k_inv.push(foot.stiffness.try_inverse().ok_or_else(|| PlannerError::Singular { leg: robot.legs[posture.contacts[c].leg].name.clone() })?);
     }
     for _ in 0..=settings.relinearizations {
         let f0 = posture.foot_forces(robot, &model, &commanded, g)?;
@@ -270,15 +261,7 @@ pub fn plan_forces(robot: &RobotModel, posture: &Posture, settings: &ForceSettin
         .zip(&model.torque_max)
         .flat_map(|(t, m)| (0..3).map(move |k| m[k] / t[k].abs()))
         .fold(f64::INFINITY, f64::min);
-    let s_mu = posture
-        .contacts
-        .iter()
-        .zip(&forces)
-        .map(|(c, f)| {
-            let fn_ = f.dot(&c.normal);
-            c.mu * fn_ / (f - c.normal * fn_).norm()
-        })
-        .fold(f64::INFINITY, f64::min);
+    let s_mu = posture.contacts.iter().zip(&forces).map(|(c, f)| friction_safety(f, &c.normal, c.mu)).fold(f64::INFINITY, f64::min);
     let deflections = posture.contacts.iter().zip(&commanded).map(|(c, cmd)| body * cmd - c.point).collect();
     Ok(ForcePlan {
         legs: posture.contacts.iter().map(|c| c.leg).collect(),
@@ -293,9 +276,17 @@ pub fn plan_forces(robot: &RobotModel, posture: &Posture, settings: &ForceSettin
     })
 }
 
+/// The friction safety factor of one contact force `f` on a surface of normal `n` and
+/// friction μ: `μ nᵀf / |f_t|`, how many times the tangential force fits in the friction
+/// cone (1: on the cone; S_μ of section 5.1.4 is its least value over the feet).
+pub fn friction_safety(f: &Vector3<f64>, n: &Vector3<f64>, mu: f64) -> f64 {
+    let f_n = f.dot(n);
+    mu * f_n / (f - n * f_n).norm().max(1e-12)
+}
+
 /// Which family an infeasible program fails on: re-solve without the friction cones,
 /// then without the torque limits.
-fn diagnose(posture: &Posture, model: &PostureModel, settings: &ForceSettings) -> ForcePlanError {
+fn diagnose(posture: &Posture, model: &PostureModel, settings: &ForceSettings) -> PlannerError {
     // Unbounded (dual infeasible) means feasible: without torque limits, pushing harder is free.
     let feasible = |fam| match solve(&build(posture, model, settings, fam)) {
         Ok(_) => true,
@@ -313,7 +304,7 @@ fn diagnose(posture: &Posture, model: &PostureModel, settings: &ForceSettings) -
     } else {
         (ConstraintFamily::TorqueAndFriction, "neither the torque limits nor the friction cones alone can be met".into())
     };
-    ForcePlanError::Infeasible { family, message }
+    PlannerError::Infeasible { family, message }
 }
 
 /// One of the critical instants of section 5.1.4 between two postures.
@@ -367,6 +358,6 @@ pub fn critical_instants(robot: &RobotModel, from: &Posture, to: &Posture, order
 }
 
 /// Plans every instant; each result says whether that instant is feasible.
-pub fn plan_instants(robot: &RobotModel, instants: &[CriticalInstant], settings: &ForceSettings) -> Vec<Result<ForcePlan, ForcePlanError>> {
+pub fn plan_instants(robot: &RobotModel, instants: &[CriticalInstant], settings: &ForceSettings) -> Vec<Result<ForcePlan, PlannerError>> {
     instants.iter().map(|i| plan_forces(robot, &i.posture, settings)).collect()
 }

@@ -8,6 +8,9 @@
 pub mod compliance;
 pub mod contact;
 pub mod control;
+mod error;
 pub mod force;
 pub mod mip;
 pub mod posture;
+
+pub use error::PlannerError;

@@ -8,6 +8,7 @@
 //! the largest binary of each one-hot group for an early incumbent; nodes are explored
 //! best bound first, so the reported gap is a proof.
 
+use crate::PlannerError;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use std::collections::{BTreeMap, BinaryHeap};
@@ -121,17 +122,6 @@ impl Program {
     }
 }
 
-/// Why a program has no solution.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum MipError {
-    #[error("the program is infeasible")]
-    Infeasible,
-    #[error("no integer solution found within {nodes} nodes ({time:.3} s)")]
-    Limit { nodes: usize, time: f64 },
-    #[error("the relaxation solver stopped with status {0}")]
-    Solver(String),
-}
-
 /// Branch-and-bound settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BranchSettings {
@@ -176,7 +166,7 @@ struct Relaxation {
 const TOL: f64 = 1e-7;
 
 /// Solves the continuous relaxation with variable bounds `lower`, `upper`.
-fn relax(p: &Program, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>, MipError> {
+fn relax(p: &Program, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>, PlannerError> {
     let n = p.names.len();
     let (mut ri, mut rj, mut rv, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut push = |terms: &[(usize, f64)], rhs: f64, b: &mut Vec<f64>| {
@@ -255,7 +245,7 @@ fn relax(p: &Program, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>
         presolve_enable: false,
         ..DefaultSettings::default()
     };
-    let mut solver = DefaultSolver::new(&pm, &p.linear, &a, &b, &cones, settings).map_err(|e| MipError::Solver(format!("{e:?}")))?;
+    let mut solver = DefaultSolver::new(&pm, &p.linear, &a, &b, &cones, settings).map_err(|e| PlannerError::Relaxation(format!("{e:?}")))?;
     solver.solve();
     match solver.solution.status {
         SolverStatus::Solved | SolverStatus::AlmostSolved => {
@@ -263,7 +253,7 @@ fn relax(p: &Program, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>
             Ok(Some(Relaxation { value: p.objective(&x), x }))
         }
         SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(None),
-        other => Err(MipError::Solver(format!("{other:?}"))),
+        other => Err(PlannerError::Relaxation(format!("{other:?}"))),
     }
 }
 
@@ -294,7 +284,7 @@ impl Ord for Node {
 }
 
 /// Solves `p` to proven optimality (within `settings.gap`) by branch-and-bound.
-pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, MipError> {
+pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, PlannerError> {
     let started = Instant::now();
     let tol = settings.integrality;
     let mut nodes = 0usize;
@@ -308,9 +298,9 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, MipE
 
     let root = relax(p, &p.lower, &p.upper)?;
     nodes += 1;
-    let Some(root) = root else { return Err(MipError::Infeasible) };
+    let Some(root) = root else { return Err(PlannerError::ProgramInfeasible) };
     let mut heap = BinaryHeap::new();
-    let round = |x: &[f64], lower: &[f64], upper: &[f64], nodes: &mut usize, best: &mut Option<(f64, Vec<f64>)>| -> Result<(), MipError> {
+    let round = |x: &[f64], lower: &[f64], upper: &[f64], nodes: &mut usize, best: &mut Option<(f64, Vec<f64>)>| -> Result<(), PlannerError> {
         // Rounding heuristic: the largest binary of each one-hot group to 1, the rest to 0.
         let (mut lo, mut hi) = (lower.to_vec(), upper.to_vec());
         for g in &p.one_hot {
@@ -381,7 +371,7 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, MipE
             hi[j] = value;
             (value, lo, hi)
         });
-        let solved: Vec<Result<Option<Relaxation>, MipError>> = std::thread::scope(|scope| {
+        let solved: Vec<Result<Option<Relaxation>, PlannerError>> = std::thread::scope(|scope| {
             let handles: Vec<_> = bounds.iter().map(|(_, lo, hi)| scope.spawn(move || relax(p, lo, hi))).collect();
             handles.into_iter().map(|h| h.join().expect("a relaxation thread panicked")).collect()
         });
@@ -416,7 +406,7 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, MipE
     heap.extend(stack);
     let time = started.elapsed().as_secs_f64();
     let Some((objective, x)) = best else {
-        return if heap.is_empty() { Err(MipError::Infeasible) } else { Err(MipError::Limit { nodes, time }) };
+        return if heap.is_empty() { Err(PlannerError::ProgramInfeasible) } else { Err(PlannerError::NodeLimit { nodes, time }) };
     };
     let bound = if heap.is_empty() { bound.min(objective) } else { heap.iter().map(|n| n.bound).fold(f64::INFINITY, f64::min).min(objective) };
     let gap = (objective - bound).max(0.0) / objective.abs().max(1e-9);
@@ -605,6 +595,6 @@ mod tests {
         let b = p.binary_var("b");
         p.row("both", vec![(a, 1.0), (b, 1.0)], Sense::Ge, 1.5);
         p.row("one", vec![(a, 1.0), (b, 1.0)], Sense::Le, 1.2);
-        assert_eq!(solve(&p, &BranchSettings::default()).unwrap_err(), MipError::Infeasible);
+        assert!(matches!(solve(&p, &BranchSettings::default()), Err(PlannerError::ProgramInfeasible)));
     }
 }

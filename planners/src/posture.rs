@@ -21,7 +21,8 @@
 //! faces turned toward it.
 
 use crate::contact::{Contact, Posture};
-use crate::mip::{self, BranchSettings, MipError, MipSolution, Program, Sense};
+use crate::mip::{self, BranchSettings, MipSolution, Program, Sense};
+use crate::PlannerError;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use worlds::{ContactSurface, SurfaceKind, World};
 
@@ -197,16 +198,6 @@ pub struct PosturePlan {
     pub constraints: usize,
 }
 
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum PosturePlanError {
-    #[error("leg {leg}: no contact region faces it within reach")]
-    NoRegion { leg: usize },
-    #[error("the start foot of leg {leg} at {point:?} is in none of its regions")]
-    StartOutside { leg: usize, point: [f64; 3] },
-    #[error("posture plan: {0}")]
-    Solver(#[from] MipError),
-}
-
 /// Indices of the program's variables.
 struct Layout {
     body: Vec<[usize; 3]>,
@@ -242,7 +233,7 @@ impl PostureProblem {
     }
 
     /// Builds the mixed-integer program.
-    fn build(&self, s: &PostureSettings) -> Result<(Program, Layout), PosturePlanError> {
+    fn build(&self, s: &PostureSettings) -> Result<(Program, Layout), PlannerError> {
         let m = s.rounds;
         let nf = self.start.contacts.len();
         let mut p = Program::default();
@@ -252,11 +243,11 @@ impl PostureProblem {
         let candidates = self.candidates();
         for (i, c) in candidates.iter().enumerate() {
             if c.is_empty() {
-                return Err(PosturePlanError::NoRegion { leg: self.start.contacts[i].leg });
+                return Err(PlannerError::NoRegion { leg: self.start.contacts[i].leg });
             }
             let p0 = self.start.contacts[i].point;
             if !c.iter().any(|&r| self.regions[r].contains(&p0, 2e-3 + s.margin)) {
-                return Err(PosturePlanError::StartOutside { leg: self.start.contacts[i].leg, point: p0.into() });
+                return Err(PlannerError::StartOutside { leg: self.start.contacts[i].leg, point: p0.into() });
             }
         }
         let mut lay = Layout { body: vec![], theta: vec![], feet: vec![vec![]; m + 1], choice: vec![vec![]; m + 1] };
@@ -335,7 +326,7 @@ impl PostureProblem {
                     .filter(|&r| (0..3).all(|k| self.regions[r].min[k] <= hi[k] + 1e-9 && self.regions[r].max[k] >= lo[k] - 1e-9))
                     .collect();
                 if reachable.is_empty() {
-                    return Err(PosturePlanError::NoRegion { leg: self.start.contacts[i].leg });
+                    return Err(PlannerError::NoRegion { leg: self.start.contacts[i].leg });
                 }
                 let forced = reachable.len() == 1;
                 let mut group = Vec::new();
@@ -532,15 +523,15 @@ impl PostureProblem {
     }
 
     /// The program of this problem (for export and inspection).
-    pub fn program(&self, settings: &PostureSettings) -> Result<Program, PosturePlanError> {
+    pub fn program(&self, settings: &PostureSettings) -> Result<Program, PlannerError> {
         Ok(self.build(settings)?.0)
     }
 
     /// Plans the rounds.
-    pub fn solve(&self, settings: &PostureSettings) -> Result<PosturePlan, PosturePlanError> {
+    pub fn solve(&self, settings: &PostureSettings) -> Result<PosturePlan, PlannerError> {
         let (prog, lay) = self.build(settings)?;
         let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, ..BranchSettings::default() };
-        let sol = mip::solve(&prog, &branch)?;
+        let sol = mip::solve(&prog, &branch).map_err(|e| PlannerError::PosturePlan(Box::new(e)))?;
         let x = &sol.x;
         let nf = self.start.contacts.len();
         let mut rounds = vec![PlannedRound {

@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 
-/// Everything that can be wrong with a robot description. Each variant names the file
-/// and, where there is one, the field.
+/// Everything that can be wrong with a robot: its description (each variant names the
+/// file and, where there is one, the field) and a kinematic target it cannot reach.
 #[derive(Debug, thiserror::Error)]
 pub enum RobotError {
     #[error("{path}: cannot read: {source}")]
@@ -14,6 +14,12 @@ pub enum RobotError {
     Invalid { path: PathBuf, field: String, message: String },
     #[error("unknown robot `{name}`: known robots are {known:?} (or give a path to a robot.toml)")]
     Unknown { name: String, known: Vec<String> },
+    /// Inverse kinematics: the target is farther or nearer than the leg reaches.
+    #[error("leg {leg}: foot target {target:?} (body frame, m) is out of reach: {distance:.4} m from the femur joint, reach is {min_reach:.4}..{max_reach:.4} m")]
+    OutOfReach { leg: String, target: [f64; 3], distance: f64, min_reach: f64, max_reach: f64 },
+    /// Inverse kinematics: the target needs a joint beyond its limits.
+    #[error("leg {leg}: joint {joint} would need {angle:.4} rad, outside its limits [{lower}, {upper}] rad")]
+    JointLimit { leg: String, joint: String, angle: f64, lower: f64, upper: f64 },
 }
 
 impl RobotError {

@@ -5,16 +5,8 @@
 //! point, not at the centre of the foot sphere: the sphere radius adds a lever arm
 //! (rapier-notes.md: 2-5 % of the force otherwise).
 
+use crate::RobotError;
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
-
-/// Why inverse kinematics found no joint angles.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum IkError {
-    #[error("leg {leg}: foot target {target:?} (body frame, m) is out of reach: {distance:.4} m from the femur joint, reach is {min_reach:.4}..{max_reach:.4} m")]
-    OutOfReach { leg: String, target: [f64; 3], distance: f64, min_reach: f64, max_reach: f64 },
-    #[error("leg {leg}: joint {joint} would need {angle:.4} rad, outside its limits [{lower}, {upper}] rad")]
-    JointLimit { leg: String, joint: String, angle: f64, lower: f64, upper: f64 },
-}
 
 /// Kinematic parameters of one leg, read from the URDF joint origins.
 #[derive(Debug, Clone)]
@@ -125,7 +117,7 @@ impl LegKinematics {
     }
 
     /// Inverse kinematics for the foot-sphere centre (body frame, m), knee up.
-    pub fn inverse(&self, foot_center: &Point3<f64>) -> Result<[f64; 3], IkError> {
+    pub fn inverse(&self, foot_center: &Point3<f64>) -> Result<[f64; 3], RobotError> {
         let [c, f, t] = self.lengths;
         let p = self.hip.inverse() * foot_center;
         let s = self.axis_sign;
@@ -137,7 +129,7 @@ impl LegKinematics {
         let dist = d2.sqrt();
         let (min_reach, max_reach) = ((f - t).abs(), f + t);
         if dist > max_reach || dist < min_reach {
-            return Err(IkError::OutOfReach {
+            return Err(RobotError::OutOfReach {
                 leg: self.name.clone(),
                 target: [foot_center.x, foot_center.y, foot_center.z],
                 distance: dist,
@@ -154,7 +146,7 @@ impl LegKinematics {
         for k in 0..3 {
             let [lo, hi] = self.limits[k];
             if q[k] < lo || q[k] > hi {
-                return Err(IkError::JointLimit {
+                return Err(RobotError::JointLimit {
                     leg: self.name.clone(),
                     joint: self.joint_names[k].clone(),
                     angle: q[k],
@@ -168,8 +160,16 @@ impl LegKinematics {
 
     /// Inverse kinematics for a contact point: the foot touches `contact` with its
     /// sphere surface in direction `toward_contact` from its centre.
-    pub fn inverse_contact(&self, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<[f64; 3], IkError> {
+    pub fn inverse_contact(&self, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<[f64; 3], RobotError> {
         self.inverse(&(contact - toward_contact.normalize() * self.foot_radius))
+    }
+
+    /// Inverse kinematics for a contact point given in the world: the joint angles that
+    /// put the foot on `contact` (world frame), touching it in direction `toward_contact`
+    /// (world) from the foot centre, with the body at pose `body` (world from body).
+    pub fn reach_in(&self, body: &Isometry3<f64>, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<[f64; 3], RobotError> {
+        let inv = body.inverse();
+        self.inverse_contact(&(inv * contact), &(inv.rotation * toward_contact))
     }
 }
 
@@ -256,7 +256,7 @@ mod tests {
     fn out_of_reach_is_a_clear_error() {
         let l = leg();
         let e = l.inverse(&Point3::new(2.0, 0.0, 0.0)).unwrap_err();
-        assert!(matches!(e, IkError::OutOfReach { .. }));
+        assert!(matches!(e, RobotError::OutOfReach { .. }));
         assert!(e.to_string().contains("out of reach"), "{e}");
     }
 
@@ -265,6 +265,22 @@ mod tests {
         let mut l = leg();
         l.limits[2] = [0.0, 0.5];
         let p = l.foot_center(&[0.1, -0.5, 1.5]);
-        assert!(matches!(l.inverse(&p).unwrap_err(), IkError::JointLimit { .. }));
+        assert!(matches!(l.inverse(&p).unwrap_err(), RobotError::JointLimit { .. }));
+    }
+
+    #[test]
+    fn reach_in_is_inverse_kinematics_in_the_body_frame() {
+        let l = leg();
+        let body = Isometry3::new(Vector3::new(0.3, -0.2, 0.5), Vector3::new(0.1, -0.2, 0.9));
+        let q = [0.2, -0.4, 1.2];
+        let toward_body = Vector3::new(0.0, 1.0, 0.0);
+        let contact = body * l.contact_point(&q, &toward_body);
+        let got = l.reach_in(&body, &contact, &(body.rotation * toward_body)).unwrap();
+        for k in 0..3 {
+            assert!((got[k] - q[k]).abs() < 1e-9, "joint {k}: {} vs {}", got[k], q[k]);
+        }
+        // Far from the body, the same world point is out of reach.
+        let away = Isometry3::translation(5.0, 0.0, 0.0) * body;
+        assert!(matches!(l.reach_in(&away, &contact, &Vector3::y()), Err(RobotError::OutOfReach { .. })));
     }
 }

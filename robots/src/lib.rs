@@ -16,6 +16,6 @@ mod servo;
 
 pub use description::{BusSpec, JointSpec, LegSpec, RobotDescription, ServoModelSpec};
 pub use error::RobotError;
-pub use kinematics::{IkError, LegKinematics};
+pub use kinematics::LegKinematics;
 pub use model::{find_robot, known_robots, Joint, Leg, RobotModel, ROBOTS_DIR};
 pub use servo::{ServoLaw, GOAL_PWM_FULL, KP_PER_REGISTER_PER_STALL};

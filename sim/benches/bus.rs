@@ -8,19 +8,19 @@
 use planners::control::{addr, ServoBus};
 use sim::dynamixel::hardware::RobotHardware;
 use sim::dynamixel::BusSettings;
-use sim::run::{Run, Setup};
+use sim::{Run, Setup};
 use std::time::Instant;
 
 fn steps_per_second(setup: &Setup, steps: usize) -> f64 {
     let mut run = Run::new(setup, Default::default()).unwrap();
-    while run.physics.time < setup.scenario.settle_time() {
+    while run.physics().time < setup.scenario.settle_time() {
         run.step();
     }
     let t = Instant::now();
     for _ in 0..steps {
         run.step();
     }
-    assert!(run.monitor.failures.is_empty());
+    assert!(run.monitor().failures.is_empty());
     steps as f64 / t.elapsed().as_secs_f64()
 }
 
@@ -44,9 +44,9 @@ fn main() {
     let per = t.elapsed().as_secs_f64() / n as f64;
     println!("18-servo sync write + sync read (encode, parse, dispatch, decode): {:.1} µs, {:.0} pairs/s", per * 1e6, 1.0 / per);
 
-    let mut direct = setup.clone();
-    direct.scenario.physics.dt = setup.scenario.physics.dt;
+    let mut direct = setup.loaded();
     direct.scenario.bus.in_loop = false;
+    let direct = Setup::plan(direct).unwrap();
     let steps = 5000;
     let _warm = steps_per_second(&setup, 500);
     let with_bus = steps_per_second(&setup, steps);

@@ -6,19 +6,19 @@
 //!
 //! Run: `cargo bench -p sim --bench climb` (`-- plan` for the planning part only).
 
-use sim::run::{run, RunOptions, Setup};
+use sim::{run, Loaded, RunOptions, Setup};
 use std::time::Instant;
 
-fn scenario(name: &str) -> Setup {
-    Setup::load(format!("{}/../worlds/scenarios/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+fn scenario(name: &str) -> Loaded {
+    Loaded::load(format!("{}/../worlds/scenarios/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
 }
 
-fn plan(name: &str) -> (f64, f64, sim::climb::ClimbPlan) {
+fn plan(name: &str) -> (f64, f64, sim::tasks::climb::ClimbPlan) {
     let setup = scenario(name);
     let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
     let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario).unwrap();
     let t = Instant::now();
-    let p = sim::climb::plan_climb(&setup, task, &stance).unwrap();
+    let p = sim::tasks::climb::plan_climb(&setup.robot, &setup.world, &setup.scenario, task, &stance).unwrap();
     let whole = t.elapsed().as_secs_f64();
     (p.plan.solution.time, whole, p)
 }
@@ -26,7 +26,7 @@ fn plan(name: &str) -> (f64, f64, sim::climb::ClimbPlan) {
 fn main() {
     let plan_only = std::env::args().any(|a| a == "plan");
     // Median of 3 (each plan is deterministic; only the time varies).
-    let mut runs: Vec<(f64, f64, sim::climb::ClimbPlan)> = (0..3).map(|_| plan("climb_obstacle.toml")).collect();
+    let mut runs: Vec<(f64, f64, sim::tasks::climb::ClimbPlan)> = (0..3).map(|_| plan("climb_obstacle.toml")).collect();
     runs.sort_by(|a, b| a.0.total_cmp(&b.0));
     runs.sort_by(|a, b| a.1.total_cmp(&b.1));
     let (posture, whole, p) = &runs[1];
@@ -61,7 +61,7 @@ fn main() {
         task.posture.insert("formulation".into(), toml::Value::String("hull".into()));
         task.posture.insert("max_nodes".into(), toml::Value::Integer(400));
         let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario).unwrap();
-        let (problem, settings, _, _) = sim::climb::posture_problem(&setup, &task, &stance).unwrap();
+        let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance).unwrap();
         let plan = problem.solve(&settings).unwrap();
         let sol = &plan.solution;
         println!(
@@ -83,8 +83,8 @@ fn main() {
         return;
     }
     for name in ["climb_parallel.toml", "climb_step.toml", "climb_obstacle.toml", "climb_angled.toml"] {
-        let setup = scenario(name);
-        let t = Instant::now();
+        let setup = Setup::plan(scenario(name)).unwrap();
+        let t = Instant::now(); // the simulation only: the plans are made in the setup
         let r = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
         let wall = t.elapsed().as_secs_f64();
         let c = r.climb.as_ref().unwrap();

@@ -5,7 +5,7 @@
 //!
 //! Run: `cargo bench -p sim --bench physics_steps` (add `-- --steps N` to change the length).
 
-use sim::run::{Run, Setup};
+use sim::{Run, Setup};
 use std::time::Instant;
 
 struct Measured {
@@ -16,7 +16,7 @@ struct Measured {
 fn measure(setup: &Setup, steps: usize) -> Measured {
     // Load the stance first: the timed part is the braced hold.
     let mut run = Run::new(setup, Default::default()).unwrap();
-    while run.physics.time < setup.scenario.settle_time() {
+    while run.physics().time < setup.scenario.settle_time() {
         run.step();
     }
     // Full loop: servos, physics, sensing and the monitor, as `chimney run` does.
@@ -28,10 +28,10 @@ fn measure(setup: &Setup, steps: usize) -> Measured {
     // Physics alone: rapier's step with the servo springs held.
     let t0 = Instant::now();
     for _ in 0..steps {
-        run.physics.step(1.0);
+        run.physics_mut().step(1.0);
     }
     let physics = steps as f64 / t0.elapsed().as_secs_f64();
-    assert!(run.monitor.failures.is_empty(), "the braced robot must hold during the bench: {:?}", run.monitor.failures);
+    assert!(run.monitor().failures.is_empty(), "the braced robot must hold during the bench: {:?}", run.monitor().failures);
     Measured { full_steps_per_s: full, physics_steps_per_s: physics }
 }
 
@@ -44,8 +44,9 @@ fn main() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds/scenarios/brace.toml");
     let setup = Setup::load(path).unwrap();
     let dt = setup.scenario.physics.dt;
-    let mut baseline = setup.clone();
+    let mut baseline = setup.loaded();
     baseline.scenario.physics.substeps = 4;
+    let baseline = Setup::plan(baseline).unwrap();
 
     let _warm = measure(&setup, steps / 10);
     let ours = measure(&setup, steps);

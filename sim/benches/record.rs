@@ -4,7 +4,7 @@
 //!
 //! Run: `cargo bench -p sim --features rerun --bench record`
 
-use sim::run::{run, RunOptions, Setup};
+use sim::{run, RunOptions, Setup};
 
 /// CPU time of this process (all threads: Rerun's batcher and writer count), s. Less
 /// sensitive than wall time to other work on these shared machines.

@@ -17,7 +17,7 @@ fn main() {
     let s = run_batch(&sweep, &BatchOptions { jobs, shard: Shard::ALL, out_dir: dir.join("plan"), max_points: None, progress: false }).unwrap();
     let plan_time = t.elapsed().as_secs_f64();
     assert_eq!(s.ran, 400);
-    let base = sim::run::Setup::load(sweep.scenario_path()).unwrap();
+    let base = sim::Loaded::load(sweep.scenario_path()).unwrap();
     let points = sweep.points();
     let t = Instant::now();
     for p in points.iter().take(50) {

@@ -1,7 +1,8 @@
 //! Batch runs and parameter sweeps (`chimney batch`): every point of a sweep, in
 //! parallel, resumable, shardable across machines; results as JSON lines and CSV.
 
-use crate::run::{run, RunOptions, Setup};
+use crate::run::{run, RunOptions};
+use crate::{Loaded, Setup};
 use crate::SimError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -45,8 +46,8 @@ pub struct PointResult {
     pub wall_time: f64,
 }
 
-/// Applies a point's parameter values to a copy of the base setup.
-pub fn apply(base: &Setup, point: &SweepPoint) -> Result<Setup, String> {
+/// Applies a point's parameter values to a copy of the base scenario.
+pub fn apply(base: &Loaded, point: &SweepPoint) -> Result<Loaded, String> {
     let mut s = base.clone();
     let mut rebuild_chimney = false;
     for (name, v) in &point.values {
@@ -104,7 +105,7 @@ pub fn apply(base: &Setup, point: &SweepPoint) -> Result<Setup, String> {
 }
 
 /// Judges one point.
-pub fn evaluate(base: &Setup, sweep: &Sweep, point: &SweepPoint) -> PointResult {
+pub fn evaluate(base: &Loaded, sweep: &Sweep, point: &SweepPoint) -> PointResult {
     let started = std::time::Instant::now();
     let params: BTreeMap<String, f64> = point.values.iter().cloned().collect();
     let mut metrics = BTreeMap::new();
@@ -112,7 +113,7 @@ pub fn evaluate(base: &Setup, sweep: &Sweep, point: &SweepPoint) -> PointResult 
         Err(e) => (PointOutcome::Error, e),
         Ok(setup) => match sweep.mode {
             SweepMode::Plan => plan_point(&setup, sweep, &mut metrics),
-            SweepMode::Simulate => match run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }) {
+            SweepMode::Simulate => match Setup::plan(setup).and_then(|s| run(&s, &RunOptions { trace_rate: 0.0, ..Default::default() })) {
                 Err(e) => (PointOutcome::Error, e.to_string()),
                 Ok(r) => {
                     metrics.insert("min_body_height".into(), r.min_body_height);
@@ -130,8 +131,8 @@ pub fn evaluate(base: &Setup, sweep: &Sweep, point: &SweepPoint) -> PointResult 
     PointResult { index: point.index, mode: sweep.mode, params, outcome, reason, metrics, wall_time: started.elapsed().as_secs_f64() }
 }
 
-fn plan_point(setup: &Setup, sweep: &Sweep, metrics: &mut BTreeMap<String, f64>) -> (PointOutcome, String) {
-    use planners::force::{plan_forces, ForcePlanError, ForceSettings};
+fn plan_point(setup: &Loaded, sweep: &Sweep, metrics: &mut BTreeMap<String, f64>) -> (PointOutcome, String) {
+    use planners::force::{plan_forces, ForceSettings};
     let stance = match crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario) {
         Ok(s) => s,
         Err(e) => return (PointOutcome::InfeasibleKinematics, e.to_string()),
@@ -153,7 +154,7 @@ fn plan_point(setup: &Setup, sweep: &Sweep, metrics: &mut BTreeMap<String, f64>)
             }
             (PointOutcome::Feasible, format!("S_tau {:.2}, S_mu {:.2}", p.s_tau, p.s_mu))
         }
-        Err(ForcePlanError::Posture(e)) => (PointOutcome::InfeasibleKinematics, e.to_string()),
+        Err(e) if e.is_kinematic() => (PointOutcome::InfeasibleKinematics, e.to_string()),
         Err(e) => (PointOutcome::InfeasibleForce, e.to_string()),
     }
 }
@@ -229,7 +230,7 @@ pub fn read_results(path: &Path) -> Vec<PointResult> {
 
 /// Runs (the shard of) a sweep, skipping points already in the shard's JSON lines.
 pub fn run_batch(sweep: &Sweep, options: &BatchOptions) -> Result<BatchSummary, SimError> {
-    let base = Setup::load(sweep.scenario_path())?;
+    let base = Loaded::load(sweep.scenario_path())?;
     let io = |e: std::io::Error, p: &Path| SimError::Stance { path: p.to_path_buf(), field: "output".into(), message: e.to_string() };
     std::fs::create_dir_all(&options.out_dir).map_err(|e| io(e, &options.out_dir))?;
     let suffix = options.shard.file_suffix();

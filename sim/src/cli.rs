@@ -1,6 +1,7 @@
 //! The `chimney` command line.
 
-use crate::run::{RunOptions, RunResult, Setup};
+use crate::run::RunOptions;
+use crate::{Loaded, RunResult, Setup};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -188,12 +189,12 @@ struct Extra {
 
 fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::path::Path>, trace_rate: f64, extra: Extra) -> anyhow::Result<RunResult> {
     use anyhow::Context;
-    let setup = Setup::load(scenario)?;
-    let sc = &setup.scenario;
-    println!("chimney: {} ({}), robot {}, world {}", sc.name, scenario.display(), setup.robot.name, sc.world_path().display());
+    let loaded = Loaded::load(scenario)?;
+    let sc = &loaded.scenario;
+    println!("chimney: {} ({}), robot {}, world {}", sc.name, scenario.display(), loaded.robot.name, sc.world_path().display());
     let options = RunOptions { duration, trace_rate, progress: !extra.dxl_pty, dxl_pty: extra.dxl_pty, realtime_factor: extra.realtime_factor, rerun: extra.rerun, ..Default::default() };
     let started = std::time::Instant::now();
-    let result = crate::run::run(&setup, &options)?;
+    let result = crate::run::run(&Setup::plan(loaded)?, &options)?;
     let wall = started.elapsed().as_secs_f64();
     print_summary(&result, wall);
     if let Some(path) = json {
@@ -206,19 +207,19 @@ fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::pat
 
 fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<&std::path::Path>) -> anyhow::Result<()> {
     use anyhow::Context;
-    let setup = Setup::load(scenario)?;
+    let setup = Loaded::load(scenario)?;
     let worlds::Task::Climb(task) = &setup.scenario.task else {
         anyhow::bail!("{}: task: `chimney plan` plans climbs; this scenario's task is {:?}", scenario.display(), setup.scenario.task);
     };
     let stance = crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario)?;
     if let Some(path) = mps {
-        let (problem, settings, _, _) = crate::climb::posture_problem(&setup, task, &stance)?;
+        let (problem, settings, _, _) = crate::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, &stance)?;
         let program = problem.program(&settings).map_err(|e| anyhow::anyhow!("{}: task: {e}", scenario.display()))?;
         std::fs::write(path, planners::mip::to_mps(&program, &setup.scenario.name)).with_context(|| format!("{}: cannot write", path.display()))?;
         println!("posture program written to {} (objective constant {:.12e})", path.display(), program.constant);
     }
     let started = std::time::Instant::now();
-    let climb = crate::climb::plan_climb(&setup, task, &stance)?;
+    let climb = crate::tasks::climb::plan_climb(&setup.robot, &setup.world, &setup.scenario, task, &stance)?;
     let total = started.elapsed().as_secs_f64();
     let (p, sol) = (&climb.plan, &climb.plan.solution);
     println!(

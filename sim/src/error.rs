@@ -1,5 +1,5 @@
 /// Why a run could not start. (A run that starts and fails physically is not an error:
-/// it ends with an outcome and a reason, see [`crate::run::Outcome`].)
+/// it ends with an outcome and a reason, see [`crate::result::Outcome`].)
 #[derive(Debug, thiserror::Error)]
 pub enum SimError {
     #[error(transparent)]
@@ -10,4 +10,11 @@ pub enum SimError {
     Stance { path: std::path::PathBuf, field: String, message: String },
     #[error("{path}: rapier could not load the URDF: {message}")]
     Urdf { path: std::path::PathBuf, message: String },
+}
+
+impl SimError {
+    /// A bad `field` of `scenario`'s file (or a command-line flag about it).
+    pub fn field(scenario: &worlds::Scenario, field: impl Into<String>, message: impl Into<String>) -> Self {
+        SimError::Stance { path: scenario.path.clone(), field: field.into(), message: message.into() }
+    }
 }

@@ -2,28 +2,39 @@
 //! compliant P-controlled servos, sensors, and the scenario loop behind `chimney run`.
 //!
 //! This is the only crate that knows rapier. The data flow of one run:
-//! `Scenario` → [`stance`] (footholds, inverse kinematics) → for a climb, [`climb`]
-//! (posture plan, force plans, gait) → [`physics::Physics`]
-//! (rapier world from the `RobotModel` and `World`) → [`run::run_scenario`] (step,
-//! measure with [`sensors`], judge with [`metrics`]) → [`run::RunResult`].
+//! `Scenario` → [`loaded::Loaded`] (with its robot and world) → [`Setup`] (constant:
+//! the [`stance`] and the task's plan, [`tasks::TaskPlan`]) → [`run::Run`] (mutable: the
+//! [`physics::Physics`], servos, the [`drive`] that carries the task's commands, the
+//! [`metrics::Monitor`] judging every step; [`observers`] watch) → the task judges →
+//! [`RunResult`].
 
 #![allow(clippy::needless_range_loop, clippy::type_complexity)]
 
 pub mod batch;
-pub mod climb;
 pub mod cli;
 mod convert;
+pub mod drive;
 pub mod dynamixel;
 pub mod error;
+pub mod hand;
+pub mod loaded;
 pub mod metrics;
+pub mod observers;
+pub mod options;
+#[cfg(unix)]
+pub mod outside;
 pub mod physics;
 pub mod plot;
-#[cfg(feature = "rerun")]
-pub mod record;
+pub mod result;
 pub mod run;
 pub mod sensors;
 pub mod servo;
+pub mod setup;
 pub mod stance;
+pub mod tasks;
 
 pub use error::SimError;
-pub use run::{run, run_scenario, RunOptions, RunResult, Setup};
+pub use loaded::Loaded;
+pub use result::RunResult;
+pub use run::{run, run_scenario, Run, RunOptions};
+pub use setup::Setup;

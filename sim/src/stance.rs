@@ -78,9 +78,8 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
         if !face.contains(u, v) {
             return Err(err(field.clone(), format!("foothold ({u:.3}, {v:.3}) m is off the face of wall `{}`", place.wall)));
         }
-        let toward = inv.rotation * -face.normal; // from the foot centre to its contact point, body frame
-        let kin = &leg.kinematics;
-        let ik = |p: Point3<f64>| kin.inverse_contact(&(inv * p), &toward).map_err(|e| err(field.clone(), e.to_string()));
+        // The foot touches from its centre toward the wall.
+        let ik = |p: Point3<f64>| leg.kinematics.reach_in(&body_pose, &p, &-face.normal).map_err(|e| err(field.clone(), e.to_string()));
         let touch = ik(contact)?;
         let push = ik(contact - face.normal * st.push)?;
         for k in 0..3 {

@@ -3,14 +3,12 @@
 #![cfg(unix)]
 
 use dynamixel2::instructions::{BulkReadData, SyncWriteData};
+use sim::dynamixel::hex;
 use sim::dynamixel::pty::Pty;
 use sim::dynamixel::{Bus, BusSettings, Device, Model};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-fn hex(b: &[u8]) -> String {
-    b.iter().map(|x| format!("{x:02x}")).collect()
-}
 
 #[test]
 fn dynamixel2_pings_writes_and_reads_the_emulated_servos() {
@@ -65,7 +63,7 @@ fn dynamixel2_pings_writes_and_reads_the_emulated_servos() {
     let (bus, received) = server.join().unwrap();
     assert_eq!(bus.devices[&1].table.get(116), 1000);
     // Byte-identical to the SDK's (sdk-vectors.json `ping_id2`, `sync_write_goal_positions`).
-    let sent = hex(&received);
+    let sent = hex::encode(&received);
     assert!(sent.starts_with("fffffd00020300011972"), "{sent}");
     assert!(sent.contains("fffffd00fe1600837400040001e803000002d007000003b80b00003d01"), "{sent}");
 }

@@ -1,16 +1,14 @@
 //! Replays every exchange of sdk-vectors.json (recorded from the official ROBOTIS
 //! dynamixel-sdk 4.1.0) byte for byte against the emulated bus, error statuses on.
 
+use sim::dynamixel::hex;
 use sim::dynamixel::table::HARDWARE_ERROR_STATUS;
+
+fn unhex(text: &str) -> Vec<u8> {
+    hex::decode(text).expect("the vectors are hex")
+}
 use sim::dynamixel::{Bus, BusSettings, Device, Model};
 
-fn hex(s: &str) -> Vec<u8> {
-    (0..s.len()).step_by(2).map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap()).collect()
-}
-
-fn to_hex(b: &[u8]) -> String {
-    b.iter().map(|x| format!("{x:02x}")).collect()
-}
 
 fn vectors() -> Vec<serde_json::Value> {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/sdk-vectors.json");
@@ -38,9 +36,9 @@ fn every_recorded_exchange_replays_byte_for_byte() {
             bus.devices.get_mut(&3).unwrap().table.set(HARDWARE_ERROR_STATUS, 0x20);
             continue;
         }
-        let request = hex(v["request_hex"].as_str().unwrap());
+        let request = unhex(v["request_hex"].as_str().unwrap());
         let t = bus.transact(&request);
-        assert_eq!(to_hex(&t.response), v["expected_response_hex"].as_str().unwrap(), "vector {name}: {}", v["what"]);
+        assert_eq!(hex::encode(&t.response), v["expected_response_hex"].as_str().unwrap(), "vector {name}: {}", v["what"]);
         // Servos drop a partial packet after a silence; the recording waited between exchanges.
         bus.silence();
         checked += 1;
@@ -53,13 +51,13 @@ fn firmware_default_is_silence_on_crc_errors_and_unknown_instructions() {
     let mut bus = recorded_bus(BusSettings::default());
     for name in ["bad_crc_ping", "unknown_instruction", "length_too_short"] {
         let v = vectors().into_iter().find(|v| v["name"] == name).unwrap();
-        let t = bus.transact(&hex(v["request_hex"].as_str().unwrap()));
-        assert!(t.response.is_empty(), "{name}: {}", to_hex(&t.response));
+        let t = bus.transact(&unhex(v["request_hex"].as_str().unwrap()));
+        assert!(t.response.is_empty(), "{name}: {}", hex::encode(&t.response));
         bus.silence();
     }
     // A good ping still answers.
-    let t = bus.transact(&hex("fffffd0001030001194e"));
-    assert_eq!(to_hex(&t.response), "fffffd000107005500fc032e1d43");
+    let t = bus.transact(&unhex("fffffd0001030001194e"));
+    assert_eq!(hex::encode(&t.response), "fffffd000107005500fc032e1d43");
 }
 
 #[test]
@@ -68,7 +66,7 @@ fn rejected_packets_change_nothing() {
     let before: Vec<Vec<u8>> = bus.devices.values().map(|d| d.read(0, 147).unwrap()).collect();
     for name in ["write_read_only", "write_goal_over_limit", "write_partial_item", "write_bad_operating_mode", "bad_crc_sync_write", "read_wrong_param_count", "length_too_short"] {
         let v = vectors().into_iter().find(|v| v["name"] == name).unwrap();
-        bus.transact(&hex(v["request_hex"].as_str().unwrap()));
+        bus.transact(&unhex(v["request_hex"].as_str().unwrap()));
         bus.silence();
     }
     let after: Vec<Vec<u8>> = bus.devices.values().map(|d| d.read(0, 147).unwrap()).collect();
@@ -115,14 +113,14 @@ fn transaction_time_follows_the_wire_formula() {
 #[test]
 fn the_controller_reads_the_simulated_joints_through_the_bus() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds/scenarios/brace.toml");
-    let setup = sim::run::Setup::load(path).unwrap();
-    let mut run = sim::run::Run::new(&setup, Default::default()).unwrap();
-    while run.physics.time < 1.0 {
+    let setup = sim::Setup::load(path).unwrap();
+    let mut run = sim::Run::new(&setup, Default::default()).unwrap();
+    while run.physics().time < 1.0 {
         run.step();
     }
     let tick = 2.0 * std::f64::consts::PI / 4096.0;
-    for (j, s) in run.servos.iter().enumerate() {
-        let read = run.controller.servos.present[j].expect("every joint answers");
+    for (j, s) in run.servos().iter().enumerate() {
+        let read = run.task().servos().present[j].expect("every joint answers");
         // Read at the last cycle (at most one period ago) and quantised to ticks; the braced joints barely move.
         assert!((read - s.position).abs() <= 0.5 * tick + 1e-4, "{}: read {read}, joint {}", setup.robot.joints[j].name, s.position);
         assert!(s.torque_enabled);
@@ -132,7 +130,7 @@ fn the_controller_reads_the_simulated_joints_through_the_bus() {
     }
     // Two chains of 18 servos at 1 Mbps, RDT 0: 4.06 ms of wire per cycle plus 2 ms of host,
     // on 1 ms physics steps: a cycle every 7 ms, 142.9 Hz (the dissertation: ~150 Hz).
-    let m = &run.bus_metrics;
+    let m = run.bus_metrics().expect("the bus is in the loop");
     let cycles_expected = (1.0f64 / 0.007).ceil() as u64;
     assert!((m.cycles as i64 - cycles_expected as i64).abs() <= 1, "{} cycles", m.cycles);
 }
@@ -141,7 +139,7 @@ fn the_controller_reads_the_simulated_joints_through_the_bus() {
 /// times (bit flips, truncations, splices), and random bytes. Deterministic.
 #[test]
 fn parser_and_bus_survive_a_mutated_corpus() {
-    let seeds: Vec<Vec<u8>> = vectors().iter().filter_map(|v| v["request_hex"].as_str()).map(hex).collect();
+    let seeds: Vec<Vec<u8>> = vectors().iter().filter_map(|v| v["request_hex"].as_str()).map(unhex).collect();
     let mut state = 0x2545_F491_4F6C_DD1Du64;
     let mut next = move || {
         state ^= state << 13;

@@ -6,8 +6,9 @@
 use super::gait::{GaitSettings, Schedule};
 use super::servos::ServoGroup;
 use super::stance::smoothstep;
-use super::{BusError, ServoBus};
+use super::ServoBus;
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use crate::PlannerError;
 use robots::RobotModel;
 
 /// Largest integral of the orientation error, rad·s (anti-windup).
@@ -88,16 +89,14 @@ impl ClimbController {
         // The moving leg is placed from where the body is (leg odometry on the stance
         // feet), so that it lands on its foothold even when the body is off its reference.
         let estimate = self.odometry(phase, None);
-        let inv = body.inverse();
-        let g_body = inv.rotation * Vector3::new(0.0, 0.0, -9.81);
+        let g_body = body.inverse().rotation * Vector3::new(0.0, 0.0, -9.81);
         for (li, leg) in self.robot.legs.iter().enumerate() {
             let frame = match estimate {
                 // Where the body is, not where it is commanded: the IMU's rotation.
-                Some(est) if phase.airborne && phase.leg == li => Isometry3::from_parts(est.translation, imu.unwrap_or(est.rotation)).inverse(),
-                _ => inv,
+                Some(est) if phase.airborne && phase.leg == li => Isometry3::from_parts(est.translation, imu.unwrap_or(est.rotation)),
+                _ => body,
             };
-            let toward = frame.rotation * phase.toward[li];
-            let Ok(q) = leg.kinematics.inverse_contact(&(frame * targets[li]), &toward) else {
+            let Ok(q) = leg.kinematics.reach_in(&frame, &targets[li], &phase.toward[li]) else {
                 self.unreachable[li] += 1;
                 continue;
             };
@@ -178,7 +177,7 @@ impl ClimbController {
     }
 
     /// One control cycle at run time `t` on every bus.
-    pub fn cycle(&mut self, t: f64, imu: Option<UnitQuaternion<f64>>, buses: &mut [&mut dyn ServoBus]) -> Result<(), BusError> {
+    pub fn cycle(&mut self, t: f64, imu: Option<UnitQuaternion<f64>>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         let goals = self.goals(t, imu);
         self.servos.exchange(&goals, buses)
     }

@@ -11,6 +11,7 @@
 use crate::contact::Posture;
 use crate::force::{critical_instants, plan_forces, ForcePlan, ForceSettings};
 use crate::posture::PosturePlan;
+use crate::PlannerError;
 use nalgebra::{Isometry3, Point3, Vector3};
 use robots::RobotModel;
 
@@ -113,16 +114,6 @@ pub struct Schedule {
     pub force_time: f64,
 }
 
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum GaitError {
-    #[error("round {round}, instant `{label}`: {message}")]
-    Instant { round: usize, label: String, message: String },
-    #[error("round {round}: {message}")]
-    Round { round: usize, message: String },
-    #[error("round {round}, {kind:?} of leg {moving}: leg {leg} cannot reach its target: {message}")]
-    Unreachable { round: usize, kind: PhaseKind, moving: String, leg: String, message: String },
-}
-
 /// The least clearance a swing may have over the farther of its two surfaces, m.
 const MIN_CLEARANCE: f64 = 0.01;
 
@@ -139,53 +130,86 @@ impl Phase {
     }
 }
 
+/// The schedule as it is built: where the body and every foot are commanded at the end
+/// of the last phase, and which round and leg the next phases move.
+struct Builder {
+    t: f64,
+    body: Isometry3<f64>,
+    /// Per robot leg: commanded contact point, contact direction and foothold (world).
+    targets: Vec<Point3<f64>>,
+    toward: Vec<Vector3<f64>>,
+    footholds: Vec<Point3<f64>>,
+    round: usize,
+    leg: usize,
+    phases: Vec<Phase>,
+}
+
+impl Builder {
+    /// Appends a phase of `kind` lasting `dt` that ramps the body to `body` and the feet
+    /// to `targets`; the moving leg is off its surface in the lift, swing and place.
+    fn ramp(&mut self, kind: PhaseKind, dt: f64, body: Isometry3<f64>, targets: Vec<Point3<f64>>) {
+        self.phases.push(Phase {
+            kind,
+            round: self.round,
+            leg: self.leg,
+            start: self.t,
+            end: self.t + dt,
+            body: [self.body, body],
+            targets: self.targets.iter().zip(&targets).map(|(a, b)| [*a, *b]).collect(),
+            toward: self.toward.clone(),
+            footholds: self.footholds.clone(),
+            airborne: matches!(kind, PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place),
+            instant: None,
+        });
+        self.t += dt;
+        self.body = body;
+        self.targets = targets;
+    }
+
+    /// Holds the body and ramps only the moving leg's target to `to`.
+    fn move_leg(&mut self, kind: PhaseKind, dt: f64, to: Point3<f64>) {
+        let mut targets = self.targets.clone();
+        targets[self.leg] = to;
+        self.ramp(kind, dt, self.body, targets);
+    }
+
+    /// The last phase ends at critical instant `instant`: its forces are measured then.
+    fn ends_at(&mut self, instant: usize) {
+        self.phases.last_mut().expect("a phase was added").instant = Some(instant);
+    }
+}
+
 /// The schedule of a posture plan: force plans for every critical instant, then phases.
 /// `order` lists the legs (robot leg indices) in the order they move each round.
-pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: &ForceSettings, gait: &GaitSettings) -> Result<Schedule, GaitError> {
+pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: &ForceSettings, gait: &GaitSettings) -> Result<Schedule, PlannerError> {
     let started = std::time::Instant::now();
     let nlegs = robot.legs.len();
     let start_posture = plan.posture(0);
-    let start = plan_forces(robot, &start_posture, force).map_err(|e| GaitError::Round { round: 0, message: format!("start posture: {e}") })?;
-    // Current commanded contact point and contact direction of every leg.
-    let mut targets = vec![Point3::origin(); nlegs];
-    let mut toward = vec![Vector3::zeros(); nlegs];
-    for (c, contact) in start_posture.contacts.iter().enumerate() {
-        targets[contact.leg] = start_posture.body * start.commanded[c];
-        toward[contact.leg] = -contact.normal;
-    }
-    let mut body = start_posture.body;
-    let mut phases = Vec::new();
-    let mut instants = Vec::new();
-    let mut t = 0.0;
-    let mut footholds: Vec<Point3<f64>> = vec![Point3::origin(); nlegs];
-    for c in &start_posture.contacts {
-        footholds[c.leg] = c.point;
-    }
-    let mut push_phase = |kind, round, leg, dt: f64, body_end: Isometry3<f64>, ends: &[Point3<f64>], toward: &[Vector3<f64>], footholds: &[Point3<f64>], airborne, instant, body: &mut Isometry3<f64>, targets: &mut Vec<Point3<f64>>| {
-        phases.push(Phase {
-            kind,
-            round,
-            leg,
-            start: t,
-            end: t + dt,
-            body: [*body, body_end],
-            targets: targets.iter().zip(ends).map(|(a, b)| [*a, *b]).collect(),
-            toward: toward.to_vec(),
-            footholds: footholds.to_vec(),
-            airborne,
-            instant,
-        });
-        t += dt;
-        *body = body_end;
-        targets.copy_from_slice(ends);
+    let start = plan_forces(robot, &start_posture, force).map_err(|e| PlannerError::Round { round: 0, message: format!("start posture: {e}") })?;
+    let mut b = Builder {
+        t: 0.0,
+        body: start_posture.body,
+        targets: vec![Point3::origin(); nlegs],
+        toward: vec![Vector3::zeros(); nlegs],
+        footholds: vec![Point3::origin(); nlegs],
+        round: 0,
+        leg: 0,
+        phases: Vec::new(),
     };
+    for (c, contact) in start_posture.contacts.iter().enumerate() {
+        b.targets[contact.leg] = start_posture.body * start.commanded[c];
+        b.toward[contact.leg] = -contact.normal;
+        b.footholds[contact.leg] = contact.point;
+    }
+    let mut instants = Vec::new();
     for round in 1..plan.rounds.len() {
         let (from, to) = (plan.posture(round - 1), plan.posture(round));
-        let crit = critical_instants(robot, &from, &to, order).map_err(|message| GaitError::Round { round, message })?;
+        let crit = critical_instants(robot, &from, &to, order).map_err(|message| PlannerError::Round { round, message })?;
         for (k, &leg) in order.iter().enumerate() {
+            (b.round, b.leg) = (round, leg);
             let planned: Vec<ForcePlan> = crit[2 * k..2 * k + 2]
                 .iter()
-                .map(|i| plan_forces(robot, &i.posture, force).map_err(|e| GaitError::Instant { round, label: i.label.clone(), message: e.to_string() }))
+                .map(|i| plan_forces(robot, &i.posture, force).map_err(|e| PlannerError::Instant { round, label: i.label.clone(), message: e.to_string() }))
                 .collect::<Result<_, _>>()?;
             let world_commands = |inst: &crate::force::CriticalInstant, fp: &ForcePlan, into: &mut Vec<Point3<f64>>| {
                 for (c, contact) in inst.posture.contacts.iter().enumerate() {
@@ -193,75 +217,63 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
                 }
             };
             let a = from.contacts.iter().find(|c| c.leg == leg).expect("every leg is in both postures");
-            let b = to.contacts.iter().find(|c| c.leg == leg).expect("every leg is in both postures");
+            let to_hold = to.contacts.iter().find(|c| c.leg == leg).expect("every leg is in both postures");
             // Unload: the others take the load (instant "lift"), the leg goes to touching.
-            let mut ends = targets.clone();
+            let mut ends = b.targets.clone();
             world_commands(&crit[2 * k], &planned[0], &mut ends);
             ends[leg] = a.point;
-            let lift_body = crit[2 * k].posture.body;
             instants.push(PlannedInstant { round, label: crit[2 * k].label.clone(), posture: crit[2 * k].posture.clone(), plan: planned[0].clone() });
-            push_phase(PhaseKind::Unload, round, leg, gait.unload, lift_body, &ends, &toward, &footholds, false, None, &mut body, &mut targets);
+            b.ramp(PhaseKind::Unload, gait.unload, crit[2 * k].posture.body, ends);
             // Lift, swing, place, clear of the farther surface by lift_height, or by as
             // much of it as the leg reaches (down to MIN_CLEARANCE).
             let n = a.normal;
-            let inv = body.inverse();
-            let reach = |p: &Point3<f64>, toward: &Vector3<f64>| robot.legs[leg].kinematics.inverse_contact(&(inv * p), &(inv.rotation * toward)).is_ok();
-            let far = n.dot(&a.point.coords).max(n.dot(&b.point.coords));
-            let ups = |h: f64| (a.point + n * (far + h - n.dot(&a.point.coords)), b.point + n * (far + h - n.dot(&b.point.coords)));
+            let body = b.body;
+            let reach = |p: &Point3<f64>, toward: &Vector3<f64>| robot.legs[leg].kinematics.reach_in(&body, p, toward).is_ok();
+            let far = n.dot(&a.point.coords).max(n.dot(&to_hold.point.coords));
+            let ups = |h: f64| (a.point + n * (far + h - n.dot(&a.point.coords)), to_hold.point + n * (far + h - n.dot(&to_hold.point.coords)));
             let mut h = gait.lift_height;
             while h > MIN_CLEARANCE && !{
                 let (au, bu) = ups(h);
-                reach(&au, &-a.normal) && reach(&bu, &-a.normal) && reach(&bu, &-b.normal)
+                reach(&au, &-a.normal) && reach(&bu, &-a.normal) && reach(&bu, &-to_hold.normal)
             } {
                 h -= 0.0025;
             }
             let (a_up, b_up) = ups(h.max(MIN_CLEARANCE));
             // (The lift instant's forces are measured at the end of the lift.)
-            let lift_instant = instants.len() - 1;
-            for (kind, p, dt) in [(PhaseKind::Lift, a_up, gait.lift), (PhaseKind::Swing, b_up, gait.swing), (PhaseKind::Place, b.point - b.normal * gait.place_depth, gait.place)] {
-                let mut ends = targets.clone();
-                ends[leg] = p;
-                if kind == PhaseKind::Place {
-                    toward[leg] = -b.normal;
-                }
-                if kind == PhaseKind::Place {
-                    footholds[leg] = b.point;
-                }
-                let instant = (kind == PhaseKind::Lift).then_some(lift_instant);
-                push_phase(kind, round, leg, dt, body, &ends, &toward, &footholds, true, instant, &mut body, &mut targets);
-            }
+            b.move_leg(PhaseKind::Lift, gait.lift, a_up);
+            b.ends_at(instants.len() - 1);
+            b.move_leg(PhaseKind::Swing, gait.swing, b_up);
+            b.toward[leg] = -to_hold.normal;
+            b.footholds[leg] = to_hold.point;
+            b.move_leg(PhaseKind::Place, gait.place, to_hold.point - to_hold.normal * gait.place_depth);
             // Load: the placed foot pressed to its planned deflection; then push: every
             // foot to its planned deflection as the body moves its share.
-            let mut ends = targets.clone();
+            let mut ends = b.targets.clone();
             world_commands(&crit[2 * k + 1], &planned[1], &mut ends);
             // Pressed along the normal first, so that friction holds before the foot takes
             // its share of the weight (else it slides toward its command while light).
-            let mut loaded = targets.clone();
-            let deflection = ends[leg] - b.point;
-            loaded[leg] = b.point + b.normal * deflection.dot(&b.normal).min(-gait.place_depth);
-            push_phase(PhaseKind::Load, round, leg, 0.5 * gait.load, body, &loaded, &toward, &footholds, false, None, &mut body, &mut targets);
-            loaded[leg] = ends[leg];
-            push_phase(PhaseKind::Load, round, leg, 0.5 * gait.load, body, &loaded, &toward, &footholds, false, None, &mut body, &mut targets);
+            let deflection = ends[leg] - to_hold.point;
+            b.move_leg(PhaseKind::Load, 0.5 * gait.load, to_hold.point + to_hold.normal * deflection.dot(&to_hold.normal).min(-gait.place_depth));
+            b.move_leg(PhaseKind::Load, 0.5 * gait.load, ends[leg]);
             instants.push(PlannedInstant { round, label: crit[2 * k + 1].label.clone(), posture: crit[2 * k + 1].posture.clone(), plan: planned[1].clone() });
-            push_phase(PhaseKind::Push, round, leg, gait.push, crit[2 * k + 1].posture.body, &ends, &toward, &footholds, false, None, &mut body, &mut targets);
-            let ends = targets.clone();
-            push_phase(PhaseKind::Settle, round, leg, gait.settle, body, &ends, &toward, &footholds, false, Some(instants.len() - 1), &mut body, &mut targets);
+            b.ramp(PhaseKind::Push, gait.push, crit[2 * k + 1].posture.body, ends);
+            b.move_leg(PhaseKind::Settle, gait.settle, b.targets[leg]);
+            b.ends_at(instants.len() - 1);
         }
     }
     // Every foot must reach every target the schedule gives it (inverse kinematics with
     // the joint limits), at both ends of every phase.
-    for p in &phases {
+    for p in &b.phases {
         for s in [0.0, 1.0] {
             let (body, targets) = p.at(s);
-            let inv = body.inverse();
             for (li, leg) in robot.legs.iter().enumerate() {
-                if let Err(e) = leg.kinematics.inverse_contact(&(inv * targets[li]), &(inv.rotation * p.toward[li])) {
-                    return Err(GaitError::Unreachable { round: p.round, kind: p.kind, moving: robot.legs[p.leg].name.clone(), leg: leg.name.clone(), message: e.to_string() });
+                if let Err(e) = leg.kinematics.reach_in(&body, &targets[li], &p.toward[li]) {
+                    return Err(PlannerError::Unreachable { round: p.round, kind: p.kind, moving: robot.legs[p.leg].name.clone(), leg: leg.name.clone(), message: e.to_string() });
                 }
             }
         }
     }
-    Ok(Schedule { phases, instants, start, duration: t, force_time: started.elapsed().as_secs_f64() })
+    Ok(Schedule { phases: b.phases, instants, start, duration: b.t, force_time: started.elapsed().as_secs_f64() })
 }
 
 impl Schedule {

@@ -7,6 +7,7 @@ pub mod gait;
 pub mod servos;
 pub mod stance;
 
+use crate::PlannerError;
 use std::f64::consts::PI;
 
 /// Control-table addresses the controllers use (Protocol 2.0, MX-106 2.0 and X series).
@@ -19,19 +20,12 @@ pub mod addr {
     pub const PRESENT_POSITION: u16 = 132;
 }
 
-/// Why a bus exchange failed.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum BusError {
-    #[error("bus: {0}")]
-    Io(String),
-}
-
 /// The instructions a controller sends (Protocol 2.0 sync write / sync read).
 pub trait ServoBus {
     /// Writes `data` (one `len`-byte item per servo) at `addr` to each `(id, data)`.
-    fn sync_write(&mut self, addr: u16, len: u16, data: &[(u8, Vec<u8>)]) -> Result<(), BusError>;
+    fn sync_write(&mut self, addr: u16, len: u16, data: &[(u8, Vec<u8>)]) -> Result<(), PlannerError>;
     /// Reads `len` bytes at `addr` from each id; `None` where no valid status came back.
-    fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Vec<u8>>>, BusError>;
+    fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Vec<u8>>>, PlannerError>;
 }
 
 /// Position ticks per revolution; tick 2048 is joint angle 0.

@@ -2,7 +2,8 @@
 //! joint; power-up (P gain, goal PWM, goal, torque on); and one exchange per cycle
 //! (goal sync write, present position sync read).
 
-use super::{addr, radians_to_ticks, ticks_to_radians, BusError, ServoBus};
+use super::{addr, radians_to_ticks, ticks_to_radians, ServoBus};
+use crate::PlannerError;
 use robots::RobotModel;
 
 #[derive(Debug, Clone)]
@@ -42,7 +43,7 @@ impl ServoGroup {
 
     /// One cycle on every bus (`buses[k]` is bus k of the robot): power-up the first
     /// time, then `goals` (rad, per joint) out and present positions in.
-    pub fn exchange(&mut self, goals: &[f64], buses: &mut [&mut dyn ServoBus]) -> Result<(), BusError> {
+    pub fn exchange(&mut self, goals: &[f64], buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         for (k, bus) in buses.iter_mut().enumerate() {
             let servos = &self.servos[k];
             let each = |f: &dyn Fn(usize) -> Vec<u8>| -> Vec<(u8, Vec<u8>)> { servos.iter().map(|&(j, id)| (id, f(j))).collect() };

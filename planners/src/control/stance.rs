@@ -2,7 +2,8 @@
 //! every joint from its start goal to its stance goal, through the bus only.
 
 use super::servos::ServoGroup;
-use super::{BusError, ServoBus};
+use super::ServoBus;
+use crate::PlannerError;
 use robots::RobotModel;
 
 /// Ramps joint goals from `start` to `target` (rad, per `RobotModel::joints`) over `ramp` s.
@@ -32,7 +33,7 @@ impl StanceController {
     }
 
     /// One control cycle at time `t` on every bus (`buses[k]` is bus k of the robot).
-    pub fn cycle(&mut self, t: f64, buses: &mut [&mut dyn ServoBus]) -> Result<(), BusError> {
+    pub fn cycle(&mut self, t: f64, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         let goals = self.goals(t);
         self.servos.exchange(&goals, buses)
     }

@@ -212,23 +212,20 @@ fn header_prefix_len(buf: &[u8]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn hex(s: &str) -> Vec<u8> {
-        (0..s.len()).step_by(2).map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap()).collect()
-    }
+    use crate::dynamixel::hex;
 
     #[test]
     fn crc_matches_the_emanual_example() {
         // e-Manual: READ Present Position ID1 ends in CRC 1D 15.
-        let p = hex("fffffd0001070002840004001d15");
+        let p = hex::decode("fffffd0001070002840004001d15").unwrap();
         assert_eq!(crc16(&p[..p.len() - 2]), 0x151D);
     }
 
     #[test]
     fn encode_matches_the_sdk() {
-        assert_eq!(encode(1, inst::PING, &[]), hex("fffffd0001030001194e"));
-        assert_eq!(encode(1, inst::READ, &[0x84, 0, 4, 0]), hex("fffffd0001070002840004001d15"));
-        assert_eq!(status(1, 0, &[0x00, 0x08, 0, 0]), hex("fffffd000108005500000800001c38"));
+        assert_eq!(encode(1, inst::PING, &[]), hex::decode("fffffd0001030001194e").unwrap());
+        assert_eq!(encode(1, inst::READ, &[0x84, 0, 4, 0]), hex::decode("fffffd0001070002840004001d15").unwrap());
+        assert_eq!(status(1, 0, &[0x00, 0x08, 0, 0]), hex::decode("fffffd000108005500000800001c38").unwrap());
     }
 
     #[test]
@@ -238,7 +235,7 @@ mod tests {
         assert_eq!(s, [0x03, 0x74, 0x00, 0xFF, 0xFF, 0xFD, 0xFD, 0xFF]);
         assert_eq!(unstuff(&s), body);
         // sdk-vectors.json `stuffed_read`: the status carries FF FF FD FD FF.
-        assert_eq!(status(3, 0, &(-131073i32).to_le_bytes()), hex("fffffd000309005500fffffdfdfff1de"));
+        assert_eq!(status(3, 0, &(-131073i32).to_le_bytes()), hex::decode("fffffd000309005500fffffdfdfff1de").unwrap());
         // A sender that does not stuff is still understood: FD after FF FF FD only is removed.
         assert_eq!(unstuff(&[0xFF, 0xFF, 0xFD, 0xFF]), [0xFF, 0xFF, 0xFD, 0xFF]);
     }
@@ -246,8 +243,8 @@ mod tests {
     #[test]
     fn parser_resyncs_after_noise_and_split_packets() {
         let mut p = Parser::new();
-        let ping = hex("fffffd00020300011972");
-        let mut stream = hex("00ff13ffffff");
+        let ping = hex::decode("fffffd00020300011972").unwrap();
+        let mut stream = hex::decode("00ff13ffffff").unwrap();
         stream.extend(&ping);
         let (a, b) = stream.split_at(9);
         assert!(p.feed(a).is_empty());

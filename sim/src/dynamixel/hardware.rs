@@ -6,7 +6,8 @@ use super::codec::{encode, inst, Frame, Parser, BROADCAST, STATUS};
 use super::device::Device;
 use super::table::{self, Model};
 use crate::servo::Servo;
-use planners::control::{radians_to_ticks, ticks_to_radians, BusError, ServoBus};
+use planners::control::{radians_to_ticks, ticks_to_radians, ServoBus};
+use planners::PlannerError;
 use robots::{RobotModel, ServoLaw, KP_PER_REGISTER_PER_STALL};
 
 /// How long a servo may be asked for more than its torque limit before it latches the
@@ -134,13 +135,13 @@ impl Port<'_> {
 }
 
 impl ServoBus for Port<'_> {
-    fn sync_write(&mut self, addr: u16, len: u16, data: &[(u8, Vec<u8>)]) -> Result<(), BusError> {
+    fn sync_write(&mut self, addr: u16, len: u16, data: &[(u8, Vec<u8>)]) -> Result<(), PlannerError> {
         let mut params = Vec::with_capacity(4 + data.len() * (1 + len as usize));
         params.extend_from_slice(&addr.to_le_bytes());
         params.extend_from_slice(&len.to_le_bytes());
         for (id, d) in data {
             if d.len() != len as usize {
-                return Err(BusError::Io(format!("sync write to ID {id}: {} bytes for a {len}-byte item", d.len())));
+                return Err(PlannerError::Bus(format!("sync write to ID {id}: {} bytes for a {len}-byte item", d.len())));
             }
             params.push(*id);
             params.extend_from_slice(d);
@@ -149,7 +150,7 @@ impl ServoBus for Port<'_> {
         Ok(())
     }
 
-    fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Vec<u8>>>, BusError> {
+    fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Vec<u8>>>, PlannerError> {
         let mut params = Vec::with_capacity(4 + ids.len());
         params.extend_from_slice(&addr.to_le_bytes());
         params.extend_from_slice(&len.to_le_bytes());

@@ -7,6 +7,7 @@ pub mod codec;
 pub mod device;
 pub mod fuzzing;
 pub mod hardware;
+pub mod hex;
 #[cfg(unix)]
 pub mod pty;
 pub mod table;

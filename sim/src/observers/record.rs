@@ -10,7 +10,8 @@
 //! `/plots/body_height`, `/plots/safety` (S_τ and S_μ achieved), `/events` (phases,
 //! slips, over-torque, falls).
 
-use crate::run::Run;
+use super::{Observer, View};
+use crate::tasks::TaskPlan;
 use crate::SimError;
 use nalgebra::{Point3, UnitQuaternion, Vector3};
 use rerun::{RecordingStream, RecordingStreamBuilder};
@@ -91,8 +92,8 @@ pub struct Recorder {
     every: u64,
     events_seen: usize,
     phase: &'static str,
-    /// The climb gait's phase last logged.
-    gait_phase: Option<usize>,
+    /// The task's activity last logged.
+    activity: Option<usize>,
     s_mu: f64,
     links: Vec<String>,
     legs: Vec<String>,
@@ -101,13 +102,13 @@ pub struct Recorder {
 
 impl Recorder {
     /// Opens the sink, logs the static scene and the layout; `rate` is in Hz of sim time.
-    pub fn new(sink: &Sink, rate: f64, run: &Run) -> Result<Self, SimError> {
+    pub fn new(sink: &Sink, rate: f64, run: &View<'_>) -> Result<Self, SimError> {
         let sc = &run.setup.scenario;
         // Rows arrive in batches (`send_columns` about once a second): let the batcher wake
         // once a second instead of every 8 ms.
         let batching = rerun::log::ChunkBatcherConfig { flush_tick: std::time::Duration::from_secs(1), ..rerun::log::ChunkBatcherConfig::DEFAULT };
         let builder = RecordingStreamBuilder::new("chimney").recording_id(format!("chimney-{}-{}", sc.name, sc.seed)).batcher_config(batching);
-        let err = |e: rerun::RecordingStreamError| SimError::Stance { path: sc.path.clone(), field: "--rerun".into(), message: e.to_string() };
+        let err = |e: rerun::RecordingStreamError| SimError::field(sc, "--rerun", e.to_string());
         let rec = match sink {
             Sink::File(p) => builder.save(p).map_err(err)?,
             Sink::Spawn => builder.spawn().map_err(err)?,
@@ -117,7 +118,7 @@ impl Recorder {
         rec.set_log_time_enabled(false);
         let dt = sc.physics.dt;
         let every = ((1.0 / rate) / dt).round().max(1.0) as u64;
-        let s_mu = run.stance.force_plan.as_ref().map_or(1.0, |p| p.s_mu.max(1.0));
+        let s_mu = run.setup.stance.force_plan.as_ref().map_or(1.0, |p| p.s_mu.max(1.0));
         let links = run.physics.link_names.clone();
         let legs = run.setup.robot.legs.len();
         let robot = &run.setup.robot;
@@ -133,13 +134,13 @@ impl Recorder {
             ..Default::default()
         };
         let leg_names = run.setup.robot.legs.iter().map(|l| l.name.clone()).collect();
-        let mut r = Recorder { rec, every, events_seen: 0, phase: "", gait_phase: None, s_mu, links, legs: leg_names, columns };
+        let mut r = Recorder { rec, every, events_seen: 0, phase: "", activity: None, s_mu, links, legs: leg_names, columns };
         r.log_static(run).map_err(err)?;
-        r.observe(run);
+        r.log(run);
         Ok(r)
     }
 
-    fn log_static(&mut self, run: &Run) -> rerun::RecordingStreamResult<()> {
+    fn log_static(&mut self, run: &View<'_>) -> rerun::RecordingStreamResult<()> {
         let rec = &self.rec;
         rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
         let world = &run.setup.world;
@@ -209,16 +210,16 @@ impl Recorder {
         rec.log_static("/plots/body_height", &rerun::SeriesLines::new().with_names(["body z [m]"]))?;
         rec.log_static("/plots/safety", &rerun::SeriesLines::new().with_names(["S_τ", "S_μ"]))?;
         // Plan overlays.
-        let holds: Vec<[f32; 3]> = run.stance.footholds.iter().flatten().map(|f| p3(&f.contact)).collect();
+        let holds: Vec<[f32; 3]> = run.setup.stance.footholds.iter().flatten().map(|f| p3(&f.contact)).collect();
         rec.log_static("/plan/footholds", &rerun::Points3D::new(holds.clone()).with_radii([0.01]).with_colors([rerun::Color::from_rgb(250, 200, 0)]))?;
-        let body = run.stance.body_pose.translation.vector;
+        let body = run.setup.stance.body_pose.translation.vector;
         rec.log_static("/plan/body", &rerun::Points3D::new([v3(&body)]).with_radii([0.015]).with_labels(["planned body"]))?;
-        if let Some(plan) = &run.stance.force_plan {
-            let origins: Vec<[f32; 3]> = plan.legs.iter().filter_map(|&l| run.stance.footholds[l].as_ref().map(|f| p3(&f.contact))).collect();
+        if let Some(plan) = &run.setup.stance.force_plan {
+            let origins: Vec<[f32; 3]> = plan.legs.iter().filter_map(|&l| run.setup.stance.footholds[l].as_ref().map(|f| p3(&f.contact))).collect();
             let vectors: Vec<[f32; 3]> = plan.forces.iter().map(|f| v3(&(f * ARROW_PER_NEWTON as f64))).collect();
             rec.log_static("/plan/forces", &rerun::Arrows3D::from_vectors(vectors).with_origins(origins).with_colors([rerun::Color::from_rgb(250, 200, 0)]))?;
         }
-        if let Some(climb) = &run.climb_plan {
+        if let TaskPlan::Climb(climb) = &run.setup.task {
             // The posture plan: the body's path through its rounds and every foothold.
             let path: Vec<[f32; 3]> = climb.plan.rounds.iter().map(|r| r.body_position.map(|x| x as f32)).collect();
             rec.log_static("/plan/body_path", &rerun::LineStrips3D::new([path.clone()]).with_colors([rerun::Color::from_rgb(250, 200, 0)]))?;
@@ -243,7 +244,7 @@ impl Recorder {
     }
 
     /// Logs the run's state if this step is on the logging grid; events every step.
-    pub fn observe(&mut self, run: &Run) {
+    fn log(&mut self, run: &View<'_>) {
         let t = run.physics.time;
         self.log_events(run);
         if !run.steps.is_multiple_of(self.every) {
@@ -256,13 +257,7 @@ impl Recorder {
             tr.push(v3(&pose.translation.vector));
             q.push(quat(&pose.rotation));
         }
-        let measured;
-        let feet = if run.last_feet.is_empty() {
-            measured = run.feet();
-            &measured
-        } else {
-            &run.last_feet
-        };
+        let feet = run.feet;
         let mut s_mu = f64::INFINITY;
         let legs = feet.len();
         for (i, (c, centre)) in feet.iter().enumerate() {
@@ -278,7 +273,7 @@ impl Recorder {
                 let cone = cone(&point, &n, c.mu / self.s_mu);
                 n_strips.push(cone.len());
                 strips.extend(cone);
-                s_mu = s_mu.min(c.mu / c.friction_used().max(1e-9));
+                s_mu = s_mu.min(planners::force::friction_safety(&c.force(), &n, c.mu));
             } else {
                 n_arrows.push(0);
                 n_strips.push(0);
@@ -332,22 +327,19 @@ impl Recorder {
         c.times.clear();
     }
 
-    fn log_events(&mut self, run: &Run) {
+    fn log_events(&mut self, run: &View<'_>) {
         let st = &run.setup.scenario.stance;
         let t = run.physics.time;
         let phase = if t < st.push_ramp { "push: feet pushed into the walls, body held" } else if t < st.push_ramp + st.release { "release: the walls take the weight" } else { "hold" };
-        if let Some(c) = run.climber.as_ref().filter(|c| t >= c.start_time) {
-            let k = c.schedule.phase_index(t - c.start_time);
-            if k != self.gait_phase {
-                self.gait_phase = k;
-                if let Some(p) = k.map(|k| &c.schedule.phases[k]) {
-                    self.rec.set_duration_secs("sim_time", t);
-                    let text = format!("round {}: {} {:?}", p.round, run.setup.robot.legs[p.leg].name, p.kind);
-                    let _ = self.rec.log("/events/gait", &rerun::TextLog::new(text).with_level(rerun::TextLogLevel::DEBUG));
-                }
+        let k = run.task.activity(t);
+        if k != self.activity {
+            self.activity = k;
+            if let Some(k) = k {
+                self.rec.set_duration_secs("sim_time", t);
+                let _ = self.rec.log("/events/gait", &rerun::TextLog::new(run.task.describe(k)).with_level(rerun::TextLogLevel::DEBUG));
             }
         }
-        let new_failures = run.monitor.failures.len() > self.events_seen;
+        let new_failures = run.failures.len() > self.events_seen;
         if phase == self.phase && !new_failures {
             return;
         }
@@ -356,15 +348,22 @@ impl Recorder {
             self.phase = phase;
             let _ = self.rec.log("/events", &rerun::TextLog::new(phase).with_level(rerun::TextLogLevel::INFO));
         }
-        let failures = &run.monitor.failures;
+        let failures = run.failures;
         for f in &failures[self.events_seen..] {
             let _ = self.rec.log("/events", &rerun::TextLog::new(format!("{:?}: {}", f.kind, f.detail)).with_level(rerun::TextLogLevel::WARN));
         }
         self.events_seen = failures.len();
     }
 
+}
+
+impl Observer for Recorder {
+    fn observe(&mut self, view: &View<'_>) {
+        self.log(view);
+    }
+
     /// Sends what is buffered and writes everything out (the .rrd footer).
-    pub fn finish(mut self) {
+    fn finish(mut self: Box<Self>) {
         self.send_columns();
         let _ = self.rec.flush_blocking();
     }

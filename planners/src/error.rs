@@ -1,0 +1,60 @@
+//! Why a plan or a controller failed: the crate's one error enum (DESIGN.md). Each
+//! variant says what was asked and where it failed; callers add the file and field.
+
+use crate::control::gait::PhaseKind;
+use crate::force::ConstraintFamily;
+
+#[derive(Debug, thiserror::Error)]
+pub enum PlannerError {
+    /// The robot: a foot target out of its leg's reach or joint limits.
+    #[error(transparent)]
+    Robot(#[from] robots::RobotError),
+    /// The limb model (eq 4.7) has no stiffness in some direction.
+    #[error("leg {leg}: singular posture, the limb has no stiffness in some direction")]
+    Singular { leg: String },
+    #[error("no contact surface of the world holds the point {point:?} (within {tolerance} m)")]
+    NoSurface { point: [f64; 3], tolerance: f64 },
+
+    /// The force planner (section 5.1.4): no forces meet the constraints.
+    #[error("force plan infeasible ({family:?}): {message}")]
+    Infeasible { family: ConstraintFamily, message: String },
+    #[error("the solver stopped with status {0}")]
+    Solver(String),
+
+    /// Branch-and-bound (`mip`).
+    #[error("the program is infeasible")]
+    ProgramInfeasible,
+    #[error("no integer solution found within {nodes} nodes ({time:.3} s)")]
+    NodeLimit { nodes: usize, time: f64 },
+    #[error("the relaxation solver stopped with status {0}")]
+    Relaxation(String),
+
+    /// The posture planner (section 5.1.3).
+    #[error("leg {leg}: no contact region faces it within reach")]
+    NoRegion { leg: usize },
+    #[error("the start foot of leg {leg} at {point:?} is in none of its regions")]
+    StartOutside { leg: usize, point: [f64; 3] },
+    /// Its program had no solution (a branch-and-bound error inside).
+    #[error("posture plan: {0}")]
+    PosturePlan(Box<PlannerError>),
+
+    /// The gait schedule.
+    #[error("round {round}, instant `{label}`: {message}")]
+    Instant { round: usize, label: String, message: String },
+    #[error("round {round}: {message}")]
+    Round { round: usize, message: String },
+    #[error("round {round}, {kind:?} of leg {moving}: leg {leg} cannot reach its target: {message}")]
+    Unreachable { round: usize, kind: PhaseKind, moving: String, leg: String, message: String },
+
+    /// A controller's bus exchange.
+    #[error("bus: {0}")]
+    Bus(String),
+}
+
+impl PlannerError {
+    /// Whether the posture itself is at fault (kinematics, the limb model, the surface)
+    /// rather than the forces: a sweep counts these as kinematically infeasible.
+    pub fn is_kinematic(&self) -> bool {
+        matches!(self, PlannerError::Robot(_) | PlannerError::Singular { .. } | PlannerError::NoSurface { .. })
+    }
+}

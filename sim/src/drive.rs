@@ -1,0 +1,137 @@
+//! How a task's commands reach the servos: directly (no bus), through the emulated
+//! Dynamixel buses each control cycle, or, with `--dxl-pty`, from outside clients over
+//! pseudo-terminals while the task's controller is off.
+
+use crate::dynamixel::hardware::RobotHardware;
+use crate::dynamixel::BusSettings;
+use crate::physics::Physics;
+use crate::sensors;
+use crate::servo::Servo;
+use crate::tasks::Task;
+use planners::control::ServoBus;
+use serde::Serialize;
+use worlds::Scenario;
+
+/// What the buses did in a run.
+#[derive(Debug, Clone, Default, Serialize, PartialEq)]
+pub struct BusMetrics {
+    /// Control cycles run.
+    pub cycles: u64,
+    /// Mean time between cycles, s, and the control rate it gives, Hz.
+    pub mean_period: f64,
+    pub rate: f64,
+    /// Longest wire time of one cycle on one bus, s.
+    pub max_wire_time: f64,
+    /// Bytes on all buses.
+    pub bytes: u64,
+}
+
+pub enum Drive {
+    /// No bus: the task's goals set the servos at once.
+    Direct,
+    /// The task's controller through the emulated buses.
+    Bus(BusLoop),
+    /// Outside clients on the buses' pseudo-terminals.
+    #[cfg(unix)]
+    Outside(crate::outside::Outside),
+}
+
+/// The buses in the loop: a control cycle starts when the slowest bus is free and the
+/// host has done its work.
+pub struct BusLoop {
+    hardware: RobotHardware,
+    next_cycle: f64,
+    last_cycle: f64,
+    metrics: BusMetrics,
+}
+
+impl Drive {
+    /// The scenario's drive: its buses in the loop or not. With buses the servos power on
+    /// with torque off, until the controller enables it.
+    pub fn new(robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo]) -> Self {
+        if !scenario.bus.in_loop {
+            return Drive::Direct;
+        }
+        Drive::Bus(BusLoop { hardware: hardware(robot, scenario, servos), next_cycle: 0.0, last_cycle: 0.0, metrics: BusMetrics::default() })
+    }
+
+    /// Before the physics step at run time `t`: the servos' goals for it.
+    pub fn control(&mut self, t: f64, robot: &robots::RobotModel, scenario: &Scenario, physics: &Physics, servos: &mut [Servo], task: &mut dyn Task) {
+        match self {
+            Drive::Direct => {
+                let goals = task.goals(t, sensors::imu(physics));
+                for (servo, goal) in servos.iter_mut().zip(goals) {
+                    servo.goal = goal;
+                }
+            }
+            Drive::Bus(b) if t >= b.next_cycle - 1e-9 => b.cycle(t, robot, scenario, physics, servos, task),
+            Drive::Bus(_) => {}
+            #[cfg(unix)]
+            Drive::Outside(o) => o.serve(robot, scenario.physics.dt, servos),
+        }
+    }
+
+    /// The buses' metrics, when there are buses.
+    pub fn metrics(&self) -> Option<BusMetrics> {
+        match self {
+            Drive::Direct => None,
+            Drive::Bus(b) => {
+                let mut m = b.metrics.clone();
+                if m.cycles > 1 {
+                    m.mean_period = b.last_cycle / (m.cycles - 1) as f64;
+                    m.rate = 1.0 / m.mean_period;
+                }
+                Some(m)
+            }
+            #[cfg(unix)]
+            Drive::Outside(o) => Some(BusMetrics { bytes: o.bytes, ..Default::default() }),
+        }
+    }
+
+    /// Hands the buses over to outside clients (the scenario's controller goes quiet).
+    #[cfg(unix)]
+    pub fn outside(&mut self, robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo]) -> Result<Vec<String>, crate::SimError> {
+        let hw = match std::mem::replace(self, Drive::Direct) {
+            Drive::Bus(b) => b.hardware,
+            _ => hardware(robot, scenario, servos),
+        };
+        let outside = crate::outside::Outside::open(hw, robot, scenario)?;
+        let paths = outside.paths();
+        *self = Drive::Outside(outside);
+        Ok(paths)
+    }
+}
+
+/// The robot's servos as Dynamixels on their buses; the joints' torque off.
+fn hardware(robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo]) -> RobotHardware {
+    for s in servos.iter_mut() {
+        s.torque_enabled = false;
+    }
+    RobotHardware::new(robot, BusSettings { answer_errors: scenario.bus.answer_errors })
+}
+
+impl BusLoop {
+    /// One control cycle: present values from the joints, the controller's packets, then
+    /// goals and gains back to the joints.
+    fn cycle(&mut self, t: f64, robot: &robots::RobotModel, scenario: &Scenario, physics: &Physics, servos: &mut [Servo], task: &mut dyn Task) {
+        let hw = &mut self.hardware;
+        hw.sense(robot, servos, t - self.last_cycle);
+        hw.begin_cycle();
+        let mut ports = hw.ports();
+        let mut buses: Vec<&mut dyn ServoBus> = ports.iter_mut().map(|p| p as &mut dyn ServoBus).collect();
+        // The emulated bus cannot fail to carry a packet; a controller error is a bug.
+        task.cycle(t, sensors::imu(physics), &mut buses).expect("the controller's packets are well formed");
+        drop(buses);
+        let bytes: u64 = ports.iter().map(|p| p.bytes).sum();
+        drop(ports);
+        hw.actuate(robot, servos);
+        let wire = hw.busy.iter().copied().fold(0.0, f64::max);
+        let period = wire + scenario.bus.host_overhead;
+        let m = &mut self.metrics;
+        m.cycles += 1;
+        m.bytes += bytes;
+        m.max_wire_time = m.max_wire_time.max(wire);
+        self.last_cycle = t;
+        self.next_cycle = t + period.max(scenario.physics.dt);
+    }
+}

@@ -1,0 +1,36 @@
+//! A scenario loaded with the robot and the world it names, validated, before anything
+//! is planned. Vary it here (a sweep point, a test's variation), then plan it into a
+//! [`crate::Setup`].
+
+use crate::SimError;
+use robots::RobotModel;
+use std::path::Path;
+use worlds::{Scenario, World};
+
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    pub scenario: Scenario,
+    pub robot: RobotModel,
+    pub world: World,
+}
+
+impl Loaded {
+    /// Loads a scenario file and the robot and world it names.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, SimError> {
+        Self::from_scenario(Scenario::load(path)?)
+    }
+
+    pub fn from_scenario(scenario: Scenario) -> Result<Self, SimError> {
+        let robot_path = robots::find_robot(&scenario.robot, scenario.base_dir()).map_err(|e| match e {
+            robots::RobotError::Unknown { name, known } => SimError::field(
+                &scenario,
+                "robot",
+                format!("unknown robot `{name}`: known robots are {known:?} (or give a path to a robot.toml)"),
+            ),
+            e => e.into(),
+        })?;
+        let robot = RobotModel::load(robot_path)?;
+        let world = scenario.load_world()?;
+        Ok(Loaded { scenario, robot, world })
+    }
+}

@@ -1,0 +1,74 @@
+//! What a run produced: its outcome against the success criteria, what was measured,
+//! and the task's own metrics. Deterministic: no wall-clock time in it.
+
+use crate::drive::BusMetrics;
+use crate::metrics::{Failure, FootMetrics, JointMetrics};
+use crate::sensors::BodyState;
+use crate::tasks::climb::ClimbMetrics;
+use serde::Serialize;
+
+/// One sample of the trace.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct TraceSample {
+    pub time: f64,
+    pub body: BodyState,
+    /// Per leg: normal and tangential force, N.
+    pub foot_normal_force: Vec<f64>,
+    pub foot_tangential_force: Vec<f64>,
+    /// Per joint: delivered torque, N·m.
+    pub joint_torque: Vec<f64>,
+}
+
+/// Whether the success criteria held, and why not.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Outcome {
+    pub success: bool,
+    /// One line: the first failure, or that every criterion held.
+    pub reason: String,
+    pub failures: Vec<Failure>,
+}
+
+impl Outcome {
+    /// The verdict on `failures` of a run that reached `end` s, its stance loaded at
+    /// `settle` s, in steps of `dt` s.
+    pub fn judge(failures: Vec<Failure>, end: f64, settle: f64, dt: f64) -> Self {
+        let success = failures.is_empty() && end + 0.5 * dt >= settle;
+        let reason = match failures.first() {
+            Some(f) => format!("{:?} at {:.3} s: {}", f.kind, f.time, f.detail),
+            None if success => "every success criterion held".into(),
+            None => format!("the run ended at {end:.3} s, before the stance was loaded ({settle:.3} s)"),
+        };
+        Outcome { success, reason, failures }
+    }
+}
+
+/// Everything a run produced.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct RunResult {
+    pub scenario: String,
+    pub robot: String,
+    pub seed: u64,
+    pub outcome: Outcome,
+    /// Simulated time reached, s.
+    pub sim_time: f64,
+    pub steps: u64,
+    pub dt: f64,
+    /// When the stance was loaded and the criteria began to apply, s.
+    pub settle_time: f64,
+    pub body_start: [f64; 3],
+    pub body_end: BodyState,
+    /// Mean body speed over the creep window, m/s.
+    pub creep_speed: Option<f64>,
+    pub min_body_height: f64,
+    /// Sum of the feet's normal forces at the end, N.
+    pub total_normal_force: f64,
+    pub feet: Vec<FootMetrics>,
+    pub joints: Vec<JointMetrics>,
+    /// The force plan the stance followed, if the scenario asked for one.
+    pub force_plan: Option<planners::force::ForcePlan>,
+    /// The buses, when they are in the loop.
+    pub bus: Option<BusMetrics>,
+    /// What a climbing task did.
+    pub climb: Option<ClimbMetrics>,
+    pub trace: Vec<TraceSample>,
+}

@@ -1,0 +1,74 @@
+//! What a climb measured: the forces at each critical instant against their plan, and
+//! the climb's summary in the run's result.
+
+use serde::Serialize;
+
+/// One critical instant as executed: planned and simulated forces on its feet.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct InstantRecord {
+    pub round: usize,
+    pub label: String,
+    /// Simulated time it was measured at, s.
+    pub time: f64,
+    pub legs: Vec<String>,
+    pub planned: Vec<[f64; 3]>,
+    pub simulated: Vec<[f64; 3]>,
+    /// Per foot `|f_sim − f_plan| / |f_plan|`.
+    pub errors: Vec<f64>,
+    /// Planned and simulated friction safety factor `min μ f_n / |f_t|` over its feet.
+    pub planned_s_mu: f64,
+    pub simulated_s_mu: f64,
+    pub planned_s_tau: f64,
+}
+
+/// What a climb did.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct ClimbMetrics {
+    /// Body height gained from the start to the end of the run, m, and what the plan gains.
+    pub height_climbed: f64,
+    pub planned_climb: f64,
+    pub rounds_planned: usize,
+    pub rounds_done: usize,
+    /// Largest slide of any foot on its wall while it held, m.
+    pub max_slip: f64,
+    /// Largest |demand| / τ_max of any joint.
+    pub peak_torque_ratio: f64,
+    /// Lowest planned safety factors over every critical instant, and the simulated ones:
+    /// friction at the measured instants, torque `1 / peak_torque_ratio`.
+    pub planned_s_tau: f64,
+    pub planned_s_mu: f64,
+    pub simulated_s_tau: f64,
+    pub simulated_s_mu: f64,
+    /// Planned against simulated foot forces over all measured instants: median and 90th
+    /// percentile of the relative error.
+    pub force_error_median: f64,
+    pub force_error_p90: f64,
+    /// Control cycles in which a leg's target was out of its reach, per leg (it kept its
+    /// last goal); 0 when the plan is followed.
+    pub unreachable_cycles: Vec<u64>,
+    /// Largest body yaw reached, deg (the obstacle scenario turns).
+    pub max_yaw_deg: f64,
+    /// Region names each foot used, per leg.
+    pub regions_used: Vec<Vec<String>>,
+    /// Execution speed: planned climb over the schedule's length, m/min.
+    pub speed: f64,
+    /// Size and proof of the posture plan, and the force planning effort.
+    pub posture_variables: usize,
+    pub posture_binaries: usize,
+    pub posture_constraints: usize,
+    pub posture_solution: planners::mip::MipSolution,
+    pub force_plans: usize,
+    pub force_plan_time: f64,
+    pub rounds: Vec<planners::posture::PlannedRound>,
+    pub instants: Vec<InstantRecord>,
+}
+
+/// Median and 90th percentile.
+pub fn percentiles(mut v: Vec<f64>) -> (f64, f64) {
+    if v.is_empty() {
+        return (0.0, 0.0);
+    }
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    (at(0.5), at(0.9))
+}

@@ -1,0 +1,223 @@
+//! The climb (section 5.1): once the stance is loaded and has held still for
+//! [`HOLD_BEFORE`], the gait controller executes the plan through the bus; each critical
+//! instant's foot forces are measured against their force plan as its phase ends, and
+//! the climb is judged on height, rounds and force agreement.
+
+mod metrics;
+mod plan;
+
+pub use metrics::{percentiles, ClimbMetrics, InstantRecord};
+pub use plan::{plan_climb, posture_problem, ClimbPlan, HOLD_AFTER, HOLD_BEFORE};
+
+use super::{Task, TaskReport};
+use crate::metrics::{FailureKind, Monitor};
+use crate::sensors::{BodyState, FootContact};
+use crate::stance::StancePlan;
+use nalgebra::{Point3, UnitQuaternion};
+use planners::control::climb::ClimbController;
+use planners::control::gait::PhaseKind;
+use planners::control::servos::ServoGroup;
+use planners::control::stance::StanceController;
+use planners::control::ServoBus;
+use planners::force::friction_safety;
+use planners::PlannerError;
+use robots::RobotModel;
+use worlds::Scenario;
+
+/// A climb in progress.
+pub struct Climb<'a> {
+    plan: &'a ClimbPlan,
+    legs: Vec<String>,
+    /// Body height at the start, m.
+    start_height: f64,
+    /// Loads the stance, then hands over to the climber.
+    stance: StanceController,
+    climber: ClimbController,
+    /// The critical instants measured so far, and the next phase to look at.
+    instants: Vec<InstantRecord>,
+    next_phase: usize,
+}
+
+impl<'a> Climb<'a> {
+    pub fn new(robot: &RobotModel, scenario: &Scenario, stance: &StancePlan, plan: &'a ClimbPlan) -> Self {
+        let mut servos = ServoGroup::new(robot);
+        servos.started = true; // the stance controller powers them up
+        let start = scenario.settle_time() + HOLD_BEFORE;
+        Climb {
+            plan,
+            legs: robot.legs.iter().map(|l| l.name.clone()).collect(),
+            start_height: stance.body_pose.translation.z,
+            stance: super::hold::stance_controller(robot, scenario, stance),
+            climber: ClimbController::new(robot, plan.schedule.clone(), plan.gait, start, servos, stance.q_push.clone()),
+            instants: Vec::new(),
+            next_phase: 0,
+        }
+    }
+
+    fn climbing(&self, t: f64) -> bool {
+        t >= self.climber.start_time
+    }
+
+    /// The climb's metrics at run time `t`, the body having ended at `end`.
+    fn metrics(&self, t: f64, end: &BodyState, monitor: &Monitor) -> ClimbMetrics {
+        let (plan, c) = (self.plan, &self.climber);
+        let tau = t - c.start_time;
+        let per_round = plan.gait.leg_time() * plan.order.len() as f64;
+        let rounds_planned = plan.plan.rounds.len() - 1;
+        let rounds_done = if tau <= 0.0 { 0 } else { ((tau + 1e-9) / per_round).floor() as usize }.min(rounds_planned);
+        let errors: Vec<f64> = self.instants.iter().flat_map(|i| i.errors.iter().copied()).collect();
+        let (median, p90) = percentiles(errors);
+        let peak = monitor.joint_metrics.iter().map(|j| j.peak_torque_ratio).fold(0.0, f64::max);
+        let (planned_s_tau, planned_s_mu) = plan.schedule.lowest_safety_factors();
+        let duration = plan.schedule.duration;
+        ClimbMetrics {
+            height_climbed: end.position[2] - self.start_height,
+            planned_climb: plan.plan.climb(),
+            rounds_planned,
+            rounds_done,
+            max_slip: monitor.feet.iter().map(|f| f.max_slip).fold(0.0, f64::max),
+            peak_torque_ratio: peak,
+            planned_s_tau,
+            planned_s_mu,
+            simulated_s_tau: 1.0 / peak.max(1e-12),
+            simulated_s_mu: self.instants.iter().map(|i| i.simulated_s_mu).fold(f64::INFINITY, f64::min),
+            force_error_median: median,
+            force_error_p90: p90,
+            unreachable_cycles: c.unreachable.clone(),
+            max_yaw_deg: plan.plan.rounds.iter().map(|r| r.rotation[2].abs()).fold(0.0, f64::max).to_degrees(),
+            regions_used: plan.regions_used(self.legs.len(), &plan.plan.legs),
+            speed: if duration > 0.0 { plan.plan.climb() / duration * 60.0 } else { 0.0 },
+            posture_variables: plan.plan.variables,
+            posture_binaries: plan.plan.binaries,
+            posture_constraints: plan.plan.constraints,
+            posture_solution: plan.plan.solution.clone(),
+            force_plans: plan.schedule.instants.len() + 1,
+            force_plan_time: plan.schedule.force_time,
+            rounds: plan.plan.rounds.clone(),
+            instants: self.instants.clone(),
+        }
+    }
+
+    /// The climb's own criteria: every round done, the height, the force agreement.
+    fn judge(&self, t: f64, m: &ClimbMetrics, monitor: &mut Monitor) {
+        let task = &self.plan.task;
+        if m.rounds_done < m.rounds_planned {
+            monitor.record(FailureKind::ClimbShort, t, format!("the run ended after {} of {} rounds", m.rounds_done, m.rounds_planned));
+        }
+        if m.height_climbed < task.min_climb {
+            monitor.record(FailureKind::ClimbShort, t, format!("climbed {:.3} m, less than {} m", m.height_climbed, task.min_climb));
+        }
+        if m.force_error_median > task.max_force_error {
+            monitor.record(
+                FailureKind::ForceMismatch,
+                t,
+                format!("simulated foot forces {:.1} % off the plan (median), more than {:.1} %", 100.0 * m.force_error_median, 100.0 * task.max_force_error),
+            );
+        }
+    }
+}
+
+impl Task for Climb<'_> {
+    fn holds_still(&self) -> bool {
+        false
+    }
+
+    fn end_time(&self) -> Option<f64> {
+        Some(self.climber.start_time + self.climber.schedule.duration + HOLD_AFTER)
+    }
+
+    fn goals(&mut self, t: f64, imu: UnitQuaternion<f64>) -> Vec<f64> {
+        if self.climbing(t) {
+            self.climber.goals(t, Some(imu))
+        } else {
+            self.stance.goals(t)
+        }
+    }
+
+    /// The stance controller's until the climb starts, then the climber's.
+    fn servos(&self) -> &ServoGroup {
+        if self.climber.servos.cycles > 0 {
+            &self.climber.servos
+        } else {
+            &self.stance.servos
+        }
+    }
+
+    fn cycle(&mut self, t: f64, imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        if self.climbing(t) {
+            self.climber.cycle(t, Some(imu), buses)
+        } else {
+            self.stance.cycle(t, buses)
+        }
+    }
+
+    /// Off its foothold from the unload until it is loaded again: the moving leg.
+    fn footholds(&self, t: f64) -> Option<Vec<bool>> {
+        let c = &self.climber;
+        let tau = t - c.start_time;
+        let phase = &c.schedule.phases[c.schedule.phase_index(tau)?];
+        (tau >= 0.0).then(|| {
+            (0..self.legs.len())
+                .map(|li| !(phase.leg == li && matches!(phase.kind, PhaseKind::Unload | PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place | PhaseKind::Load)))
+                .collect()
+        })
+    }
+
+    /// The forces of each critical instant whose phase just ended.
+    fn observe(&mut self, t: f64, feet: &[(FootContact, Point3<f64>)]) {
+        let schedule = &self.climber.schedule;
+        let tau = t - self.climber.start_time;
+        if schedule.phase_index(tau).is_none() {
+            return;
+        }
+        while self.next_phase < schedule.phases.len() && schedule.phases[self.next_phase].end <= tau {
+            let p = &schedule.phases[self.next_phase];
+            self.next_phase += 1;
+            let Some(i) = p.instant else { continue };
+            let inst = &schedule.instants[i];
+            let (mut planned, mut simulated, mut errors) = (vec![], vec![], vec![]);
+            let mut s_mu = f64::INFINITY;
+            for (ci, contact) in inst.posture.contacts.iter().enumerate() {
+                let fp = inst.plan.forces[ci];
+                let f = feet[contact.leg].0.force();
+                errors.push((f - fp).norm() / fp.norm().max(1e-9));
+                planned.push(fp.into());
+                simulated.push(f.into());
+                s_mu = s_mu.min(friction_safety(&f, &contact.normal, contact.mu));
+            }
+            self.instants.push(InstantRecord {
+                round: inst.round,
+                label: inst.label.clone(),
+                time: t,
+                legs: inst.posture.contacts.iter().map(|c| self.legs[c.leg].clone()).collect(),
+                planned,
+                simulated,
+                errors,
+                planned_s_mu: inst.plan.s_mu,
+                simulated_s_mu: s_mu,
+                planned_s_tau: inst.plan.s_tau,
+            });
+        }
+    }
+
+    fn activity(&self, t: f64) -> Option<usize> {
+        if self.climbing(t) {
+            self.climber.schedule.phase_index(t - self.climber.start_time)
+        } else {
+            None
+        }
+    }
+
+    fn describe(&self, activity: usize) -> String {
+        let p = &self.climber.schedule.phases[activity];
+        format!("round {}: {} {:?}", p.round, self.legs[p.leg], p.kind)
+    }
+
+    fn finish(&self, t: f64, end: &BodyState, monitor: &mut Monitor) -> TaskReport {
+        let m = self.metrics(t, end, monitor);
+        if !monitor.must_stop() {
+            self.judge(t, &m, monitor);
+        }
+        TaskReport::Climb(Box::new(m))
+    }
+}

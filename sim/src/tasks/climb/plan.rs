@@ -1,0 +1,87 @@
+//! A climb's plan, made before it starts: the scenario's stance, then the posture plan
+//! (section 5.1.3), the force plan of every critical instant (section 5.1.4) and the
+//! gait's schedule that executes them.
+
+use crate::stance::StancePlan;
+use crate::SimError;
+use nalgebra::{Isometry3, Translation3, UnitQuaternion};
+use planners::control::gait::{self, GaitSettings, Schedule};
+use planners::posture::{wall_regions, PosturePlan, PostureProblem, PostureSettings};
+use robots::RobotModel;
+use worlds::{ClimbTask, Scenario, World};
+
+/// How long the climber holds still before its first move, s after the stance settles.
+pub const HOLD_BEFORE: f64 = 0.5;
+/// And after its last, s.
+pub const HOLD_AFTER: f64 = 1.0;
+
+/// Everything planned for a climb before it starts.
+#[derive(Debug, Clone)]
+pub struct ClimbPlan {
+    pub task: ClimbTask,
+    pub posture_settings: PostureSettings,
+    pub gait: GaitSettings,
+    pub order: Vec<usize>,
+    pub plan: PosturePlan,
+    pub schedule: Schedule,
+}
+
+fn settings<T: serde::de::DeserializeOwned>(scenario: &Scenario, field: &str, table: &toml::Table) -> Result<T, SimError> {
+    toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| SimError::field(scenario, field, e.message()))
+}
+
+/// The posture planner's problem and settings for `task` from the stance.
+pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, stance: &StancePlan) -> Result<(PostureProblem, PostureSettings, GaitSettings, Vec<usize>), SimError> {
+    let err = |field: &str, message: String| SimError::field(scenario, field, message);
+    let posture_settings: PostureSettings = settings(scenario, "task.posture", &task.posture)?;
+    let gait: GaitSettings = settings(scenario, "task.gait", &task.gait)?;
+    if posture_settings.rounds == 0 {
+        return Err(err("task.posture.rounds", "must be at least 1".into()));
+    }
+    let legs: Vec<&str> = robot.legs.iter().map(|l| l.name.as_str()).collect();
+    let mut order = Vec::new();
+    for name in &task.order {
+        let i = legs.iter().position(|l| l == name).ok_or_else(|| err("task.order", format!("{} has no leg `{name}`; its legs are {legs:?}", robot.name)))?;
+        if order.contains(&i) {
+            return Err(err("task.order", format!("leg `{name}` is listed twice")));
+        }
+        order.push(i);
+    }
+    let start = stance.posture(&world);
+    if start.contacts.len() != order.len() || start.contacts.iter().any(|c| !order.contains(&c.leg)) {
+        return Err(err("task.order", "must list exactly the legs with a foothold in [stance.feet]".into()));
+    }
+    let nominal = start.contacts.iter().map(|c| start.body.inverse() * c.point).collect();
+    let goal_body = start.body
+        * Isometry3::from_parts(Translation3::new(task.goal_x, 0.0, task.height), UnitQuaternion::from_euler_angles(0.0, 0.0, task.goal_yaw_deg.to_radians()));
+    let regions = wall_regions(&world, posture_settings.margin);
+    Ok((PostureProblem { start, goal_body, nominal, regions }, posture_settings, gait, order))
+}
+
+/// Plans the climb of `task` from the stance: postures, then the force plan of every
+/// critical instant and the gait's schedule.
+pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, stance: &StancePlan) -> Result<ClimbPlan, SimError> {
+    let err = |field: &str, message: String| SimError::field(scenario, field, message);
+    let (problem, posture_settings, gait, order) = posture_problem(robot, world, scenario, task, stance)?;
+    let plan = problem.solve(&posture_settings).map_err(|e| err("task", e.to_string()))?;
+    let force = crate::stance::force_settings(scenario.stance.force_plan.as_ref(), scenario.physics.gravity);
+    let schedule = gait::schedule(robot, &plan, &order, &force, &gait).map_err(|e| err("task", format!("force plan: {e}")))?;
+    Ok(ClimbPlan { task: task.clone(), posture_settings, gait, order, plan, schedule })
+}
+
+impl ClimbPlan {
+    /// Regions each leg uses over the plan (in order, without repeats), per robot leg.
+    pub fn regions_used(&self, nlegs: usize, leg_of: &[usize]) -> Vec<Vec<String>> {
+        let mut out = vec![Vec::new(); nlegs];
+        for r in &self.plan.rounds {
+            for (c, &reg) in r.regions.iter().enumerate() {
+                let name = &self.plan.region_names[reg];
+                let used: &mut Vec<String> = &mut out[leg_of[c]];
+                if used.last() != Some(name) {
+                    used.push(name.clone());
+                }
+            }
+        }
+        out
+    }
+}

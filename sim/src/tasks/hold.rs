@@ -1,0 +1,57 @@
+//! Hold the stance (section 4.2): ramp every foot into its wall and keep it there; the
+//! run is judged by the monitor's criteria alone (slip, lost feet, over-torque, fall,
+//! and creep: the body must hold still).
+
+use super::{Task, TaskReport};
+use crate::metrics::Monitor;
+use crate::sensors::BodyState;
+use crate::stance::StancePlan;
+use nalgebra::UnitQuaternion;
+use planners::control::stance::StanceController;
+use planners::control::servos::ServoGroup;
+use planners::control::ServoBus;
+use planners::PlannerError;
+use robots::RobotModel;
+use worlds::Scenario;
+
+/// The controller that loads a stance: from goals that hold each leg's weight to the
+/// pushed goals over the scenario's push ramp.
+pub fn stance_controller(robot: &RobotModel, scenario: &Scenario, stance: &StancePlan) -> StanceController {
+    StanceController::new(robot, stance.q_hover.clone(), stance.q_push.clone(), scenario.stance.push_ramp)
+}
+
+pub struct Hold {
+    stance: StanceController,
+}
+
+impl Hold {
+    pub fn new(robot: &RobotModel, scenario: &Scenario, stance: &StancePlan) -> Self {
+        Hold { stance: stance_controller(robot, scenario, stance) }
+    }
+}
+
+impl Task for Hold {
+    fn holds_still(&self) -> bool {
+        true
+    }
+
+    fn end_time(&self) -> Option<f64> {
+        None
+    }
+
+    fn goals(&mut self, t: f64, _imu: UnitQuaternion<f64>) -> Vec<f64> {
+        self.stance.goals(t)
+    }
+
+    fn servos(&self) -> &ServoGroup {
+        &self.stance.servos
+    }
+
+    fn cycle(&mut self, t: f64, _imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        self.stance.cycle(t, buses)
+    }
+
+    fn finish(&self, _t: f64, _end: &BodyState, _monitor: &mut Monitor) -> TaskReport {
+        TaskReport::Hold
+    }
+}
