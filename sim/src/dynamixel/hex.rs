@@ -7,7 +7,7 @@ pub fn encode(bytes: &[u8]) -> String {
 
 /// `"ff0d"` → `[0xff, 0x0d]`; `None` if the text has an odd length or a non-hex digit.
 pub fn decode(text: &str) -> Option<Vec<u8>> {
-    if text.len() % 2 != 0 {
+    if !text.len().is_multiple_of(2) {
         return None;
     }
     (0..text.len()).step_by(2).map(|i| text.get(i..i + 2).and_then(|d| u8::from_str_radix(d, 16).ok())).collect()

@@ -47,14 +47,14 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
         }
         order.push(i);
     }
-    let start = stance.posture(&world);
+    let start = stance.posture(world);
     if start.contacts.len() != order.len() || start.contacts.iter().any(|c| !order.contains(&c.leg)) {
         return Err(err("task.order", "must list exactly the legs with a foothold in [stance.feet]".into()));
     }
     let nominal = start.contacts.iter().map(|c| start.body.inverse() * c.point).collect();
     let goal_body = start.body
         * Isometry3::from_parts(Translation3::new(task.goal_x, 0.0, task.height), UnitQuaternion::from_euler_angles(0.0, 0.0, task.goal_yaw_deg.to_radians()));
-    let regions = wall_regions(&world, posture_settings.margin);
+    let regions = wall_regions(world, posture_settings.margin);
     Ok((PostureProblem { start, goal_body, nominal, regions }, posture_settings, gait, order))
 }
 
