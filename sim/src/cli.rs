@@ -45,6 +45,11 @@ enum Command {
         /// Stop after this many new points (resume later by running the same command).
         #[arg(long, value_name = "M")]
         max_points: Option<usize>,
+        /// Also log the feasible-region map to Rerun: a file (`map.rrd`), `spawn` (start
+        /// the viewer) or `connect[=URL]`; each point's result is its label. Needs the
+        /// `rerun` feature.
+        #[arg(long, value_name = "SINK")]
+        rerun: Option<String>,
     },
     /// Merge result files (or folders of them, e.g. the shards') into one results.jsonl,
     /// results.csv and map.png.
@@ -128,7 +133,7 @@ pub fn main() -> ExitCode {
             (scenario, duration, json, trace_rate, dxl_pty, realtime_factor, rerun, rerun_rate)
         }
         None => (default_scenario(), None, None, 50.0, false, None, None, 60.0),
-        Some(Command::Batch { sweep, jobs, shard, out, max_points }) => return batch(&sweep, jobs, shard, out, max_points),
+        Some(Command::Batch { sweep, jobs, shard, out, max_points, rerun }) => return batch(&sweep, jobs, shard, out, max_points, rerun.as_deref()),
         Some(Command::Merge { inputs, out }) => return merge(&inputs, &out),
         Some(Command::Plot { results, out, agreement }) => return plot(&results, out, agreement),
         Some(Command::Plan { scenario, mps, json }) => {
@@ -347,12 +352,19 @@ fn print_summary(r: &RunResult, wall: f64) {
     println!("{}: {}", if r.outcome.success { "SUCCESS" } else { "FAILURE" }, r.outcome.reason);
 }
 
-fn batch(sweep_path: &std::path::Path, jobs: Option<usize>, shard: Option<String>, out: Option<PathBuf>, max_points: Option<usize>) -> ExitCode {
+fn batch(sweep_path: &std::path::Path, jobs: Option<usize>, shard: Option<String>, out: Option<PathBuf>, max_points: Option<usize>, rerun: Option<&str>) -> ExitCode {
     use crate::batch::{run_batch, BatchOptions, Shard};
     let sweep = match worlds::Sweep::load(sweep_path) {
         Ok(s) => s,
         Err(e) => {
             eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let record = match rerun.map(sweep_sink).transpose() {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("error: {}: --rerun: {e}", sweep_path.display());
             return ExitCode::from(2);
         }
     };
@@ -376,6 +388,12 @@ fn batch(sweep_path: &std::path::Path, jobs: Option<usize>, shard: Option<String
             let count = |f: &dyn Fn(&crate::batch::PointResult) -> bool| s.results.iter().filter(|r| f(r)).count();
             println!("{} points in this shard: {} already done, {} run now; {} good, {} not", s.points, s.skipped, s.ran, count(&|r| r.outcome.good()), count(&|r| !r.outcome.good()));
             println!("results: {} and {}", s.jsonl.display(), s.csv.display());
+            if let Some(sink) = &record {
+                if let Err(e) = record_sweep(sink, &sweep, &s.results) {
+                    eprintln!("error: {e}");
+                    return ExitCode::from(2);
+                }
+            }
             if shard.count == 1 {
                 let map = out_dir.join("map.png");
                 match crate::plot::feasibility_map(&map, &s.results) {
@@ -392,6 +410,32 @@ fn batch(sweep_path: &std::path::Path, jobs: Option<usize>, shard: Option<String
             ExitCode::from(2)
         }
     }
+}
+
+/// The sink of `chimney batch --rerun`, checked before the sweep runs.
+#[cfg(feature = "rerun")]
+type SweepSink = crate::observers::record::Sink;
+#[cfg(not(feature = "rerun"))]
+type SweepSink = ();
+
+#[cfg(feature = "rerun")]
+fn sweep_sink(s: &str) -> Result<SweepSink, String> {
+    crate::observers::record::Sink::parse(s)
+}
+#[cfg(not(feature = "rerun"))]
+fn sweep_sink(_: &str) -> Result<SweepSink, String> {
+    Err("this chimney was built without Rerun: build with `--features rerun`".into())
+}
+
+#[cfg(feature = "rerun")]
+fn record_sweep(sink: &SweepSink, sweep: &worlds::Sweep, results: &[crate::batch::PointResult]) -> Result<(), crate::SimError> {
+    crate::observers::record::sweep::record(sink, sweep, results)?;
+    println!("sweep recording: {sink:?}");
+    Ok(())
+}
+#[cfg(not(feature = "rerun"))]
+fn record_sweep(_: &SweepSink, _: &worlds::Sweep, _: &[crate::batch::PointResult]) -> Result<(), crate::SimError> {
+    Ok(())
 }
 
 fn merge(inputs: &[PathBuf], out: &std::path::Path) -> ExitCode {

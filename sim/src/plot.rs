@@ -22,7 +22,7 @@ pub fn outcome_color(o: PointOutcome) -> [u8; 3] {
 }
 
 /// The two axes: names and sorted distinct values of the first two parameters.
-fn axes(results: &[PointResult]) -> Option<((String, Vec<f64>), (String, Vec<f64>))> {
+pub fn axes(results: &[PointResult]) -> Option<((String, Vec<f64>), (String, Vec<f64>))> {
     let first = results.first()?;
     let mut names: Vec<&String> = first.params.keys().collect();
     // Fig 5.7's axes first when they are there.

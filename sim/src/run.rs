@@ -43,7 +43,7 @@ impl<'a> Run<'a> {
         for (s, g) in servos.iter_mut().zip(&stance.q_hover) {
             s.goal = *g;
         }
-        let task = setup.task.start(robot, sc, stance);
+        let task = setup.task.start(robot, &setup.world, sc, stance);
         let mut monitor = Monitor::new(
             sc.success.clone(),
             robot.legs.iter().map(|l| l.name.clone()).collect(),
@@ -219,10 +219,11 @@ pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
         }
         trace.observe(&view);
     }
+    let result = run.finish(trace.samples);
     for o in observers {
-        o.finish();
+        o.finish(&result);
     }
-    Ok(run.finish(trace.samples))
+    Ok(result)
 }
 
 /// Loads and runs a scenario file.

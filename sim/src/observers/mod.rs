@@ -34,8 +34,8 @@ pub struct View<'a> {
 pub trait Observer {
     /// After every step (and once before the first).
     fn observe(&mut self, view: &View<'_>);
-    /// After the last.
-    fn finish(self: Box<Self>) {}
+    /// After the last, with the result.
+    fn finish(self: Box<Self>, _result: &crate::RunResult) {}
 }
 
 /// The observers `options` ask for: the Rerun recorder, pacing, progress on a terminal

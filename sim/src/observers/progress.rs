@@ -31,7 +31,7 @@ impl Observer for Progress {
         }
     }
 
-    fn finish(self: Box<Self>) {
+    fn finish(self: Box<Self>, _result: &crate::RunResult) {
         if self.started.elapsed().as_secs_f64() > 0.5 {
             eprintln!("\r  t = {:.2} / {:.2} s", self.time, self.duration);
         }

@@ -2,7 +2,7 @@
 //! run is judged by the monitor's criteria alone (slip, lost feet, over-torque, fall,
 //! and creep: the body must hold still).
 
-use super::{Task, TaskReport};
+use super::{PlannedForce, Task, TaskReport};
 use crate::metrics::Monitor;
 use crate::sensors::BodyState;
 use crate::stance::StancePlan;
@@ -12,7 +12,7 @@ use planners::control::servos::ServoGroup;
 use planners::control::ServoBus;
 use planners::PlannerError;
 use robots::RobotModel;
-use worlds::Scenario;
+use worlds::{Scenario, World};
 
 /// The controller that loads a stance: from goals that hold each leg's weight to the
 /// pushed goals over the scenario's push ramp.
@@ -20,13 +20,19 @@ pub fn stance_controller(robot: &RobotModel, scenario: &Scenario, stance: &Stanc
     StanceController::new(robot, stance.q_hover.clone(), stance.q_push.clone(), scenario.stance.push_ramp)
 }
 
+/// The stance's force plan as planned feet, when it has one.
+pub fn stance_forces(world: &World, stance: &StancePlan) -> Option<Vec<PlannedForce>> {
+    stance.force_plan.as_ref().map(|plan| PlannedForce::of(&stance.posture(world), plan))
+}
+
 pub struct Hold {
     stance: StanceController,
+    planned: Option<Vec<PlannedForce>>,
 }
 
 impl Hold {
-    pub fn new(robot: &RobotModel, scenario: &Scenario, stance: &StancePlan) -> Self {
-        Hold { stance: stance_controller(robot, scenario, stance) }
+    pub fn new(robot: &RobotModel, world: &World, scenario: &Scenario, stance: &StancePlan) -> Self {
+        Hold { stance: stance_controller(robot, scenario, stance), planned: stance_forces(world, stance) }
     }
 }
 
@@ -49,6 +55,10 @@ impl Task for Hold {
 
     fn cycle(&mut self, t: f64, _imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         self.stance.cycle(t, buses)
+    }
+
+    fn planned_forces(&self, _t: f64) -> Option<&[PlannedForce]> {
+        self.planned.as_deref()
     }
 
     fn finish(&self, _t: f64, _end: &BodyState, _monitor: &mut Monitor) -> TaskReport {

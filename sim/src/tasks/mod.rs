@@ -14,7 +14,7 @@ use crate::metrics::Monitor;
 use crate::sensors::{BodyState, FootContact};
 use crate::stance::StancePlan;
 use crate::SimError;
-use nalgebra::{Point3, UnitQuaternion};
+use nalgebra::{Point3, UnitQuaternion, Vector3};
 use planners::control::servos::ServoGroup;
 use planners::control::ServoBus;
 use planners::PlannerError;
@@ -38,10 +38,10 @@ impl TaskPlan {
     }
 
     /// The task, ready to run from the stance.
-    pub fn start<'a>(&'a self, robot: &RobotModel, scenario: &Scenario, stance: &StancePlan) -> Box<dyn Task + 'a> {
+    pub fn start<'a>(&'a self, robot: &RobotModel, world: &World, scenario: &Scenario, stance: &StancePlan) -> Box<dyn Task + 'a> {
         match self {
-            TaskPlan::Hold => Box::new(hold::Hold::new(robot, scenario, stance)),
-            TaskPlan::Climb(plan) => Box::new(climb::Climb::new(robot, scenario, stance, plan)),
+            TaskPlan::Hold => Box::new(hold::Hold::new(robot, world, scenario, stance)),
+            TaskPlan::Climb(plan) => Box::new(climb::Climb::new(robot, world, scenario, stance, plan)),
         }
     }
 }
@@ -51,6 +51,23 @@ impl TaskPlan {
 pub enum TaskReport {
     Hold,
     Climb(Box<climb::ClimbMetrics>),
+}
+
+/// One foot's planned contact force (section 5.1.4).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedForce {
+    pub leg: usize,
+    /// The surface's force on the foot, N (world), and the surface's normal and μ.
+    pub force: Vector3<f64>,
+    pub normal: Vector3<f64>,
+    pub mu: f64,
+}
+
+impl PlannedForce {
+    /// The feet of a force plan for `posture`.
+    pub fn of(posture: &planners::contact::Posture, plan: &planners::force::ForcePlan) -> Vec<PlannedForce> {
+        posture.contacts.iter().zip(&plan.forces).map(|(c, f)| PlannedForce { leg: c.leg, force: *f, normal: c.normal, mu: c.mu }).collect()
+    }
 }
 
 /// A task in progress: its controller, what it measures, and its judgement.
@@ -82,6 +99,12 @@ pub trait Task {
     /// What the task is doing at `t`, as an index that changes when it moves on to
     /// something else (`None`: nothing of its own yet), for the event log.
     fn activity(&self, _t: f64) -> Option<usize> {
+        None
+    }
+
+    /// The force plan the feet are being brought to at `t`: one entry per planned foot
+    /// (`None`: no plan, the feet are commanded positions only).
+    fn planned_forces(&self, _t: f64) -> Option<&[PlannedForce]> {
         None
     }
 

@@ -9,7 +9,7 @@ mod plan;
 pub use metrics::{percentiles, ClimbMetrics, InstantRecord};
 pub use plan::{plan_climb, posture_problem, ClimbPlan, HOLD_AFTER, HOLD_BEFORE};
 
-use super::{Task, TaskReport};
+use super::{PlannedForce, Task, TaskReport};
 use crate::metrics::{FailureKind, Monitor};
 use crate::sensors::{BodyState, FootContact};
 use crate::stance::StancePlan;
@@ -22,7 +22,7 @@ use planners::control::ServoBus;
 use planners::force::friction_safety;
 use planners::PlannerError;
 use robots::RobotModel;
-use worlds::Scenario;
+use worlds::{Scenario, World};
 
 /// A climb in progress.
 pub struct Climb<'a> {
@@ -36,10 +36,15 @@ pub struct Climb<'a> {
     /// The critical instants measured so far, and the next phase to look at.
     instants: Vec<InstantRecord>,
     next_phase: usize,
+    /// The stance's planned feet, then per critical instant its planned feet, and per
+    /// gait phase the instant it leads to.
+    stance_forces: Option<Vec<PlannedForce>>,
+    instant_forces: Vec<Vec<PlannedForce>>,
+    phase_instant: Vec<Option<usize>>,
 }
 
 impl<'a> Climb<'a> {
-    pub fn new(robot: &RobotModel, scenario: &Scenario, stance: &StancePlan, plan: &'a ClimbPlan) -> Self {
+    pub fn new(robot: &RobotModel, world: &World, scenario: &Scenario, stance: &StancePlan, plan: &'a ClimbPlan) -> Self {
         let mut servos = ServoGroup::new(robot);
         servos.started = true; // the stance controller powers them up
         let start = scenario.settle_time() + HOLD_BEFORE;
@@ -51,6 +56,9 @@ impl<'a> Climb<'a> {
             climber: ClimbController::new(robot, plan.schedule.clone(), plan.gait, start, servos, stance.q_push.clone()),
             instants: Vec::new(),
             next_phase: 0,
+            stance_forces: super::hold::stance_forces(world, stance),
+            instant_forces: plan.schedule.instants.iter().map(|i| PlannedForce::of(&i.posture, &i.plan)).collect(),
+            phase_instant: (0..plan.schedule.phases.len()).map(|k| plan.schedule.phases[k..].iter().find_map(|p| p.instant)).collect(),
         }
     }
 
@@ -205,6 +213,13 @@ impl Task for Climb<'_> {
             self.climber.schedule.phase_index(t - self.climber.start_time)
         } else {
             None
+        }
+    }
+
+    fn planned_forces(&self, t: f64) -> Option<&[PlannedForce]> {
+        match self.activity(t) {
+            Some(k) => self.phase_instant[k].map(|i| self.instant_forces[i].as_slice()),
+            None => self.stance_forces.as_deref(),
         }
     }
 
