@@ -105,7 +105,7 @@ pub fn send(rec: &RecordingStream, app_id: &'static str, root: Node, timeline: O
     let root = if matches!(root, Node::View { .. }) { Node::tabs(vec![root]) } else { root };
     let mut next = 0u32;
     let root_id = log_node(&bp_rec, &root, &mut next)?;
-    bp_rec.log("viewport", &bp::ViewportBlueprint::new().with_root_container(bpc::RootContainer(root_id.into())).with_auto_layout(false).with_auto_views(false))?;
+    bp_rec.log("viewport", &bp::ViewportBlueprint::new().with_root_container(bpc::RootContainer(root_id)).with_auto_layout(false).with_auto_views(false))?;
     bp_rec.log("blueprint_panel", &bp::PanelBlueprint::new().with_state(bpc::PanelState::Collapsed))?;
     let mut time_panel = bp::TimePanelBlueprint::new().with_state(bpc::PanelState::Collapsed);
     if let Some(t) = timeline {
