@@ -6,8 +6,8 @@
 //! Run: `cargo bench -p sim --bench bus`
 
 use planners::control::{addr, ServoBus};
-use sim::dynamixel::hardware::RobotHardware;
-use sim::dynamixel::BusSettings;
+use sim::hardware::RobotHardware;
+use dynamixel::BusSettings;
 use sim::{Run, Setup};
 use std::time::Instant;
 

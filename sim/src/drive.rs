@@ -2,8 +2,8 @@
 //! Dynamixel buses each control cycle, or, with `--dxl-pty`, from outside clients over
 //! pseudo-terminals while the task's controller is off.
 
-use crate::dynamixel::hardware::RobotHardware;
-use crate::dynamixel::BusSettings;
+use crate::hardware::RobotHardware;
+use dynamixel::BusSettings;
 use crate::physics::Physics;
 use crate::sensors;
 use crate::servo::Servo;

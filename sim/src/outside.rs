@@ -2,8 +2,8 @@
 //! pseudo-terminal a bus: their bytes go through the emulated bus each step and the
 //! answers back, and the goals and gains they write drive the joints.
 
-use crate::dynamixel::hardware::RobotHardware;
-use crate::dynamixel::pty::Pty;
+use crate::hardware::RobotHardware;
+use dynamixel::pty::Pty;
 use crate::servo::Servo;
 use crate::SimError;
 use robots::RobotModel;

@@ -6,18 +6,14 @@ pub mod climb;
 pub mod gait;
 pub mod servos;
 pub mod stance;
+mod wire;
 
 use crate::PlannerError;
 use std::f64::consts::PI;
 
 /// Control-table addresses the controllers use (Protocol 2.0, MX-106 2.0 and X series).
 pub mod addr {
-    pub const TORQUE_ENABLE: u16 = 64;
-    pub const POSITION_P_GAIN: u16 = 84;
-    pub const GOAL_PWM: u16 = 100;
-    pub const GOAL_POSITION: u16 = 116;
-    pub const PRESENT_CURRENT: u16 = 126;
-    pub const PRESENT_POSITION: u16 = 132;
+    pub use dynamixel::table::{GOAL_POSITION, GOAL_PWM, POSITION_P_GAIN, PRESENT_CURRENT, PRESENT_POSITION, TORQUE_ENABLE};
 }
 
 /// The instructions a controller sends (Protocol 2.0 sync write / sync read).

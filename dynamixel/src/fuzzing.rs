@@ -2,10 +2,10 @@
 //! over a fixed pseudo-random corpus in the tests so that a regression shows without
 //! cargo-fuzz.
 
-use super::bus::{Bus, BusSettings};
-use super::codec::{encode, Frame, Parser};
-use super::device::Device;
-use super::table::Model;
+use crate::bus::{Bus, BusSettings};
+use crate::codec::{encode, Frame, Parser};
+use crate::device::Device;
+use crate::table::Model;
 
 /// Feeds `data` to a parser (in two pieces) and to a bus of three servos, and checks:
 /// every decoded packet re-encodes into bytes that decode to the same packet; the
@@ -33,7 +33,7 @@ pub fn check(data: &[u8]) {
         let mut rp = Parser::new();
         for f in rp.feed(&t.response) {
             match f {
-                Frame::Packet(s) => assert_eq!(s.kind, super::codec::STATUS, "the bus only sends status packets"),
+                Frame::Packet(s) => assert_eq!(s.kind, crate::codec::STATUS, "the bus only sends status packets"),
                 Frame::BadCrc { .. } => panic!("the bus sent a bad CRC"),
             }
         }

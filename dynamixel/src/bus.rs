@@ -1,9 +1,9 @@
 //! An RS-485 Dynamixel bus: the servos on it, dispatch of instruction packets, and the
 //! time a transaction takes on the wire.
 
-use super::codec::{crc16_update, err, inst, Frame, Packet, Parser, BROADCAST, HEADER, STATUS};
-use super::device::{AnswerKind, Device, Reply};
-use super::table::RETURN_DELAY_TIME;
+use crate::codec::{crc16_update, err, inst, Frame, Packet, Parser, BROADCAST, HEADER, STATUS};
+use crate::device::{AnswerKind, Device, Reply};
+use crate::table::RETURN_DELAY_TIME;
 use std::collections::BTreeMap;
 
 /// How the bus treats packets the firmware would ignore.
@@ -75,7 +75,7 @@ impl Bus {
             Frame::BadCrc { id } => {
                 let answer = self.settings.answer_errors && id != BROADCAST;
                 return match self.devices.get(&id) {
-                    Some(d) if answer => vec![(id, Some(super::codec::status(id, d.error_byte(err::CRC), &[])))],
+                    Some(d) if answer => vec![(id, Some(crate::codec::status(id, d.error_byte(err::CRC), &[])))],
                     _ => vec![],
                 };
             }
@@ -143,7 +143,7 @@ impl Bus {
                     _ => err::DATA_LENGTH,
                 };
                 // The status goes out under the ID the servo had.
-                if code == 0 { Some(super::codec::status(id, d.error_byte(0), &[])) } else { d.status_if(AnswerKind::Other, code, &[]) }
+                if code == 0 { Some(crate::codec::status(id, d.error_byte(0), &[])) } else { d.status_if(AnswerKind::Other, code, &[]) }
             }),
             inst::REBOOT => self.unicast(id, |d| {
                 let reply = d.status_if(AnswerKind::Other, 0, &[]);
@@ -189,7 +189,7 @@ impl Bus {
             _ if id == BROADCAST => vec![],
             _ => {
                 let answer = self.settings.answer_errors;
-                self.unicast(id, |d| if answer { Some(super::codec::status(id, d.error_byte(err::INSTRUCTION), &[])) } else { None })
+                self.unicast(id, |d| if answer { Some(crate::codec::status(id, d.error_byte(err::INSTRUCTION), &[])) } else { None })
             }
         }
     }

@@ -1,8 +1,8 @@
 //! One emulated servo: a control table and what it does with the instructions addressed
 //! to it. Answers follow the firmware: the caller (the bus) decides who speaks when.
 
-use super::codec::{err, status};
-use super::table::*;
+use crate::codec::{err, status};
+use crate::table::*;
 
 /// What a device answers to one instruction.
 pub type Reply = Option<Vec<u8>>;

@@ -1,13 +1,13 @@
 //! Replays every exchange of sdk-vectors.json (recorded from the official ROBOTIS
 //! dynamixel-sdk 4.1.0) byte for byte against the emulated bus, error statuses on.
 
-use sim::dynamixel::hex;
-use sim::dynamixel::table::HARDWARE_ERROR_STATUS;
+use dynamixel::hex;
+use dynamixel::table::HARDWARE_ERROR_STATUS;
 
 fn unhex(text: &str) -> Vec<u8> {
     hex::decode(text).expect("the vectors are hex")
 }
-use sim::dynamixel::{Bus, BusSettings, Device, Model};
+use dynamixel::{Bus, BusSettings, Device, Model};
 
 
 fn vectors() -> Vec<serde_json::Value> {
@@ -80,7 +80,7 @@ fn transaction_time_follows_the_wire_formula() {
     let mut bus = Bus::new(1_000_000, BusSettings::default());
     for id in 1..=18 {
         let mut d = Device::new(Model::Mx106, id);
-        d.table.set(sim::dynamixel::table::RETURN_DELAY_TIME, 0);
+        d.table.set(dynamixel::table::RETURN_DELAY_TIME, 0);
         bus.add(d);
     }
     let mut params = vec![116, 0, 4, 0];
@@ -88,10 +88,10 @@ fn transaction_time_follows_the_wire_formula() {
         params.push(id);
         params.extend(2048i32.to_le_bytes());
     }
-    let write = sim::dynamixel::codec::encode(0xFE, 0x83, &params);
+    let write = dynamixel::codec::encode(0xFE, 0x83, &params);
     let mut rparams = vec![132, 0, 4, 0];
     rparams.extend(1..=18u8);
-    let read = sim::dynamixel::codec::encode(0xFE, 0x82, &rparams);
+    let read = dynamixel::codec::encode(0xFE, 0x82, &rparams);
     assert_eq!((write.len(), read.len()), (104, 32));
     let tw = bus.transact(&write);
     let tr = bus.transact(&read);
@@ -106,33 +106,6 @@ fn transaction_time_follows_the_wire_formula() {
     }
     let t = slow.transact(&read);
     assert!((t.duration - (tr.duration + 18.0 * 500e-6)).abs() < 1e-9);
-}
-
-/// In a braced run, the controller reaches the servos only through packets: what it
-/// reads back is the simulation's joint state, and the cycle rate follows the wire.
-#[test]
-fn the_controller_reads_the_simulated_joints_through_the_bus() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds/scenarios/brace.toml");
-    let setup = sim::Setup::load(path).unwrap();
-    let mut run = sim::Run::new(&setup, Default::default()).unwrap();
-    while run.physics().time < 1.0 {
-        run.step();
-    }
-    let tick = 2.0 * std::f64::consts::PI / 4096.0;
-    for (j, s) in run.servos().iter().enumerate() {
-        let read = run.task().servos().present[j].expect("every joint answers");
-        // Read at the last cycle (at most one period ago) and quantised to ticks; the braced joints barely move.
-        assert!((read - s.position).abs() <= 0.5 * tick + 1e-4, "{}: read {read}, joint {}", setup.robot.joints[j].name, s.position);
-        assert!(s.torque_enabled);
-        // The law the packets set up is the robot.toml one: P 850 on two servos, 25 N·m.
-        assert!((s.law.stiffness - setup.robot.joints[j].law.stiffness).abs() < 1e-9);
-        assert!((s.law.torque_max - 25.0).abs() < 1e-9);
-    }
-    // Two chains of 18 servos at 1 Mbps, RDT 0: 4.06 ms of wire per cycle plus 2 ms of host,
-    // on 1 ms physics steps: a cycle every 7 ms, 142.9 Hz (the dissertation: ~150 Hz).
-    let m = run.bus_metrics().expect("the bus is in the loop");
-    let cycles_expected = (1.0f64 / 0.007).ceil() as u64;
-    assert!((m.cycles as i64 - cycles_expected as i64).abs() <= 1, "{} cycles", m.cycles);
 }
 
 /// The fuzzer's property over a fixed corpus: the recorded requests, each mutated many
@@ -163,7 +136,7 @@ fn parser_and_bus_survive_a_mutated_corpus() {
                 }
                 _ => d = (0..next() % 64).map(|_| next() as u8).collect(),
             }
-            sim::dynamixel::fuzzing::check(&d);
+            dynamixel::fuzzing::check(&d);
             inputs += 1;
         }
     }

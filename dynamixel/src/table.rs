@@ -2,7 +2,7 @@
 //! 1020): addresses, sizes, access, EEPROM lock, power-on defaults and ranges, from
 //! shared/reference/dynamixel-notes.md and the ROBOTIS e-Manual.
 
-use super::codec::err;
+use crate::codec::err;
 
 /// The servo models the emulator knows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -3,9 +3,9 @@
 #![cfg(unix)]
 
 use dynamixel2::instructions::{BulkReadData, SyncWriteData};
-use sim::dynamixel::hex;
-use sim::dynamixel::pty::Pty;
-use sim::dynamixel::{Bus, BusSettings, Device, Model};
+use dynamixel::hex;
+use dynamixel::pty::Pty;
+use dynamixel::{Bus, BusSettings, Device, Model};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 

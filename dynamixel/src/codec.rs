@@ -212,7 +212,7 @@ fn header_prefix_len(buf: &[u8]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamixel::hex;
+    use crate::hex;
 
     #[test]
     fn crc_matches_the_emanual_example() {

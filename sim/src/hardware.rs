@@ -1,10 +1,8 @@
 //! The robot's servos as Dynamixels on its buses, bound to the simulated joints:
 //! present values come from the physics, goals and gains go back to the joint servos.
 
-use super::bus::{Bus, BusSettings};
-use super::codec::{encode, inst, Frame, Parser, BROADCAST, STATUS};
-use super::device::Device;
-use super::table::{self, Model};
+use dynamixel::table::{self, Model};
+use dynamixel::{instructions, Bus, BusSettings, Device};
 use crate::servo::Servo;
 use planners::control::{radians_to_ticks, ticks_to_radians, ServoBus};
 use planners::PlannerError;
@@ -136,37 +134,14 @@ impl Port<'_> {
 
 impl ServoBus for Port<'_> {
     fn sync_write(&mut self, addr: u16, len: u16, data: &[(u8, Vec<u8>)]) -> Result<(), PlannerError> {
-        let mut params = Vec::with_capacity(4 + data.len() * (1 + len as usize));
-        params.extend_from_slice(&addr.to_le_bytes());
-        params.extend_from_slice(&len.to_le_bytes());
-        for (id, d) in data {
-            if d.len() != len as usize {
-                return Err(PlannerError::Bus(format!("sync write to ID {id}: {} bytes for a {len}-byte item", d.len())));
-            }
-            params.push(*id);
-            params.extend_from_slice(d);
-        }
-        self.send(&encode(BROADCAST, inst::SYNC_WRITE, &params));
+        let packet = instructions::sync_write(addr, len, data).map_err(|(id, n)| PlannerError::Bus(format!("sync write to ID {id}: {n} bytes for a {len}-byte item")))?;
+        self.send(&packet);
         Ok(())
     }
 
     fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Vec<u8>>>, PlannerError> {
-        let mut params = Vec::with_capacity(4 + ids.len());
-        params.extend_from_slice(&addr.to_le_bytes());
-        params.extend_from_slice(&len.to_le_bytes());
-        params.extend_from_slice(ids);
-        let response = self.send(&encode(BROADCAST, inst::SYNC_READ, &params));
-        let mut out = vec![None; ids.len()];
-        for frame in Parser::new().feed(&response) {
-            if let Frame::Packet(p) = frame {
-                // Status: error byte then data; accept it unless it reports an error (the alert bit is not one).
-                if p.kind == STATUS && p.payload.first().is_some_and(|e| e & 0x7F == 0) {
-                    if let Some(k) = ids.iter().position(|&i| i == p.id) {
-                        out[k] = Some(p.payload[1..].to_vec());
-                    }
-                }
-            }
-        }
-        Ok(out)
+        let response = self.send(&instructions::sync_read(addr, len, ids));
+        // Status: error byte then data; accepted unless it reports an error (the alert bit is not one).
+        Ok(instructions::data(&response, ids))
     }
 }
