@@ -74,6 +74,20 @@ impl Pty {
     }
 }
 
+impl Pty {
+    /// Sends what the client's buffer takes now, dropping the rest (a sensor streaming to
+    /// a port nobody reads); returns the bytes sent.
+    pub fn write_some(&mut self, bytes: &[u8]) -> io::Result<usize> {
+        // SAFETY: writing from a live slice.
+        let n = unsafe { libc::write(self.master, bytes.as_ptr().cast(), bytes.len()) };
+        if n < 0 {
+            let e = io::Error::last_os_error();
+            return if e.kind() == io::ErrorKind::WouldBlock { Ok(0) } else { Err(e) };
+        }
+        Ok(n as usize)
+    }
+}
+
 impl Drop for Pty {
     fn drop(&mut self) {
         // SAFETY: closing descriptors this value owns.

@@ -86,6 +86,31 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
     },
+    /// Drive a robot's servos with the scenario's controller (stance or climb, with its
+    /// plans), alone, over serial ports: the robot's (U2D2 or any USB-RS485 adapter) or
+    /// those `chimney run --dxl-pty --free` prints. Checks every servo first (model,
+    /// operating mode, limits) and writes nothing if one does not match. Exit codes: 0
+    /// done, 1 a port was lost mid-run, 2 bad input (a port, a servo, a flag).
+    Control {
+        /// Scenario file (TOML), as for `chimney run`.
+        scenario: PathBuf,
+        /// A bus of the robot and its port, NAME=PATH, once per [[buses]] of robot.toml.
+        #[arg(long = "bus", value_name = "NAME=PATH")]
+        buses: Vec<String>,
+        /// The IMU's port (WitMotion WT901 format); a climb needs it.
+        #[arg(long, value_name = "PATH")]
+        imu: Option<String>,
+        /// Only check the servos and print the report; write nothing.
+        #[arg(long)]
+        check: bool,
+        /// Seconds to drive (default: until the task is done, else the scenario's duration).
+        #[arg(long, value_name = "S", allow_negative_numbers = true)]
+        duration: Option<f64>,
+        /// When a port is lost: leave the servos holding (`hold`) or switch the torque off
+        /// on the buses still reachable (`torque-off`).
+        #[arg(long, value_enum, default_value = "hold")]
+        on_loss: crate::control::OnLoss,
+    },
     /// Run a scenario headless and print a summary.
     Run {
         /// Scenario file (TOML): robot, world, stance, task, duration, success criteria.
@@ -104,6 +129,12 @@ enum Command {
         /// on a stand. Runs in real time unless --realtime-factor says otherwise.
         #[arg(long)]
         dxl_pty: bool,
+        /// With --dxl-pty: the robot is not held; it is driven by a controller in another
+        /// process (`chimney control`). The IMU gets a port too (WitMotion WT901 format),
+        /// the run starts at the controller's first write, and the task is judged as
+        /// in-process.
+        #[arg(long, requires = "dxl_pty")]
+        free: bool,
         /// Pace the run: simulated seconds per wall-clock second (1 = real time).
         #[arg(long, value_name = "X", allow_negative_numbers = true)]
         realtime_factor: Option<f64>,
@@ -128,11 +159,12 @@ pub fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    let (scenario, duration, json, trace_rate, dxl_pty, realtime_factor, rerun, rerun_rate) = match cli.command {
-        Some(Command::Run { scenario, duration, json, trace_rate, dxl_pty, realtime_factor, rerun, rerun_rate }) => {
-            (scenario, duration, json, trace_rate, dxl_pty, realtime_factor, rerun, rerun_rate)
+    let (scenario, duration, json, trace_rate, dxl_pty, free, realtime_factor, rerun, rerun_rate) = match cli.command {
+        Some(Command::Run { scenario, duration, json, trace_rate, dxl_pty, free, realtime_factor, rerun, rerun_rate }) => {
+            (scenario, duration, json, trace_rate, dxl_pty, free, realtime_factor, rerun, rerun_rate)
         }
-        None => (default_scenario(), None, None, 50.0, false, None, None, 60.0),
+        None => (default_scenario(), None, None, 50.0, false, false, None, None, 60.0),
+        Some(Command::Control { scenario, buses, imu, check, duration, on_loss }) => return control(&scenario, buses, imu, check, duration, on_loss),
         Some(Command::Batch { sweep, jobs, shard, out, max_points, rerun }) => return batch(&sweep, jobs, shard, out, max_points, rerun.as_deref()),
         Some(Command::Merge { inputs, out }) => return merge(&inputs, &out),
         Some(Command::Plot { results, out, agreement }) => return plot(&results, out, agreement),
@@ -166,7 +198,7 @@ pub fn main() -> ExitCode {
         eprintln!("error: --trace-rate: must be >= 0 Hz, got {trace_rate}");
         return ExitCode::from(2);
     }
-    let extra = Extra { dxl_pty, realtime_factor, rerun: rerun.map(|s| (s, rerun_rate)) };
+    let extra = Extra { dxl_pty, free, realtime_factor, rerun: rerun.map(|s| (s, rerun_rate)) };
     match run(&scenario, duration, json.as_deref(), trace_rate, extra) {
         Ok(result) => ExitCode::from(if result.outcome.success { 0 } else { 1 }),
         Err(e) => {
@@ -188,6 +220,7 @@ fn default_scenario() -> PathBuf {
 /// Options of `chimney run` beyond the basic ones.
 struct Extra {
     dxl_pty: bool,
+    free: bool,
     realtime_factor: Option<f64>,
     rerun: Option<(String, f64)>,
 }
@@ -197,7 +230,7 @@ fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::pat
     let loaded = Loaded::load(scenario)?;
     let sc = &loaded.scenario;
     println!("chimney: {} ({}), robot {}, world {}", sc.name, scenario.display(), loaded.robot.name, sc.world_path().display());
-    let options = RunOptions { duration, trace_rate, progress: !extra.dxl_pty, dxl_pty: extra.dxl_pty, realtime_factor: extra.realtime_factor, rerun: extra.rerun, ..Default::default() };
+    let options = RunOptions { duration, trace_rate, progress: !extra.dxl_pty, dxl_pty: extra.dxl_pty, free: extra.free, realtime_factor: extra.realtime_factor, rerun: extra.rerun, ..Default::default() };
     let started = std::time::Instant::now();
     let result = crate::run::run(&Setup::plan(loaded)?, &options)?;
     let wall = started.elapsed().as_secs_f64();
@@ -436,6 +469,51 @@ fn record_sweep(sink: &SweepSink, sweep: &worlds::Sweep, results: &[crate::batch
 #[cfg(not(feature = "rerun"))]
 fn record_sweep(_: &SweepSink, _: &worlds::Sweep, _: &[crate::batch::PointResult]) -> Result<(), crate::SimError> {
     Ok(())
+}
+
+fn control(scenario: &std::path::Path, buses: Vec<String>, imu: Option<String>, check: bool, duration: Option<f64>, on_loss: crate::control::OnLoss) -> ExitCode {
+    use crate::control::{ControlError, ControlOptions};
+    let fail = |code: u8, e: &dyn std::fmt::Display| {
+        eprintln!("error: {e}");
+        ExitCode::from(code)
+    };
+    let mut pairs = Vec::new();
+    for b in &buses {
+        match b.split_once('=') {
+            Some((name, path)) if !name.is_empty() && !path.is_empty() => pairs.push((name.to_owned(), path.to_owned())),
+            _ => return fail(2, &format!("--bus `{b}`: expected NAME=PATH, e.g. --bus left=/dev/ttyUSB0")),
+        }
+    }
+    if let Some(d) = duration.filter(|d| !(*d > 0.0 && d.is_finite())) {
+        return fail(2, &format!("--duration: must be a positive number of seconds, got {d}"));
+    }
+    let setup = match Setup::load(scenario) {
+        Ok(s) => s,
+        Err(e) => return fail(2, &e),
+    };
+    let options = ControlOptions { buses: pairs, imu, check_only: check, duration, on_loss };
+    match crate::control::control(&setup, &options) {
+        Ok(s) if check => {
+            let _ = s;
+            println!("every servo matches {}", setup.robot.description_path.display());
+            ExitCode::SUCCESS
+        }
+        Ok(s) => {
+            println!(
+                "drove {} cycles in {:.2} s ({:.2} ms a cycle); {} retries, {} timeouts, {} corrupted frames; IMU: {} bad checksums",
+                s.cycles,
+                s.time,
+                s.mean_period * 1e3,
+                s.retries,
+                s.timeouts,
+                s.corrupt,
+                s.imu_bad_checksums
+            );
+            ExitCode::SUCCESS
+        }
+        Err(ControlError::Input(e)) => fail(2, &format!("{}: {e}", scenario.display())),
+        Err(ControlError::Lost(e)) => fail(1, &e),
+    }
 }
 
 fn merge(inputs: &[PathBuf], out: &std::path::Path) -> ExitCode {

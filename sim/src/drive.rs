@@ -67,7 +67,7 @@ impl Drive {
             Drive::Bus(b) if t >= b.next_cycle - 1e-9 => b.cycle(t, robot, scenario, physics, servos, task),
             Drive::Bus(_) => {}
             #[cfg(unix)]
-            Drive::Outside(o) => o.serve(robot, scenario.physics.dt, servos),
+            Drive::Outside(o) => o.serve(robot, scenario.physics.dt, servos, physics),
         }
     }
 
@@ -88,17 +88,27 @@ impl Drive {
         }
     }
 
-    /// Hands the buses over to outside clients (the scenario's controller goes quiet).
+    /// Hands the buses over to outside clients (the scenario's controller goes quiet),
+    /// with an IMU port if `imu`; returns the buses' terminals and the IMU's.
     #[cfg(unix)]
-    pub fn outside(&mut self, robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo]) -> Result<Vec<String>, crate::SimError> {
+    pub fn outside(&mut self, robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo], imu: bool) -> Result<(Vec<String>, Option<String>), crate::SimError> {
         let hw = match std::mem::replace(self, Drive::Direct) {
             Drive::Bus(b) => b.hardware,
             _ => hardware(robot, scenario, servos),
         };
-        let outside = crate::outside::Outside::open(hw, robot, scenario)?;
+        let outside = crate::outside::Outside::open(hw, robot, scenario, imu)?;
         let paths = outside.paths();
         *self = Drive::Outside(outside);
         Ok(paths)
+    }
+
+    /// Waits for an outside client's first write (true), or `timeout` (false).
+    pub fn wait_for_client(&mut self, robot: &robots::RobotModel, servos: &[Servo], timeout: std::time::Duration) -> bool {
+        match self {
+            #[cfg(unix)]
+            Drive::Outside(o) => o.wait_for_client(robot, servos, timeout),
+            _ => true,
+        }
     }
 }
 

@@ -12,6 +12,7 @@
 
 pub mod batch;
 pub mod cli;
+pub mod control;
 mod convert;
 pub mod drive;
 pub mod error;

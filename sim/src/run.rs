@@ -58,12 +58,13 @@ impl<'a> Run<'a> {
         Ok(run)
     }
 
-    /// Hands the buses to outside clients on pseudo-terminals and keeps the body on its
-    /// stand; returns each bus's terminal.
+    /// Hands the buses to outside clients on pseudo-terminals; returns each bus's
+    /// terminal and the IMU's. Held: the body stays on its stand (for poking at the
+    /// servos); free: the robot is the outside controller's, with an IMU port.
     #[cfg(unix)]
-    pub fn open_ptys(&mut self) -> Result<Vec<String>, SimError> {
-        self.hand.hold = true;
-        self.drive.outside(&self.setup.robot, &self.setup.scenario, &mut self.servos)
+    pub fn open_ptys(&mut self, free: bool) -> Result<(Vec<String>, Option<String>), SimError> {
+        self.hand.hold = !free;
+        self.drive.outside(&self.setup.robot, &self.setup.scenario, &mut self.servos, free)
     }
 
     pub fn physics(&self) -> &Physics {
@@ -189,17 +190,28 @@ impl<'a> Run<'a> {
     }
 }
 
+/// How long a free run waits for its outside controller's first packet.
+const WAIT_FOR_CONTROLLER: std::time::Duration = std::time::Duration::from_secs(60);
+
 /// Runs a scenario to its end (or to a physical failure that ends it early).
 pub fn run(setup: &Setup, options: &RunOptions) -> Result<RunResult, SimError> {
     let sc = &setup.scenario;
     let mut run = Run::new(setup, options.build)?;
     #[cfg(unix)]
     if options.dxl_pty {
-        for (b, path) in setup.robot.buses.iter().zip(run.open_ptys()?) {
+        let (buses, imu) = run.open_ptys(options.free)?;
+        for (b, path) in setup.robot.buses.iter().zip(buses) {
             println!("bus {} ({} baud): {path}", b.name, b.baud);
+        }
+        if let Some(path) = imu {
+            println!("imu (WitMotion WT901 format): {path}");
         }
         use std::io::Write;
         let _ = std::io::stdout().flush();
+        // The run starts when the controller does: its clock and this one agree.
+        if options.free && !run.drive.wait_for_client(&setup.robot, &run.servos, WAIT_FOR_CONTROLLER) {
+            return Err(SimError::field(sc, "--free", format!("no controller wrote to the buses within {} s", WAIT_FOR_CONTROLLER.as_secs())));
+        }
     }
     // A task with an end (a climb: its schedule and a hold after) runs until then,
     // within the duration.
