@@ -181,6 +181,26 @@ fn the_servo_check_refuses_a_robot_that_does_not_match() {
     let o = Command::new(env!("CARGO_BIN_EXE_chimney")).arg("control").arg(common::brace()).args(["--bus", "left=/dev/nowhere", "--bus", &format!("right={}", sim.buses[1].1)]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(text(&o).contains("/dev/nowhere") && text(&o).contains("cannot open"), "{}", text(&o));
+    // A port that answers with garbage: every servo on it is named, nothing is written.
+    let mut junk = dynamixel::pty::Pty::open().unwrap();
+    let junk_path = junk.path.clone();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let stop2 = stop.clone();
+    let noise = std::thread::spawn(move || {
+        let mut x = 0x9E37_79B9u32;
+        while !stop2.load(std::sync::atomic::Ordering::Relaxed) {
+            if !junk.read_available().is_empty() {
+                let bytes: Vec<u8> = (0..40).map(|_| { x ^= x << 13; x ^= x >> 17; x ^= x << 5; (x >> 8) as u8 }).chain([0xFF, 0xFF, 0xFD, 0x00, 0x01]).collect();
+                let _ = junk.write_all(&bytes);
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
+    });
+    let o = Command::new(env!("CARGO_BIN_EXE_chimney")).arg("control").arg(common::brace()).args(["--check", "--bus", &format!("left={junk_path}"), "--bus", &format!("right={}", sim.buses[1].1)]).output().unwrap();
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    noise.join().unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains(&format!("bus left ({junk_path}) ID   1")) && text(&o).contains("18 of 36 servos"), "{}", text(&o));
     // A bus the robot does not have.
     let o = Command::new(env!("CARGO_BIN_EXE_chimney")).arg("control").arg(common::brace()).args(["--bus", "middle=/dev/null"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
