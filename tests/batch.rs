@@ -67,6 +67,39 @@ fn an_interrupted_and_resumed_sweep_gives_the_same_results() {
     let rest = run_batch(&sweep, &options(dir.join("parts"), 2, Shard::ALL)).unwrap();
     assert_eq!((rest.skipped, rest.ran), (4, 5));
     assert_eq!(strip(rest.results), whole);
+    // And the file holds them all: the first new line is not glued to the cut one.
+    assert_eq!(strip(sim::batch::read_results(&jsonl)), whole);
+}
+
+#[test]
+fn sweep_values_are_checked_like_scenario_values() {
+    let dir = common::scratch("batch-values");
+    for (params, field) in [
+        ("torque_limit = { from = -5.0, to = 10.0, steps = 3 }", "params.torque_limit.from"),
+        ("p_gain = { from = 100.0, to = 20000.0, steps = 3 }", "params.p_gain.to"),
+        ("mu = { from = -0.1, to = 1.0, steps = 3 }", "params.mu.from"),
+        ("alpha_deg = { from = 0.0, to = 90.0, steps = 3 }", "params.alpha_deg.to"),
+        ("mu = { from = 0.1, to = 1.0, steps = 100000 }\npayload = { from = 0.0, to = 1.0, steps = 100000 }\np_gain = { from = 1.0, to = 900.0, steps = 100000 }", "params"),
+    ] {
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, format!("name = 'bad'\nscenario = 'x.toml'\nmode = 'plan'\n[params]\n{params}\n")).unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_chimney")).args(["batch", path.to_str().unwrap()]).output().unwrap();
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{field}: {e}");
+        assert!(e.contains("bad.toml") && e.contains(field) && !e.contains("panicked"), "{field}: {e}");
+    }
+}
+
+#[test]
+fn a_point_whose_worker_panics_is_an_error_not_a_gap() {
+    let dir = common::scratch("batch-panic");
+    let sweep = small_sweep(&dir, "plan");
+    let point = &sweep.points()[4];
+    let r = sim::batch::guard(&sweep, point, || panic!("index out of bounds"));
+    assert_eq!(r.outcome, PointOutcome::Error);
+    assert_eq!(r.index, point.index);
+    assert!(r.reason.contains("panicked") && r.reason.contains("index out of bounds"), "{}", r.reason);
+    assert_eq!(r.params.len(), 2);
 }
 
 #[test]

@@ -131,6 +131,29 @@ pub fn evaluate(base: &Loaded, sweep: &Sweep, point: &SweepPoint) -> PointResult
     PointResult { index: point.index, mode: sweep.mode, params, outcome, reason, metrics, wall_time: started.elapsed().as_secs_f64() }
 }
 
+/// [`evaluate`], with a panic in it (a bug) turned into an `Error` point that names it,
+/// so that no point of a sweep silently disappears.
+pub fn evaluate_guarded(base: &Loaded, sweep: &Sweep, point: &SweepPoint) -> PointResult {
+    guard(sweep, point, || evaluate(base, sweep, point))
+}
+
+/// Runs `f` for `point`; a panic becomes the point's `Error` result, with its message.
+pub fn guard(sweep: &Sweep, point: &SweepPoint, f: impl FnOnce() -> PointResult) -> PointResult {
+    let started = std::time::Instant::now();
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|panic| {
+        let what = panic.downcast_ref::<String>().cloned().or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_else(|| "unknown panic".into());
+        PointResult {
+            index: point.index,
+            mode: sweep.mode,
+            params: point.values.iter().cloned().collect(),
+            outcome: PointOutcome::Error,
+            reason: format!("the worker panicked (a bug in chimney, please report it): {what}"),
+            metrics: BTreeMap::new(),
+            wall_time: started.elapsed().as_secs_f64(),
+        }
+    })
+}
+
 fn plan_point(setup: &Loaded, sweep: &Sweep, metrics: &mut BTreeMap<String, f64>) -> (PointOutcome, String) {
     use planners::force::{plan_forces, ForceSettings};
     let stance = match crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario) {
@@ -247,6 +270,11 @@ pub fn run_batch(sweep: &Sweep, options: &BatchOptions) -> Result<BatchSummary, 
     }
     let n = todo.len();
     let mut file = std::fs::OpenOptions::new().create(true).append(true).open(&jsonl).map_err(|e| io(e, &jsonl))?;
+    // An interrupted run may have left its last line cut short: start on a new line, so
+    // that the first new result is not glued to it (and lost when the file is read).
+    if std::fs::read(&jsonl).map_err(|e| io(e, &jsonl))?.last().is_some_and(|&b| b != b'\n') {
+        writeln!(file).map_err(|e| io(e, &jsonl))?;
+    }
     let todo = Arc::new(todo);
     let next = Arc::new(AtomicUsize::new(0));
     let (tx, rx) = mpsc::channel::<PointResult>();
@@ -259,7 +287,7 @@ pub fn run_batch(sweep: &Sweep, options: &BatchOptions) -> Result<BatchSummary, 
         handles.push(std::thread::spawn(move || loop {
             let i = next.fetch_add(1, Ordering::Relaxed);
             let Some(p) = todo.get(i) else { break };
-            if tx.send(evaluate(&base, &sweep, p)).is_err() {
+            if tx.send(evaluate_guarded(&base, &sweep, p)).is_err() {
                 break;
             }
         }));

@@ -421,6 +421,7 @@ fn batch(sweep_path: &std::path::Path, jobs: Option<usize>, shard: Option<String
             let count = |f: &dyn Fn(&crate::batch::PointResult) -> bool| s.results.iter().filter(|r| f(r)).count();
             println!("{} points in this shard: {} already done, {} run now; {} good, {} not", s.points, s.skipped, s.ran, count(&|r| r.outcome.good()), count(&|r| !r.outcome.good()));
             println!("results: {} and {}", s.jsonl.display(), s.csv.display());
+            let errors: Vec<&crate::batch::PointResult> = s.results.iter().filter(|r| r.outcome == crate::batch::PointOutcome::Error).collect();
             if let Some(sink) = &record {
                 if let Err(e) = record_sweep(sink, &sweep, &s.results) {
                     eprintln!("error: {e}");
@@ -435,6 +436,10 @@ fn batch(sweep_path: &std::path::Path, jobs: Option<usize>, shard: Option<String
                 }
             } else {
                 println!("merge the shards with: chimney merge {} --out {}", out_dir.display(), out_dir.display());
+            }
+            if let Some(first) = errors.first() {
+                eprintln!("error: {} points could not be evaluated, e.g. point {}: {}", errors.len(), first.index, first.reason);
+                return ExitCode::from(1);
             }
             ExitCode::from(0)
         }

@@ -105,6 +105,22 @@ fn default_weight() -> f64 {
     1e-3
 }
 
+/// The most points a sweep may have.
+pub const MAX_POINTS: usize = 10_000_000;
+
+/// The values a parameter may take, and how to say so.
+fn valid_range(name: &str) -> (f64, f64, &'static str) {
+    match name {
+        "alpha_deg" => (-89.0, 89.0, "-89..=89 degrees"),
+        "wall_distance" => (1e-3, 100.0, "0.001..=100 m"),
+        "mu" | "mu_left" | "mu_right" => (0.0, 100.0, "0..=100"),
+        "payload" => (0.0, 1e4, "0..=10000 kg"),
+        "p_gain" => (1.0, 16383.0, "the Position P Gain register's 1..=16383"),
+        "torque_limit" => (1e-6, 1e4, "a positive torque up to 10000 N·m"),
+        _ => (f64::NEG_INFINITY, f64::INFINITY, "any value"),
+    }
+}
+
 /// One point of a sweep: its index and parameter values.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepPoint {
@@ -126,10 +142,22 @@ impl Sweep {
             if !(r.from.is_finite() && r.to.is_finite()) || r.steps == 0 {
                 return bad(format!("params.{name}"), "needs finite `from` and `to` and `steps` >= 1");
             }
+            let (lo, hi, what) = valid_range(name);
+            for (end, v) in [("from", r.from), ("to", r.to)] {
+                if !(lo..=hi).contains(&v) {
+                    return bad(format!("params.{name}.{end}"), &format!("{v} is outside {what}"));
+                }
+            }
         }
-        if let Some(r) = &s.random {
-            if r.samples == 0 {
-                return bad("random.samples".into(), "must be at least 1");
+        match &s.random {
+            Some(r) if r.samples == 0 => return bad("random.samples".into(), "must be at least 1"),
+            Some(r) if r.samples > MAX_POINTS => return bad("random.samples".into(), &format!("at most {MAX_POINTS} points")),
+            Some(_) => {}
+            None => {
+                let total = params.iter().try_fold(1usize, |n, (_, r)| n.checked_mul(r.steps).filter(|&n| n <= MAX_POINTS));
+                if total.is_none() {
+                    return bad("params".into(), &format!("the grid has more than {MAX_POINTS} points (the product of the `steps`)"));
+                }
             }
         }
         Ok(s)
