@@ -139,3 +139,76 @@ fn plan_prints_the_proof_and_exports_the_program() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("brace.toml") && stderr(&o).contains("task"), "{}", stderr(&o));
 }
+
+/// A copy of SiLVIA with `edit_urdf` and `edit_toml` applied, and a brace scenario using it;
+/// returns chimney's answer to running it.
+fn run_edited_robot(dir: &Path, edit_urdf: impl Fn(String) -> String, edit_toml: impl Fn(String) -> String) -> Output {
+    let silvia = Path::new(robots::ROBOTS_DIR).join("silvia");
+    std::fs::write(dir.join("silvia.urdf"), edit_urdf(std::fs::read_to_string(silvia.join("silvia.urdf")).unwrap())).unwrap();
+    std::fs::write(dir.join("robot.toml"), edit_toml(std::fs::read_to_string(silvia.join("robot.toml")).unwrap())).unwrap();
+    let scn = scenario_copy(dir, "scn.toml", |t| t.replace("robot = \"silvia\"", "robot = \"robot.toml\""));
+    chimney(&["run", &scn, "--duration", "0.1"])
+}
+
+#[test]
+fn a_robot_that_cannot_be_is_exit_2_naming_the_element() {
+    // (The first femur in the file, LF's, takes each bad inertia.)
+    let femur_inertia = "<inertia ixx=\"9e-05\" ixy=\"0\" ixz=\"0\" iyy=\"0.00147094\" iyz=\"0\" izz=\"0.00147094\"/>";
+    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, Box<dyn Fn(String) -> String>, Vec<&str>)> = vec![
+        ("NaN inertia", Box::new(move |u: String| u.replacen(femur_inertia, "<inertia ixx=\"NaN\" ixy=\"0\" ixz=\"0\" iyy=\"0.00147094\" iyz=\"0\" izz=\"0.00147094\"/>", 1)), Box::new(|t| t), vec!["silvia.urdf", "LF_femur"]),
+        (
+            "triangle inequality",
+            Box::new(move |u: String| u.replacen(femur_inertia, "<inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.001\" iyz=\"0\" izz=\"0.001\"/>", 1)),
+            Box::new(|t| t),
+            vec!["silvia.urdf", "LF_femur", "triangle inequality"],
+        ),
+        (
+            "not positive definite",
+            Box::new(move |u: String| u.replacen(femur_inertia, "<inertia ixx=\"0.001\" ixy=\"0.002\" ixz=\"0\" iyy=\"0.001\" iyz=\"0\" izz=\"0.001\"/>", 1)),
+            Box::new(|t| t),
+            vec!["LF_femur", "positive definite"],
+        ),
+        ("missing child link", Box::new(|u: String| u.replacen("<child link=\"RR_tibia\"/>", "<child link=\"RR_shin\"/>", 1)), Box::new(|t| t), vec!["silvia.urdf", "joint `RR_tibia`", "RR_shin"]),
+        (
+            "a link with two parents",
+            Box::new(|u: String| u.replacen("</robot>", "<joint name=\"loop\" type=\"fixed\"><parent link=\"RM_femur\"/><child link=\"RR_tibia\"/></joint></robot>", 1)),
+            Box::new(|t| t),
+            vec!["RR_tibia", "two joints", "loop"],
+        ),
+        ("baud 0", Box::new(|u| u), Box::new(|t: String| t.replacen("baud = 1000000", "baud = 0", 1)), vec!["robot.toml", "buses.left.baud"]),
+    ];
+    for (what, urdf, toml, words) in cases {
+        let dir = common::scratch(&format!("cli-robot-{}", what.replace(' ', "-")));
+        let o = run_edited_robot(&dir, urdf, toml);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{what}: {e}");
+        assert!(words.iter().all(|w| e.contains(w)) && !e.contains("panicked"), "{what}: {e}");
+    }
+}
+
+#[test]
+fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
+    let dir = common::scratch("cli-ranges");
+    let climb = std::fs::read_to_string(common::root().join("worlds/scenarios/climb_parallel.toml")).unwrap().replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display()));
+    let cases = [
+        (scenario_copy(&dir, "g.toml", |t| t + "\n[physics]\ngravity = -9.81\n"), "physics.gravity"),
+        (climb.replace("min_normal_force = 15.0", "min_normal_force = -1.0"), "stance.force_plan.min_normal_force"),
+        (climb.replace("rounds = 6", "rounds = 100000"), "task.posture.rounds"),
+        (climb.replace("[task.posture]", "[task.gait]\nswing = 0.0\n\n[task.posture]"), "task.gait.swing"),
+    ];
+    for (k, (text_or_path, field)) in cases.into_iter().enumerate() {
+        let path = if text_or_path.ends_with(".toml") {
+            text_or_path
+        } else {
+            let p = dir.join(format!("c{k}.toml"));
+            std::fs::write(&p, text_or_path).unwrap();
+            p.to_str().unwrap().to_owned()
+        };
+        let started = std::time::Instant::now();
+        let o = chimney(&["run", &path, "--duration", "0.1"]);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{field}: {e}");
+        assert!(e.contains(field) && !e.contains("panicked"), "{field}: {e}");
+        assert!(started.elapsed().as_secs() < 20, "{field}: took {:?}", started.elapsed());
+    }
+}

@@ -38,6 +38,26 @@ pub fn find_robot(reference: &str, base: &Path) -> Result<PathBuf, RobotError> {
     }
 }
 
+/// What is physically wrong with an inertia tensor about the centre of mass, if anything:
+/// not finite, not positive definite, or principal moments that break the triangle
+/// inequality (no body has I₁ > I₂ + I₃).
+fn inertia_problem(i: &urdf_rs::Inertia, mass: f64) -> Option<String> {
+    let m = nalgebra::Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    if !mass.is_finite() || m.iter().any(|v| !v.is_finite()) {
+        return Some("mass and inertia must be finite numbers".into());
+    }
+    let e = m.symmetric_eigenvalues();
+    let (lo, sum) = (e.min(), e.sum());
+    if !(lo > 0.0) {
+        return Some(format!("the inertia is not positive definite (principal moments {:.3e}, {:.3e}, {:.3e} kg·m²)", e[0], e[1], e[2]));
+    }
+    // A small tolerance for the rounding of values written with few digits.
+    if e.iter().any(|&p| p > (sum - p) * (1.0 + 1e-6)) {
+        return Some(format!("the principal moments {:.3e}, {:.3e}, {:.3e} kg·m² break the triangle inequality (each at most the sum of the others)", e[0], e[1], e[2]));
+    }
+    None
+}
+
 /// One actuated joint, as the simulator and the planners see it.
 #[derive(Debug, Clone)]
 pub struct Joint {
@@ -119,14 +139,39 @@ impl RobotModel {
         for link in &urdf.links {
             let i = &link.inertial;
             let diag = [i.inertia.ixx, i.inertia.iyy, i.inertia.izz];
-            if i.mass.value <= 0.0 || diag.iter().any(|d| *d <= 0.0) {
+            if !(i.mass.value > 0.0) || diag.iter().any(|d| !(*d > 0.0)) {
                 return Err(RobotError::invalid(
                     &urdf_path,
                     format!("link `{}`", link.name),
                     "has no <inertial> with a positive mass and inertia; every link needs one",
                 ));
             }
+            if let Some(problem) = inertia_problem(&i.inertia, i.mass.value) {
+                return Err(RobotError::invalid(&urdf_path, format!("link `{}` <inertial>", link.name), problem));
+            }
             total_mass += i.mass.value;
+        }
+        // The joints form a tree over the links: each joint between two links that exist,
+        // no link the child of two joints.
+        let mut parent_of: BTreeMap<&str, &str> = BTreeMap::new();
+        for j in &urdf.joints {
+            for (end, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+                if !urdf.links.iter().any(|l| &l.name == link) {
+                    return Err(RobotError::invalid(&urdf_path, format!("joint `{}`", j.name), format!("its {end} link `{link}` is not a link of the URDF")));
+                }
+            }
+            if let Some(other) = parent_of.insert(j.child.link.as_str(), j.name.as_str()) {
+                return Err(RobotError::invalid(
+                    &urdf_path,
+                    format!("link `{}`", j.child.link),
+                    format!("is the child of two joints, `{other}` and `{}`: a URDF is a tree (name a closed loop in robot.toml instead)", j.name),
+                ));
+            }
+        }
+        for b in &desc.buses {
+            if !(1..=10_500_000).contains(&b.baud) {
+                return Err(RobotError::invalid(path, format!("buses.{}.baud", b.name), format!("{} is not a Dynamixel baud rate (9600 to 10.5 M bit/s)", b.baud)));
+            }
         }
         if !urdf.links.iter().any(|l| l.name == desc.body_link) {
             return Err(RobotError::invalid(path, "body_link", format!("`{}` is not a link of {}", desc.body_link, urdf_path.display())));

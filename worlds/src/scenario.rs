@@ -334,6 +334,9 @@ impl Scenario {
         if !(p.max_speed > 0.0) {
             return bad("physics.max_speed", "must be positive");
         }
+        if !(p.gravity >= 0.0 && p.gravity <= 100.0) {
+            return bad("physics.gravity", "must be in [0, 100] m/s² (down the world's z axis)");
+        }
         let st = &self.stance;
         if !(st.push >= 0.0 && st.push < 0.2) {
             return bad("stance.push", "must be in [0, 0.2) m");
@@ -347,6 +350,9 @@ impl Scenario {
             }
             if !(fp.weight >= 0.0 && fp.weight.is_finite()) {
                 return bad("stance.force_plan.weight", "must be >= 0");
+            }
+            if !(fp.min_normal_force >= 0.0 && fp.min_normal_force.is_finite()) {
+                return bad("stance.force_plan.min_normal_force", "must be a force >= 0 N");
             }
         }
         if st.feet.is_empty() {

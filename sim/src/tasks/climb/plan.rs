@@ -30,6 +30,30 @@ fn settings<T: serde::de::DeserializeOwned>(scenario: &Scenario, field: &str, ta
     toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| SimError::field(scenario, field, e.message()))
 }
 
+/// The most rounds a posture plan may have (each adds its variables and a round of gait).
+pub const MAX_ROUNDS: usize = 200;
+
+/// The gait's durations and distances are usable: the field at fault and why, if not.
+fn check_gait(g: &GaitSettings) -> Result<(), (&'static str, String)> {
+    for (field, v) in [("unload", g.unload), ("lift", g.lift), ("swing", g.swing), ("place", g.place), ("load", g.load), ("push", g.push), ("settle", g.settle)] {
+        if !(v > 0.0 && v <= 60.0) {
+            return Err((field, format!("{v}: a phase lasts more than 0 and at most 60 s")));
+        }
+    }
+    if !(g.lift_height > 0.0 && g.lift_height < 0.5) {
+        return Err(("lift_height", format!("{}: must be in (0, 0.5) m", g.lift_height)));
+    }
+    if !(g.place_depth >= 0.0 && g.place_depth < 0.05) {
+        return Err(("place_depth", format!("{}: must be in [0, 0.05) m", g.place_depth)));
+    }
+    for (field, v) in [("imu_kp", g.imu_kp), ("imu_ki", g.imu_ki)] {
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err((field, format!("{v}: a gain must be >= 0")));
+        }
+    }
+    Ok(())
+}
+
 /// The posture planner's problem and settings for `task` from the stance.
 pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, stance: &StancePlan) -> Result<(PostureProblem, PostureSettings, GaitSettings, Vec<usize>), SimError> {
     let err = |field: &str, message: String| SimError::field(scenario, field, message);
@@ -38,6 +62,10 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
     if posture_settings.rounds == 0 {
         return Err(err("task.posture.rounds", "must be at least 1".into()));
     }
+    if posture_settings.rounds > MAX_ROUNDS {
+        return Err(err("task.posture.rounds", format!("{} rounds is more than the {MAX_ROUNDS} a plan may have", posture_settings.rounds)));
+    }
+    check_gait(&gait).map_err(|(field, message)| err(&format!("task.gait.{field}"), message))?;
     let legs: Vec<&str> = robot.legs.iter().map(|l| l.name.as_str()).collect();
     let mut order = Vec::new();
     for name in &task.order {
