@@ -212,3 +212,40 @@ fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
         assert!(started.elapsed().as_secs() < 20, "{field}: took {:?}", started.elapsed());
     }
 }
+
+/// The same scenario and seed give the same result bytes, ten times over, and a sweep the
+/// same results whatever `--jobs`: wall-clock figures are in the timings files only.
+#[test]
+fn reruns_and_job_counts_give_bit_identical_results() {
+    let dir = common::scratch("cli-determinism");
+    let mut first: Option<Vec<u8>> = None;
+    for k in 0..10 {
+        let json = dir.join(format!("r{k}.json"));
+        let timings = dir.join(format!("t{k}.json"));
+        let o = chimney(&["run", "worlds/scenarios/climb_step.toml", "--duration", "1.0", "--json", json.to_str().unwrap(), "--timings", timings.to_str().unwrap()]);
+        assert!(o.status.code() == Some(1), "{}", stderr(&o)); // 1 s is too short to climb
+        let bytes = std::fs::read(&json).unwrap();
+        match &first {
+            None => first = Some(bytes),
+            Some(f) => assert!(*f == bytes, "run {k} differs from run 0"),
+        }
+        let t: serde_json::Value = serde_json::from_slice(&std::fs::read(&timings).unwrap()).unwrap();
+        assert!(t["wall_time"].as_f64().unwrap() > 0.0 && t["posture_plan_time"].as_f64().unwrap() > 0.0, "{t}");
+    }
+    let v: serde_json::Value = serde_json::from_slice(&first.unwrap()).unwrap();
+    assert!(v["climb"]["posture_solution"]["nodes"].is_number() && v["climb"]["posture_solution"].get("time").is_none());
+    assert!(v["force_plan"].get("solve_time").is_none() && v["climb"].get("force_plan_time").is_none());
+    let sweep = common::root().join("worlds/sweeps/alpha_mu.toml");
+    let out = |jobs: &str| {
+        let d = dir.join(format!("jobs{jobs}"));
+        let o = chimney(&["batch", sweep.to_str().unwrap(), "--jobs", jobs, "--max-points", "60", "--out", d.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let mut lines: Vec<String> = std::fs::read_to_string(d.join("results.jsonl")).unwrap().lines().map(str::to_owned).collect();
+        lines.sort();
+        assert_eq!(std::fs::read_to_string(d.join("timings.jsonl")).unwrap().lines().count(), 60);
+        (lines, std::fs::read(d.join("results.csv")).unwrap())
+    };
+    let (a, b) = (out("1"), out("2"));
+    assert_eq!(a.0.len(), 60);
+    assert!(a == b, "--jobs 1 and --jobs 2 differ");
+}

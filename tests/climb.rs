@@ -77,15 +77,9 @@ fn climbs_between_walls_at_20_degrees() {
 fn a_climb_is_deterministic() {
     let setup = Setup::load(common::root().join("worlds/scenarios/climb_parallel.toml")).unwrap();
     let options = RunOptions { trace_rate: 0.0, duration: Some(8.0), ..Default::default() };
-    let mut a = run(&setup, &options).unwrap();
-    let mut b = run(&setup, &options).unwrap();
-    // The solver's wall times differ; everything simulated must not.
-    for r in [&mut a, &mut b] {
-        let c = r.climb.as_mut().unwrap();
-        c.posture_solution.time = 0.0;
-        c.force_plan_time = 0.0;
-        r.force_plan.as_mut().unwrap().solve_time = 0.0;
-    }
+    let a = run(&setup, &options).unwrap();
+    let b = run(&setup, &options).unwrap();
+    // (The solvers' wall times are not in the serialized result.)
     assert_eq!(serde_json::to_string(&a).unwrap(), serde_json::to_string(&b).unwrap());
     assert!(!a.climb.unwrap().instants.is_empty());
 }

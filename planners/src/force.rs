@@ -91,8 +91,10 @@ pub struct ForcePlan {
     /// Safety factors the solution achieves: `min τ_max/|τ|` and `min μ nᵀf / |f_t|`.
     pub s_tau: f64,
     pub s_mu: f64,
-    /// Clarabel's interior-point iterations and solve time, s.
+    /// Clarabel's interior-point iterations, and its solve time, s (wall clock: not
+    /// serialized, so that results are deterministic).
     pub solver_iterations: u32,
+    #[serde(skip)]
     pub solve_time: f64,
 }
 

@@ -152,7 +152,8 @@ pub struct MipSolution {
     pub nodes: usize,
     /// Whether the search finished (gap within the setting) rather than hit a limit.
     pub proven: bool,
-    /// Wall time, s.
+    /// Wall time, s (not serialized: results are deterministic).
+    #[serde(skip)]
     pub time: f64,
 }
 

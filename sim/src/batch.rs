@@ -42,7 +42,9 @@ pub struct PointResult {
     pub reason: String,
     /// Key metrics (plan: s_tau, s_mu, total_push; simulate: creep, min height, peak torque ratio).
     pub metrics: BTreeMap<String, f64>,
-    /// Wall-clock time of the point, s (the only field that differs between reruns).
+    /// Wall-clock time of the point, s: kept out of the results (they are deterministic),
+    /// written to `timings*.jsonl` beside them.
+    #[serde(skip)]
     pub wall_time: f64,
 }
 
@@ -259,6 +261,7 @@ pub fn run_batch(sweep: &Sweep, options: &BatchOptions) -> Result<BatchSummary, 
     let suffix = options.shard.file_suffix();
     let jsonl = options.out_dir.join(format!("results{suffix}.jsonl"));
     let csv = options.out_dir.join(format!("results{suffix}.csv"));
+    let timings = options.out_dir.join(format!("timings{suffix}.jsonl"));
     let mut done: BTreeMap<usize, PointResult> = read_results(&jsonl).into_iter().map(|r| (r.index, r)).collect();
     let all = sweep.points();
     let mine: Vec<SweepPoint> = all.into_iter().filter(|p| p.index % options.shard.count == options.shard.index).collect();
@@ -270,6 +273,7 @@ pub fn run_batch(sweep: &Sweep, options: &BatchOptions) -> Result<BatchSummary, 
     }
     let n = todo.len();
     let mut file = std::fs::OpenOptions::new().create(true).append(true).open(&jsonl).map_err(|e| io(e, &jsonl))?;
+    let mut timing_file = std::fs::OpenOptions::new().create(true).append(true).open(&timings).map_err(|e| io(e, &timings))?;
     // An interrupted run may have left its last line cut short: start on a new line, so
     // that the first new result is not glued to it (and lost when the file is read).
     if std::fs::read(&jsonl).map_err(|e| io(e, &jsonl))?.last().is_some_and(|&b| b != b'\n') {
@@ -301,6 +305,7 @@ pub fn run_batch(sweep: &Sweep, options: &BatchOptions) -> Result<BatchSummary, 
         // One line per point, flushed: an interruption loses at most the points in flight.
         writeln!(file, "{}", serde_json::to_string(&r).expect("serialisable")).map_err(|e| io(e, &jsonl))?;
         file.flush().map_err(|e| io(e, &jsonl))?;
+        let _ = writeln!(timing_file, "{{\"index\":{},\"wall_time\":{}}}", r.index, r.wall_time);
         done.insert(r.index, r);
         finished += 1;
         if options.progress {
@@ -340,7 +345,8 @@ pub fn write_csv(path: &Path, results: &[PointResult]) -> std::io::Result<()> {
     for m in &metrics {
         out.push_str(&format!("{m},"));
     }
-    out.push_str("wall_time\n");
+    out.pop(); // the last comma
+    out.push('\n');
     for r in results {
         out.push_str(&format!("{},{},", r.index, serde_json::to_string(&r.mode).unwrap().trim_matches('"')));
         for p in &params {
@@ -352,7 +358,8 @@ pub fn write_csv(path: &Path, results: &[PointResult]) -> std::io::Result<()> {
             out.push_str(&r.metrics.get(m).map_or(String::new(), |v| format!("{v}")));
             out.push(',');
         }
-        out.push_str(&format!("{}\n", r.wall_time));
+        out.pop();
+        out.push('\n');
     }
     std::fs::write(path, out)
 }

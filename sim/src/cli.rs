@@ -119,8 +119,13 @@ enum Command {
         #[arg(long, value_name = "S", allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Write the full result (metrics, per-foot and per-joint data, trace) as JSON.
+        /// It is deterministic: the same scenario and seed give the same bytes.
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
+        /// Write the wall-clock figures (planning, simulation, solver times), which the
+        /// result leaves out, as JSON.
+        #[arg(long, value_name = "FILE")]
+        timings: Option<PathBuf>,
         /// Trace sample rate in the JSON, Hz of simulated time (0: no trace).
         #[arg(long, value_name = "HZ", default_value_t = 50.0, allow_negative_numbers = true)]
         trace_rate: f64,
@@ -159,11 +164,11 @@ pub fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    let (scenario, duration, json, trace_rate, dxl_pty, free, realtime_factor, rerun, rerun_rate) = match cli.command {
-        Some(Command::Run { scenario, duration, json, trace_rate, dxl_pty, free, realtime_factor, rerun, rerun_rate }) => {
-            (scenario, duration, json, trace_rate, dxl_pty, free, realtime_factor, rerun, rerun_rate)
+    let (scenario, duration, json, timings, trace_rate, dxl_pty, free, realtime_factor, rerun, rerun_rate) = match cli.command {
+        Some(Command::Run { scenario, duration, json, timings, trace_rate, dxl_pty, free, realtime_factor, rerun, rerun_rate }) => {
+            (scenario, duration, json, timings, trace_rate, dxl_pty, free, realtime_factor, rerun, rerun_rate)
         }
-        None => (default_scenario(), None, None, 50.0, false, false, None, None, 60.0),
+        None => (default_scenario(), None, None, None, 50.0, false, false, None, None, 60.0),
         Some(Command::Control { scenario, buses, imu, check, duration, on_loss }) => return control(&scenario, buses, imu, check, duration, on_loss),
         Some(Command::Batch { sweep, jobs, shard, out, max_points, rerun }) => return batch(&sweep, jobs, shard, out, max_points, rerun.as_deref()),
         Some(Command::Merge { inputs, out }) => return merge(&inputs, &out),
@@ -198,7 +203,7 @@ pub fn main() -> ExitCode {
         eprintln!("error: --trace-rate: must be >= 0 Hz, got {trace_rate}");
         return ExitCode::from(2);
     }
-    let extra = Extra { dxl_pty, free, realtime_factor, rerun: rerun.map(|s| (s, rerun_rate)) };
+    let extra = Extra { dxl_pty, free, realtime_factor, rerun: rerun.map(|s| (s, rerun_rate)), timings };
     match run(&scenario, duration, json.as_deref(), trace_rate, extra) {
         Ok(result) => ExitCode::from(if result.outcome.success { 0 } else { 1 }),
         Err(e) => {
@@ -223,6 +228,7 @@ struct Extra {
     free: bool,
     realtime_factor: Option<f64>,
     rerun: Option<(String, f64)>,
+    timings: Option<PathBuf>,
 }
 
 fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::path::Path>, trace_rate: f64, extra: Extra) -> anyhow::Result<RunResult> {
@@ -232,9 +238,24 @@ fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::pat
     println!("chimney: {} ({}), robot {}, world {}", sc.name, scenario.display(), loaded.robot.name, sc.world_path().display());
     let options = RunOptions { duration, trace_rate, progress: !extra.dxl_pty, dxl_pty: extra.dxl_pty, free: extra.free, realtime_factor: extra.realtime_factor, rerun: extra.rerun, ..Default::default() };
     let started = std::time::Instant::now();
-    let result = crate::run::run(&Setup::plan(loaded)?, &options)?;
+    let setup = Setup::plan(loaded)?;
+    let planned = started.elapsed().as_secs_f64();
+    let result = crate::run::run(&setup, &options)?;
     let wall = started.elapsed().as_secs_f64();
     print_summary(&result, wall);
+    if let Some(path) = &extra.timings {
+        let c = result.climb.as_ref();
+        let t = serde_json::json!({
+            "wall_time": wall,
+            "plan_time": planned,
+            "run_time": wall - planned,
+            "real_time_factor": result.sim_time / (wall - planned).max(1e-9),
+            "stance_force_plan_time": result.force_plan.as_ref().map(|p| p.solve_time),
+            "posture_plan_time": c.map(|c| c.posture_solution.time),
+            "force_plans_time": c.map(|c| c.force_plan_time),
+        });
+        std::fs::write(path, serde_json::to_string_pretty(&t)?).with_context(|| format!("{}: cannot write the timings", path.display()))?;
+    }
     if let Some(path) = json {
         let text = serde_json::to_string_pretty(&result).context("serialising the result")?;
         std::fs::write(path, text).with_context(|| format!("{}: cannot write the JSON result", path.display()))?;

@@ -58,6 +58,8 @@ pub struct ClimbMetrics {
     pub posture_constraints: usize,
     pub posture_solution: planners::mip::MipSolution,
     pub force_plans: usize,
+    /// Wall time of the force plans, s (not serialized: results are deterministic).
+    #[serde(skip)]
     pub force_plan_time: f64,
     pub rounds: Vec<planners::posture::PlannedRound>,
     pub instants: Vec<InstantRecord>,
