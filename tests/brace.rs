@@ -15,7 +15,9 @@ fn braced_silvia_holds_for_10_s_without_creep() {
     let creep = r.creep_speed.unwrap();
     println!("creep {:.5} mm/s over {:.1} s; outcome {}", creep * 1e3, r.sim_time, r.outcome.reason);
     assert!((r.sim_time - 10.0).abs() < 1e-6);
-    assert!(creep < 1e-4, "body creeps at {:.4} mm/s", creep * 1e3);
+    // 0.01 mm/s: tight enough to catch the 0.07-0.09 mm/s creep that friction in the
+    // bias pass gave (README), measured 0.0002 mm/s.
+    assert!(creep < 1e-5, "body creeps at {:.4} mm/s", creep * 1e3);
     assert!(r.outcome.success, "{}", r.outcome.reason);
     for f in &r.feet {
         assert!(f.final_contact.normal_force > 5.0, "foot {} barely touches", f.leg);

@@ -55,9 +55,11 @@ fn execute(relinearizations: usize, weight: f64) -> (f64, f64) {
 
 #[test]
 fn the_simulator_executing_the_plan_gets_the_planned_forces() {
+    // README: foot forces within 1 % median, peak joint torques within 3 % (measured
+    // 0.6 % / 2.0 % at w = 0.001, 0.3 % / 0.3 % at w = 0.02).
     for weight in [1e-3, 0.02] {
         let (mf, mt) = execute(2, weight);
-        assert!(mf < 0.10 && mt < 0.10, "median errors {mf} {mt}");
+        assert!(mf < 0.01 && mt < 0.03, "median errors {mf} {mt}");
     }
     // The dissertation's single linearization, for the record (not asserted tightly).
     let (mf, mt) = execute(0, 1e-3);

@@ -51,9 +51,12 @@ fn contact_force_matches_limb_stiffness_for_a_2cm_push() {
     let l = &setup.robot.legs[leg];
     let q = l.joints.map(|jj| run.servos()[jj].position);
     let reaction = kin.contact_jacobian(&q, &toward).transpose() * (r.transpose() * measured);
+    // README: within 0.01 %; asserted at that, on the joints that carry the push.
     for k in 0..3 {
         let reported = run.servos()[l.joints[k]].torque();
-        assert!((reported + reaction[k]).abs() < 0.01 * reported.abs().max(1.0), "joint {k}: servo reports {reported}, contact gives {}", -reaction[k]);
+        let rel = (reported + reaction[k]).abs() / reported.abs().max(1.0);
+        println!("joint {k}: servo {reported:.6} N·m, Jᵀf {:.6} N·m, {:.5} % apart", -reaction[k], rel * 100.0);
+        assert!(rel < 1e-4, "joint {k}: servo reports {reported}, contact gives {}", -reaction[k]);
     }
     let err = (measured - predicted_on_foot).norm() / predicted_on_foot.norm();
     println!("K (N/m) = {k_world:.1}\npredicted {predicted_on_foot:.3}\nmeasured  {measured:.3}\nrelative error {:.2} %", err * 100.0);
