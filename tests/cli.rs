@@ -176,6 +176,7 @@ fn a_robot_that_cannot_be_is_exit_2_naming_the_element() {
             vec!["RR_tibia", "two joints", "loop"],
         ),
         ("baud 0", Box::new(|u| u), Box::new(|t: String| t.replacen("baud = 1000000", "baud = 0", 1)), vec!["robot.toml", "buses.left.baud"]),
+        ("unknown model", Box::new(|u| u), Box::new(|t: String| t.replacen("model_number = 321", "model_number = 999", 1)), vec!["robot.toml", "servo_models.MX-106.model_number", "999"]),
     ];
     for (what, urdf, toml, words) in cases {
         let dir = common::scratch(&format!("cli-robot-{}", what.replace(' ', "-")));

@@ -10,6 +10,7 @@
 
 mod description;
 mod error;
+pub mod fuzzing;
 mod kinematics;
 mod model;
 mod servo;

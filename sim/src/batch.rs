@@ -88,6 +88,8 @@ pub fn apply(base: &Loaded, point: &SweepPoint) -> Result<Loaded, String> {
                     j.law.backlash = backlash;
                 }
             }
+            "packet_corruption" => s.scenario.faults.packet_corruption = v,
+            "lost_status" => s.scenario.faults.lost_status = v,
             other => return Err(format!("unknown parameter `{other}`")),
         }
     }

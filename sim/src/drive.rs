@@ -52,7 +52,8 @@ impl Drive {
         if !scenario.bus.in_loop {
             return Drive::Direct;
         }
-        Drive::Bus(BusLoop { hardware: hardware(robot, scenario, servos), next_cycle: 0.0, last_cycle: 0.0, metrics: BusMetrics::default() })
+        let hw = hardware(robot, scenario, servos).with_faults(&scenario.faults, scenario.seed);
+        Drive::Bus(BusLoop { hardware: hw, next_cycle: 0.0, last_cycle: 0.0, metrics: BusMetrics::default() })
     }
 
     /// Before the physics step at run time `t`: the servos' goals for it.
@@ -68,6 +69,14 @@ impl Drive {
             Drive::Bus(_) => {}
             #[cfg(unix)]
             Drive::Outside(o) => o.serve(robot, scenario.physics.dt, servos, physics),
+        }
+    }
+
+    /// The faults injected on the buses so far, when there are any.
+    pub fn injected(&self) -> Option<crate::faults::InjectedFaults> {
+        match self {
+            Drive::Bus(b) => b.hardware.injected(),
+            _ => None,
         }
     }
 
@@ -126,7 +135,7 @@ impl BusLoop {
     fn cycle(&mut self, t: f64, robot: &robots::RobotModel, scenario: &Scenario, physics: &Physics, servos: &mut [Servo], task: &mut dyn Task) {
         let hw = &mut self.hardware;
         hw.sense(robot, servos, t - self.last_cycle);
-        hw.begin_cycle();
+        hw.begin_cycle(t);
         let mut ports = hw.ports();
         let mut buses: Vec<&mut dyn ServoBus> = ports.iter_mut().map(|p| p as &mut dyn ServoBus).collect();
         // The emulated bus cannot fail to carry a packet; a controller error is a bug.

@@ -23,6 +23,9 @@ pub struct RobotHardware {
     saturated_for: Vec<f64>,
     /// Wire time of the current cycle on each bus, s.
     pub busy: Vec<f64>,
+    /// Injected faults, per bus (none by default), and the run time they act at.
+    faults: Vec<Option<crate::faults::BusFaults>>,
+    time: f64,
 }
 
 impl RobotHardware {
@@ -32,7 +35,7 @@ impl RobotHardware {
         let mut buses: Vec<Bus> = robot.buses.iter().map(|b| Bus::new(b.baud, settings)).collect();
         let mut joints = Vec::new();
         for j in &robot.joints {
-            let model = Model::from_number(j.model_number).unwrap_or(Model::Mx106);
+            let model = Model::from_number(j.model_number).expect("model numbers are checked when the robot is loaded (sim::Loaded)");
             let mut list = Vec::new();
             for &id in &j.ids {
                 let mut d = Device::new(model, id);
@@ -44,7 +47,24 @@ impl RobotHardware {
             joints.push(list);
         }
         let n = buses.len();
-        RobotHardware { buses, saturated_for: vec![0.0; joints.len()], joints, busy: vec![0.0; n] }
+        RobotHardware { buses, saturated_for: vec![0.0; joints.len()], joints, busy: vec![0.0; n], faults: vec![None; n], time: 0.0 }
+    }
+
+    /// Injects `faults` on every bus, seeded by `seed`.
+    pub fn with_faults(mut self, faults: &worlds::Faults, seed: u64) -> Self {
+        self.faults = (0..self.buses.len()).map(|b| crate::faults::BusFaults::new(faults, seed, b)).collect();
+        self
+    }
+
+    /// What was injected so far, over all buses (`None`: no faults).
+    pub fn injected(&self) -> Option<crate::faults::InjectedFaults> {
+        let mut sum = crate::faults::InjectedFaults::default();
+        let mut any = false;
+        for f in self.faults.iter().flatten() {
+            sum += f.injected;
+            any = true;
+        }
+        any.then_some(sum)
     }
 
     /// Present values from the joints: position, velocity, current (each servo of a
@@ -106,12 +126,14 @@ impl RobotHardware {
 
     /// A port onto every bus, in order, for a controller; wire time adds to `busy`.
     pub fn ports(&mut self) -> Vec<Port<'_>> {
-        self.buses.iter_mut().zip(self.busy.iter_mut()).map(|(bus, busy)| Port { bus, busy, bytes: 0 }).collect()
+        let time = self.time;
+        self.buses.iter_mut().zip(self.busy.iter_mut()).zip(self.faults.iter_mut()).map(|((bus, busy), faults)| Port { bus, busy, faults: faults.as_mut(), time, bytes: 0 }).collect()
     }
 
-    /// Starts a control cycle: clears the wire time.
-    pub fn begin_cycle(&mut self) {
+    /// Starts a control cycle at run time `t`: clears the wire time.
+    pub fn begin_cycle(&mut self, t: f64) {
         self.busy.iter_mut().for_each(|b| *b = 0.0);
+        self.time = t;
     }
 }
 
@@ -119,16 +141,25 @@ impl RobotHardware {
 pub struct Port<'a> {
     bus: &'a mut Bus,
     busy: &'a mut f64,
+    faults: Option<&'a mut crate::faults::BusFaults>,
+    time: f64,
     /// Bytes sent and received through this port.
     pub bytes: u64,
 }
 
 impl Port<'_> {
     fn send(&mut self, packet: &[u8]) -> Vec<u8> {
-        let t = self.bus.transact(packet);
+        let Some(f) = self.faults.as_deref_mut() else {
+            let t = self.bus.transact(packet);
+            *self.busy += t.duration;
+            self.bytes += (packet.len() + t.response.len()) as u64;
+            return t.response;
+        };
+        let t = self.bus.transact(&f.instruction(self.time, packet));
+        // Lost and corrupted bytes took their time on the wire all the same.
         *self.busy += t.duration;
         self.bytes += (packet.len() + t.response.len()) as u64;
-        t.response
+        f.statuses(self.time, t.response)
     }
 }
 

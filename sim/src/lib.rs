@@ -16,6 +16,7 @@ pub mod control;
 mod convert;
 pub mod drive;
 pub mod error;
+pub mod faults;
 pub mod hand;
 pub mod hardware;
 pub mod loaded;

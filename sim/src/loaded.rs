@@ -29,7 +29,18 @@ impl Loaded {
             ),
             e => e.into(),
         })?;
-        let robot = RobotModel::load(robot_path)?;
+        let robot = RobotModel::load(&robot_path)?;
+        // Every servo is emulated as the Dynamixel its model number names: refuse one
+        // chimney does not know rather than emulate something else.
+        for j in &robot.joints {
+            if dynamixel::Model::from_number(j.model_number).is_none() {
+                return Err(SimError::Stance {
+                    path: robot_path.clone(),
+                    field: format!("servo_models.{}.model_number", j.servo),
+                    message: format!("{} is not a Dynamixel model chimney emulates (MX-106 2.0: 321, XM430-W350: 1020)", j.model_number),
+                });
+            }
+        }
         let world = scenario.load_world()?;
         Ok(Loaded { scenario, robot, world })
     }

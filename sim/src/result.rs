@@ -42,6 +42,14 @@ impl Outcome {
     }
 }
 
+/// Faults injected into a run and what the controller saw of them.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct FaultReport {
+    pub injected: crate::faults::InjectedFaults,
+    /// Position reads asked again in the same cycle, and reads still missing after that.
+    pub controller: planners::control::servos::ReadStats,
+}
+
 /// Everything a run produced.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct RunResult {
@@ -70,5 +78,8 @@ pub struct RunResult {
     pub bus: Option<BusMetrics>,
     /// What a climbing task did.
     pub climb: Option<ClimbMetrics>,
+    /// The faults injected, and what the controller saw of them (only with `[faults]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub faults: Option<FaultReport>,
     pub trace: Vec<TraceSample>,
 }

@@ -181,6 +181,7 @@ impl<'a> Run<'a> {
             joints: self.monitor.joint_metrics.clone(),
             force_plan: self.setup.stance.force_plan.clone(),
             bus: self.drive.metrics(),
+            faults: self.drive.injected().map(|injected| crate::result::FaultReport { injected, controller: self.task.read_stats() }),
             climb: match report {
                 TaskReport::Climb(m) => Some(*m),
                 TaskReport::Hold => None,

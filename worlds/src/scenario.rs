@@ -30,9 +30,35 @@ pub struct Scenario {
     pub physics: PhysicsSettings,
     #[serde(default)]
     pub bus: BusConfig,
+    /// What goes wrong on purpose (seeded by `seed`): none by default.
+    #[serde(default)]
+    pub faults: Faults,
     /// Where the scenario was read from (set on load).
     #[serde(skip)]
     pub path: PathBuf,
+}
+
+/// Faults injected into a run, all seeded by the scenario's seed.
+#[derive(Debug, Clone, Default, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Faults {
+    /// Probability that a packet on a bus (an instruction, or one servo's status) has one
+    /// bit flipped: it then fails its CRC.
+    #[serde(default)]
+    pub packet_corruption: f64,
+    /// Probability that a servo's status packet never arrives.
+    #[serde(default)]
+    pub lost_status: f64,
+    /// When the bus faults begin, s of run time.
+    #[serde(default)]
+    pub start: f64,
+}
+
+impl Faults {
+    /// Whether any bus fault is asked for.
+    pub fn on_the_bus(&self) -> bool {
+        self.packet_corruption > 0.0 || self.lost_status > 0.0
+    }
 }
 
 /// The initial stance: body pose and a foothold for every leg, pushed into the walls.
@@ -371,6 +397,15 @@ impl Scenario {
             if !(c.max_force_error > 0.0) {
                 return bad("task.max_force_error", "must be positive");
             }
+        }
+        let f = &self.faults;
+        for (field, p) in [("faults.packet_corruption", f.packet_corruption), ("faults.lost_status", f.lost_status)] {
+            if !(0.0..=1.0).contains(&p) {
+                return bad(field, "must be a probability in [0, 1]");
+            }
+        }
+        if !(f.start >= 0.0 && f.start.is_finite()) {
+            return bad("faults.start", "must be a time >= 0 s");
         }
         let c = &self.success;
         if !(c.max_creep_speed >= 0.0 && c.max_slip >= 0.0 && c.max_torque_ratio > 0.0) {

@@ -48,6 +48,9 @@ pub struct SweepParams {
     pub p_gain: Option<ParamRange>,
     /// Torque limit of every joint, N·m.
     pub torque_limit: Option<ParamRange>,
+    /// `[faults]`: probability of a corrupted packet, and of a lost status packet.
+    pub packet_corruption: Option<ParamRange>,
+    pub lost_status: Option<ParamRange>,
 }
 
 impl SweepParams {
@@ -62,6 +65,8 @@ impl SweepParams {
             ("payload", self.payload),
             ("p_gain", self.p_gain),
             ("torque_limit", self.torque_limit),
+            ("packet_corruption", self.packet_corruption),
+            ("lost_status", self.lost_status),
         ]
         .into_iter()
         .filter_map(|(n, r)| r.map(|r| (n, r)))
@@ -117,6 +122,7 @@ fn valid_range(name: &str) -> (f64, f64, &'static str) {
         "payload" => (0.0, 1e4, "0..=10000 kg"),
         "p_gain" => (1.0, 16383.0, "the Position P Gain register's 1..=16383"),
         "torque_limit" => (1e-6, 1e4, "a positive torque up to 10000 N·m"),
+        "packet_corruption" | "lost_status" => (0.0, 1.0, "a probability in [0, 1]"),
         _ => (f64::NEG_INFINITY, f64::INFINITY, "any value"),
     }
 }

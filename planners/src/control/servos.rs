@@ -6,6 +6,21 @@ use super::{addr, radians_to_ticks, ticks_to_radians, ServoBus};
 use crate::PlannerError;
 use robots::RobotModel;
 
+/// What a controller saw of its position reads: servos asked again in the same cycle
+/// (a status lost or corrupted), and reads still missing after that.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct ReadStats {
+    pub retries: u64,
+    pub missing: u64,
+}
+
+impl std::ops::Add for ReadStats {
+    type Output = ReadStats;
+    fn add(self, o: ReadStats) -> ReadStats {
+        ReadStats { retries: self.retries + o.retries, missing: self.missing + o.missing }
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct ServoGroup {
     /// Per bus: the servos on it as (joint index, id), by id.
@@ -18,6 +33,7 @@ pub struct ServoGroup {
     pub present: Vec<Option<f64>>,
     /// Cycles run.
     pub cycles: u64,
+    pub stats: ReadStats,
 }
 
 impl ServoGroup {
@@ -38,6 +54,7 @@ impl ServoGroup {
             started: false,
             present: vec![None; robot.joints.len()],
             cycles: 0,
+            stats: ReadStats::default(),
         }
     }
 
@@ -56,7 +73,20 @@ impl ServoGroup {
             }
             bus.sync_write(addr::GOAL_POSITION, 4, &each(&goal))?;
             let ids: Vec<u8> = servos.iter().map(|&(_, id)| id).collect();
-            let read = bus.sync_read(addr::PRESENT_POSITION, 4, &ids)?;
+            let mut read = bus.sync_read(addr::PRESENT_POSITION, 4, &ids)?;
+            // Servos whose status did not come back (lost, or failed its CRC) are asked
+            // once more; a joint with no reading keeps none this cycle.
+            let missing: Vec<usize> = (0..ids.len()).filter(|&k| read[k].as_ref().is_none_or(|d| d.len() != 4)).collect();
+            if !missing.is_empty() {
+                self.stats.retries += 1;
+                let again = bus.sync_read(addr::PRESENT_POSITION, 4, &missing.iter().map(|&k| ids[k]).collect::<Vec<u8>>())?;
+                for (&k, d) in missing.iter().zip(again) {
+                    if d.is_some() {
+                        read[k] = d;
+                    }
+                }
+                self.stats.missing += missing.iter().filter(|&&k| read[k].is_none()).count() as u64;
+            }
             let mut sum = vec![(0.0, 0usize); self.present.len()];
             for (&(j, _), data) in servos.iter().zip(&read) {
                 if let Some(d) = data.as_ref().filter(|d| d.len() == 4) {

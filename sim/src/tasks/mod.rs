@@ -84,6 +84,11 @@ pub trait Task {
     /// The servos as the controller addresses them, with what it read back last.
     fn servos(&self) -> &ServoGroup;
 
+    /// What the controller saw of its reads (lost or corrupted statuses asked again).
+    fn read_stats(&self) -> planners::control::servos::ReadStats {
+        self.servos().stats
+    }
+
     /// One control cycle at run time `t` through the buses (`buses[k]` is bus k).
     fn cycle(&mut self, t: f64, imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError>;
 

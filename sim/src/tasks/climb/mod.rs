@@ -151,6 +151,10 @@ impl Task for Climb<'_> {
         }
     }
 
+    fn read_stats(&self) -> planners::control::servos::ReadStats {
+        self.stance.servos.stats + self.climber.servos.stats
+    }
+
     fn cycle(&mut self, t: f64, imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         if self.climbing(t) {
             self.climber.cycle(t, Some(imu), buses)
