@@ -170,3 +170,16 @@ fn shards_come_from_the_cluster_environment() {
     assert_eq!(Shard::parse("2/8").unwrap(), Shard { index: 2, count: 8 });
     assert!(Shard::parse("8/8").is_err() && Shard::parse("x").is_err());
 }
+
+#[test]
+fn every_shipped_sweep_loads_and_names_its_points() {
+    for entry in std::fs::read_dir(common::root().join("worlds/sweeps")).unwrap() {
+        let path = entry.unwrap().path();
+        let sweep = Sweep::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let base = sim::Loaded::load(sweep.scenario_path()).unwrap();
+        let points = sweep.points();
+        assert!(!points.is_empty(), "{}", path.display());
+        // Every parameter applies to the base scenario.
+        sim::batch::apply(&base, &points[points.len() - 1]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    }
+}
