@@ -150,11 +150,14 @@ fn run_edited_robot(dir: &Path, edit_urdf: impl Fn(String) -> String, edit_toml:
     chimney(&["run", &scn, "--duration", "0.1"])
 }
 
+/// A change to a file's text.
+type Edit = Box<dyn Fn(String) -> String>;
+
 #[test]
 fn a_robot_that_cannot_be_is_exit_2_naming_the_element() {
     // (The first femur in the file, LF's, takes each bad inertia.)
     let femur_inertia = "<inertia ixx=\"9e-05\" ixy=\"0\" ixz=\"0\" iyy=\"0.00147094\" iyz=\"0\" izz=\"0.00147094\"/>";
-    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, Box<dyn Fn(String) -> String>, Vec<&str>)> = vec![
+    let cases: Vec<(&str, Edit, Edit, Vec<&str>)> = vec![
         ("NaN inertia", Box::new(move |u: String| u.replacen(femur_inertia, "<inertia ixx=\"NaN\" ixy=\"0\" ixz=\"0\" iyy=\"0.00147094\" iyz=\"0\" izz=\"0.00147094\"/>", 1)), Box::new(|t| t), vec!["silvia.urdf", "LF_femur"]),
         (
             "triangle inequality",
