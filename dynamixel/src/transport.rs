@@ -47,6 +47,22 @@ impl Serial {
     fn io(&self, e: impl std::fmt::Display) -> DynamixelError {
         DynamixelError::Io { port: self.path.clone(), message: e.to_string() }
     }
+
+    /// Every byte that has arrived, without waiting (a sensor's stream).
+    pub fn read_available(&mut self) -> Result<Vec<u8>, DynamixelError> {
+        let n = self.port.bytes_to_read().map_err(|e| self.io(e))? as usize;
+        let mut buf = vec![0u8; n];
+        if n > 0 {
+            let got = self.port.read(&mut buf).map_err(|e| self.io(e))?;
+            buf.truncate(got);
+        }
+        Ok(buf)
+    }
+
+    /// Drops what has arrived and not been read.
+    pub fn clear_input(&mut self) -> Result<(), DynamixelError> {
+        self.port.clear(serialport::ClearBuffer::Input).map_err(|e| self.io(e))
+    }
 }
 
 impl Transport for Serial {

@@ -91,8 +91,7 @@ impl Decoder {
 
 /// An IMU on a serial port: reads what has arrived and keeps the latest readings.
 pub struct ImuPort {
-    port: Box<dyn serialport::SerialPort>,
-    path: String,
+    port: crate::Serial,
     decoder: Decoder,
     /// The latest orientation `[w, x, y, z]` and angular velocity (rad/s) received.
     pub quaternion: Option<[f64; 4]>,
@@ -102,25 +101,15 @@ pub struct ImuPort {
 impl ImuPort {
     /// Opens the sensor's port (the WT901 talks at 115200 baud by default).
     pub fn open(path: &str) -> Result<Self, crate::DynamixelError> {
-        let open_err = |message: String| crate::DynamixelError::Open { port: path.into(), message };
-        if !std::path::Path::new(path).exists() {
-            return Err(open_err("no such device".into()));
-        }
-        let port = serialport::new(path, 115_200).timeout(std::time::Duration::from_millis(1)).open().map_err(|e| open_err(e.to_string()))?;
-        port.clear(serialport::ClearBuffer::Input).map_err(|e| open_err(e.to_string()))?;
-        Ok(ImuPort { port, path: path.into(), decoder: Decoder::default(), quaternion: None, angular_velocity: None })
+        let mut port = crate::Serial::open(path, 115_200)?;
+        port.clear_input()?;
+        Ok(ImuPort { port, decoder: Decoder::default(), quaternion: None, angular_velocity: None })
     }
 
     /// Takes in every byte that has arrived; the latest readings win.
     pub fn poll(&mut self) -> Result<(), crate::DynamixelError> {
-        let io = |e: &dyn std::fmt::Display| crate::DynamixelError::Io { port: self.path.clone(), message: e.to_string() };
-        let n = self.port.bytes_to_read().map_err(|e| io(&e))? as usize;
-        if n == 0 {
-            return Ok(());
-        }
-        let mut buf = vec![0u8; n];
-        let got = std::io::Read::read(&mut self.port, &mut buf).map_err(|e| io(&e))?;
-        for r in self.decoder.feed(&buf[..got]) {
+        let bytes = self.port.read_available()?;
+        for r in self.decoder.feed(&bytes) {
             match r {
                 Reading::Quaternion(q) => self.quaternion = Some(q),
                 Reading::AngularVelocity(w) => self.angular_velocity = Some(w),
@@ -135,7 +124,7 @@ impl ImuPort {
     }
 
     pub fn path(&self) -> &str {
-        &self.path
+        crate::Transport::name(&self.port)
     }
 }
 

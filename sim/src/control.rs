@@ -147,21 +147,22 @@ pub fn report(checks: &[ServoCheck]) -> String {
     s
 }
 
-/// Time between control cycles, s: the wire time of one cycle on the slowest bus (goal
-/// sync write, position sync read and its status packets, Return Delay Times) plus the
-/// host's, on the scenario's step grid — as the emulated bus times it in-process.
+/// Time between control cycles, s: the wire time of one controller cycle on the slowest
+/// bus plus the host's, on the scenario's step grid — the in-process bus loop's period,
+/// measured the same way: one cycle of the controllers' servo exchange on the robot's
+/// emulated buses.
 pub fn cycle_period(setup: &Setup) -> f64 {
     let (robot, sc) = (&setup.robot, &setup.scenario);
-    let wire = (0..robot.buses.len())
-        .map(|b| {
-            let ids: Vec<u8> = robot.joints.iter().filter(|j| j.bus == b).flat_map(|j| j.ids.clone()).collect();
-            let goals: Vec<(u8, Vec<u8>)> = ids.iter().map(|&i| (i, vec![0; 4])).collect();
-            let write = dynamixel::instructions::sync_write(table::GOAL_POSITION, 4, &goals).map_or(0, |p| p.len());
-            let read = dynamixel::instructions::sync_read(table::PRESENT_POSITION, 4, &ids).len();
-            let status = dynamixel::codec::status(0, 0, &[0; 4]).len() * ids.len();
-            (write + read + status) as f64 * dynamixel::bus::byte_time(robot.buses[b].baud) + ids.len() as f64 * robot.buses[b].return_delay_time as f64 * 2e-6
-        })
-        .fold(0.0, f64::max);
+    let mut hw = crate::hardware::RobotHardware::new(robot, dynamixel::BusSettings::default());
+    let mut group = planners::control::servos::ServoGroup::new(robot);
+    group.started = true;
+    hw.begin_cycle(0.0);
+    {
+        let mut ports = hw.ports();
+        let mut buses: Vec<&mut dyn ServoBus> = ports.iter_mut().map(|p| p as &mut dyn ServoBus).collect();
+        let _ = group.exchange(&vec![0.0; robot.joints.len()], &mut buses);
+    }
+    let wire = hw.busy.iter().copied().fold(0.0, f64::max);
     let dt = sc.physics.dt;
     ((wire + sc.bus.host_overhead) / dt - 1e-9).ceil() * dt
 }

@@ -149,17 +149,17 @@ pub struct Port<'a> {
 
 impl Port<'_> {
     fn send(&mut self, packet: &[u8]) -> Vec<u8> {
-        let Some(f) = self.faults.as_deref_mut() else {
-            let t = self.bus.transact(packet);
-            *self.busy += t.duration;
-            self.bytes += (packet.len() + t.response.len()) as u64;
-            return t.response;
+        let t = match self.faults.as_deref_mut() {
+            Some(f) => self.bus.transact(&f.instruction(self.time, packet)),
+            None => self.bus.transact(packet),
         };
-        let t = self.bus.transact(&f.instruction(self.time, packet));
         // Lost and corrupted bytes took their time on the wire all the same.
         *self.busy += t.duration;
         self.bytes += (packet.len() + t.response.len()) as u64;
-        f.statuses(self.time, t.response)
+        match self.faults.as_deref_mut() {
+            Some(f) => f.statuses(self.time, t.response),
+            None => t.response,
+        }
     }
 }
 

@@ -11,6 +11,8 @@
 use rerun::external::re_log_types::{BlueprintActivationCommand, LogMsg};
 use rerun::external::re_sdk_types::blueprint::archetypes as bp;
 use rerun::external::re_sdk_types::blueprint::components as bpc;
+use robots::RobotModel;
+use std::collections::BTreeMap;
 use rerun::{AsComponents, RecordingStream, RecordingStreamBuilder, RecordingStreamResult, SerializedComponentBatch};
 
 /// One colour a leg, in `RobotModel::legs` order (wrapping after eight).
@@ -38,6 +40,39 @@ pub const WALL: rerun::Color = rgb(170, 180, 200);
 pub const REFERENCE: rerun::Color = rgb(150, 150, 150);
 pub const PLAN: rerun::Color = rgb(250, 200, 0);
 pub const FAILURE: rerun::Color = rgb(255, 40, 40);
+
+/// The leg each URDF link belongs to (`None`: the body and what hangs off it): the
+/// child links of a leg's joints, and every link below one of them.
+pub fn link_legs(robot: &RobotModel) -> BTreeMap<String, Option<usize>> {
+    let parent: BTreeMap<&str, &str> = robot.urdf.joints.iter().map(|j| (j.child.link.as_str(), j.parent.link.as_str())).collect();
+    let mut own: BTreeMap<&str, usize> = BTreeMap::new();
+    for (li, leg) in robot.legs.iter().enumerate() {
+        for &j in &leg.joints {
+            if let Some(uj) = robot.urdf.joints.iter().find(|u| u.name == robot.joints[j].name) {
+                own.insert(uj.child.link.as_str(), li);
+            }
+        }
+        own.insert(leg.foot_link.as_str(), li);
+    }
+    robot
+        .urdf
+        .links
+        .iter()
+        .map(|l| {
+            let mut at = l.name.as_str();
+            let mut leg = own.get(at).copied();
+            for _ in 0..robot.urdf.links.len() {
+                if leg.is_some() {
+                    break;
+                }
+                let Some(&up) = parent.get(at) else { break };
+                at = up;
+                leg = own.get(at).copied();
+            }
+            (l.name.clone(), leg)
+        })
+        .collect()
+}
 
 /// A surface of friction μ: red (0) to green (1.2 and more), see-through.
 pub fn mu_color(mu: f64) -> rerun::Color {

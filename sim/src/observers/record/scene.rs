@@ -2,46 +2,12 @@
 //! sight from any side), the robot's URDF shapes in their leg's colour, the plan
 //! overlays, the series' names and colours, and the layout with its camera.
 
-use super::layout::{self, leg_color, leg_tint, Node};
+use super::layout::{self, leg_color, leg_tint, link_legs, Node};
 use super::{p3, quat, v3, View, ARROW_PER_NEWTON};
 use crate::tasks::TaskPlan;
 use nalgebra::{Point3, Rotation3, UnitQuaternion, Vector3};
 use rerun::{RecordingStream, RecordingStreamResult};
 use robots::RobotModel;
-use std::collections::BTreeMap;
-
-/// The leg each URDF link belongs to (`None`: the body and what hangs off it): the
-/// child links of a leg's joints, and every link below one of them.
-pub fn link_legs(robot: &RobotModel) -> BTreeMap<String, Option<usize>> {
-    let parent: BTreeMap<&str, &str> = robot.urdf.joints.iter().map(|j| (j.child.link.as_str(), j.parent.link.as_str())).collect();
-    let mut own: BTreeMap<&str, usize> = BTreeMap::new();
-    for (li, leg) in robot.legs.iter().enumerate() {
-        for &j in &leg.joints {
-            if let Some(uj) = robot.urdf.joints.iter().find(|u| u.name == robot.joints[j].name) {
-                own.insert(uj.child.link.as_str(), li);
-            }
-        }
-        own.insert(leg.foot_link.as_str(), li);
-    }
-    robot
-        .urdf
-        .links
-        .iter()
-        .map(|l| {
-            let mut at = l.name.as_str();
-            let mut leg = own.get(at).copied();
-            for _ in 0..robot.urdf.links.len() {
-                if leg.is_some() {
-                    break;
-                }
-                let Some(&up) = parent.get(at) else { break };
-                at = up;
-                leg = own.get(at).copied();
-            }
-            (l.name.clone(), leg)
-        })
-        .collect()
-}
 
 pub fn log_static(rec: &RecordingStream, run: &View<'_>, s_mu: f64) -> RecordingStreamResult<()> {
     rec.log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
