@@ -199,6 +199,8 @@ fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
         (climb.replace("min_normal_force = 15.0", "min_normal_force = -1.0"), "stance.force_plan.min_normal_force"),
         (climb.replace("rounds = 6", "rounds = 100000"), "task.posture.rounds"),
         (climb.replace("[task.posture]", "[task.gait]\nswing = 0.0\n\n[task.posture]"), "task.gait.swing"),
+        (scenario_copy(&dir, "f.toml", |t| t + "\n[faults]\npacket_corruption = 2.0\n"), "faults.packet_corruption"),
+        (scenario_copy(&dir, "f2.toml", |t| t + "\n[faults]\nlost_status = 0.1\nstart = -1.0\n"), "faults.start"),
     ];
     for (k, (text_or_path, field)) in cases.into_iter().enumerate() {
         let path = if text_or_path.ends_with(".toml") {

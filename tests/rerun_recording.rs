@@ -242,3 +242,27 @@ fn a_sweep_recording_holds_its_map() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--rerun"), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(!dir.join("bad/results.jsonl").exists());
 }
+
+/// Which leg a link is drawn in, on a robot the test builds: SiLVIA with a sensor link
+/// fixed below LF's tibia (it is LF's) and a camera on the body (it is the body's).
+#[test]
+fn every_link_takes_the_colour_of_the_leg_it_hangs_from() {
+    let dir = common::scratch("link-legs");
+    let silvia = std::path::Path::new(robots::ROBOTS_DIR).join("silvia");
+    let extra = r#"<link name="LF_sensor"><inertial><mass value="0.01"/><inertia ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"/></inertial></link>
+  <link name="camera"><inertial><mass value="0.05"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial></link>
+  <joint name="LF_sensor_mount" type="fixed"><parent link="LF_tibia"/><child link="LF_sensor"/><origin xyz="0.1 0 0" rpy="0 0 0"/></joint>
+  <joint name="camera_mount" type="fixed"><parent link="body"/><child link="camera"/><origin xyz="0.1 0 0.05" rpy="0 0 0"/></joint>
+</robot>"#;
+    let urdf = std::fs::read_to_string(silvia.join("silvia.urdf")).unwrap().replace("</robot>", extra);
+    std::fs::write(dir.join("silvia.urdf"), urdf).unwrap();
+    std::fs::copy(silvia.join("robot.toml"), dir.join("robot.toml")).unwrap();
+    let robot = robots::RobotModel::load(dir.join("robot.toml")).unwrap();
+    let legs = sim::observers::record::layout::link_legs(&robot);
+    let leg = |name: &str| robot.legs.iter().position(|l| l.name == name);
+    assert_eq!(legs["LF_sensor"], leg("LF"));
+    assert_eq!(legs["RM_femur"], leg("RM"));
+    assert_eq!(legs["camera"], None);
+    assert_eq!(legs["body"], None);
+    assert_eq!(legs.len(), robot.urdf.links.len());
+}

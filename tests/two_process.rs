@@ -133,10 +133,11 @@ fn one_round_of_the_parallel_climb_succeeds_with_the_controller_in_another_proce
     println!("climbed {h:.4} m (in-process {h0:.4} m); forces vs plan {:.1} % median (in-process {:.1} %)", 100.0 * e, 100.0 * e0);
     assert_eq!(c["rounds_done"], 1);
     // Within 2 mm of the in-process climb (measured: 0.1 mm), and the forces as close to their plan as the
-    // scenario asks: the controller's clock is the wall's, the simulator's the physics'
-    // paced to it, so each phase lands a few ms apart.
+    // scenario asks (README: 1.1 %, asserted under 3 % and within 1 point of in-process):
+    // the controller's clock is the wall's, the simulator's the physics' paced to it, so
+    // each phase lands a few ms apart.
     assert!((h - h0).abs() < 0.002, "{h} vs {h0}");
-    assert!(e < 0.1 && e < e0 + 0.05, "{e} vs {e0}");
+    assert!(e < 0.03 && e < e0 + 0.01, "{e} vs {e0}");
 }
 
 #[test]
