@@ -201,6 +201,11 @@ fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
         (climb.replace("[task.posture]", "[task.gait]\nswing = 0.0\n\n[task.posture]"), "task.gait.swing"),
         (scenario_copy(&dir, "f.toml", |t| t + "\n[faults]\npacket_corruption = 2.0\n"), "faults.packet_corruption"),
         (scenario_copy(&dir, "f2.toml", |t| t + "\n[faults]\nlost_status = 0.1\nstart = -1.0\n"), "faults.start"),
+        (scenario_copy(&dir, "f3.toml", |t| t + "\n[[faults.servos]]\njoint = \"LF_knee\"\nkind = \"silent\"\nat = 1.0\n"), "faults.servos[0].joint"),
+        (scenario_copy(&dir, "f4.toml", |t| t + "\n[[faults.servos]]\njoint = \"LF_femur\"\nid = 99\nkind = \"silent\"\nat = 1.0\n"), "faults.servos[0].id"),
+        (scenario_copy(&dir, "f5.toml", |t| t + "\n[[faults.friction_drops]]\nwall = \"north\"\nu = [0.0, 1.0]\nv = [0.0, 1.0]\nmu = 0.1\nat = 1.0\n"), "faults.friction_drops[0].wall"),
+        (scenario_copy(&dir, "f6.toml", |t| t + "\n[faults]\nimu_latency = 5.0\n"), "faults.imu_latency"),
+        (scenario_copy(&dir, "f7.toml", |t| t + "\n[controller]\nsilent_after = 0\n"), "controller.silent_after"),
     ];
     for (k, (text_or_path, field)) in cases.into_iter().enumerate() {
         let path = if text_or_path.ends_with(".toml") {

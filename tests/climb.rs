@@ -99,33 +99,3 @@ fn a_bad_climb_task_names_its_field() {
         assert!(e.contains("bad.toml") && e.contains(field), "{field}: {e}");
     }
 }
-
-/// One round of the parallel climb with 1 % of the packets corrupted and 1 % of the
-/// status packets lost (from 0.1 s, after the servos are powered up): it still
-/// succeeds, and the result counts what was injected and what the controller did.
-#[test]
-fn a_climb_round_survives_a_noisy_bus() {
-    let dir = common::scratch("noisy-bus");
-    let root = common::root();
-    let text = std::fs::read_to_string(root.join("worlds/scenarios/climb_parallel.toml"))
-        .unwrap()
-        .replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", root.display()))
-        .replace("rounds = 6", "rounds = 1")
-        .replace("min_climb = 0.5", "min_climb = 0.05")
-        + "\n[faults]\npacket_corruption = 0.01\nlost_status = 0.01\nstart = 0.1\n";
-    std::fs::write(dir.join("noisy.toml"), text).unwrap();
-    let setup = Setup::load(dir.join("noisy.toml")).unwrap();
-    let r = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
-    let f = r.faults.as_ref().expect("a fault report");
-    let c = r.climb.as_ref().unwrap();
-    println!("{:?}; climbed {:.4} m, forces {:.1} % off the plan (median)", f, c.height_climbed, 100.0 * c.force_error_median);
-    assert!(r.outcome.success, "{}", r.outcome.reason);
-    let cycles = r.bus.as_ref().unwrap().cycles as f64;
-    // About 1 % of ~2 500 cycles × 2 buses × (2 instructions + 18 statuses) each.
-    assert!(f.injected.corrupted_instructions as f64 > 0.004 * 4.0 * cycles && f.injected.corrupted_statuses as f64 > 0.004 * 36.0 * cycles, "{f:?}");
-    assert!(f.injected.lost_statuses > 0 && f.controller.retries > 0, "{f:?}");
-    // Asking again recovers most of them (measured: 6 % stay missing, mostly where the
-    // repeated request itself was corrupted and a whole bus stayed silent).
-    assert!((f.controller.missing as f64) < 0.1 * (f.injected.lost_statuses + f.injected.corrupted_statuses) as f64, "{f:?}");
-    assert!(c.height_climbed > 0.055 && c.force_error_median < 0.05, "{} {}", c.height_climbed, c.force_error_median);
-}

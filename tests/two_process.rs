@@ -81,7 +81,10 @@ fn in_process(scenario: &Path, duration: Option<f64>) -> sim::RunResult {
 fn the_braced_robot_holds_under_a_controller_in_another_process() {
     let dir = common::scratch("two-process-brace");
     let json = dir.join("free.json");
-    let sim = start_sim(&common::brace(), &["--free", "--duration", "3", "--json", json.to_str().unwrap()]);
+    // The simulator outlives the controller by 0.5 s (the servos then hold its last
+    // goals): a controller cycle still on the wire when the simulator ends would find
+    // its port closed.
+    let sim = start_sim(&common::brace(), &["--free", "--duration", "3.5", "--json", json.to_str().unwrap()]);
     let ctl = finish(control(&common::brace(), &sim, &["--duration", "3"]), Duration::from_secs(60));
     let out = finish(sim.child, Duration::from_secs(60));
     assert_eq!(ctl.status.code(), Some(0), "{}", text(&ctl));
@@ -91,7 +94,7 @@ fn the_braced_robot_holds_under_a_controller_in_another_process() {
     assert_eq!(r["outcome"]["success"], true, "{}", r["outcome"]);
     // Each foot's normal force as in-process, within 1 % (the cycles' timing differs by
     // the scheduler's jitter; the braced state does not depend on it).
-    let reference = in_process(&common::brace(), Some(3.0));
+    let reference = in_process(&common::brace(), Some(3.5));
     for (f, g) in r["feet"].as_array().unwrap().iter().zip(&reference.feet) {
         let (a, b) = (f["final_contact"]["normal_force"].as_f64().unwrap(), g.final_contact.normal_force);
         println!("{}: two processes {a:.3} N, in-process {b:.3} N", g.leg);

@@ -68,7 +68,7 @@ fn exploding_velocities_end_the_run_as_unstable() {
     assert!(r.outcome.reason.contains("Unstable"), "{}", r.outcome.reason);
 }
 
-/// Gear backlash (section 4.3) is a dead band of the position error: each joint's
+/// Gear backlash (section 4.3) loading from rest acts as a dead band of the position error: each joint's
 /// torque drops by `k·band/2`, so the foot force drops by `J⁻ᵀ (k·band/2·sign)`.
 #[test]
 fn backlash_shifts_the_zero_force_point() {
@@ -100,4 +100,61 @@ fn backlash_shifts_the_zero_force_point() {
     let shift = (f0 - f1).norm() / f0.norm();
     println!("force without backlash {:.2} N, with {:.2} N ({:.1} % less)", f0.norm(), f1.norm(), shift * 100.0);
     assert!(f1.norm() < f0.norm());
+}
+
+/// SiLVIA's backlash is calibrated to section 4.3 (Fig 4.3): loading a toe one way then
+/// the other, its zero-force point shifts by about 2.5 mm. Through the play operator each
+/// joint's zero-torque angle shifts by the play `b` between loading directions, so along
+/// the wall normal `n` the toe's shifts by `Σ_j |nᵀ J_j| b_j`: at SiLVIA's braced stance
+/// 2.5 mm within 0.2 mm on average over the legs, each leg within 0.5 mm (the middle legs
+/// stand wider).
+#[test]
+fn silvias_backlash_shifts_the_toe_zero_force_point_by_2_5_mm() {
+    let mut on = brace();
+    on.scenario.physics.backlash = true;
+    let setup = Setup::plan(Loaded::from_scenario(on.scenario).unwrap()).unwrap();
+    let body = setup.stance.body_pose;
+    let mut shifts = Vec::new();
+    for (i, leg) in setup.robot.legs.iter().enumerate() {
+        let hold = setup.stance.footholds[i].as_ref().unwrap();
+        let toward = body.rotation.inverse() * -hold.normal;
+        let j = leg.kinematics.contact_jacobian(&hold.q_touch, &toward);
+        let n = body.rotation.inverse() * hold.normal;
+        let shift: f64 = (0..3).map(|k| (n.dot(&j.column(k))).abs() * setup.robot.joints[leg.joints[k]].law.backlash).sum();
+        println!("{}: toe zero-force shift {:.2} mm", leg.name, shift * 1e3);
+        assert!((shift - 0.0025).abs() < 0.0005, "{}: {:.2} mm", leg.name, shift * 1e3);
+        shifts.push(shift);
+    }
+    let mean = shifts.iter().sum::<f64>() / shifts.len() as f64;
+    assert!((mean - 0.0025).abs() < 0.0002, "mean {:.2} mm", mean * 1e3);
+    // Without `[physics] backlash = true`, no play.
+    assert!(brace().robot.joints.iter().all(|j| j.law.backlash == 0.0));
+}
+
+/// Backlash on (the goals preloaded against the play): the braced robot still holds, and
+/// the force plan's (the compliance model's) foot forces are reported against the
+/// simulator's with and without backlash.
+#[test]
+fn with_backlash_the_brace_holds_and_the_plan_is_compared() {
+    let error = |backlash: bool| {
+        let mut l = Loaded::load(common::root().join("worlds/scenarios/brace_planned.toml")).unwrap();
+        l.scenario.physics.backlash = backlash;
+        let setup = Setup::plan(Loaded::from_scenario(l.scenario).unwrap()).unwrap();
+        let r = run(&setup, &RunOptions { duration: Some(3.0), trace_rate: 0.0, ..Default::default() }).unwrap();
+        let plan = setup.stance.force_plan.clone().unwrap();
+        let mut e: Vec<f64> = plan.legs.iter().enumerate().map(|(c, &leg)| (r.feet[leg].final_contact.force() - plan.forces[c]).norm() / plan.forces[c].norm()).collect();
+        e.sort_by(f64::total_cmp);
+        (r, e[e.len() / 2])
+    };
+    let (r0, e0) = error(false);
+    let (r1, e1) = error(true);
+    println!("force plan vs simulation, median: {:.2} % without backlash, {:.2} % with; creep {:.4} / {:.4} mm/s", e0 * 100.0, e1 * 100.0, r0.creep_speed.unwrap() * 1e3, r1.creep_speed.unwrap() * 1e3);
+    // It holds: no fall, no slip, no foot lost. It settles slowly (measured 0.41 mm/s
+    // over these 3 s, 0.0995 mm/s over the brace's 10 s; 0.0003 mm/s without backlash),
+    // which is why backlash is not on by default yet.
+    use sim::metrics::FailureKind::*;
+    assert!(!r1.outcome.failures.iter().any(|f| matches!(f.kind, Fall | Slip | FootLost | Unstable)), "{:?}", r1.outcome.failures);
+    assert!(r1.min_body_height > r1.body_start[2] - 0.002, "sank to {}", r1.min_body_height);
+    // Measured 0.6 % and 1.2 %.
+    assert!(e0 < 0.01 && e1 < 0.02, "{e0} {e1}");
 }

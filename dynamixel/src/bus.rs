@@ -25,6 +25,8 @@ pub struct Bus {
     pub baud: u32,
     pub settings: BusSettings,
     pub devices: BTreeMap<u8, Device>,
+    /// Servos whose data line is cut: they neither hear nor answer (they keep their state).
+    pub unplugged: BTreeMap<u8, Device>,
     parser: Parser,
 }
 
@@ -40,11 +42,30 @@ pub struct Transaction {
 
 impl Bus {
     pub fn new(baud: u32, settings: BusSettings) -> Self {
-        Bus { baud, settings, devices: BTreeMap::new(), parser: Parser::new() }
+        Bus { baud, settings, devices: BTreeMap::new(), unplugged: BTreeMap::new(), parser: Parser::new() }
     }
 
     pub fn add(&mut self, device: Device) {
         self.devices.insert(device.id(), device);
+    }
+
+    /// Cuts servo `id` off the data line (it stays powered, holding what it was told).
+    pub fn unplug(&mut self, id: u8) {
+        if let Some(d) = self.devices.remove(&id) {
+            self.unplugged.insert(id, d);
+        }
+    }
+
+    /// Servo `id`, on the line or cut off it.
+    pub fn device(&self, id: u8) -> Option<&Device> {
+        self.devices.get(&id).or_else(|| self.unplugged.get(&id))
+    }
+
+    pub fn device_mut(&mut self, id: u8) -> Option<&mut Device> {
+        match self.devices.get_mut(&id) {
+            Some(d) => Some(d),
+            None => self.unplugged.get_mut(&id),
+        }
     }
 
     /// A silence long enough that servos drop a partial packet.

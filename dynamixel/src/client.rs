@@ -2,7 +2,7 @@
 //! timeout per exchange and retries for servos that did not answer (or answered with a
 //! corrupted frame). Works over any [`Transport`].
 
-use crate::instructions::{self, Answer};
+use crate::instructions::{self, Answer, Reading};
 use crate::table;
 use crate::{DynamixelError, Transport};
 use std::time::Duration;
@@ -86,7 +86,7 @@ impl<T: Transport> Client<T> {
         let answer = self.ask(&[id], |_| request.clone())?.remove(0);
         let port = self.port().to_owned();
         match answer {
-            Answer::Data(d) => Ok(d),
+            Answer::Data(d, _) => Ok(d),
             Answer::Error(error) => Err(DynamixelError::Status { port, id, error }),
             Answer::Missing | Answer::Corrupt => Err(DynamixelError::Timeout { port, id, timeout_ms: self.timeout.as_millis() as u64, attempts: self.retries + 1 }),
         }
@@ -134,15 +134,20 @@ impl<T: Transport> Client<T> {
     /// Sync read: per ID its data, `None` where no valid status came back after the
     /// retries.
     pub fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Vec<u8>>>, DynamixelError> {
+        Ok(self.sync_read_status(addr, len, ids)?.into_iter().map(|r| r.map(|r| r.data)).collect())
+    }
+
+    /// Sync read with each status's alert bit (as the SDK's `getError`).
+    pub fn sync_read_status(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Reading>>, DynamixelError> {
         let answers = self.ask(ids, |ids| instructions::sync_read(addr, len, ids))?;
-        Ok(answers.into_iter().map(|a| if let Answer::Data(d) = a { Some(d) } else { None }).collect())
+        Ok(answers.into_iter().map(Answer::reading).collect())
     }
 
     /// Bulk read of `(id, addr, len)`.
     pub fn bulk_read(&mut self, items: &[(u8, u16, u16)]) -> Result<Vec<Option<Vec<u8>>>, DynamixelError> {
         let ids: Vec<u8> = items.iter().map(|i| i.0).collect();
         let answers = self.ask(&ids, |owed| instructions::bulk_read(&items.iter().filter(|i| owed.contains(&i.0)).copied().collect::<Vec<_>>()))?;
-        Ok(answers.into_iter().map(|a| if let Answer::Data(d) = a { Some(d) } else { None }).collect())
+        Ok(answers.into_iter().map(|a| a.reading().map(|r| r.data)).collect())
     }
 
     pub fn bulk_write(&mut self, items: &[(u8, u16, Vec<u8>)]) -> Result<(), DynamixelError> {

@@ -70,8 +70,9 @@ pub fn bulk_write(items: &[(u8, u16, Vec<u8>)]) -> Vec<u8> {
 /// What came back for each of `ids`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub enum Answer {
-    /// A status without error (the alert bit is not one): its params.
-    Data(Vec<u8>),
+    /// A status without error (the alert bit is not one): its params, and whether the
+    /// alert bit was set (a hardware error is latched: read Hardware Error Status).
+    Data(Vec<u8>, bool),
     /// A status whose error byte reports an error.
     Error(u8),
     /// A frame addressed from this ID that failed its CRC.
@@ -85,7 +86,7 @@ pub fn answers(bytes: &[u8], ids: &[u8]) -> Vec<Answer> {
     for frame in Parser::new().feed(bytes) {
         let (id, answer) = match frame {
             Frame::Packet(p) if p.kind == STATUS => match p.payload.first() {
-                Some(e) if e & 0x7F == 0 => (p.id, Answer::Data(p.payload[1..].to_vec())),
+                Some(e) if e & 0x7F == 0 => (p.id, Answer::Data(p.payload[1..].to_vec(), e & crate::codec::err::ALERT != 0)),
                 Some(e) => (p.id, Answer::Error(*e)),
                 None => (p.id, Answer::Corrupt),
             },
@@ -102,7 +103,30 @@ pub fn answers(bytes: &[u8], ids: &[u8]) -> Vec<Answer> {
 /// The params of every error-free status for `ids` (`None` where none came back): what
 /// a sync read gives a controller.
 pub fn data(bytes: &[u8], ids: &[u8]) -> Vec<Option<Vec<u8>>> {
-    answers(bytes, ids).into_iter().map(|a| if let Answer::Data(d) = a { Some(d) } else { None }).collect()
+    readings(bytes, ids).into_iter().map(|r| r.map(|r| r.data)).collect()
+}
+
+/// One servo's error-free status: its data, and the alert bit of its error byte.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Reading {
+    pub data: Vec<u8>,
+    /// A hardware error is latched (Hardware Error Status, address 70, says which).
+    pub alert: bool,
+}
+
+/// Every error-free status for `ids` with its alert bit (`None` where none came back).
+pub fn readings(bytes: &[u8], ids: &[u8]) -> Vec<Option<Reading>> {
+    answers(bytes, ids).into_iter().map(Answer::reading).collect()
+}
+
+impl Answer {
+    /// The reading, if this is an error-free status.
+    pub fn reading(self) -> Option<Reading> {
+        match self {
+            Answer::Data(data, alert) => Some(Reading { data, alert }),
+            _ => None,
+        }
+    }
 }
 
 #[cfg(test)]
@@ -128,6 +152,6 @@ mod tests {
         bytes.extend(bad);
         bytes.extend(crate::codec::status(5, 0x80, &[1]));
         let a = answers(&bytes, &[1, 2, 3, 4, 5]);
-        assert_eq!(a, vec![Answer::Data(vec![7, 0]), Answer::Error(4), Answer::Corrupt, Answer::Missing, Answer::Data(vec![1])]);
+        assert_eq!(a, vec![Answer::Data(vec![7, 0], false), Answer::Error(4), Answer::Corrupt, Answer::Missing, Answer::Data(vec![1], true)]);
     }
 }

@@ -223,8 +223,8 @@ impl RobotModel {
             if spec.p_gain == 0 || spec.p_gain > 16383 {
                 return Err(RobotError::invalid(path, field("p_gain"), "must be in 1..=16383 (Position P Gain register)"));
             }
-            if spec.backlash < 0.0 {
-                return Err(RobotError::invalid(path, field("backlash"), "must not be negative"));
+            if !(spec.backlash >= 0.0 && spec.backlash < 0.5) {
+                return Err(RobotError::invalid(path, field("backlash"), "must be a play of 0 to 0.5 rad"));
             }
             let mut law = ServoLaw::from_registers(
                 spec.ids.len(),

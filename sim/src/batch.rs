@@ -90,6 +90,11 @@ pub fn apply(base: &Loaded, point: &SweepPoint) -> Result<Loaded, String> {
             }
             "packet_corruption" => s.scenario.faults.packet_corruption = v,
             "lost_status" => s.scenario.faults.lost_status = v,
+            "imu_noise" => s.scenario.faults.imu_noise = v,
+            "imu_drift" => s.scenario.faults.imu_drift = v,
+            "encoder_noise" => s.scenario.faults.encoder_noise = v,
+            "bus_jitter" => s.scenario.faults.bus_jitter = v,
+            "seed" => s.scenario.seed = v.round() as u64,
             other => return Err(format!("unknown parameter `{other}`")),
         }
     }

@@ -160,7 +160,7 @@ pub fn cycle_period(setup: &Setup) -> f64 {
     {
         let mut ports = hw.ports();
         let mut buses: Vec<&mut dyn ServoBus> = ports.iter_mut().map(|p| p as &mut dyn ServoBus).collect();
-        let _ = group.exchange(&vec![0.0; robot.joints.len()], &mut buses);
+        let _ = group.exchange(0.0, &vec![0.0; robot.joints.len()], &mut buses);
     }
     let wire = hw.busy.iter().copied().fold(0.0, f64::max);
     let dt = sc.physics.dt;

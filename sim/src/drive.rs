@@ -4,9 +4,10 @@
 
 use crate::hardware::RobotHardware;
 use dynamixel::BusSettings;
+use crate::imu::Imu;
 use crate::physics::Physics;
-use crate::sensors;
 use crate::servo::Servo;
+use nalgebra::UnitQuaternion;
 use crate::tasks::Task;
 use planners::control::ServoBus;
 use serde::Serialize;
@@ -43,6 +44,8 @@ pub struct BusLoop {
     next_cycle: f64,
     last_cycle: f64,
     metrics: BusMetrics,
+    /// Host-time jitter: its generator and mean, s.
+    jitter: Option<(worlds::SplitMix64, f64)>,
 }
 
 impl Drive {
@@ -52,23 +55,52 @@ impl Drive {
         if !scenario.bus.in_loop {
             return Drive::Direct;
         }
-        let hw = hardware(robot, scenario, servos).with_faults(&scenario.faults, scenario.seed);
-        Drive::Bus(BusLoop { hardware: hw, next_cycle: 0.0, last_cycle: 0.0, metrics: BusMetrics::default() })
+        let f = &scenario.faults;
+        let hw = hardware(robot, scenario, servos).with_faults(robot, f, scenario.seed);
+        let jitter = (f.bus_jitter > 0.0).then_some((worlds::SplitMix64(scenario.seed ^ 0x0071_77E2), f.bus_jitter));
+        Drive::Bus(BusLoop { hardware: hw, next_cycle: 0.0, last_cycle: 0.0, metrics: BusMetrics::default(), jitter })
     }
 
-    /// Before the physics step at run time `t`: the servos' goals for it.
-    pub fn control(&mut self, t: f64, robot: &robots::RobotModel, scenario: &Scenario, physics: &Physics, servos: &mut [Servo], task: &mut dyn Task) {
+    /// Before the physics step at run time `t`: the servos' goals for it, the task's
+    /// controller reading the body's orientation from `imu`. Servo faults due now strike.
+    pub fn control(&mut self, t: f64, setup: &crate::Setup, physics: &Physics, servos: &mut [Servo], task: &mut dyn Task, imu: &mut Imu) {
+        let (robot, scenario) = (&setup.robot, &setup.scenario);
         match self {
             Drive::Direct => {
-                let goals = task.goals(t, sensors::imu(physics));
+                let goals = task.goals(t, imu.read());
                 for (servo, goal) in servos.iter_mut().zip(goals) {
                     servo.goal = goal;
                 }
             }
-            Drive::Bus(b) if t >= b.next_cycle - 1e-9 => b.cycle(t, robot, scenario, physics, servos, task),
-            Drive::Bus(_) => {}
+            Drive::Bus(b) => {
+                if b.hardware.inject_due(t, b.metrics.cycles) {
+                    b.hardware.actuate(robot, servos);
+                }
+                if t >= b.next_cycle - 1e-9 {
+                    b.cycle(t, robot, scenario, servos, task, imu.read());
+                }
+            }
             #[cfg(unix)]
-            Drive::Outside(o) => o.serve(robot, scenario.physics.dt, servos, physics),
+            Drive::Outside(o) => o.serve(t, robot, scenario.physics.dt, servos, physics, imu),
+        }
+    }
+
+    /// The controller found servo `id` of bus `bus` at fault at run time `t`, seeing
+    /// `seen`: whether it is a fault that was injected.
+    pub fn alarm(&mut self, bus: usize, id: u8, t: f64, seen: String) -> bool {
+        match self {
+            Drive::Bus(b) => b.hardware.failures.detected(bus, id, t, b.metrics.cycles, seen),
+            _ => false,
+        }
+    }
+
+    /// The servo faults scheduled in the run.
+    pub fn servo_failures(&self) -> &[crate::faults::ServoFailure] {
+        match self {
+            Drive::Bus(b) => &b.hardware.failures.list,
+            #[cfg(unix)]
+            Drive::Outside(o) => &o.hardware.failures.list,
+            Drive::Direct => &[],
         }
     }
 
@@ -103,7 +135,7 @@ impl Drive {
     pub fn outside(&mut self, robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo], imu: bool) -> Result<(Vec<String>, Option<String>), crate::SimError> {
         let hw = match std::mem::replace(self, Drive::Direct) {
             Drive::Bus(b) => b.hardware,
-            _ => hardware(robot, scenario, servos),
+            _ => hardware(robot, scenario, servos).with_faults(robot, &scenario.faults, scenario.seed),
         };
         let outside = crate::outside::Outside::open(hw, robot, scenario, imu)?;
         let paths = outside.paths();
@@ -132,20 +164,21 @@ fn hardware(robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo
 impl BusLoop {
     /// One control cycle: present values from the joints, the controller's packets, then
     /// goals and gains back to the joints.
-    fn cycle(&mut self, t: f64, robot: &robots::RobotModel, scenario: &Scenario, physics: &Physics, servos: &mut [Servo], task: &mut dyn Task) {
+    fn cycle(&mut self, t: f64, robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo], task: &mut dyn Task, imu: UnitQuaternion<f64>) {
         let hw = &mut self.hardware;
         hw.sense(robot, servos, t - self.last_cycle);
         hw.begin_cycle(t);
         let mut ports = hw.ports();
         let mut buses: Vec<&mut dyn ServoBus> = ports.iter_mut().map(|p| p as &mut dyn ServoBus).collect();
         // The emulated bus cannot fail to carry a packet; a controller error is a bug.
-        task.cycle(t, sensors::imu(physics), &mut buses).expect("the controller's packets are well formed");
+        task.cycle(t, imu, &mut buses).expect("the controller's packets are well formed");
         drop(buses);
         let bytes: u64 = ports.iter().map(|p| p.bytes).sum();
         drop(ports);
         hw.actuate(robot, servos);
         let wire = hw.busy.iter().copied().fold(0.0, f64::max);
-        let period = wire + scenario.bus.host_overhead;
+        let jitter = self.jitter.as_mut().map_or(0.0, |(rng, mean)| *mean * rng.exponential());
+        let period = wire + scenario.bus.host_overhead + jitter;
         let m = &mut self.metrics;
         m.cycles += 1;
         m.bytes += bytes;

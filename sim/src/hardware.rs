@@ -26,6 +26,10 @@ pub struct RobotHardware {
     /// Injected faults, per bus (none by default), and the run time they act at.
     faults: Vec<Option<crate::faults::BusFaults>>,
     time: f64,
+    /// Servos scheduled to fail.
+    pub failures: crate::faults::ServoFailures,
+    /// Encoder noise: its generator and standard deviation, rad.
+    encoder: Option<(worlds::SplitMix64, f64)>,
 }
 
 impl RobotHardware {
@@ -47,13 +51,21 @@ impl RobotHardware {
             joints.push(list);
         }
         let n = buses.len();
-        RobotHardware { buses, saturated_for: vec![0.0; joints.len()], joints, busy: vec![0.0; n], faults: vec![None; n], time: 0.0 }
+        RobotHardware { buses, saturated_for: vec![0.0; joints.len()], joints, busy: vec![0.0; n], faults: vec![None; n], time: 0.0, failures: Default::default(), encoder: None }
     }
 
-    /// Injects `faults` on every bus, seeded by `seed`.
-    pub fn with_faults(mut self, faults: &worlds::Faults, seed: u64) -> Self {
+    /// Injects `faults` on every bus and servo of `robot`, seeded by `seed`.
+    pub fn with_faults(mut self, robot: &RobotModel, faults: &worlds::Faults, seed: u64) -> Self {
         self.faults = (0..self.buses.len()).map(|b| crate::faults::BusFaults::new(faults, seed, b)).collect();
+        self.failures = crate::faults::ServoFailures::new(robot, &faults.servos);
+        self.encoder = (faults.encoder_noise > 0.0).then_some((worlds::SplitMix64(seed ^ 0xE2C0_DE25), faults.encoder_noise));
         self
+    }
+
+    /// Applies the servo faults due at run time `t`, `cycles` bus cycles into the run;
+    /// true if one was (the joints then follow their servos' new state).
+    pub fn inject_due(&mut self, t: f64, cycles: u64) -> bool {
+        self.failures.inject(t, cycles, &mut self.buses)
     }
 
     /// What was injected so far, over all buses (`None`: no faults).
@@ -77,10 +89,12 @@ impl RobotHardware {
             self.saturated_for[j] = if saturated { self.saturated_for[j] + dt } else { 0.0 };
             let overloaded = self.saturated_for[j] >= OVERLOAD_AFTER;
             for &(b, id) in &self.joints[j] {
-                let d = self.buses[b].devices.get_mut(&id).expect("added");
+                // The encoder reads the joint with its noise, in whole ticks.
+                let noise = self.encoder.as_mut().map_or(0.0, |(rng, sd)| *sd * rng.normal());
+                let d = self.buses[b].device_mut(id).expect("added");
                 let t = &mut d.table;
                 let unit = t.model.current_unit();
-                t.set(table::PRESENT_POSITION, radians_to_ticks(servo.position) as i64);
+                t.set(table::PRESENT_POSITION, radians_to_ticks(servo.position + noise) as i64);
                 t.set(table::PRESENT_VELOCITY, (servo.velocity * 60.0 / (2.0 * std::f64::consts::PI) / 0.229).round() as i64);
                 t.set(table::PRESENT_CURRENT, (share / joint.stall_torque * joint.stall_current / unit).round() as i64);
                 t.set(table::PRESENT_PWM, (share / joint.stall_torque * 885.0).round().clamp(-885.0, 885.0) as i64);
@@ -101,7 +115,7 @@ impl RobotHardware {
             let joint = &robot.joints[j];
             let (mut k, mut b, mut tmax, mut kg, mut on) = (0.0, 0.0, 0.0, 0.0, false);
             for &(bus, id) in &self.joints[j] {
-                let t = &self.buses[bus].devices[&id].table;
+                let t = &self.buses[bus].device(id).expect("added").table;
                 if t.get(table::TORQUE_ENABLE) == 0 {
                     continue;
                 }
@@ -130,9 +144,12 @@ impl RobotHardware {
         self.buses.iter_mut().zip(self.busy.iter_mut()).zip(self.faults.iter_mut()).map(|((bus, busy), faults)| Port { bus, busy, faults: faults.as_mut(), time, bytes: 0 }).collect()
     }
 
-    /// Starts a control cycle at run time `t`: clears the wire time.
+    /// Starts a control cycle at run time `t`: clears the wire time. The line has been
+    /// quiet for the host's time since the last cycle: the servos dropped any packet cut
+    /// short (a corrupted length field would otherwise swallow the next packets).
     pub fn begin_cycle(&mut self, t: f64) {
         self.busy.iter_mut().for_each(|b| *b = 0.0);
+        self.buses.iter_mut().for_each(Bus::silence);
         self.time = t;
     }
 }
@@ -170,9 +187,15 @@ impl ServoBus for Port<'_> {
         Ok(())
     }
 
-    fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Vec<u8>>>, PlannerError> {
+    fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<planners::control::Reading>>, PlannerError> {
         let response = self.send(&instructions::sync_read(addr, len, ids));
         // Status: error byte then data; accepted unless it reports an error (the alert bit is not one).
-        Ok(instructions::data(&response, ids))
+        let readings = instructions::readings(&response, ids);
+        if readings.iter().any(Option::is_none) {
+            // The controller waited out its timeout for the missing statuses: the line
+            // was quiet that long, and the servos dropped any partial packet.
+            self.bus.silence();
+        }
+        Ok(readings)
     }
 }

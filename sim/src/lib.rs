@@ -19,6 +19,7 @@ pub mod error;
 pub mod faults;
 pub mod hand;
 pub mod hardware;
+pub mod imu;
 pub mod loaded;
 pub mod metrics;
 pub mod observers;

@@ -29,7 +29,12 @@ impl Loaded {
             ),
             e => e.into(),
         })?;
-        let robot = RobotModel::load(&robot_path)?;
+        let mut robot = RobotModel::load(&robot_path)?;
+        if !scenario.physics.backlash {
+            for j in &mut robot.joints {
+                j.law.backlash = 0.0;
+            }
+        }
         // Every servo is emulated as the Dynamixel its model number names: refuse one
         // chimney does not know rather than emulate something else.
         for j in &robot.joints {
@@ -42,6 +47,29 @@ impl Loaded {
             }
         }
         let world = scenario.load_world()?;
-        Ok(Loaded { scenario, robot, world })
+        let loaded = Loaded { scenario, robot, world };
+        loaded.check_faults()?;
+        Ok(loaded)
+    }
+
+    /// The faults name joints, servo IDs and walls this robot and world have.
+    pub fn check_faults(&self) -> Result<(), SimError> {
+        let f = &self.scenario.faults;
+        for (i, s) in f.servos.iter().enumerate() {
+            let Some(j) = self.robot.joints.iter().find(|j| j.name == s.joint) else {
+                let names: Vec<&str> = self.robot.joints.iter().map(|j| j.name.as_str()).collect();
+                return Err(SimError::field(&self.scenario, format!("faults.servos[{i}].joint"), format!("`{}` is not a joint of {}: its joints are {names:?}", s.joint, self.robot.name)));
+            };
+            if let Some(id) = s.id.filter(|id| !j.ids.contains(id)) {
+                return Err(SimError::field(&self.scenario, format!("faults.servos[{i}].id"), format!("joint {} is driven by IDs {:?}, not {id}", j.name, j.ids)));
+            }
+        }
+        for (i, d) in f.friction_drops.iter().enumerate() {
+            if self.world.wall_index(&d.wall).is_none() {
+                let names: Vec<&str> = self.world.walls.iter().map(|w| w.name.as_str()).collect();
+                return Err(SimError::field(&self.scenario, format!("faults.friction_drops[{i}].wall"), format!("`{}` is not a wall of the world: its walls are {names:?}", d.wall)));
+            }
+        }
+        Ok(())
     }
 }

@@ -32,6 +32,8 @@ pub enum FailureKind {
     ForceMismatch,
     /// The plan could not be followed (a foothold out of reach at run time).
     Plan,
+    /// The controller found a servo at fault (silent, torque off, a hardware error).
+    ServoFault,
 }
 
 /// One failure, the first time it happened.
@@ -90,6 +92,8 @@ pub struct Monitor {
     pub min_body_height: f64,
     /// Whether the body must hold still (creep is judged); off for climbs.
     pub check_creep: bool,
+    /// Whether a servo fault ends the run (`[controller] on_servo_fault = "stop"`).
+    pub stop_on_servo_fault: bool,
 }
 
 impl Monitor {
@@ -116,6 +120,7 @@ impl Monitor {
             creep_start: None,
             min_body_height: f64::INFINITY,
             check_creep: true,
+            stop_on_servo_fault: false,
         }
     }
 
@@ -140,9 +145,10 @@ impl Monitor {
         }
     }
 
-    /// Whether the run must stop now (instability or a fall: nothing after is meaningful).
+    /// Whether the run must stop now (instability or a fall: nothing after is
+    /// meaningful; a servo fault when the scenario says so).
     pub fn must_stop(&self) -> bool {
-        self.failures.iter().any(|f| matches!(f.kind, FailureKind::Unstable | FailureKind::Fall))
+        self.failures.iter().any(|f| matches!(f.kind, FailureKind::Unstable | FailureKind::Fall) || (self.stop_on_servo_fault && f.kind == FailureKind::ServoFault))
     }
 
     /// Instability check, every step: `max_speed` is the fastest link speed (NaN if any

@@ -6,7 +6,6 @@
 
 use crate::hardware::RobotHardware;
 use crate::physics::Physics;
-use crate::sensors;
 use crate::servo::Servo;
 use crate::SimError;
 use dynamixel::pty::Pty;
@@ -18,7 +17,7 @@ use worlds::Scenario;
 pub const IMU_RATE: f64 = 200.0;
 
 pub struct Outside {
-    hardware: RobotHardware,
+    pub hardware: RobotHardware,
     ptys: Vec<Pty>,
     /// Bytes a client sent before the run started, per bus, served at the first step.
     pending: Vec<Vec<u8>>,
@@ -75,8 +74,9 @@ impl Outside {
 
     /// One step: present values from the joints, each terminal's bytes through its bus,
     /// answers back, then goals and gains to the joints; the IMU's frames when due.
-    pub fn serve(&mut self, robot: &RobotModel, dt: f64, servos: &mut [Servo], physics: &Physics) {
+    pub fn serve(&mut self, t: f64, robot: &RobotModel, dt: f64, servos: &mut [Servo], physics: &Physics, imu_model: &mut crate::imu::Imu) {
         let hw = &mut self.hardware;
+        hw.inject_due(t, 0);
         hw.sense(robot, servos, dt);
         for (k, pty) in self.ptys.iter_mut().enumerate() {
             let mut bytes = std::mem::take(&mut self.pending[k]);
@@ -95,7 +95,7 @@ impl Outside {
             self.imu_steps.0 += 1;
             if self.imu_steps.0 >= self.imu_steps.1 {
                 self.imu_steps.0 = 0;
-                let q = sensors::imu(physics);
+                let q = imu_model.read();
                 let w = q.inverse() * physics.body_velocity().1; // body frame, as the sensor reads it
                 let mut frames = witmotion::encode(&Reading::Quaternion([q.w, q.i, q.j, q.k])).to_vec();
                 frames.extend(witmotion::encode(&Reading::AngularVelocity([w.x, w.y, w.z])));

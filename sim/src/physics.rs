@@ -85,9 +85,14 @@ pub struct Physics {
 }
 
 /// Sets the friction of contacts with walls that have friction patches, from the
-/// contact point (`World::wall_mu_at`).
+/// contact point (`World::wall_mu_at`), and with regions whose friction has dropped
+/// (`[[faults.friction_drops]]`, from their time on).
 struct FrictionPatches {
     world: World,
+    /// Per drop: its wall's index and the drop.
+    drops: Vec<(usize, worlds::FrictionDrop)>,
+    /// Run time of the step being solved, s.
+    time: f64,
 }
 
 impl PhysicsHooks for FrictionPatches {
@@ -101,7 +106,13 @@ impl PhysicsHooks for FrictionPatches {
         let (Some(wall), ModifiableContacts::Rigid(m)) = (wall, &mut ctx.contacts) else { return };
         let Some(c) = m.solver_contacts.first() else { return };
         let p = to_na_point(c.anchor1); // world-space inside the hook
-        *m.friction = self.world.wall_mu_at(wall, &p) as f32;
+        let dropped = self.drops.iter().rev().find(|(w, d)| {
+            *w == wall && self.time + 1e-9 >= d.at && self.world.walls[wall].face().is_some_and(|f| {
+                let (u, v, _) = f.coordinates(&p);
+                (d.u[0]..=d.u[1]).contains(&u) && (d.v[0]..=d.v[1]).contains(&v)
+            })
+        });
+        *m.friction = dropped.map_or_else(|| self.world.wall_mu_at(wall, &p), |(_, d)| d.mu) as f32;
     }
 }
 
@@ -213,7 +224,7 @@ impl Physics {
             multibody_joints,
             soft_bodies: SoftBodySet::new(),
             ccd: CCDSolver::new(),
-            hooks: FrictionPatches { world: world.clone() },
+            hooks: FrictionPatches { world: world.clone(), drops: Vec::new(), time: 0.0 },
             body,
             links,
             link_names,
@@ -313,7 +324,22 @@ impl Physics {
             &(),
         );
         self.steps += 1;
+        self.hooks.time = self.steps as f64 * self.dt;
         self.time = self.steps as f64 * self.dt;
+    }
+
+    /// Regions of walls whose friction drops at a time (their walls are checked by
+    /// `Loaded`): contacts there take the dropped friction from then on.
+    pub fn drop_friction(&mut self, drops: &[worlds::FrictionDrop]) {
+        for d in drops {
+            let Some(wall) = self.hooks.world.wall_index(&d.wall) else { continue };
+            self.hooks.drops.push((wall, d.clone()));
+            for (_, c) in self.colliders.iter_mut() {
+                if Touchable::decode(c.user_data) == Some(Touchable::Wall(wall)) {
+                    c.set_active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);
+                }
+            }
+        }
     }
 
     /// Body pose in the world.

@@ -29,6 +29,7 @@ pub fn axes(results: &[PointResult]) -> Option<((String, Vec<f64>), (String, Vec
     names.sort_by_key(|n| match n.as_str() {
         "alpha_deg" => 0,
         "mu" => 1,
+        "seed" => 3, // replicates: never an axis while there are others
         _ => 2,
     });
     let values = |n: &str| {
@@ -43,17 +44,22 @@ pub fn axes(results: &[PointResult]) -> Option<((String, Vec<f64>), (String, Vec
     Some(((x, vx), (y, vy)))
 }
 
-/// Draws cells coloured by `color(result)` and writes the PNG.
-fn draw(path: &Path, results: &[PointResult], color: impl Fn(&PointResult) -> [u8; 3]) -> std::io::Result<()> {
+/// Draws cells coloured by `color(results in the cell)` and writes the PNG. A cell holds
+/// several results when a parameter beyond the two axes varies (replicate seeds).
+fn draw(path: &Path, results: &[PointResult], color: impl Fn(&[&PointResult]) -> [u8; 3]) -> std::io::Result<()> {
     let mut img = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
     if let Some(((xn, xs), (yn, ys))) = axes(results) {
         let (pw, ph) = (WIDTH - 2 * MARGIN, HEIGHT - 2 * MARGIN);
         let (cw, ch) = (pw as f64 / xs.len() as f64, ph as f64 / ys.len() as f64);
+        let mut cells: std::collections::BTreeMap<(usize, usize), Vec<&PointResult>> = Default::default();
         for r in results {
             let (Some(x), y) = (r.params.get(&xn), r.params.get(&yn).copied().unwrap_or(0.0)) else { continue };
             let Some(i) = xs.iter().position(|v| (v - x).abs() < 1e-12) else { continue };
             let j = ys.iter().position(|v| (v - y).abs() < 1e-12).unwrap_or(0);
-            let c = color(r);
+            cells.entry((i, j)).or_default().push(r);
+        }
+        for ((i, j), rs) in cells {
+            let c = color(&rs);
             let (x0, x1) = (MARGIN + (i as f64 * cw) as u32, MARGIN + ((i + 1) as f64 * cw) as u32);
             // y grows upward: row 0 at the bottom.
             let (y1, y0) = (HEIGHT - MARGIN - (j as f64 * ch) as u32, HEIGHT - MARGIN - ((j + 1) as f64 * ch) as u32);
@@ -88,9 +94,26 @@ fn draw(path: &Path, results: &[PointResult], color: impl Fn(&PointResult) -> [u
 }
 
 /// The feasible-region map: green feasible (or success), red infeasible-force, grey
-/// infeasible-kinematics, orange failure, black error.
+/// infeasible-kinematics, orange failure, black error. A cell of several points (seeds)
+/// is the success-rate map: from orange (none succeeded) to green (all did), black if
+/// any point is an error.
 pub fn feasibility_map(path: &Path, results: &[PointResult]) -> std::io::Result<()> {
-    draw(path, results, |r| outcome_color(r.outcome))
+    draw(path, results, |rs| match rs {
+        [r] => outcome_color(r.outcome),
+        _ if rs.iter().any(|r| r.outcome == PointOutcome::Error) => outcome_color(PointOutcome::Error),
+        _ => rate_color(success_rate(rs)),
+    })
+}
+
+/// The share of `rs` that succeeded (or were feasible).
+pub fn success_rate(rs: &[&PointResult]) -> f64 {
+    rs.iter().filter(|r| r.outcome.good()).count() as f64 / rs.len().max(1) as f64
+}
+
+/// Orange at 0, green at 1, linearly between.
+pub fn rate_color(rate: f64) -> [u8; 3] {
+    let (a, b) = (outcome_color(PointOutcome::Failure), outcome_color(PointOutcome::Success));
+    std::array::from_fn(|k| (a[k] as f64 + rate.clamp(0.0, 1.0) * (b[k] as f64 - a[k] as f64)).round() as u8)
 }
 
 /// Where plan and simulation agree: green both good, grey both bad, red planned
@@ -98,7 +121,8 @@ pub fn feasibility_map(path: &Path, results: &[PointResult]) -> std::io::Result<
 pub fn agreement_map(path: &Path, plan: &[PointResult], sim: &[PointResult]) -> std::io::Result<()> {
     let by_index: std::collections::BTreeMap<usize, &PointResult> = sim.iter().map(|r| (r.index, r)).collect();
     let joined: Vec<PointResult> = plan.iter().filter(|p| by_index.contains_key(&p.index)).cloned().collect();
-    draw(path, &joined, |p| {
+    draw(path, &joined, |ps| {
+        let p = ps[0];
         let s = by_index[&p.index];
         match (p.outcome.good(), s.outcome.good()) {
             (true, true) => [60, 170, 80],

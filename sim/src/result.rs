@@ -45,9 +45,20 @@ impl Outcome {
 /// Faults injected into a run and what the controller saw of them.
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct FaultReport {
+    /// Packets injected with faults on the buses.
     pub injected: crate::faults::InjectedFaults,
     /// Position reads asked again in the same cycle, and reads still missing after that.
     pub controller: planners::control::servos::ReadStats,
+    /// Each scheduled servo fault: when it struck, when and how the controller found
+    /// it, what it did.
+    pub servos: Vec<crate::faults::ServoFaultRecord>,
+    /// Servos the controller found at fault where nothing was injected.
+    pub other_alarms: Vec<crate::faults::OtherAlarm>,
+    /// How far the body moved from where it was when the first servo alarm was raised
+    /// to the end of the run, m: whether the robot held.
+    pub body_moved_after_alarm: Option<f64>,
+    /// The IMU's gyro drift at the end, rad per axis.
+    pub imu_drift_end: [f64; 3],
 }
 
 /// Everything a run produced.

@@ -4,6 +4,11 @@
 //! is in the [`Setup`]; [`Run`] holds the mutable state of one run.
 
 use crate::drive::Drive;
+use crate::faults::{OtherAlarm, ServoFaultRecord};
+use crate::imu::Imu;
+use crate::metrics::FailureKind;
+use crate::result::FaultReport;
+use worlds::OnServoFault;
 use crate::hand::Hand;
 use crate::metrics::Monitor;
 use crate::observers::trace::Trace;
@@ -32,13 +37,21 @@ pub struct Run<'a> {
     task: Box<dyn Task + 'a>,
     /// The feet's contacts and centres at the end of the last step.
     feet: Vec<(FootContact, Point3<f64>)>,
+    /// The IMU the controller reads.
+    imu: Imu,
+    /// Servo alarms of the controller seen so far, and those no injected fault explains.
+    alarms_seen: usize,
+    other_alarms: Vec<OtherAlarm>,
+    /// Where the body was when the first servo alarm was raised.
+    body_at_alarm: Option<Point3<f64>>,
 }
 
 impl<'a> Run<'a> {
     /// Builds the world and places the robot with its feet touching their footholds.
     pub fn new(setup: &'a Setup, build: BuildOptions) -> Result<Self, SimError> {
         let (sc, stance, robot) = (&setup.scenario, &setup.stance, &setup.robot);
-        let physics = Physics::new(robot, &setup.world, &sc.physics, &stance.body_pose, &stance.q_touch, build)?;
+        let mut physics = Physics::new(robot, &setup.world, &sc.physics, &stance.body_pose, &stance.q_touch, build)?;
+        physics.drop_friction(&sc.faults.friction_drops);
         let mut servos: Vec<Servo> = robot.joints.iter().zip(&stance.q_touch).map(|(j, q)| Servo::new(j.law, *q)).collect();
         for (s, g) in servos.iter_mut().zip(&stance.q_hover) {
             s.goal = *g;
@@ -52,8 +65,25 @@ impl<'a> Run<'a> {
             sc.settle_time(),
         );
         monitor.check_creep = task.holds_still();
+        monitor.stop_on_servo_fault = sc.controller.on_servo_fault == OnServoFault::Stop;
         let drive = Drive::new(robot, sc, &mut servos);
-        let mut run = Run { setup, physics, servos, joint_state: vec![(0.0, 0.0); robot.joints.len()], monitor, steps: 0, hand: Hand::default(), drive, task, feet: Vec::new() };
+        let imu = Imu::new(&sc.faults, sc.seed);
+        let mut run = Run {
+            setup,
+            physics,
+            servos,
+            joint_state: vec![(0.0, 0.0); robot.joints.len()],
+            monitor,
+            steps: 0,
+            hand: Hand::default(),
+            drive,
+            task,
+            feet: Vec::new(),
+            imu,
+            alarms_seen: 0,
+            other_alarms: Vec::new(),
+            body_at_alarm: None,
+        };
         run.feet = run.measure_feet();
         Ok(run)
     }
@@ -116,7 +146,12 @@ impl<'a> Run<'a> {
         let (sc, robot) = (&self.setup.scenario, &self.setup.robot);
         let t = self.physics.time;
         self.read_servos();
-        self.drive.control(t, robot, sc, &self.physics, &mut self.servos, &mut *self.task);
+        self.imu.sample(t, self.physics.body_pose().rotation);
+        self.drive.control(t, self.setup, &self.physics, &mut self.servos, &mut *self.task, &mut self.imu);
+        self.servo_alarms();
+        for s in &mut self.servos {
+            s.update_play();
+        }
         self.physics.command_servos(&self.servos);
         self.hand.apply(t, sc.stance.push_ramp, sc.stance.release, &mut self.physics, robot.total_mass);
         self.physics.step(1.0);
@@ -151,6 +186,61 @@ impl<'a> Run<'a> {
         self.feet = feet;
     }
 
+    /// Servos the controller found at fault since the last look: each a failure, matched
+    /// to the fault injected there (or kept as one no injection explains).
+    fn servo_alarms(&mut self) {
+        let alarms = &self.task.servos().alarms;
+        if alarms.len() <= self.alarms_seen {
+            return;
+        }
+        let new: Vec<_> = alarms[self.alarms_seen..].to_vec();
+        self.alarms_seen = alarms.len();
+        self.body_at_alarm.get_or_insert(self.physics.body_pose().translation.vector.into());
+        let robot = &self.setup.robot;
+        for a in new {
+            let joint = &robot.joints[a.joint].name;
+            let seen = a.kind.describe();
+            if !self.drive.alarm(a.bus, a.id, a.time, seen.clone()) {
+                self.other_alarms.push(OtherAlarm { joint: joint.clone(), id: a.id, time: a.time, seen: seen.clone() });
+            }
+            let action = servo_fault_action(self.setup.scenario.controller.on_servo_fault);
+            self.monitor.record(FailureKind::ServoFault, a.time, format!("joint {joint} (bus {}, ID {}): {seen}; {action}", robot.buses[a.bus].name, a.id));
+        }
+    }
+
+    /// What was injected and what the controller saw of it, when the scenario injects anything.
+    fn fault_report(&self) -> Option<FaultReport> {
+        let faults = &self.setup.scenario.faults;
+        if !faults.any() {
+            return None;
+        }
+        let action = servo_fault_action(self.setup.scenario.controller.on_servo_fault);
+        let servos = self
+            .drive
+            .servo_failures()
+            .iter()
+            .map(|f| ServoFaultRecord {
+                joint: f.spec.joint.clone(),
+                ids: f.servos.iter().map(|s| s.1).collect(),
+                kind: f.spec.kind,
+                at: f.spec.at,
+                injected: f.injected.is_some(),
+                detected_at: f.detected.as_ref().map(|d| d.0),
+                cycles_to_detect: f.injected.zip(f.detected.as_ref()).map(|(i, d)| d.1 - i.1),
+                seen: f.detected.as_ref().map(|d| d.2.clone()),
+                action: f.detected.as_ref().map(|_| action.to_string()),
+            })
+            .collect();
+        Some(FaultReport {
+            injected: self.drive.injected().unwrap_or_default(),
+            controller: self.task.read_stats(),
+            servos,
+            other_alarms: self.other_alarms.clone(),
+            body_moved_after_alarm: self.body_at_alarm.map(|p| (self.physics.body_pose().translation.vector - p.coords).norm()),
+            imu_drift_end: self.imu.drift.into(),
+        })
+    }
+
     /// Whether the run is over after `steps` steps: done, or physically failed.
     fn over(&self, steps: u64) -> bool {
         self.steps >= steps || self.monitor.must_stop()
@@ -181,13 +271,21 @@ impl<'a> Run<'a> {
             joints: self.monitor.joint_metrics.clone(),
             force_plan: self.setup.stance.force_plan.clone(),
             bus: self.drive.metrics(),
-            faults: self.drive.injected().map(|injected| crate::result::FaultReport { injected, controller: self.task.read_stats() }),
+            faults: self.fault_report(),
             climb: match report {
                 TaskReport::Climb(m) => Some(*m),
                 TaskReport::Hold => None,
             },
             trace,
         }
+    }
+}
+
+/// What the controllers do on a servo fault, in words.
+fn servo_fault_action(policy: OnServoFault) -> &'static str {
+    match policy {
+        OnServoFault::Hold => "the controller halted the gait and every servo holds its goal; the run goes on (on_servo_fault = hold)",
+        OnServoFault::Stop => "the controller halted the gait, every servo holding its goal, and the run ended (on_servo_fault = stop)",
     }
 }
 

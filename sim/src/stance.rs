@@ -104,10 +104,16 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
         let settings = force_settings(Some(spec), scenario.physics.gravity);
         let posture = plan.posture(world);
         let fp = planners::force::plan_forces(robot, &posture, &settings).map_err(|e| err("stance.force_plan".into(), e.to_string()))?;
-        for (c, cmd) in posture.contacts.iter().zip(&fp.commanded) {
+        for (ci, (c, cmd)) in posture.contacts.iter().zip(&fp.commanded).enumerate() {
             let leg = &robot.legs[c.leg];
             let toward = inv.rotation * -c.normal;
-            let q = leg.kinematics.inverse_contact(cmd, &toward).map_err(|e| err("stance.force_plan".into(), e.to_string()))?;
+            let mut q = leg.kinematics.inverse_contact(cmd, &toward).map_err(|e| err("stance.force_plan".into(), e.to_string()))?;
+            // Preloaded against the gear play (section 4.3): each goal half the play
+            // further the way the servo must push (it delivers −τ), so that the loaded
+            // play takes nothing off the planned torque.
+            for k in 0..3 {
+                q[k] -= fp.torques[ci][k].signum() * 0.5 * robot.joints[leg.joints[k]].law.backlash;
+            }
             for k in 0..3 {
                 plan.q_push[leg.joints[k]] = q[k];
             }

@@ -33,6 +33,9 @@ pub struct Scenario {
     /// What goes wrong on purpose (seeded by `seed`): none by default.
     #[serde(default)]
     pub faults: Faults,
+    /// How the controllers watch the servos and react to a failed one.
+    #[serde(default)]
+    pub controller: ControllerSettings,
     /// Where the scenario was read from (set on load).
     #[serde(skip)]
     pub path: PathBuf,
@@ -52,6 +55,70 @@ pub struct Faults {
     /// When the bus faults begin, s of run time.
     #[serde(default)]
     pub start: f64,
+    /// Host-time jitter: each bus cycle's host time grows by an exponentially distributed
+    /// delay of this mean, s (a scheduler's wake-up latency).
+    #[serde(default)]
+    pub bus_jitter: f64,
+    /// Present Position read with this much Gaussian noise (standard deviation), rad,
+    /// before it is quantised to the encoder's ticks (4096 a revolution).
+    #[serde(default)]
+    pub encoder_noise: f64,
+    /// The IMU's orientation: white noise per axis (standard deviation), rad.
+    #[serde(default)]
+    pub imu_noise: f64,
+    /// A constant bias per axis, each drawn from a normal of this standard deviation, rad.
+    #[serde(default)]
+    pub imu_bias: f64,
+    /// Gyro drift: a random walk of the orientation per axis, rad/√s.
+    #[serde(default)]
+    pub imu_drift: f64,
+    /// The IMU reports the orientation this long ago, s.
+    #[serde(default)]
+    pub imu_latency: f64,
+    /// Servos that fail at a time.
+    #[serde(default)]
+    pub servos: Vec<ServoFault>,
+    /// Regions of a wall whose friction drops at a time.
+    #[serde(default)]
+    pub friction_drops: Vec<FrictionDrop>,
+}
+
+/// One servo's failure.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ServoFault {
+    /// The joint (its URDF name); with `id`, only that servo of the joint.
+    pub joint: String,
+    #[serde(default)]
+    pub id: Option<u8>,
+    pub kind: ServoFaultKind,
+    /// When, s of run time.
+    pub at: f64,
+}
+
+/// How a servo fails.
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum ServoFaultKind {
+    /// Torque Enable goes to 0 (as after a brown-out reset); it keeps answering.
+    TorqueOff,
+    /// Its data line is cut: it hears nothing and answers nothing, holding its last goal.
+    Silent,
+    /// The firmware's overload shutdown: Hardware Error Status bit 5, the alert bit in
+    /// every status, torque off.
+    Overload,
+}
+
+/// A region `[u0, u1] × [v0, v1]` of a wall's face (as a friction patch) whose friction
+/// drops to `mu` at `at` s.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionDrop {
+    pub wall: String,
+    pub u: [f64; 2],
+    pub v: [f64; 2],
+    pub mu: f64,
+    pub at: f64,
 }
 
 impl Faults {
@@ -59,6 +126,60 @@ impl Faults {
     pub fn on_the_bus(&self) -> bool {
         self.packet_corruption > 0.0 || self.lost_status > 0.0
     }
+
+    /// Whether the IMU is imperfect.
+    pub fn on_the_imu(&self) -> bool {
+        self.imu_noise > 0.0 || self.imu_bias > 0.0 || self.imu_drift > 0.0 || self.imu_latency > 0.0
+    }
+
+    /// Whether anything at all is injected.
+    pub fn any(&self) -> bool {
+        self.on_the_bus() || self.on_the_imu() || self.bus_jitter > 0.0 || self.encoder_noise > 0.0 || !self.servos.is_empty() || !self.friction_drops.is_empty()
+    }
+}
+
+/// What the controllers watch for and do when a servo fails.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSettings {
+    /// Every servo's Torque Enable is read once in this many bus cycles (a share each
+    /// cycle); 0 = never (a servo's torque going off is then found only if it latches a
+    /// hardware error). Default 3: for SiLVIA the extra sync read (6 servos a bus, 0.4 ms)
+    /// fits in the 7 ms cycle the bus model already gives, so the rate stays 142.9 Hz.
+    #[serde(default = "default_torque_watch")]
+    pub torque_watch: u32,
+    /// Bus cycles in a row without a status (after the cycle's retries) before a servo is
+    /// declared silent. Default 3: with 1 % of packets corrupted a servo goes unread in a
+    /// cycle about once in 10^6; three cycles in a row do not happen by chance.
+    #[serde(default = "default_silent_after")]
+    pub silent_after: u32,
+    /// On a servo found at fault: `hold` (the gait stops, every other servo keeps its
+    /// goal, and the run goes on to show whether the robot holds) or `stop` (the run
+    /// ends there, servos holding).
+    #[serde(default)]
+    pub on_servo_fault: OnServoFault,
+}
+
+impl Default for ControllerSettings {
+    fn default() -> Self {
+        ControllerSettings { torque_watch: default_torque_watch(), silent_after: default_silent_after(), on_servo_fault: OnServoFault::Hold }
+    }
+}
+
+fn default_torque_watch() -> u32 {
+    3
+}
+
+fn default_silent_after() -> u32 {
+    3
+}
+
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum OnServoFault {
+    #[default]
+    Hold,
+    Stop,
 }
 
 /// The initial stance: body pose and a foothold for every leg, pushed into the walls.
@@ -254,6 +375,10 @@ pub struct PhysicsSettings {
     /// Any body faster than this ends the run as unstable, m/s.
     #[serde(default = "default_max_speed")]
     pub max_speed: f64,
+    /// Gear backlash as the robot describes it (robot.toml `backlash`: SiLVIA's is
+    /// calibrated to section 4.3); false (the default, for now): every joint without play.
+    #[serde(default)]
+    pub backlash: bool,
 }
 
 impl Default for PhysicsSettings {
@@ -267,6 +392,7 @@ impl Default for PhysicsSettings {
             contact_frequency: default_contact_frequency(),
             gravity: default_gravity(),
             max_speed: default_max_speed(),
+            backlash: false,
         }
     }
 }
@@ -404,8 +530,42 @@ impl Scenario {
                 return bad(field, "must be a probability in [0, 1]");
             }
         }
-        if !(f.start >= 0.0 && f.start.is_finite()) {
-            return bad("faults.start", "must be a time >= 0 s");
+        for (field, v) in [
+            ("faults.start", f.start),
+            ("faults.bus_jitter", f.bus_jitter),
+            ("faults.encoder_noise", f.encoder_noise),
+            ("faults.imu_noise", f.imu_noise),
+            ("faults.imu_bias", f.imu_bias),
+            ("faults.imu_drift", f.imu_drift),
+            ("faults.imu_latency", f.imu_latency),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return bad(field, "must be a number >= 0 (SI units: s, rad, rad/√s)");
+            }
+        }
+        for (field, v, max) in [("faults.bus_jitter", f.bus_jitter, 1.0), ("faults.imu_latency", f.imu_latency, 1.0), ("faults.encoder_noise", f.encoder_noise, 1.0), ("faults.imu_noise", f.imu_noise, 1.0), ("faults.imu_bias", f.imu_bias, 1.0), ("faults.imu_drift", f.imu_drift, 1.0)] {
+            if v > max {
+                return bad(field, &format!("{v} is more than {max}: is it in SI units (s, rad)?"));
+            }
+        }
+        for (i, s) in f.servos.iter().enumerate() {
+            if !(s.at >= 0.0 && s.at.is_finite()) {
+                return bad(&format!("faults.servos[{i}].at"), "must be a time >= 0 s");
+            }
+        }
+        for (i, d) in f.friction_drops.iter().enumerate() {
+            if !(d.at >= 0.0 && d.at.is_finite()) {
+                return bad(&format!("faults.friction_drops[{i}].at"), "must be a time >= 0 s");
+            }
+            if !(d.mu >= 0.0 && d.mu.is_finite()) {
+                return bad(&format!("faults.friction_drops[{i}].mu"), "must be a friction coefficient >= 0");
+            }
+            if !(d.u[0] <= d.u[1] && d.v[0] <= d.v[1] && d.u.iter().chain(&d.v).all(|x| x.is_finite())) {
+                return bad(&format!("faults.friction_drops[{i}]"), "u and v must be ranges [low, high] of m");
+            }
+        }
+        if self.controller.silent_after == 0 {
+            return bad("controller.silent_after", "must be at least 1 cycle");
         }
         let c = &self.success;
         if !(c.max_creep_speed >= 0.0 && c.max_slip >= 0.0 && c.max_torque_ratio > 0.0) {

@@ -51,6 +51,14 @@ pub struct SweepParams {
     /// `[faults]`: probability of a corrupted packet, and of a lost status packet.
     pub packet_corruption: Option<ParamRange>,
     pub lost_status: Option<ParamRange>,
+    /// `[faults]`: IMU noise and drift, encoder noise (rad, rad/√s), host jitter (s).
+    pub imu_noise: Option<ParamRange>,
+    pub imu_drift: Option<ParamRange>,
+    pub encoder_noise: Option<ParamRange>,
+    pub bus_jitter: Option<ParamRange>,
+    /// The scenario's seed (whole numbers): replicates of every other point, drawn as a
+    /// success rate per cell on the map.
+    pub seed: Option<ParamRange>,
 }
 
 impl SweepParams {
@@ -67,6 +75,11 @@ impl SweepParams {
             ("torque_limit", self.torque_limit),
             ("packet_corruption", self.packet_corruption),
             ("lost_status", self.lost_status),
+            ("imu_noise", self.imu_noise),
+            ("imu_drift", self.imu_drift),
+            ("encoder_noise", self.encoder_noise),
+            ("bus_jitter", self.bus_jitter),
+            ("seed", self.seed),
         ]
         .into_iter()
         .filter_map(|(n, r)| r.map(|r| (n, r)))
@@ -123,6 +136,9 @@ fn valid_range(name: &str) -> (f64, f64, &'static str) {
         "p_gain" => (1.0, 16383.0, "the Position P Gain register's 1..=16383"),
         "torque_limit" => (1e-6, 1e4, "a positive torque up to 10000 N·m"),
         "packet_corruption" | "lost_status" => (0.0, 1.0, "a probability in [0, 1]"),
+        "imu_noise" | "imu_drift" | "encoder_noise" => (0.0, 1.0, "0..=1 rad (or rad/√s)"),
+        "bus_jitter" => (0.0, 1.0, "0..=1 s"),
+        "seed" => (0.0, 9.0e15, "a whole number 0..=9e15"),
         _ => (f64::NEG_INFINITY, f64::INFINITY, "any value"),
     }
 }

@@ -32,6 +32,9 @@ pub struct ClimbController {
     /// Control cycles in which a leg's target was out of its reach (it then keeps its
     /// last goal), per leg.
     pub unreachable: Vec<u64>,
+    /// When the climb was halted (a servo found at fault), s of run time: from then on
+    /// every servo keeps its goal and the schedule's clock stands still.
+    pub halted_at: Option<f64>,
 }
 
 impl ClimbController {
@@ -51,7 +54,13 @@ impl ClimbController {
             offsets: vec![Vector3::zeros(); n],
             phase: None,
             unreachable: vec![0; n],
+            halted_at: None,
         }
+    }
+
+    /// The schedule's clock at run time `t`: it stops when the climb is halted.
+    pub fn clock(&self, t: f64) -> f64 {
+        self.halted_at.map_or(t, |h| t.min(h))
     }
 
     /// Joint goals at run time `t`, with the body orientation `imu` if there is one.
@@ -177,13 +186,18 @@ impl ClimbController {
     }
 
     /// One control cycle at run time `t` on every bus.
+    /// A servo found at fault halts the climb: every servo keeps its goal from then on.
     pub fn cycle(&mut self, t: f64, imu: Option<UnitQuaternion<f64>>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
-        let goals = self.goals(t, imu);
-        self.servos.exchange(&goals, buses)
+        let goals = if self.halted_at.is_some() { self.goals.clone() } else { self.goals(t, imu) };
+        self.servos.exchange(t, &goals, buses)?;
+        if self.servos.faulted() && self.halted_at.is_none() {
+            self.halted_at = Some(t);
+        }
+        Ok(())
     }
 
     /// Whether the schedule has run out at run time `t`.
     pub fn done(&self, t: f64) -> bool {
-        t - self.start_time >= self.schedule.duration
+        self.clock(t) - self.start_time >= self.schedule.duration
     }
 }

@@ -9,19 +9,21 @@ pub mod stance;
 mod wire;
 
 use crate::PlannerError;
+pub use dynamixel::instructions::Reading;
 use std::f64::consts::PI;
 
 /// Control-table addresses the controllers use (Protocol 2.0, MX-106 2.0 and X series).
 pub mod addr {
-    pub use dynamixel::table::{GOAL_POSITION, GOAL_PWM, POSITION_P_GAIN, PRESENT_CURRENT, PRESENT_POSITION, TORQUE_ENABLE};
+    pub use dynamixel::table::{GOAL_POSITION, GOAL_PWM, HARDWARE_ERROR_STATUS, POSITION_P_GAIN, PRESENT_CURRENT, PRESENT_POSITION, TORQUE_ENABLE};
 }
 
 /// The instructions a controller sends (Protocol 2.0 sync write / sync read).
 pub trait ServoBus {
     /// Writes `data` (one `len`-byte item per servo) at `addr` to each `(id, data)`.
     fn sync_write(&mut self, addr: u16, len: u16, data: &[(u8, Vec<u8>)]) -> Result<(), PlannerError>;
-    /// Reads `len` bytes at `addr` from each id; `None` where no valid status came back.
-    fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Vec<u8>>>, PlannerError>;
+    /// Reads `len` bytes at `addr` from each id, with each status's alert bit; `None`
+    /// where no valid status came back.
+    fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Reading>>, PlannerError>;
 }
 
 /// Position ticks per revolution; tick 2048 is joint angle 0.

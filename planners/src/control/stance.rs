@@ -13,6 +13,8 @@ pub struct StanceController {
     target: Vec<f64>,
     ramp: f64,
     pub servos: ServoGroup,
+    /// The goals kept since a servo was found at fault: the ramp stops there.
+    pub held: Option<Vec<f64>>,
 }
 
 /// A smooth 0→1 ramp over `[0, 1]`.
@@ -23,7 +25,7 @@ pub fn smoothstep(x: f64) -> f64 {
 
 impl StanceController {
     pub fn new(robot: &RobotModel, start: Vec<f64>, target: Vec<f64>, ramp: f64) -> Self {
-        StanceController { start, target, ramp, servos: ServoGroup::new(robot) }
+        StanceController { start, target, ramp, servos: ServoGroup::new(robot), held: None }
     }
 
     /// The goal of every joint at time `t`, rad.
@@ -33,8 +35,13 @@ impl StanceController {
     }
 
     /// One control cycle at time `t` on every bus (`buses[k]` is bus k of the robot).
+    /// Once a servo is found at fault the ramp stops: every servo keeps its goal.
     pub fn cycle(&mut self, t: f64, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
-        let goals = self.goals(t);
-        self.servos.exchange(&goals, buses)
+        let goals = self.held.clone().unwrap_or_else(|| self.goals(t));
+        self.servos.exchange(t, &goals, buses)?;
+        if self.servos.faulted() && self.held.is_none() {
+            self.held = Some(goals);
+        }
+        Ok(())
     }
 }

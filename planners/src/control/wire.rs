@@ -9,7 +9,7 @@ impl<T: dynamixel::Transport> ServoBus for dynamixel::Client<T> {
         dynamixel::Client::sync_write(self, addr, len, data).map_err(|e| PlannerError::Bus(e.to_string()))
     }
 
-    fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Vec<u8>>>, PlannerError> {
-        dynamixel::Client::sync_read(self, addr, len, ids).map_err(|e| PlannerError::Bus(e.to_string()))
+    fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<super::Reading>>, PlannerError> {
+        dynamixel::Client::sync_read_status(self, addr, len, ids).map_err(|e| PlannerError::Bus(e.to_string()))
     }
 }

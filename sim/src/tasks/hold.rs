@@ -17,7 +17,14 @@ use worlds::{Scenario, World};
 /// The controller that loads a stance: from goals that hold each leg's weight to the
 /// pushed goals over the scenario's push ramp.
 pub fn stance_controller(robot: &RobotModel, scenario: &Scenario, stance: &StancePlan) -> StanceController {
-    StanceController::new(robot, stance.q_hover.clone(), stance.q_push.clone(), scenario.stance.push_ramp)
+    let mut c = StanceController::new(robot, stance.q_hover.clone(), stance.q_push.clone(), scenario.stance.push_ramp);
+    c.servos.watch = watch(scenario);
+    c
+}
+
+/// How the scenario's controllers keep watch over their servos.
+pub fn watch(scenario: &Scenario) -> planners::control::servos::Watch {
+    planners::control::servos::Watch { torque_every: scenario.controller.torque_watch, silent_after: scenario.controller.silent_after }
 }
 
 /// The stance's force plan as planned feet, when it has one.

@@ -45,7 +45,7 @@ pub struct Climb<'a> {
 
 impl<'a> Climb<'a> {
     pub fn new(robot: &RobotModel, world: &World, scenario: &Scenario, stance: &StancePlan, plan: &'a ClimbPlan) -> Self {
-        let mut servos = ServoGroup::new(robot);
+        let mut servos = ServoGroup::new(robot).with_watch(super::hold::watch(scenario));
         servos.started = true; // the stance controller powers them up
         let start = scenario.settle_time() + HOLD_BEFORE;
         Climb {
@@ -69,7 +69,7 @@ impl<'a> Climb<'a> {
     /// The climb's metrics at run time `t`, the body having ended at `end`.
     fn metrics(&self, t: f64, end: &BodyState, monitor: &Monitor) -> ClimbMetrics {
         let (plan, c) = (self.plan, &self.climber);
-        let tau = t - c.start_time;
+        let tau = c.clock(t) - c.start_time;
         let per_round = plan.gait.leg_time() * plan.order.len() as f64;
         let rounds_planned = plan.plan.rounds.len() - 1;
         let rounds_done = if tau <= 0.0 { 0 } else { ((tau + 1e-9) / per_round).floor() as usize }.min(rounds_planned);
@@ -157,6 +157,10 @@ impl Task for Climb<'_> {
 
     fn cycle(&mut self, t: f64, imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         if self.climbing(t) {
+            if self.climber.servos.cycles == 0 {
+                // The climber takes over what the stance controller found.
+                self.climber.servos.alarms = self.stance.servos.alarms.clone();
+            }
             self.climber.cycle(t, Some(imu), buses)
         } else {
             self.stance.cycle(t, buses)
@@ -166,7 +170,7 @@ impl Task for Climb<'_> {
     /// Off its foothold from the unload until it is loaded again: the moving leg.
     fn footholds(&self, t: f64) -> Option<Vec<bool>> {
         let c = &self.climber;
-        let tau = t - c.start_time;
+        let tau = c.clock(t) - c.start_time;
         let phase = &c.schedule.phases[c.schedule.phase_index(tau)?];
         (tau >= 0.0).then(|| {
             (0..self.legs.len())
@@ -178,7 +182,7 @@ impl Task for Climb<'_> {
     /// The forces of each critical instant whose phase just ended.
     fn observe(&mut self, t: f64, feet: &[(FootContact, Point3<f64>)]) {
         let schedule = &self.climber.schedule;
-        let tau = t - self.climber.start_time;
+        let tau = self.climber.clock(t) - self.climber.start_time;
         if schedule.phase_index(tau).is_none() {
             return;
         }
@@ -214,7 +218,7 @@ impl Task for Climb<'_> {
 
     fn activity(&self, t: f64) -> Option<usize> {
         if self.climbing(t) {
-            self.climber.schedule.phase_index(t - self.climber.start_time)
+            self.climber.schedule.phase_index(self.climber.clock(t) - self.climber.start_time)
         } else {
             None
         }

@@ -3,24 +3,8 @@
 //! instruction, the controller a corrupted status), and status packets that never
 //! arrive. What was injected is counted for the result.
 
-use serde::Serialize;
+use super::InjectedFaults;
 use worlds::{Faults, SplitMix64};
-
-/// What was injected, over all buses.
-#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq, Eq)]
-pub struct InjectedFaults {
-    pub corrupted_instructions: u64,
-    pub corrupted_statuses: u64,
-    pub lost_statuses: u64,
-}
-
-impl std::ops::AddAssign for InjectedFaults {
-    fn add_assign(&mut self, o: Self) {
-        self.corrupted_instructions += o.corrupted_instructions;
-        self.corrupted_statuses += o.corrupted_statuses;
-        self.lost_statuses += o.lost_statuses;
-    }
-}
 
 /// One bus's faults.
 #[derive(Debug, Clone)]
