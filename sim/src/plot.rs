@@ -132,3 +132,43 @@ pub fn agreement_map(path: &Path, plan: &[PointResult], sim: &[PointResult]) -> 
         }
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::batch::PointOutcome::{Failure, Success};
+    use worlds::SweepMode;
+
+    fn point(index: usize, x: f64, seed: f64, outcome: PointOutcome) -> PointResult {
+        let params = [("imu_noise".to_string(), x), ("seed".to_string(), seed)].into_iter().collect();
+        PointResult { index, mode: SweepMode::Simulate, params, outcome, reason: String::new(), metrics: Default::default(), wall_time: 0.0 }
+    }
+
+    #[test]
+    fn replicate_seeds_shade_a_cell_by_its_success_rate() {
+        // Two cells of imu_noise; the seed is never an axis. Cell 0: 2 of 2 succeed;
+        // cell 1: 1 of 2.
+        let rs = vec![point(0, 0.0, 0.0, Success), point(1, 0.0, 1.0, Success), point(2, 0.01, 0.0, Success), point(3, 0.01, 1.0, Failure)];
+        let ((x, xs), (y, _)) = axes(&rs).unwrap();
+        assert_eq!((x.as_str(), xs.len(), y.as_str()), ("imu_noise", 2, "seed"));
+        let only_noise: Vec<PointResult> = rs.iter().cloned().map(|mut r| { r.params.remove("seed"); r }).collect();
+        assert_eq!(axes(&only_noise).unwrap().1 .0, "");
+        assert_eq!(rate_color(1.0), outcome_color(Success));
+        assert_eq!(rate_color(0.0), outcome_color(Failure));
+        let dir = std::env::temp_dir().join(format!("chimney-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("map.png");
+        feasibility_map(&path, &only_noise).unwrap();
+        let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let mut img = vec![0; reader.output_buffer_size().unwrap()];
+        reader.next_frame(&mut img).unwrap();
+        let at = |px: u32, py: u32| -> [u8; 3] {
+            let k = ((py * WIDTH + px) * 3) as usize;
+            [img[k], img[k + 1], img[k + 2]]
+        };
+        // Left half: all succeeded; right half: half did (the colour halfway).
+        assert_eq!(at(WIDTH / 4, HEIGHT / 2), outcome_color(Success));
+        assert_eq!(at(3 * WIDTH / 4, HEIGHT / 2), rate_color(0.5));
+    }
+}
