@@ -103,7 +103,7 @@ fn backlash_shifts_the_zero_force_point() {
 }
 
 /// SiLVIA's backlash is calibrated to section 4.3 (Fig 4.3): loading a toe one way then
-/// the other, its zero-force point shifts by about 2.5 mm. Through the play operator each
+/// the other, its zero-force point shifts by about 2.5 mm. Through the dead band each
 /// joint's zero-torque angle shifts by the play `b` between loading directions, so along
 /// the wall normal `n` the toe's shifts by `Σ_j |nᵀ J_j| b_j`: at SiLVIA's braced stance
 /// 2.5 mm within 0.2 mm on average over the legs, each leg within 0.5 mm (the middle legs
@@ -127,13 +127,13 @@ fn silvias_backlash_shifts_the_toe_zero_force_point_by_2_5_mm() {
     }
     let mean = shifts.iter().sum::<f64>() / shifts.len() as f64;
     assert!((mean - 0.0025).abs() < 0.0002, "mean {:.2} mm", mean * 1e3);
-    // Without `[physics] backlash = true`, no play.
+    // Without `[physics] backlash = true`: no play.
     assert!(brace().robot.joints.iter().all(|j| j.law.backlash == 0.0));
 }
 
-/// Backlash on (the goals preloaded against the play): the braced robot still holds, and
-/// the force plan's (the compliance model's) foot forces are reported against the
-/// simulator's with and without backlash.
+/// Backlash on (the stance goals preloaded by half the play the way each servo pushes):
+/// the braced robot still holds, and the force plan's (the compliance model's) foot
+/// forces are reported against the simulator's with and without backlash.
 #[test]
 fn with_backlash_the_brace_holds_and_the_plan_is_compared() {
     let error = |backlash: bool| {
@@ -149,12 +149,10 @@ fn with_backlash_the_brace_holds_and_the_plan_is_compared() {
     let (r0, e0) = error(false);
     let (r1, e1) = error(true);
     println!("force plan vs simulation, median: {:.2} % without backlash, {:.2} % with; creep {:.4} / {:.4} mm/s", e0 * 100.0, e1 * 100.0, r0.creep_speed.unwrap() * 1e3, r1.creep_speed.unwrap() * 1e3);
-    // It holds: no fall, no slip, no foot lost. It settles slowly (measured 0.41 mm/s
-    // over these 3 s, 0.0995 mm/s over the brace's 10 s; 0.0003 mm/s without backlash),
-    // which is why backlash is not on by default yet.
-    use sim::metrics::FailureKind::*;
-    assert!(!r1.outcome.failures.iter().any(|f| matches!(f.kind, Fall | Slip | FootLost | Unstable)), "{:?}", r1.outcome.failures);
-    assert!(r1.min_body_height > r1.body_start[2] - 0.002, "sank to {}", r1.min_body_height);
-    // Measured 0.6 % and 1.2 %.
-    assert!(e0 < 0.01 && e1 < 0.02, "{e0} {e1}");
+    // It holds (every criterion, creep too).
+    assert!(r1.outcome.success, "{}", r1.outcome.reason);
+    // Measured 0.65 % and 4.5 %: the plan knows no play, and the preload does not undo
+    // all of it (joints that carry little torque end inside the dead band).
+    assert!(e0 < 0.01 && e1 < 0.06, "{e0} {e1}");
+    assert!(e1 > e0, "backlash should cost agreement");
 }

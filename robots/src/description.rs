@@ -92,8 +92,8 @@ pub struct JointSpec {
     /// Goal PWM register (address 100); 885 = 100 %, the default.
     #[serde(default = "default_goal_pwm")]
     pub goal_pwm: u16,
-    /// Gear backlash: the play of the gear train, rad (section 4.3), acting with
-    /// hysteresis (`ServoLaw::transmitted_error`). 0 = none.
+    /// Gear backlash: the play of the gear train, rad (section 4.3), a dead band of the
+    /// position error (`ServoLaw::effective_error`). 0 = none.
     #[serde(default)]
     pub backlash: f64,
 }

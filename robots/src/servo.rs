@@ -27,8 +27,11 @@ pub struct ServoLaw {
     pub damping: f64,
     /// Largest torque the joint can give, N·m.
     pub torque_max: f64,
-    /// Gear backlash: the play of the gear train, rad (0 = none). The spring acts on the
-    /// position error through it with hysteresis ([`ServoLaw::transmitted_error`]).
+    /// Gear backlash: the play of the gear train, rad (0 = none): a dead band of half of
+    /// it each side of the position error (section 4.3). Loading one way the joint's
+    /// torque starts half the play past its goal, the other way half the play short of
+    /// it, so the zero-force point shifts by the whole play between loading directions
+    /// (Fig 4.3).
     pub backlash: f64,
 }
 
@@ -54,32 +57,25 @@ impl ServoLaw {
         }
     }
 
-    /// The position error the spring acts on through the gear play, given the error
-    /// `error = goal − q` now and the transmitted error `last` of the step before: the
-    /// play operator (section 4.3, Fig 4.3). The transmitted error follows the error only
-    /// once the error is more than half the play away from it, and otherwise keeps its
-    /// value: loading from rest it is the error less half the play (a dead band), and on
-    /// reversal the torque holds until the gears have crossed the play, so the zero-force
-    /// point shifts by the whole play between loading directions.
-    pub fn transmitted_error(&self, error: f64, last: f64) -> f64 {
+    /// The position error the spring acts on, after the backlash dead band.
+    pub fn effective_error(&self, error: f64) -> f64 {
         let half = 0.5 * self.backlash;
-        last.clamp(error - half, error + half)
+        if error > half {
+            error - half
+        } else if error < -half {
+            error + half
+        } else {
+            0.0
+        }
     }
 
-    /// The transmitted error loading from rest to `error` (no reversal): the dead band.
-    pub fn loaded_error(&self, error: f64) -> f64 {
-        self.transmitted_error(error, 0.0)
-    }
-
-    /// Joint torque for the transmitted position error `transmitted` (rad, see
-    /// [`ServoLaw::transmitted_error`]; without backlash `goal − q`) and joint speed
-    /// `omega` (rad/s).
-    pub fn torque(&self, transmitted: f64, omega: f64) -> f64 {
-        let tau = self.stiffness * transmitted - self.damping * omega;
+    /// Joint torque for position error `goal − q` (rad) and joint speed `omega` (rad/s).
+    pub fn torque(&self, error: f64, omega: f64) -> f64 {
+        let tau = self.stiffness * self.effective_error(error) - self.damping * omega;
         tau.clamp(-self.torque_max, self.torque_max)
     }
 
-    /// The error at which the spring alone saturates loading from rest, rad.
+    /// The error at which the spring alone saturates, rad.
     pub fn saturation_error(&self) -> f64 {
         self.torque_max / self.stiffness + 0.5 * self.backlash
     }
@@ -116,34 +112,11 @@ mod tests {
     }
 
     #[test]
-    fn backlash_loads_as_a_dead_band_and_unloads_with_hysteresis() {
+    fn backlash_is_a_dead_band() {
         let mut law = ServoLaw::from_registers(2, 12.5, 4.712, 850, 885, 25.0);
         law.backlash = 0.01;
-        // Loading from rest: a dead band of half the play each side.
-        assert_eq!(law.loaded_error(0.004), 0.0);
-        assert!((law.torque(law.loaded_error(0.015), 0.0) - law.stiffness * 0.01).abs() < 1e-12);
-        assert!((law.torque(law.loaded_error(-0.015), 0.0) + law.stiffness * 0.01).abs() < 1e-12);
-        // A cycle 0 → +0.02 → −0.02 → +0.02 in small steps: the torque on the way back holds
-        // until the error has come back by the whole play, and it is zero at −play/2
-        // coming down but at +play/2 going up: the zero-force points differ by the play.
-        let path: Vec<f64> = (0..=250).map(|k| 0.02 * (k as f64 / 50.0 * std::f64::consts::FRAC_PI_2).sin()).collect();
-        let mut p = 0.0;
-        let mut zeros = Vec::new();
-        let mut last_tau = 0.0;
-        for w in path.windows(2) {
-            p = law.transmitted_error(w[1], p);
-            let tau = law.torque(p, 0.0);
-            if (last_tau > 0.0 && tau <= 0.0) || (last_tau < 0.0 && tau >= 0.0) {
-                zeros.push(w[1]);
-            }
-            last_tau = tau;
-        }
-        assert_eq!(zeros.len(), 2, "{zeros:?}");
-        assert!((zeros[0] + 0.005).abs() < 1e-3 && (zeros[1] - 0.005).abs() < 1e-3, "zero-force errors {zeros:?}");
-        // Just after the peak the torque is still the peak's.
-        let mut p = law.transmitted_error(0.02, 0.0);
-        let peak = law.torque(p, 0.0);
-        p = law.transmitted_error(0.012, p);
-        assert_eq!(law.torque(p, 0.0), peak);
+        assert_eq!(law.torque(0.004, 0.0), 0.0);
+        assert!((law.torque(0.015, 0.0) - law.stiffness * 0.01).abs() < 1e-12);
+        assert!((law.torque(-0.015, 0.0) + law.stiffness * 0.01).abs() < 1e-12);
     }
 }

@@ -8,9 +8,7 @@
 //! torque 3-5 % off the law in a static push (see the single-leg test). When the law
 //! saturates, the spring's rest point is moved so that it gives exactly `±tau_max` at the
 //! current state. Rapier does not report these torques, so the servo reports its own,
-//! from the same law and state. Backlash is the play operator of
-//! `ServoLaw::transmitted_error`: its state, the transmitted error, is kept here and
-//! moves on once a step, before the step's spring is set.
+//! from the same law and state. Backlash is a dead band of the position error.
 
 use robots::ServoLaw;
 use serde::Serialize;
@@ -26,30 +24,17 @@ pub struct Servo {
     /// Last measured position and speed, rad and rad/s.
     pub position: f64,
     pub velocity: f64,
-    /// The position error transmitted through the gear play at the last update, rad.
-    pub transmitted: f64,
 }
 
 impl Servo {
     pub fn new(law: ServoLaw, goal: f64) -> Self {
-        Servo { law, goal, torque_enabled: true, position: goal, velocity: 0.0, transmitted: 0.0 }
-    }
-
-    /// The error the spring acts on at the last measured state: through the gear play
-    /// from its last update (without backlash, `goal − q`).
-    pub fn error(&self) -> f64 {
-        self.law.transmitted_error(self.goal - self.position, self.transmitted)
-    }
-
-    /// Moves the gear play on to the last measured state and goal (once a step).
-    pub fn update_play(&mut self) {
-        self.transmitted = self.error();
+        Servo { law, goal, torque_enabled: true, position: goal, velocity: 0.0 }
     }
 
     /// Torque the servo applies at the last measured state, N·m.
     pub fn torque(&self) -> f64 {
         if self.torque_enabled {
-            self.law.torque(self.error(), self.velocity)
+            self.law.torque(self.goal - self.position, self.velocity)
         } else {
             0.0
         }
@@ -59,7 +44,7 @@ impl Servo {
     /// over-torqued (it saturates).
     pub fn demand(&self) -> f64 {
         if self.torque_enabled {
-            self.law.stiffness * self.error() - self.law.damping * self.velocity
+            self.law.stiffness * self.law.effective_error(self.goal - self.position) - self.law.damping * self.velocity
         } else {
             0.0
         }
@@ -72,7 +57,7 @@ impl Servo {
             return (self.position, 0.0, 0.0);
         }
         let law = &self.law;
-        let e = self.error();
+        let e = law.effective_error(self.goal - self.position);
         let demand = law.stiffness * e - law.damping * self.velocity;
         let rest = if demand.abs() <= law.torque_max {
             self.position + e

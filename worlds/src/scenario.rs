@@ -376,7 +376,8 @@ pub struct PhysicsSettings {
     #[serde(default = "default_max_speed")]
     pub max_speed: f64,
     /// Gear backlash as the robot describes it (robot.toml `backlash`: SiLVIA's is
-    /// calibrated to section 4.3); false (the default, for now): every joint without play.
+    /// calibrated to section 4.3); false (the default, for now: the planners do not model
+    /// it yet): every joint without play.
     #[serde(default)]
     pub backlash: bool,
 }
