@@ -38,7 +38,9 @@ pub enum Drive {
 }
 
 /// The buses in the loop: a control cycle starts when the slowest bus is free and the
-/// host has done its work.
+/// host has done its work. Its goals act when their packets have crossed the wire, and
+/// its reads report the joints as they are then (to the physics step: the statuses of
+/// one sync read are built over its ~3 ms, all from the step it starts in).
 pub struct BusLoop {
     hardware: RobotHardware,
     next_cycle: f64,
@@ -46,6 +48,10 @@ pub struct BusLoop {
     metrics: BusMetrics,
     /// Host-time jitter: its generator and mean, s.
     jitter: Option<(worlds::SplitMix64, f64)>,
+    /// A cycle whose goals are on the wire: when it started, and when its reads begin, s.
+    in_flight: Option<(f64, f64)>,
+    /// When the servos last sensed the joints, s.
+    last_sense: f64,
 }
 
 impl Drive {
@@ -58,7 +64,7 @@ impl Drive {
         let f = &scenario.faults;
         let hw = hardware(robot, scenario, servos).with_faults(robot, f, scenario.seed);
         let jitter = (f.bus_jitter > 0.0).then_some((worlds::SplitMix64(scenario.seed ^ 0x0071_77E2), f.bus_jitter));
-        Drive::Bus(BusLoop { hardware: hw, next_cycle: 0.0, last_cycle: 0.0, metrics: BusMetrics::default(), jitter })
+        Drive::Bus(BusLoop { hardware: hw, next_cycle: 0.0, last_cycle: 0.0, metrics: BusMetrics::default(), jitter, in_flight: None, last_sense: 0.0 })
     }
 
     /// Before the physics step at run time `t`: the servos' goals for it, the task's
@@ -76,8 +82,12 @@ impl Drive {
                 if b.hardware.inject_due(t, b.metrics.cycles) {
                     b.hardware.actuate(robot, servos);
                 }
-                if t >= b.next_cycle - 1e-9 {
-                    b.cycle(t, robot, scenario, servos, task, imu.read());
+                if b.in_flight.is_none() && t >= b.next_cycle - 1e-9 {
+                    b.send(t, task, imu.read());
+                }
+                // The reads start in the first step after the goals have crossed the wire.
+                if let Some((t0, _)) = b.in_flight.filter(|&(_, r)| t >= r - 1e-9) {
+                    b.receive(t0, t, robot, scenario, servos, task);
                 }
             }
             #[cfg(unix)]
@@ -162,28 +172,44 @@ fn hardware(robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo
 }
 
 impl BusLoop {
-    /// One control cycle: present values from the joints, the controller's packets, then
-    /// goals and gains back to the joints.
-    fn cycle(&mut self, t: f64, robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo], task: &mut dyn Task, imu: UnitQuaternion<f64>) {
+    /// Starts a control cycle at `t`: the controller's goals (and power-up writes) go out
+    /// on the wire; its reads begin when they have crossed it.
+    fn send(&mut self, t: f64, task: &mut dyn Task, imu: UnitQuaternion<f64>) {
         let hw = &mut self.hardware;
-        hw.sense(robot, servos, t - self.last_cycle);
         hw.begin_cycle(t);
         let mut ports = hw.ports();
         let mut buses: Vec<&mut dyn ServoBus> = ports.iter_mut().map(|p| p as &mut dyn ServoBus).collect();
         // The emulated bus cannot fail to carry a packet; a controller error is a bug.
-        task.cycle(t, imu, &mut buses).expect("the controller's packets are well formed");
+        task.send(t, imu, &mut buses).expect("the controller's packets are well formed");
         drop(buses);
-        let bytes: u64 = ports.iter().map(|p| p.bytes).sum();
+        self.metrics.bytes += ports.iter().map(|p| p.bytes).sum::<u64>();
         drop(ports);
+        let sent = hw.busy.iter().copied().fold(0.0, f64::max);
+        self.in_flight = Some((t, t + sent));
+    }
+
+    /// The second half of the cycle started at `t0`, at `t`: the goals act from this step
+    /// (their packets have crossed the wire), and the servos report the joints as they
+    /// are now.
+    fn receive(&mut self, t0: f64, t: f64, robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo], task: &mut dyn Task) {
+        let hw = &mut self.hardware;
         hw.actuate(robot, servos);
+        hw.sense(robot, servos, t - self.last_sense);
+        self.last_sense = t;
+        let mut ports = hw.ports();
+        let mut buses: Vec<&mut dyn ServoBus> = ports.iter_mut().map(|p| p as &mut dyn ServoBus).collect();
+        task.receive(t, &mut buses).expect("the controller's packets are well formed");
+        drop(buses);
+        self.metrics.bytes += ports.iter().map(|p| p.bytes).sum::<u64>();
+        drop(ports);
         let wire = hw.busy.iter().copied().fold(0.0, f64::max);
         let jitter = self.jitter.as_mut().map_or(0.0, |(rng, mean)| *mean * rng.exponential());
         let period = wire + scenario.bus.host_overhead + jitter;
         let m = &mut self.metrics;
         m.cycles += 1;
-        m.bytes += bytes;
         m.max_wire_time = m.max_wire_time.max(wire);
-        self.last_cycle = t;
-        self.next_cycle = t + period.max(scenario.physics.dt);
+        self.last_cycle = t0;
+        self.next_cycle = t0 + period.max(scenario.physics.dt);
+        self.in_flight = None;
     }
 }

@@ -26,3 +26,30 @@ fn the_controller_reads_the_simulated_joints_through_the_bus() {
     let cycles_expected = (1.0f64 / 0.007).ceil() as u64;
     assert!((m.cycles as i64 - cycles_expected as i64).abs() <= 1, "{} cycles", m.cycles);
 }
+
+/// Goals act when their packets have crossed the wire: the power-up (P gain, Goal PWM,
+/// goal, Torque Enable sync writes, then the goal write, 18 servos a bus at 1 Mbps) takes
+/// `bytes × 10 µs` on each bus, and the joints' torque comes on in the first physics
+/// step after that, not at once.
+#[test]
+fn goals_and_torque_act_when_their_packets_have_crossed_the_wire() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds/scenarios/brace.toml");
+    let setup = sim::Setup::load(path).unwrap();
+    let mut run = sim::Run::new(&setup, Default::default()).unwrap();
+    // Sync write bytes: 14 + (1 + item) per servo; items 2 (P gain), 2 (PWM), 4 (goal), 1
+    // (torque), 4 (goal again).
+    let n = 18.0;
+    let bytes: f64 = [2.0, 2.0, 4.0, 1.0, 4.0].iter().map(|item| 14.0 + n * (1.0 + item)).sum();
+    let wire = bytes * 10.0 / 1e6;
+    let dt = setup.scenario.physics.dt;
+    let first_on = (wire / dt - 1e-9).ceil() as usize; // the step at t = first_on · dt
+    for k in 0..=first_on {
+        run.step();
+        let on = run.servos().iter().filter(|s| s.torque_enabled).count();
+        if k < first_on {
+            assert_eq!(on, 0, "torque on at step {k} (t = {} ms), before the power-up crossed the wire ({:.2} ms)", k as f64 * dt * 1e3, wire * 1e3);
+        } else {
+            assert_eq!(on, run.servos().len(), "torque still off at step {k}, after {:.2} ms of wire", wire * 1e3);
+        }
+    }
+}

@@ -188,8 +188,19 @@ impl ClimbController {
     /// One control cycle at run time `t` on every bus.
     /// A servo found at fault halts the climb: every servo keeps its goal from then on.
     pub fn cycle(&mut self, t: f64, imu: Option<UnitQuaternion<f64>>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        self.send(t, imu, buses)?;
+        self.receive(t, buses)
+    }
+
+    /// The goals of time `t` out (the first half of a cycle).
+    pub fn send(&mut self, t: f64, imu: Option<UnitQuaternion<f64>>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         let goals = if self.halted_at.is_some() { self.goals.clone() } else { self.goals(t, imu) };
-        self.servos.exchange(t, &goals, buses)?;
+        self.servos.send(&goals, buses)
+    }
+
+    /// Present positions in at time `t` (the second half); a fault found halts the climb.
+    pub fn receive(&mut self, t: f64, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        self.servos.receive(t, buses)?;
         if self.servos.faulted() && self.halted_at.is_none() {
             self.halted_at = Some(t);
         }

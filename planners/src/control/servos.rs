@@ -158,27 +158,53 @@ impl ServoGroup {
     }
 
     /// One cycle at run time `t` on every bus (`buses[k]` is bus k of the robot):
-    /// power-up the first time, then `goals` (rad, per joint) out and present positions
-    /// in, keeping watch (see [`Watch`]).
+    /// [`ServoGroup::send`] then [`ServoGroup::receive`], back to back (on a real wire;
+    /// the simulator runs the halves when their packets are on its emulated wire).
     pub fn exchange(&mut self, t: f64, goals: &[f64], buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        self.send(goals, buses)?;
+        self.receive(t, buses)
+    }
+
+    /// The power-up settings each servo is to show: (address, length, per servo data).
+    fn power_up(&self, k: usize) -> [(u16, u16, Vec<(u8, Vec<u8>)>); 3] {
+        let each = |f: &dyn Fn(usize) -> Vec<u8>| -> Vec<(u8, Vec<u8>)> { self.servos[k].iter().map(|&(j, id)| (id, f(j))).collect() };
+        [
+            (addr::TORQUE_ENABLE, 1, each(&|_| vec![1])),
+            (addr::POSITION_P_GAIN, 2, each(&|j| self.p_gain[j].to_le_bytes().to_vec())),
+            (addr::GOAL_PWM, 2, each(&|j| self.goal_pwm[j].to_le_bytes().to_vec())),
+        ]
+    }
+
+    /// The first half of a cycle: `goals` (rad, per joint) out on every bus, after the
+    /// power-up writes until they are confirmed.
+    pub fn send(&mut self, goals: &[f64], buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        for (k, bus) in buses.iter_mut().enumerate() {
+            let goal: Vec<(u8, Vec<u8>)> = self.servos[k].iter().map(|&(j, id)| (id, radians_to_ticks(goals[j]).to_le_bytes().to_vec())).collect();
+            if !self.started {
+                // Power-up: gains and PWM, the goal, then torque on.
+                let [on, p_gain, pwm] = self.power_up(k);
+                bus.sync_write(p_gain.0, p_gain.1, &p_gain.2)?;
+                bus.sync_write(pwm.0, pwm.1, &pwm.2)?;
+                bus.sync_write(addr::GOAL_POSITION, 4, &goal)?;
+                bus.sync_write(on.0, on.1, &on.2)?;
+            }
+            bus.sync_write(addr::GOAL_POSITION, 4, &goal)?;
+        }
+        Ok(())
+    }
+
+    /// The second half of a cycle at run time `t`: present positions in on every bus,
+    /// keeping watch (see [`Watch`]); during power-up, its settings read back.
+    pub fn receive(&mut self, t: f64, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         for (k, bus) in buses.iter_mut().enumerate() {
             let servos = self.servos[k].clone();
-            let each = |f: &dyn Fn(usize) -> Vec<u8>| -> Vec<(u8, Vec<u8>)> { servos.iter().map(|&(j, id)| (id, f(j))).collect() };
-            let goal = |j: usize| radians_to_ticks(goals[j]).to_le_bytes().to_vec();
             let ids: Vec<u8> = servos.iter().map(|&(_, id)| id).collect();
             if !self.started {
-                // Power-up, read back: a sync write gets no status, so a corrupted one
-                // would go unnoticed. Repeated each cycle until every servo confirms.
-                let p_gain = each(&|j| self.p_gain[j].to_le_bytes().to_vec());
-                let pwm = each(&|j| self.goal_pwm[j].to_le_bytes().to_vec());
-                let on = each(&|_| vec![1]);
-                bus.sync_write(addr::POSITION_P_GAIN, 2, &p_gain)?;
-                bus.sync_write(addr::GOAL_PWM, 2, &pwm)?;
-                bus.sync_write(addr::GOAL_POSITION, 4, &each(&goal))?;
-                bus.sync_write(addr::TORQUE_ENABLE, 1, &on)?;
-                // Each setting read back from the servos that have not shown it yet
-                // (a corrupted write is ignored, so a shown value stays).
-                for (n, (a, len, want)) in [(addr::TORQUE_ENABLE, 1, &on), (addr::POSITION_P_GAIN, 2, &p_gain), (addr::GOAL_PWM, 2, &pwm)].into_iter().enumerate() {
+                // A sync write gets no status, so a corrupted one would go unnoticed:
+                // each setting is read back from the servos that have not shown it yet
+                // (a corrupted write is ignored, so a shown value stays), and the
+                // power-up repeated until every servo has.
+                for (n, (a, len, want)) in self.power_up(k).into_iter().enumerate() {
                     let ask: Vec<usize> = (0..ids.len()).filter(|&i| !self.confirmed[k][i][n]).collect();
                     if ask.is_empty() {
                         continue;
@@ -189,7 +215,6 @@ impl ServoGroup {
                     }
                 }
             }
-            bus.sync_write(addr::GOAL_POSITION, 4, &each(&goal))?;
             let mut read = bus.sync_read(addr::PRESENT_POSITION, 4, &ids)?;
             let valid = |r: &Option<super::Reading>| r.as_ref().is_some_and(|r| r.data.len() == 4);
             // Servos whose status did not come back (lost, or failed its CRC) are asked

@@ -15,6 +15,8 @@ pub struct StanceController {
     pub servos: ServoGroup,
     /// The goals kept since a servo was found at fault: the ramp stops there.
     pub held: Option<Vec<f64>>,
+    /// The goals last sent.
+    sent: Vec<f64>,
 }
 
 /// A smooth 0→1 ramp over `[0, 1]`.
@@ -25,7 +27,7 @@ pub fn smoothstep(x: f64) -> f64 {
 
 impl StanceController {
     pub fn new(robot: &RobotModel, start: Vec<f64>, target: Vec<f64>, ramp: f64) -> Self {
-        StanceController { start, target, ramp, servos: ServoGroup::new(robot), held: None }
+        StanceController { sent: start.clone(), start, target, ramp, servos: ServoGroup::new(robot), held: None }
     }
 
     /// The goal of every joint at time `t`, rad.
@@ -37,10 +39,23 @@ impl StanceController {
     /// One control cycle at time `t` on every bus (`buses[k]` is bus k of the robot).
     /// Once a servo is found at fault the ramp stops: every servo keeps its goal.
     pub fn cycle(&mut self, t: f64, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        self.send(t, buses)?;
+        self.receive(t, buses)
+    }
+
+    /// The goals of time `t` out (the first half of a cycle).
+    pub fn send(&mut self, t: f64, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         let goals = self.held.clone().unwrap_or_else(|| self.goals(t));
-        self.servos.exchange(t, &goals, buses)?;
+        self.servos.send(&goals, buses)?;
+        self.sent = goals;
+        Ok(())
+    }
+
+    /// Present positions in at time `t` (the second half); a fault found holds the goals.
+    pub fn receive(&mut self, t: f64, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        self.servos.receive(t, buses)?;
         if self.servos.faulted() && self.held.is_none() {
-            self.held = Some(goals);
+            self.held = Some(self.sent.clone());
         }
         Ok(())
     }

@@ -60,8 +60,12 @@ impl Task for Hold {
         &self.stance.servos
     }
 
-    fn cycle(&mut self, t: f64, _imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
-        self.stance.cycle(t, buses)
+    fn send(&mut self, t: f64, _imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        self.stance.send(t, buses)
+    }
+
+    fn receive(&mut self, t: f64, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        self.stance.receive(t, buses)
     }
 
     fn planned_forces(&self, _t: f64) -> Option<&[PlannedForce]> {

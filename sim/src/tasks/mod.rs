@@ -89,8 +89,18 @@ pub trait Task {
         self.servos().stats
     }
 
-    /// One control cycle at run time `t` through the buses (`buses[k]` is bus k).
-    fn cycle(&mut self, t: f64, imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError>;
+    /// One control cycle at run time `t` through the buses (`buses[k]` is bus k): its
+    /// goals out, then what the servos report back in, back to back.
+    fn cycle(&mut self, t: f64, imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        self.send(t, imu, buses)?;
+        self.receive(t, buses)
+    }
+
+    /// The first half of a cycle started at `t`: the goals out.
+    fn send(&mut self, t: f64, imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError>;
+
+    /// The second half, at `t` (when the goals have crossed the wire): the reads.
+    fn receive(&mut self, t: f64, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError>;
 
     /// Which legs stand on a foothold at `t` (judged for slip and lost contact);
     /// `None`: as they were.

@@ -41,6 +41,8 @@ pub struct Climb<'a> {
     stance_forces: Option<Vec<PlannedForce>>,
     instant_forces: Vec<Vec<PlannedForce>>,
     phase_instant: Vec<Option<usize>>,
+    /// Whether the cycle in progress is the climber's.
+    climber_cycle: bool,
 }
 
 impl<'a> Climb<'a> {
@@ -59,6 +61,7 @@ impl<'a> Climb<'a> {
             stance_forces: super::hold::stance_forces(world, stance),
             instant_forces: plan.schedule.instants.iter().map(|i| PlannedForce::of(&i.posture, &i.plan)).collect(),
             phase_instant: (0..plan.schedule.phases.len()).map(|k| plan.schedule.phases[k..].iter().find_map(|p| p.instant)).collect(),
+            climber_cycle: false,
         }
     }
 
@@ -155,15 +158,26 @@ impl Task for Climb<'_> {
         self.stance.servos.stats + self.climber.servos.stats
     }
 
-    fn cycle(&mut self, t: f64, imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
-        if self.climbing(t) {
+    /// The stance controller's cycles until the climb starts, then the climber's; a
+    /// cycle is the climber's if its first half was.
+    fn send(&mut self, t: f64, imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        self.climber_cycle = self.climbing(t);
+        if self.climber_cycle {
             if self.climber.servos.cycles == 0 {
                 // The climber takes over what the stance controller found.
                 self.climber.servos.alarms = self.stance.servos.alarms.clone();
             }
-            self.climber.cycle(t, Some(imu), buses)
+            self.climber.send(t, Some(imu), buses)
         } else {
-            self.stance.cycle(t, buses)
+            self.stance.send(t, buses)
+        }
+    }
+
+    fn receive(&mut self, t: f64, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
+        if self.climber_cycle {
+            self.climber.receive(t, buses)
+        } else {
+            self.stance.receive(t, buses)
         }
     }
 
