@@ -102,6 +102,37 @@ fn the_braced_robot_holds_under_a_controller_in_another_process() {
     }
 }
 
+/// Faults on the ptys too: with 2 % of packets corrupted, from 0.5 s (after the check
+/// and the power-up), the controller in another process sees corrupted frames and asks
+/// again (its client's retries), the simulator counts what it injected, and the brace
+/// holds.
+#[test]
+fn bus_faults_reach_a_controller_in_another_process() {
+    let dir = common::scratch("two-process-faults");
+    let brace = std::fs::read_to_string(common::brace()).unwrap().replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display()));
+    let scenario = dir.join("faulty.toml");
+    std::fs::write(&scenario, brace + "\n[faults]\npacket_corruption = 0.02\nstart = 0.5\n").unwrap();
+    let json = dir.join("faulty.json");
+    let sim = start_sim(&scenario, &["--free", "--duration", "2.5", "--json", json.to_str().unwrap()]);
+    let ctl = finish(control(&scenario, &sim, &["--duration", "2"]), Duration::from_secs(60));
+    let out = finish(sim.child, Duration::from_secs(60));
+    let said = text(&ctl);
+    assert_eq!(ctl.status.code(), Some(0), "{said}");
+    assert_eq!(out.status.code(), Some(0), "the simulator: {}", text(&out));
+    let r = result(&json);
+    let f = &r["faults"]["injected"];
+    println!("{}\ninjected: {f}", said.lines().last().unwrap_or(""));
+    assert!(f["corrupted_statuses"].as_u64().unwrap() > 0 && f["corrupted_instructions"].as_u64().unwrap() > 0, "{f}");
+    // The client saw them: "N retries, N timeouts, N corrupted frames".
+    let count = |what: &str| -> u64 {
+        let line = said.lines().find(|l| l.contains(what)).unwrap_or_else(|| panic!("no `{what}` in {said}"));
+        let before = &line[..line.find(what).unwrap()];
+        before.trim_end().rsplit([' ', ';', ',']).next().unwrap().parse().unwrap()
+    };
+    assert!(count("corrupted frames") > 0 && count("retries") > 0, "{said}");
+    assert_eq!(r["outcome"]["success"], true, "{}", r["outcome"]);
+}
+
 /// A one-round parallel climb (stance, then six legs each unload, lift, swing, place,
 /// load, push), written into `dir`.
 fn one_round(dir: &Path) -> PathBuf {

@@ -56,4 +56,14 @@ fn main() {
     let slowdown = without / with_bus - 1.0;
     println!("braced SiLVIA, {steps} steps: direct control {without:.0} steps/s, bus in the loop {with_bus:.0} steps/s");
     println!("slowdown with the bus in the loop: {:.1} % (target < 10 %) -> {}", slowdown * 100.0, if slowdown < 0.10 { "met" } else { "NOT met" });
+
+    // Faults on (1 % corruption and lost statuses, IMU noise, bias, drift and latency,
+    // encoder noise, host jitter) against none, interleaved, in the same run.
+    let mut faulty = setup.loaded();
+    let f = &mut faulty.scenario.faults;
+    (f.packet_corruption, f.lost_status, f.imu_noise, f.imu_bias, f.imu_drift, f.imu_latency, f.encoder_noise, f.bus_jitter) = (0.01, 0.01, 0.002, 0.005, 0.0005, 0.005, 0.0008, 0.0005);
+    let faulty = Setup::plan(faulty).unwrap();
+    let clean = steps_per_second(&setup, steps).max(steps_per_second(&setup, steps));
+    let noisy = steps_per_second(&faulty, steps).max(steps_per_second(&faulty, steps));
+    println!("with faults injected: {noisy:.0} steps/s against {clean:.0} without ({:+.1} %)", (clean / noisy - 1.0) * 100.0);
 }

@@ -118,7 +118,9 @@ impl Drive {
     pub fn injected(&self) -> Option<crate::faults::InjectedFaults> {
         match self {
             Drive::Bus(b) => b.hardware.injected(),
-            _ => None,
+            #[cfg(unix)]
+            Drive::Outside(o) => o.hardware.injected(),
+            Drive::Direct => None,
         }
     }
 

@@ -164,19 +164,39 @@ pub struct Port<'a> {
     pub bytes: u64,
 }
 
+/// `request` through `bus` at run time `t`, with the bus's injected faults: the request
+/// as the servos get it, and the statuses as they reach the controller; with the bytes
+/// the servos put on the wire (lost ones included).
+pub fn transact(bus: &mut Bus, faults: Option<&mut crate::faults::BusFaults>, t: f64, request: &[u8]) -> (dynamixel::Transaction, usize) {
+    match faults {
+        Some(f) => {
+            let mut x = bus.transact(&f.instruction(t, request));
+            let sent = x.response.len();
+            x.response = f.statuses(t, x.response);
+            (x, sent)
+        }
+        None => {
+            let x = bus.transact(request);
+            let sent = x.response.len();
+            (x, sent)
+        }
+    }
+}
+
+impl RobotHardware {
+    /// `request` (a client's bytes) through bus `k` at run time `t`, with its faults.
+    pub fn transact(&mut self, k: usize, t: f64, request: &[u8]) -> (dynamixel::Transaction, usize) {
+        transact(&mut self.buses[k], self.faults[k].as_mut(), t, request)
+    }
+}
+
 impl Port<'_> {
     fn send(&mut self, packet: &[u8]) -> Vec<u8> {
-        let t = match self.faults.as_deref_mut() {
-            Some(f) => self.bus.transact(&f.instruction(self.time, packet)),
-            None => self.bus.transact(packet),
-        };
+        let (t, sent) = transact(self.bus, self.faults.as_deref_mut(), self.time, packet);
         // Lost and corrupted bytes took their time on the wire all the same.
         *self.busy += t.duration;
-        self.bytes += (packet.len() + t.response.len()) as u64;
-        match self.faults.as_deref_mut() {
-            Some(f) => f.statuses(self.time, t.response),
-            None => t.response,
-        }
+        self.bytes += (packet.len() + sent) as u64;
+        t.response
     }
 }
 

@@ -74,9 +74,9 @@ impl Outside {
 
     /// One step: present values from the joints, each terminal's bytes through its bus,
     /// answers back, then goals and gains to the joints; the IMU's frames when due.
-    pub fn serve(&mut self, t: f64, robot: &RobotModel, dt: f64, servos: &mut [Servo], physics: &Physics, imu_model: &mut crate::imu::Imu) {
+    pub fn serve(&mut self, now: f64, robot: &RobotModel, dt: f64, servos: &mut [Servo], physics: &Physics, imu_model: &mut crate::imu::Imu) {
         let hw = &mut self.hardware;
-        hw.inject_due(t, 0);
+        hw.inject_due(now, 0);
         hw.sense(robot, servos, dt);
         for (k, pty) in self.ptys.iter_mut().enumerate() {
             let mut bytes = std::mem::take(&mut self.pending[k]);
@@ -84,8 +84,8 @@ impl Outside {
             if bytes.is_empty() {
                 continue;
             }
-            let t = hw.buses[k].transact(&bytes);
-            self.bytes += (bytes.len() + t.response.len()) as u64;
+            let (t, sent) = hw.transact(k, now, &bytes);
+            self.bytes += (bytes.len() + sent) as u64;
             if !t.response.is_empty() {
                 let _ = pty.write_all(&t.response);
             }
