@@ -206,6 +206,7 @@ fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
         (scenario_copy(&dir, "f5.toml", |t| t + "\n[[faults.friction_drops]]\nwall = \"north\"\nu = [0.0, 1.0]\nv = [0.0, 1.0]\nmu = 0.1\nat = 1.0\n"), "faults.friction_drops[0].wall"),
         (scenario_copy(&dir, "f6.toml", |t| t + "\n[faults]\nimu_latency = 5.0\n"), "faults.imu_latency"),
         (scenario_copy(&dir, "f7.toml", |t| t + "\n[controller]\nsilent_after = 0\n"), "controller.silent_after"),
+        (scenario_copy(&dir, "f8.toml", |t| t + "\n[bus]\nin_loop = false\n\n[faults]\npacket_corruption = 0.01\n"), "faults.packet_corruption"),
     ];
     for (k, (text_or_path, field)) in cases.into_iter().enumerate() {
         let path = if text_or_path.ends_with(".toml") {

@@ -114,6 +114,33 @@ fn a_silent_servo_and_an_overload_are_named_and_stop_the_run_when_asked() {
     assert_eq!(r.outcome.failures.len(), 1, "{:?}", r.outcome.failures);
 }
 
+/// A servo failing while the stance is still being loaded (mid push ramp), before the
+/// climb: the stance controller halts, and the climber, taking over its servos, starts
+/// halted too: every goal stays where it was when the fault was found (the others are
+/// not driven on to the push posture), and no round is begun.
+#[test]
+fn a_fault_before_the_climb_keeps_the_climb_from_starting() {
+    let mut l = one_round();
+    let at = 0.5 * l.scenario.stance.push_ramp;
+    let joint = femur_of(&l, 0);
+    l.scenario.faults.servos.push(ServoFault { joint: joint.clone(), id: None, kind: ServoFaultKind::TorqueOff, at });
+    let setup = Setup::plan(l).unwrap();
+    let mut run = sim::Run::new(&setup, Default::default()).unwrap();
+    let mut held: Option<Vec<f64>> = None;
+    let end = setup.scenario.settle_time() + HOLD_BEFORE + 2.0; // 2 s into the climb's time
+    while run.physics().time < end {
+        run.step();
+        if held.is_none() && run.monitor().failures.iter().any(|f| f.kind == FailureKind::ServoFault) {
+            held = Some(run.servos().iter().map(|s| s.goal).collect());
+        }
+    }
+    let held = held.expect("the fault was found");
+    for (j, s) in run.servos().iter().enumerate() {
+        assert!((s.goal - held[j]).abs() < 1e-12, "{}: goal moved from {} to {}", setup.robot.joints[j].name, held[j], s.goal);
+    }
+    assert!(run.task().servos().faulted());
+}
+
 /// The acceptance scenario: 1 % of packets corrupted and 1 % of statuses lost, a WT901-
 /// like IMU (0.11° white noise, a 0.3° bias per axis, 0.03°/√s gyro drift, 5 ms late),
 /// encoder noise of about a tick and 0.5 ms mean host jitter: the climb round still

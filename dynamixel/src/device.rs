@@ -58,7 +58,14 @@ impl Device {
     pub fn write(&mut self, addr: u16, data: &[u8]) -> Result<(), u8> {
         self.table.check_write(addr, data)?;
         self.check_supported(addr, data)?;
+        let shut_down = self.table.get(HARDWARE_ERROR_STATUS) != 0;
         self.table.write(addr, data);
+        if shut_down {
+            // After a shutdown (a latched hardware error) the torque stays off until the
+            // servo is rebooted (e-Manual: Reboot is for a servo that stopped on an error
+            // such as overload).
+            self.table.set(TORQUE_ENABLE, 0);
+        }
         self.after_write();
         Ok(())
     }
@@ -131,4 +138,26 @@ pub enum AnswerKind {
     Ping,
     Read,
     Other,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn after_a_shutdown_the_torque_stays_off_until_a_reboot() {
+        let mut d = Device::new(Model::Mx106, 1);
+        d.write(TORQUE_ENABLE, &[1]).unwrap();
+        assert_eq!(d.table.get(TORQUE_ENABLE), 1);
+        // Overload shutdown: the error latched, torque off.
+        d.table.set(HARDWARE_ERROR_STATUS, 0x20);
+        d.table.set(TORQUE_ENABLE, 0);
+        d.write(TORQUE_ENABLE, &[1]).unwrap();
+        assert_eq!(d.table.get(TORQUE_ENABLE), 0, "torque came back on over a latched error");
+        assert_eq!(d.error_byte(0), err::ALERT);
+        d.reboot();
+        assert_eq!(d.table.get(HARDWARE_ERROR_STATUS), 0);
+        d.write(TORQUE_ENABLE, &[1]).unwrap();
+        assert_eq!(d.table.get(TORQUE_ENABLE), 1);
+    }
 }

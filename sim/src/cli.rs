@@ -535,6 +535,9 @@ fn control(scenario: &std::path::Path, buses: Vec<String>, imu: Option<String>, 
                 s.corrupt,
                 s.imu_bad_checksums
             );
+            for a in &s.alarms {
+                println!("servo fault: {a}; the gait halted, every servo holding its goal");
+            }
             ExitCode::SUCCESS
         }
         Err(ControlError::Input(e)) => fail(2, &format!("{}: {e}", scenario.display())),

@@ -70,6 +70,9 @@ pub struct ControlSummary {
     pub timeouts: u64,
     pub corrupt: u64,
     pub imu_bad_checksums: u64,
+    /// Servos the controller found at fault, in words ("joint X (bus b, ID n): what it
+    /// saw, at t s"); its gait halted at the first.
+    pub alarms: Vec<String>,
 }
 
 fn input(e: impl std::fmt::Display) -> ControlError {
@@ -154,7 +157,7 @@ pub fn report(checks: &[ServoCheck]) -> String {
 pub fn cycle_period(setup: &Setup) -> f64 {
     let (robot, sc) = (&setup.robot, &setup.scenario);
     let mut hw = crate::hardware::RobotHardware::new(robot, dynamixel::BusSettings::default());
-    let mut group = planners::control::servos::ServoGroup::new(robot);
+    let mut group = planners::control::servos::ServoGroup::new(robot).with_watch(crate::tasks::hold::watch(sc));
     group.started = true;
     hw.begin_cycle(0.0);
     {
@@ -225,6 +228,12 @@ pub fn control(setup: &Setup, opts: &ControlOptions) -> Result<ControlSummary, C
         summary.corrupt += c.stats.corrupt;
     }
     summary.imu_bad_checksums = imu.as_ref().map_or(0, |i| i.bad_checksums());
+    summary.alarms = task
+        .servos()
+        .alarms
+        .iter()
+        .map(|a| format!("joint {} (bus {}, ID {}): {}, at {:.3} s", setup.robot.joints[a.joint].name, setup.robot.buses[a.bus].name, a.id, a.kind.describe(), a.time))
+        .collect();
     Ok(summary)
 }
 

@@ -38,6 +38,10 @@ pub fn axes(results: &[PointResult]) -> Option<((String, Vec<f64>), (String, Vec
         v.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
         v
     };
+    // Replicate seeds are pooled in a cell, never an axis while another parameter varies.
+    if names.len() > 1 {
+        names.retain(|n| n.as_str() != "seed");
+    }
     let x = names.first()?.to_string();
     let y = names.get(1).map(|s| s.to_string()).unwrap_or_default();
     let (vx, vy) = (values(&x), if y.is_empty() { vec![0.0] } else { values(&y) });
@@ -94,9 +98,10 @@ fn draw(path: &Path, results: &[PointResult], color: impl Fn(&[&PointResult]) ->
 }
 
 /// The feasible-region map: green feasible (or success), red infeasible-force, grey
-/// infeasible-kinematics, orange failure, black error. A cell of several points (seeds)
-/// is the success-rate map: from orange (none succeeded) to green (all did), black if
-/// any point is an error.
+/// infeasible-kinematics, orange failure, black error. A cell of several points (the
+/// seeds of a `seed` parameter, or any parameter beyond the first two, pooled) is the
+/// success-rate map: from orange (none succeeded) to green (all did), black if any point
+/// is an error.
 pub fn feasibility_map(path: &Path, results: &[PointResult]) -> std::io::Result<()> {
     draw(path, results, |rs| match rs {
         [r] => outcome_color(r.outcome),
@@ -150,9 +155,8 @@ mod tests {
         // cell 1: 1 of 2.
         let rs = vec![point(0, 0.0, 0.0, Success), point(1, 0.0, 1.0, Success), point(2, 0.01, 0.0, Success), point(3, 0.01, 1.0, Failure)];
         let ((x, xs), (y, _)) = axes(&rs).unwrap();
-        assert_eq!((x.as_str(), xs.len(), y.as_str()), ("imu_noise", 2, "seed"));
-        let only_noise: Vec<PointResult> = rs.iter().cloned().map(|mut r| { r.params.remove("seed"); r }).collect();
-        assert_eq!(axes(&only_noise).unwrap().1 .0, "");
+        assert_eq!((x.as_str(), xs.len(), y.as_str()), ("imu_noise", 2, ""));
+        let only_noise = rs.clone();
         assert_eq!(rate_color(1.0), outcome_color(Success));
         assert_eq!(rate_color(0.0), outcome_color(Failure));
         let dir = std::env::temp_dir().join(format!("chimney-plot-{}", std::process::id()));

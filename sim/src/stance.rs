@@ -112,7 +112,10 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
             // further the way the servo must push (it delivers −τ), so that the loaded
             // play takes nothing off the planned torque.
             for k in 0..3 {
-                q[k] -= fp.torques[ci][k].signum() * 0.5 * robot.joints[leg.joints[k]].law.backlash;
+                let tau = fp.torques[ci][k];
+                if tau != 0.0 {
+                    q[k] -= tau.signum() * 0.5 * robot.joints[leg.joints[k]].law.backlash;
+                }
             }
             for k in 0..3 {
                 plan.q_push[leg.joints[k]] = q[k];

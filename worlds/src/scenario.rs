@@ -565,6 +565,19 @@ impl Scenario {
                 return bad(&format!("faults.friction_drops[{i}]"), "u and v must be ranges [low, high] of m");
             }
         }
+        if !self.bus.in_loop {
+            for (field, on) in [
+                ("faults.packet_corruption", f.packet_corruption > 0.0),
+                ("faults.lost_status", f.lost_status > 0.0),
+                ("faults.bus_jitter", f.bus_jitter > 0.0),
+                ("faults.encoder_noise", f.encoder_noise > 0.0),
+                ("faults.servos", !f.servos.is_empty()),
+            ] {
+                if on {
+                    return bad(field, "acts on the Dynamixel buses: needs [bus] in_loop = true");
+                }
+            }
+        }
         if self.controller.silent_after == 0 {
             return bad("controller.silent_after", "must be at least 1 cycle");
         }

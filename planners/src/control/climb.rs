@@ -58,6 +58,17 @@ impl ClimbController {
         }
     }
 
+    /// Takes over from a stance controller at `t`: its servos (what it read, its watch,
+    /// its alarms) and, if it had halted on a fault, its held goals: the climb then
+    /// starts halted.
+    pub fn take_over(&mut self, t: f64, servos: ServoGroup, held: Option<Vec<f64>>) {
+        self.servos = servos;
+        if let Some(goals) = held {
+            self.goals = goals;
+            self.halted_at = Some(t);
+        }
+    }
+
     /// The schedule's clock at run time `t`: it stops when the climb is halted.
     pub fn clock(&self, t: f64) -> f64 {
         self.halted_at.map_or(t, |h| t.min(h))

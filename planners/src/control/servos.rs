@@ -51,6 +51,8 @@ pub enum AlarmKind {
     TorqueOff,
     /// The alert bit, and the Hardware Error Status bits (0: they could not be read).
     HardwareError(u8),
+    /// Its power-up settings never read back (within [`MAX_POWER_UP_CYCLES`]).
+    PowerUp,
 }
 
 /// A servo the controller found at fault.
@@ -73,6 +75,7 @@ impl AlarmKind {
             AlarmKind::Silent => "no status packet came back".into(),
             AlarmKind::TorqueOff => "Torque Enable read 0".into(),
             AlarmKind::HardwareError(0) => "alert bit set (Hardware Error Status not read)".into(),
+            AlarmKind::PowerUp => format!("its power-up settings did not read back in {MAX_POWER_UP_CYCLES} cycles"),
             AlarmKind::HardwareError(bits) => {
                 let names = [(0x01, "input voltage"), (0x04, "overheating"), (0x08, "motor encoder"), (0x10, "electrical shock"), (0x20, "overload")];
                 let said: Vec<&str> = names.iter().filter(|(b, _)| bits & b != 0).map(|(_, n)| *n).collect();
@@ -180,13 +183,17 @@ impl ServoGroup {
     pub fn send(&mut self, goals: &[f64], buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         for (k, bus) in buses.iter_mut().enumerate() {
             let goal: Vec<(u8, Vec<u8>)> = self.servos[k].iter().map(|&(j, id)| (id, radians_to_ticks(goals[j]).to_le_bytes().to_vec())).collect();
-            if !self.started {
-                // Power-up: gains and PWM, the goal, then torque on.
+            // Power-up (gains and PWM, the goal, then torque on) to the servos that have
+            // not confirmed it yet: one confirmed keeps what it showed, and a fault that
+            // strikes it later is not written over.
+            let pending: Vec<usize> = (0..self.servos[k].len()).filter(|&i| self.confirmed[k][i].contains(&false)).collect();
+            if !self.started && !pending.is_empty() {
+                let only = |items: &[(u8, Vec<u8>)]| -> Vec<(u8, Vec<u8>)> { pending.iter().map(|&i| items[i].clone()).collect() };
                 let [on, p_gain, pwm] = self.power_up(k);
-                bus.sync_write(p_gain.0, p_gain.1, &p_gain.2)?;
-                bus.sync_write(pwm.0, pwm.1, &pwm.2)?;
-                bus.sync_write(addr::GOAL_POSITION, 4, &goal)?;
-                bus.sync_write(on.0, on.1, &on.2)?;
+                bus.sync_write(p_gain.0, p_gain.1, &only(&p_gain.2))?;
+                bus.sync_write(pwm.0, pwm.1, &only(&pwm.2))?;
+                bus.sync_write(addr::GOAL_POSITION, 4, &only(&goal))?;
+                bus.sync_write(on.0, on.1, &only(&on.2))?;
             }
             bus.sync_write(addr::GOAL_POSITION, 4, &goal)?;
         }
@@ -290,10 +297,9 @@ impl ServoGroup {
             if unconfirmed.is_empty() {
                 self.started = true;
             } else if self.power_up_cycles >= MAX_POWER_UP_CYCLES {
-                // Servos that never confirmed their settings: torque off, as far as the
-                // controller can tell.
+                // Servos that never confirmed their settings.
                 for (k, i) in unconfirmed {
-                    self.alarm(t, k, i, AlarmKind::TorqueOff);
+                    self.alarm(t, k, i, AlarmKind::PowerUp);
                 }
                 self.started = true;
             }

@@ -41,14 +41,16 @@ pub struct Climb<'a> {
     stance_forces: Option<Vec<PlannedForce>>,
     instant_forces: Vec<Vec<PlannedForce>>,
     phase_instant: Vec<Option<usize>>,
-    /// Whether the cycle in progress is the climber's.
+    /// Whether the cycle in progress is the climber's, and whether the climber has taken
+    /// over the servos.
     climber_cycle: bool,
+    handed_over: bool,
 }
 
 impl<'a> Climb<'a> {
     pub fn new(robot: &RobotModel, world: &World, scenario: &Scenario, stance: &StancePlan, plan: &'a ClimbPlan) -> Self {
-        let mut servos = ServoGroup::new(robot).with_watch(super::hold::watch(scenario));
-        servos.started = true; // the stance controller powers them up
+        // Replaced by the stance controller's when the climber takes over.
+        let servos = ServoGroup::new(robot).with_watch(super::hold::watch(scenario));
         let start = scenario.settle_time() + HOLD_BEFORE;
         Climb {
             plan,
@@ -62,6 +64,7 @@ impl<'a> Climb<'a> {
             instant_forces: plan.schedule.instants.iter().map(|i| PlannedForce::of(&i.posture, &i.plan)).collect(),
             phase_instant: (0..plan.schedule.phases.len()).map(|k| plan.schedule.phases[k..].iter().find_map(|p| p.instant)).collect(),
             climber_cycle: false,
+            handed_over: false,
         }
     }
 
@@ -147,15 +150,11 @@ impl Task for Climb<'_> {
 
     /// The stance controller's until the climb starts, then the climber's.
     fn servos(&self) -> &ServoGroup {
-        if self.climber.servos.cycles > 0 {
+        if self.handed_over {
             &self.climber.servos
         } else {
             &self.stance.servos
         }
-    }
-
-    fn read_stats(&self) -> planners::control::servos::ReadStats {
-        self.stance.servos.stats + self.climber.servos.stats
     }
 
     /// The stance controller's cycles until the climb starts, then the climber's; a
@@ -163,9 +162,10 @@ impl Task for Climb<'_> {
     fn send(&mut self, t: f64, imu: UnitQuaternion<f64>, buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         self.climber_cycle = self.climbing(t);
         if self.climber_cycle {
-            if self.climber.servos.cycles == 0 {
-                // The climber takes over what the stance controller found.
-                self.climber.servos.alarms = self.stance.servos.alarms.clone();
+            if !self.handed_over {
+                // The climber takes over the stance controller's servos as they are.
+                self.handed_over = true;
+                self.climber.take_over(t, self.stance.servos.clone(), self.stance.held.clone());
             }
             self.climber.send(t, Some(imu), buses)
         } else {
