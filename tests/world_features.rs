@@ -151,8 +151,9 @@ fn with_backlash_the_brace_holds_and_the_plan_is_compared() {
     println!("force plan vs simulation, median: {:.2} % without backlash, {:.2} % with; creep {:.4} / {:.4} mm/s", e0 * 100.0, e1 * 100.0, r0.creep_speed.unwrap() * 1e3, r1.creep_speed.unwrap() * 1e3);
     // It holds (every criterion, creep too).
     assert!(r1.outcome.success, "{}", r1.outcome.reason);
-    // Measured 0.65 % and 4.5 %: the plan knows no play, and the preload does not undo
-    // all of it (joints that carry little torque end inside the dead band).
+    // Measured 0.7 % and 3.4 %: every joint ends outside its band, so with the preload
+    // each servo's law is the no-backlash one; what is left is the loading path (the
+    // brace's friction forces depend on it, and the dead band delays each torque).
     assert!(e0 < 0.01 && e1 < 0.06, "{e0} {e1}");
     assert!(e1 > e0, "backlash should cost agreement");
 }

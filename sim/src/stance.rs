@@ -110,11 +110,15 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
             let mut q = leg.kinematics.inverse_contact(cmd, &toward).map_err(|e| err("stance.force_plan".into(), e.to_string()))?;
             // Preloaded against the gear play (section 4.3): each goal half the play
             // further the way the servo must push (it delivers −τ), so that the loaded
-            // play takes nothing off the planned torque.
+            // play takes nothing off the planned torque; the hover goals too, so that
+            // the push ramp loads the legs as it would without play (the brace's friction
+            // forces depend on the path: without this, 4.5 % off the plan, with it 3.4 %).
             for k in 0..3 {
                 let tau = fp.torques[ci][k];
                 if tau != 0.0 {
-                    q[k] -= tau.signum() * 0.5 * robot.joints[leg.joints[k]].law.backlash;
+                    let pre = tau.signum() * 0.5 * robot.joints[leg.joints[k]].law.backlash;
+                    q[k] -= pre;
+                    plan.q_hover[leg.joints[k]] -= pre;
                 }
             }
             for k in 0..3 {
