@@ -79,6 +79,9 @@ fn sweep_values_are_checked_like_scenario_values() {
         ("p_gain = { from = 100.0, to = 20000.0, steps = 3 }", "params.p_gain.to"),
         ("mu = { from = -0.1, to = 1.0, steps = 3 }", "params.mu.from"),
         ("alpha_deg = { from = 0.0, to = 90.0, steps = 3 }", "params.alpha_deg.to"),
+        ("imu_noise = { from = 0.0, to = 5.0, steps = 3 }", "params.imu_noise.to"),
+        ("bus_jitter = { from = -0.001, to = 0.001, steps = 3 }", "params.bus_jitter.from"),
+        ("seed = { from = -1.0, to = 3.0, steps = 5 }", "params.seed.from"),
         ("mu = { from = 0.1, to = 1.0, steps = 100000 }\npayload = { from = 0.0, to = 1.0, steps = 100000 }\np_gain = { from = 1.0, to = 900.0, steps = 100000 }", "params"),
     ] {
         let path = dir.join("bad.toml");

@@ -9,11 +9,11 @@ mod common;
 use sim::{run, Loaded, RunOptions, Setup};
 
 /// Median relative error of simulated against planned foot forces, over every measured
-/// critical instant, at most this (measured: 1.6-2.6 %).
+/// critical instant, at most this (measured: 1.3-2.2 %).
 const FORCE_MEDIAN: f64 = 0.05;
-/// 90th percentile (measured: 3.2-4.8 %).
+/// 90th percentile (measured: 3.0-4.7 %).
 const FORCE_P90: f64 = 0.10;
-/// Slip of any foot while it holds, m (measured: 0.59-0.66 mm).
+/// Slip of any foot while it holds, m (measured: 0.54-0.64 mm).
 const MAX_SLIP: f64 = 0.001;
 
 fn climb(scenario: &str) -> sim::tasks::climb::ClimbMetrics {

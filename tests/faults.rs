@@ -163,18 +163,66 @@ fn a_climb_round_survives_a_noisy_bus_imu_and_encoders() {
     // About 1 % of ~2 150 cycles × 2 buses × (2 instructions + 18 statuses) each.
     assert!(f.injected.corrupted_instructions as f64 > 0.004 * 4.0 * cycles && f.injected.corrupted_statuses as f64 > 0.004 * 36.0 * cycles, "{f:?}");
     assert!(f.injected.lost_statuses > 0 && f.controller.retries > 0, "{f:?}");
-    // Asking again recovers most of them (measured: 4 % stay missing).
+    // Asking again recovers most of them (measured: 2 reads stay missing of ~2 000).
     assert!((f.controller.missing as f64) < 0.1 * (f.injected.lost_statuses + f.injected.corrupted_statuses) as f64, "{f:?}");
     // No servo was taken for failed: a lost status now and then is not a silent servo.
     assert!(f.other_alarms.is_empty(), "{:?}", f.other_alarms);
-    // Host jitter slows the cycle: 0.5 ms mean on a 7 ms cycle on 1 ms steps (measured 8.2 ms).
-    assert!(bus.mean_period > 0.0072, "{} s a cycle", bus.mean_period);
+    // Host jitter slows the cycle: 0.5 ms mean on a 7 ms cycle on 1 ms steps (measured
+    // 8.23 ms; README: 8.2 ms).
+    assert!((bus.mean_period - 0.0082).abs() < 0.0002, "{} s a cycle", bus.mean_period);
     // The climb (measured: 0.062 m, forces 2.0 % off their plan; 0.062 m and 0.8 %
     // without faults).
     assert!(c.height_climbed > 0.055 && c.force_error_median < 0.05, "{} {}", c.height_climbed, c.force_error_median);
     // Seeded: the same faults again, the same bytes.
     let again = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
     assert_eq!(serde_json::to_string(&again).unwrap(), serde_json::to_string(&r).unwrap());
+}
+
+/// The IMU's white noise is what the climb cannot take (the bus_noise sweep, README): at
+/// 0.01 rad a foot slides past the scenario's 5 mm within the first round (measured: RR
+/// at 9.8 s; at 0.006 rad the round succeeds with 4.6 mm of slip).
+#[test]
+fn imu_noise_of_0_01_rad_makes_a_foot_slide() {
+    let mut l = one_round();
+    l.scenario.faults.imu_noise = 0.01;
+    let (_, r) = go(l);
+    println!("{}", r.outcome.reason);
+    assert!(!r.outcome.success);
+    assert_eq!(r.outcome.failures[0].kind, FailureKind::Slip, "{:?}", r.outcome.failures);
+}
+
+/// Generality: the same detection on a robot this test builds, a SiLVIA with one servo a
+/// joint (of twice the torque), all 18 on one bus, braced: a servo going silent is found
+/// in `silent_after` cycles, and with `torque_watch = 1` (every servo's Torque Enable read
+/// every cycle) a torque-off in the next cycle, each matched to its joint and ID.
+#[test]
+fn faults_are_found_on_a_robot_with_one_servo_a_joint_on_one_bus() {
+    let dir = common::scratch("one-bus");
+    let silvia = common::root().join("robots/silvia");
+    let mut toml = std::fs::read_to_string(silvia.join("robot.toml")).unwrap();
+    toml = toml.replace("urdf = \"silvia.urdf\"", &format!("urdf = \"{}\"", silvia.join("silvia.urdf").display()));
+    toml = toml.replace("stall_torque = 12.5", "stall_torque = 25.0");
+    toml = toml.replace("[[buses]]\nname = \"right\"\nbaud = 1000000\nreturn_delay_time = 0\n", "");
+    toml = toml.replace("bus = \"right\"", "bus = \"left\"");
+    let mut id = 0;
+    toml = toml.lines().map(|l| if l.starts_with("ids = ") { id += 1; format!("ids = [{id}]") } else { l.to_string() }).collect::<Vec<_>>().join("\n");
+    assert_eq!(id, 18);
+    std::fs::write(dir.join("robot.toml"), toml).unwrap();
+    let mut l = Loaded::load(common::brace()).unwrap();
+    l.scenario.robot = dir.join("robot.toml").display().to_string();
+    l.scenario.duration = 2.0;
+    l.scenario.controller.torque_watch = 1;
+    l.scenario.faults.servos.push(ServoFault { joint: "RM_femur".into(), id: None, kind: ServoFaultKind::Silent, at: 1.0 });
+    l.scenario.faults.servos.push(ServoFault { joint: "LF_tibia".into(), id: None, kind: ServoFaultKind::TorqueOff, at: 1.5 });
+    let l = Loaded::from_scenario(l.scenario).unwrap();
+    assert_eq!((l.robot.buses.len(), l.robot.joints.iter().map(|j| j.ids.len()).sum::<usize>()), (1, 18));
+    let (_, r) = go(l);
+    let f = r.faults.as_ref().unwrap();
+    println!("{:?}", f.servos);
+    assert_eq!(f.servos[0].cycles_to_detect, Some(3), "{:?}", f.servos[0]);
+    assert_eq!(f.servos[1].cycles_to_detect, Some(1), "{:?}", f.servos[1]);
+    assert_eq!((f.servos[0].ids.clone(), f.servos[1].ids.clone()), (vec![14], vec![3]));
+    assert!(f.other_alarms.is_empty(), "{:?}", f.other_alarms);
 }
 
 /// Friction under the right front foot drops from 1.0 to 0.05 at 3 s: that foot slides

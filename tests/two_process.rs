@@ -129,7 +129,11 @@ fn bus_faults_reach_a_controller_in_another_process() {
         let before = &line[..line.find(what).unwrap()];
         before.trim_end().rsplit([' ', ';', ',']).next().unwrap().parse().unwrap()
     };
-    assert!(count("corrupted frames") > 0 && count("retries") > 0, "{said}");
+    assert!(count("corrupted frames") > 0 && count("retries") > 0 && count("timeouts") > 0, "{said}");
+    // Each timeout is the client's 20 ms wait: the cycle stretches past the bus model's
+    // 7 ms (measured 11.7 ms).
+    let period: f64 = said.split(" ms a cycle").next().and_then(|a| a.rsplit('(').next()).and_then(|x| x.parse().ok()).unwrap_or_else(|| panic!("no cycle period in {said}"));
+    assert!(period > 8.0, "{period} ms a cycle");
     assert_eq!(r["outcome"]["success"], true, "{}", r["outcome"]);
 }
 

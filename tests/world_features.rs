@@ -154,6 +154,6 @@ fn with_backlash_the_brace_holds_and_the_plan_is_compared() {
     // Measured 0.7 % and 3.4 %: every joint ends outside its band, so with the preload
     // each servo's law is the no-backlash one; what is left is the loading path (the
     // brace's friction forces depend on it, and the dead band delays each torque).
-    assert!(e0 < 0.01 && e1 < 0.06, "{e0} {e1}");
+    assert!(e0 < 0.01 && e1 < 0.04, "{e0} {e1}");
     assert!(e1 > e0, "backlash should cost agreement");
 }

@@ -89,8 +89,8 @@ pub struct Physics {
 /// (`[[faults.friction_drops]]`, from their time on).
 struct FrictionPatches {
     world: World,
-    /// Per drop: its wall's index and the drop.
-    drops: Vec<(usize, worlds::FrictionDrop)>,
+    /// Regions whose friction drops at a time.
+    drops: Vec<worlds::FrictionDrop>,
     /// Run time of the step being solved, s.
     time: f64,
 }
@@ -106,13 +106,7 @@ impl PhysicsHooks for FrictionPatches {
         let (Some(wall), ModifiableContacts::Rigid(m)) = (wall, &mut ctx.contacts) else { return };
         let Some(c) = m.solver_contacts.first() else { return };
         let p = to_na_point(c.anchor1); // world-space inside the hook
-        let dropped = self.drops.iter().rev().find(|(w, d)| {
-            *w == wall && self.time + 1e-9 >= d.at && self.world.walls[wall].face().is_some_and(|f| {
-                let (u, v, _) = f.coordinates(&p);
-                (d.u[0]..=d.u[1]).contains(&u) && (d.v[0]..=d.v[1]).contains(&v)
-            })
-        });
-        *m.friction = dropped.map_or_else(|| self.world.wall_mu_at(wall, &p), |(_, d)| d.mu) as f32;
+        *m.friction = self.world.wall_mu_at_time(wall, &p, self.time, &self.drops) as f32;
     }
 }
 
@@ -333,7 +327,7 @@ impl Physics {
     pub fn drop_friction(&mut self, drops: &[worlds::FrictionDrop]) {
         for d in drops {
             let Some(wall) = self.hooks.world.wall_index(&d.wall) else { continue };
-            self.hooks.drops.push((wall, d.clone()));
+            self.hooks.drops.push(d.clone());
             for (_, c) in self.colliders.iter_mut() {
                 if Touchable::decode(c.user_data) == Some(Touchable::Wall(wall)) {
                     c.set_active_hooks(ActiveHooks::MODIFY_SOLVER_CONTACTS);

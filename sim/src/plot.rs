@@ -29,7 +29,6 @@ pub fn axes(results: &[PointResult]) -> Option<((String, Vec<f64>), (String, Vec
     names.sort_by_key(|n| match n.as_str() {
         "alpha_deg" => 0,
         "mu" => 1,
-        "seed" => 3, // replicates: never an axis while there are others
         _ => 2,
     });
     let values = |n: &str| {

@@ -4,7 +4,7 @@
 //! is in the [`Setup`]; [`Run`] holds the mutable state of one run.
 
 use crate::drive::Drive;
-use crate::faults::{OtherAlarm, ServoFaultRecord};
+use crate::faults::OtherAlarm;
 use crate::imu::Imu;
 use crate::metrics::FailureKind;
 use crate::result::FaultReport;
@@ -200,7 +200,7 @@ impl<'a> Run<'a> {
             if !self.drive.alarm(a.bus, a.id, a.time, seen.clone()) {
                 self.other_alarms.push(OtherAlarm { joint: joint.clone(), id: a.id, time: a.time, seen: seen.clone() });
             }
-            let action = servo_fault_action(self.setup.scenario.controller.on_servo_fault);
+            let action = crate::faults::action(self.setup.scenario.controller.on_servo_fault);
             self.monitor.record(FailureKind::ServoFault, a.time, format!("joint {joint} (bus {}, ID {}): {seen}; {action}", robot.buses[a.bus].name, a.id));
         }
     }
@@ -211,23 +211,7 @@ impl<'a> Run<'a> {
         if !faults.any() {
             return None;
         }
-        let action = servo_fault_action(self.setup.scenario.controller.on_servo_fault);
-        let servos = self
-            .drive
-            .servo_failures()
-            .iter()
-            .map(|f| ServoFaultRecord {
-                joint: f.spec.joint.clone(),
-                ids: f.servos.iter().map(|s| s.1).collect(),
-                kind: f.spec.kind,
-                at: f.spec.at,
-                injected: f.injected.is_some(),
-                detected_at: f.detected.as_ref().map(|d| d.0),
-                cycles_to_detect: f.injected.zip(f.detected.as_ref()).map(|(i, d)| d.1 - i.1),
-                seen: f.detected.as_ref().map(|d| d.2.clone()),
-                action: f.detected.as_ref().map(|_| action.to_string()),
-            })
-            .collect();
+        let servos = crate::faults::records(self.drive.servo_failures(), self.setup.scenario.controller.on_servo_fault);
         Some(FaultReport {
             injected: self.drive.injected().unwrap_or_default(),
             controller: self.task.read_stats(),
@@ -275,14 +259,6 @@ impl<'a> Run<'a> {
             },
             trace,
         }
-    }
-}
-
-/// What the controllers do on a servo fault, in words.
-fn servo_fault_action(policy: OnServoFault) -> &'static str {
-    match policy {
-        OnServoFault::Hold => "the controller halted the gait and every servo holds its goal; the run goes on (on_servo_fault = hold)",
-        OnServoFault::Stop => "the controller halted the gait, every servo holding its goal, and the run ended (on_servo_fault = stop)",
     }
 }
 

@@ -114,15 +114,13 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
             // the push ramp loads the legs as it would without play (the brace's friction
             // forces depend on the path: without this, 4.5 % off the plan, with it 3.4 %).
             for k in 0..3 {
-                let tau = fp.torques[ci][k];
+                let (j, tau) = (leg.joints[k], fp.torques[ci][k]);
                 if tau != 0.0 {
-                    let pre = tau.signum() * 0.5 * robot.joints[leg.joints[k]].law.backlash;
+                    let pre = tau.signum() * 0.5 * robot.joints[j].law.backlash;
                     q[k] -= pre;
-                    plan.q_hover[leg.joints[k]] -= pre;
+                    plan.q_hover[j] -= pre;
                 }
-            }
-            for k in 0..3 {
-                plan.q_push[leg.joints[k]] = q[k];
+                plan.q_push[j] = q[k];
             }
             if let Some(f) = plan.footholds[c.leg].as_mut() {
                 f.q_push = q;

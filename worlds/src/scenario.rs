@@ -531,20 +531,19 @@ impl Scenario {
                 return bad(field, "must be a probability in [0, 1]");
             }
         }
-        for (field, v) in [
-            ("faults.start", f.start),
-            ("faults.bus_jitter", f.bus_jitter),
-            ("faults.encoder_noise", f.encoder_noise),
-            ("faults.imu_noise", f.imu_noise),
-            ("faults.imu_bias", f.imu_bias),
-            ("faults.imu_drift", f.imu_drift),
-            ("faults.imu_latency", f.imu_latency),
+        // Each a number >= 0 in SI units; all but the start at most 1 (s, rad, rad/√s).
+        for (field, v, max) in [
+            ("faults.start", f.start, f64::INFINITY),
+            ("faults.bus_jitter", f.bus_jitter, 1.0),
+            ("faults.encoder_noise", f.encoder_noise, 1.0),
+            ("faults.imu_noise", f.imu_noise, 1.0),
+            ("faults.imu_bias", f.imu_bias, 1.0),
+            ("faults.imu_drift", f.imu_drift, 1.0),
+            ("faults.imu_latency", f.imu_latency, 1.0),
         ] {
             if !(v >= 0.0 && v.is_finite()) {
                 return bad(field, "must be a number >= 0 (SI units: s, rad, rad/√s)");
             }
-        }
-        for (field, v, max) in [("faults.bus_jitter", f.bus_jitter, 1.0), ("faults.imu_latency", f.imu_latency, 1.0), ("faults.encoder_noise", f.encoder_noise, 1.0), ("faults.imu_noise", f.imu_noise, 1.0), ("faults.imu_bias", f.imu_bias, 1.0), ("faults.imu_drift", f.imu_drift, 1.0)] {
             if v > max {
                 return bad(field, &format!("{v} is more than {max}: is it in SI units (s, rad)?"));
             }

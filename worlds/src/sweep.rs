@@ -138,7 +138,7 @@ fn valid_range(name: &str) -> (f64, f64, &'static str) {
         "packet_corruption" | "lost_status" => (0.0, 1.0, "a probability in [0, 1]"),
         "imu_noise" | "imu_drift" | "encoder_noise" => (0.0, 1.0, "0..=1 rad (or rad/√s)"),
         "bus_jitter" => (0.0, 1.0, "0..=1 s"),
-        "seed" => (0.0, 9.0e15, "a whole number 0..=9e15"),
+        "seed" => (0.0, 9.0e15, "0..=9e15 (each value rounded to a whole number)"),
         _ => (f64::NEG_INFINITY, f64::INFINITY, "any value"),
     }
 }

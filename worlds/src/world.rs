@@ -250,14 +250,20 @@ impl World {
     /// Friction coefficient of wall `wall` at world point `p`: the last patch that holds
     /// the point, or the wall's own.
     pub fn wall_mu_at(&self, wall: usize, p: &Point3<f64>) -> f64 {
+        self.wall_mu_at_time(wall, p, 0.0, &[])
+    }
+
+    /// The same at run time `t` with `drops` (a scenario's `[[faults.friction_drops]]`):
+    /// the last drop under the point that has happened by then, else the patches and wall.
+    pub fn wall_mu_at_time(&self, wall: usize, p: &Point3<f64>, t: f64, drops: &[crate::FrictionDrop]) -> f64 {
         let w = &self.walls[wall];
         let Some(face) = w.face() else { return w.mu };
         let (u, v, _) = face.coordinates(p);
-        self.patches
-            .iter()
-            .rev()
-            .find(|pa| pa.wall == w.name && (pa.u[0]..=pa.u[1]).contains(&u) && (pa.v[0]..=pa.v[1]).contains(&v))
-            .map_or(w.mu, |pa| pa.mu)
+        let holds = |ru: &[f64; 2], rv: &[f64; 2]| (ru[0]..=ru[1]).contains(&u) && (rv[0]..=rv[1]).contains(&v);
+        if let Some(d) = drops.iter().rev().find(|d| d.wall == w.name && t + 1e-9 >= d.at && holds(&d.u, &d.v)) {
+            return d.mu;
+        }
+        self.patches.iter().rev().find(|pa| pa.wall == w.name && holds(&pa.u, &pa.v)).map_or(w.mu, |pa| pa.mu)
     }
 }
 

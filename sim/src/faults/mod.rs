@@ -54,3 +54,29 @@ pub struct OtherAlarm {
     pub time: f64,
     pub seen: String,
 }
+
+/// What the controllers do on a servo fault, in words.
+pub fn action(policy: worlds::OnServoFault) -> &'static str {
+    match policy {
+        worlds::OnServoFault::Hold => "the controller halted the gait and every servo holds its goal; the run goes on (on_servo_fault = hold)",
+        worlds::OnServoFault::Stop => "the controller halted the gait, every servo holding its goal, and the run ended (on_servo_fault = stop)",
+    }
+}
+
+/// The record of each scheduled servo fault, for the result.
+pub fn records(failures: &[ServoFailure], policy: worlds::OnServoFault) -> Vec<ServoFaultRecord> {
+    failures
+        .iter()
+        .map(|f| ServoFaultRecord {
+            joint: f.spec.joint.clone(),
+            ids: f.servos.iter().map(|s| s.1).collect(),
+            kind: f.spec.kind,
+            at: f.spec.at,
+            injected: f.injected.is_some(),
+            detected_at: f.detected.as_ref().map(|d| d.0),
+            cycles_to_detect: f.injected.zip(f.detected.as_ref()).map(|(i, d)| d.1 - i.1),
+            seen: f.detected.as_ref().map(|d| d.2.clone()),
+            action: f.detected.as_ref().map(|_| action(policy).to_string()),
+        })
+        .collect()
+}
