@@ -11,6 +11,15 @@ pub fn brace() -> PathBuf {
     root().join("worlds/scenarios/brace.toml")
 }
 
+/// The scenario at `path` with `[physics] backlash = false`: SiLVIA's joints without gear
+/// play, as the compliance model assumes them (it has no play; the tests that compare
+/// it with the simulator do so with and without: tests/world_features.rs).
+pub fn without_play(path: PathBuf) -> sim::Loaded {
+    let mut l = sim::Loaded::load(path).unwrap();
+    l.scenario.physics.backlash = false;
+    sim::Loaded::from_scenario(l.scenario).unwrap()
+}
+
 /// A fresh scratch folder for one test.
 pub fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("chimney-test-{}-{name}", std::process::id()));

@@ -9,7 +9,9 @@ use sim::{Run, Setup};
 
 #[test]
 fn compliance_model_predicts_the_braced_foot_forces() {
-    let setup = Setup::load(common::brace()).unwrap();
+    // The model's springs have no play: compared without it (with it, the feet's forces
+    // are 3.4 % off the model's: tests/world_features.rs).
+    let setup = Setup::plan(common::without_play(common::brace())).unwrap();
     let mut run = Run::new(&setup, Default::default()).unwrap();
     let posture = setup.stance.posture(&setup.world);
     let model = posture.model(&setup.robot, setup.scenario.physics.gravity).unwrap();

@@ -70,7 +70,11 @@ fn femur_fault(kind: ServoFaultKind, policy: OnServoFault) -> (Setup, RunResult,
     let cycles = rec.cycles_to_detect.expect("the controller found it");
     assert!((1..=3).contains(&cycles), "found after {cycles} cycles");
     let detected = rec.detected_at.unwrap();
-    assert!(detected >= at && detected - at <= 3.0 * period + 1e-9, "fault at {at:.4} s, found at {detected:.4} s");
+    // Each cycle a servo does not answer in, the controller waits out its read timeout
+    // (20 ms) for the first ask and each of its retries, on top of the cycle (measured:
+    // a silent femur found 205 ms after, in its third cycle).
+    let timeout = setup.scenario.bus.read_timeout * (1 + planners::control::servos::READ_RETRIES) as f64;
+    assert!(detected >= at && detected - at <= 3.0 * (period + timeout) + 1e-9, "fault at {at:.4} s, found at {detected:.4} s");
     // The first failure is the servo fault, naming the joint and what was seen.
     let first = &r.outcome.failures[0];
     assert_eq!(first.kind, FailureKind::ServoFault);
@@ -167,10 +171,11 @@ fn a_climb_round_survives_a_noisy_bus_imu_and_encoders() {
     assert!((f.controller.missing as f64) < 0.1 * (f.injected.lost_statuses + f.injected.corrupted_statuses) as f64, "{f:?}");
     // No servo was taken for failed: a lost status now and then is not a silent servo.
     assert!(f.other_alarms.is_empty(), "{:?}", f.other_alarms);
-    // Host jitter slows the cycle: 0.5 ms mean on a 7 ms cycle on 1 ms steps (measured
-    // 8.23 ms; README: 8.2 ms).
-    assert!((bus.mean_period - 0.0082).abs() < 0.0002, "{} s a cycle", bus.mean_period);
-    // The climb (measured: 0.062 m, forces 2.0 % off their plan; 0.062 m and 0.8 %
+    // A read missing a status waits out the 20 ms read timeout before it asks again, and
+    // host jitter adds 0.5 ms mean to the 7 ms cycle (measured: 24.0 ms a cycle; README:
+    // 24 ms): the climb goes on at 42 Hz.
+    assert!((bus.mean_period - 0.024).abs() < 0.001, "{} s a cycle", bus.mean_period);
+    // The climb (measured: 0.061 m, forces 1.8 % off their plan; 0.062 m and 0.8 %
     // without faults).
     assert!(c.height_climbed > 0.055 && c.force_error_median < 0.05, "{} {}", c.height_climbed, c.force_error_median);
     // Seeded: the same faults again, the same bytes.

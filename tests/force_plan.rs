@@ -10,7 +10,7 @@ use sim::{Loaded, Run, Setup};
 use worlds::ForcePlanSpec;
 
 fn brace_posture() -> (Setup, Posture) {
-    let setup = Setup::load(common::brace()).unwrap();
+    let setup = Setup::plan(common::without_play(common::brace())).unwrap();
     let posture = setup.stance.posture(&setup.world);
     (setup, posture)
 }
@@ -24,7 +24,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// Runs the brace stance with its push from the force planner; returns the median
 /// errors of foot force and of each leg's peak joint torque, plan against simulation.
 fn execute(relinearizations: usize, weight: f64) -> (f64, f64) {
-    let mut loaded = Loaded::load(common::brace()).unwrap();
+    // Without gear play, as the compliance model the plan is made on (with it: 3.4 %,
+    // tests/world_features.rs).
+    let mut loaded = common::without_play(common::brace());
     loaded.scenario.stance.force_plan = Some(ForcePlanSpec { s_mu: 1.8, weight, relinearizations, min_normal_force: 0.0 });
     let setup = Setup::plan(loaded).unwrap();
     let mut run = Run::new(&setup, Default::default()).unwrap();

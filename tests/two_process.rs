@@ -145,7 +145,10 @@ fn one_round(dir: &Path) -> PathBuf {
     let text = text
         .replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", root.display()))
         .replace("rounds = 6", "rounds = 1")
-        .replace("min_climb = 0.5", "min_climb = 0.05");
+        .replace("min_climb = 0.5", "min_climb = 0.05")
+        // Without gear play: the two runs' phases land a few ms apart, and the play's dead
+        // band turns that into millimetres (measured 3 mm with it, 0.1 mm without).
+        + "\n[physics]\nbacklash = false\n";
     let p = dir.join("one_round.toml");
     std::fs::write(&p, text).unwrap();
     p
@@ -156,14 +159,18 @@ fn one_round_of_the_parallel_climb_succeeds_with_the_controller_in_another_proce
     let dir = common::scratch("two-process-climb");
     let scenario = one_round(&dir);
     let json = dir.join("free.json");
-    let sim = start_sim(&scenario, &["--free", "--json", json.to_str().unwrap()]);
+    // The simulator outlives the climb by 2 s: its clock starts at the controller's first
+    // packet, the controller's climb after its servo check, which takes longer on a
+    // loaded machine (the simulator ending first would leave the controller a closed port).
+    let reference = in_process(&scenario, None);
+    let duration = format!("{}", reference.sim_time + 2.0);
+    let sim = start_sim(&scenario, &["--free", "--duration", &duration, "--json", json.to_str().unwrap()]);
     let ctl = finish(control(&scenario, &sim, &[]), Duration::from_secs(120));
     let out = finish(sim.child, Duration::from_secs(120));
     assert_eq!(ctl.status.code(), Some(0), "{}", text(&ctl));
     println!("controller: {}", text(&ctl).lines().last().unwrap_or(""));
     let r = result(&json);
     assert_eq!(out.status.code(), Some(0), "{}: {}", r["outcome"], text(&out));
-    let reference = in_process(&scenario, None);
     let c = &r["climb"];
     let rc = reference.climb.as_ref().unwrap();
     let (h, h0) = (c["height_climbed"].as_f64().unwrap(), rc.height_climbed);

@@ -127,8 +127,9 @@ fn silvias_backlash_shifts_the_toe_zero_force_point_by_2_5_mm() {
     }
     let mean = shifts.iter().sum::<f64>() / shifts.len() as f64;
     assert!((mean - 0.0025).abs() < 0.0002, "mean {:.2} mm", mean * 1e3);
-    // Without `[physics] backlash = true`: no play.
-    assert!(brace().robot.joints.iter().all(|j| j.law.backlash == 0.0));
+    // On by default; `[physics] backlash = false` takes the play out.
+    assert!(brace().robot.joints.iter().all(|j| j.law.backlash == 0.0056));
+    assert!(common::without_play(common::brace()).robot.joints.iter().all(|j| j.law.backlash == 0.0));
 }
 
 /// Backlash on (the stance goals preloaded by half the play the way each servo pushes):

@@ -75,10 +75,23 @@ impl Bus {
 
     /// Sends `request` bytes (one or more packets, or noise) and collects the answers.
     pub fn transact(&mut self, request: &[u8]) -> Transaction {
+        self.transact_sensing(request, &mut |_, _, _| {})
+    }
+
+    /// As [`Bus::transact`], and each servo about to build a status with data (Read,
+    /// Sync/Bulk Read and their Fast forms) is first handed to `sense` with the time
+    /// from the start of the transaction at which it builds it, s: the whole request,
+    /// the statuses before it and the Return Delay Times so far, and its own. A
+    /// simulator sets the servo's present values there, so that each status reports the
+    /// joint as it was when that servo answered (the request is taken as one packet:
+    /// several packets in one request all count as sent before the first status).
+    pub fn transact_sensing(&mut self, request: &[u8], sense: &mut dyn FnMut(u8, f64, &mut Device)) -> Transaction {
         let mut response = Vec::new();
         let mut delay = 0.0;
+        let bt = byte_time(self.baud);
         for frame in self.parser.feed(request) {
-            for (id, reply) in self.dispatch(frame) {
+            let start = (request.len() + response.len()) as f64 * bt + delay;
+            for (id, reply) in self.dispatch(frame, start, sense) {
                 if let Some(bytes) = reply {
                     let rdt = self.devices.get(&id).map_or(0, |d| d.table.get(RETURN_DELAY_TIME));
                     delay += rdt as f64 * 2e-6;
@@ -91,7 +104,7 @@ impl Bus {
     }
 
     /// Who answers a frame, and with what, in the order they speak.
-    fn dispatch(&mut self, frame: Frame) -> Vec<(u8, Reply)> {
+    fn dispatch(&mut self, frame: Frame, start: f64, sense: &mut dyn FnMut(u8, f64, &mut Device)) -> Vec<(u8, Reply)> {
         let packet = match frame {
             Frame::BadCrc { id } => {
                 let answer = self.settings.answer_errors && id != BROADCAST;
@@ -117,6 +130,7 @@ impl Bus {
                 }
             }
             inst::READ => self.unicast(id, |d| {
+                sense(id, start + d.table.get(RETURN_DELAY_TIME) as f64 * 2e-6, d);
                 if p.len() != 4 {
                     return d.status_if(AnswerKind::Read, err::DATA_LENGTH, &[]);
                 }
@@ -178,11 +192,11 @@ impl Bus {
             inst::SYNC_READ | inst::FAST_SYNC_READ if id == BROADCAST && p.len() >= 4 => {
                 let (addr, len) = (u16_at(0), u16_at(2));
                 let reads: Vec<(u8, u16, u16)> = p[4..].iter().map(|&i| (i, addr, len)).collect();
-                if kind == inst::FAST_SYNC_READ { self.fast_read(&reads) } else { self.reads(&reads) }
+                if kind == inst::FAST_SYNC_READ { self.fast_read(&reads, start, sense) } else { self.reads(&reads, start, sense) }
             }
             inst::BULK_READ | inst::FAST_BULK_READ if id == BROADCAST && p.len() % 5 == 0 => {
                 let reads: Vec<(u8, u16, u16)> = p.chunks(5).map(|c| (c[0], u16::from_le_bytes([c[1], c[2]]), u16::from_le_bytes([c[3], c[4]]))).collect();
-                if kind == inst::FAST_BULK_READ { self.fast_read(&reads) } else { self.reads(&reads) }
+                if kind == inst::FAST_BULK_READ { self.fast_read(&reads, start, sense) } else { self.reads(&reads, start, sense) }
             }
             inst::SYNC_WRITE if id == BROADCAST && p.len() >= 4 => {
                 let (addr, len) = (u16_at(0), u16_at(2) as usize);
@@ -222,16 +236,22 @@ impl Bus {
         }
     }
 
-    /// Sync/bulk read: each listed servo answers in turn.
-    fn reads(&self, reads: &[(u8, u16, u16)]) -> Vec<(u8, Reply)> {
+    /// Sync/bulk read: each listed servo answers in turn, from `start` (s into the
+    /// transaction), each after its Return Delay Time.
+    fn reads(&mut self, reads: &[(u8, u16, u16)], start: f64, sense: &mut dyn FnMut(u8, f64, &mut Device)) -> Vec<(u8, Reply)> {
+        let bt = byte_time(self.baud);
+        let mut at = start;
         reads
             .iter()
             .filter_map(|&(id, addr, len)| {
-                let d = self.devices.get(&id)?;
+                let d = self.devices.get_mut(&id)?;
+                at += d.table.get(RETURN_DELAY_TIME) as f64 * 2e-6;
+                sense(id, at, d);
                 let reply = match d.read(addr, len) {
                     Ok(data) => d.status_if(AnswerKind::Read, 0, &data),
                     Err(code) => d.status_if(AnswerKind::Read, code, &[]),
                 };
+                at += reply.as_ref().map_or(0, Vec::len) as f64 * bt;
                 Some((id, reply))
             })
             .collect()
@@ -239,13 +259,18 @@ impl Bus {
 
     /// Fast sync/bulk read (X series): one packet from ID 0xFE holding, per servo,
     /// `error, id, data, CRC` where each CRC runs over the packet up to it. Not stuffed.
-    fn fast_read(&self, reads: &[(u8, u16, u16)]) -> Vec<(u8, Reply)> {
+    fn fast_read(&mut self, reads: &[(u8, u16, u16)], start: f64, sense: &mut dyn FnMut(u8, f64, &mut Device)) -> Vec<(u8, Reply)> {
+        let bt = byte_time(self.baud);
+        // The packet's header (8 bytes) precedes the first servo's part.
+        let mut at = start + 8.0 * bt;
         let mut parts = Vec::new();
         for &(id, addr, len) in reads {
-            let Some(d) = self.devices.get(&id) else { break };
+            let Some(d) = self.devices.get_mut(&id) else { break };
             if !d.table.model.has_fast_read() {
                 break;
             }
+            sense(id, at, d);
+            at += (4 + len as usize) as f64 * bt;
             let (code, data) = match d.read(addr, len) {
                 Ok(data) => (0, data),
                 Err(code) => (code, vec![0; len as usize]),

@@ -108,6 +108,41 @@ fn transaction_time_follows_the_wire_formula() {
     assert!((t.duration - (tr.duration + 18.0 * 500e-6)).abs() < 1e-9);
 }
 
+#[test]
+fn each_status_is_built_when_its_servo_answers() {
+    // A sync read of 3 servos at 1 Mbps, Return Delay Time 10 (20 us): the request is 17
+    // bytes (170 us); servo k builds its status after the request, the k statuses before
+    // it (15 bytes, 150 us each) and k + 1 Return Delay Times. What it reports is what
+    // the sensing hook set at that moment.
+    let mut bus = Bus::new(1_000_000, BusSettings::default());
+    for id in 1..=3 {
+        let mut d = Device::new(Model::Mx106, id);
+        d.table.set(dynamixel::table::RETURN_DELAY_TIME, 10);
+        bus.add(d);
+    }
+    let mut rparams = vec![132, 0, 4, 0];
+    rparams.extend(1..=3u8);
+    let read = dynamixel::codec::encode(0xFE, 0x82, &rparams);
+    let mut seen = Vec::new();
+    let t = bus.transact_sensing(&read, &mut |id, at, d| {
+        seen.push((id, at));
+        d.table.set(dynamixel::table::PRESENT_POSITION, (at * 1e7).round() as i64);
+    });
+    assert_eq!(seen.len(), 3);
+    for (k, &(id, at)) in seen.iter().enumerate() {
+        let want = 170e-6 + k as f64 * 150e-6 + (k + 1) as f64 * 20e-6;
+        assert_eq!(id, k as u8 + 1);
+        assert!((at - want).abs() < 1e-12, "servo {id}: {at} s, want {want} s");
+    }
+    let readings = dynamixel::instructions::readings(&t.response, &[1, 2, 3]);
+    for (r, &(_, at)) in readings.iter().zip(&seen) {
+        let pos = i32::from_le_bytes(r.as_ref().unwrap().data[..4].try_into().unwrap());
+        assert_eq!(pos as i64, (at * 1e7).round() as i64);
+    }
+    // The last status ends the transaction.
+    assert!((t.duration - (seen[2].1 + 150e-6)).abs() < 1e-12, "{}", t.duration);
+}
+
 /// The fuzzer's property over a fixed corpus: the recorded requests, each mutated many
 /// times (bit flips, truncations, splices), and random bytes. Deterministic.
 #[test]

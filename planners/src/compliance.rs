@@ -13,8 +13,25 @@ use std::ops::AddAssign;
 /// 3x3 foot Jacobian at the contact point (eq 4.2) and `k = diag(k_i)` the joint
 /// stiffnesses (eq 4.6, N·m/rad). Returns N/m, or `None` at a singular posture.
 pub fn limb_stiffness(jacobian: &Matrix3<f64>, joint_stiffness: &[f64; 3]) -> Option<Matrix3<f64>> {
+    joint_compliance(jacobian, joint_stiffness).try_inverse()
+}
+
+/// The joints' share of a limb's compliance, `J k⁻¹ Jᵀ` (m/N), eq 4.7 before inversion.
+pub fn joint_compliance(jacobian: &Matrix3<f64>, joint_stiffness: &[f64; 3]) -> Matrix3<f64> {
     let k_inv = Matrix3::from_diagonal(&Vector3::from(joint_stiffness.map(|k| 1.0 / k)));
-    (jacobian * k_inv * jacobian.transpose()).try_inverse()
+    jacobian * k_inv * jacobian.transpose()
+}
+
+/// The structure's share, `Σ j_f j_fᵀ / k_f` (m/N): a virtual spring of stiffness `k_f`
+/// per link flexure with contact-point Jacobian column `j_f` (section 4.3; the virtual
+/// joint method's link springs, in eq 4.7's form).
+pub fn structure_compliance(flexures: &[(Vector3<f64>, f64)]) -> Matrix3<f64> {
+    flexures.iter().map(|(j, k)| j * j.transpose() / *k).sum()
+}
+
+/// Limb stiffness with flexible links: `K = (J k⁻¹ Jᵀ + Σ j_f j_fᵀ / k_f)⁻¹`.
+pub fn limb_stiffness_with_structure(jacobian: &Matrix3<f64>, joint_stiffness: &[f64; 3], flexures: &[(Vector3<f64>, f64)]) -> Option<Matrix3<f64>> {
+    (joint_compliance(jacobian, joint_stiffness) + structure_compliance(flexures)).try_inverse()
 }
 
 /// `P_i` of eq 4.13: the cross-product matrix of `r_i`, so that `P_i f = r_i × f`.
@@ -126,6 +143,26 @@ mod tests {
         let dx = j * dtheta;
         assert!((stiff * dx - f).norm() < 1e-9);
         assert!((stiff - stiff.transpose()).norm() < 1e-9);
+    }
+
+    #[test]
+    fn flexures_add_compliance_in_series() {
+        // A force f bends each flexure by j_fᵀf / k_f, which moves the foot by j_f times
+        // that, on top of the joints' J k⁻¹ Jᵀ f: K must map the sum back to f.
+        let j = Matrix3::new(0.1, -0.3, 0.05, 0.4, 0.2, -0.1, 0.0, 0.35, 0.3);
+        let k = [120.0, 90.0, 150.0];
+        let flex = [(Vector3::new(0.0, 0.2, -0.1), 400.0), (Vector3::new(0.1, 0.0, 0.3), 250.0)];
+        let stiff = limb_stiffness_with_structure(&j, &k, &flex).unwrap();
+        let f = Vector3::new(3.0, -20.0, 7.0);
+        let tau = j.transpose() * f;
+        let mut dx = j * Vector3::new(tau.x / k[0], tau.y / k[1], tau.z / k[2]);
+        for (jf, kf) in &flex {
+            dx += jf * (jf.dot(&f) / kf);
+        }
+        assert!((stiff * dx - f).norm() < 1e-9);
+        // Softer than the joints alone in every direction.
+        let rigid = limb_stiffness(&j, &k).unwrap();
+        assert!((rigid - stiff).symmetric_eigenvalues().iter().all(|e| *e > -1e-9));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 //! inputs: joint angles by inverse kinematics, contact Jacobians, limb stiffnesses, and
 //! the gravity load.
 
-use crate::compliance::{gravity_load, limb_stiffness, FootCompliance};
+use crate::compliance::{gravity_load, limb_stiffness_with_structure, FootCompliance};
 use nalgebra::{Isometry3, Matrix3, Point3, Vector3, Vector6};
 use crate::PlannerError;
 use robots::{RobotError, RobotModel};
@@ -116,12 +116,14 @@ impl Posture {
             let toward = self.body.rotation.inverse() * -c.normal;
             let j_body = leg.kinematics.contact_jacobian(&ql, &toward);
             let k = robot.leg_joint_stiffness(c.leg);
-            let k_body = limb_stiffness(&j_body, &k).ok_or_else(|| PlannerError::Singular { leg: leg.name.clone() })?;
+            let flex = flexure_springs(leg, &ql, &toward);
+            let k_body = limb_stiffness_with_structure(&j_body, &k, &flex).ok_or_else(|| PlannerError::Singular { leg: leg.name.clone() })?;
             let j_world = rot * j_body;
             let k_world = rot * k_body * rot.transpose();
-            // The leg's weight deflects its joints by k⁻¹τ_g, which moves the foot by J k⁻¹ τ_g.
+            // The leg's weight deflects its joints by k⁻¹τ_g, which moves the foot by J k⁻¹ τ_g,
+            // and its flexures by τ_g,f / k_f, which moves it by j_f τ_g,f / k_f.
             let tau_g = leg.kinematics.gravity_torque(&ql, &g_body);
-            let sag = j_world * Vector3::new(tau_g.x / k[0], tau_g.y / k[1], tau_g.z / k[2]);
+            let sag = j_world * Vector3::new(tau_g.x / k[0], tau_g.y / k[1], tau_g.z / k[2]) + rot * flexure_sag(leg, &ql, &toward, &g_body);
             feet.push(FootCompliance {
                 position: c.point.coords - self.body.translation.vector,
                 stiffness: k_world,
@@ -135,6 +137,19 @@ impl Posture {
         let load = gravity_load(robot.total_mass, &com, g);
         Ok(PostureModel { q, feet, jacobians, torque_max, gravity_torques, load, com })
     }
+}
+
+/// Each flexure of `leg` as a virtual spring at the contact point: its Jacobian column
+/// (body frame) and stiffness.
+fn flexure_springs(leg: &robots::Leg, q: &[f64; 3], toward: &Vector3<f64>) -> Vec<(Vector3<f64>, f64)> {
+    let cols = leg.kinematics.flexure_jacobian(q, toward, &leg.flexures);
+    cols.into_iter().zip(&leg.flexures).map(|(j, f)| (j, f.stiffness)).collect()
+}
+
+/// How far the leg's weight moves its contact point by bending its flexures, body frame.
+fn flexure_sag(leg: &robots::Leg, q: &[f64; 3], toward: &Vector3<f64>, g_body: &Vector3<f64>) -> Vector3<f64> {
+    let tau = leg.kinematics.flexure_gravity_torque(q, g_body, &leg.flexures);
+    flexure_springs(leg, q, toward).iter().zip(tau).map(|((j, k), t)| j * (t / k)).sum()
 }
 
 /// Moves a body pose by a small deflection `[δd, δθ]` (translation, then rotation about
@@ -188,7 +203,11 @@ impl Posture {
             let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
             let tau = Vector3::from_fn(|i, _| k[i] * (q[i] - q_cmd[i]) - tau_g[i]);
             let jt_inv = j.transpose().try_inverse().ok_or_else(|| PlannerError::Singular { leg: leg.name.clone() })?;
-            out.push(rot * (jt_inv * tau));
+            let mut f = jt_inv * tau;
+            if !leg.flexures.is_empty() {
+                f = flexed_force(robot, c.leg, &q, &q_cmd, &toward, &g_body, f)?;
+            }
+            out.push(rot * f);
         }
         Ok(out)
     }
@@ -220,4 +239,37 @@ impl Posture {
         }
         unreachable!("the loop returns")
     }
+}
+
+/// The force `f` (body frame) on a leg with flexures whose contact point is held where
+/// the joints `q` put it with straight links, its servos commanded to `q_cmd`. The
+/// flexures bend by `b_f = (j_fᵀf + τ_g,f) / k_f`; the joints take the angles θ that
+/// reach the contact with the links so bent, and `f = J(θ, b)⁻ᵀ(k(θ − θ_cmd) − τ_g)`
+/// (eq 4.3-4.5 on the bent leg; the weights' torques at straight links: the legs' weight
+/// is small beside a brace's push). A fixed point, contracting by about the structure's
+/// share of the compliance each iteration; `f0` is the straight-link force.
+#[allow(clippy::too_many_arguments)]
+fn flexed_force(robot: &RobotModel, leg_index: usize, q: &[f64; 3], q_cmd: &[f64; 3], toward: &Vector3<f64>, g_body: &Vector3<f64>, f0: Vector3<f64>) -> Result<Vector3<f64>, PlannerError> {
+    let leg = &robot.legs[leg_index];
+    let (kin, flex) = (&leg.kinematics, &leg.flexures);
+    let k = robot.leg_joint_stiffness(leg_index);
+    let center = kin.foot_center(q);
+    let tau_f = kin.flexure_gravity_torque(q, g_body, flex);
+    let tau_g = kin.gravity_torque(q, g_body);
+    let singular = || PlannerError::Singular { leg: leg.name.clone() };
+    let (mut f, mut theta, mut bend) = (f0, *q, vec![0.0; flex.len()]);
+    for _ in 0..200 {
+        let (_, cols) = kin.bent_jacobian(&theta, toward, flex, &bend);
+        bend = cols.iter().zip(flex).zip(&tau_f).map(|((c, fl), t)| (c.dot(&f) + t) / fl.stiffness).collect();
+        theta = kin.inverse_bent(&center, flex, &bend, theta).ok_or_else(singular)?;
+        let (j, _) = kin.bent_jacobian(&theta, toward, flex, &bend);
+        let tau = Vector3::from_fn(|i, _| k[i] * (theta[i] - q_cmd[i]) - tau_g[i]);
+        let next = j.transpose().try_inverse().ok_or_else(singular)? * tau;
+        let step = (next - f).norm();
+        f = next;
+        if step < 1e-10 * (1.0 + f.norm()) {
+            break;
+        }
+    }
+    Ok(f)
 }

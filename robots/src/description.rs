@@ -22,6 +22,25 @@ pub struct RobotDescription {
     /// The Dynamixel buses (RS-485 chains) the servos hang on.
     #[serde(default)]
     pub buses: Vec<BusSpec>,
+    /// Link flexures: the structure's compliance (section 4.3; none = rigid links).
+    #[serde(default)]
+    pub structure: Vec<StructureSpec>,
+}
+
+/// One link's flexure: a passive spring where the link bends (see `robots::Flexure`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StructureSpec {
+    /// The URDF link, one of a leg's.
+    pub link: String,
+    /// Where it bends, in the link's frame, m.
+    pub at: [f64; 3],
+    /// The axis it bends about, in the link's frame (any length but zero).
+    pub axis: [f64; 3],
+    /// Bending stiffness, N·m/rad.
+    pub stiffness: f64,
+    /// Damping, N·m·s/rad; default 1 ms × stiffness.
+    pub damping: Option<f64>,
 }
 
 /// One RS-485 chain.

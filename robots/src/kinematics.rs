@@ -44,32 +44,47 @@ pub struct LegFrames {
 impl LegKinematics {
     /// Frames of the joints and the foot centre at joint angles `q` (rad).
     pub fn frames(&self, q: &[f64; 3]) -> LegFrames {
+        self.frames_bent(q, &[], &[])
+    }
+
+    /// Frames at joint angles `q` with the links' `flexures` bent by `bend` (rad, one
+    /// per flexure): beyond a flexure, its link turns about its axis through its point.
+    /// `links` are the links' own (near) frames; `foot_link` is the foot's, bent.
+    pub fn frames_bent(&self, q: &[f64; 3], flexures: &[crate::Flexure], bend: &[f64]) -> LegFrames {
         let [c, f, t] = self.lengths;
         let z = Vector3::z();
         let y = Vector3::y();
+        let far = |segment: usize, link: Isometry3<f64>| -> Isometry3<f64> {
+            match flexures.iter().zip(bend).find(|(fl, _)| fl.segment == segment) {
+                Some((fl, &b)) => {
+                    let turn = Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&fl.axis, b));
+                    link * Translation3::from(fl.at) * turn * Translation3::from(-fl.at)
+                }
+                None => link,
+            }
+        };
         let t1 = self.hip;
         let o1 = t1 * Point3::origin();
         let a1 = t1.rotation * (z * self.axis_sign[0]);
         let r1 = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(z * self.axis_sign[0]), q[0]);
-        let t2 = t1 * Isometry3::from_parts(Translation3::identity(), r1) * Translation3::new(c, 0.0, 0.0);
+        let l1 = t1 * Isometry3::from_parts(Translation3::identity(), r1);
+        let t2 = far(0, l1) * Translation3::new(c, 0.0, 0.0);
         let o2 = t2 * Point3::origin();
         let a2 = t2.rotation * (y * self.axis_sign[1]);
         let r2 = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(y * self.axis_sign[1]), q[1]);
-        let t3 = t2 * Isometry3::from_parts(Translation3::identity(), r2) * Translation3::new(f, 0.0, 0.0);
+        let l2 = t2 * Isometry3::from_parts(Translation3::identity(), r2);
+        let t3 = far(1, l2) * Translation3::new(f, 0.0, 0.0);
         let o3 = t3 * Point3::origin();
         let a3 = t3.rotation * (y * self.axis_sign[2]);
         let r3 = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(y * self.axis_sign[2]), q[2]);
-        let t4 = t3 * Isometry3::from_parts(Translation3::identity(), r3);
+        let l3 = t3 * Isometry3::from_parts(Translation3::identity(), r3);
+        let t4 = far(2, l3);
         LegFrames {
             joint_origins: [o1, o2, o3],
             joint_axes: [a1, a2, a3],
             foot_center: t4 * Point3::new(t, 0.0, 0.0),
             foot_link: t4,
-            links: [
-                t1 * Isometry3::from_parts(Translation3::identity(), r1),
-                t2 * Isometry3::from_parts(Translation3::identity(), r2),
-                t4,
-            ],
+            links: [l1, l2, l3],
         }
     }
 

@@ -14,9 +14,11 @@ pub mod fuzzing;
 mod kinematics;
 mod model;
 mod servo;
+mod structure;
 
-pub use description::{BusSpec, JointSpec, LegSpec, RobotDescription, ServoModelSpec};
+pub use description::{BusSpec, JointSpec, LegSpec, RobotDescription, ServoModelSpec, StructureSpec};
 pub use error::RobotError;
 pub use kinematics::LegKinematics;
 pub use model::{find_robot, known_robots, Joint, Leg, RobotModel, ROBOTS_DIR};
+pub use structure::Flexure;
 pub use servo::{ServoLaw, GOAL_PWM_FULL, KP_PER_REGISTER_PER_STALL};

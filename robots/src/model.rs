@@ -93,6 +93,8 @@ pub struct Leg {
     /// Joint angles when the leg has no foothold, rad.
     pub rest: [f64; 3],
     pub kinematics: LegKinematics,
+    /// The flexures of its links (robot.toml `[[structure]]`), from the body out.
+    pub flexures: Vec<crate::Flexure>,
 }
 
 /// A robot: constant for the life of a run, shared by planners and the simulator.
@@ -275,10 +277,40 @@ impl RobotModel {
                 joints: idx,
                 rest: spec.rest,
                 kinematics,
+                flexures: Vec::new(),
             });
         }
         if legs.is_empty() {
             return Err(RobotError::invalid(path, "legs", "a robot needs at least one leg"));
+        }
+        for (i, s) in desc.structure.iter().enumerate() {
+            let field = |f: &str| format!("structure[{i}].{f}");
+            let place = desc.legs.iter().enumerate().find_map(|(l, spec)| {
+                spec.joints.iter().position(|jn| urdf_joints[jn.as_str()].child.link == s.link).map(|k| (l, k))
+            });
+            let Some((leg, segment)) = place else {
+                return Err(RobotError::invalid(path, field("link"), format!("`{}` is not a link of any leg (the child of a leg's joint)", s.link)));
+            };
+            if legs[leg].flexures.iter().any(|f| f.link == s.link) {
+                return Err(RobotError::invalid(path, field("link"), format!("`{}` already has a flexure: one a link", s.link)));
+            }
+            if !s.at.iter().all(|x| x.is_finite()) {
+                return Err(RobotError::invalid(path, field("at"), "must be a finite point"));
+            }
+            let axis = Vector3::from(s.axis);
+            if !(axis.norm() > 1e-9) || !axis.iter().all(|x| x.is_finite()) {
+                return Err(RobotError::invalid(path, field("axis"), "must be a finite, non-zero vector"));
+            }
+            if !(s.stiffness > 0.0 && s.stiffness.is_finite()) {
+                return Err(RobotError::invalid(path, field("stiffness"), "must be a positive stiffness, N·m/rad"));
+            }
+            let damping = s.damping.unwrap_or(1e-3 * s.stiffness);
+            if !(damping >= 0.0 && damping.is_finite()) {
+                return Err(RobotError::invalid(path, field("damping"), "must be zero or positive, N·m·s/rad"));
+            }
+            let f = crate::Flexure { link: s.link.clone(), segment, at: Vector3::from(s.at), axis: nalgebra::Unit::new_normalize(axis), stiffness: s.stiffness, damping };
+            legs[leg].flexures.push(f);
+            legs[leg].flexures.sort_by_key(|f| f.segment);
         }
 
         Ok(RobotModel {

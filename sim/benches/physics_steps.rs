@@ -3,6 +3,9 @@
 //! settings (1 substep, contact recycling and friction_in_bias_pass off). Baseline measured in the same run:
 //! rapier's default of 4 substeps, so the ratio shows what the settings buy.
 //!
+//! Also, in the same run: the cost of flexible links (`[physics] link_compliance`, 12
+//! flexures more: 30 joint coordinates instead of 18).
+//!
 //! Run: `cargo bench -p sim --bench physics_steps` (add `-- --steps N` to change the length).
 
 use sim::{Run, Setup};
@@ -51,6 +54,10 @@ fn main() {
     let _warm = measure(&setup, steps / 10);
     let ours = measure(&setup, steps);
     let base = measure(&baseline, steps);
+    let mut flexible = setup.loaded();
+    flexible.scenario.physics.link_compliance = true;
+    let flexible = Setup::plan(sim::Loaded::from_scenario(flexible.scenario).unwrap()).unwrap();
+    let flex = measure(&flexible, steps);
     println!("braced SiLVIA, dt = {} ms, {} steps, single thread", dt * 1e3, steps);
     println!(
         "  chimney settings ({} substep, friction_in_bias_pass={}): {:8.0} steps/s full loop ({:5.1}x real time), {:8.0} steps/s physics only ({:5.1}x)",
@@ -67,6 +74,14 @@ fn main() {
         base.full_steps_per_s * dt,
         base.physics_steps_per_s,
         base.physics_steps_per_s * dt
+    );
+    println!(
+        "  flexible links (12 flexures):                   {:8.0} steps/s full loop ({:5.1}x real time), {:8.0} steps/s physics only ({:5.1}x): {:.2}x the rigid robot's time",
+        flex.full_steps_per_s,
+        flex.full_steps_per_s * dt,
+        flex.physics_steps_per_s,
+        flex.physics_steps_per_s * dt,
+        ours.full_steps_per_s / flex.full_steps_per_s
     );
     println!("  speed-up over baseline: {:.2}x; sensing + monitor overhead: {:.1} %", ours.full_steps_per_s / base.full_steps_per_s, (ours.physics_steps_per_s / ours.full_steps_per_s - 1.0) * 100.0);
     println!("  target: >= 10x real time -> {}", if ours.full_steps_per_s * dt >= 10.0 { "met" } else { "NOT met" });

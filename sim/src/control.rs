@@ -94,7 +94,13 @@ fn open_buses(setup: &Setup, opts: &ControlOptions) -> Result<Vec<Client<Serial>
         .map(|b| {
             let given: Vec<&String> = opts.buses.iter().filter(|(n, _)| *n == b.name).map(|(_, p)| p).collect();
             match given.as_slice() {
-                [path] => Serial::open(path, b.baud).map(Client::new).map_err(input),
+                [path] => Serial::open(path, b.baud)
+                    .map(|port| {
+                        let mut c = Client::new(port);
+                        c.timeout = std::time::Duration::from_secs_f64(setup.scenario.bus.read_timeout);
+                        c
+                    })
+                    .map_err(input),
                 [] => Err(input(format!("--bus: no port for bus `{}` (give --bus {}=PATH)", b.name, b.name))),
                 _ => Err(input(format!("--bus: bus `{}` is given {} times", b.name, given.len()))),
             }

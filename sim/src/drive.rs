@@ -25,6 +25,9 @@ pub struct BusMetrics {
     pub max_wire_time: f64,
     /// Bytes on all buses.
     pub bytes: u64,
+    /// Statuses built later than the step their reads were answered in (the reads took
+    /// longer than the cycle before's): they report that step's joints.
+    pub late_statuses: u64,
 }
 
 pub enum Drive {
@@ -38,9 +41,15 @@ pub enum Drive {
 }
 
 /// The buses in the loop: a control cycle starts when the slowest bus is free and the
-/// host has done its work. Its goals act when their packets have crossed the wire, and
-/// its reads report the joints as they are then (to the physics step: the statuses of
-/// one sync read are built over its ~3 ms, all from the step it starts in).
+/// host has done its work. Its goals act when their packets have crossed the wire; its
+/// reads begin then, and each status reports the joints as they were when its servo
+/// built it (to the physics step: the statuses of SiLVIA's reads span ~2 ms). The
+/// controller gets the reads when they have crossed the wire, taken to last as long as
+/// the shorter of the two cycles before's (so that a one-off long read, the power-up's
+/// read-backs or a retry, does not hold up the next cycle); a longer read has its last
+/// statuses report the step it is answered in (`late_statuses`: the first two cycles',
+/// a retry's, an uneven third of the Torque Enable watch). Taking the reads later than they end delays nothing
+/// while the excess stays under the host's time, as the next cycle waits for that.
 pub struct BusLoop {
     hardware: RobotHardware,
     next_cycle: f64,
@@ -50,6 +59,12 @@ pub struct BusLoop {
     jitter: Option<(worlds::SplitMix64, f64)>,
     /// A cycle whose goals are on the wire: when it started, and when its reads begin, s.
     in_flight: Option<(f64, f64)>,
+    /// A cycle whose reads are on the wire: when it started, and when its reads began, s.
+    reading: Option<(f64, f64)>,
+    /// How long the last two cycles' reads took on the slowest bus, s.
+    read_times: [f64; 2],
+    /// The joints over the last steps, for the statuses built in them.
+    history: crate::hardware::SensedHistory,
     /// When the servos last sensed the joints, s.
     last_sense: f64,
 }
@@ -64,7 +79,7 @@ impl Drive {
         let f = &scenario.faults;
         let hw = hardware(robot, scenario, servos).with_faults(robot, f, scenario.seed);
         let jitter = (f.bus_jitter > 0.0).then_some((worlds::SplitMix64(scenario.seed ^ 0x0071_77E2), f.bus_jitter));
-        Drive::Bus(BusLoop { hardware: hw, next_cycle: 0.0, last_cycle: 0.0, metrics: BusMetrics::default(), jitter, in_flight: None, last_sense: 0.0 })
+        Drive::Bus(BusLoop { hardware: hw, next_cycle: 0.0, last_cycle: 0.0, metrics: BusMetrics::default(), jitter, in_flight: None, reading: None, read_times: [0.0; 2], history: Default::default(), last_sense: 0.0 })
     }
 
     /// Before the physics step at run time `t`: the servos' goals for it, the task's
@@ -82,12 +97,19 @@ impl Drive {
                 if b.hardware.inject_due(t, b.metrics.cycles) {
                     b.hardware.actuate(robot, servos);
                 }
-                if b.in_flight.is_none() && t >= b.next_cycle - 1e-9 {
-                    b.send(t, task, imu.read());
-                }
-                // The reads start in the first step after the goals have crossed the wire.
+                // The goals act, and the reads start, in the first step after the goals
+                // have crossed the wire.
                 if let Some((t0, _)) = b.in_flight.filter(|&(_, r)| t >= r - 1e-9) {
-                    b.receive(t0, t, robot, scenario, servos, task);
+                    b.hardware.actuate(robot, servos);
+                    b.in_flight = None;
+                    b.reading = Some((t0, t));
+                }
+                b.history.record(t, servos);
+                if let Some((t0, begun)) = b.reading.filter(|&(_, begun)| t >= begun + b.read_times[0].min(b.read_times[1]) - 1e-9) {
+                    b.receive(t0, begun, t, robot, scenario, servos, task);
+                }
+                if b.in_flight.is_none() && b.reading.is_none() && t >= b.next_cycle - 1e-9 {
+                    b.send(t, task, imu.read());
                 }
             }
             #[cfg(unix)]
@@ -170,7 +192,9 @@ fn hardware(robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo
     for s in servos.iter_mut() {
         s.torque_enabled = false;
     }
-    RobotHardware::new(robot, BusSettings { answer_errors: scenario.bus.answer_errors })
+    let mut hw = RobotHardware::new(robot, BusSettings { answer_errors: scenario.bus.answer_errors });
+    hw.read_timeout = scenario.bus.read_timeout;
+    hw
 }
 
 impl BusLoop {
@@ -190,20 +214,24 @@ impl BusLoop {
         self.in_flight = Some((t, t + sent));
     }
 
-    /// The second half of the cycle started at `t0`, at `t`: the goals act from this step
-    /// (their packets have crossed the wire), and the servos report the joints as they
-    /// are now.
-    fn receive(&mut self, t0: f64, t: f64, robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo], task: &mut dyn Task) {
+    /// The second half of the cycle started at `t0`, at `t`: the reads begun at `begun`
+    /// (when the goals had crossed the wire) reach the controller, each status with the
+    /// joints as they were when its servo built it.
+    #[allow(clippy::too_many_arguments)]
+    fn receive(&mut self, t0: f64, begun: f64, t: f64, robot: &robots::RobotModel, scenario: &Scenario, servos: &mut [Servo], task: &mut dyn Task) {
         let hw = &mut self.hardware;
-        hw.actuate(robot, servos);
-        hw.sense(robot, servos, t - self.last_sense);
+        hw.sense_overload(robot, servos, t - self.last_sense);
         self.last_sense = t;
-        let mut ports = hw.ports();
+        let before = hw.busy.clone();
+        let sensing = crate::hardware::Sensing { history: &self.history, robot, start: begun, late: Default::default() };
+        let mut ports = hw.ports_sensing(Some(&sensing));
         let mut buses: Vec<&mut dyn ServoBus> = ports.iter_mut().map(|p| p as &mut dyn ServoBus).collect();
         task.receive(t, &mut buses).expect("the controller's packets are well formed");
         drop(buses);
         self.metrics.bytes += ports.iter().map(|p| p.bytes).sum::<u64>();
         drop(ports);
+        self.metrics.late_statuses += sensing.late.get();
+        self.read_times = [hw.busy.iter().zip(&before).map(|(a, b)| a - b).fold(0.0, f64::max), self.read_times[0]];
         let wire = hw.busy.iter().copied().fold(0.0, f64::max);
         let jitter = self.jitter.as_mut().map_or(0.0, |(rng, mean)| *mean * rng.exponential());
         let period = wire + scenario.bus.host_overhead + jitter;
@@ -212,6 +240,6 @@ impl BusLoop {
         m.max_wire_time = m.max_wire_time.max(wire);
         self.last_cycle = t0;
         self.next_cycle = t0 + period.max(scenario.physics.dt);
-        self.in_flight = None;
+        self.reading = None;
     }
 }

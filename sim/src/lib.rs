@@ -34,6 +34,7 @@ pub mod sensors;
 pub mod servo;
 pub mod setup;
 pub mod stance;
+pub mod structure;
 pub mod tasks;
 
 pub use error::SimError;

@@ -35,6 +35,11 @@ impl Loaded {
                 j.law.backlash = 0.0;
             }
         }
+        if !scenario.physics.link_compliance {
+            for leg in &mut robot.legs {
+                leg.flexures.clear();
+            }
+        }
         // Every servo is emulated as the Dynamixel its model number names: refuse one
         // chimney does not know rather than emulate something else.
         for j in &robot.joints {

@@ -76,6 +76,8 @@ pub struct Physics {
     pub joints: Vec<JointHandle>,
     /// Per `RobotModel::legs` entry: the foot sphere collider.
     pub feet: Vec<ColliderHandle>,
+    /// The links' flexures (`[physics] link_compliance`), passive springs.
+    pub flexures: Vec<JointHandle>,
     /// Rest coordinates of the body's free joint (the pose a holding hand keeps).
     hold_rest: Option<[f32; 6]>,
     /// Simulated time, s (`steps · dt`, in f64).
@@ -164,7 +166,8 @@ impl Physics {
             shift: to_pose(body_pose),
             ..Default::default()
         };
-        let urdf_robot = UrdfRobot::from_robot(&robot.urdf, options_urdf, robot.urdf_path.parent().unwrap_or(std::path::Path::new(".")));
+        let (urdf, springs) = crate::structure::flexed_urdf(robot);
+        let urdf_robot = UrdfRobot::from_robot(&urdf, options_urdf, robot.urdf_path.parent().unwrap_or(std::path::Path::new(".")));
         let link_index: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
         let joint_index: Vec<usize> = urdf_robot.joints.iter().map(|j| j.urdf_joint_index).collect();
         let mut multibody_joints = MultibodyJointSet::new();
@@ -175,23 +178,27 @@ impl Physics {
             UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
         );
         let urdf_err = |message: String| SimError::Urdf { path: robot.urdf_path.clone(), message };
-        let body_urdf = robot.urdf.links.iter().position(|l| l.name == robot.body_link).expect("validated");
+        let body_urdf = urdf.links.iter().position(|l| l.name == robot.body_link).expect("validated");
         let body = link_index
             .iter()
             .position(|i| *i == body_urdf)
             .map(|k| handles.links[k].body)
             .ok_or_else(|| urdf_err(format!("body link `{}` was dropped by the loader", robot.body_link)))?;
-        let mut joints = Vec::new();
-        for j in &robot.joints {
-            let ui = robot.urdf.joints.iter().position(|u| u.name == j.name).expect("validated");
-            let k = joint_index.iter().position(|i| *i == ui).ok_or_else(|| urdf_err(format!("joint `{}` was dropped by the loader", j.name)))?;
+        let joint_handle = |name: &str| -> Result<JointHandle, SimError> {
+            let ui = urdf.joints.iter().position(|u| u.name == name).expect("validated");
+            let k = joint_index.iter().position(|i| *i == ui).ok_or_else(|| urdf_err(format!("joint `{name}` was dropped by the loader")))?;
             let h = &handles.joints[k];
-            let handle = h.joint.ok_or_else(|| urdf_err(format!("joint `{}` is not a multibody joint", j.name)))?;
-            joints.push(JointHandle { handle, body: h.link2 });
-        }
+            let handle = h.joint.ok_or_else(|| urdf_err(format!("joint `{name}` is not a multibody joint")))?;
+            Ok(JointHandle { handle, body: h.link2 })
+        };
+        let joints = robot.joints.iter().map(|j| joint_handle(&j.name)).collect::<Result<Vec<_>, _>>()?;
+        let flexures = springs.iter().map(|s| joint_handle(&s.joint)).collect::<Result<Vec<_>, _>>()?;
         let mut feet = Vec::new();
         for leg in &robot.legs {
-            let link_urdf = robot.urdf.links.iter().position(|l| l.name == leg.foot_link).expect("validated");
+            // A flexed foot link's far half carries the foot.
+            let flexed = leg.flexures.iter().any(|f| f.link == leg.foot_link);
+            let foot_link = if flexed { crate::structure::distal(&leg.foot_link) } else { leg.foot_link.clone() };
+            let link_urdf = urdf.links.iter().position(|l| l.name == foot_link).expect("validated");
             let k = link_index.iter().position(|i| *i == link_urdf).expect("foot link has a body");
             // The foot sphere is the only ball collider of its link.
             let foot = handles.links[k]
@@ -203,7 +210,7 @@ impl Physics {
             feet.push(foot);
         }
         let links = handles.links.iter().map(|l| l.body).collect();
-        let link_names = link_index.iter().map(|&i| robot.urdf.links[i].name.clone()).collect();
+        let link_names = link_index.iter().map(|&i| urdf.links[i].name.clone()).collect();
 
         let mut physics = Physics {
             params,
@@ -224,6 +231,7 @@ impl Physics {
             link_names,
             joints,
             feet,
+            flexures,
             hold_rest: None,
             time: 0.0,
             dt: settings.dt,
@@ -238,6 +246,15 @@ impl Physics {
         // No hidden damping: the servo's back-EMF term is the joints' only damping.
         if let Some((mb, _)) = physics.multibody_joints.get_mut(physics.joints[0].handle) {
             mb.damping_mut().fill(0.0);
+        }
+        // Each flexure: its spring about its straight rest, and its damping.
+        for (h, s) in physics.flexures.iter().zip(&springs) {
+            if let Some((mb, link_id)) = physics.multibody_joints.get_mut(h.handle) {
+                let link = mb.link_mut(link_id).expect("link of its own multibody");
+                link.joint.set_spring(3, s.stiffness as f32, 0.0);
+                let dof = link.assembly_id();
+                mb.damping_mut()[dof] = s.damping as f32;
+            }
         }
         Ok(physics)
     }

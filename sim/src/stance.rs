@@ -88,15 +88,14 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
         }
         footholds.push(Some(Foothold { wall, contact, normal: face.normal, q_touch: touch, q_push: push }));
     }
-    // Gravity compensation: k (goal − q) = −τ_g  =>  goal = q − τ_g / k.
+    // Gravity compensation: k (goal − q) = −τ_g  =>  goal = q − τ_g / k (and the
+    // joints turned to make up for the flexures' sag, with flexible links).
     let g_body = inv.rotation * Vector3::new(0.0, 0.0, -scenario.physics.gravity);
     let mut q_hover = q_touch.clone();
     for (li, leg) in robot.legs.iter().enumerate() {
-        let ql = leg.joints.map(|j| q_touch[j]);
-        let tau_g = leg.kinematics.gravity_torque(&ql, &g_body);
-        let k = robot.leg_joint_stiffness(li);
+        let goals = robot.holding_goals(li, &leg.joints.map(|j| q_touch[j]), &g_body);
         for j in 0..3 {
-            q_hover[leg.joints[j]] = ql[j] - tau_g[j] / k[j];
+            q_hover[leg.joints[j]] = goals[j];
         }
     }
     let mut plan = StancePlan { body_pose, footholds, q_touch, q_hover, q_push, push: st.push, force_plan: None };

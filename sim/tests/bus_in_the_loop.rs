@@ -20,11 +20,14 @@ fn the_controller_reads_the_simulated_joints_through_the_bus() {
         assert!((s.law.stiffness - setup.robot.joints[j].law.stiffness).abs() < 1e-9);
         assert!((s.law.torque_max - 25.0).abs() < 1e-9);
     }
-    // Two chains of 18 servos at 1 Mbps, RDT 0: 4.06 ms of wire per cycle plus 2 ms of host,
-    // on 1 ms physics steps: a cycle every 7 ms, 142.9 Hz (the dissertation: ~150 Hz).
+    // Two chains of 18 servos at 1 Mbps, RDT 0: 4.06 ms of wire per cycle (goals, positions)
+    // and 0.92 ms for the Torque Enable watch, plus 2 ms of host, on 1 ms physics steps: a
+    // cycle every 7 ms, 142.9 Hz (the dissertation: ~150 Hz). The power-up cycle takes 16.8
+    // ms, and a cycle counts when its reads reach the controller (~4 ms after it starts):
+    // 141 in the first second.
     let m = run.bus_metrics().expect("the bus is in the loop");
-    let cycles_expected = (1.0f64 / 0.007).ceil() as u64;
-    assert!((m.cycles as i64 - cycles_expected as i64).abs() <= 1, "{} cycles", m.cycles);
+    let cycles_expected = 1 + ((1.0 - 0.017 - 0.004) / 0.007f64).floor() as u64 + 1;
+    assert!((m.cycles as i64 - cycles_expected as i64).abs() <= 1, "{} cycles, {cycles_expected} expected: {m:?}", m.cycles);
 }
 
 /// Goals act when their packets have crossed the wire: the power-up (P gain, Goal PWM,

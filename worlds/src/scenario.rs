@@ -327,12 +327,21 @@ pub struct BusConfig {
     /// Answer CRC errors and unknown instructions with an error status (the firmware is silent).
     #[serde(default)]
     pub answer_errors: bool,
+    /// How long the controller waits for a read's statuses before it gives up on the
+    /// missing ones, s (from the request; `chimney control`'s client waits as long). A
+    /// read with a status lost or corrupted takes this long on the wire.
+    #[serde(default = "default_read_timeout")]
+    pub read_timeout: f64,
 }
 
 impl Default for BusConfig {
     fn default() -> Self {
-        BusConfig { in_loop: true, host_overhead: default_host_overhead(), answer_errors: false }
+        BusConfig { in_loop: true, host_overhead: default_host_overhead(), answer_errors: false, read_timeout: default_read_timeout() }
     }
+}
+
+fn default_read_timeout() -> f64 {
+    0.02
 }
 
 fn default_true() -> bool {
@@ -376,10 +385,17 @@ pub struct PhysicsSettings {
     #[serde(default = "default_max_speed")]
     pub max_speed: f64,
     /// Gear backlash as the robot describes it (robot.toml `backlash`: SiLVIA's is
-    /// calibrated to section 4.3); false (the default, for now: the planners do not model
-    /// it yet): every joint without play.
-    #[serde(default)]
+    /// calibrated to section 4.3), the default; false: every joint without play. The
+    /// planners' compliance model has no play: the stance's and the climb's goals are
+    /// preloaded against it (half the play the way each servo pushes).
+    #[serde(default = "default_true")]
     pub backlash: bool,
+    /// Flexible links as the robot describes them (robot.toml `[[structure]]`: SiLVIA's
+    /// give the structure 30 % of a limb's compliance, section 4.3), in the simulator and
+    /// in the planners' compliance model alike; false (the default): rigid links. Each
+    /// flexure is a degree of freedom more for the physics (SiLVIA: 30 instead of 18).
+    #[serde(default)]
+    pub link_compliance: bool,
 }
 
 impl Default for PhysicsSettings {
@@ -393,7 +409,8 @@ impl Default for PhysicsSettings {
             contact_frequency: default_contact_frequency(),
             gravity: default_gravity(),
             max_speed: default_max_speed(),
-            backlash: false,
+            backlash: true,
+            link_compliance: false,
         }
     }
 }
@@ -510,6 +527,9 @@ impl Scenario {
         }
         if st.feet.is_empty() {
             return bad("stance.feet", "needs a foothold for at least one leg");
+        }
+        if !(self.bus.read_timeout > 0.0 && self.bus.read_timeout < 1.0) {
+            return bad("bus.read_timeout", "must be in (0, 1) s");
         }
         if !(self.bus.host_overhead >= 0.0 && self.bus.host_overhead < 1.0) {
             return bad("bus.host_overhead", "must be in [0, 1) s");

@@ -122,11 +122,17 @@ impl ClimbController {
             };
             let mut q = q;
             if phase.airborne && phase.leg == li {
-                // Hold the leg's own weight: k (goal − q) = −τ_g.
+                // Hold the leg's own weight: k (goal − q) = −τ_g (and its flexures' sag),
+                // preloaded half the play the way each servo holds it.
                 let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
-                let k = self.robot.leg_joint_stiffness(li);
+                q = self.robot.holding_goals(li, &q, &g_body);
                 for j in 0..3 {
-                    q[j] -= tau_g[j] / k[j];
+                    q[j] -= tau_g[j].signum() * 0.5 * self.robot.joints[leg.joints[j]].law.backlash;
+                }
+            } else {
+                let pre = phase.preload_at(li, s);
+                for j in 0..3 {
+                    q[j] -= pre[j];
                 }
             }
             for j in 0..3 {

@@ -87,6 +87,11 @@ pub struct Phase {
     pub toward: Vec<Vector3<f64>>,
     /// Per robot leg: the foothold it stands on (or last stood on), world.
     pub footholds: Vec<Point3<f64>>,
+    /// Per robot leg: its joints' preload against the gear play at the start and end, rad
+    /// (subtracted from the goals: half the play the way each servo pushes in the force
+    /// plan of the instant the phase ramps to, as the stance's goals are; zero without
+    /// backlash).
+    pub preload: Vec<[[f64; 3]; 2]>,
     /// Whether the moving leg is off the wall (its weight is then compensated).
     pub airborne: bool,
     /// The critical instant reached at the end of this phase (index into `instants`).
@@ -128,6 +133,25 @@ impl Phase {
         let body = lerp_pose(&self.body[0], &self.body[1], s);
         (body, self.targets.iter().map(|[a, b]| a + (b - a) * s).collect())
     }
+
+    /// Leg `leg`'s preload at fraction `s` of the phase, rad per joint.
+    pub fn preload_at(&self, leg: usize, s: f64) -> [f64; 3] {
+        let [a, b] = self.preload[leg];
+        [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * s)
+    }
+}
+
+/// Preloads against the gear play (section 4.3) for the contact legs of `posture` under
+/// force plan `fp`: each joint half its play the way its servo pushes (the servo
+/// delivers `−τ`), into `into` (per robot leg).
+fn preloads(robot: &RobotModel, posture: &Posture, fp: &ForcePlan, into: &mut [[f64; 3]]) {
+    for (c, contact) in posture.contacts.iter().enumerate() {
+        let leg = &robot.legs[contact.leg];
+        into[contact.leg] = [0, 1, 2].map(|k| {
+            let tau = fp.torques[c][k];
+            if tau == 0.0 { 0.0 } else { tau.signum() * 0.5 * robot.joints[leg.joints[k]].law.backlash }
+        });
+    }
 }
 
 /// The schedule as it is built: where the body and every foot are commanded at the end
@@ -139,6 +163,10 @@ struct Builder {
     targets: Vec<Point3<f64>>,
     toward: Vec<Vector3<f64>>,
     footholds: Vec<Point3<f64>>,
+    /// Per robot leg: the preload at the end of the last phase, and the one the next
+    /// phase ramps to.
+    preload: Vec<[f64; 3]>,
+    next_preload: Vec<[f64; 3]>,
     round: usize,
     leg: usize,
     phases: Vec<Phase>,
@@ -158,12 +186,14 @@ impl Builder {
             targets: self.targets.iter().zip(&targets).map(|(a, b)| [*a, *b]).collect(),
             toward: self.toward.clone(),
             footholds: self.footholds.clone(),
+            preload: self.preload.iter().zip(&self.next_preload).map(|(a, b)| [*a, *b]).collect(),
             airborne: matches!(kind, PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place),
             instant: None,
         });
         self.t += dt;
         self.body = body;
         self.targets = targets;
+        self.preload = self.next_preload.clone();
     }
 
     /// Holds the body and ramps only the moving leg's target to `to`.
@@ -192,10 +222,14 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
         targets: vec![Point3::origin(); nlegs],
         toward: vec![Vector3::zeros(); nlegs],
         footholds: vec![Point3::origin(); nlegs],
+        preload: vec![[0.0; 3]; nlegs],
+        next_preload: vec![[0.0; 3]; nlegs],
         round: 0,
         leg: 0,
         phases: Vec::new(),
     };
+    preloads(robot, &start_posture, &start, &mut b.next_preload);
+    b.preload = b.next_preload.clone();
     for (c, contact) in start_posture.contacts.iter().enumerate() {
         b.targets[contact.leg] = start_posture.body * start.commanded[c];
         b.toward[contact.leg] = -contact.normal;
@@ -223,6 +257,8 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             world_commands(&crit[2 * k], &planned[0], &mut ends);
             ends[leg] = a.point;
             instants.push(PlannedInstant { round, label: crit[2 * k].label.clone(), posture: crit[2 * k].posture.clone(), plan: planned[0].clone() });
+            preloads(robot, &crit[2 * k].posture, &planned[0], &mut b.next_preload);
+            b.next_preload[leg] = [0.0; 3];
             b.ramp(PhaseKind::Unload, gait.unload, crit[2 * k].posture.body, ends);
             // Lift, swing, place, clear of the farther surface by lift_height, or by as
             // much of it as the leg reaches (down to MIN_CLEARANCE).
@@ -253,6 +289,9 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             // Pressed along the normal first, so that friction holds before the foot takes
             // its share of the weight (else it slides toward its command while light).
             let deflection = ends[leg] - to_hold.point;
+            // The placed leg preloaded the way it is about to push, as the stance's legs
+            // are before their push; the others as they push at the instant.
+            preloads(robot, &crit[2 * k + 1].posture, &planned[1], &mut b.next_preload);
             b.move_leg(PhaseKind::Load, 0.5 * gait.load, to_hold.point + to_hold.normal * deflection.dot(&to_hold.normal).min(-gait.place_depth));
             b.move_leg(PhaseKind::Load, 0.5 * gait.load, ends[leg]);
             instants.push(PlannedInstant { round, label: crit[2 * k + 1].label.clone(), posture: crit[2 * k + 1].posture.clone(), plan: planned[1].clone() });

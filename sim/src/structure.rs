@@ -1,0 +1,86 @@
+//! Link flexures in rapier (`robots::Flexure`, section 4.3): the robot's URDF with each
+//! flexed link split at its flexure into two links joined by a passive revolute joint,
+//! whose spring (`MultibodyJoint::set_spring`, implicit like the servos') is the
+//! flexure's stiffness. The near half keeps the link's name and its visuals; the far
+//! half (`<link>__distal`) takes its collision shapes (the foot) and the joints to the
+//! links further out. Each half carries half the link's mass and inertia at the link's
+//! centre of mass (robots::structure's POLICY), so the whole is the URDF's link.
+
+use robots::RobotModel;
+use urdf_rs::{Axis, Joint, JointLimit, JointType, LinkName, Pose, Vec3};
+
+/// Name of the far half of a flexed link.
+pub fn distal(link: &str) -> String {
+    format!("{link}__distal")
+}
+
+/// Name of a flexed link's passive joint.
+pub fn flexure_joint(link: &str) -> String {
+    format!("{link}__flexure")
+}
+
+/// A flexure's passive joint and its spring, for the physics.
+#[derive(Debug, Clone)]
+pub struct FlexureSpring {
+    pub joint: String,
+    pub stiffness: f64,
+    pub damping: f64,
+}
+
+/// The URDF the simulator builds: the robot's, with its flexed links split (the
+/// original links and joints keep their order; the halves and flexures follow them).
+pub fn flexed_urdf(robot: &RobotModel) -> (urdf_rs::Robot, Vec<FlexureSpring>) {
+    let mut urdf = robot.urdf.clone();
+    let mut springs = Vec::new();
+    for f in robot.legs.iter().flat_map(|l| &l.flexures) {
+        let at = [f.at.x, f.at.y, f.at.z];
+        let shift = |p: &mut Pose| {
+            for k in 0..3 {
+                p.xyz.0[k] -= at[k];
+            }
+        };
+        let li = urdf.links.iter().position(|l| l.name == f.link).expect("flexed links are validated");
+        let mut far = urdf.links[li].clone();
+        far.name = distal(&f.link);
+        far.visual.clear();
+        shift(&mut far.inertial.origin);
+        for c in &mut far.collision {
+            shift(&mut c.origin);
+        }
+        let near = &mut urdf.links[li];
+        near.collision.clear();
+        halve(&mut near.inertial, 1.0 - robots::Flexure::DISTAL_SHARE);
+        halve(&mut far.inertial, robots::Flexure::DISTAL_SHARE);
+        for j in urdf.joints.iter_mut().filter(|j| j.parent.link == f.link) {
+            j.parent.link = far.name.clone();
+            shift(&mut j.origin);
+        }
+        let axis = f.axis.into_inner();
+        urdf.joints.push(Joint {
+            name: flexure_joint(&f.link),
+            joint_type: JointType::Revolute,
+            origin: Pose { xyz: Vec3(at), rpy: Vec3([0.0; 3]) },
+            parent: LinkName { link: f.link.clone() },
+            child: LinkName { link: far.name.clone() },
+            axis: Axis { xyz: Vec3([axis.x, axis.y, axis.z]) },
+            // Far beyond any bend the stiffness allows: the limit never acts.
+            limit: JointLimit { lower: -0.5, upper: 0.5, effort: 0.0, velocity: 0.0 },
+            calibration: None,
+            dynamics: None,
+            mimic: None,
+            safety_controller: None,
+        });
+        urdf.links.push(far);
+        springs.push(FlexureSpring { joint: flexure_joint(&f.link), stiffness: f.stiffness, damping: f.damping });
+    }
+    (urdf, springs)
+}
+
+/// Scales an inertial's mass and inertia by `share` (its centre stays).
+fn halve(i: &mut urdf_rs::Inertial, share: f64) {
+    i.mass.value *= share;
+    let t = &mut i.inertia;
+    for v in [&mut t.ixx, &mut t.ixy, &mut t.ixz, &mut t.iyy, &mut t.iyz, &mut t.izz] {
+        *v *= share;
+    }
+}
