@@ -180,6 +180,12 @@ fn a_robot_that_cannot_be_is_exit_2_naming_the_element() {
         ),
         ("baud 0", Box::new(|u| u), Box::new(|t: String| t.replacen("baud = 1000000", "baud = 0", 1)), vec!["robot.toml", "buses.left.baud"]),
         ("unknown model", Box::new(|u| u), Box::new(|t: String| t.replacen("model_number = 321", "model_number = 999", 1)), vec!["robot.toml", "servo_models.MX-106.model_number", "999"]),
+        // Link flexures ([[structure]]): the first entry is LF_femur's.
+        ("flexure on no leg", Box::new(|u| u), Box::new(|t: String| t.replacen("\nlink = \"LF_femur\"", "\nlink = \"body\"", 1)), vec!["robot.toml", "structure[0].link", "body"]),
+        ("two flexures on a link", Box::new(|u| u), Box::new(|t: String| t.replacen("\nlink = \"LF_tibia\"", "\nlink = \"LF_femur\"", 1)), vec!["robot.toml", "structure[1].link", "already has a flexure"]),
+        ("zero flexure axis", Box::new(|u| u), Box::new(|t: String| t.replacen("axis = [0.0, 1.0, 0.0]", "axis = [0.0, 0.0, 0.0]", 1)), vec!["robot.toml", "structure[0].axis"]),
+        ("negative flexure stiffness", Box::new(|u| u), Box::new(|t: String| t.replacen("stiffness = 99.0", "stiffness = -99.0", 1)), vec!["robot.toml", "structure[0].stiffness"]),
+        ("NaN flexure point", Box::new(|u| u), Box::new(|t: String| t.replacen("at = [0.0975, 0.0, 0.0]", "at = [nan, 0.0, 0.0]", 1)), vec!["robot.toml", "structure[0].at"]),
     ];
     for (what, urdf, toml, words) in cases {
         let dir = common::scratch(&format!("cli-robot-{}", what.replace(' ', "-")));
@@ -207,6 +213,7 @@ fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
         (scenario_copy(&dir, "f6.toml", |t| t + "\n[faults]\nimu_latency = 5.0\n"), "faults.imu_latency"),
         (scenario_copy(&dir, "f7.toml", |t| t + "\n[controller]\nsilent_after = 0\n"), "controller.silent_after"),
         (scenario_copy(&dir, "f8.toml", |t| t + "\n[bus]\nin_loop = false\n\n[faults]\npacket_corruption = 0.01\n"), "faults.packet_corruption"),
+        (scenario_copy(&dir, "b1.toml", |t| t + "\n[bus]\nread_timeout = 0.0\n"), "bus.read_timeout"),
     ];
     for (k, (text_or_path, field)) in cases.into_iter().enumerate() {
         let path = if text_or_path.ends_with(".toml") {

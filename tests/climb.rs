@@ -9,11 +9,12 @@ mod common;
 use sim::{run, Loaded, RunOptions, Setup};
 
 /// Median relative error of simulated against planned foot forces, over every measured
-/// critical instant, at most this (measured: 1.3-2.2 %).
+/// critical instant, at most this (measured with the gear play: 1.2-2.5 %; 1.3-2.2 %
+/// without).
 const FORCE_MEDIAN: f64 = 0.05;
-/// 90th percentile (measured: 3.0-4.7 %).
+/// 90th percentile (measured: 3.5-6.3 %; 3.0-4.7 % without play).
 const FORCE_P90: f64 = 0.10;
-/// Slip of any foot while it holds, m (measured: 0.54-0.64 mm).
+/// Slip of any foot while it holds, m (measured: 0.53-0.64 mm).
 const MAX_SLIP: f64 = 0.001;
 
 fn climb(scenario: &str) -> sim::tasks::climb::ClimbMetrics {

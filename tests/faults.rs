@@ -90,7 +90,7 @@ fn a_stance_femur_switching_off_mid_climb_is_found_and_the_robot_holds_on_five_l
     let f = r.faults.as_ref().unwrap();
     assert_eq!(f.servos[0].seen.as_deref(), Some("Torque Enable read 0"));
     // It holds: no fall, no foot lost, and the body stays within 10 mm of where it was
-    // when the fault was found until the end of the run, 14 s later (measured: 4.5 mm:
+    // when the fault was found until the end of the run, 14 s later (measured: 4.7 mm:
     // the leg without its femur gives way until the other five carry the body).
     assert!(!r.outcome.failures.iter().any(|x| matches!(x.kind, FailureKind::Fall | FailureKind::FootLost | FailureKind::Unstable)), "{:?}", r.outcome.failures);
     let moved = f.body_moved_after_alarm.unwrap();
@@ -175,7 +175,7 @@ fn a_climb_round_survives_a_noisy_bus_imu_and_encoders() {
     // host jitter adds 0.5 ms mean to the 7 ms cycle (measured: 24.0 ms a cycle; README:
     // 24 ms): the climb goes on at 42 Hz.
     assert!((bus.mean_period - 0.024).abs() < 0.001, "{} s a cycle", bus.mean_period);
-    // The climb (measured: 0.061 m, forces 1.8 % off their plan; 0.062 m and 0.8 %
+    // The climb (measured: 0.058 m, forces 2.5 % off their plan; 0.058 m and 1.8 %
     // without faults).
     assert!(c.height_climbed > 0.055 && c.force_error_median < 0.05, "{} {}", c.height_climbed, c.force_error_median);
     // Seeded: the same faults again, the same bytes.

@@ -6,7 +6,7 @@ mod common;
 use planners::contact::Posture;
 use planners::force::{plan_forces, ConstraintFamily, ForceSettings};
 use planners::PlannerError;
-use sim::{Loaded, Run, Setup};
+use sim::{Run, Setup};
 use worlds::ForcePlanSpec;
 
 fn brace_posture() -> (Setup, Posture) {

@@ -6,13 +6,14 @@ mod common;
 use nalgebra::Vector3;
 use planners::compliance::limb_stiffness;
 use sim::physics::BuildOptions;
-use sim::{Loaded, Run, Setup};
+use sim::{Run, Setup};
 use sim::sensors::foot_contact;
 
 const LEG: &str = "LM";
 
+/// One leg of the brace, without gear play (the limb stiffness model has none).
 fn one_leg_setup(push: f64) -> Setup {
-    let mut loaded = Loaded::load(common::brace()).unwrap();
+    let mut loaded = common::without_play(common::brace());
     let sc = &mut loaded.scenario;
     sc.stance.feet.retain(|k, _| k == LEG);
     sc.stance.push = push;
