@@ -120,3 +120,27 @@ fn with_flexible_links_the_brace_holds_to_its_plan() {
     // come from the bent leg model, and the hover goals make up for the flexures' sag.
     assert!(median < 0.015, "{median}");
 }
+
+/// One round of the parallel climb with flexible links (and the gear play, the
+/// default): it succeeds and meets its force plans. The climber tells where its feet are
+/// from the joint angles it reads and, with flexures, the bend the force in its servo
+/// springs gives them (`RobotModel::loaded_contact_point`): without that, measured 4.5 %
+/// median off the plans (rigid-link forward kinematics misplaces a loaded foot by the
+/// links' bend).
+#[test]
+fn a_climb_round_with_flexible_links_meets_its_plans() {
+    let mut l = Loaded::load(common::root().join("worlds/scenarios/climb_parallel.toml")).unwrap();
+    l.scenario.physics.link_compliance = true;
+    if let worlds::Task::Climb(c) = &mut l.scenario.task {
+        c.posture.insert("rounds".into(), toml::Value::Integer(1));
+        c.min_climb = 0.05;
+    }
+    let setup = Setup::plan(Loaded::from_scenario(l.scenario).unwrap()).unwrap();
+    let r = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
+    let c = r.climb.as_ref().unwrap();
+    println!("flexible links, one round: climbed {:.4} m, forces {:.1} % median / {:.1} % p90 off the plans, slip {:.2} mm", c.height_climbed, c.force_error_median * 100.0, c.force_error_p90 * 100.0, c.max_slip * 1e3);
+    assert!(r.outcome.success, "{}", r.outcome.reason);
+    // Measured 0.057 m, 2.3 % / 6.4 % (rigid links: 0.058 m, 1.8 %).
+    assert!(c.height_climbed > 0.05, "{}", c.height_climbed);
+    assert!(c.force_error_median < 0.04 && c.force_error_p90 < 0.10, "{} {}", c.force_error_median, c.force_error_p90);
+}

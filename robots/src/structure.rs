@@ -122,3 +122,28 @@ impl crate::RobotModel {
         [0, 1, 2].map(|j| theta[j] - tau_g[j] / k[j])
     }
 }
+
+impl crate::RobotModel {
+    /// Where leg `leg`'s contact point is (body frame) at joint angles `q` read back, its
+    /// servos at goals `goals`, under gravity `g` (body frame): with flexures, bent by the
+    /// force its servo springs carry (`Jᵀf = −k·e − τ_g`, e the position error past the
+    /// gear play: the springs are the leg's force sensor), as a controller can tell from
+    /// its reads alone. Without flexures, the straight-link contact point.
+    pub fn loaded_contact_point(&self, leg: usize, q: &[f64; 3], goals: &[f64; 3], toward: &Vector3<f64>, g: &Vector3<f64>) -> Point3<f64> {
+        let l = &self.legs[leg];
+        let kin = &l.kinematics;
+        if l.flexures.is_empty() {
+            return kin.contact_point(q, toward);
+        }
+        let tau_g = kin.gravity_torque(q, g);
+        let jt_f = Vector3::from_fn(|k, _| {
+            let law = &self.joints[l.joints[k]].law;
+            -law.stiffness * law.effective_error(goals[k] - q[k]) - tau_g[k]
+        });
+        let Some(f) = kin.contact_jacobian(q, toward).transpose().try_inverse().map(|m| m * jt_f) else { return kin.contact_point(q, toward) };
+        let cols = kin.flexure_jacobian(q, toward, &l.flexures);
+        let tau_f = kin.flexure_gravity_torque(q, g, &l.flexures);
+        let bend: Vec<f64> = cols.iter().zip(&l.flexures).zip(&tau_f).map(|((c, fl), t)| (c.dot(&f) + t) / fl.stiffness).collect();
+        kin.frames_bent(q, &l.flexures, &bend).foot_center + toward.normalize() * kin.foot_radius
+    }
+}

@@ -14,6 +14,9 @@ use robots::RobotModel;
 /// Largest integral of the orientation error, rad·s (anti-windup).
 const MAX_INTEGRAL: f64 = 0.05;
 
+/// Gravity, world frame, m/s² (the controller's assumption, as its weight compensation's).
+const G: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
+
 pub struct ClimbController {
     robot: RobotModel,
     pub schedule: Schedule,
@@ -109,7 +112,7 @@ impl ClimbController {
         // The moving leg is placed from where the body is (leg odometry on the stance
         // feet), so that it lands on its foothold even when the body is off its reference.
         let estimate = self.odometry(phase, None);
-        let g_body = body.inverse().rotation * Vector3::new(0.0, 0.0, -9.81);
+        let g_body = body.inverse().rotation * G;
         for (li, leg) in self.robot.legs.iter().enumerate() {
             let frame = match estimate {
                 // Where the body is, not where it is commanded: the IMU's rotation.
@@ -156,7 +159,8 @@ impl ClimbController {
             let q = [0, 1, 2].map(|j| self.servos.present[leg.joints[j]]);
             let [Some(a), Some(b), Some(c)] = q else { return None };
             let toward = reference.rotation.inverse() * phase.toward[li];
-            body_pts.push(leg.kinematics.contact_point(&[a, b, c], &toward).coords);
+            let goals = leg.joints.map(|j| self.goals[j]);
+            body_pts.push(self.robot.loaded_contact_point(li, &[a, b, c], &goals, &toward, &(reference.rotation.inverse() * G)).coords);
             world_pts.push(phase.footholds[li].coords + self.offsets[li]);
         }
         if body_pts.len() < 3 {
@@ -192,7 +196,8 @@ impl ClimbController {
                 let q = [0, 1, 2].map(|j| self.servos.present[l.joints[j]]);
                 let [Some(a), Some(b), Some(c)] = q else { return };
                 let toward = body.rotation.inverse() * phase.toward[leg];
-                let at = body * l.kinematics.contact_point(&[a, b, c], &toward);
+                let goals = l.joints.map(|j| self.goals[j]);
+                let at = body * self.robot.loaded_contact_point(leg, &[a, b, c], &goals, &toward, &(body.rotation.inverse() * G));
                 let off = at - phase.footholds[leg];
                 // Along the wall only: the wall itself is where the plan says.
                 let n = phase.toward[leg];
