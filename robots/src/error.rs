@@ -17,6 +17,9 @@ pub enum RobotError {
     /// Inverse kinematics: the target is farther or nearer than the leg reaches.
     #[error("leg {leg}: foot target {target:?} (body frame, m) is out of reach: {distance:.4} m from the femur joint, reach is {min_reach:.4}..{max_reach:.4} m")]
     OutOfReach { leg: String, target: [f64; 3], distance: f64, min_reach: f64, max_reach: f64 },
+    /// Numerical inverse kinematics: no seed reached the target within the limits.
+    #[error("limb {limb}: target {target:?} (m, the chain's root frame) is out of reach within the joint limits: the closest any seed came is {miss:.4} m")]
+    Unreachable { limb: String, target: [f64; 3], miss: f64 },
     /// Inverse kinematics: the target needs a joint beyond its limits.
     #[error("leg {leg}: joint {joint} would need {angle:.4} rad, outside its limits [{lower}, {upper}] rad")]
     JointLimit { leg: String, joint: String, angle: f64, lower: f64, upper: f64 },

@@ -8,6 +8,7 @@
 // `!(x > 0.0)` is deliberate: it rejects NaN too.
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
+pub mod chain;
 mod description;
 mod error;
 pub mod fuzzing;

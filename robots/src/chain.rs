@@ -1,0 +1,323 @@
+//! Kinematic chains read from a URDF: any limb, any number of revolute, continuous or
+//! prismatic joints (issue #12's general limbs). A chain runs from a root link (the
+//! body) to a tip link; fixed joints on the way are merged into the transforms between
+//! the moving ones, `<mimic>` joints follow the joint they copy, and joint axes and zero
+//! offsets come from the URDF's own frames. It gives forward kinematics, the position
+//! Jacobian of any point of the tip (`δp = J δq`, eq 4.2 for any N: `τ = Jᵀf`, eq 4.3),
+//! and numerical inverse kinematics: damped least squares (Levenberg-Marquardt) from
+//! several seeds, inside the joint limits, keeping the solution nearest a reference
+//! posture.
+//!
+//! Weighed against the `k` crate (URDF chains, Jacobian, a Jacobian IK solver): it keeps
+//! the joint state in its node graph (set positions, then update transforms), where a
+//! `RobotModel` is an immutable value shared by planners and worker threads, and its IK
+//! runs from the current state without limit-aware seeds or a choice among branches.
+
+use crate::RobotError;
+use nalgebra::{DMatrix, DVector, Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use std::path::Path;
+
+/// How a chain joint moves.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Motion {
+    /// Rotation about the axis, rad (continuous joints: limits ±∞).
+    Revolute,
+    /// Translation along the axis, m.
+    Prismatic,
+}
+
+/// One moving joint of a chain.
+#[derive(Debug, Clone)]
+pub struct ChainJoint {
+    /// URDF joint name.
+    pub name: String,
+    pub motion: Motion,
+    /// Pose of the joint frame in the previous joint's frame (the root's for the first),
+    /// with the fixed joints between them merged in.
+    pub origin: Isometry3<f64>,
+    /// Unit axis in the joint frame.
+    pub axis: Unit<Vector3<f64>>,
+    /// `[lower, upper]` (rad or m).
+    pub limits: [f64; 2],
+    /// A mimic joint: it moves as `multiplier · q[master] + offset`, `master` an index
+    /// into the chain's coordinates (see [`Chain::coordinates`]).
+    pub mimic: Option<(usize, f64, f64)>,
+}
+
+/// A serial chain from `root` to `tip`.
+#[derive(Debug, Clone)]
+pub struct Chain {
+    pub root: String,
+    pub tip: String,
+    pub joints: Vec<ChainJoint>,
+    /// Pose of the tip link's frame in the last joint's frame (fixed joints merged).
+    pub tip_offset: Isometry3<f64>,
+}
+
+/// Settings of the inverse kinematics.
+#[derive(Debug, Clone, Copy)]
+pub struct IkSettings {
+    /// Accepted distance to the target, m.
+    pub tolerance: f64,
+    /// Iterations per seed.
+    pub iterations: usize,
+    /// Seeds besides the reference (deterministic, spread over the limits).
+    pub seeds: usize,
+    /// Starting damping λ of `Δq = Jᵀ(JJᵀ + λ²I)⁻¹ e`, m (adapted as Levenberg-Marquardt).
+    pub damping: f64,
+}
+
+impl Default for IkSettings {
+    fn default() -> Self {
+        IkSettings { tolerance: 1e-9, iterations: 200, seeds: 16, damping: 1e-2 }
+    }
+}
+
+const PRIMES: [usize; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
+
+/// The van der Corput radical inverse of `i` in base `b`, in [0, 1).
+fn radical_inverse(mut i: usize, b: usize) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    while i > 0 {
+        f /= b as f64;
+        r += f * (i % b) as f64;
+        i /= b;
+    }
+    r
+}
+
+fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
+    let r = UnitQuaternion::from_euler_angles(p.rpy[0], p.rpy[1], p.rpy[2]);
+    Isometry3::from_parts(Translation3::new(p.xyz[0], p.xyz[1], p.xyz[2]), r)
+}
+
+impl Chain {
+    /// The chain of `urdf` (read from `path`, for errors) from link `root` to link `tip`.
+    pub fn from_urdf(urdf: &urdf_rs::Robot, path: &Path, root: &str, tip: &str) -> Result<Chain, RobotError> {
+        let field = format!("chain {root} -> {tip}");
+        let bad = |m: String| RobotError::invalid(path, field.clone(), m);
+        for link in [root, tip] {
+            if !urdf.links.iter().any(|l| l.name == link) {
+                return Err(bad(format!("no link `{link}` in the URDF")));
+            }
+        }
+        // Walk up from the tip to the root.
+        let mut path_joints = Vec::new();
+        let mut at = tip.to_string();
+        while at != root {
+            let j = urdf.joints.iter().find(|j| j.child.link == at).ok_or_else(|| bad(format!("link `{at}` has no parent joint: `{tip}` does not hang from `{root}`")))?;
+            path_joints.push(j);
+            at = j.parent.link.clone();
+            if path_joints.len() > urdf.joints.len() {
+                return Err(bad("the joints form a loop".into()));
+            }
+        }
+        path_joints.reverse();
+        let mut joints: Vec<ChainJoint> = Vec::new();
+        let mut pending = Isometry3::identity();
+        for j in &path_joints {
+            let origin = pending * pose(&j.origin);
+            let motion = match j.joint_type {
+                urdf_rs::JointType::Fixed => {
+                    pending = origin;
+                    continue;
+                }
+                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => Motion::Revolute,
+                urdf_rs::JointType::Prismatic => Motion::Prismatic,
+                ref other => return Err(bad(format!("joint `{}` is {other:?}: a limb's joints are revolute, continuous, prismatic or fixed", j.name))),
+            };
+            let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
+            if !(a.norm() > 1e-9) || !a.iter().all(|x| x.is_finite()) {
+                return Err(bad(format!("joint `{}` has no usable axis", j.name)));
+            }
+            let limits = match j.joint_type {
+                urdf_rs::JointType::Continuous => [f64::NEG_INFINITY, f64::INFINITY],
+                _ => [j.limit.lower, j.limit.upper],
+            };
+            if !(limits[0] <= limits[1]) {
+                return Err(bad(format!("joint `{}`: lower limit {} above upper {}", j.name, limits[0], limits[1])));
+            }
+            joints.push(ChainJoint { name: j.name.clone(), motion, origin, axis: Unit::new_normalize(a), limits, mimic: None });
+            pending = Isometry3::identity();
+        }
+        // Mimic joints follow a joint of the same chain.
+        for k in 0..joints.len() {
+            let Some(m) = path_joints.iter().find(|j| j.name == joints[k].name).and_then(|j| j.mimic.clone()) else { continue };
+            let master = joints.iter().position(|c| c.name == m.joint).ok_or_else(|| bad(format!("joint `{}` mimics `{}`, which is not a joint of this chain", joints[k].name, m.joint)))?;
+            if joints[master].mimic.is_some() || master == k {
+                return Err(bad(format!("joint `{}` mimics `{}`, itself a mimic joint (a mimic cycle or chain)", joints[k].name, m.joint)));
+            }
+            joints[k].mimic = Some((master, m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0)));
+        }
+        // Coordinates are the non-mimic joints: re-index masters.
+        let coord: Vec<Option<usize>> = {
+            let mut n = 0;
+            joints.iter().map(|j| if j.mimic.is_none() { n += 1; Some(n - 1) } else { None }).collect()
+        };
+        for j in &mut joints {
+            if let Some((m, a, b)) = j.mimic {
+                let c = coord[m].ok_or_else(|| bad(format!("joint `{}` mimics a mimic joint", j.name)))?;
+                j.mimic = Some((c, a, b));
+            }
+        }
+        Ok(Chain { root: root.into(), tip: tip.into(), joints, tip_offset: pending })
+    }
+
+    /// The chain's coordinates: its joints but the mimic ones, in order from the root.
+    pub fn coordinates(&self) -> Vec<&ChainJoint> {
+        self.joints.iter().filter(|j| j.mimic.is_none()).collect()
+    }
+
+    /// Number of coordinates (degrees of freedom).
+    pub fn dof(&self) -> usize {
+        self.joints.iter().filter(|j| j.mimic.is_none()).count()
+    }
+
+    /// Each joint's value (mimic joints included) from the coordinates `q`.
+    fn joint_values(&self, q: &[f64]) -> Vec<f64> {
+        let mut k = 0;
+        let direct: Vec<Option<f64>> = self.joints.iter().map(|j| if j.mimic.is_none() { k += 1; Some(q[k - 1]) } else { None }).collect();
+        self.joints.iter().zip(&direct).map(|(j, d)| d.unwrap_or_else(|| {
+            let (m, a, b) = j.mimic.expect("not direct: a mimic");
+            a * q[m] + b
+        })).collect()
+    }
+
+    /// Each joint's frame (at its origin, before it moves) and the tip's frame, in the
+    /// root frame, at coordinates `q`.
+    pub fn frames(&self, q: &[f64]) -> (Vec<Isometry3<f64>>, Isometry3<f64>) {
+        assert_eq!(q.len(), self.dof(), "chain {} -> {}: one coordinate per joint", self.root, self.tip);
+        let values = self.joint_values(q);
+        let mut t = Isometry3::identity();
+        let mut frames = Vec::with_capacity(self.joints.len());
+        for (j, v) in self.joints.iter().zip(values) {
+            t *= j.origin;
+            frames.push(t);
+            t *= match j.motion {
+                Motion::Revolute => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&j.axis, v)),
+                Motion::Prismatic => Isometry3::from_parts(Translation3::from(j.axis.into_inner() * v), UnitQuaternion::identity()),
+            };
+        }
+        (frames, t * self.tip_offset)
+    }
+
+    /// The point `at` of the tip link (its frame) in the root frame, at coordinates `q`.
+    pub fn point(&self, q: &[f64], at: &Point3<f64>) -> Point3<f64> {
+        self.frames(q).1 * at
+    }
+
+    /// The 3×N Jacobian `dp/dq` of the tip's point `at` (root frame): column `a × (p − o)`
+    /// for a revolute joint, `a` for a prismatic one; a mimic joint adds its multiplier
+    /// times its column to its master's.
+    pub fn jacobian(&self, q: &[f64], at: &Point3<f64>) -> DMatrix<f64> {
+        let (frames, tip) = self.frames(q);
+        let p = tip * at;
+        let mut jac = DMatrix::zeros(3, self.dof());
+        let mut k = 0;
+        for (j, f) in self.joints.iter().zip(&frames) {
+            let a = f.rotation * j.axis.into_inner();
+            let col = match j.motion {
+                Motion::Revolute => a.cross(&(p - f * Point3::origin())),
+                Motion::Prismatic => a,
+            };
+            let (c, scale) = match j.mimic {
+                None => {
+                    k += 1;
+                    (k - 1, 1.0)
+                }
+                Some((m, a, _)) => (m, a),
+            };
+            for r in 0..3 {
+                jac[(r, c)] += scale * col[r];
+            }
+        }
+        jac
+    }
+
+    /// The coordinates that put the tip's point `at` on `target` (root frame): damped
+    /// least squares from `reference` and from `settings.seeds` more seeds spread over
+    /// the limits, each step clamped to the limits; of those that reach the target, the
+    /// nearest `reference`. `limb` names the chain in the error when none reaches it.
+    pub fn inverse(&self, limb: &str, target: &Point3<f64>, at: &Point3<f64>, reference: &[f64], settings: &IkSettings) -> Result<Vec<f64>, RobotError> {
+        let coords = self.coordinates();
+        let n = coords.len();
+        let clamp = |q: &mut [f64]| {
+            for (v, j) in q.iter_mut().zip(&coords) {
+                *v = v.clamp(j.limits[0], j.limits[1]);
+            }
+        };
+        let mut seeds = vec![reference.to_vec()];
+        for s in 1..=settings.seeds {
+            // A Halton sequence (base the k-th prime for joint k): seeds spread evenly
+            // over the limits (continuous joints over ±π).
+            let seed: Vec<f64> = coords.iter().enumerate().map(|(k, j)| {
+                let f = radical_inverse(s, PRIMES[k % PRIMES.len()]);
+                let (lo, hi) = (j.limits[0].max(-std::f64::consts::PI), j.limits[1].min(std::f64::consts::PI));
+                lo + f * (hi - lo)
+            }).collect();
+            seeds.push(seed);
+        }
+        let mut best: Option<(f64, Vec<f64>)> = None;
+        let mut closest = f64::INFINITY;
+        let accept = settings.tolerance.max(1e-9);
+        for mut q in seeds {
+            clamp(&mut q);
+            // Levenberg-Marquardt: the damping grows while a step would not bring the
+            // point nearer (a limit, a singular posture) and shrinks while it does.
+            let mut lambda = settings.damping;
+            let mut miss = (target - self.point(&q, at)).norm();
+            for _ in 0..settings.iterations {
+                if miss < accept {
+                    break;
+                }
+                let e = DVector::from_column_slice((target - self.point(&q, at)).as_slice());
+                let j_full = self.jacobian(&q, at);
+                let mut improved = false;
+                for _ in 0..12 {
+                    // A coordinate at a limit that the step would push past is held
+                    // there (its column dropped), and the step solved again for the rest.
+                    let mut j = j_full.clone();
+                    let mut dq = DVector::zeros(n);
+                    for _ in 0..=n {
+                        let Some(inv) = (&j * j.transpose() + DMatrix::identity(3, 3) * (lambda * lambda)).try_inverse() else { break };
+                        dq = j.transpose() * inv * &e;
+                        let mut held = false;
+                        for k in 0..n {
+                            let [lo, hi] = coords[k].limits;
+                            if j.column(k).norm() > 0.0 && ((q[k] <= lo && dq[k] < 0.0) || (q[k] >= hi && dq[k] > 0.0)) {
+                                j.column_mut(k).fill(0.0);
+                                held = true;
+                            }
+                        }
+                        if !held {
+                            break;
+                        }
+                    }
+                    let mut next = q.clone();
+                    for k in 0..n {
+                        next[k] += dq[k];
+                    }
+                    clamp(&mut next);
+                    let m = (target - self.point(&next, at)).norm();
+                    if m < miss {
+                        (q, miss, improved) = (next, m, true);
+                        lambda = (lambda / 3.0).max(1e-9);
+                        break;
+                    }
+                    lambda *= 4.0;
+                }
+                if !improved {
+                    break;
+                }
+            }
+            closest = closest.min(miss);
+            if miss < accept.max(1e-7) {
+                let d: f64 = q.iter().zip(reference).map(|(a, b)| (a - b).powi(2)).sum();
+                if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
+                    best = Some((d, q));
+                }
+            }
+        }
+        best.map(|(_, q)| q).ok_or(RobotError::Unreachable { limb: limb.into(), target: [target.x, target.y, target.z], miss: closest })
+    }
+}
