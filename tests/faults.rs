@@ -171,11 +171,12 @@ fn a_climb_round_survives_a_noisy_bus_imu_and_encoders() {
     assert!((f.controller.missing as f64) < 0.1 * (f.injected.lost_statuses + f.injected.corrupted_statuses) as f64, "{f:?}");
     // No servo was taken for failed: a lost status now and then is not a silent servo.
     assert!(f.other_alarms.is_empty(), "{:?}", f.other_alarms);
-    // A read missing a status waits out the 20 ms read timeout before it asks again, and
-    // host jitter adds 0.5 ms mean to the 7 ms cycle (measured: 24.0 ms a cycle; README:
-    // 24 ms): the climb goes on at 42 Hz.
-    assert!((bus.mean_period - 0.024).abs() < 0.001, "{} s a cycle", bus.mean_period);
-    // The climb (measured: 0.058 m, forces 2.5 % off their plan; 0.058 m and 1.8 %
+    // A read that gets fewer frames than it asked for (a status lost, or one whose header
+    // or length was hit) waits out the 20 ms read timeout before it asks again, and host
+    // jitter adds 0.5 ms mean to the 7 ms cycle (measured: 20.6 ms a cycle; README: 20.6
+    // ms): the climb goes on at 49 Hz.
+    assert!((bus.mean_period - 0.0206).abs() < 0.001, "{} s a cycle", bus.mean_period);
+    // The climb (measured: 0.059 m, forces 2.5 % off their plan; 0.058 m and 1.8 %
     // without faults).
     assert!(c.height_climbed > 0.055 && c.force_error_median < 0.05, "{} {}", c.height_climbed, c.force_error_median);
     // Seeded: the same faults again, the same bytes.

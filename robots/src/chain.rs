@@ -69,11 +69,11 @@ pub struct IkSettings {
 
 impl Default for IkSettings {
     fn default() -> Self {
-        IkSettings { tolerance: 1e-9, iterations: 200, seeds: 16, damping: 1e-2 }
+        IkSettings { tolerance: 1e-8, iterations: 200, seeds: 16, damping: 1e-2 }
     }
 }
 
-const PRIMES: [usize; 8] = [2, 3, 5, 7, 11, 13, 17, 19];
+const PRIMES: [usize; 16] = [2, 3, 5, 7, 11, 13, 17, 19, 23, 29, 31, 37, 41, 43, 47, 53];
 
 /// The van der Corput radical inverse of `i` in base `b`, in [0, 1).
 fn radical_inverse(mut i: usize, b: usize) -> f64 {
@@ -237,10 +237,15 @@ impl Chain {
     /// The coordinates that put the tip's point `at` on `target` (root frame): damped
     /// least squares from `reference` and from `settings.seeds` more seeds spread over
     /// the limits, each step clamped to the limits; of those that reach the target, the
-    /// nearest `reference`. `limb` names the chain in the error when none reaches it.
+    /// nearest `reference` (by the sum of squared differences: continuous joints are not
+    /// wrapped; mimic joints follow their masters and their own limits are not checked).
+    /// `limb` names the chain in the error when none reaches it.
     pub fn inverse(&self, limb: &str, target: &Point3<f64>, at: &Point3<f64>, reference: &[f64], settings: &IkSettings) -> Result<Vec<f64>, RobotError> {
         let coords = self.coordinates();
         let n = coords.len();
+        if reference.len() != n {
+            return Err(RobotError::Unreachable { limb: format!("{limb} (a reference of {} coordinates for {n} joints)", reference.len()), target: [target.x, target.y, target.z], miss: f64::INFINITY });
+        }
         let clamp = |q: &mut [f64]| {
             for (v, j) in q.iter_mut().zip(&coords) {
                 *v = v.clamp(j.limits[0], j.limits[1]);
@@ -259,7 +264,7 @@ impl Chain {
         }
         let mut best: Option<(f64, Vec<f64>)> = None;
         let mut closest = f64::INFINITY;
-        let accept = settings.tolerance.max(1e-9);
+        let accept = settings.tolerance;
         for mut q in seeds {
             clamp(&mut q);
             // Levenberg-Marquardt: the damping grows while a step would not bring the
@@ -311,7 +316,7 @@ impl Chain {
                 }
             }
             closest = closest.min(miss);
-            if miss < accept.max(1e-7) {
+            if miss < accept {
                 let d: f64 = q.iter().zip(reference).map(|(a, b)| (a - b).powi(2)).sum();
                 if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
                     best = Some((d, q));

@@ -43,12 +43,14 @@ pub enum Drive {
 /// The buses in the loop: a control cycle starts when the slowest bus is free and the
 /// host has done its work. Its goals act when their packets have crossed the wire; its
 /// reads begin then, and each status reports the joints as they were when its servo
-/// built it (to the physics step: the statuses of SiLVIA's reads span ~2 ms). The
+/// built it (to the physics step: a sync read of SiLVIA's 18 servos a chain takes 3 ms,
+/// its statuses built over its last 2.7 ms). The
 /// controller gets the reads when they have crossed the wire, taken to last as long as
 /// the shorter of the two cycles before's (so that a one-off long read, the power-up's
 /// read-backs or a retry, does not hold up the next cycle); a longer read has its last
-/// statuses report the step it is answered in (`late_statuses`: the first two cycles',
-/// a retry's, an uneven third of the Torque Enable watch). Taking the reads later than they end delays nothing
+/// statuses report the step it is answered in (`late_statuses`: those built after that
+/// step began; the first two cycles', a retry's, an uneven third of the Torque Enable
+/// watch). Taking the reads later than they end delays nothing
 /// while the excess stays under the host's time, as the next cycle waits for that.
 pub struct BusLoop {
     hardware: RobotHardware,
@@ -103,6 +105,7 @@ impl Drive {
                     b.hardware.actuate(robot, servos);
                     b.in_flight = None;
                     b.reading = Some((t0, t));
+                    b.history.forget_before(t);
                 }
                 b.history.record(t, servos);
                 if let Some((t0, begun)) = b.reading.filter(|&(_, begun)| t >= begun + b.read_times[0].min(b.read_times[1]) - 1e-9) {

@@ -44,15 +44,17 @@ pub struct SensedHistory {
 }
 
 impl SensedHistory {
-    /// How many steps are kept: more than a cycle's reads take (~3 ms for SiLVIA).
-    const KEEP: usize = 64;
-
     /// Records the joints as they are at the start of the step at `t`.
     pub fn record(&mut self, t: f64, servos: &[Servo]) {
-        if self.states.len() == Self::KEEP {
+        self.states.push_back((t, servos.to_vec()));
+    }
+
+    /// Forgets the steps before the one at `t` (reads begun at `t` need none older),
+    /// however long the reads then take (timeouts included).
+    pub fn forget_before(&mut self, t: f64) {
+        while self.states.len() > 1 && self.states[1].0 <= t + 1e-9 {
             self.states.pop_front();
         }
-        self.states.push_back((t, servos.to_vec()));
     }
 
     /// The joints as of run time `t` (the last step begun by then), and whether `t` is
@@ -321,9 +323,14 @@ impl ServoBus for Port<'_> {
         // Status: error byte then data; accepted unless it reports an error (the alert bit is not one).
         let readings = instructions::readings(&response, ids);
         if readings.iter().any(Option::is_none) {
-            // The controller waited out its timeout for the missing statuses: the line
-            // was quiet that long, and the servos dropped any partial packet.
-            *self.busy += (self.read_timeout - wire).max(0.0);
+            // Fewer frames than statuses asked for (a status lost, or a header or length
+            // hit so that no frame parses): the controller waited out its timeout, as
+            // `chimney control`'s client does (a frame failing its CRC counts as arrived).
+            // The line was quiet that long, and the servos dropped any partial packet.
+            let frames = dynamixel::codec::Parser::new().feed(&response).len();
+            if frames < ids.len() {
+                *self.busy += (self.read_timeout - wire).max(0.0);
+            }
             self.bus.silence();
         }
         Ok(readings)

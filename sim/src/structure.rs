@@ -63,8 +63,8 @@ pub fn flexed_urdf(robot: &RobotModel) -> (urdf_rs::Robot, Vec<FlexureSpring>) {
             parent: LinkName { link: f.link.clone() },
             child: LinkName { link: far.name.clone() },
             axis: Axis { xyz: Vec3([axis.x, axis.y, axis.z]) },
-            // Far beyond any bend the stiffness allows: the limit never acts.
-            limit: JointLimit { lower: -0.5, upper: 0.5, effort: 0.0, velocity: 0.0 },
+            // No limit a link could reach bending (SiLVIA's bend 0.05 rad under a 2 cm push).
+            limit: JointLimit { lower: -3.0, upper: 3.0, effort: 0.0, velocity: 0.0 },
             calibration: None,
             dynamics: None,
             mimic: None,

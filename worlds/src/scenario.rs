@@ -329,7 +329,8 @@ pub struct BusConfig {
     pub answer_errors: bool,
     /// How long the controller waits for a read's statuses before it gives up on the
     /// missing ones, s (from the request; `chimney control`'s client waits as long). A
-    /// read with a status lost or corrupted takes this long on the wire.
+    /// read that gets fewer frames than it asked for (a status lost, or so corrupted
+    /// that it does not parse as a frame) takes this long on the wire.
     #[serde(default = "default_read_timeout")]
     pub read_timeout: f64,
 }
