@@ -180,6 +180,24 @@ fn a_robot_that_cannot_be_is_exit_2_naming_the_element() {
         ),
         ("baud 0", Box::new(|u| u), Box::new(|t: String| t.replacen("baud = 1000000", "baud = 0", 1)), vec!["robot.toml", "buses.left.baud"]),
         ("unknown model", Box::new(|u| u), Box::new(|t: String| t.replacen("model_number = 321", "model_number = 999", 1)), vec!["robot.toml", "servo_models.MX-106.model_number", "999"]),
+        // Bare frames (no <inertial>) are allowed, but not moved alone nor as the body.
+        (
+            "a moving bare link",
+            Box::new(|u: String| {
+                let start = u.find("<link name=\"LF_tibia\">").unwrap();
+                let i0 = start + u[start..].find("<inertial>").unwrap();
+                let i1 = i0 + u[i0..].find("</inertial>").unwrap() + "</inertial>".len();
+                format!("{}{}", &u[..i0], &u[i1..])
+            }),
+            Box::new(|t| t),
+            vec!["silvia.urdf", "joint `LF_tibia`", "no mass"],
+        ),
+        (
+            "a bare body link",
+            Box::new(|u: String| u.replacen("</robot>", "<link name=\"frame\"/><joint name=\"frame\" type=\"fixed\"><parent link=\"body\"/><child link=\"frame\"/></joint></robot>", 1)),
+            Box::new(|t: String| t.replacen("body_link = \"body\"", "body_link = \"frame\"", 1)),
+            vec!["robot.toml", "body_link", "bare frame"],
+        ),
         // Link flexures ([[structure]]): the first entry is LF_femur's.
         ("flexure on no leg", Box::new(|u| u), Box::new(|t: String| t.replacen("\nlink = \"LF_femur\"", "\nlink = \"body\"", 1)), vec!["robot.toml", "structure[0].link", "body"]),
         ("two flexures on a link", Box::new(|u| u), Box::new(|t: String| t.replacen("\nlink = \"LF_tibia\"", "\nlink = \"LF_femur\"", 1)), vec!["robot.toml", "structure[1].link", "already has a flexure"]),

@@ -158,3 +158,40 @@ fn with_backlash_the_brace_holds_and_the_plan_is_compared() {
     assert!(e0 < 0.01 && e1 < 0.04, "{e0} {e1}");
     assert!(e1 > e0, "backlash should cost agreement");
 }
+
+/// Real URDFs carry bare frames (no <inertial>: a `base_link` root, a sensor mount).
+/// SiLVIA with both added loads, braces, and holds with the same foot forces as without
+/// them (they weigh nothing); a bare link on a moving joint with nothing massive fixed to
+/// it is refused naming the joint (tests/cli.rs has the exit code).
+#[test]
+fn bare_frame_links_load_and_change_nothing() {
+    let dir = common::scratch("bare-frames");
+    let silvia = std::path::Path::new(robots::ROBOTS_DIR).join("silvia");
+    let urdf = std::fs::read_to_string(silvia.join("silvia.urdf")).unwrap();
+    let root = r#"<link name="base_link"/><joint name="base_to_body" type="fixed"><parent link="base_link"/><child link="body"/></joint>"#;
+    let imu = r#"<link name="imu_frame"/><joint name="imu_mount" type="fixed"><origin xyz="0 0 0.05"/><parent link="body"/><child link="imu_frame"/></joint>"#;
+    let frames = format!("{root}{imu}</robot>");
+    let frames = frames.as_str();
+    std::fs::write(dir.join("silvia.urdf"), urdf.replacen("</robot>", frames, 1)).unwrap();
+    std::fs::copy(silvia.join("robot.toml"), dir.join("robot.toml")).unwrap();
+    let scenario = std::fs::read_to_string(common::brace()).unwrap()
+        .replace("robot = \"silvia\"", &format!("robot = \"{}\"", dir.join("robot.toml").display()))
+        .replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display()));
+    std::fs::write(dir.join("brace.toml"), scenario).unwrap();
+    let options = RunOptions { duration: Some(3.0), trace_rate: 0.0, ..Default::default() };
+    let framed = run(&Setup::load(dir.join("brace.toml")).unwrap(), &options).unwrap();
+    let plain = run(&Setup::plan(brace()).unwrap(), &options).unwrap();
+    assert!(framed.outcome.success, "{}", framed.outcome.reason);
+    for (a, b) in framed.feet.iter().zip(&plain.feet) {
+        let (fa, fb) = (a.final_contact.normal_force, b.final_contact.normal_force);
+        println!("{}: {fa:.4} N with bare frames, {fb:.4} N without", a.leg);
+        assert!((fa - fb).abs() <= 1e-3 * fb, "{}: {fa} vs {fb}", a.leg);
+    }
+    // A bare link that a moving joint turns, with nothing massive fixed to it: refused.
+    let start = urdf.find("<link name=\"LF_tibia\">").unwrap();
+    let i0 = start + urdf[start..].find("<inertial>").unwrap();
+    let i1 = i0 + urdf[i0..].find("</inertial>").unwrap() + "</inertial>".len();
+    std::fs::write(dir.join("silvia.urdf"), format!("{}{}", &urdf[..i0], &urdf[i1..])).unwrap();
+    let e = robots::RobotModel::load(dir.join("robot.toml")).unwrap_err().to_string();
+    assert!(e.contains("silvia.urdf") && e.contains("joint `LF_tibia`") && e.contains("no mass"), "{e}");
+}

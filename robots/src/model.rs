@@ -38,6 +38,13 @@ pub fn find_robot(reference: &str, base: &Path) -> Result<PathBuf, RobotError> {
     }
 }
 
+/// Whether a URDF link has no mass and no inertia at all (no `<inertial>`, or one of
+/// zeros): a bare frame.
+pub fn massless(l: &urdf_rs::Link) -> bool {
+    let i = &l.inertial.inertia;
+    l.inertial.mass.value == 0.0 && [i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz].iter().all(|v| *v == 0.0)
+}
+
 /// What is physically wrong with an inertia tensor about the centre of mass, if anything:
 /// not finite, not positive definite, or principal moments that break the triangle
 /// inequality (no body has I₁ > I₂ + I₃).
@@ -136,9 +143,16 @@ impl RobotModel {
         urdf_path: PathBuf,
         urdf: urdf_rs::Robot,
     ) -> Result<Self, RobotError> {
-        // Every link has an inertia: rapier takes mass only from <inertial>.
+        // Every link has an inertia (rapier takes mass only from <inertial>), or is a bare
+        // frame: no mass and no inertia at all (a sensor mount, a URDF's `base_link`),
+        // which only a fixed joint may hold, or a moving joint together with something
+        // massive fixed to it (checked below).
         let mut total_mass = 0.0;
+        let bare = massless;
         for link in &urdf.links {
+            if bare(link) {
+                continue;
+            }
             let i = &link.inertial;
             let diag = [i.inertia.ixx, i.inertia.iyy, i.inertia.izz];
             if !(i.mass.value > 0.0) || diag.iter().any(|d| !(*d > 0.0)) {
@@ -169,6 +183,28 @@ impl RobotModel {
                     format!("is the child of two joints, `{other}` and `{}`: a URDF is a tree (name a closed loop in robot.toml instead)", j.name),
                 ));
             }
+        }
+        // A moving joint must move some mass: its child, or a link fixed to it.
+        let moved_mass = |start: &str| -> f64 {
+            let mut stack = vec![start.to_string()];
+            let mut m = 0.0;
+            while let Some(l) = stack.pop() {
+                m += urdf.links.iter().find(|x| x.name == l).map_or(0.0, |x| x.inertial.mass.value);
+                stack.extend(urdf.joints.iter().filter(|j| j.parent.link == l && j.joint_type == urdf_rs::JointType::Fixed).map(|j| j.child.link.clone()));
+            }
+            m
+        };
+        for j in urdf.joints.iter().filter(|j| j.joint_type != urdf_rs::JointType::Fixed) {
+            if !(moved_mass(&j.child.link) > 0.0) {
+                return Err(RobotError::invalid(
+                    &urdf_path,
+                    format!("joint `{}`", j.name),
+                    format!("moves link `{}`, which has no mass, nor does anything fixed to it: give it an <inertial>", j.child.link),
+                ));
+            }
+        }
+        if urdf.links.iter().any(|l| l.name == desc.body_link && bare(l)) {
+            return Err(RobotError::invalid(path, "body_link", format!("`{}` is a bare frame (no <inertial>): name the link that carries the body's mass", desc.body_link)));
         }
         for b in &desc.buses {
             if !(1..=10_500_000).contains(&b.baud) {

@@ -1,4 +1,5 @@
-//! Link flexures in rapier (`robots::Flexure`, section 4.3): the robot's URDF with each
+//! The URDF the simulator builds: the robot's, without a bare root frame (see
+//! `drop_bare_root`), and with its link flexures (`robots::Flexure`, section 4.3): each
 //! flexed link split at its flexure into two links joined by a passive revolute joint,
 //! whose spring (`MultibodyJoint::set_spring`, implicit like the servos') is the
 //! flexure's stiffness. The near half keeps the link's name and its visuals; the far
@@ -31,6 +32,7 @@ pub struct FlexureSpring {
 /// original links and joints keep their order; the halves and flexures follow them).
 pub fn flexed_urdf(robot: &RobotModel) -> (urdf_rs::Robot, Vec<FlexureSpring>) {
     let mut urdf = robot.urdf.clone();
+    drop_bare_root(&mut urdf);
     let mut springs = Vec::new();
     for f in robot.legs.iter().flat_map(|l| &l.flexures) {
         let at = [f.at.x, f.at.y, f.at.z];
@@ -82,5 +84,24 @@ fn halve(i: &mut urdf_rs::Inertial, share: f64) {
     let t = &mut i.inertia;
     for v in [&mut t.ixx, &mut t.ixy, &mut t.ixz, &mut t.iyy, &mut t.iyz, &mut t.izz] {
         *v *= share;
+    }
+}
+
+/// A URDF's root that is a bare frame (no mass, no inertia, no geometry: a `base_link`)
+/// held to one link by a fixed joint is taken out, so that the link it holds is the
+/// multibody's root. (Kept, it made rapier's free root a massless body: SiLVIA braced
+/// with 2.3 times its feet's forces; tests/world_features.rs.)
+fn drop_bare_root(urdf: &mut urdf_rs::Robot) {
+    loop {
+        let children: std::collections::BTreeSet<&str> = urdf.joints.iter().map(|j| j.child.link.as_str()).collect();
+        let Some(root) = urdf.links.iter().position(|l| !children.contains(l.name.as_str())) else { return };
+        let l = &urdf.links[root];
+        let bare = robots::massless(l) && l.collision.is_empty() && l.visual.is_empty();
+        let out: Vec<usize> = urdf.joints.iter().enumerate().filter(|(_, j)| j.parent.link == l.name).map(|(k, _)| k).collect();
+        if !bare || out.len() != 1 || urdf.joints[out[0]].joint_type != urdf_rs::JointType::Fixed {
+            return;
+        }
+        urdf.joints.remove(out[0]);
+        urdf.links.remove(root);
     }
 }
