@@ -260,7 +260,7 @@ fn flexed_force(robot: &RobotModel, leg_index: usize, q: &[f64; 3], q_cmd: &[f64
     let (mut f, mut theta, mut bend) = (f0, *q, vec![0.0; flex.len()]);
     for _ in 0..200 {
         let (_, cols) = kin.bent_jacobian(&theta, toward, flex, &bend);
-        bend = cols.iter().zip(flex).zip(&tau_f).map(|((c, fl), t)| (c.dot(&f) + t) / fl.stiffness).collect();
+        bend = robots::Flexure::bends(flex, &cols, &tau_f, &f);
         theta = kin.inverse_bent(&center, flex, &bend, theta).ok_or_else(singular)?;
         let (j, _) = kin.bent_jacobian(&theta, toward, flex, &bend);
         let tau = Vector3::from_fn(|i, _| k[i] * (theta[i] - q_cmd[i]) - tau_g[i]);

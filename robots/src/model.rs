@@ -11,6 +11,16 @@ use std::path::{Path, PathBuf};
 /// Folder holding one sub-folder per robot, each with a `robot.toml`.
 pub const ROBOTS_DIR: &str = env!("CARGO_MANIFEST_DIR");
 
+/// The workplace's public robot descriptions (URDFs not written for chimney, read in
+/// place, never copied): `$CHIMNEY_SHARED/robots`, else a `shared/robots` beside the
+/// checkout or a folder above it, else `/work/shared/robots`.
+pub fn shared_robots_dir() -> Option<PathBuf> {
+    let from_env = std::env::var_os("CHIMNEY_SHARED").map(|d| PathBuf::from(d).join("robots"));
+    let beside = Path::new(ROBOTS_DIR).ancestors().map(|a| a.join("shared/robots")).find(|p| p.is_dir());
+    let workplace = Some(PathBuf::from("/work/shared/robots")).filter(|p| p.is_dir());
+    from_env.or(beside).or(workplace)
+}
+
 /// The robots shipped in [`ROBOTS_DIR`], by folder name.
 pub fn known_robots() -> Vec<String> {
     let mut names: Vec<String> = std::fs::read_dir(ROBOTS_DIR)

@@ -75,6 +75,13 @@ impl ServoLaw {
         tau.clamp(-self.torque_max, self.torque_max)
     }
 
+    /// The goal offset that preloads the joint against its gear play for a load `tau`
+    /// (N·m, the torque the servo must take, so that it delivers `−tau`): half the play
+    /// the way the servo pushes, subtracted from the goal; zero for no load or no play.
+    pub fn preload(&self, tau: f64) -> f64 {
+        if tau == 0.0 { 0.0 } else { tau.signum() * 0.5 * self.backlash }
+    }
+
     /// The error at which the spring alone saturates, rad.
     pub fn saturation_error(&self) -> f64 {
         self.torque_max / self.stiffness + 0.5 * self.backlash

@@ -31,6 +31,14 @@ pub struct Flexure {
 impl Flexure {
     /// Share of the link's mass on the far side of the flexure (see the POLICY above).
     pub const DISTAL_SHARE: f64 = 0.5;
+
+    /// How far each of `flexures` bends (rad) under the force `f` on the contact point
+    /// (body frame) and the leg's weight: `(j_fᵀf + τ_g,f) / k_f`, with `columns` their
+    /// contact Jacobian columns and `weight` their gravity torques (the same sign
+    /// convention as the joints': `Jᵀf = k(θ − θ_cmd) − τ_g`).
+    pub fn bends(flexures: &[Flexure], columns: &[Vector3<f64>], weight: &[f64], f: &Vector3<f64>) -> Vec<f64> {
+        flexures.iter().zip(columns).zip(weight).map(|((fl, c), t)| (c.dot(f) + t) / fl.stiffness).collect()
+    }
 }
 
 impl LegKinematics {
@@ -114,7 +122,8 @@ impl crate::RobotModel {
         let kin = &l.kinematics;
         let mut theta = *q;
         if !l.flexures.is_empty() {
-            let sag: Vec<f64> = kin.flexure_gravity_torque(q, g, &l.flexures).iter().zip(&l.flexures).map(|(t, f)| t / f.stiffness).collect();
+            let weight = kin.flexure_gravity_torque(q, g, &l.flexures);
+            let sag = Flexure::bends(&l.flexures, &vec![Vector3::zeros(); l.flexures.len()], &weight, &Vector3::zeros());
             theta = kin.inverse_bent(&kin.foot_center(q), &l.flexures, &sag, *q).unwrap_or(*q);
         }
         let tau_g = kin.gravity_torque(&theta, g);
@@ -143,7 +152,7 @@ impl crate::RobotModel {
         let Some(f) = kin.contact_jacobian(q, toward).transpose().try_inverse().map(|m| m * jt_f) else { return kin.contact_point(q, toward) };
         let cols = kin.flexure_jacobian(q, toward, &l.flexures);
         let tau_f = kin.flexure_gravity_torque(q, g, &l.flexures);
-        let bend: Vec<f64> = cols.iter().zip(&l.flexures).zip(&tau_f).map(|((c, fl), t)| (c.dot(&f) + t) / fl.stiffness).collect();
+        let bend = Flexure::bends(&l.flexures, &cols, &tau_f, &f);
         kin.frames_bent(q, &l.flexures, &bend).foot_center + toward.normalize() * kin.foot_radius
     }
 }

@@ -198,15 +198,9 @@ fn a_hexapod_with_four_joint_legs_a_prismatic_foot_and_a_mimic_joint() {
     check("hexapod with mimic and prismatic", &chain, &Point3::origin(), &[0.0, 0.3, 0.8, 0.02], 20, 9);
 }
 
-/// The public URDFs, read where the project's workplace keeps them, not copied into the
-/// project: `$CHIMNEY_SHARED/robots`, else `shared/robots` beside the checkout or a
-/// folder above it, else the workplace's `/work/shared/robots`.
+/// A public URDF, where the workplace keeps them (`robots::shared_robots_dir`).
 fn shared(robot: &str) -> PathBuf {
-    let from_env = std::env::var_os("CHIMNEY_SHARED").map(|d| PathBuf::from(d).join("robots"));
-    let beside = Path::new(env!("CARGO_MANIFEST_DIR")).ancestors().map(|a| a.join("shared/robots")).find(|p| p.is_dir());
-    let workplace = Some(PathBuf::from("/work/shared/robots")).filter(|p| p.is_dir());
-    let dir = from_env.or(beside).or(workplace).unwrap_or_else(|| panic!("no shared/robots folder beside {} or at /work/shared (set CHIMNEY_SHARED to the folder holding robots/)", env!("CARGO_MANIFEST_DIR")));
-    dir.join(robot)
+    robots::shared_robots_dir().expect("a shared/robots folder beside the checkout or at /work/shared (set CHIMNEY_SHARED to the folder holding robots/)").join(robot)
 }
 
 /// Real URDFs as they come: fixed joints and mounting links, offsets along joint axes,

@@ -41,19 +41,26 @@ pub struct RobotHardware {
 pub struct SensedHistory {
     /// `(run time, the joints' servos then)`, oldest first.
     states: std::collections::VecDeque<(f64, Vec<Servo>)>,
+    /// Forgotten records' buffers, reused (a record is taken every physics step).
+    spare: Vec<Vec<Servo>>,
 }
 
 impl SensedHistory {
     /// Records the joints as they are at the start of the step at `t`.
     pub fn record(&mut self, t: f64, servos: &[Servo]) {
-        self.states.push_back((t, servos.to_vec()));
+        let mut buffer = self.spare.pop().unwrap_or_default();
+        buffer.clear();
+        buffer.extend_from_slice(servos);
+        self.states.push_back((t, buffer));
     }
 
     /// Forgets the steps before the one at `t` (reads begun at `t` need none older),
     /// however long the reads then take (timeouts included).
     pub fn forget_before(&mut self, t: f64) {
         while self.states.len() > 1 && self.states[1].0 <= t + 1e-9 {
-            self.states.pop_front();
+            if let Some((_, buffer)) = self.states.pop_front() {
+                self.spare.push(buffer);
+            }
         }
     }
 

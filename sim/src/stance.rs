@@ -114,11 +114,9 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
             // forces depend on the path: without this, 4.5 % off the plan, with it 3.4 %).
             for k in 0..3 {
                 let (j, tau) = (leg.joints[k], fp.torques[ci][k]);
-                if tau != 0.0 {
-                    let pre = tau.signum() * 0.5 * robot.joints[j].law.backlash;
-                    q[k] -= pre;
-                    plan.q_hover[j] -= pre;
-                }
+                let pre = robot.joints[j].law.preload(tau);
+                q[k] -= pre;
+                plan.q_hover[j] -= pre;
                 plan.q_push[j] = q[k];
             }
             if let Some(f) = plan.footholds[c.leg].as_mut() {

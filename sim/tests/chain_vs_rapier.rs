@@ -47,10 +47,7 @@ fn rapier_poses(urdf: &urdf_rs::Robot, q: &HashMap<String, f64>) -> HashMap<Stri
 }
 
 fn shared(robot: &str) -> PathBuf {
-    let from_env = std::env::var_os("CHIMNEY_SHARED").map(|d| PathBuf::from(d).join("robots"));
-    let beside = Path::new(env!("CARGO_MANIFEST_DIR")).ancestors().map(|a| a.join("shared/robots")).find(|p| p.is_dir());
-    let workplace = Some(PathBuf::from("/work/shared/robots")).filter(|p| p.is_dir());
-    from_env.or(beside).or(workplace).expect("a shared/robots folder (set CHIMNEY_SHARED)").join(robot)
+    robots::shared_robots_dir().expect("a shared/robots folder beside the checkout or at /work/shared (set CHIMNEY_SHARED)").join(robot)
 }
 
 #[test]

@@ -130,7 +130,7 @@ impl ClimbController {
                 let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
                 q = self.robot.holding_goals(li, &q, &g_body);
                 for j in 0..3 {
-                    q[j] -= tau_g[j].signum() * 0.5 * self.robot.joints[leg.joints[j]].law.backlash;
+                    q[j] -= self.robot.joints[leg.joints[j]].law.preload(tau_g[j]);
                 }
             } else {
                 let pre = phase.preload_at(li, s);

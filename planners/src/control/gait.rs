@@ -147,10 +147,7 @@ impl Phase {
 fn preloads(robot: &RobotModel, posture: &Posture, fp: &ForcePlan, into: &mut [[f64; 3]]) {
     for (c, contact) in posture.contacts.iter().enumerate() {
         let leg = &robot.legs[contact.leg];
-        into[contact.leg] = [0, 1, 2].map(|k| {
-            let tau = fp.torques[c][k];
-            if tau == 0.0 { 0.0 } else { tau.signum() * 0.5 * robot.joints[leg.joints[k]].law.backlash }
-        });
+        into[contact.leg] = [0, 1, 2].map(|k| robot.joints[leg.joints[k]].law.preload(fp.torques[c][k]));
     }
 }
 
