@@ -41,7 +41,8 @@ fn the_structure_takes_30_percent_of_the_toe_compliance() {
     for (leg, cj, cs) in compliances(&setup) {
         let share = cs.trace() / (cj + cs).trace();
         println!("{leg}: structure {:.1} % of the toe compliance", share * 100.0);
-        assert!((0.25..0.35).contains(&share), "{leg}: {share}");
+        // README: 29.6-30.8 % by leg.
+        assert!((0.29..0.315).contains(&share), "{leg}: {share}");
         shares.push(share);
     }
     let mean = shares.iter().sum::<f64>() / shares.len() as f64;
@@ -99,7 +100,8 @@ fn a_flexible_leg_pushes_as_the_model_with_link_springs_says() {
     // Softer than the rigid leg, by the model's ratio.
     let (ratio, model_ratio) = (flex.dot(&n) / rigid.dot(&n), flex_exact.dot(&n) / rigid_exact.dot(&n));
     println!("normal force ratio flexible / rigid: simulator {ratio:.3}, model {model_ratio:.3}");
-    assert!(model_ratio < 0.9, "the links should soften the leg: {model_ratio}");
+    // README: 17 % less than rigid (measured 0.828).
+    assert!((ratio - 0.828).abs() < 0.01, "the links should soften the leg by 17 %: {ratio}");
     assert!((ratio - model_ratio).abs() < 0.01, "{ratio} vs {model_ratio}");
 }
 
@@ -116,6 +118,9 @@ fn with_flexible_links_the_brace_holds_to_its_plan() {
 
     println!("force plan vs simulation with flexible links: median {:.2} %, worst {:.2} %; creep {:.4} mm/s", median * 100.0, e[e.len() - 1] * 100.0, r.creep_speed.unwrap() * 1e3);
     assert!(r.outcome.success, "{}", r.outcome.reason);
+    // The same scenario again: the same result, byte for byte.
+    let again = run(&setup, &RunOptions { duration: Some(3.0), trace_rate: 0.0, ..Default::default() }).unwrap();
+    assert_eq!(serde_json::to_string(&again).unwrap(), serde_json::to_string(&r).unwrap());
     // Measured 0.95 % (rigid links: 0.7 %, tests/world_features.rs): the plan's commands
     // come from the bent leg model, and the hover goals make up for the flexures' sag.
     assert!(median < 0.015, "{median}");
@@ -143,4 +148,37 @@ fn a_climb_round_with_flexible_links_meets_its_plans() {
     // Measured 0.057 m, 2.3 % / 6.4 % (rigid links: 0.058 m, 1.8 %).
     assert!(c.height_climbed > 0.05, "{}", c.height_climbed);
     assert!(c.force_error_median < 0.04 && c.force_error_p90 < 0.10, "{} {}", c.force_error_median, c.force_error_p90);
+}
+
+/// Flexures anywhere: the test puts them on other links, points and axes than SiLVIA's
+/// own (the coxa bending about its pitch axis, the tibia about a diagonal of its y and z
+/// axes), and one leg pushed 2 cm still pushes as the bent-leg model says, softer than
+/// with rigid links (102 N).
+#[test]
+fn flexures_on_other_links_and_axes_push_as_the_model_says() {
+    let mut loaded = flexible(common::brace());
+    let sc = &mut loaded.scenario;
+    sc.stance.feet.retain(|k, _| k == "LM");
+    sc.stance.push = 0.02;
+    sc.physics.gravity = 0.0;
+    let li = loaded.robot.legs.iter().position(|l| l.name == "LM").unwrap();
+    let leg = &mut loaded.robot.legs[li];
+    let flex = |link: &str, segment, at: [f64; 3], axis: [f64; 3], stiffness| robots::Flexure { link: link.into(), segment, at: at.into(), axis: nalgebra::Unit::new_normalize(axis.into()), stiffness, damping: 1e-3 * stiffness };
+    leg.flexures = vec![flex("LM_coxa", 0, [0.03, 0.0, 0.0], [0.0, 1.0, 0.0], 150.0), flex("LM_tibia", 2, [0.25, 0.0, 0.0], [0.0, 1.0, 1.0], 80.0)];
+    let setup = Setup::plan(loaded).unwrap();
+    let mut run = Run::new(&setup, BuildOptions { fixed_base: true }).unwrap();
+    for _ in 0..1500 {
+        run.step();
+    }
+    let measured = foot_contact(run.physics(), li).force();
+    let hold = setup.stance.footholds[li].clone().unwrap();
+    let body = setup.stance.body_pose;
+    let posture = setup.stance.posture(&setup.world);
+    let model = posture.model(&setup.robot, 0.0).unwrap();
+    let commanded = [body.inverse() * (hold.contact - hold.normal * 0.02)];
+    let bent = posture.foot_forces(&setup.robot, &model, &commanded, 0.0).unwrap()[0];
+    let err = (measured - bent).norm() / bent.norm();
+    println!("coxa and diagonal tibia flexures: simulator {:.2?} N, bent model {:.2?} N, {:.2} % apart", measured.as_slice(), bent.as_slice(), err * 100.0);
+    assert!(err < 0.015, "{:.2} %", err * 100.0);
+    assert!(-measured.y < 95.0, "the flexures should soften the push: {measured}");
 }

@@ -56,7 +56,8 @@ fn check(name: &str, chain: &Chain, at: &Point3<f64>, reference: &[f64], n: usiz
         let j = chain.jacobian(&q, at);
         let fd = finite_difference(chain, &q, at);
         worst_j = worst_j.max((&j - &fd).abs().max() / fd.abs().max().max(1e-3));
-        assert!(worst_j < 1e-6, "{name}: Jacobian off finite differences by {worst_j} at {q:?}:\n{j}\n{fd}");
+        // Measured at most 9.6e-10 of the largest entry (central differences, h = 1e-6).
+        assert!(worst_j < 2e-9, "{name}: Jacobian off finite differences by {worst_j} at {q:?}:\n{j}\n{fd}");
         let target = chain.point(&q, at);
         let sol = chain.inverse(name, &target, at, reference, &IkSettings::default()).unwrap_or_else(|e| panic!("{name}: {e} (from {q:?})"));
         let miss = (chain.point(&sol, at) - target).norm();
@@ -67,7 +68,7 @@ fn check(name: &str, chain: &Chain, at: &Point3<f64>, reference: &[f64], n: usiz
         solved += 1;
     }
     println!("{name}: {} DoF, Jacobian within {worst_j:.1e} of finite differences, {solved}/{n} IK round trips", chain.dof());
-    assert!(worst_j < 1e-6, "{name}: Jacobian off finite differences by {worst_j}");
+    assert!(worst_j < 2e-9, "{name}: Jacobian off finite differences by {worst_j}");
 }
 
 fn load(path: &Path) -> urdf_rs::Robot {
