@@ -107,7 +107,10 @@ impl Drive {
                     b.reading = Some((t0, t));
                     b.history.forget_before(t);
                 }
-                b.history.record(t, servos);
+                // The joints of each step the reads span, for the statuses built in it.
+                if b.reading.is_some() {
+                    b.history.record(t, servos);
+                }
                 if let Some((t0, begun)) = b.reading.filter(|&(_, begun)| t >= begun + b.read_times[0].min(b.read_times[1]) - 1e-9) {
                     b.receive(t0, begun, t, robot, scenario, servos, task);
                 }
