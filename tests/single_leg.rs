@@ -50,7 +50,7 @@ fn contact_force_matches_limb_stiffness_for_a_2cm_push() {
     let measured = foot_contact(run.physics(), leg).force();
     // The torques the servos report are the ones the wall's force balances: τ = −Jᵀf (eq 4.3).
     let l = &setup.robot.legs[leg];
-    let q = l.joints.map(|jj| run.servos()[jj].position);
+    let q: Vec<f64> = l.joints.iter().map(|&jj| run.servos()[jj].position).collect();
     let reaction = kin.contact_jacobian(&q, &toward).transpose() * (r.transpose() * measured);
     // README: within 0.01 %; asserted at that, on the joints that carry the push.
     for k in 0..3 {
@@ -81,7 +81,7 @@ fn a_push_beyond_the_limit_saturates_at_tau_max() {
     let tau_max = setup.robot.joints[l.joints[k_sat]].law.torque_max;
     assert!(demand > 1.2 * tau_max, "push should ask for more than the limit: {demand} vs {tau_max}");
     // ...and the torque the wall's force makes about it, τ = Jᵀf (eq 4.3), is the limit.
-    let q = l.joints.map(|j| run.servos()[j].position);
+    let q: Vec<f64> = l.joints.iter().map(|&j| run.servos()[j].position).collect();
     let hold = setup.stance.footholds[leg].as_ref().unwrap();
     let body = setup.stance.body_pose;
     let toward = body.rotation.inverse() * -hold.normal;

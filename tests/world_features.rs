@@ -77,7 +77,7 @@ fn backlash_shifts_the_zero_force_point() {
         setup.scenario.stance.feet.retain(|k, _| k == "LM");
         setup.scenario.physics.gravity = 0.0;
         let leg = setup.robot.legs.iter().position(|l| l.name == "LM").unwrap();
-        for j in setup.robot.legs[leg].joints {
+        for j in setup.robot.legs[leg].joints.clone() {
             setup.robot.joints[j].law.backlash = band;
         }
         let setup = Setup::plan(setup).unwrap();
@@ -85,7 +85,7 @@ fn backlash_shifts_the_zero_force_point() {
         while run.physics().time < 1.5 {
             run.step();
         }
-        let torques = setup.robot.legs[leg].joints.map(|j| run.servos()[j].torque());
+        let torques: Vec<f64> = setup.robot.legs[leg].joints.iter().map(|&j| run.servos()[j].torque()).collect();
         (foot_contact(run.physics(), leg).force(), torques)
     };
     let (f0, t0) = one_leg(0.0);

@@ -6,20 +6,33 @@
 //! the body reference point (the body link origin), and the body deflection
 //! `δCM = [δd, δθ]` is the small translation and rotation of that point.
 
-use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3, Vector6};
+use nalgebra::{DVector, Matrix3, Matrix3xX, Matrix6, SMatrix, Vector3, Vector6};
 use std::ops::AddAssign;
 
 /// Limb stiffness by the virtual joint method, eq 4.7: `K = (J k⁻¹ Jᵀ)⁻¹`, with `J` the
-/// 3x3 foot Jacobian at the contact point (eq 4.2) and `k = diag(k_i)` the joint
-/// stiffnesses (eq 4.6, N·m/rad). Returns N/m, or `None` at a singular posture.
-pub fn limb_stiffness(jacobian: &Matrix3<f64>, joint_stiffness: &[f64; 3]) -> Option<Matrix3<f64>> {
-    joint_compliance(jacobian, joint_stiffness).try_inverse()
+/// 3×N foot Jacobian at the contact point (eq 4.2) and `k = diag(k_i)` the N joint
+/// stiffnesses (eq 4.6, N·m/rad). Returns N/m, or `None` at a singular posture (a leg of
+/// fewer than three joints is always singular: it cannot yield in some direction).
+pub fn limb_stiffness(jacobian: &Matrix3xX<f64>, joint_stiffness: &[f64]) -> Option<Matrix3<f64>> {
+    invert_compliance(joint_compliance(jacobian, joint_stiffness))
+}
+
+/// A compliance's inverse, `None` when it is singular to rounding (its smallest
+/// eigenvalue under 1e-12 of its largest: a direction the leg does not yield in).
+fn invert_compliance(c: Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let e = c.symmetric_eigenvalues();
+    if !(e.min() > 1e-12 * e.max().abs()) {
+        return None;
+    }
+    c.try_inverse()
 }
 
 /// The joints' share of a limb's compliance, `J k⁻¹ Jᵀ` (m/N), eq 4.7 before inversion.
-pub fn joint_compliance(jacobian: &Matrix3<f64>, joint_stiffness: &[f64; 3]) -> Matrix3<f64> {
-    let k_inv = Matrix3::from_diagonal(&Vector3::from(joint_stiffness.map(|k| 1.0 / k)));
-    jacobian * k_inv * jacobian.transpose()
+pub fn joint_compliance(jacobian: &Matrix3xX<f64>, joint_stiffness: &[f64]) -> Matrix3<f64> {
+    assert_eq!(jacobian.ncols(), joint_stiffness.len(), "one stiffness per Jacobian column");
+    let k_inv = DVector::from_iterator(joint_stiffness.len(), joint_stiffness.iter().map(|k| 1.0 / k));
+    let scaled = Matrix3xX::from_fn(jacobian.ncols(), |r, c| jacobian[(r, c)] * k_inv[c]);
+    scaled * jacobian.transpose()
 }
 
 /// The structure's share, `Σ j_f j_fᵀ / k_f` (m/N): a virtual spring of stiffness `k_f`
@@ -30,8 +43,8 @@ pub fn structure_compliance(flexures: &[(Vector3<f64>, f64)]) -> Matrix3<f64> {
 }
 
 /// Limb stiffness with flexible links: `K = (J k⁻¹ Jᵀ + Σ j_f j_fᵀ / k_f)⁻¹`.
-pub fn limb_stiffness_with_structure(jacobian: &Matrix3<f64>, joint_stiffness: &[f64; 3], flexures: &[(Vector3<f64>, f64)]) -> Option<Matrix3<f64>> {
-    (joint_compliance(jacobian, joint_stiffness) + structure_compliance(flexures)).try_inverse()
+pub fn limb_stiffness_with_structure(jacobian: &Matrix3xX<f64>, joint_stiffness: &[f64], flexures: &[(Vector3<f64>, f64)]) -> Option<Matrix3<f64>> {
+    invert_compliance(joint_compliance(jacobian, joint_stiffness) + structure_compliance(flexures))
 }
 
 /// `P_i` of eq 4.13: the cross-product matrix of `r_i`, so that `P_i f = r_i × f`.
@@ -130,13 +143,37 @@ pub fn gravity_load(mass: f64, com: &Vector3<f64>, g: f64) -> Vector6<f64> {
 mod tests {
     use super::*;
 
+    fn dynamic(j: &Matrix3<f64>) -> Matrix3xX<f64> {
+        Matrix3xX::from_column_slice(j.as_slice())
+    }
+
+    #[test]
+    fn a_redundant_leg_is_softer_than_its_three_first_joints() {
+        // A fourth joint in parallel adds compliance J₄J₄ᵀ/k₄: the leg is softer, and its
+        // stiffness still maps the foot's deflection back to the force.
+        let j3 = Matrix3::new(0.1, -0.3, 0.05, 0.4, 0.2, -0.1, 0.0, 0.35, 0.3);
+        let mut j4 = Matrix3xX::zeros(4);
+        j4.columns_mut(0, 3).copy_from(&j3);
+        j4.set_column(3, &Vector3::new(0.2, 0.1, -0.25));
+        let k = [120.0, 90.0, 150.0, 60.0];
+        let stiff = limb_stiffness(&j4, &k).unwrap();
+        let f = Vector3::new(3.0, -20.0, 7.0);
+        let tau = j4.transpose() * f;
+        let dtheta = DVector::from_fn(4, |i, _| tau[i] / k[i]);
+        assert!((stiff * (&j4 * dtheta) - f).norm() < 1e-9);
+        let three = limb_stiffness(&dynamic(&j3), &k[..3]).unwrap();
+        assert!((three - stiff).symmetric_eigenvalues().iter().all(|e| *e > -1e-9));
+        // Two joints cannot yield in every direction: no finite stiffness.
+        assert!(limb_stiffness(&j4.columns(0, 2).into_owned(), &k[..2]).is_none());
+    }
+
     #[test]
     fn stiffness_reproduces_joint_springs() {
         // A force f at the foot loads the joints with τ = Jᵀf (eq 4.3), which deflect by
         // δθ = k⁻¹τ (eq 4.5) and move the foot by δX = Jδθ (eq 4.2); K must map δX back to f.
         let j = Matrix3::new(0.1, -0.3, 0.05, 0.4, 0.2, -0.1, 0.0, 0.35, 0.3);
         let k = [120.0, 90.0, 150.0];
-        let stiff = limb_stiffness(&j, &k).unwrap();
+        let stiff = limb_stiffness(&dynamic(&j), &k).unwrap();
         let f = Vector3::new(3.0, -20.0, 7.0);
         let tau = j.transpose() * f;
         let dtheta = Vector3::new(tau.x / k[0], tau.y / k[1], tau.z / k[2]);
@@ -152,7 +189,7 @@ mod tests {
         let j = Matrix3::new(0.1, -0.3, 0.05, 0.4, 0.2, -0.1, 0.0, 0.35, 0.3);
         let k = [120.0, 90.0, 150.0];
         let flex = [(Vector3::new(0.0, 0.2, -0.1), 400.0), (Vector3::new(0.1, 0.0, 0.3), 250.0)];
-        let stiff = limb_stiffness_with_structure(&j, &k, &flex).unwrap();
+        let stiff = limb_stiffness_with_structure(&dynamic(&j), &k, &flex).unwrap();
         let f = Vector3::new(3.0, -20.0, 7.0);
         let tau = j.transpose() * f;
         let mut dx = j * Vector3::new(tau.x / k[0], tau.y / k[1], tau.z / k[2]);
@@ -161,14 +198,14 @@ mod tests {
         }
         assert!((stiff * dx - f).norm() < 1e-9);
         // Softer than the joints alone in every direction.
-        let rigid = limb_stiffness(&j, &k).unwrap();
+        let rigid = limb_stiffness(&dynamic(&j), &k).unwrap();
         assert!((rigid - stiff).symmetric_eigenvalues().iter().all(|e| *e > -1e-9));
     }
 
     #[test]
     fn singular_posture_has_no_stiffness() {
         let j = Matrix3::new(1.0, 2.0, 0.0, 2.0, 4.0, 0.0, 0.0, 0.0, 1.0);
-        assert!(limb_stiffness(&j, &[1.0, 1.0, 1.0]).is_none());
+        assert!(limb_stiffness(&dynamic(&j), &[1.0, 1.0, 1.0]).is_none());
     }
 
     fn feet(n: usize) -> Vec<FootCompliance> {

@@ -4,7 +4,7 @@
 //! the gravity load.
 
 use crate::compliance::{gravity_load, limb_stiffness_with_structure, FootCompliance};
-use nalgebra::{Isometry3, Matrix3, Point3, Vector3, Vector6};
+use nalgebra::{DVector, Isometry3, Matrix3xX, Point3, Vector3, Vector6};
 use crate::PlannerError;
 use robots::{RobotError, RobotModel};
 use worlds::{ContactSurface, World};
@@ -69,12 +69,12 @@ pub struct PostureModel {
     /// Per contact (same order as `Posture::contacts`).
     pub feet: Vec<FootCompliance>,
     /// Contact Jacobians `J_i` in world axes (`τ_i = J_iᵀ f_i`, eq 4.3).
-    pub jacobians: Vec<Matrix3<f64>>,
+    pub jacobians: Vec<Matrix3xX<f64>>,
     /// Torque limit of each contact leg's joints, N·m.
-    pub torque_max: Vec<[f64; 3]>,
+    pub torque_max: Vec<Vec<f64>>,
     /// Generalized gravity force on each contact leg's joints (its own weight), N·m:
     /// the servos deliver `−(Jᵀf + τ_g)`.
-    pub gravity_torques: Vec<Vector3<f64>>,
+    pub gravity_torques: Vec<DVector<f64>>,
     /// Gravity on the whole robot at its centre of mass, `[F_tot; M_tot]` about the body origin.
     pub load: Vector6<f64>,
     /// Centre of mass relative to the body origin, world axes, m.
@@ -87,15 +87,15 @@ impl Posture {
     pub fn joint_angles(&self, robot: &RobotModel) -> Result<Vec<f64>, RobotError> {
         let mut q = vec![0.0; robot.joints.len()];
         for leg in &robot.legs {
-            for k in 0..3 {
-                q[leg.joints[k]] = leg.rest[k];
+            for (&j, r) in leg.joints.iter().zip(&leg.rest) {
+                q[j] = *r;
             }
         }
         for c in &self.contacts {
             let leg = &robot.legs[c.leg];
             let ql = leg.kinematics.reach_in(&self.body, &c.point, &-c.normal)?;
-            for k in 0..3 {
-                q[leg.joints[k]] = ql[k];
+            for (&j, v) in leg.joints.iter().zip(&ql) {
+                q[j] = *v;
             }
         }
         Ok(q)
@@ -112,7 +112,7 @@ impl Posture {
         let mut gravity_torques = Vec::new();
         for c in &self.contacts {
             let leg = &robot.legs[c.leg];
-            let ql = leg.joints.map(|j| q[j]);
+            let ql = robot.leg_angles(c.leg, &q);
             let toward = self.body.rotation.inverse() * -c.normal;
             let j_body = leg.kinematics.contact_jacobian(&ql, &toward);
             let k = robot.leg_joint_stiffness(c.leg);
@@ -123,7 +123,7 @@ impl Posture {
             // The leg's weight deflects its joints by k⁻¹τ_g, which moves the foot by J k⁻¹ τ_g,
             // and its flexures by τ_g,f / k_f, which moves it by j_f τ_g,f / k_f.
             let tau_g = leg.kinematics.gravity_torque(&ql, &g_body);
-            let sag = j_world * Vector3::new(tau_g.x / k[0], tau_g.y / k[1], tau_g.z / k[2]) + rot * flexure_sag(leg, &ql, &toward, &g_body);
+            let sag = &j_world * DVector::from_fn(k.len(), |i, _| tau_g[i] / k[i]) + rot * flexure_sag(leg, &ql, &toward, &g_body);
             feet.push(FootCompliance {
                 position: c.point.coords - self.body.translation.vector,
                 stiffness: k_world,
@@ -131,7 +131,7 @@ impl Posture {
             });
             jacobians.push(j_world);
             gravity_torques.push(tau_g);
-            torque_max.push(leg.joints.map(|j| robot.joints[j].law.torque_max));
+            torque_max.push(leg.joints.iter().map(|&j| robot.joints[j].law.torque_max).collect());
         }
         let com = rot * robot.center_of_mass(&q).coords;
         let load = gravity_load(robot.total_mass, &com, g);
@@ -141,13 +141,13 @@ impl Posture {
 
 /// Each flexure of `leg` as a virtual spring at the contact point: its Jacobian column
 /// (body frame) and stiffness.
-fn flexure_springs(leg: &robots::Leg, q: &[f64; 3], toward: &Vector3<f64>) -> Vec<(Vector3<f64>, f64)> {
+fn flexure_springs(leg: &robots::Leg, q: &[f64], toward: &Vector3<f64>) -> Vec<(Vector3<f64>, f64)> {
     let cols = leg.kinematics.flexure_jacobian(q, toward, &leg.flexures);
     cols.into_iter().zip(&leg.flexures).map(|(j, f)| (j, f.stiffness)).collect()
 }
 
 /// How far the leg's weight moves its contact point by bending its flexures, body frame.
-fn flexure_sag(leg: &robots::Leg, q: &[f64; 3], toward: &Vector3<f64>, g_body: &Vector3<f64>) -> Vector3<f64> {
+fn flexure_sag(leg: &robots::Leg, q: &[f64], toward: &Vector3<f64>, g_body: &Vector3<f64>) -> Vector3<f64> {
     let tau = leg.kinematics.flexure_gravity_torque(q, g_body, &leg.flexures);
     flexure_springs(leg, q, toward).iter().zip(tau).map(|((j, k), t)| j * (t / k)).sum()
 }
@@ -195,15 +195,14 @@ impl Posture {
         let mut out = Vec::with_capacity(self.contacts.len());
         for (c, cmd) in self.contacts.iter().zip(commanded) {
             let leg = &robot.legs[c.leg];
-            let q = leg.joints.map(|j| model.q[j]);
+            let q = robot.leg_angles(c.leg, &model.q);
             let toward = rot.inverse() * -c.normal;
             let q_cmd = leg.kinematics.inverse_contact(cmd, &toward)?;
             let j = leg.kinematics.contact_jacobian(&q, &toward);
             let k = robot.leg_joint_stiffness(c.leg);
             let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
-            let tau = Vector3::from_fn(|i, _| k[i] * (q[i] - q_cmd[i]) - tau_g[i]);
-            let jt_inv = j.transpose().try_inverse().ok_or_else(|| PlannerError::Singular { leg: leg.name.clone() })?;
-            let mut f = jt_inv * tau;
+            let tau = DVector::from_fn(k.len(), |i, _| k[i] * (q[i] - q_cmd[i]) - tau_g[i]);
+            let mut f = force_from_torques(&j, &tau).ok_or_else(|| PlannerError::Singular { leg: leg.name.clone() })?;
             if !leg.flexures.is_empty() {
                 f = flexed_force(robot, c.leg, &q, &q_cmd, &toward, &g_body, f)?;
             }
@@ -249,7 +248,7 @@ impl Posture {
 /// is small beside a brace's push). A fixed point, contracting by about the structure's
 /// share of the compliance each iteration; `f0` is the straight-link force.
 #[allow(clippy::too_many_arguments)]
-fn flexed_force(robot: &RobotModel, leg_index: usize, q: &[f64; 3], q_cmd: &[f64; 3], toward: &Vector3<f64>, g_body: &Vector3<f64>, f0: Vector3<f64>) -> Result<Vector3<f64>, PlannerError> {
+fn flexed_force(robot: &RobotModel, leg_index: usize, q: &[f64], q_cmd: &[f64], toward: &Vector3<f64>, g_body: &Vector3<f64>, f0: Vector3<f64>) -> Result<Vector3<f64>, PlannerError> {
     let leg = &robot.legs[leg_index];
     let (kin, flex) = (&leg.kinematics, &leg.flexures);
     let k = robot.leg_joint_stiffness(leg_index);
@@ -257,14 +256,14 @@ fn flexed_force(robot: &RobotModel, leg_index: usize, q: &[f64; 3], q_cmd: &[f64
     let tau_f = kin.flexure_gravity_torque(q, g_body, flex);
     let tau_g = kin.gravity_torque(q, g_body);
     let singular = || PlannerError::Singular { leg: leg.name.clone() };
-    let (mut f, mut theta, mut bend) = (f0, *q, vec![0.0; flex.len()]);
+    let (mut f, mut theta, mut bend) = (f0, q.to_vec(), vec![0.0; flex.len()]);
     for _ in 0..200 {
         let (_, cols) = kin.bent_jacobian(&theta, toward, flex, &bend);
         bend = robots::Flexure::bends(flex, &cols, &tau_f, &f);
-        theta = kin.inverse_bent(&center, flex, &bend, theta).ok_or_else(singular)?;
+        theta = kin.inverse_bent(&center, flex, &bend, &theta).ok_or_else(singular)?;
         let (j, _) = kin.bent_jacobian(&theta, toward, flex, &bend);
-        let tau = Vector3::from_fn(|i, _| k[i] * (theta[i] - q_cmd[i]) - tau_g[i]);
-        let next = j.transpose().try_inverse().ok_or_else(singular)? * tau;
+        let tau = DVector::from_fn(k.len(), |i, _| k[i] * (theta[i] - q_cmd[i]) - tau_g[i]);
+        let next = force_from_torques(&j, &tau).ok_or_else(singular)?;
         let step = (next - f).norm();
         f = next;
         if step < 1e-10 * (1.0 + f.norm()) {
@@ -272,4 +271,13 @@ fn flexed_force(robot: &RobotModel, leg_index: usize, q: &[f64; 3], q_cmd: &[f64
         }
     }
     Ok(f)
+}
+
+/// The contact force `f` whose joint torques `Jᵀf` are `tau` (eq 4.3 solved for `f`):
+/// exact for a leg of three joints, least squares for more (the torques a redundant
+/// leg's springs put in `Jᵀ`'s null space hold no force); `None` at a singular posture.
+pub fn force_from_torques(jacobian: &Matrix3xX<f64>, tau: &DVector<f64>) -> Option<Vector3<f64>> {
+    let jjt = jacobian * jacobian.transpose();
+    let f = jjt.try_inverse()? * (jacobian * tau);
+    f.iter().all(|x| x.is_finite()).then_some(f)
 }

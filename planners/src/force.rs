@@ -81,7 +81,7 @@ pub struct ForcePlan {
     /// The wall's force on each foot, N (world frame).
     pub forces: Vec<Vector3<f64>>,
     /// Joint torques `τᵢ = Jᵢᵀfᵢ + τ_g,ᵢ`, N·m (the servos deliver minus these).
-    pub torques: Vec<Vector3<f64>>,
+    pub torques: Vec<nalgebra::DVector<f64>>,
     /// Commanded contact points in the body frame: what the stance controller sends
     /// (through inverse kinematics) so that compliance produces `forces`.
     pub commanded: Vec<Point3<f64>>,
@@ -164,8 +164,8 @@ fn build(posture: &Posture, model: &PostureModel, settings: &ForceSettings, fam:
         // Eq 4.3 with the leg's weight, τ = Jᵀf + τ_g, in |τ| ≤ τ_max S_τ_inv.
         for c in 0..n {
             let jt = model.jacobians[c].transpose();
-            let tg = model.gravity_torques[c];
-            for k in 0..3 {
+            let tg = &model.gravity_torques[c];
+            for k in 0..jt.nrows() {
                 let tmax = model.torque_max[c][k];
                 for sign in [1.0, -1.0] {
                     let mut e: Vec<(usize, f64)> = (0..3).map(|col| (v_force(c, col), sign * jt[(k, col)])).collect();
@@ -257,11 +257,11 @@ pub fn plan_forces(robot: &RobotModel, posture: &Posture, settings: &ForceSettin
             *cmd -= body.rotation.inverse() * (k_inv[c] * (forces[c] - f0[c]));
         }
     }
-    let torques: Vec<Vector3<f64>> = forces.iter().enumerate().map(|(c, f)| model.jacobians[c].transpose() * f + model.gravity_torques[c]).collect();
+    let torques: Vec<nalgebra::DVector<f64>> = forces.iter().enumerate().map(|(c, f)| model.jacobians[c].transpose() * f + &model.gravity_torques[c]).collect();
     let s_tau = torques
         .iter()
         .zip(&model.torque_max)
-        .flat_map(|(t, m)| (0..3).map(move |k| m[k] / t[k].abs()))
+        .flat_map(|(t, m)| (0..t.len()).map(move |k| m[k] / t[k].abs()))
         .fold(f64::INFINITY, f64::min);
     let s_mu = posture.contacts.iter().zip(&forces).map(|(c, f)| friction_safety(f, &c.normal, c.mu)).fold(f64::INFINITY, f64::min);
     let deflections = posture.contacts.iter().zip(&commanded).map(|(c, cmd)| body * cmd - c.point).collect();

@@ -173,8 +173,21 @@ impl Chain {
         self.joints.iter().filter(|j| j.mimic.is_none()).count()
     }
 
+    /// For each joint (mimic joints included), the coordinate it moves with and how
+    /// much: `(k, 1)` for the k-th coordinate, `(master, multiplier)` for a mimic joint.
+    pub fn coordinate_of(&self) -> Vec<(usize, f64)> {
+        let mut k = 0;
+        self.joints.iter().map(|j| match j.mimic {
+            None => {
+                k += 1;
+                (k - 1, 1.0)
+            }
+            Some((m, a, _)) => (m, a),
+        }).collect()
+    }
+
     /// Each joint's value (mimic joints included) from the coordinates `q`.
-    fn joint_values(&self, q: &[f64]) -> Vec<f64> {
+    pub fn joint_values(&self, q: &[f64]) -> Vec<f64> {
         let mut k = 0;
         let direct: Vec<Option<f64>> = self.joints.iter().map(|j| if j.mimic.is_none() { k += 1; Some(q[k - 1]) } else { None }).collect();
         self.joints.iter().zip(&direct).map(|(j, d)| d.unwrap_or_else(|| {

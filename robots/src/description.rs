@@ -25,6 +25,20 @@ pub struct RobotDescription {
     /// Link flexures: the structure's compliance (section 4.3; none = rigid links).
     #[serde(default)]
     pub structure: Vec<StructureSpec>,
+    /// What to do with a link whose inertia is not physical (not positive definite, or
+    /// breaking the triangle inequality, as some public URDFs have): refuse the robot
+    /// (the default), or replace it by a solid box of the link's collision bounds.
+    #[serde(default)]
+    pub invalid_inertia: InvalidInertia,
+}
+
+/// robot.toml `invalid_inertia`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InvalidInertia {
+    #[default]
+    Refuse,
+    FromGeometry,
 }
 
 /// One link's flexure: a passive spring where the link bends (see `robots::Flexure`).
@@ -55,41 +69,69 @@ pub struct BusSpec {
     pub return_delay_time: u8,
 }
 
-/// Electrical and mechanical facts of one servo model.
+/// Electrical and mechanical facts of one servo model: a Dynamixel (its model number,
+/// firmware, stall torque and no-load speed), or an actuator that is not one (a hobby
+/// servo, a quasi-direct drive), described by its law alone.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ServoModelSpec {
     /// Dynamixel model number (control table address 0).
-    pub model_number: u16,
+    pub model_number: Option<u16>,
     /// Firmware protocol version, e.g. "2.0".
-    pub firmware: String,
+    pub firmware: Option<String>,
     /// Stall torque of one servo at the supply voltage used, N·m.
-    pub stall_torque: f64,
+    pub stall_torque: Option<f64>,
     /// No-load speed, rad/s.
-    pub no_load_speed: f64,
+    pub no_load_speed: Option<f64>,
     /// Stall current at the same voltage, A (Present Current follows torque linearly).
     #[serde(default = "default_stall_current")]
     pub stall_current: f64,
+    /// An actuator that is not a Dynamixel: its joint law.
+    pub law: Option<LawSpec>,
+}
+
+/// The law of an actuator that is not a Dynamixel, for the whole joint:
+/// `τ = clamp(stiffness·(goal − q) − damping·q̇, ±torque_limit)`.
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LawSpec {
+    /// N·m/rad (N/m for a prismatic joint).
+    pub stiffness: f64,
+    /// N·m·s/rad.
+    pub damping: f64,
+    /// N·m.
+    pub torque_limit: f64,
 }
 
 fn default_stall_current() -> f64 {
     5.2
 }
 
-/// One leg: its three joints from body to foot, and its foot.
+/// One leg (a limb ending in a foot): its actuated joints from the body out, and its foot.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LegSpec {
     pub name: String,
-    /// Coxa, femur, tibia joint names (URDF joints).
-    pub joints: [String; 3],
-    /// Name of the foot: the name of the sphere `<collision>` on `foot_link`.
+    /// The URDF joints that move the leg, from the body to the foot: every revolute,
+    /// continuous or prismatic joint of the chain, in order, but the `<mimic>` ones
+    /// (they follow their masters). Fixed joints on the way are merged.
+    pub joints: Vec<String>,
+    /// Name of the foot: the name of the sphere `<collision>` on `foot_link` (or, none
+    /// having it, the link's only sphere), or of the sphere chimney adds there at
+    /// `foot_point` when the URDF has none.
     pub foot: String,
-    /// URDF link that carries the foot sphere.
+    /// URDF link that carries the foot sphere: the end of the chain from the body.
     pub foot_link: String,
-    /// Joint angles of the leg when it has no foothold (folded clear of the walls), rad.
-    #[serde(default)]
-    pub rest: [f64; 3],
+    /// Centre of the foot sphere in `foot_link`'s frame, m, with `foot_radius` (m): for a
+    /// URDF whose foot is not a sphere collision.
+    pub foot_point: Option<[f64; 3]>,
+    pub foot_radius: Option<f64>,
+    /// Joint angles of the leg when it has no foothold (folded clear of the walls), rad;
+    /// zeros if absent.
+    pub rest: Option<Vec<f64>>,
+    /// The posture whose branch numerical inverse kinematics keeps (knee up or down),
+    /// rad; `rest` if absent. Unused where the leg has SiLVIA's closed form.
+    pub reference: Option<Vec<f64>>,
 }
 
 /// One actuated joint: the servos that drive it and how they are set.
@@ -102,8 +144,8 @@ pub struct JointSpec {
     pub ids: Vec<u8>,
     /// Name of the bus (`[[buses]]`) the servos are on; the first bus if absent.
     pub bus: Option<String>,
-    /// Position P Gain register value (control table address 84).
-    pub p_gain: u16,
+    /// Position P Gain register value (control table address 84); Dynamixels only.
+    pub p_gain: Option<u16>,
     /// Torque limit of the joint (all its servos together), N·m.
     pub torque_limit: f64,
     /// Joint limits `[lower, upper]`, rad.

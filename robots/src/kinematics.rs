@@ -1,138 +1,109 @@
-//! Analytic kinematics of a 3-revolute leg (coxa yaw, femur pitch, tibia pitch), the
-//! leg of SiLVIA (dissertation section 3.1).
+//! The kinematics of one leg (a limb from the body to a foot): any serial chain of the
+//! URDF, with any number of revolute or prismatic joints and `<mimic>` joints (issue
+//! #12's general limbs, built on [`Chain`]), and the SiLVIA leg's closed-form inverse
+//! (coxa yaw, femur pitch, tibia pitch, dissertation section 3.1) as a fast path where
+//! a leg has that shape.
 //!
 //! All positions are in the body frame. The Jacobian is taken at the foot's contact
 //! point, not at the centre of the foot sphere: the sphere radius adds a lever arm
 //! (rapier-notes.md: 2-5 % of the force otherwise).
+//!
+//! Joint-space quantities (angles, torques, stiffnesses) are slices of the leg's
+//! coordinates, one per actuated joint in chain order; Cartesian ones stay 3-vectors.
 
+use crate::chain::{Chain, IkSettings, Motion};
 use crate::RobotError;
-use nalgebra::{Isometry3, Matrix3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{DVector, Isometry3, Matrix3xX, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
-/// Kinematic parameters of one leg, read from the URDF joint origins.
+/// Kinematic and mass parameters of one leg, read from the URDF.
 #[derive(Debug, Clone)]
 pub struct LegKinematics {
     pub name: String,
+    /// The chain from the body link to the foot link.
+    pub chain: Chain,
+    /// Foot-sphere centre in the foot link's frame, m, and its radius, m.
+    pub foot_point: Point3<f64>,
+    pub foot_radius: f64,
+    /// The leg's coordinates (actuated joints, mimic joints left out), from the body:
+    /// names and limits `[lower, upper]` (rad or m, robot.toml's).
+    pub joint_names: Vec<String>,
+    pub limits: Vec<[f64; 2]>,
+    /// For each joint of the chain (mimic joints included): the mass that moves with it
+    /// (its child link and every link fixed to that), kg, and that mass's centre in the
+    /// child link's frame, m.
+    pub link_masses: Vec<f64>,
+    pub link_coms: Vec<Vector3<f64>>,
+    /// The posture whose branch the numerical inverse keeps (knee up, ...), rad.
+    pub reference: Vec<f64>,
+    /// Settings of the numerical inverse.
+    pub ik: IkSettings,
+    /// The closed form, where the leg has SiLVIA's shape.
+    pub analytic: Option<Analytic>,
+}
+
+/// SiLVIA's leg in closed form: a coxa about ±z at `hip`, then femur and tibia about ±y,
+/// each a pure +x offset from the joint before, the foot on the tibia's +x axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Analytic {
     /// Pose of the coxa joint frame in the body frame (the hip).
     pub hip: Isometry3<f64>,
     /// Sign of each joint axis: coxa about `sign·z`, femur and tibia about `sign·y`.
     pub axis_sign: [f64; 3],
-    /// Coxa, femur and tibia lengths, m.
+    /// Coxa, femur and tibia lengths (the last to the foot-sphere centre), m.
     pub lengths: [f64; 3],
-    /// Foot sphere radius, m.
-    pub foot_radius: f64,
-    /// Joint names and limits `[lower, upper]`, rad.
-    pub joint_names: [String; 3],
-    pub limits: [[f64; 2]; 3],
-    /// Mass (kg) and centre of mass (in the link's own frame, m) of the coxa, femur
-    /// and tibia links, from the URDF `<inertial>`s.
-    pub link_masses: [f64; 3],
-    pub link_coms: [Vector3<f64>; 3],
 }
 
-/// Position and axis of each joint, and the foot-sphere centre, in the body frame.
-#[derive(Debug, Clone, Copy)]
+/// Position and axis of each chain joint, and the foot-sphere centre, in the body frame.
+#[derive(Debug, Clone)]
 pub struct LegFrames {
-    pub joint_origins: [Point3<f64>; 3],
-    pub joint_axes: [Vector3<f64>; 3],
+    pub joint_origins: Vec<Point3<f64>>,
+    pub joint_axes: Vec<Vector3<f64>>,
+    /// How each joint moves.
+    pub motions: Vec<Motion>,
     pub foot_center: Point3<f64>,
-    /// Pose of the foot link (the tibia) in the body frame.
+    /// Pose of the foot link in the body frame.
     pub foot_link: Isometry3<f64>,
-    /// Poses of the coxa, femur and tibia link frames in the body frame.
-    pub links: [Isometry3<f64>; 3],
+    /// Pose of each joint's child link frame in the body frame (straight, before any
+    /// flexure of that link bends).
+    pub links: Vec<Isometry3<f64>>,
 }
 
-impl LegKinematics {
-    /// Frames of the joints and the foot centre at joint angles `q` (rad).
-    pub fn frames(&self, q: &[f64; 3]) -> LegFrames {
-        self.frames_bent(q, &[], &[])
-    }
-
-    /// Frames at joint angles `q` with the links' `flexures` bent by `bend` (rad, one
-    /// per flexure): beyond a flexure, its link turns about its axis through its point.
-    /// `links` are the links' own (near) frames; `foot_link` is the foot's, bent.
-    pub fn frames_bent(&self, q: &[f64; 3], flexures: &[crate::Flexure], bend: &[f64]) -> LegFrames {
-        let [c, f, t] = self.lengths;
-        let z = Vector3::z();
-        let y = Vector3::y();
-        let far = |segment: usize, link: Isometry3<f64>| -> Isometry3<f64> {
-            match flexures.iter().zip(bend).find(|(fl, _)| fl.segment == segment) {
-                Some((fl, &b)) => {
-                    let turn = Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&fl.axis, b));
-                    link * Translation3::from(fl.at) * turn * Translation3::from(-fl.at)
-                }
-                None => link,
-            }
+impl Analytic {
+    /// The closed form of `chain` with its foot at `foot_point`, if it has SiLVIA's shape.
+    pub fn recognise(chain: &Chain, foot_point: &Point3<f64>) -> Option<Analytic> {
+        let j = &chain.joints;
+        if j.len() != 3 || j.iter().any(|j| j.motion != Motion::Revolute || j.mimic.is_some()) {
+            return None;
+        }
+        let sign = |a: &Unit<Vector3<f64>>, want: usize| -> Option<f64> { ((a[want].abs() - 1.0).abs() < 1e-9).then(|| a[want].signum()) };
+        let along_x = |o: &Isometry3<f64>| -> Option<f64> {
+            let t = o.translation.vector;
+            (t.y.abs() < 1e-12 && t.z.abs() < 1e-12 && t.x > 0.0 && o.rotation.angle() < 1e-12).then_some(t.x)
         };
-        let t1 = self.hip;
-        let o1 = t1 * Point3::origin();
-        let a1 = t1.rotation * (z * self.axis_sign[0]);
-        let r1 = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(z * self.axis_sign[0]), q[0]);
-        let l1 = t1 * Isometry3::from_parts(Translation3::identity(), r1);
-        let t2 = far(0, l1) * Translation3::new(c, 0.0, 0.0);
-        let o2 = t2 * Point3::origin();
-        let a2 = t2.rotation * (y * self.axis_sign[1]);
-        let r2 = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(y * self.axis_sign[1]), q[1]);
-        let l2 = t2 * Isometry3::from_parts(Translation3::identity(), r2);
-        let t3 = far(1, l2) * Translation3::new(f, 0.0, 0.0);
-        let o3 = t3 * Point3::origin();
-        let a3 = t3.rotation * (y * self.axis_sign[2]);
-        let r3 = UnitQuaternion::from_axis_angle(&Unit::new_unchecked(y * self.axis_sign[2]), q[2]);
-        let l3 = t3 * Isometry3::from_parts(Translation3::identity(), r3);
-        let t4 = far(2, l3);
-        LegFrames {
-            joint_origins: [o1, o2, o3],
-            joint_axes: [a1, a2, a3],
-            foot_center: t4 * Point3::new(t, 0.0, 0.0),
-            foot_link: t4,
-            links: [l1, l2, l3],
+        let tip = &chain.tip_offset;
+        if tip.translation.vector.norm() > 1e-12 || tip.rotation.angle() > 1e-12 {
+            return None;
         }
-    }
-
-    /// Forward kinematics: the foot-sphere centre in the body frame, m.
-    pub fn foot_center(&self, q: &[f64; 3]) -> Point3<f64> {
-        self.frames(q).foot_center
-    }
-
-    /// The contact point: the point of the foot sphere in direction `toward_contact`
-    /// (a unit vector in the body frame, e.g. minus the wall normal).
-    pub fn contact_point(&self, q: &[f64; 3], toward_contact: &Vector3<f64>) -> Point3<f64> {
-        self.foot_center(q) + toward_contact.normalize() * self.foot_radius
-    }
-
-    /// The 3x3 Jacobian `dp/dq` of the contact point (a material point of the foot
-    /// sphere, in direction `toward_contact` from its centre). Column j is
-    /// `axis_j × (p − o_j)`; eq 4.2 `δX = J δθ`, and eq 4.3 `τ = Jᵀ f`.
-    pub fn contact_jacobian(&self, q: &[f64; 3], toward_contact: &Vector3<f64>) -> Matrix3<f64> {
-        let fr = self.frames(q);
-        let p = fr.foot_center + toward_contact.normalize() * self.foot_radius;
-        let mut j = Matrix3::zeros();
-        for k in 0..3 {
-            j.set_column(k, &fr.joint_axes[k].cross(&(p - fr.joint_origins[k])));
-        }
-        j
-    }
-
-    /// Centres of mass of the three links in the body frame, m.
-    pub fn link_centers_of_mass(&self, q: &[f64; 3]) -> [Point3<f64>; 3] {
-        let fr = self.frames(q);
-        [0, 1, 2].map(|k| fr.links[k] * Point3::from(self.link_coms[k]))
-    }
-
-    /// Generalized gravity force on the leg's joints (N·m) for gravity `g` given in the
-    /// body frame (m/s²): `τ_g,j = Σ_{l ≥ j} (a_j × (c_l − o_j)) · m_l g`. The joint
-    /// springs must supply `−τ_g` to hold the leg's own weight.
-    pub fn gravity_torque(&self, q: &[f64; 3], g: &Vector3<f64>) -> Vector3<f64> {
-        let fr = self.frames(q);
-        let coms = self.link_centers_of_mass(q);
-        Vector3::from_fn(|j, _| {
-            (j..3)
-                .map(|l| fr.joint_axes[j].cross(&(coms[l] - fr.joint_origins[j])).dot(&(g * self.link_masses[l])))
-                .sum()
+        let foot = (foot_point.y.abs() < 1e-12 && foot_point.z.abs() < 1e-12 && foot_point.x > 0.0).then_some(foot_point.x)?;
+        Some(Analytic {
+            hip: j[0].origin,
+            axis_sign: [sign(&j[0].axis, 2)?, sign(&j[1].axis, 1)?, sign(&j[2].axis, 1)?],
+            lengths: [along_x(&j[1].origin)?, along_x(&j[2].origin)?, foot],
         })
     }
 
-    /// Inverse kinematics for the foot-sphere centre (body frame, m), knee up.
-    pub fn inverse(&self, foot_center: &Point3<f64>) -> Result<[f64; 3], RobotError> {
+    /// The foot-sphere centre (body frame, m) at joint angles `q`, in closed form.
+    pub fn foot_center(&self, q: &[f64]) -> Point3<f64> {
+        let [c, f, t] = self.lengths;
+        let s = self.axis_sign;
+        let turn = |axis: Vector3<f64>, a: f64| UnitQuaternion::from_axis_angle(&Unit::new_unchecked(axis), a);
+        let x = |l: f64| Translation3::new(l, 0.0, 0.0);
+        let pose = self.hip * turn(Vector3::z(), s[0] * q[0]) * x(c) * turn(Vector3::y(), s[1] * q[1]) * x(f) * turn(Vector3::y(), s[2] * q[2]) * x(t);
+        pose * Point3::origin()
+    }
+
+    /// Joint angles for the foot-sphere centre (body frame, m), knee up.
+    fn inverse(&self, leg: &LegKinematics, foot_center: &Point3<f64>) -> Result<Vec<f64>, RobotError> {
         let [c, f, t] = self.lengths;
         let p = self.hip.inverse() * foot_center;
         let s = self.axis_sign;
@@ -145,7 +116,7 @@ impl LegKinematics {
         let (min_reach, max_reach) = ((f - t).abs(), f + t);
         if dist > max_reach || dist < min_reach {
             return Err(RobotError::OutOfReach {
-                leg: self.name.clone(),
+                leg: leg.name.clone(),
                 target: [foot_center.x, foot_center.y, foot_center.z],
                 distance: dist,
                 min_reach,
@@ -157,32 +128,187 @@ impl LegKinematics {
         let knee = cos_knee.acos(); // > 0: tibia below the femur line (knee up)
         let femur = down.atan2(rho) - (t * knee.sin()).atan2(f + t * knee.cos());
         // A rotation by +θ about +y turns x toward −z (downward).
-        let q = [q0, s[1] * femur, s[2] * knee];
-        for k in 0..3 {
-            let [lo, hi] = self.limits[k];
-            if q[k] < lo || q[k] > hi {
-                return Err(RobotError::JointLimit {
-                    leg: self.name.clone(),
-                    joint: self.joint_names[k].clone(),
-                    angle: q[k],
-                    lower: lo,
-                    upper: hi,
-                });
+        let q = vec![q0, s[1] * femur, s[2] * knee];
+        leg.check_limits(&q)?;
+        Ok(q)
+    }
+}
+
+impl LegKinematics {
+    /// The leg of `chain` (body link to foot link) with its foot sphere at `foot_point`
+    /// (foot link frame) of `foot_radius`; `limits` per coordinate (robot.toml's, which
+    /// replace the URDF's in the inverse), `masses` per chain joint as
+    /// [`LegKinematics::link_masses`], `reference` the posture whose branch it keeps.
+    pub fn new(
+        name: &str,
+        mut chain: Chain,
+        foot_point: Point3<f64>,
+        foot_radius: f64,
+        limits: Vec<[f64; 2]>,
+        masses: Vec<(f64, Vector3<f64>)>,
+        reference: Vec<f64>,
+    ) -> LegKinematics {
+        let mut k = 0;
+        for j in chain.joints.iter_mut().filter(|j| j.mimic.is_none()) {
+            j.limits = limits[k];
+            k += 1;
+        }
+        let analytic = Analytic::recognise(&chain, &foot_point);
+        LegKinematics {
+            name: name.into(),
+            joint_names: chain.coordinates().iter().map(|j| j.name.clone()).collect(),
+            link_masses: masses.iter().map(|m| m.0).collect(),
+            link_coms: masses.iter().map(|m| m.1).collect(),
+            chain,
+            foot_point,
+            foot_radius,
+            limits,
+            reference,
+            ik: IkSettings::default(),
+            analytic,
+        }
+    }
+
+    /// Number of coordinates (actuated joints).
+    pub fn dof(&self) -> usize {
+        self.limits.len()
+    }
+
+    /// Frames of the joints and the foot centre at joint angles `q` (rad).
+    pub fn frames(&self, q: &[f64]) -> LegFrames {
+        self.frames_bent(q, &[], &[])
+    }
+
+    /// Frames at joint angles `q` with the links' `flexures` bent by `bend` (rad, one
+    /// per flexure): beyond a flexure, its link turns about its axis through its point.
+    /// `links` are the links' own (near) frames; `foot_link` is the foot's, bent.
+    pub fn frames_bent(&self, q: &[f64], flexures: &[crate::Flexure], bend: &[f64]) -> LegFrames {
+        let n = self.chain.joints.len();
+        let values = self.chain.joint_values(q);
+        let mut fr = LegFrames {
+            joint_origins: Vec::with_capacity(n),
+            joint_axes: Vec::with_capacity(n),
+            motions: Vec::with_capacity(n),
+            foot_center: Point3::origin(),
+            foot_link: Isometry3::identity(),
+            links: Vec::with_capacity(n),
+        };
+        let mut t = Isometry3::identity();
+        for (s, (j, v)) in self.chain.joints.iter().zip(values).enumerate() {
+            t *= j.origin;
+            fr.joint_origins.push(t * Point3::origin());
+            fr.joint_axes.push(t.rotation * j.axis.into_inner());
+            fr.motions.push(j.motion);
+            t *= match j.motion {
+                Motion::Revolute => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&j.axis, v)),
+                Motion::Prismatic => Isometry3::from_parts(Translation3::from(j.axis.into_inner() * v), UnitQuaternion::identity()),
+            };
+            fr.links.push(t);
+            if let Some((fl, &b)) = flexures.iter().zip(bend).find(|(fl, _)| fl.segment == s) {
+                let turn = Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&fl.axis, b));
+                t = t * Translation3::from(fl.at) * turn * Translation3::from(-fl.at);
             }
         }
-        Ok(q)
+        fr.foot_link = t * self.chain.tip_offset;
+        fr.foot_center = fr.foot_link * self.foot_point;
+        fr
+    }
+
+    /// The 3×N Jacobian of the point `p` (body frame) moving with the chain's joints up
+    /// to `upto` (all of them: `usize::MAX`), at frames `fr`: column `a × (p − o)` of a
+    /// revolute joint, `a` of a prismatic one, a mimic joint's added to its master's
+    /// times its multiplier.
+    pub fn point_jacobian(&self, fr: &LegFrames, p: &Point3<f64>, upto: usize) -> Matrix3xX<f64> {
+        let mut jac = Matrix3xX::zeros(self.dof());
+        for (s, (c, m)) in self.chain.coordinate_of().into_iter().enumerate().take(upto.saturating_add(1)) {
+            let a = fr.joint_axes[s];
+            let col = match fr.motions[s] {
+                Motion::Revolute => a.cross(&(p - fr.joint_origins[s])),
+                Motion::Prismatic => a,
+            };
+            let mut dst = jac.column_mut(c);
+            dst += col * m;
+        }
+        jac
+    }
+
+    /// Forward kinematics: the foot-sphere centre in the body frame, m.
+    pub fn foot_center(&self, q: &[f64]) -> Point3<f64> {
+        self.frames(q).foot_center
+    }
+
+    /// The contact point: the point of the foot sphere in direction `toward_contact`
+    /// (a unit vector in the body frame, e.g. minus the wall normal).
+    pub fn contact_point(&self, q: &[f64], toward_contact: &Vector3<f64>) -> Point3<f64> {
+        self.foot_center(q) + toward_contact.normalize() * self.foot_radius
+    }
+
+    /// The 3×N Jacobian `dp/dq` of the contact point (a material point of the foot
+    /// sphere, in direction `toward_contact` from its centre): eq 4.2 `δX = J δθ`, and
+    /// eq 4.3 `τ = Jᵀ f`.
+    pub fn contact_jacobian(&self, q: &[f64], toward_contact: &Vector3<f64>) -> Matrix3xX<f64> {
+        let fr = self.frames(q);
+        let p = fr.foot_center + toward_contact.normalize() * self.foot_radius;
+        self.point_jacobian(&fr, &p, usize::MAX)
+    }
+
+    /// Centres of mass of what each chain joint moves, in the body frame, m.
+    pub fn link_centers_of_mass(&self, q: &[f64]) -> Vec<Point3<f64>> {
+        let fr = self.frames(q);
+        fr.links.iter().zip(&self.link_coms).map(|(l, c)| l * Point3::from(*c)).collect()
+    }
+
+    /// Generalized gravity force on the leg's joints (N·m, or N for a prismatic one) for
+    /// gravity `g` given in the body frame (m/s²): `τ_g = Σ_l J_lᵀ m_l g`, `J_l` the
+    /// Jacobian of mass `l`'s centre through the joints it hangs from. The joint springs
+    /// must supply `−τ_g` to hold the leg's own weight.
+    pub fn gravity_torque(&self, q: &[f64], g: &Vector3<f64>) -> DVector<f64> {
+        let fr = self.frames(q);
+        let mut tau = DVector::zeros(self.dof());
+        for (l, (link, (m, c))) in fr.links.iter().zip(self.link_masses.iter().zip(&self.link_coms)).enumerate() {
+            let com = link * Point3::from(*c);
+            tau += self.point_jacobian(&fr, &com, l).transpose() * (g * *m);
+        }
+        tau
+    }
+
+    /// Whether `q` is inside the limits, as an error naming the joint when not.
+    fn check_limits(&self, q: &[f64]) -> Result<(), RobotError> {
+        for (k, v) in q.iter().enumerate() {
+            let [lo, hi] = self.limits[k];
+            if *v < lo || *v > hi {
+                return Err(RobotError::JointLimit { leg: self.name.clone(), joint: self.joint_names[k].clone(), angle: *v, lower: lo, upper: hi });
+            }
+        }
+        Ok(())
+    }
+
+    /// Inverse kinematics for the foot-sphere centre (body frame, m): the closed form
+    /// where the leg has SiLVIA's shape (knee up), else [`Self::inverse_numerical`] from
+    /// the leg's reference posture.
+    pub fn inverse(&self, foot_center: &Point3<f64>) -> Result<Vec<f64>, RobotError> {
+        match &self.analytic {
+            Some(a) => a.inverse(self, foot_center),
+            None => self.inverse_numerical(foot_center, &self.reference),
+        }
+    }
+
+    /// The numerical inverse (Levenberg-Marquardt from `reference` and spread seeds,
+    /// inside the limits, the solution nearest `reference`; [`Chain::inverse`]).
+    pub fn inverse_numerical(&self, foot_center: &Point3<f64>, reference: &[f64]) -> Result<Vec<f64>, RobotError> {
+        self.chain.inverse(&self.name, foot_center, &self.foot_point, reference, &self.ik)
     }
 
     /// Inverse kinematics for a contact point: the foot touches `contact` with its
     /// sphere surface in direction `toward_contact` from its centre.
-    pub fn inverse_contact(&self, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<[f64; 3], RobotError> {
+    pub fn inverse_contact(&self, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<Vec<f64>, RobotError> {
         self.inverse(&(contact - toward_contact.normalize() * self.foot_radius))
     }
 
     /// Inverse kinematics for a contact point given in the world: the joint angles that
     /// put the foot on `contact` (world frame), touching it in direction `toward_contact`
     /// (world) from the foot centre, with the body at pose `body` (world from body).
-    pub fn reach_in(&self, body: &Isometry3<f64>, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<[f64; 3], RobotError> {
+    pub fn reach_in(&self, body: &Isometry3<f64>, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<Vec<f64>, RobotError> {
         let inv = body.inverse();
         self.inverse_contact(&(inv * contact), &(inv.rotation * toward_contact))
     }
@@ -192,36 +318,48 @@ impl LegKinematics {
 mod tests {
     use super::*;
 
+    /// A SiLVIA-shaped leg from a URDF written here: hip at (0.1, 0.2, 0) turned 0.7 rad.
     fn leg() -> LegKinematics {
-        LegKinematics {
-            name: "T".into(),
-            hip: Isometry3::new(Vector3::new(0.1, 0.2, 0.0), Vector3::z() * 0.7),
-            axis_sign: [1.0, 1.0, 1.0],
-            lengths: [0.057, 0.195, 0.375],
-            foot_radius: 0.015,
-            joint_names: ["a".into(), "b".into(), "c".into()],
-            limits: [[-3.0, 3.0]; 3],
-            link_masses: [0.4, 0.45, 0.25],
-            link_coms: [Vector3::new(0.03, 0.0, 0.0), Vector3::new(0.12, 0.0, 0.0), Vector3::new(0.15, 0.0, 0.0)],
-        }
+        let urdf = r#"<robot name="t">
+          <link name="body"/><link name="coxa"/><link name="femur"/><link name="tibia"/>
+          <joint name="a" type="revolute"><parent link="body"/><child link="coxa"/>
+            <origin xyz="0.1 0.2 0" rpy="0 0 0.7"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+          <joint name="b" type="revolute"><parent link="coxa"/><child link="femur"/>
+            <origin xyz="0.057 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+          <joint name="c" type="revolute"><parent link="femur"/><child link="tibia"/>
+            <origin xyz="0.195 0 0"/><axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="1" velocity="1"/></joint>
+        </robot>"#;
+        let robot = urdf_rs::read_from_string(urdf).unwrap();
+        let chain = Chain::from_urdf(&robot, std::path::Path::new("t.urdf"), "body", "tibia").unwrap();
+        let masses = vec![(0.4, Vector3::new(0.03, 0.0, 0.0)), (0.45, Vector3::new(0.12, 0.0, 0.0)), (0.25, Vector3::new(0.15, 0.0, 0.0))];
+        LegKinematics::new("T", chain, Point3::new(0.375, 0.0, 0.0), 0.015, vec![[-3.0, 3.0]; 3], masses, vec![0.0, -1.2, 2.4])
+    }
+
+    #[test]
+    fn the_silvia_shape_is_recognised() {
+        let l = leg();
+        let a = l.analytic.expect("SiLVIA's shape");
+        assert_eq!(a.lengths, [0.057, 0.195, 0.375]);
+        assert_eq!(a.axis_sign, [1.0; 3]);
     }
 
     #[test]
     fn straight_leg_reaches_its_full_length() {
         let l = leg();
-        let p = l.hip.inverse() * l.foot_center(&[0.0; 3]);
+        let p = l.analytic.unwrap().hip.inverse() * l.foot_center(&[0.0; 3]);
         assert!((p - Point3::new(0.627, 0.0, 0.0)).norm() < 1e-12);
     }
 
     #[test]
-    fn ik_inverts_fk() {
+    fn ik_inverts_fk_in_closed_form_and_numerically() {
         let l = leg();
         for q in [[0.2, -0.4, 1.1], [-0.5, 0.3, 0.4], [0.0, -1.0, 2.0]] {
             let p = l.foot_center(&q);
-            let q2 = l.inverse(&p).unwrap();
-            assert!((l.foot_center(&q2) - p).norm() < 1e-10, "{q:?} -> {q2:?}");
-            for k in 0..3 {
-                assert!((q[k] - q2[k]).abs() < 1e-9, "{q:?} -> {q2:?}");
+            for q2 in [l.inverse(&p).unwrap(), l.inverse_numerical(&p, &l.reference).unwrap()] {
+                assert!((l.foot_center(&q2) - p).norm() < 1e-8, "{q:?} -> {q2:?}");
+                for k in 0..3 {
+                    assert!((q[k] - q2[k]).abs() < 1e-7, "{q:?} -> {q2:?}");
+                }
             }
         }
     }
@@ -273,6 +411,8 @@ mod tests {
         let e = l.inverse(&Point3::new(2.0, 0.0, 0.0)).unwrap_err();
         assert!(matches!(e, RobotError::OutOfReach { .. }));
         assert!(e.to_string().contains("out of reach"), "{e}");
+        let e = l.inverse_numerical(&Point3::new(2.0, 0.0, 0.0), &l.reference).unwrap_err();
+        assert!(matches!(e, RobotError::Unreachable { .. }) && e.to_string().contains("out of reach"), "{e}");
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! `RobotModel`: a robot's URDF and `robot.toml`, loaded and validated together.
 
-use crate::description::RobotDescription;
+use crate::description::{InvalidInertia, RobotDescription};
 use crate::kinematics::LegKinematics;
 use crate::servo::ServoLaw;
 use crate::RobotError;
@@ -81,7 +81,9 @@ pub struct Joint {
     pub name: String,
     /// Servo model name, e.g. `MX-106`.
     pub servo: String,
-    pub model_number: u16,
+    /// The Dynamixel model number; `None` for an actuator described by its law alone
+    /// (robot.toml `[servo_models.X] law`), which no emulated bus carries.
+    pub model_number: Option<u16>,
     /// Bus IDs of the servos driving the joint.
     pub ids: Vec<u8>,
     pub p_gain: u16,
@@ -98,6 +100,8 @@ pub struct Joint {
     pub stall_current: f64,
     /// The torque limit of the whole joint, N·m (robot.toml).
     pub torque_limit: f64,
+    /// Whether it turns (revolute, continuous) or slides (prismatic).
+    pub motion: crate::chain::Motion,
 }
 
 /// One leg: its joints (indices into [`RobotModel::joints`]), foot and kinematics.
@@ -106,9 +110,10 @@ pub struct Leg {
     pub name: String,
     pub foot: String,
     pub foot_link: String,
-    pub joints: [usize; 3],
+    /// Its actuated joints from the body out, one per coordinate of its kinematics.
+    pub joints: Vec<usize>,
     /// Joint angles when the leg has no foothold, rad.
-    pub rest: [f64; 3],
+    pub rest: Vec<f64>,
     pub kinematics: LegKinematics,
     /// The flexures of its links (robot.toml `[[structure]]`), from the body out.
     pub flexures: Vec<crate::Flexure>,
@@ -129,6 +134,9 @@ pub struct RobotModel {
     pub buses: Vec<crate::BusSpec>,
     /// Sum of all link masses, kg.
     pub total_mass: f64,
+    /// The inertias replaced on loading (robot.toml `invalid_inertia = "from_geometry"`),
+    /// each saying which link, what was wrong and what replaced it.
+    pub repaired_inertias: Vec<String>,
 }
 
 impl RobotModel {
@@ -159,23 +167,36 @@ impl RobotModel {
         // massive fixed to it (checked below).
         let mut total_mass = 0.0;
         let bare = massless;
-        for link in &urdf.links {
+        let mut urdf = urdf;
+        let mut repaired = Vec::new();
+        for link in &mut urdf.links {
             if bare(link) {
                 continue;
             }
             let i = &link.inertial;
+            if !(i.mass.value > 0.0 && i.mass.value.is_finite()) {
+                return Err(RobotError::invalid(&urdf_path, format!("link `{}`", link.name), "has no <inertial> with a positive mass and inertia; every link needs one"));
+            }
             let diag = [i.inertia.ixx, i.inertia.iyy, i.inertia.izz];
-            if !(i.mass.value > 0.0) || diag.iter().any(|d| !(*d > 0.0)) {
-                return Err(RobotError::invalid(
-                    &urdf_path,
-                    format!("link `{}`", link.name),
-                    "has no <inertial> with a positive mass and inertia; every link needs one",
-                ));
+            let problem = if diag.iter().any(|d| !(*d > 0.0)) {
+                Some("the inertia is not positive (every link needs a positive <inertia>)".to_string())
+            } else {
+                inertia_problem(&i.inertia, i.mass.value)
+            };
+            if let Some(problem) = problem {
+                match desc.invalid_inertia {
+                    InvalidInertia::Refuse => {
+                        return Err(RobotError::invalid(&urdf_path, format!("link `{}` <inertial>", link.name), format!("{problem} (robot.toml `invalid_inertia = \"from_geometry\"` replaces such inertias by solid boxes of their collision bounds)")));
+                    }
+                    InvalidInertia::FromGeometry => {
+                        let inertia = box_inertia(link).ok_or_else(|| RobotError::invalid(&urdf_path, format!("link `{}` <inertial>", link.name), format!("{problem}, and the link has no box, sphere or cylinder <collision> to take one from")))?;
+                        repaired.push(format!("link `{}`: {problem}; replaced by a solid box of its collision bounds ({:.3e}, {:.3e}, {:.3e} kg·m²)", link.name, inertia.ixx, inertia.iyy, inertia.izz));
+                        link.inertial.inertia = inertia;
+                        link.inertial.origin.rpy = urdf_rs::Vec3([0.0; 3]);
+                    }
+                }
             }
-            if let Some(problem) = inertia_problem(&i.inertia, i.mass.value) {
-                return Err(RobotError::invalid(&urdf_path, format!("link `{}` <inertial>", link.name), problem));
-            }
-            total_mass += i.mass.value;
+            total_mass += link.inertial.mass.value;
         }
         // The joints form a tree over the links: each joint between two links that exist,
         // no link the child of two joints.
@@ -228,9 +249,19 @@ impl RobotModel {
         // Every actuated joint has a servo, and every servo entry a joint.
         let urdf_joints: BTreeMap<&str, &urdf_rs::Joint> = urdf.joints.iter().map(|j| (j.name.as_str(), j)).collect();
         for j in &urdf.joints {
-            let actuated = matches!(j.joint_type, urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous);
-            if actuated && !desc.joints.contains_key(&j.name) {
-                return Err(RobotError::invalid(path, format!("joints.{}", j.name), "missing: the URDF joint has no servo"));
+            let moving = matches!(j.joint_type, urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous | urdf_rs::JointType::Prismatic);
+            let listed = desc.joints.contains_key(&j.name);
+            match (&j.mimic, moving, listed) {
+                (None, true, false) => {
+                    return Err(RobotError::invalid(path, format!("joints.{}", j.name), "missing: the URDF joint has no servo"));
+                }
+                (Some(m), _, true) => {
+                    return Err(RobotError::invalid(path, format!("joints.{}", j.name), format!("the URDF joint mimics `{}` and moves with it: it has no servo of its own", m.joint)));
+                }
+                (None, false, true) => {
+                    return Err(RobotError::invalid(path, format!("joints.{}", j.name), format!("the URDF joint is {:?}: only revolute, continuous and prismatic joints have servos", j.joint_type)));
+                }
+                _ => {}
             }
         }
         let buses = if desc.buses.is_empty() {
@@ -248,9 +279,7 @@ impl RobotModel {
             let model = desc.servo_models.get(&spec.servo).ok_or_else(|| {
                 RobotError::invalid(path, field("servo"), format!("unknown servo model `{}`; [servo_models] has {:?}", spec.servo, desc.servo_models.keys().collect::<Vec<_>>()))
             })?;
-            if model.stall_torque <= 0.0 || model.no_load_speed <= 0.0 {
-                return Err(RobotError::invalid(path, format!("servo_models.{}", spec.servo), "stall_torque and no_load_speed must be positive"));
-            }
+            let actuator = actuator(path, &spec.servo, model)?;
             if spec.ids.is_empty() {
                 return Err(RobotError::invalid(path, field("ids"), "a joint needs at least one servo ID"));
             }
@@ -265,23 +294,30 @@ impl RobotModel {
             if !(spec.limits[0] < spec.limits[1]) {
                 return Err(RobotError::invalid(path, field("limits"), "lower limit must be below upper limit"));
             }
-            if spec.torque_limit <= 0.0 {
+            if !(spec.torque_limit > 0.0) {
                 return Err(RobotError::invalid(path, field("torque_limit"), "must be positive"));
-            }
-            if spec.p_gain == 0 || spec.p_gain > 16383 {
-                return Err(RobotError::invalid(path, field("p_gain"), "must be in 1..=16383 (Position P Gain register)"));
             }
             if !(spec.backlash >= 0.0 && spec.backlash < 0.5) {
                 return Err(RobotError::invalid(path, field("backlash"), "must be a play of 0 to 0.5 rad"));
             }
-            let mut law = ServoLaw::from_registers(
-                spec.ids.len(),
-                model.stall_torque,
-                model.no_load_speed,
-                spec.p_gain,
-                spec.goal_pwm,
-                spec.torque_limit,
-            );
+            let (mut law, p_gain, stall_torque, no_load_speed) = match actuator {
+                Actuator::Dynamixel { stall_torque, no_load_speed, .. } => {
+                    let p_gain = spec.p_gain.ok_or_else(|| RobotError::invalid(path, field("p_gain"), "missing: a Dynamixel's Position P Gain register (1..=16383)"))?;
+                    if p_gain == 0 || p_gain > 16383 {
+                        return Err(RobotError::invalid(path, field("p_gain"), "must be in 1..=16383 (Position P Gain register)"));
+                    }
+                    (ServoLaw::from_registers(spec.ids.len(), stall_torque, no_load_speed, p_gain, spec.goal_pwm, spec.torque_limit), p_gain, stall_torque, no_load_speed)
+                }
+                Actuator::Law(l) => {
+                    if spec.p_gain.is_some() {
+                        return Err(RobotError::invalid(path, field("p_gain"), format!("`{}` is not a Dynamixel (its law is given): it has no P gain register", spec.servo)));
+                    }
+                    let law = ServoLaw { stiffness: l.stiffness, damping: l.damping, torque_max: l.torque_limit.min(spec.torque_limit), backlash: 0.0 };
+                    // Its stall torque is its torque limit, its no-load speed where the
+                    // damping takes all of it (what the current reading scales with).
+                    (law, 0, l.torque_limit, if l.damping > 0.0 { l.torque_limit / l.damping } else { f64::INFINITY })
+                }
+            };
             law.backlash = spec.backlash;
             let bus = match &spec.bus {
                 None => 0,
@@ -291,48 +327,47 @@ impl RobotModel {
             };
             joints.push(Joint {
                 bus,
-                stall_torque: model.stall_torque,
-                no_load_speed: model.no_load_speed,
+                stall_torque,
+                no_load_speed,
                 stall_current: model.stall_current,
                 torque_limit: spec.torque_limit,
                 name: name.clone(),
                 servo: spec.servo.clone(),
-                model_number: model.model_number,
+                model_number: match actuator {
+                    Actuator::Dynamixel { model_number, .. } => Some(model_number),
+                    Actuator::Law(_) => None,
+                },
                 ids: spec.ids.clone(),
-                p_gain: spec.p_gain,
+                p_gain,
                 goal_pwm: spec.goal_pwm,
                 law,
                 limits: spec.limits,
+                motion: if urdf_joints[name.as_str()].joint_type == urdf_rs::JointType::Prismatic { crate::chain::Motion::Prismatic } else { crate::chain::Motion::Revolute },
             });
         }
 
         let mut legs = Vec::new();
         for (i, spec) in desc.legs.iter().enumerate() {
             let field = format!("legs[{i}] ({})", spec.name);
-            let mut idx = [0usize; 3];
-            for k in 0..3 {
-                idx[k] = joints.iter().position(|j| j.name == spec.joints[k]).ok_or_else(|| {
-                    RobotError::invalid(path, format!("{field}.joints"), format!("`{}` is not in [joints]", spec.joints[k]))
-                })?;
-            }
-            let kinematics = leg_kinematics(path, &urdf_path, &urdf, &field, spec, &idx, &joints, &desc.body_link)?;
-            legs.push(Leg {
-                name: spec.name.clone(),
-                foot: spec.foot.clone(),
-                foot_link: spec.foot_link.clone(),
-                joints: idx,
-                rest: spec.rest,
-                kinematics,
-                flexures: Vec::new(),
-            });
+            let kinematics = leg_kinematics(path, &urdf_path, &urdf, &field, spec, &joints, &desc.body_link)?;
+            let idx: Vec<usize> = spec.joints.iter().map(|n| joints.iter().position(|j| &j.name == n).expect("the chain's joints all have servos")).collect();
+            let rest = match &spec.rest {
+                None => vec![0.0; idx.len()],
+                Some(r) if r.len() == idx.len() && r.iter().all(|v| v.is_finite()) => r.clone(),
+                Some(r) => return Err(RobotError::invalid(path, format!("{field}.rest"), format!("gives {} angles for {} joints (one finite angle a joint)", r.len(), idx.len()))),
+            };
+            legs.push(Leg { name: spec.name.clone(), foot: spec.foot.clone(), foot_link: spec.foot_link.clone(), joints: idx, rest, kinematics, flexures: Vec::new() });
+        }
+        if legs.len() > MAX_LEGS {
+            return Err(RobotError::invalid(path, "legs", format!("{} legs: chimney takes at most {MAX_LEGS}", legs.len())));
         }
         if legs.is_empty() {
             return Err(RobotError::invalid(path, "legs", "a robot needs at least one leg"));
         }
         for (i, s) in desc.structure.iter().enumerate() {
             let field = |f: &str| format!("structure[{i}].{f}");
-            let place = desc.legs.iter().enumerate().find_map(|(l, spec)| {
-                spec.joints.iter().position(|jn| urdf_joints[jn.as_str()].child.link == s.link).map(|k| (l, k))
+            let place = legs.iter().enumerate().find_map(|(l, leg)| {
+                leg.kinematics.chain.joints.iter().position(|j| urdf_joints[j.name.as_str()].child.link == s.link).map(|k| (l, k))
             });
             let Some((leg, segment)) = place else {
                 return Err(RobotError::invalid(path, field("link"), format!("`{}` is not a link of any leg (the child of a leg's joint)", s.link)));
@@ -369,6 +404,7 @@ impl RobotModel {
             legs,
             buses,
             total_mass,
+            repaired_inertias: repaired,
         })
     }
 
@@ -378,10 +414,10 @@ impl RobotModel {
     }
 
     /// Mass of the body link, kg, and its centre of mass in the body frame, m.
+    /// The links fixed to the body (mounting brackets, sensor frames) count with it.
     pub fn body_inertial(&self) -> (f64, nalgebra::Point3<f64>) {
-        let l = self.urdf.links.iter().find(|l| l.name == self.body_link).expect("validated");
-        let o = &l.inertial.origin.xyz;
-        (l.inertial.mass.value, nalgebra::Point3::new(o[0], o[1], o[2]))
+        let (m, c) = rigid_mass(&self.urdf, &self.body_link);
+        (m, nalgebra::Point3::from(c))
     }
 
     /// Centre of mass of the whole robot in the body frame, m, with every joint at `q`
@@ -390,18 +426,22 @@ impl RobotModel {
         let (mb, cb) = self.body_inertial();
         let mut sum = cb.coords * mb;
         for leg in &self.legs {
-            let ql = leg.joints.map(|j| q[j]);
-            let coms = leg.kinematics.link_centers_of_mass(&ql);
-            for k in 0..3 {
-                sum += coms[k].coords * leg.kinematics.link_masses[k];
+            let ql: Vec<f64> = leg.joints.iter().map(|&j| q[j]).collect();
+            for (c, m) in leg.kinematics.link_centers_of_mass(&ql).iter().zip(&leg.kinematics.link_masses) {
+                sum += c.coords * *m;
             }
         }
         nalgebra::Point3::from(sum / self.total_mass)
     }
 
     /// Joint stiffnesses of a leg, `k = diag(k_i)` of eq 4.6, N·m/rad.
-    pub fn leg_joint_stiffness(&self, leg: usize) -> [f64; 3] {
-        self.legs[leg].joints.map(|j| self.joints[j].law.stiffness)
+    pub fn leg_joint_stiffness(&self, leg: usize) -> Vec<f64> {
+        self.legs[leg].joints.iter().map(|&j| self.joints[j].law.stiffness).collect()
+    }
+
+    /// Leg `leg`'s joint angles out of the whole robot's `q` (per [`RobotModel::joints`]).
+    pub fn leg_angles(&self, leg: usize, q: &[f64]) -> Vec<f64> {
+        self.legs[leg].joints.iter().map(|&j| q[j]).collect()
     }
 }
 
@@ -412,87 +452,168 @@ fn pose(o: &urdf_rs::Pose) -> Isometry3<f64> {
     )
 }
 
-/// Reads a leg's geometry from the URDF and checks it has the coxa-femur-tibia shape
-/// the analytic kinematics assume.
-#[allow(clippy::too_many_arguments)]
+/// Each link rigidly attached to `link` (itself and, recursively, its children by fixed
+/// joints) with its pose in `link`'s frame.
+fn rigid_group(urdf: &urdf_rs::Robot, link: &str) -> Vec<(String, Isometry3<f64>)> {
+    let mut out = vec![(link.to_string(), Isometry3::identity())];
+    let mut k = 0;
+    while k < out.len() {
+        let (at, pose_at) = out[k].clone();
+        for j in urdf.joints.iter().filter(|j| j.parent.link == at && j.joint_type == urdf_rs::JointType::Fixed) {
+            out.push((j.child.link.clone(), pose_at * pose(&j.origin)));
+        }
+        k += 1;
+    }
+    out
+}
+
+/// The mass of `link` and the links fixed to it, kg, and its centre in `link`'s frame, m.
+fn rigid_mass(urdf: &urdf_rs::Robot, link: &str) -> (f64, Vector3<f64>) {
+    let (mut m, mut moment) = (0.0, Vector3::zeros());
+    for (name, p) in rigid_group(urdf, link) {
+        let l = urdf.links.iter().find(|l| l.name == name).expect("joint links exist");
+        let o = &l.inertial.origin.xyz;
+        m += l.inertial.mass.value;
+        moment += (p * nalgebra::Point3::new(o[0], o[1], o[2])).coords * l.inertial.mass.value;
+    }
+    (m, if m > 0.0 { moment / m } else { Vector3::zeros() })
+}
+
+/// The inertia of a solid box of `link`'s mass filling the bounds of its box, sphere and
+/// cylinder collisions (in the link frame), about the inertial origin, axes of the
+/// link: a stand-in for an inertia the URDF gets wrong. `None` without such collisions.
+fn box_inertia(link: &urdf_rs::Link) -> Option<urdf_rs::Inertia> {
+    let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
+    for c in &link.collision {
+        let half = match c.geometry {
+            urdf_rs::Geometry::Box { size } => Vector3::new(size[0], size[1], size[2]) / 2.0,
+            urdf_rs::Geometry::Sphere { radius } => Vector3::repeat(radius),
+            urdf_rs::Geometry::Cylinder { radius, length } | urdf_rs::Geometry::Capsule { radius, length } => Vector3::new(radius, radius, length / 2.0),
+            _ => continue,
+        };
+        let p = pose(&c.origin);
+        for k in 0..8 {
+            let corner = Vector3::new(if k & 1 == 0 { -half.x } else { half.x }, if k & 2 == 0 { -half.y } else { half.y }, if k & 4 == 0 { -half.z } else { half.z });
+            let w = p * nalgebra::Point3::from(corner);
+            lo = lo.inf(&w.coords);
+            hi = hi.sup(&w.coords);
+        }
+    }
+    let d = hi - lo;
+    if !d.iter().all(|x| x.is_finite() && *x > 0.0) {
+        return None;
+    }
+    let m = link.inertial.mass.value / 12.0;
+    Some(urdf_rs::Inertia { ixx: m * (d.y * d.y + d.z * d.z), iyy: m * (d.x * d.x + d.z * d.z), izz: m * (d.x * d.x + d.y * d.y), ixy: 0.0, ixz: 0.0, iyz: 0.0 })
+}
+
+/// What drives a joint, as robot.toml's `[servo_models]` entry says.
+#[derive(Debug, Clone, Copy)]
+enum Actuator {
+    Dynamixel { model_number: u16, stall_torque: f64, no_load_speed: f64 },
+    Law(crate::description::LawSpec),
+}
+
+/// Validates servo model `name`: a Dynamixel with its four facts, or a law, not both.
+fn actuator(path: &Path, name: &str, m: &crate::ServoModelSpec) -> Result<Actuator, RobotError> {
+    let field = |f: &str| format!("servo_models.{name}.{f}");
+    if let Some(l) = m.law {
+        let given: Vec<&str> = [("model_number", m.model_number.is_some()), ("firmware", m.firmware.is_some()), ("stall_torque", m.stall_torque.is_some()), ("no_load_speed", m.no_load_speed.is_some())]
+            .iter()
+            .filter(|(_, g)| *g)
+            .map(|(f, _)| *f)
+            .collect();
+        if !given.is_empty() {
+            return Err(RobotError::invalid(path, field("law"), format!("an actuator given by its law is not a Dynamixel: drop {given:?}, or the law")));
+        }
+        for (f, v, zero_ok) in [("stiffness", l.stiffness, false), ("damping", l.damping, true), ("torque_limit", l.torque_limit, false)] {
+            if !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0))) {
+                return Err(RobotError::invalid(path, field(&format!("law.{f}")), format!("{v} must be {}", if zero_ok { "zero or positive" } else { "positive" })));
+            }
+        }
+        return Ok(Actuator::Law(l));
+    }
+    let need = |f: &str| RobotError::invalid(path, field(f), "missing: a Dynamixel needs model_number, firmware, stall_torque and no_load_speed (or give its `law` for an actuator that is not one)");
+    let model_number = m.model_number.ok_or_else(|| need("model_number"))?;
+    m.firmware.as_ref().ok_or_else(|| need("firmware"))?;
+    let stall_torque = m.stall_torque.ok_or_else(|| need("stall_torque"))?;
+    let no_load_speed = m.no_load_speed.ok_or_else(|| need("no_load_speed"))?;
+    if !(stall_torque > 0.0 && no_load_speed > 0.0) {
+        return Err(RobotError::invalid(path, format!("servo_models.{name}"), "stall_torque and no_load_speed must be positive"));
+    }
+    Ok(Actuator::Dynamixel { model_number, stall_torque, no_load_speed })
+}
+
+/// A robot has at most this many legs.
+pub const MAX_LEGS: usize = 8;
+/// A leg has at most this many actuated joints.
+pub const MAX_LEG_JOINTS: usize = 7;
+
+/// Reads a leg's chain, foot and masses from the URDF: the chain from the body to the
+/// foot link, whose actuated joints must be the ones robot.toml lists, in order.
 fn leg_kinematics(
     path: &Path,
     urdf_path: &Path,
     urdf: &urdf_rs::Robot,
     field: &str,
     spec: &crate::LegSpec,
-    idx: &[usize; 3],
     joints: &[Joint],
     body: &str,
 ) -> Result<LegKinematics, RobotError> {
-    let bad = |what: String| RobotError::invalid(urdf_path, field, what);
-    let uj: Vec<&urdf_rs::Joint> = spec
-        .joints
-        .iter()
-        .map(|n| urdf.joints.iter().find(|j| &j.name == n).expect("checked above"))
-        .collect();
-    if uj[0].parent.link != body {
-        return Err(bad(format!("joint {} must hang from the body link `{body}`", uj[0].name)));
+    let chain = crate::chain::Chain::from_urdf(urdf, urdf_path, body, &spec.foot_link)
+        .map_err(|e| RobotError::invalid(path, format!("{field}.foot_link"), format!("no limb from the body `{body}` to `{}`: {e}", spec.foot_link)))?;
+    let coordinates: Vec<String> = chain.coordinates().iter().map(|j| j.name.clone()).collect();
+    if coordinates != spec.joints {
+        return Err(RobotError::invalid(
+            path,
+            format!("{field}.joints"),
+            format!("lists {:?}, but the chain from `{body}` to `{}` moves by {:?} (every revolute, continuous or prismatic joint on the way, in order, but the mimic ones)", spec.joints, spec.foot_link, coordinates),
+        ));
     }
-    for k in 1..3 {
-        if uj[k].parent.link != uj[k - 1].child.link {
-            return Err(bad(format!("joint {} must follow joint {}", uj[k].name, uj[k - 1].name)));
+    if spec.joints.is_empty() || spec.joints.len() > MAX_LEG_JOINTS {
+        return Err(RobotError::invalid(path, format!("{field}.joints"), format!("{} joints: a leg has 1 to {MAX_LEG_JOINTS}", spec.joints.len())));
+    }
+    let foot_link = urdf.links.iter().find(|l| l.name == spec.foot_link).expect("the chain found it");
+    // The sphere named after the foot; else, with no foot_point, the link's only sphere.
+    let spheres: Vec<&urdf_rs::Collision> = foot_link.collision.iter().filter(|c| matches!(c.geometry, urdf_rs::Geometry::Sphere { .. })).collect();
+    let sphere = foot_link.collision.iter().find(|c| c.name.as_deref() == Some(spec.foot.as_str())).or_else(|| match (spheres.as_slice(), spec.foot_point) {
+        ([only], None) => Some(*only),
+        _ => None,
+    });
+    let (foot_point, foot_radius) = match (sphere, spec.foot_point, spec.foot_radius) {
+        (Some(c), None, None) => match c.geometry {
+            urdf_rs::Geometry::Sphere { radius } if radius > 0.0 && radius.is_finite() => (nalgebra::Point3::new(c.origin.xyz[0], c.origin.xyz[1], c.origin.xyz[2]), radius),
+            _ => return Err(RobotError::invalid(urdf_path, format!("{field}: link `{}` <collision name=\"{}\">", spec.foot_link, spec.foot), "a foot must be a sphere of positive radius (or give robot.toml's foot_point and foot_radius, under another name)")),
+        },
+        (Some(_), _, _) => return Err(RobotError::invalid(path, format!("{field}.foot_point"), format!("the URDF already has a foot `{}` on `{}`: give the foot once", spec.foot, spec.foot_link))),
+        (None, Some(p), Some(r)) => {
+            if !spheres.is_empty() {
+                return Err(RobotError::invalid(path, format!("{field}.foot_point"), format!("link `{}` already has a sphere <collision>: make it the foot (name it `{}`, or drop foot_point and foot_radius)", spec.foot_link, spec.foot)));
+            }
+            if !p.iter().all(|x| x.is_finite()) {
+                return Err(RobotError::invalid(path, format!("{field}.foot_point"), "must be a finite point, m"));
+            }
+            if !(r > 0.0 && r.is_finite()) {
+                return Err(RobotError::invalid(path, format!("{field}.foot_radius"), "must be a positive radius, m"));
+            }
+            (nalgebra::Point3::from(p), r)
         }
+        (None, None, None) => return Err(RobotError::invalid(path, format!("{field}.foot"), format!("link `{}` has no sphere <collision name=\"{}\"> (nor a single sphere): name it, or give foot_point and foot_radius", spec.foot_link, spec.foot))),
+        (None, _, _) => return Err(RobotError::invalid(path, format!("{field}.foot_point"), "foot_point and foot_radius go together")),
+    };
+    let limits: Vec<[f64; 2]> = spec.joints.iter().map(|n| joints.iter().find(|j| &j.name == n).expect("every actuated joint has a servo").limits).collect();
+    let masses: Vec<(f64, Vector3<f64>)> = chain.joints.iter().map(|cj| {
+        let uj = urdf.joints.iter().find(|j| j.name == cj.name).expect("chain joints are URDF joints");
+        rigid_mass(urdf, &uj.child.link)
+    }).collect();
+    let reference = match (&spec.reference, &spec.rest) {
+        (Some(r), _) | (None, Some(r)) => r.clone(),
+        (None, None) => vec![0.0; spec.joints.len()],
+    };
+    if reference.len() != spec.joints.len() || !reference.iter().all(|v| v.is_finite()) {
+        return Err(RobotError::invalid(path, format!("{field}.reference"), format!("gives {} angles for {} joints (one finite angle a joint)", reference.len(), spec.joints.len())));
     }
-    if uj[2].child.link != spec.foot_link {
-        return Err(RobotError::invalid(path, format!("{field}.foot_link"), format!("`{}` is not the child of {}", spec.foot_link, uj[2].name)));
-    }
-    let axis = |j: &urdf_rs::Joint, want: usize| -> Result<f64, RobotError> {
-        let a = Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]);
-        let n = a.norm();
-        if n < 1e-9 || (a[want].abs() / n - 1.0).abs() > 1e-6 {
-            return Err(bad(format!("joint {} axis must be ±{} for the analytic leg kinematics", j.name, ["x", "y", "z"][want])));
-        }
-        Ok(a[want].signum())
-    };
-    let along_x = |j: &urdf_rs::Joint| -> Result<f64, RobotError> {
-        let o = &j.origin;
-        if o.xyz[1].abs() > 1e-9 || o.xyz[2].abs() > 1e-9 || o.rpy.iter().any(|r| r.abs() > 1e-9) || o.xyz[0] <= 0.0 {
-            return Err(bad(format!("joint {} origin must be a pure +x offset from the previous joint", j.name)));
-        }
-        Ok(o.xyz[0])
-    };
-    let axis_sign = [axis(uj[0], 2)?, axis(uj[1], 1)?, axis(uj[2], 1)?];
-    let coxa = along_x(uj[1])?;
-    let femur = along_x(uj[2])?;
-    let foot_link = urdf.links.iter().find(|l| l.name == spec.foot_link).expect("child link exists");
-    let foot = foot_link
-        .collision
-        .iter()
-        .find(|c| c.name.as_deref() == Some(spec.foot.as_str()))
-        .ok_or_else(|| RobotError::invalid(path, format!("{field}.foot"), format!("link `{}` has no <collision name=\"{}\">", spec.foot_link, spec.foot)))?;
-    let radius = match foot.geometry {
-        urdf_rs::Geometry::Sphere { radius } if radius > 0.0 => radius,
-        _ => return Err(bad(format!("foot `{}` must be a sphere", spec.foot))),
-    };
-    let o = &foot.origin;
-    if o.xyz[1].abs() > 1e-9 || o.xyz[2].abs() > 1e-9 || o.xyz[0] <= 0.0 {
-        return Err(bad(format!("foot `{}` must sit on the +x axis of `{}`", spec.foot, spec.foot_link)));
-    }
-    let inertial = |link: &str| {
-        let l = urdf.links.iter().find(|l| l.name == link).expect("joint child exists");
-        let o = &l.inertial.origin.xyz;
-        (l.inertial.mass.value, Vector3::new(o[0], o[1], o[2]))
-    };
-    let (m0, c0) = inertial(&uj[0].child.link);
-    let (m1, c1) = inertial(&uj[1].child.link);
-    let (m2, c2) = inertial(&uj[2].child.link);
-    Ok(LegKinematics {
-        link_masses: [m0, m1, m2],
-        link_coms: [c0, c1, c2],
-        name: spec.name.clone(),
-        hip: pose(&uj[0].origin),
-        axis_sign,
-        lengths: [coxa, femur, o.xyz[0]],
-        foot_radius: radius,
-        joint_names: idx.map(|j| joints[j].name.clone()),
-        limits: idx.map(|j| joints[j].limits),
-    })
+    Ok(LegKinematics::new(&spec.name, chain, foot_point, foot_radius, limits, masses, reference))
 }
 
 #[cfg(test)]
@@ -510,7 +631,7 @@ mod tests {
         assert_eq!(r.joints.len(), 18);
         assert!((r.total_mass - 10.3).abs() < 1e-9, "{}", r.total_mass);
         for leg in &r.legs {
-            let [c, f, t] = leg.kinematics.lengths;
+            let [c, f, t] = leg.kinematics.analytic.expect("SiLVIA's closed form").lengths;
             assert_eq!((c, f, t), (0.057, 0.195, 0.375));
             assert!((leg.kinematics.foot_radius - 0.015).abs() < 1e-12);
         }

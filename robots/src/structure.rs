@@ -11,7 +11,7 @@
 //! whole link's inertia is kept exactly).
 
 use crate::LegKinematics;
-use nalgebra::{Matrix3, Point3, Unit, Vector3};
+use nalgebra::{Matrix3xX, Point3, Unit, Vector3};
 
 /// A link's flexure (robot.toml `[[structure]]`).
 #[derive(Debug, Clone, PartialEq)]
@@ -43,12 +43,12 @@ impl Flexure {
 
 impl LegKinematics {
     /// Each flexure's point and axis in the body frame at joint angles `q`.
-    pub fn flexure_frames(&self, q: &[f64; 3], flexures: &[Flexure]) -> Vec<(Point3<f64>, Vector3<f64>)> {
+    pub fn flexure_frames(&self, q: &[f64], flexures: &[Flexure]) -> Vec<(Point3<f64>, Vector3<f64>)> {
         self.flexure_frames_bent(q, flexures, &vec![0.0; flexures.len()])
     }
 
     /// As [`Self::flexure_frames`], the flexures bent by `bend` (rad).
-    pub fn flexure_frames_bent(&self, q: &[f64; 3], flexures: &[Flexure], bend: &[f64]) -> Vec<(Point3<f64>, Vector3<f64>)> {
+    pub fn flexure_frames_bent(&self, q: &[f64], flexures: &[Flexure], bend: &[f64]) -> Vec<(Point3<f64>, Vector3<f64>)> {
         let fr = self.frames_bent(q, flexures, bend);
         flexures.iter().map(|f| {
             let link = fr.links[f.segment];
@@ -58,34 +58,29 @@ impl LegKinematics {
 
     /// The contact point's Jacobian with the flexures bent by `bend`: the joints' columns
     /// (`dp/dq`) and the flexures' (`dp/dbend`), body frame.
-    pub fn bent_jacobian(&self, q: &[f64; 3], toward_contact: &Vector3<f64>, flexures: &[Flexure], bend: &[f64]) -> (Matrix3<f64>, Vec<Vector3<f64>>) {
+    pub fn bent_jacobian(&self, q: &[f64], toward_contact: &Vector3<f64>, flexures: &[Flexure], bend: &[f64]) -> (Matrix3xX<f64>, Vec<Vector3<f64>>) {
         let fr = self.frames_bent(q, flexures, bend);
         let p = fr.foot_center + toward_contact.normalize() * self.foot_radius;
-        let mut j = Matrix3::zeros();
-        for k in 0..3 {
-            j.set_column(k, &fr.joint_axes[k].cross(&(p - fr.joint_origins[k])));
-        }
+        let j = self.point_jacobian(&fr, &p, usize::MAX);
         let cols = self.flexure_frames_bent(q, flexures, bend).iter().map(|(o, a)| a.cross(&(p - o))).collect();
         (j, cols)
     }
 
     /// The joint angles that put the foot-sphere centre at `center` (body frame) with the
-    /// flexures bent by `bend`: Newton's method from `q0` (the angles that reach nearby).
-    pub fn inverse_bent(&self, center: &Point3<f64>, flexures: &[Flexure], bend: &[f64], q0: [f64; 3]) -> Option<[f64; 3]> {
-        let mut q = q0;
+    /// flexures bent by `bend`: Gauss-Newton (the least-norm step of the Jacobian's
+    /// pseudo-inverse) from `q0`, the angles that reach nearby.
+    pub fn inverse_bent(&self, center: &Point3<f64>, flexures: &[Flexure], bend: &[f64], q0: &[f64]) -> Option<Vec<f64>> {
+        let mut q = q0.to_vec();
         for _ in 0..50 {
             let fr = self.frames_bent(&q, flexures, bend);
             let miss = center - fr.foot_center;
             if miss.norm() < 1e-12 {
                 return Some(q);
             }
-            let mut j = Matrix3::zeros();
-            for k in 0..3 {
-                j.set_column(k, &fr.joint_axes[k].cross(&(fr.foot_center - fr.joint_origins[k])));
-            }
-            let step = j.try_inverse()? * miss;
-            for k in 0..3 {
-                q[k] += step[k];
+            let j = self.point_jacobian(&fr, &fr.foot_center, usize::MAX);
+            let step = j.pseudo_inverse(1e-12).ok()? * miss;
+            for (v, s) in q.iter_mut().zip(step.iter()) {
+                *v += s;
             }
         }
         None
@@ -93,17 +88,17 @@ impl LegKinematics {
 
     /// The contact point's Jacobian column of each flexure, `a_f × (p − o_f)` (body
     /// frame, as [`LegKinematics::contact_jacobian`]'s columns for the joints).
-    pub fn flexure_jacobian(&self, q: &[f64; 3], toward_contact: &Vector3<f64>, flexures: &[Flexure]) -> Vec<Vector3<f64>> {
+    pub fn flexure_jacobian(&self, q: &[f64], toward_contact: &Vector3<f64>, flexures: &[Flexure]) -> Vec<Vector3<f64>> {
         let p = self.contact_point(q, toward_contact);
         self.flexure_frames(q, flexures).iter().map(|(o, a)| a.cross(&(p - o))).collect()
     }
 
     /// Generalized gravity force on each flexure (N·m) for gravity `g` in the body frame:
     /// the weight beyond it, its own link's distal share and the links further out.
-    pub fn flexure_gravity_torque(&self, q: &[f64; 3], g: &Vector3<f64>, flexures: &[Flexure]) -> Vec<f64> {
+    pub fn flexure_gravity_torque(&self, q: &[f64], g: &Vector3<f64>, flexures: &[Flexure]) -> Vec<f64> {
         let coms = self.link_centers_of_mass(q);
         self.flexure_frames(q, flexures).iter().zip(flexures).map(|((o, a), f)| {
-            (f.segment..3).map(|l| {
+            (f.segment..coms.len()).map(|l| {
                 let m = if l == f.segment { Flexure::DISTAL_SHARE * self.link_masses[l] } else { self.link_masses[l] };
                 a.cross(&(coms[l] - o)).dot(&(g * m))
             }).sum()
@@ -117,18 +112,18 @@ impl crate::RobotModel {
     /// frame): the joints turn to make up for the flexures' sag (`τ_g,f / k_f`), and each
     /// servo's goal is offset so that its spring holds the weight, `k (goal − θ) = −τ_g`.
     /// Without flexures: `q − k⁻¹τ_g`.
-    pub fn holding_goals(&self, leg: usize, q: &[f64; 3], g: &Vector3<f64>) -> [f64; 3] {
+    pub fn holding_goals(&self, leg: usize, q: &[f64], g: &Vector3<f64>) -> Vec<f64> {
         let l = &self.legs[leg];
         let kin = &l.kinematics;
-        let mut theta = *q;
+        let mut theta = q.to_vec();
         if !l.flexures.is_empty() {
             let weight = kin.flexure_gravity_torque(q, g, &l.flexures);
             let sag = Flexure::bends(&l.flexures, &vec![Vector3::zeros(); l.flexures.len()], &weight, &Vector3::zeros());
-            theta = kin.inverse_bent(&kin.foot_center(q), &l.flexures, &sag, *q).unwrap_or(*q);
+            theta = kin.inverse_bent(&kin.foot_center(q), &l.flexures, &sag, q).unwrap_or(theta);
         }
         let tau_g = kin.gravity_torque(&theta, g);
         let k = self.leg_joint_stiffness(leg);
-        [0, 1, 2].map(|j| theta[j] - tau_g[j] / k[j])
+        (0..theta.len()).map(|j| theta[j] - tau_g[j] / k[j]).collect()
     }
 }
 
@@ -136,20 +131,22 @@ impl crate::RobotModel {
     /// Where leg `leg`'s contact point is (body frame) at joint angles `q` read back, its
     /// servos at goals `goals`, under gravity `g` (body frame): with flexures, bent by the
     /// force its servo springs carry (`Jᵀf = −k·e − τ_g`, e the position error past the
-    /// gear play: the springs are the leg's force sensor), as a controller can tell from
-    /// its reads alone. Without flexures, the straight-link contact point.
-    pub fn loaded_contact_point(&self, leg: usize, q: &[f64; 3], goals: &[f64; 3], toward: &Vector3<f64>, g: &Vector3<f64>) -> Point3<f64> {
+    /// gear play: the springs are the leg's force sensor; least squares where the leg
+    /// has other than three joints), as a controller can tell from its reads alone.
+    /// Without flexures, the straight-link contact point.
+    pub fn loaded_contact_point(&self, leg: usize, q: &[f64], goals: &[f64], toward: &Vector3<f64>, g: &Vector3<f64>) -> Point3<f64> {
         let l = &self.legs[leg];
         let kin = &l.kinematics;
         if l.flexures.is_empty() {
             return kin.contact_point(q, toward);
         }
         let tau_g = kin.gravity_torque(q, g);
-        let jt_f = Vector3::from_fn(|k, _| {
+        let jt_f = nalgebra::DVector::from_fn(q.len(), |k, _| {
             let law = &self.joints[l.joints[k]].law;
             -law.stiffness * law.effective_error(goals[k] - q[k]) - tau_g[k]
         });
-        let Some(f) = kin.contact_jacobian(q, toward).transpose().try_inverse().map(|m| m * jt_f) else { return kin.contact_point(q, toward) };
+        let Ok(pinv) = kin.contact_jacobian(q, toward).transpose().pseudo_inverse(1e-12) else { return kin.contact_point(q, toward) };
+        let f: Vector3<f64> = Vector3::from_iterator((pinv * jt_f).iter().copied());
         let cols = kin.flexure_jacobian(q, toward, &l.flexures);
         let tau_f = kin.flexure_gravity_torque(q, g, &l.flexures);
         let bend = Flexure::bends(&l.flexures, &cols, &tau_f, &f);

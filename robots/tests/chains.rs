@@ -84,18 +84,22 @@ fn silvias_chains_equal_its_analytic_legs() {
         let chain = Chain::from_urdf(&robot.urdf, &robot.urdf_path, &robot.body_link, &leg.foot_link).unwrap();
         assert_eq!(chain.dof(), 3);
         let kin = &leg.kinematics;
-        let foot = Point3::new(kin.lengths[2], 0.0, 0.0);
+        let closed = kin.analytic.expect("SiLVIA's legs have the closed form");
+        let foot = kin.foot_point;
         for _ in 0..50 {
             let q = sample(&chain, &mut rng);
-            let qa = [q[0], q[1], q[2]];
-            let fr = kin.frames(&qa);
-            assert!((chain.point(&q, &foot) - fr.foot_center).norm() < 1e-12, "{}", leg.name);
-            let j = chain.jacobian(&q, &foot);
+            // The chain's forward kinematics is the closed form's.
+            assert!((chain.point(&q, &foot) - closed.foot_center(&q)).norm() < 1e-12, "{}", leg.name);
+            assert!((kin.foot_center(&q) - closed.foot_center(&q)).norm() < 1e-12, "{}", leg.name);
+            // The Jacobian is the chain's, and that of the closed form by finite differences.
+            let j = kin.point_jacobian(&kin.frames(&q), &kin.foot_center(&q), usize::MAX);
+            let h = 1e-6;
             for k in 0..3 {
-                let col = fr.joint_axes[k].cross(&(fr.foot_center - fr.joint_origins[k]));
-                for r in 0..3 {
-                    assert!((j[(r, k)] - col[r]).abs() < 1e-12, "{} column {k}", leg.name);
-                }
+                let (mut a, mut b) = (q.clone(), q.clone());
+                a[k] += h;
+                b[k] -= h;
+                let col = (closed.foot_center(&a) - closed.foot_center(&b)) / (2.0 * h);
+                assert!((j.column(k) - col).norm() < 1e-8, "{} column {k}", leg.name);
             }
         }
         check(&format!("SiLVIA {}", leg.name), &chain, &foot, &leg.rest, 30, 11);
@@ -106,7 +110,7 @@ fn silvias_chains_equal_its_analytic_legs() {
             let q = sample(&chain, &mut rng);
             let target = chain.point(&q, &foot);
             let Ok(a) = kin.inverse(&target) else { continue };
-            let g = chain.inverse(&leg.name, &target, &foot, &leg.rest, &IkSettings::default()).unwrap();
+            let g = kin.inverse_numerical(&target, &leg.rest).unwrap();
             // The same branch to 1e-4 rad (both meet the target to 1e-9 m; near the straight
             // knee, a singular posture, that leaves the angles a few µrad of play).
             assert!(a.iter().zip(&g).all(|(x, y)| (x - y).abs() < 1e-4), "{}: analytic {a:?}, general {g:?}", leg.name);

@@ -1,12 +1,13 @@
-//! General limb kinematics (URDF chains, `robots::chain`) against SiLVIA's analytic legs,
-//! in the same run, and against a physics step (issue #12: the general path should cost
-//! under 5 % of a step): forward kinematics + contact Jacobian of all six legs, and one
-//! leg's inverse kinematics.
+//! General limb kinematics (URDF chains, `robots::chain`, which `LegKinematics` runs on
+//! for every robot) against SiLVIA's closed form (`robots::Analytic`), in the same run,
+//! and against a physics step (issue #12: the general path should cost under 5 % of a
+//! step): forward kinematics + contact Jacobian of all six legs (the closed form's
+//! forward kinematics alone, for scale), and one leg's inverse kinematics.
 //!
 //! Run: `cargo bench -p sim --bench kinematics`.
 
-use nalgebra::{Point3, Vector3};
-use robots::chain::{Chain, IkSettings};
+use nalgebra::Vector3;
+use robots::chain::IkSettings;
 use sim::{Run, Setup};
 use std::hint::black_box;
 use std::time::Instant;
@@ -23,10 +24,9 @@ fn main() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds/scenarios/brace.toml");
     let setup = Setup::load(path).unwrap();
     let robot = &setup.robot;
-    let chains: Vec<Chain> = robot.legs.iter().map(|l| Chain::from_urdf(&robot.urdf, &robot.urdf_path, &robot.body_link, &l.foot_link).unwrap()).collect();
-    let q: Vec<[f64; 3]> = setup.stance.footholds.iter().zip(&robot.legs).map(|(h, l)| h.as_ref().map_or(l.rest, |h| h.q_touch)).collect();
+    let q: Vec<Vec<f64>> = setup.stance.footholds.iter().zip(&robot.legs).map(|(h, l)| h.as_ref().map_or(l.rest.clone(), |h| h.q_touch.clone())).collect();
     let toward = Vector3::new(0.0, 1.0, 0.0);
-    let feet: Vec<Point3<f64>> = robot.legs.iter().map(|l| Point3::new(l.kinematics.lengths[2], 0.0, 0.0)).collect();
+    let closed: Vec<robots::Analytic> = robot.legs.iter().map(|l| l.kinematics.analytic.expect("SiLVIA's closed form")).collect();
 
     // A physics step of the braced robot, for scale.
     let mut run = Run::new(&setup, Default::default()).unwrap();
@@ -37,17 +37,16 @@ fn main() {
 
     let n = 20_000;
     let analytic_fk = per_call(n, |i| {
+        for (l, c) in closed.iter().enumerate() {
+            let qq = [q[l][0] + 1e-9 * i as f64, q[l][1], q[l][2]];
+            black_box(c.foot_center(&qq));
+        }
+    });
+    let general_fk = per_call(n, |i| {
         for (l, leg) in robot.legs.iter().enumerate() {
             let qq = [q[l][0] + 1e-9 * i as f64, q[l][1], q[l][2]];
             black_box(leg.kinematics.foot_center(&qq));
             black_box(leg.kinematics.contact_jacobian(&qq, &toward));
-        }
-    });
-    let general_fk = per_call(n, |i| {
-        for (l, c) in chains.iter().enumerate() {
-            let qq = [q[l][0] + 1e-9 * i as f64, q[l][1], q[l][2]];
-            black_box(c.point(&qq, &feet[l]));
-            black_box(c.jacobian(&qq, &feet[l]));
         }
     });
     let leg = 1;
@@ -56,17 +55,18 @@ fn main() {
     let analytic_ik = per_call(m, |_| {
         black_box(robot.legs[leg].kinematics.inverse(&target).unwrap());
     });
+    let kin = &robot.legs[leg].kinematics;
     let general_ik = per_call(m, |_| {
-        black_box(chains[leg].inverse("LM", &target, &feet[leg], &robot.legs[leg].rest, &IkSettings::default()).unwrap());
+        black_box(kin.inverse_numerical(&target, &robot.legs[leg].rest).unwrap());
     });
     // Tracking, as a controller would each cycle: from the last solution, no other seeds.
     let tracking = IkSettings { seeds: 0, ..Default::default() };
     let near: Vec<f64> = q[leg].iter().map(|v| v + 0.01).collect();
     let tracking_ik = per_call(m, |_| {
-        black_box(chains[leg].inverse("LM", &target, &feet[leg], &near, &tracking).unwrap());
+        black_box(kin.chain.inverse("LM", &target, &kin.foot_point, &near, &tracking).unwrap());
     });
     println!("SiLVIA, single thread; a physics step of the braced robot: {:.1} µs", step * 1e6);
-    println!("  FK + contact Jacobian, all 6 legs: analytic {:.2} µs, general chain {:.2} µs ({:.1}x; {:.2} % of a step)", analytic_fk * 1e6, general_fk * 1e6, general_fk / analytic_fk, general_fk / step * 100.0);
+    println!("  all 6 legs: closed-form FK {:.2} µs; general chain FK + contact Jacobian {:.2} µs ({:.1}x; {:.2} % of a step)", analytic_fk * 1e6, general_fk * 1e6, general_fk / analytic_fk, general_fk / step * 100.0);
     println!("  IK, one leg (from its rest pose): analytic {:.2} µs, general chain {:.1} µs ({:.0}x; {:.1} % of a step)", analytic_ik * 1e6, general_ik * 1e6, general_ik / analytic_ik, general_ik / step * 100.0);
     println!("  IK tracking (from 0.01 rad off, no other seeds): general chain {:.2} µs ({:.0}x analytic; {:.1} % of a step)", tracking_ik * 1e6, tracking_ik / analytic_ik, tracking_ik / step * 100.0);
     println!("  target: FK + Jacobian of all limbs under 5 % of a physics step -> {}", if general_fk < 0.05 * step { "met" } else { "NOT met" });

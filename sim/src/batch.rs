@@ -77,7 +77,8 @@ pub fn apply(base: &Loaded, point: &SweepPoint) -> Result<Loaded, String> {
                 s.robot.total_mass += v;
             }
             "p_gain" | "torque_limit" => {
-                for j in &mut s.robot.joints {
+                // Actuators given by their law have no registers: only Dynamixels change.
+                for j in s.robot.joints.iter_mut().filter(|j| j.model_number.is_some()) {
                     if name == "p_gain" {
                         j.p_gain = v.round().clamp(1.0, 16383.0) as u16;
                     } else {

@@ -120,9 +120,10 @@ pub fn check_servos(setup: &Setup, clients: &mut [Client<Serial>]) -> Vec<ServoC
             match client.inspect(id) {
                 Err(e) => check.problems.push(format!("no valid answer ({e})")),
                 Ok(i) => {
-                    if i.identity.model_number != joint.model_number {
+                    if Some(i.identity.model_number) != joint.model_number {
                         let name = dynamixel::Model::from_number(i.identity.model_number).map_or("unknown".to_string(), |m| format!("{m:?}"));
-                        check.problems.push(format!("model number {} ({name}), robot.toml says {} ({})", i.identity.model_number, joint.model_number, joint.servo));
+                        let says = joint.model_number.map_or("no Dynamixel".to_string(), |n| n.to_string());
+                        check.problems.push(format!("model number {} ({name}), robot.toml says {says} ({})", i.identity.model_number, joint.servo));
                     }
                     if i.operating_mode != POSITION_MODE {
                         check.problems.push(format!("operating mode {}, the controller drives position mode ({POSITION_MODE})", i.operating_mode));

@@ -93,7 +93,7 @@ impl RobotHardware {
         let mut buses: Vec<Bus> = robot.buses.iter().map(|b| Bus::new(b.baud, settings)).collect();
         let mut joints = Vec::new();
         for j in &robot.joints {
-            let model = Model::from_number(j.model_number).expect("model numbers are checked when the robot is loaded (sim::Loaded)");
+            let model = j.model_number.and_then(Model::from_number).expect("a bus carries known Dynamixels only (checked by sim::Loaded)");
             let mut list = Vec::new();
             for &id in &j.ids {
                 let mut d = Device::new(model, id);

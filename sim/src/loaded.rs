@@ -40,15 +40,26 @@ impl Loaded {
                 leg.flexures.clear();
             }
         }
-        // Every servo is emulated as the Dynamixel its model number names: refuse one
-        // chimney does not know rather than emulate something else.
+        // Every servo on a bus is emulated as the Dynamixel its model number names:
+        // refuse one chimney does not know rather than emulate something else; an
+        // actuator given by its law is driven directly, never through a bus.
         for j in &robot.joints {
-            if dynamixel::Model::from_number(j.model_number).is_none() {
-                return Err(SimError::Stance {
-                    path: robot_path.clone(),
-                    field: format!("servo_models.{}.model_number", j.servo),
-                    message: format!("{} is not a Dynamixel model chimney emulates (MX-106 2.0: 321, XM430-W350: 1020)", j.model_number),
-                });
+            match j.model_number {
+                Some(n) if dynamixel::Model::from_number(n).is_none() => {
+                    return Err(SimError::Stance {
+                        path: robot_path.clone(),
+                        field: format!("servo_models.{}.model_number", j.servo),
+                        message: format!("{n} is not a Dynamixel model chimney emulates (MX-106 2.0: 321, XM430-W350: 1020)"),
+                    });
+                }
+                None if scenario.bus.in_loop => {
+                    return Err(SimError::Stance {
+                        path: scenario.path.clone(),
+                        field: "bus.in_loop".into(),
+                        message: format!("joint `{}` is driven by `{}`, an actuator given by its law and not a Dynamixel: no emulated bus carries it; set `[bus] in_loop = false` to drive it directly", j.name, j.servo),
+                    });
+                }
+                _ => {}
             }
         }
         let world = scenario.load_world()?;

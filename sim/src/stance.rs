@@ -15,9 +15,9 @@ pub struct Foothold {
     /// Outward wall normal (toward the robot), world frame.
     pub normal: Vector3<f64>,
     /// Joint angles with the foot touching the wall, rad.
-    pub q_touch: [f64; 3],
+    pub q_touch: Vec<f64>,
     /// Joint angles with the foot commanded `push` into the wall, rad.
-    pub q_push: [f64; 3],
+    pub q_push: Vec<f64>,
 }
 
 /// The stance a run starts from.
@@ -59,9 +59,9 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
     let mut q_push = vec![0.0; robot.joints.len()];
     for leg in &robot.legs {
         let Some(place) = st.feet.get(&leg.name) else {
-            for k in 0..3 {
-                q_touch[leg.joints[k]] = leg.rest[k];
-                q_push[leg.joints[k]] = leg.rest[k];
+            for (&j, r) in leg.joints.iter().zip(&leg.rest) {
+                q_touch[j] = *r;
+                q_push[j] = *r;
             }
             footholds.push(None);
             continue;
@@ -82,9 +82,9 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
         let ik = |p: Point3<f64>| leg.kinematics.reach_in(&body_pose, &p, &-face.normal).map_err(|e| err(field.clone(), e.to_string()));
         let touch = ik(contact)?;
         let push = ik(contact - face.normal * st.push)?;
-        for k in 0..3 {
-            q_touch[leg.joints[k]] = touch[k];
-            q_push[leg.joints[k]] = push[k];
+        for (k, &j) in leg.joints.iter().enumerate() {
+            q_touch[j] = touch[k];
+            q_push[j] = push[k];
         }
         footholds.push(Some(Foothold { wall, contact, normal: face.normal, q_touch: touch, q_push: push }));
     }
@@ -93,9 +93,9 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
     let g_body = inv.rotation * Vector3::new(0.0, 0.0, -scenario.physics.gravity);
     let mut q_hover = q_touch.clone();
     for (li, leg) in robot.legs.iter().enumerate() {
-        let goals = robot.holding_goals(li, &leg.joints.map(|j| q_touch[j]), &g_body);
-        for j in 0..3 {
-            q_hover[leg.joints[j]] = goals[j];
+        let goals = robot.holding_goals(li, &robot.leg_angles(li, &q_touch), &g_body);
+        for (&j, g) in leg.joints.iter().zip(goals) {
+            q_hover[j] = g;
         }
     }
     let mut plan = StancePlan { body_pose, footholds, q_touch, q_hover, q_push, push: st.push, force_plan: None };
@@ -112,7 +112,7 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
             // play takes nothing off the planned torque; the hover goals too, so that
             // the push ramp loads the legs as it would without play (the brace's friction
             // forces depend on the path: without this, 4.5 % off the plan, with it 3.4 %).
-            for k in 0..3 {
+            for k in 0..leg.joints.len() {
                 let (j, tau) = (leg.joints[k], fp.torques[ci][k]);
                 let pre = robot.joints[j].law.preload(tau);
                 q[k] -= pre;

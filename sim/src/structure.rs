@@ -1,5 +1,5 @@
 //! The URDF the simulator builds: the robot's, without a bare root frame (see
-//! `drop_bare_root`), and with its link flexures (`robots::Flexure`, section 4.3): each
+//! `drop_bare_root`), with the foot spheres robot.toml adds (`add_feet`), and with its link flexures (`robots::Flexure`, section 4.3): each
 //! flexed link split at its flexure into two links joined by a passive revolute joint,
 //! whose spring (`MultibodyJoint::set_spring`, implicit like the servos') is the
 //! flexure's stiffness. The near half keeps the link's name and its visuals; the far
@@ -33,6 +33,7 @@ pub struct FlexureSpring {
 pub fn flexed_urdf(robot: &RobotModel) -> (urdf_rs::Robot, Vec<FlexureSpring>) {
     let mut urdf = robot.urdf.clone();
     drop_bare_root(&mut urdf);
+    add_feet(robot, &mut urdf);
     let mut springs = Vec::new();
     for f in robot.legs.iter().flat_map(|l| &l.flexures) {
         let at = [f.at.x, f.at.y, f.at.z];
@@ -76,6 +77,26 @@ pub fn flexed_urdf(robot: &RobotModel) -> (urdf_rs::Robot, Vec<FlexureSpring>) {
         springs.push(FlexureSpring { joint: flexure_joint(&f.link), stiffness: f.stiffness, damping: f.damping });
     }
     (urdf, springs)
+}
+
+/// The foot spheres robot.toml places (`foot_point`, `foot_radius`) where the URDF has
+/// none, as `<collision>`s of their foot links named after the feet.
+fn add_feet(robot: &RobotModel, urdf: &mut urdf_rs::Robot) {
+    for leg in &robot.legs {
+        let link = urdf.links.iter_mut().find(|l| l.name == leg.foot_link).expect("validated");
+        let named = link.collision.iter().any(|c| c.name.as_deref() == Some(leg.foot.as_str()));
+        let spheres = link.collision.iter().filter(|c| matches!(c.geometry, urdf_rs::Geometry::Sphere { .. })).count();
+        if named || spheres > 0 {
+            // The URDF's own foot (robots::RobotModel took it from there).
+            continue;
+        }
+        let p = leg.kinematics.foot_point;
+        link.collision.push(urdf_rs::Collision {
+            name: Some(leg.foot.clone()),
+            origin: Pose { xyz: Vec3([p.x, p.y, p.z]), rpy: Vec3([0.0; 3]) },
+            geometry: urdf_rs::Geometry::Sphere { radius: leg.kinematics.foot_radius },
+        });
+    }
 }
 
 /// Scales an inertial's mass and inertia by `share` (its centre stays).

@@ -129,17 +129,16 @@ impl ClimbController {
                 // preloaded half the play the way each servo holds it.
                 let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
                 q = self.robot.holding_goals(li, &q, &g_body);
-                for j in 0..3 {
-                    q[j] -= self.robot.joints[leg.joints[j]].law.preload(tau_g[j]);
+                for (j, &joint) in leg.joints.iter().enumerate() {
+                    q[j] -= self.robot.joints[joint].law.preload(tau_g[j]);
                 }
             } else {
-                let pre = phase.preload_at(li, s);
-                for j in 0..3 {
-                    q[j] -= pre[j];
+                for (v, p) in q.iter_mut().zip(phase.preload_at(li, s)) {
+                    *v -= p;
                 }
             }
-            for j in 0..3 {
-                self.goals[leg.joints[j]] = q[j];
+            for (&joint, v) in leg.joints.iter().zip(&q) {
+                self.goals[joint] = *v;
             }
         }
         self.goals.clone()
@@ -156,11 +155,10 @@ impl ClimbController {
             if (phase.airborne && phase.leg == li) || without == Some(li) {
                 continue;
             }
-            let q = [0, 1, 2].map(|j| self.servos.present[leg.joints[j]]);
-            let [Some(a), Some(b), Some(c)] = q else { return None };
+            let q: Vec<f64> = leg.joints.iter().map(|&j| self.servos.present[j]).collect::<Option<_>>()?;
             let toward = reference.rotation.inverse() * phase.toward[li];
-            let goals = leg.joints.map(|j| self.goals[j]);
-            body_pts.push(self.robot.loaded_contact_point(li, &[a, b, c], &goals, &toward, &(reference.rotation.inverse() * G)).coords);
+            let goals: Vec<f64> = leg.joints.iter().map(|&j| self.goals[j]).collect();
+            body_pts.push(self.robot.loaded_contact_point(li, &q, &goals, &toward, &(reference.rotation.inverse() * G)).coords);
             world_pts.push(phase.footholds[li].coords + self.offsets[li]);
         }
         if body_pts.len() < 3 {
@@ -193,11 +191,10 @@ impl ClimbController {
             PhaseKind::Push => {
                 let Some(body) = self.odometry(phase, Some(leg)) else { return };
                 let l = &self.robot.legs[leg];
-                let q = [0, 1, 2].map(|j| self.servos.present[l.joints[j]]);
-                let [Some(a), Some(b), Some(c)] = q else { return };
+                let Some(q) = l.joints.iter().map(|&j| self.servos.present[j]).collect::<Option<Vec<f64>>>() else { return };
                 let toward = body.rotation.inverse() * phase.toward[leg];
-                let goals = l.joints.map(|j| self.goals[j]);
-                let at = body * self.robot.loaded_contact_point(leg, &[a, b, c], &goals, &toward, &(body.rotation.inverse() * G));
+                let goals: Vec<f64> = l.joints.iter().map(|&j| self.goals[j]).collect();
+                let at = body * self.robot.loaded_contact_point(leg, &q, &goals, &toward, &(body.rotation.inverse() * G));
                 let off = at - phase.footholds[leg];
                 // Along the wall only: the wall itself is where the plan says.
                 let n = phase.toward[leg];

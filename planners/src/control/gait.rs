@@ -91,7 +91,7 @@ pub struct Phase {
     /// (subtracted from the goals: half the play the way each servo pushes in the force
     /// plan of the instant the phase ramps to, as the stance's goals are; zero without
     /// backlash).
-    pub preload: Vec<[[f64; 3]; 2]>,
+    pub preload: Vec<[Vec<f64>; 2]>,
     /// Whether the moving leg is off the wall (its weight is then compensated).
     pub airborne: bool,
     /// The critical instant reached at the end of this phase (index into `instants`).
@@ -135,19 +135,19 @@ impl Phase {
     }
 
     /// Leg `leg`'s preload at fraction `s` of the phase, rad per joint.
-    pub fn preload_at(&self, leg: usize, s: f64) -> [f64; 3] {
-        let [a, b] = self.preload[leg];
-        [0, 1, 2].map(|k| a[k] + (b[k] - a[k]) * s)
+    pub fn preload_at(&self, leg: usize, s: f64) -> Vec<f64> {
+        let [a, b] = &self.preload[leg];
+        a.iter().zip(b).map(|(a, b)| a + (b - a) * s).collect()
     }
 }
 
 /// Preloads against the gear play (section 4.3) for the contact legs of `posture` under
 /// force plan `fp`: each joint half its play the way its servo pushes (the servo
 /// delivers `−τ`), into `into` (per robot leg).
-fn preloads(robot: &RobotModel, posture: &Posture, fp: &ForcePlan, into: &mut [[f64; 3]]) {
+fn preloads(robot: &RobotModel, posture: &Posture, fp: &ForcePlan, into: &mut [Vec<f64>]) {
     for (c, contact) in posture.contacts.iter().enumerate() {
         let leg = &robot.legs[contact.leg];
-        into[contact.leg] = [0, 1, 2].map(|k| robot.joints[leg.joints[k]].law.preload(fp.torques[c][k]));
+        into[contact.leg] = leg.joints.iter().enumerate().map(|(k, &j)| robot.joints[j].law.preload(fp.torques[c][k])).collect();
     }
 }
 
@@ -162,8 +162,8 @@ struct Builder {
     footholds: Vec<Point3<f64>>,
     /// Per robot leg: the preload at the end of the last phase, and the one the next
     /// phase ramps to.
-    preload: Vec<[f64; 3]>,
-    next_preload: Vec<[f64; 3]>,
+    preload: Vec<Vec<f64>>,
+    next_preload: Vec<Vec<f64>>,
     round: usize,
     leg: usize,
     phases: Vec<Phase>,
@@ -183,7 +183,7 @@ impl Builder {
             targets: self.targets.iter().zip(&targets).map(|(a, b)| [*a, *b]).collect(),
             toward: self.toward.clone(),
             footholds: self.footholds.clone(),
-            preload: self.preload.iter().zip(&self.next_preload).map(|(a, b)| [*a, *b]).collect(),
+            preload: self.preload.iter().zip(&self.next_preload).map(|(a, b)| [a.clone(), b.clone()]).collect(),
             airborne: matches!(kind, PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place),
             instant: None,
         });
@@ -219,8 +219,8 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
         targets: vec![Point3::origin(); nlegs],
         toward: vec![Vector3::zeros(); nlegs],
         footholds: vec![Point3::origin(); nlegs],
-        preload: vec![[0.0; 3]; nlegs],
-        next_preload: vec![[0.0; 3]; nlegs],
+        preload: robot.legs.iter().map(|l| vec![0.0; l.joints.len()]).collect(),
+        next_preload: robot.legs.iter().map(|l| vec![0.0; l.joints.len()]).collect(),
         round: 0,
         leg: 0,
         phases: Vec::new(),
@@ -255,7 +255,7 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             ends[leg] = a.point;
             instants.push(PlannedInstant { round, label: crit[2 * k].label.clone(), posture: crit[2 * k].posture.clone(), plan: planned[0].clone() });
             preloads(robot, &crit[2 * k].posture, &planned[0], &mut b.next_preload);
-            b.next_preload[leg] = [0.0; 3];
+            b.next_preload[leg].fill(0.0);
             b.ramp(PhaseKind::Unload, gait.unload, crit[2 * k].posture.body, ends);
             // Lift, swing, place, clear of the farther surface by lift_height, or by as
             // much of it as the leg reaches (down to MIN_CLEARANCE).

@@ -1,0 +1,233 @@
+//! Any robot from its URDF (issue #12): robots these tests build themselves load, brace
+//! and hold in the simulator, and the compliance model predicts their forces as it does
+//! SiLVIA's, without a line of chimney knowing their shape.
+
+mod common;
+
+use nalgebra::Vector3;
+use sim::{Run, Setup};
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+/// One joint of a generated leg: name, axis, offset along the previous link's x, m,
+/// limits (rad), the child link's mass (kg) and its centre along x (m).
+struct LegJoint {
+    name: &'static str,
+    axis: [f64; 3],
+    offset: f64,
+    limits: [f64; 2],
+    mass: f64,
+    com: f64,
+}
+
+/// A hexapod shaped as SiLVIA (body 3.7 kg, hips on the same ring), its legs the chain
+/// `joints`, the foot sphere (radius 15 mm) `foot` beyond the last joint, each joint a
+/// pair of MX-106 at P gain 850 on one bus. Writes `robot.toml` and `hexapod.urdf` into
+/// `dir` and returns the robot.toml's path.
+fn hexapod(dir: &Path, joints: &[LegJoint], foot: f64, reference: &[f64]) -> PathBuf {
+    let legs = [("LF", 0.19, 0.11, 60.0), ("LM", 0.0, 0.16, 90.0), ("LR", -0.19, 0.11, 120.0), ("RF", 0.19, -0.11, -60.0), ("RM", 0.0, -0.16, -90.0), ("RR", -0.19, -0.11, -120.0)];
+    let inertia = |m: f64, l: f64| {
+        // A rod of length l along x, 5 cm thick.
+        let (a, b) = (m * (0.05f64.powi(2)) / 6.0, m * (l * l + 0.05f64.powi(2)) / 12.0);
+        format!(r#"<inertia ixx="{a:.6e}" ixy="0" ixz="0" iyy="{b:.6e}" iyz="0" izz="{b:.6e}"/>"#)
+    };
+    let mut urdf = String::from(r#"<?xml version="1.0"?><robot name="hexapod"><link name="body"><inertial><origin xyz="0 0 0"/><mass value="3.7"/><inertia ixx="0.0389733" ixy="0" ixz="0" iyy="0.0389733" iyz="0" izz="0.074"/></inertial><collision><geometry><cylinder radius="0.2" length="0.08"/></geometry></collision></link>"#);
+    let mut toml = String::from("name = \"generated hexapod\"\nurdf = \"hexapod.urdf\"\nbody_link = \"body\"\n\n[servo_models.MX-106]\nmodel_number = 321\nfirmware = \"2.0\"\nstall_torque = 12.5\nno_load_speed = 4.712\n\n");
+    let mut servo_toml = String::new();
+    let mut id = 1;
+    for (leg, x, y, yaw) in legs {
+        let mut parent = "body".to_string();
+        let names: Vec<String> = joints.iter().map(|j| format!("{leg}_{}", j.name)).collect();
+        for (k, j) in joints.iter().enumerate() {
+            let child = names[k].clone();
+            let length = joints.get(k + 1).map_or(foot, |n| n.offset);
+            let foot_xml = if k + 1 == joints.len() {
+                format!(r#"<collision name="{leg}_foot"><origin xyz="{foot} 0 0"/><geometry><sphere radius="0.015"/></geometry></collision>"#)
+            } else {
+                String::new()
+            };
+            write!(urdf, r#"<link name="{child}"><inertial><origin xyz="{} 0 0"/><mass value="{}"/>{}</inertial>{foot_xml}</link>"#, j.com, j.mass, inertia(j.mass, length)).unwrap();
+            let origin = if k == 0 { format!(r#"xyz="{x} {y} 0" rpy="0 0 {}""#, f64::to_radians(yaw)) } else { format!(r#"xyz="{} 0 0""#, j.offset) };
+            write!(
+                urdf,
+                r#"<joint name="{child}" type="revolute"><parent link="{parent}"/><child link="{child}"/><origin {origin}/><axis xyz="{} {} {}"/><limit lower="{}" upper="{}" effort="25" velocity="4.7"/></joint>"#,
+                j.axis[0], j.axis[1], j.axis[2], j.limits[0], j.limits[1]
+            )
+            .unwrap();
+            write!(servo_toml, "[joints.{child}]\nservo = \"MX-106\"\nids = [{}, {}]\np_gain = 850\ntorque_limit = 25.0\nlimits = [{}, {}]\n\n", id, id + 1, j.limits[0], j.limits[1]).unwrap();
+            id += 2;
+            parent = child;
+        }
+        write!(toml, "[[legs]]\nname = \"{leg}\"\njoints = {names:?}\nfoot = \"{leg}_foot\"\nfoot_link = \"{parent}\"\nreference = {reference:?}\n\n").unwrap();
+    }
+    urdf += "</robot>";
+    toml += &servo_toml;
+    std::fs::write(dir.join("hexapod.urdf"), urdf).unwrap();
+    let path = dir.join("robot.toml");
+    std::fs::write(&path, toml).unwrap();
+    path
+}
+
+/// SiLVIA's brace (tests/brace.rs, parallel walls 1.23 m apart) for the robot at `robot`.
+fn brace_scenario(dir: &Path, robot: &Path, duration: f64) -> PathBuf {
+    let world = common::root().join("worlds/worlds/parallel_walls.toml");
+    let feet = [("LF", "left", 0.28), ("LM", "left", 0.0), ("LR", "left", -0.28), ("RF", "right", 0.28), ("RM", "right", 0.0), ("RR", "right", -0.28)];
+    let mut s = format!(
+        "name = \"brace-generated\"\nrobot = {:?}\nworld = {:?}\nseed = 0\nduration = {duration}\n\n[physics]\nbacklash = false\n\n[stance]\nbody_position = [0.0, 0.0, 0.8]\npush = 0.02\npush_ramp = 0.3\nrelease = 0.3\n\n[stance.feet]\n",
+        robot.display().to_string(),
+        world.display().to_string()
+    );
+    for (leg, wall, x) in feet {
+        writeln!(s, "{leg} = {{ wall = \"{wall}\", x = {x}, z = -0.12 }}").unwrap();
+    }
+    s += "\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0e-4\nmax_slip = 0.002\nmin_body_height = 0.5\nmax_torque_ratio = 1.0\n";
+    let path = dir.join("brace.toml");
+    std::fs::write(&path, s).unwrap();
+    path
+}
+
+/// SiLVIA's leg with its tibia split in two: coxa yaw, then three pitch joints (femur,
+/// tibia, tarsus) to the same reach, 0.057 + 0.195 + 0.2 + 0.175 m.
+fn four_joint_legs() -> Vec<LegJoint> {
+    vec![
+        LegJoint { name: "coxa", axis: [0.0, 0.0, 1.0], offset: 0.0, limits: [-1.05, 1.05], mass: 0.4, com: 0.0285 },
+        LegJoint { name: "femur", axis: [0.0, 1.0, 0.0], offset: 0.057, limits: [-1.6, 1.6], mass: 0.45, com: 0.117 },
+        LegJoint { name: "tibia", axis: [0.0, 1.0, 0.0], offset: 0.195, limits: [-0.5, 2.7], mass: 0.15, com: 0.1 },
+        LegJoint { name: "tarsus", axis: [0.0, 1.0, 0.0], offset: 0.2, limits: [-1.5, 1.5], mass: 0.1, com: 0.0875 },
+    ]
+}
+
+#[test]
+fn a_generated_hexapod_with_four_joint_legs_braces_as_the_compliance_model_predicts() {
+    let dir = common::scratch("hexapod4");
+    let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
+    let setup = Setup::load(brace_scenario(&dir, &robot, 3.0)).unwrap();
+    let r = &setup.robot;
+    assert_eq!((r.legs.len(), r.joints.len()), (6, 24));
+    assert!(r.legs.iter().all(|l| l.kinematics.dof() == 4 && l.kinematics.analytic.is_none()));
+    // The stance's inverse kinematics (numerical, the redundant leg nearest its
+    // reference) puts every foot on its foothold.
+    for (leg, hold) in r.legs.iter().zip(&setup.stance.footholds) {
+        let hold = hold.as_ref().unwrap();
+        let toward = setup.stance.body_pose.rotation.inverse() * -hold.normal;
+        let at = setup.stance.body_pose * leg.kinematics.contact_point(&hold.q_touch, &toward);
+        assert!((at - hold.contact).norm() < 1e-7, "{}: {at} vs {}", leg.name, hold.contact);
+    }
+
+    let posture = setup.stance.posture(&setup.world);
+    let inv = posture.body.inverse();
+    let push = setup.scenario.stance.push;
+    let commanded: Vec<_> = posture.contacts.iter().map(|c| inv * (c.point - c.normal * push)).collect();
+    let g = setup.scenario.physics.gravity;
+    let settled = posture.equilibrium(r, &commanded, g).unwrap();
+
+    let mut run = Run::new(&setup, Default::default()).unwrap();
+    while run.physics().time < 2.0 {
+        run.step();
+    }
+    let z2 = run.physics().body_pose().translation.z;
+    while run.physics().time < 3.0 {
+        run.step();
+    }
+    let body = run.physics().body_pose();
+    let creep = (body.translation.z - z2).abs();
+    let feet = run.feet();
+    let total: Vector3<f64> = feet.iter().map(|(c, _)| c.force()).sum();
+    let weight = r.total_mass * g;
+    println!("generated 4-joint hexapod, {:.2} kg: body settled {:.4} m (model {:.4} m), creep {:.4} mm in the last second, feet carry {:.2} N of {weight:.2} N", r.total_mass, body.translation.z, settled.body.translation.z, creep * 1e3, total.z);
+    assert!(creep < 1e-4, "the body creeps {creep} m in a second");
+    assert!((total.z - weight).abs() < 0.01 * weight, "vertical {:.3} vs weight {weight:.3}", total.z);
+    let (mut worst, mut push_sim, mut push_model) = (0.0f64, 0.0, 0.0);
+    for (c, f_model) in posture.contacts.iter().zip(&settled.forces) {
+        let f_sim = feet[c.leg].0.force();
+        let err = (f_sim - f_model).norm() / f_model.norm();
+        println!("{}: model [{:.2}, {:.2}, {:.2}] N, sim [{:.2}, {:.2}, {:.2}] N ({:.2} %)", r.legs[c.leg].name, f_model.x, f_model.y, f_model.z, f_sim.x, f_sim.y, f_sim.z, err * 100.0);
+        worst = worst.max(err);
+        push_sim += f_sim.dot(&c.normal);
+        push_model += f_model.dot(&c.normal);
+    }
+    let total_err = (push_sim - push_model).abs() / push_model;
+    println!("worst foot {:.2} %, total push model {push_model:.2} N, sim {push_sim:.2} N ({:.2} %)", worst * 100.0, total_err * 100.0);
+    // Measured 2.3 % at the worst foot, 0.4 % in total; asserted at 5 % and 1% (SiLVIA's
+    // own, tests/compliance.rs, are 10 % and 2 %).
+    assert!(push_model > 50.0, "a 2 cm push should give tens of newtons a foot");
+    assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
+    assert!(total_err < 0.01, "total push error {:.2} %", total_err * 100.0);
+    let model_dz = settled.body.translation.z - posture.body.translation.z;
+    let sim_dz = body.translation.z - posture.body.translation.z;
+    assert!((model_dz - sim_dz).abs() < 0.05 * sim_dz.abs().max(1e-3), "body rise: model {model_dz} m, sim {sim_dz} m");
+}
+
+#[test]
+fn a_leg_must_list_the_joints_its_chain_moves_by() {
+    let dir = common::scratch("hexapod4-bad");
+    let path = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
+    let good = std::fs::read_to_string(&path).unwrap();
+    let load = |text: &str| {
+        std::fs::write(&path, text).unwrap();
+        robots::RobotModel::load(&path).map(|_| ()).unwrap_err().to_string()
+    };
+    // Three of the four joints: once cut silently, now an error naming the leg and the chain.
+    let cut = good.replacen(r#"joints = ["LF_coxa", "LF_femur", "LF_tibia", "LF_tarsus"]"#, r#"joints = ["LF_coxa", "LF_femur", "LF_tibia"]"#, 1);
+    let msg = load(&cut);
+    assert!(msg.contains("robot.toml") && msg.contains("legs[0] (LF).joints") && msg.contains("LF_tarsus"), "{msg}");
+    // Out of order.
+    let swapped = good.replacen(r#"["LF_coxa", "LF_femur", "LF_tibia", "LF_tarsus"]"#, r#"["LF_femur", "LF_coxa", "LF_tibia", "LF_tarsus"]"#, 1);
+    assert!(load(&swapped).contains("legs[0] (LF).joints"));
+    // A reference of the wrong length.
+    let short = good.replacen("reference = [0.0, -0.4, 1.0, 0.4]", "reference = [0.0, -0.4, 1.0]", 1);
+    let msg = load(&short);
+    assert!(msg.contains("legs[0] (LF).reference") && msg.contains("3 angles for 4 joints"), "{msg}");
+    // A foot link that is not at the end of a limb from the body.
+    let msg = load(&good.replacen(r#"foot_link = "LF_tarsus""#, r#"foot_link = "RF_tarsus""#, 1));
+    assert!(msg.contains("legs[0] (LF).joints"), "{msg}");
+    let msg = load(&good.replacen(r#"foot_link = "LF_tarsus""#, r#"foot_link = "LF_hand""#, 1));
+    assert!(msg.contains("legs[0] (LF).foot_link") && msg.contains("LF_hand"), "{msg}");
+}
+
+/// A public URDF not written for chimney (`robots::shared_robots_dir`), read in place.
+fn shared(file: &str) -> PathBuf {
+    robots::shared_robots_dir().expect("a shared/robots folder beside the checkout or at /work/shared (set CHIMNEY_SHARED to the folder holding robots/)").join(file)
+}
+
+/// PhantomX's robot.toml as a user would write it for the URDF as it comes: its legs'
+/// three joints, the foot a point of each tibia (the URDF has no foot link), its AX-12A
+/// servos (Protocol 1.0, which chimney does not emulate) given by their law, and
+/// `invalid_inertia` as `invalid_inertia` (the URDF's 24 leg inertias break the
+/// triangle inequality).
+fn phantomx(dir: &Path, invalid_inertia: &str) -> PathBuf {
+    let urdf = shared("phantomx/phantomx.urdf");
+    let mut t = format!("name = \"PhantomX\"\nurdf = {:?}\nbody_link = \"MP_BODY\"\ninvalid_inertia = \"{invalid_inertia}\"\n\n", urdf.display().to_string());
+    // AX-12A at 12 V: stall torque 1.5 N·m, no-load 59 rpm (6.2 rad/s: damping 0.24 N·m·s/rad);
+    // its compliance slope taken as a spring of 6 N·m/rad.
+    t += "[servo_models.AX-12A]\nlaw = { stiffness = 6.0, damping = 0.24, torque_limit = 1.5 }\n\n";
+    let mut id = 1;
+    for leg in ["lf", "lm", "lr", "rf", "rm", "rr"] {
+        let joints = [format!("j_c1_{leg}"), format!("j_thigh_{leg}"), format!("j_tibia_{leg}")];
+        write!(t, "[[legs]]\nname = \"{}\"\njoints = {joints:?}\nfoot = \"foot_{leg}\"\nfoot_link = \"tibia_{leg}\"\nfoot_point = [0.0, 0.165, 0.02]\nfoot_radius = 0.01\nreference = [0.0, 0.6, 0.6]\n\n", leg.to_uppercase()).unwrap();
+        for j in joints {
+            write!(t, "[joints.{j}]\nservo = \"AX-12A\"\nids = [{id}]\ntorque_limit = 1.5\nlimits = [-2.6, 2.6]\n\n").unwrap();
+            id += 1;
+        }
+    }
+    let path = dir.join("robot.toml");
+    std::fs::write(&path, t).unwrap();
+    path
+}
+
+#[test]
+fn phantomx_as_it_comes_loads_once_its_inertias_are_dealt_with() {
+    let dir = common::scratch("phantomx-load");
+    // Refused by default, naming the file, the link and what is wrong.
+    let msg = robots::RobotModel::load(phantomx(&dir, "refuse")).unwrap_err().to_string();
+    assert!(msg.contains("phantomx.urdf") && msg.contains("link `c1_rf`") && msg.contains("triangle inequality") && msg.contains("invalid_inertia"), "{msg}");
+    let r = robots::RobotModel::load(phantomx(&dir, "from_geometry")).unwrap();
+    println!("{}", r.repaired_inertias.join("\n"));
+    assert_eq!(r.repaired_inertias.len(), 24, "every leg link's inertia");
+    assert_eq!((r.legs.len(), r.joints.len()), (6, 18));
+    assert!((r.total_mass - 1.5602).abs() < 1e-3, "{}", r.total_mass);
+    // Joints turn about the URDF's own axes (x of rotated frames) with zero offsets: not
+    // SiLVIA's shape, so the general kinematics.
+    assert!(r.legs.iter().all(|l| l.kinematics.analytic.is_none()));
+    assert!(r.joints.iter().all(|j| j.model_number.is_none() && j.law.stiffness == 6.0));
+}
