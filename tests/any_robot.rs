@@ -68,22 +68,79 @@ fn hexapod(dir: &Path, joints: &[LegJoint], foot: f64, reference: &[f64]) -> Pat
     path
 }
 
-/// SiLVIA's brace (tests/brace.rs, parallel walls 1.23 m apart) for the robot at `robot`.
-fn brace_scenario(dir: &Path, robot: &Path, duration: f64) -> PathBuf {
-    let world = common::root().join("worlds/worlds/parallel_walls.toml");
-    let feet = [("LF", "left", 0.28), ("LM", "left", 0.0), ("LR", "left", -0.28), ("RF", "right", 0.28), ("RM", "right", 0.0), ("RR", "right", -0.28)];
+/// A brace between parallel walls (the world at `world`) for the robot at `robot`: the
+/// body at height `body_z`, each foot `(leg, wall, x, z)` (body frame) pushed `push` into
+/// its wall; through the emulated buses when `bus`, else driven directly.
+#[allow(clippy::too_many_arguments)]
+fn brace_scenario(dir: &Path, robot: &Path, world: &Path, feet: &[(&str, &str, f64, f64)], body_z: f64, push: f64, bus: bool, duration: f64) -> PathBuf {
     let mut s = format!(
-        "name = \"brace-generated\"\nrobot = {:?}\nworld = {:?}\nseed = 0\nduration = {duration}\n\n[physics]\nbacklash = false\n\n[stance]\nbody_position = [0.0, 0.0, 0.8]\npush = 0.02\npush_ramp = 0.3\nrelease = 0.3\n\n[stance.feet]\n",
+        "name = \"brace-generated\"\nrobot = {:?}\nworld = {:?}\nseed = 0\nduration = {duration}\n\n[physics]\nbacklash = false\n\n[bus]\nin_loop = {bus}\n\n[stance]\nbody_position = [0.0, 0.0, {body_z}]\npush = {push}\npush_ramp = 0.3\nrelease = 0.3\n\n[stance.feet]\n",
         robot.display().to_string(),
         world.display().to_string()
     );
-    for (leg, wall, x) in feet {
-        writeln!(s, "{leg} = {{ wall = \"{wall}\", x = {x}, z = -0.12 }}").unwrap();
+    for (leg, wall, x, z) in feet {
+        writeln!(s, "{leg} = {{ wall = \"{wall}\", x = {x}, z = {z} }}").unwrap();
     }
-    s += "\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0e-4\nmax_slip = 0.002\nmin_body_height = 0.5\nmax_torque_ratio = 1.0\n";
+    s += "\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0e-4\nmax_slip = 0.002\nmin_body_height = 0.1\nmax_torque_ratio = 1.0\n";
     let path = dir.join("brace.toml");
     std::fs::write(&path, s).unwrap();
     path
+}
+
+/// SiLVIA's footholds (worlds/scenarios/brace.toml) between walls 1.23 m apart.
+fn silvia_brace(dir: &Path, robot: &Path, duration: f64) -> PathBuf {
+    let world = common::root().join("worlds/worlds/parallel_walls.toml");
+    let feet = [("LF", "left", 0.28, -0.12), ("LM", "left", 0.0, -0.12), ("LR", "left", -0.28, -0.12), ("RF", "right", 0.28, -0.12), ("RM", "right", 0.0, -0.12), ("RR", "right", -0.28, -0.12)];
+    brace_scenario(dir, robot, &world, &feet, 0.8, 0.02, true, duration)
+}
+
+/// The braced equilibrium the compliance model predicts (eq 4.14-4.18 with the legs'
+/// exact springs, `Posture::equilibrium`) against the simulator after `settle` s and
+/// one more second: prints both, asserts no creep and the weight carried, and returns
+/// the worst foot's force error and the total push's (fractions).
+fn braced_against_the_model(setup: &Setup, settle: f64) -> (f64, f64) {
+    let r = &setup.robot;
+    let posture = setup.stance.posture(&setup.world);
+    let inv = posture.body.inverse();
+    let push = setup.scenario.stance.push;
+    let commanded: Vec<_> = posture.contacts.iter().map(|c| inv * (c.point - c.normal * push)).collect();
+    let g = setup.scenario.physics.gravity;
+    let settled = posture.equilibrium(r, &commanded, g).unwrap();
+    let mut run = Run::new(setup, Default::default()).unwrap();
+    while run.physics().time < settle {
+        run.step();
+    }
+    let z2 = run.physics().body_pose().translation.z;
+    while run.physics().time < settle + 1.0 {
+        run.step();
+    }
+    let body = run.physics().body_pose();
+    let creep = (body.translation.z - z2).abs();
+    let feet = run.feet();
+    let total: Vector3<f64> = feet.iter().map(|(c, _)| c.force()).sum();
+    let weight = r.total_mass * g;
+    println!("{}, {:.2} kg: body settled {:.4} m (model {:.4} m), creep {:.4} mm in the last second, feet carry {:.2} N of {weight:.2} N", r.name, r.total_mass, body.translation.z, settled.body.translation.z, creep * 1e3, total.z);
+    assert!(creep < 1e-4, "the body creeps {creep} m in a second");
+    assert!((total.z - weight).abs() < 0.01 * weight, "vertical {:.3} vs weight {weight:.3}", total.z);
+    let (mut worst, mut push_sim, mut push_model) = (0.0f64, 0.0, 0.0);
+    for (c, f_model) in posture.contacts.iter().zip(&settled.forces) {
+        let f_sim = feet[c.leg].0.force();
+        let err = (f_sim - f_model).norm() / f_model.norm();
+        let centre = feet[c.leg].1;
+        let moved = (centre + c.normal * r.legs[c.leg].kinematics.foot_radius) - c.point;
+        println!("{}: model [{:.2}, {:.2}, {:.2}] N, sim [{:.2}, {:.2}, {:.2}] N ({:.2} %), contact {:.2} mm off its foothold along the wall", r.legs[c.leg].name, f_model.x, f_model.y, f_model.z, f_sim.x, f_sim.y, f_sim.z, err * 100.0, (moved - c.normal * moved.dot(&c.normal)).norm() * 1e3);
+        worst = worst.max(err);
+        push_sim += f_sim.dot(&c.normal);
+        push_model += f_model.dot(&c.normal);
+    }
+    let total_err = (push_sim - push_model).abs() / push_model;
+    println!("worst foot {:.2} %, total push model {push_model:.2} N, sim {push_sim:.2} N ({:.2} %)", worst * 100.0, total_err * 100.0);
+    let model_dz = settled.body.translation.z - posture.body.translation.z;
+    let sim_dz = body.translation.z - posture.body.translation.z;
+    println!("body rise: model {:.3} mm, sim {:.3} mm", model_dz * 1e3, sim_dz * 1e3);
+    assert!((model_dz - sim_dz).abs() < 0.05 * sim_dz.abs().max(1e-3), "body rise: model {model_dz} m, sim {sim_dz} m");
+    assert!(push_model > 6.0 * r.total_mass * g * 0.1, "the push should be a good part of the weight a foot");
+    (worst, total_err)
 }
 
 /// SiLVIA's leg with its tibia split in two: coxa yaw, then three pitch joints (femur,
@@ -101,7 +158,7 @@ fn four_joint_legs() -> Vec<LegJoint> {
 fn a_generated_hexapod_with_four_joint_legs_braces_as_the_compliance_model_predicts() {
     let dir = common::scratch("hexapod4");
     let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
-    let setup = Setup::load(brace_scenario(&dir, &robot, 3.0)).unwrap();
+    let setup = Setup::load(silvia_brace(&dir, &robot, 3.0)).unwrap();
     let r = &setup.robot;
     assert_eq!((r.legs.len(), r.joints.len()), (6, 24));
     assert!(r.legs.iter().all(|l| l.kinematics.dof() == 4 && l.kinematics.analytic.is_none()));
@@ -113,49 +170,11 @@ fn a_generated_hexapod_with_four_joint_legs_braces_as_the_compliance_model_predi
         let at = setup.stance.body_pose * leg.kinematics.contact_point(&hold.q_touch, &toward);
         assert!((at - hold.contact).norm() < 1e-7, "{}: {at} vs {}", leg.name, hold.contact);
     }
-
-    let posture = setup.stance.posture(&setup.world);
-    let inv = posture.body.inverse();
-    let push = setup.scenario.stance.push;
-    let commanded: Vec<_> = posture.contacts.iter().map(|c| inv * (c.point - c.normal * push)).collect();
-    let g = setup.scenario.physics.gravity;
-    let settled = posture.equilibrium(r, &commanded, g).unwrap();
-
-    let mut run = Run::new(&setup, Default::default()).unwrap();
-    while run.physics().time < 2.0 {
-        run.step();
-    }
-    let z2 = run.physics().body_pose().translation.z;
-    while run.physics().time < 3.0 {
-        run.step();
-    }
-    let body = run.physics().body_pose();
-    let creep = (body.translation.z - z2).abs();
-    let feet = run.feet();
-    let total: Vector3<f64> = feet.iter().map(|(c, _)| c.force()).sum();
-    let weight = r.total_mass * g;
-    println!("generated 4-joint hexapod, {:.2} kg: body settled {:.4} m (model {:.4} m), creep {:.4} mm in the last second, feet carry {:.2} N of {weight:.2} N", r.total_mass, body.translation.z, settled.body.translation.z, creep * 1e3, total.z);
-    assert!(creep < 1e-4, "the body creeps {creep} m in a second");
-    assert!((total.z - weight).abs() < 0.01 * weight, "vertical {:.3} vs weight {weight:.3}", total.z);
-    let (mut worst, mut push_sim, mut push_model) = (0.0f64, 0.0, 0.0);
-    for (c, f_model) in posture.contacts.iter().zip(&settled.forces) {
-        let f_sim = feet[c.leg].0.force();
-        let err = (f_sim - f_model).norm() / f_model.norm();
-        println!("{}: model [{:.2}, {:.2}, {:.2}] N, sim [{:.2}, {:.2}, {:.2}] N ({:.2} %)", r.legs[c.leg].name, f_model.x, f_model.y, f_model.z, f_sim.x, f_sim.y, f_sim.z, err * 100.0);
-        worst = worst.max(err);
-        push_sim += f_sim.dot(&c.normal);
-        push_model += f_model.dot(&c.normal);
-    }
-    let total_err = (push_sim - push_model).abs() / push_model;
-    println!("worst foot {:.2} %, total push model {push_model:.2} N, sim {push_sim:.2} N ({:.2} %)", worst * 100.0, total_err * 100.0);
-    // Measured 2.3 % at the worst foot, 0.4 % in total; asserted at 5 % and 1% (SiLVIA's
+    let (worst, total) = braced_against_the_model(&setup, 2.0);
+    // Measured 2.3 % at the worst foot, 0.4 % in total; asserted at 5 % and 1 % (SiLVIA's
     // own, tests/compliance.rs, are 10 % and 2 %).
-    assert!(push_model > 50.0, "a 2 cm push should give tens of newtons a foot");
     assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
-    assert!(total_err < 0.01, "total push error {:.2} %", total_err * 100.0);
-    let model_dz = settled.body.translation.z - posture.body.translation.z;
-    let sim_dz = body.translation.z - posture.body.translation.z;
-    assert!((model_dz - sim_dz).abs() < 0.05 * sim_dz.abs().max(1e-3), "body rise: model {model_dz} m, sim {sim_dz} m");
+    assert!(total < 0.01, "total push error {:.2} %", total * 100.0);
 }
 
 #[test]
@@ -197,14 +216,17 @@ fn shared(file: &str) -> PathBuf {
 /// triangle inequality).
 fn phantomx(dir: &Path, invalid_inertia: &str) -> PathBuf {
     let urdf = shared("phantomx/phantomx.urdf");
-    let mut t = format!("name = \"PhantomX\"\nurdf = {:?}\nbody_link = \"MP_BODY\"\ninvalid_inertia = \"{invalid_inertia}\"\n\n", urdf.display().to_string());
+    // The URDF's meshes are boxes here (shared/robots/README.md): a tibia's box would
+    // touch a wall before its foot, so only the feet touch the world.
+    let mut t = format!("name = \"PhantomX\"\nurdf = {:?}\nbody_link = \"MP_BODY\"\ninvalid_inertia = \"{invalid_inertia}\"\nworld_contact = \"feet\"\n\n", urdf.display().to_string());
     // AX-12A at 12 V: stall torque 1.5 N·m, no-load 59 rpm (6.2 rad/s: damping 0.24 N·m·s/rad);
-    // its compliance slope taken as a spring of 6 N·m/rad.
-    t += "[servo_models.AX-12A]\nlaw = { stiffness = 6.0, damping = 0.24, torque_limit = 1.5 }\n\n";
+    // its default compliance slope (32) reaches the stall torque over about 0.1 rad: a
+    // spring of 15 N·m/rad.
+    t += "[servo_models.AX-12A]\nlaw = { stiffness = 15.0, damping = 0.24, torque_limit = 1.5 }\n\n";
     let mut id = 1;
     for leg in ["lf", "lm", "lr", "rf", "rm", "rr"] {
         let joints = [format!("j_c1_{leg}"), format!("j_thigh_{leg}"), format!("j_tibia_{leg}")];
-        write!(t, "[[legs]]\nname = \"{}\"\njoints = {joints:?}\nfoot = \"foot_{leg}\"\nfoot_link = \"tibia_{leg}\"\nfoot_point = [0.0, 0.165, 0.02]\nfoot_radius = 0.01\nreference = [0.0, 0.6, 0.6]\n\n", leg.to_uppercase()).unwrap();
+        write!(t, "[[legs]]\nname = \"{}\"\njoints = {joints:?}\nfoot = \"foot_{leg}\"\nfoot_link = \"tibia_{leg}\"\nfoot_point = [0.0, 0.165, 0.02]\nfoot_radius = 0.01\nreference = [0.0, -0.6, 0.0]\n\n", leg.to_uppercase()).unwrap();
         for j in joints {
             write!(t, "[joints.{j}]\nservo = \"AX-12A\"\nids = [{id}]\ntorque_limit = 1.5\nlimits = [-2.6, 2.6]\n\n").unwrap();
             id += 1;
@@ -229,5 +251,30 @@ fn phantomx_as_it_comes_loads_once_its_inertias_are_dealt_with() {
     // Joints turn about the URDF's own axes (x of rotated frames) with zero offsets: not
     // SiLVIA's shape, so the general kinematics.
     assert!(r.legs.iter().all(|l| l.kinematics.analytic.is_none()));
-    assert!(r.joints.iter().all(|j| j.model_number.is_none() && j.law.stiffness == 6.0));
+    assert!(r.joints.iter().all(|j| j.model_number.is_none() && j.law.stiffness == 15.0));
 }
+
+#[test]
+fn phantomx_as_it_comes_braces_between_walls() {
+    let dir = common::scratch("phantomx-brace");
+    let robot = phantomx(&dir, "from_geometry");
+    let world = dir.join("walls.toml");
+    std::fs::write(&world, "[ground]\nheight = 0.0\nmu = 0.8\n\n[chimney]\ndistance = 0.6\nalpha_deg = 0.0\nmu = 1.0\nwidth = 2.0\nheight = 2.0\n").unwrap();
+    let feet = [("LF", "left", 0.16, -0.1), ("LM", "left", 0.0, -0.05), ("LR", "left", -0.16, -0.1), ("RF", "right", 0.16, -0.1), ("RM", "right", 0.0, -0.05), ("RR", "right", -0.16, -0.1)];
+    let setup = Setup::load(brace_scenario(&dir, &robot, &world, &feet, 0.4, 0.01, false, 3.0)).unwrap();
+    for (leg, hold) in setup.robot.legs.iter().zip(&setup.stance.footholds) {
+        println!("{}: touching at {:.3?} rad", leg.name, hold.as_ref().unwrap().q_touch);
+    }
+    let (worst, total) = braced_against_the_model(&setup, 2.0);
+    // It holds (no creep, its weight carried: asserted above), the total push is the
+    // model's (measured 0.3 %, asserted at 1 %) and so is the body's rise (0.3 %,
+    // asserted at 5 % above). How the push shares among the feet is not: measured 12 %
+    // off at the outer feet, 29 % at the middle ones, whose vertical forces the model
+    // puts lower (0.55 N against 2.1 N). The short legs (0.16 m tibias) turn by 0.06 rad
+    // as the body rises 12 mm, which rolls the 1 cm feet 0.6 mm along the walls, where
+    // the model pins each contact point; SiLVIA's long legs keep within 10 %. Asserted
+    // at 35 % to catch a change, not as the model's claim.
+    assert!(total < 0.01, "total push error {:.2} %", total * 100.0);
+    assert!(worst < 0.35, "worst foot force error {:.2} %", worst * 100.0);
+}
+

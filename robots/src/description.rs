@@ -30,6 +30,20 @@ pub struct RobotDescription {
     /// (the default), or replace it by a solid box of the link's collision bounds.
     #[serde(default)]
     pub invalid_inertia: InvalidInertia,
+    /// Which of the robot's collision shapes touch the world in the simulator: `all`
+    /// (the default), or `feet` only, where the URDF's other shapes are stand-ins that
+    /// must not (a mesh's bounding box around a leg that would hit a wall before its foot).
+    #[serde(default)]
+    pub world_contact: WorldContact,
+}
+
+/// robot.toml `world_contact`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WorldContact {
+    #[default]
+    All,
+    Feet,
 }
 
 /// robot.toml `invalid_inertia`.

@@ -17,7 +17,7 @@ mod model;
 mod servo;
 mod structure;
 
-pub use description::{BusSpec, InvalidInertia, JointSpec, LawSpec, LegSpec, RobotDescription, ServoModelSpec, StructureSpec};
+pub use description::{BusSpec, InvalidInertia, JointSpec, LawSpec, WorldContact, LegSpec, RobotDescription, ServoModelSpec, StructureSpec};
 pub use error::RobotError;
 pub use kinematics::{Analytic, LegFrames, LegKinematics};
 pub use model::{find_robot, known_robots, massless, shared_robots_dir, Joint, Leg, RobotModel, MAX_LEGS, MAX_LEG_JOINTS, ROBOTS_DIR};

@@ -137,6 +137,8 @@ pub struct RobotModel {
     /// The inertias replaced on loading (robot.toml `invalid_inertia = "from_geometry"`),
     /// each saying which link, what was wrong and what replaced it.
     pub repaired_inertias: Vec<String>,
+    /// Which collision shapes touch the world (robot.toml `world_contact`).
+    pub world_contact: crate::WorldContact,
 }
 
 impl RobotModel {
@@ -405,6 +407,7 @@ impl RobotModel {
             buses,
             total_mass,
             repaired_inertias: repaired,
+            world_contact: desc.world_contact,
         })
     }
 

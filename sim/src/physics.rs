@@ -209,6 +209,11 @@ impl Physics {
                 .ok_or_else(|| urdf_err(format!("link `{}` has no sphere collider for foot `{}`", leg.foot_link, leg.foot)))?;
             feet.push(foot);
         }
+        if robot.world_contact == robots::WorldContact::Feet {
+            for c in handles.links.iter().flat_map(|l| &l.colliders).map(|c| c.handle).filter(|h| !feet.contains(h)) {
+                colliders[c].set_collision_groups(InteractionGroups::none());
+            }
+        }
         let links = handles.links.iter().map(|l| l.body).collect();
         let link_names = link_index.iter().map(|&i| urdf.links[i].name.clone()).collect();
 
