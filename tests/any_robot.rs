@@ -128,7 +128,7 @@ fn braced_against_the_model(setup: &Setup, settle: f64) -> (f64, f64) {
         let err = (f_sim - f_model).norm() / f_model.norm();
         let centre = feet[c.leg].1;
         let moved = (centre + c.normal * r.legs[c.leg].kinematics.foot_radius) - c.point;
-        println!("{}: model [{:.2}, {:.2}, {:.2}] N, sim [{:.2}, {:.2}, {:.2}] N ({:.2} %), contact {:.2} mm off its foothold along the wall", r.legs[c.leg].name, f_model.x, f_model.y, f_model.z, f_sim.x, f_sim.y, f_sim.z, err * 100.0, (moved - c.normal * moved.dot(&c.normal)).norm() * 1e3);
+        println!("{}: model [{:.2}, {:.2}, {:.2}] N, sim [{:.2}, {:.2}, {:.2}] N ({:.2} %), contact {:.2} mm off its foothold along its surface", r.legs[c.leg].name, f_model.x, f_model.y, f_model.z, f_sim.x, f_sim.y, f_sim.z, err * 100.0, (moved - c.normal * moved.dot(&c.normal)).norm() * 1e3);
         worst = worst.max(err);
         push_sim += f_sim.dot(&c.normal);
         push_model += f_model.dot(&c.normal);
@@ -243,7 +243,7 @@ fn phantomx_as_it_comes_loads_once_its_inertias_are_dealt_with() {
     // Refused by default, naming the file, the link and what is wrong.
     let msg = robots::RobotModel::load(phantomx(&dir, "refuse")).unwrap_err().to_string();
     assert!(msg.contains("phantomx.urdf") && msg.contains("link `c1_rf`") && msg.contains("triangle inequality") && msg.contains("invalid_inertia"), "{msg}");
-    let r = robots::RobotModel::load(phantomx(&dir, "from_geometry")).unwrap();
+    let r = robots::RobotModel::load(phantomx(&dir, "repair")).unwrap();
     println!("{}", r.repaired_inertias.join("\n"));
     assert_eq!(r.repaired_inertias.len(), 24, "every leg link's inertia");
     assert_eq!((r.legs.len(), r.joints.len()), (6, 18));
@@ -257,7 +257,7 @@ fn phantomx_as_it_comes_loads_once_its_inertias_are_dealt_with() {
 #[test]
 fn phantomx_as_it_comes_braces_between_walls() {
     let dir = common::scratch("phantomx-brace");
-    let robot = phantomx(&dir, "from_geometry");
+    let robot = phantomx(&dir, "repair");
     let world = dir.join("walls.toml");
     std::fs::write(&world, "[ground]\nheight = 0.0\nmu = 0.8\n\n[chimney]\ndistance = 0.6\nalpha_deg = 0.0\nmu = 1.0\nwidth = 2.0\nheight = 2.0\n").unwrap();
     let feet = [("LF", "left", 0.16, -0.1), ("LM", "left", 0.0, -0.05), ("LR", "left", -0.16, -0.1), ("RF", "right", 0.16, -0.1), ("RM", "right", 0.0, -0.05), ("RR", "right", -0.16, -0.1)];
@@ -278,3 +278,92 @@ fn phantomx_as_it_comes_braces_between_walls() {
     assert!(worst < 0.35, "worst foot force error {:.2} %", worst * 100.0);
 }
 
+
+/// Unitree Go1's robot.toml for the URDF as it comes: its motors (not Dynamixels) given
+/// by a PD law as its own controllers run them, its feet the URDF's spheres on fixed
+/// foot links, only the feet touching the world (its meshes are boxes here).
+fn go1(dir: &Path) -> PathBuf {
+    let urdf = shared("go1/go1.urdf");
+    let mut t = format!("name = \"Go1\"\nurdf = {:?}\nbody_link = \"trunk\"\nworld_contact = \"feet\"\n\n", urdf.display().to_string());
+    // Go1's joint motors: 23.7 N·m at hip and thigh, 35.55 N·m at the knee (the URDF's
+    // effort limits), under a PD law of 80 N·m/rad and 2 N·m·s/rad.
+    t += "[servo_models.go1-hip]\nlaw = { stiffness = 80.0, damping = 2.0, torque_limit = 23.7 }\n\n[servo_models.go1-knee]\nlaw = { stiffness = 80.0, damping = 2.0, torque_limit = 35.55 }\n\n";
+    let mut id = 1;
+    for leg in ["FR", "FL", "RR", "RL"] {
+        let joints = [format!("{leg}_hip_joint"), format!("{leg}_thigh_joint"), format!("{leg}_calf_joint")];
+        write!(t, "[[legs]]\nname = \"{leg}\"\njoints = {joints:?}\nfoot = \"{leg}_foot\"\nfoot_link = \"{leg}_foot\"\nreference = [0.0, 0.8, -1.5]\n\n").unwrap();
+        for (j, (servo, torque, limits)) in joints.iter().zip([("go1-hip", 23.7, [-0.863, 0.863]), ("go1-hip", 23.7, [-0.686, 4.501]), ("go1-knee", 35.55, [-2.818, -0.888])]) {
+            write!(t, "[joints.{j}]\nservo = \"{servo}\"\nids = [{id}]\ntorque_limit = {torque}\nlimits = {limits:?}\n\n").unwrap();
+            id += 1;
+        }
+    }
+    let path = dir.join("robot.toml");
+    std::fs::write(&path, t).unwrap();
+    path
+}
+
+#[test]
+fn go1_as_it_comes_stands_on_the_ground_as_the_compliance_model_predicts() {
+    let dir = common::scratch("go1-stand");
+    let robot = go1(&dir);
+    let r = robots::RobotModel::load(&robot).unwrap();
+    assert_eq!((r.legs.len(), r.joints.len()), (4, 12));
+    assert!(r.repaired_inertias.is_empty(), "{:?}", r.repaired_inertias);
+    println!("Go1: {:.2} kg", r.total_mass);
+    let feet = [("FR", 0.19, -0.13), ("FL", 0.19, 0.13), ("RR", -0.19, -0.13), ("RL", -0.19, 0.13)];
+    let scenario = stand_scenario(&dir, &robot, 0.3, &feet, 0.005, 5.0);
+    let setup = Setup::load(&scenario).unwrap();
+    let (worst, total) = braced_against_the_model(&setup, 4.0);
+    assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
+    assert!(total < 0.01, "total support error {:.2} %", total * 100.0);
+}
+
+/// A quadruped standing on flat ground (μ 0.8), its body at `height`, its feet straight
+/// below the body points `feet` (leg, x, y), each pushed `push` into the ground; driven
+/// directly (its actuators are not Dynamixels). Returns the scenario's path.
+fn stand_scenario(dir: &Path, robot: &Path, height: f64, feet: &[(&str, f64, f64)], push: f64, duration: f64) -> PathBuf {
+    let world = dir.join("ground.toml");
+    std::fs::write(&world, "[ground]\nheight = 0.0\nmu = 0.8\n").unwrap();
+    let mut s = format!("name = \"stand\"\nrobot = {:?}\nworld = {:?}\nseed = 0\nduration = {duration}\n\n[physics]\nbacklash = false\n\n[bus]\nin_loop = false\n\n[stance]\nbody_position = [0.0, 0.0, {height}]\npush = {push}\npush_ramp = 0.3\nrelease = 0.3\n\n[stance.feet]\n", robot.display().to_string(), world.display().to_string());
+    for (leg, x, y) in feet {
+        writeln!(s, "{leg} = {{ ground = true, x = {x}, y = {y} }}").unwrap();
+    }
+    s += "\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0e-4\nmax_slip = 0.002\nmin_body_height = 0.1\nmax_torque_ratio = 1.0\n";
+    let path = dir.join("stand.toml");
+    std::fs::write(&path, s).unwrap();
+    path
+}
+
+#[test]
+fn anymal_c_as_it_comes_stands_on_the_ground() {
+    let dir = common::scratch("anymal-stand");
+    let urdf = shared("anymal_c/anymal_c.urdf");
+    // ANYdrive actuators (80 N·m, the URDF's effort) under a PD law of 400 N·m/rad and
+    // 8 N·m·s/rad; the feet the URDF's own spheres (3 cm, unnamed: each foot link's only
+    // sphere); five of its inertias are not physical.
+    let mut t = format!("name = \"ANYmal C\"\nurdf = {:?}\nbody_link = \"base\"\ninvalid_inertia = \"repair\"\nworld_contact = \"feet\"\n\n[servo_models.ANYdrive]\nlaw = {{ stiffness = 400.0, damping = 8.0, torque_limit = 80.0 }}\n\n", urdf.display().to_string());
+    let mut id = 1;
+    for leg in ["LF", "RF", "LH", "RH"] {
+        let joints = [format!("{leg}_HAA"), format!("{leg}_HFE"), format!("{leg}_KFE")];
+        write!(t, "[[legs]]\nname = \"{leg}\"\njoints = {joints:?}\nfoot = \"{leg}_sphere\"\nfoot_link = \"{leg}_FOOT\"\nreference = [0.0, 0.4, -0.8]\n\n").unwrap();
+        let haa = if leg.starts_with('L') { [-0.72, 0.49] } else { [-0.49, 0.72] };
+        for (j, limits) in joints.iter().zip([haa, [-3.14, 3.14], [-3.14, 3.14]]) {
+            write!(t, "[joints.{j}]\nservo = \"ANYdrive\"\nids = [{id}]\ntorque_limit = 80.0\nlimits = {limits:?}\n\n").unwrap();
+            id += 1;
+        }
+    }
+    let robot = dir.join("robot.toml");
+    std::fs::write(&robot, t).unwrap();
+    let r = robots::RobotModel::load(&robot).unwrap();
+    println!("{}", r.repaired_inertias.join("\n"));
+    assert_eq!(r.repaired_inertias.len(), 5);
+    assert!((r.total_mass - 52.135).abs() < 1e-3, "{}", r.total_mass);
+    let feet = [("LF", 0.45, 0.3), ("RF", 0.45, -0.3), ("LH", -0.45, 0.3), ("RH", -0.45, -0.3)];
+    let setup = Setup::load(stand_scenario(&dir, &robot, 0.55, &feet, 0.005, 5.0)).unwrap();
+    for (leg, hold) in setup.robot.legs.iter().zip(&setup.stance.footholds) {
+        println!("{}: standing at {:.3?} rad", leg.name, hold.as_ref().unwrap().q_touch);
+    }
+    let (worst, total) = braced_against_the_model(&setup, 4.0);
+    assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
+    assert!(total < 0.01, "total support error {:.2} %", total * 100.0);
+}

@@ -238,13 +238,14 @@ fn friction_dropping_under_a_foot_makes_it_slip_from_then_on() {
     let mut l = Loaded::load(common::brace()).unwrap();
     l.scenario.duration = 5.0;
     let leg = l.robot.legs.iter().position(|g| g.name == "RF").unwrap();
-    let foot = &l.scenario.stance.feet["RF"];
+    let worlds::Placement::Wall { wall: name, x, z } = l.scenario.stance.feet["RF"].placement().unwrap() else { panic!("RF stands on a wall") };
+    let name = name.to_string();
     // A patch 10 cm around the foothold (face coordinates: u along the wall, v up).
-    let wall = &l.world.walls[l.world.wall_index(&foot.wall).unwrap()];
+    let wall = &l.world.walls[l.world.wall_index(&name).unwrap()];
     let face = wall.face().unwrap();
     let pose = nalgebra::Isometry3::translation(l.scenario.stance.body_position[0], l.scenario.stance.body_position[1], l.scenario.stance.body_position[2]);
-    let (u, v, _) = face.coordinates(&(pose * nalgebra::Point3::new(foot.x, 0.0, foot.z)));
-    l.scenario.faults.friction_drops.push(worlds::FrictionDrop { wall: foot.wall.clone(), u: [u - 0.1, u + 0.1], v: [v - 0.1, v + 0.1], mu: 0.05, at: 3.0 });
+    let (u, v, _) = face.coordinates(&(pose * nalgebra::Point3::new(x, 0.0, z)));
+    l.scenario.faults.friction_drops.push(worlds::FrictionDrop { wall: name, u: [u - 0.1, u + 0.1], v: [v - 0.1, v + 0.1], mu: 0.05, at: 3.0 });
     let (_, r) = go(l);
     println!("{:?}", r.outcome.failures);
     let slip = r.outcome.failures.iter().find(|f| matches!(f.kind, FailureKind::Slip | FailureKind::FootLost | FailureKind::Fall)).expect("the foot slips");

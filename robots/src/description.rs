@@ -27,7 +27,9 @@ pub struct RobotDescription {
     pub structure: Vec<StructureSpec>,
     /// What to do with a link whose inertia is not physical (not positive definite, or
     /// breaking the triangle inequality, as some public URDFs have): refuse the robot
-    /// (the default), or replace it by a solid box of the link's collision bounds.
+    /// (the default), or `repair` it: a solid box of the link's collision bounds, or,
+    /// with no collision shapes, its principal moments raised to meet the inequality.
+    /// `RobotModel::repaired_inertias` lists what was replaced.
     #[serde(default)]
     pub invalid_inertia: InvalidInertia,
     /// Which of the robot's collision shapes touch the world in the simulator: `all`
@@ -52,7 +54,7 @@ pub enum WorldContact {
 pub enum InvalidInertia {
     #[default]
     Refuse,
-    FromGeometry,
+    Repair,
 }
 
 /// One link's flexure: a passive spring where the link bends (see `robots::Flexure`).

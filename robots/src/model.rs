@@ -134,7 +134,7 @@ pub struct RobotModel {
     pub buses: Vec<crate::BusSpec>,
     /// Sum of all link masses, kg.
     pub total_mass: f64,
-    /// The inertias replaced on loading (robot.toml `invalid_inertia = "from_geometry"`),
+    /// The inertias replaced on loading (robot.toml `invalid_inertia = "repair"`),
     /// each saying which link, what was wrong and what replaced it.
     pub repaired_inertias: Vec<String>,
     /// Which collision shapes touch the world (robot.toml `world_contact`).
@@ -188,11 +188,14 @@ impl RobotModel {
             if let Some(problem) = problem {
                 match desc.invalid_inertia {
                     InvalidInertia::Refuse => {
-                        return Err(RobotError::invalid(&urdf_path, format!("link `{}` <inertial>", link.name), format!("{problem} (robot.toml `invalid_inertia = \"from_geometry\"` replaces such inertias by solid boxes of their collision bounds)")));
+                        return Err(RobotError::invalid(&urdf_path, format!("link `{}` <inertial>", link.name), format!("{problem} (robot.toml `invalid_inertia = \"repair\"` replaces such inertias: by solid boxes of the links' collision bounds, or by their principal moments raised to meet the triangle inequality)")));
                     }
-                    InvalidInertia::FromGeometry => {
-                        let inertia = box_inertia(link).ok_or_else(|| RobotError::invalid(&urdf_path, format!("link `{}` <inertial>", link.name), format!("{problem}, and the link has no box, sphere or cylinder <collision> to take one from")))?;
-                        repaired.push(format!("link `{}`: {problem}; replaced by a solid box of its collision bounds ({:.3e}, {:.3e}, {:.3e} kg·m²)", link.name, inertia.ixx, inertia.iyy, inertia.izz));
+                    InvalidInertia::Repair => {
+                        let (inertia, how) = match box_inertia(link) {
+                            Some(i) => (i, "a solid box of its collision (else visual) bounds"),
+                            None => (lifted_inertia(&link.inertial.inertia).ok_or_else(|| RobotError::invalid(&urdf_path, format!("link `{}` <inertial>", link.name), format!("{problem}, and the link has no box, sphere or cylinder <collision> or <visual> to take one from")))?, "its principal moments raised to meet the triangle inequality"),
+                        };
+                        repaired.push(format!("link `{}`: {problem}; replaced by {how} ({:.3e}, {:.3e}, {:.3e} kg·m²)", link.name, inertia.ixx, inertia.iyy, inertia.izz));
                         link.inertial.inertia = inertia;
                         link.inertial.origin.rpy = urdf_rs::Vec3([0.0; 3]);
                     }
@@ -236,16 +239,16 @@ impl RobotModel {
                 ));
             }
         }
-        if urdf.links.iter().any(|l| l.name == desc.body_link && bare(l)) {
-            return Err(RobotError::invalid(path, "body_link", format!("`{}` is a bare frame (no <inertial>): name the link that carries the body's mass", desc.body_link)));
+        if !urdf.links.iter().any(|l| l.name == desc.body_link) {
+            return Err(RobotError::invalid(path, "body_link", format!("`{}` is not a link of {}", desc.body_link, urdf_path.display())));
+        }
+        if !(rigid_mass(&urdf, &desc.body_link).0 > 0.0) {
+            return Err(RobotError::invalid(path, "body_link", format!("`{}` is a bare frame (no <inertial>) with nothing massive fixed to it: name the link that carries the body's mass", desc.body_link)));
         }
         for b in &desc.buses {
             if !(1..=10_500_000).contains(&b.baud) {
                 return Err(RobotError::invalid(path, format!("buses.{}.baud", b.name), format!("{} is not a Dynamixel baud rate (9600 to 10.5 M bit/s)", b.baud)));
             }
-        }
-        if !urdf.links.iter().any(|l| l.name == desc.body_link) {
-            return Err(RobotError::invalid(path, "body_link", format!("`{}` is not a link of {}", desc.body_link, urdf_path.display())));
         }
 
         // Every actuated joint has a servo, and every servo entry a joint.
@@ -472,29 +475,57 @@ fn rigid_group(urdf: &urdf_rs::Robot, link: &str) -> Vec<(String, Isometry3<f64>
 
 /// The mass of `link` and the links fixed to it, kg, and its centre in `link`'s frame, m.
 fn rigid_mass(urdf: &urdf_rs::Robot, link: &str) -> (f64, Vector3<f64>) {
-    let (mut m, mut moment) = (0.0, Vector3::zeros());
-    for (name, p) in rigid_group(urdf, link) {
-        let l = urdf.links.iter().find(|l| l.name == name).expect("joint links exist");
-        let o = &l.inertial.origin.xyz;
-        m += l.inertial.mass.value;
-        moment += (p * nalgebra::Point3::new(o[0], o[1], o[2])).coords * l.inertial.mass.value;
+    let (m, c, _) = rigid_inertia(urdf, link);
+    (m, c)
+}
+
+/// The mass of `link` and the links fixed to it (kg), its centre (m) and its inertia
+/// about that centre (kg·m²), both in `link`'s frame.
+pub fn rigid_inertia(urdf: &urdf_rs::Robot, link: &str) -> (f64, Vector3<f64>, nalgebra::Matrix3<f64>) {
+    let parts: Vec<(f64, Vector3<f64>, nalgebra::Matrix3<f64>)> = rigid_group(urdf, link)
+        .into_iter()
+        .map(|(name, p)| {
+            let l = urdf.links.iter().find(|l| l.name == name).expect("joint links exist");
+            let i = &l.inertial;
+            let frame = p * pose(&i.origin);
+            let t = nalgebra::Matrix3::new(i.inertia.ixx, i.inertia.ixy, i.inertia.ixz, i.inertia.ixy, i.inertia.iyy, i.inertia.iyz, i.inertia.ixz, i.inertia.iyz, i.inertia.izz);
+            let r = frame.rotation.to_rotation_matrix();
+            (i.mass.value, frame.translation.vector, r * t * r.transpose())
+        })
+        .collect();
+    let m: f64 = parts.iter().map(|p| p.0).sum();
+    if !(m > 0.0) {
+        return (0.0, Vector3::zeros(), nalgebra::Matrix3::zeros());
     }
-    (m, if m > 0.0 { moment / m } else { Vector3::zeros() })
+    let c = parts.iter().map(|p| p.1 * p.0).sum::<Vector3<f64>>() / m;
+    // Parallel axes: each part's own inertia plus m (|d|² I − d dᵀ) about the centre.
+    let inertia = parts.iter().map(|(mi, ci, ii)| {
+        let d = ci - c;
+        ii + (nalgebra::Matrix3::identity() * d.norm_squared() - d * d.transpose()) * *mi
+    }).sum();
+    (m, c, inertia)
 }
 
 /// The inertia of a solid box of `link`'s mass filling the bounds of its box, sphere and
-/// cylinder collisions (in the link frame), about the inertial origin, axes of the
-/// link: a stand-in for an inertia the URDF gets wrong. `None` without such collisions.
+/// cylinder collisions (or, it having none, visuals), in the link frame, about the
+/// inertial origin, axes of the link: a stand-in for an inertia the URDF gets wrong.
+/// `None` without such shapes.
 fn box_inertia(link: &urdf_rs::Link) -> Option<urdf_rs::Inertia> {
+    let shapes: Vec<(&urdf_rs::Geometry, &urdf_rs::Pose)> = link.collision.iter().map(|c| (&c.geometry, &c.origin)).collect();
+    let visuals: Vec<(&urdf_rs::Geometry, &urdf_rs::Pose)> = link.visual.iter().map(|v| (&v.geometry, &v.origin)).collect();
+    box_of(link.inertial.mass.value, &shapes).or_else(|| box_of(link.inertial.mass.value, &visuals))
+}
+
+fn box_of(mass: f64, shapes: &[(&urdf_rs::Geometry, &urdf_rs::Pose)]) -> Option<urdf_rs::Inertia> {
     let (mut lo, mut hi) = (Vector3::repeat(f64::INFINITY), Vector3::repeat(f64::NEG_INFINITY));
-    for c in &link.collision {
-        let half = match c.geometry {
-            urdf_rs::Geometry::Box { size } => Vector3::new(size[0], size[1], size[2]) / 2.0,
+    for (geometry, origin) in shapes {
+        let half = match **geometry {
+            urdf_rs::Geometry::Box { ref size } => Vector3::new(size[0], size[1], size[2]) / 2.0,
             urdf_rs::Geometry::Sphere { radius } => Vector3::repeat(radius),
             urdf_rs::Geometry::Cylinder { radius, length } | urdf_rs::Geometry::Capsule { radius, length } => Vector3::new(radius, radius, length / 2.0),
             _ => continue,
         };
-        let p = pose(&c.origin);
+        let p = pose(origin);
         for k in 0..8 {
             let corner = Vector3::new(if k & 1 == 0 { -half.x } else { half.x }, if k & 2 == 0 { -half.y } else { half.y }, if k & 4 == 0 { -half.z } else { half.z });
             let w = p * nalgebra::Point3::from(corner);
@@ -506,8 +537,30 @@ fn box_inertia(link: &urdf_rs::Link) -> Option<urdf_rs::Inertia> {
     if !d.iter().all(|x| x.is_finite() && *x > 0.0) {
         return None;
     }
-    let m = link.inertial.mass.value / 12.0;
+    let m = mass / 12.0;
     Some(urdf_rs::Inertia { ixx: m * (d.y * d.y + d.z * d.z), iyy: m * (d.x * d.x + d.z * d.z), izz: m * (d.x * d.x + d.y * d.y), ixy: 0.0, ixz: 0.0, iyz: 0.0 })
+}
+
+/// `inertia` with its smaller principal moments scaled up until the largest is their sum
+/// (the triangle inequality's edge), its principal axes kept, as a tensor in the link's
+/// frame; `None` unless its moments are all positive.
+fn lifted_inertia(i: &urdf_rs::Inertia) -> Option<urdf_rs::Inertia> {
+    let m = nalgebra::Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+    let eig = m.symmetric_eigen();
+    let mut e = eig.eigenvalues;
+    if !(e.min() > 0.0) {
+        return None;
+    }
+    let big = e.imax();
+    let rest = e.sum() - e[big];
+    if e[big] > rest {
+        let scale = e[big] / rest;
+        for k in (0..3).filter(|k| *k != big) {
+            e[k] *= scale;
+        }
+    }
+    let t = eig.eigenvectors * nalgebra::Matrix3::from_diagonal(&e) * eig.eigenvectors.transpose();
+    Some(urdf_rs::Inertia { ixx: t[(0, 0)], ixy: t[(0, 1)], ixz: t[(0, 2)], iyy: t[(1, 1)], iyz: t[(1, 2)], izz: t[(2, 2)] })
 }
 
 /// What drives a joint, as robot.toml's `[servo_models]` entry says.

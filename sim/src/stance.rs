@@ -1,5 +1,6 @@
-//! The initial stance: footholds on the walls from the scenario, and the joint angles
-//! that put each foot on its foothold (touching) and pushed into its wall (the goal).
+//! The initial stance: footholds on the walls or the ground from the scenario, and the
+//! joint angles that put each foot on its foothold (touching) and pushed into its
+//! surface (the goal).
 
 use crate::SimError;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -9,10 +10,11 @@ use worlds::{Scenario, SplitMix64, World};
 /// One leg's foothold.
 #[derive(Debug, Clone)]
 pub struct Foothold {
-    pub wall: usize,
-    /// Contact point on the wall face, world frame, m.
+    /// The wall it is on (index into `World::walls`); `None` on the ground.
+    pub wall: Option<usize>,
+    /// Contact point on the wall face or the ground, world frame, m.
     pub contact: Point3<f64>,
-    /// Outward wall normal (toward the robot), world frame.
+    /// Outward surface normal (toward the robot), world frame.
     pub normal: Vector3<f64>,
     /// Joint angles with the foot touching the wall, rad.
     pub q_touch: Vec<f64>,
@@ -67,26 +69,36 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
             continue;
         };
         let field = format!("stance.feet.{}", leg.name);
-        let wall = world.wall_index(&place.wall).expect("checked by Scenario::load_world");
-        let face = world.walls[wall].face().expect("validated");
-        let through = body_pose * Point3::new(place.x, 0.0, place.z);
-        let across = body_pose.rotation * Vector3::y();
-        let contact = face
-            .intersect_line(&through, &across)
-            .ok_or_else(|| err(field.clone(), format!("the body's y axis never meets wall `{}`", place.wall)))?;
-        let (u, v, _) = face.coordinates(&contact);
-        if !face.contains(u, v) {
-            return Err(err(field.clone(), format!("foothold ({u:.3}, {v:.3}) m is off the face of wall `{}`", place.wall)));
-        }
+        let (wall, contact, normal) = match place.placement().expect("checked by Scenario::load") {
+            worlds::Placement::Wall { wall: name, x, z } => {
+                let wall = world.wall_index(name).expect("checked by Scenario::load_world");
+                let face = world.walls[wall].face().expect("validated");
+                let through = body_pose * Point3::new(x, 0.0, z);
+                let across = body_pose.rotation * Vector3::y();
+                let contact = face
+                    .intersect_line(&through, &across)
+                    .ok_or_else(|| err(field.clone(), format!("the body's y axis never meets wall `{name}`")))?;
+                let (u, v, _) = face.coordinates(&contact);
+                if !face.contains(u, v) {
+                    return Err(err(field.clone(), format!("foothold ({u:.3}, {v:.3}) m is off the face of wall `{name}`")));
+                }
+                (Some(wall), contact, face.normal)
+            }
+            worlds::Placement::Ground { x, y } => {
+                let ground = world.ground.as_ref().expect("checked by Scenario::load_world");
+                let above = body_pose * Point3::new(x, y, 0.0);
+                (None, Point3::new(above.x, above.y, ground.height), Vector3::z())
+            }
+        };
         // The foot touches from its centre toward the wall.
-        let ik = |p: Point3<f64>| leg.kinematics.reach_in(&body_pose, &p, &-face.normal).map_err(|e| err(field.clone(), e.to_string()));
+        let ik = |p: Point3<f64>| leg.kinematics.reach_in(&body_pose, &p, &-normal).map_err(|e| err(field.clone(), e.to_string()));
         let touch = ik(contact)?;
-        let push = ik(contact - face.normal * st.push)?;
+        let push = ik(contact - normal * st.push)?;
         for (k, &j) in leg.joints.iter().enumerate() {
             q_touch[j] = touch[k];
             q_push[j] = push[k];
         }
-        footholds.push(Some(Foothold { wall, contact, normal: face.normal, q_touch: touch, q_push: push }));
+        footholds.push(Some(Foothold { wall, contact, normal, q_touch: touch, q_push: push }));
     }
     // Gravity compensation: k (goal − q) = −τ_g  =>  goal = q − τ_g / k (and the
     // joints turned to make up for the flexures' sag, with flexible links).
@@ -148,7 +160,11 @@ impl StancePlan {
             .enumerate()
             .filter_map(|(leg, f)| {
                 let f = f.as_ref()?;
-                Some(planners::contact::Contact { leg, point: f.contact, normal: f.normal, mu: world.wall_mu_at(f.wall, &f.contact) })
+                let mu = match f.wall {
+                    Some(w) => world.wall_mu_at(w, &f.contact),
+                    None => world.ground.as_ref().map_or(0.0, |g| g.mu),
+                };
+                Some(planners::contact::Contact { leg, point: f.contact, normal: f.normal, mu })
             })
             .collect();
         planners::contact::Posture { body: self.body_pose, contacts }

@@ -33,6 +33,7 @@ pub struct FlexureSpring {
 pub fn flexed_urdf(robot: &RobotModel) -> (urdf_rs::Robot, Vec<FlexureSpring>) {
     let mut urdf = robot.urdf.clone();
     drop_bare_root(&mut urdf);
+    lump_bare_body(robot, &mut urdf);
     add_feet(robot, &mut urdf);
     let mut springs = Vec::new();
     for f in robot.legs.iter().flat_map(|l| &l.flexures) {
@@ -79,6 +80,35 @@ pub fn flexed_urdf(robot: &RobotModel) -> (urdf_rs::Robot, Vec<FlexureSpring>) {
     (urdf, springs)
 }
 
+/// A body link that is a bare frame carrying its mass on links fixed to it (ANYmal's
+/// `base`, its `base_inertia` below) takes their mass, centre and inertia, and they
+/// keep none: a massless free root made rapier's braced forces wrong (see
+/// `drop_bare_root`); lumped, the rigid body is the same.
+fn lump_bare_body(robot: &RobotModel, urdf: &mut urdf_rs::Robot) {
+    let Some(k) = urdf.links.iter().position(|l| l.name == robot.body_link) else { return };
+    if !robots::massless(&urdf.links[k]) {
+        return;
+    }
+    let (m, c, i) = robots::rigid_inertia(urdf, &robot.body_link);
+    let group: Vec<String> = {
+        let mut names = vec![robot.body_link.clone()];
+        let mut at = 0;
+        while at < names.len() {
+            let parent = names[at].clone();
+            names.extend(urdf.joints.iter().filter(|j| j.parent.link == parent && j.joint_type == JointType::Fixed).map(|j| j.child.link.clone()));
+            at += 1;
+        }
+        names
+    };
+    for l in urdf.links.iter_mut().filter(|l| group.contains(&l.name)) {
+        l.inertial = urdf_rs::Inertial::default();
+    }
+    let body = &mut urdf.links[k];
+    body.inertial.mass.value = m;
+    body.inertial.origin = Pose { xyz: Vec3([c.x, c.y, c.z]), rpy: Vec3([0.0; 3]) };
+    body.inertial.inertia = urdf_rs::Inertia { ixx: i[(0, 0)], ixy: i[(0, 1)], ixz: i[(0, 2)], iyy: i[(1, 1)], iyz: i[(1, 2)], izz: i[(2, 2)] };
+}
+
 /// The foot spheres robot.toml places (`foot_point`, `foot_radius`) where the URDF has
 /// none, as `<collision>`s of their foot links named after the feet.
 fn add_feet(robot: &RobotModel, urdf: &mut urdf_rs::Robot) {
@@ -108,7 +138,7 @@ fn halve(i: &mut urdf_rs::Inertial, share: f64) {
     }
 }
 
-/// A URDF's root that is a bare frame (no mass, no inertia, no geometry: a `base_link`)
+/// A URDF's root that is a bare frame (no mass, no inertia, no collision: a `base_link`)
 /// held to one link by a fixed joint is taken out, so that the link it holds is the
 /// multibody's root. (Kept, it made rapier's free root a massless body: SiLVIA braced
 /// with 2.3 times its feet's forces; tests/world_features.rs.)
@@ -117,7 +147,8 @@ fn drop_bare_root(urdf: &mut urdf_rs::Robot) {
         let children: std::collections::BTreeSet<&str> = urdf.joints.iter().map(|j| j.child.link.as_str()).collect();
         let Some(root) = urdf.links.iter().position(|l| !children.contains(l.name.as_str())) else { return };
         let l = &urdf.links[root];
-        let bare = robots::massless(l) && l.collision.is_empty() && l.visual.is_empty();
+        // Visuals do not count: a frame marker's box is no body.
+        let bare = robots::massless(l) && l.collision.is_empty();
         let out: Vec<usize> = urdf.joints.iter().enumerate().filter(|(_, j)| j.parent.link == l.name).map(|(k, _)| k).collect();
         if !bare || out.len() != 1 || urdf.joints[out[0]].joint_type != urdf_rs::JointType::Fixed {
             return;

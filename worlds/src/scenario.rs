@@ -241,13 +241,43 @@ fn default_weight() -> f64 {
 }
 
 /// A foothold: on wall `wall`, where the line through the body point `(x, ·, z)` (body
-/// frame, yawed with the body) along the body's y axis meets the wall's face.
+/// frame, yawed with the body) along the body's y axis meets the wall's face; or on the
+/// ground (`ground = true`), straight below the body point `(x, y, ·)`.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct FootPlacement {
-    pub wall: String,
+    pub wall: Option<String>,
+    #[serde(default)]
+    pub ground: bool,
     pub x: f64,
-    pub z: f64,
+    pub y: Option<f64>,
+    pub z: Option<f64>,
+}
+
+/// Where a foothold is, once its placement is checked.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Placement<'a> {
+    /// On wall `wall` at body-frame `x`, `z`.
+    Wall { wall: &'a str, x: f64, z: f64 },
+    /// On the ground below body-frame `x`, `y`.
+    Ground { x: f64, y: f64 },
+}
+
+impl FootPlacement {
+    /// The placement, or what is wrong with it (the field and why).
+    pub fn placement(&self) -> Result<Placement<'_>, (&'static str, &'static str)> {
+        let finite = |v: f64| v.is_finite();
+        match (&self.wall, self.ground, self.y, self.z) {
+            (Some(_), true, _, _) => Err(("ground", "a foothold is on a wall or on the ground, not both")),
+            (Some(w), false, None, Some(z)) if finite(self.x) && finite(z) => Ok(Placement::Wall { wall: w, x: self.x, z }),
+            (Some(_), false, Some(_), _) => Err(("y", "a wall foothold is at body-frame x and z (the wall gives y)")),
+            (Some(_), false, _, _) => Err(("z", "a wall foothold needs a finite x and z, m (body frame)")),
+            (None, true, Some(y), None) if finite(self.x) && finite(y) => Ok(Placement::Ground { x: self.x, y }),
+            (None, true, _, Some(_)) => Err(("z", "a ground foothold is at body-frame x and y (the ground gives z)")),
+            (None, true, _, _) => Err(("y", "a ground foothold needs a finite x and y, m (body frame)")),
+            (None, false, _, _) => Err(("wall", "missing: name the wall the foot stands on, or set ground = true")),
+        }
+    }
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
@@ -468,12 +498,14 @@ impl Scenario {
     pub fn load_world(&self) -> Result<World, WorldError> {
         let world = World::load(self.world_path())?;
         for (leg, foot) in &self.stance.feet {
-            if world.wall_index(&foot.wall).is_none() {
-                return Err(WorldError::invalid(
-                    &self.path,
-                    format!("stance.feet.{leg}.wall"),
-                    format!("no wall `{}` in {}", foot.wall, self.world_path().display()),
-                ));
+            match foot.placement() {
+                Ok(Placement::Wall { wall, .. }) if world.wall_index(wall).is_none() => {
+                    return Err(WorldError::invalid(&self.path, format!("stance.feet.{leg}.wall"), format!("no wall `{wall}` in {}", self.world_path().display())));
+                }
+                Ok(Placement::Ground { .. }) if world.ground.is_none() => {
+                    return Err(WorldError::invalid(&self.path, format!("stance.feet.{leg}.ground"), format!("{} has no [ground]", self.world_path().display())));
+                }
+                _ => {}
             }
         }
         Ok(world)
@@ -528,6 +560,11 @@ impl Scenario {
         }
         if st.feet.is_empty() {
             return bad("stance.feet", "needs a foothold for at least one leg");
+        }
+        for (leg, foot) in &st.feet {
+            if let Err((field, why)) = foot.placement() {
+                return bad(&format!("stance.feet.{leg}.{field}"), why);
+            }
         }
         if !(self.bus.read_timeout > 0.0 && self.bus.read_timeout < 1.0) {
             return bad("bus.read_timeout", "must be in (0, 1) s");
