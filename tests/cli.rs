@@ -180,6 +180,20 @@ fn a_robot_that_cannot_be_is_exit_2_naming_the_element() {
         ),
         ("baud 0", Box::new(|u| u), Box::new(|t: String| t.replacen("baud = 1000000", "baud = 0", 1)), vec!["robot.toml", "buses.left.baud"]),
         ("unknown model", Box::new(|u| u), Box::new(|t: String| t.replacen("model_number = 321", "model_number = 999", 1)), vec!["robot.toml", "servo_models.MX-106.model_number", "999"]),
+        // A leg lists the joints its chain moves by, all of them, in order.
+        ("a leg short of a joint", Box::new(|u| u), Box::new(|t: String| t.replacen(r#"joints = ["LF_coxa", "LF_femur", "LF_tibia"]"#, r#"joints = ["LF_coxa", "LF_femur"]"#, 1)), vec!["robot.toml", "legs[0] (LF).joints", "LF_tibia"]),
+        // An actuator is a Dynamixel or a law, not both; a law has no P gain register.
+        ("a Dynamixel with a law", Box::new(|u| u), Box::new(|t: String| t.replacen("stall_current = 5.2", "stall_current = 5.2\nlaw = { stiffness = 100.0, damping = 1.0, torque_limit = 25.0 }", 1)), vec!["robot.toml", "servo_models.MX-106.law", "model_number"]),
+        (
+            "a law actuator given a P gain",
+            Box::new(|u| u),
+            Box::new(|t: String| {
+                let a = t.find("model_number = 321").unwrap();
+                let b = a + t[a..].find("stall_current").unwrap();
+                format!("{}law = {{ stiffness = 100.0, damping = 1.0, torque_limit = 25.0 }}\n{}", &t[..a], &t[b..])
+            }),
+            vec!["robot.toml", "joints.LF_coxa.p_gain", "not a Dynamixel"],
+        ),
         // Bare frames (no <inertial>) are allowed, but not moved alone nor as the body.
         (
             "a moving bare link",
@@ -232,6 +246,8 @@ fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
         (scenario_copy(&dir, "f7.toml", |t| t + "\n[controller]\nsilent_after = 0\n"), "controller.silent_after"),
         (scenario_copy(&dir, "f8.toml", |t| t + "\n[bus]\nin_loop = false\n\n[faults]\npacket_corruption = 0.01\n"), "faults.packet_corruption"),
         (scenario_copy(&dir, "b1.toml", |t| t + "\n[bus]\nread_timeout = 0.0\n"), "bus.read_timeout"),
+        (scenario_copy(&dir, "s1.toml", |t| t.replacen("LF = { wall = \"left\",", "LF = { ground = true,", 1)), "stance.feet.LF.z"),
+        (scenario_copy(&dir, "s2.toml", |t| t.replacen("LF = { wall = \"left\",", "LF = { wall = \"left\", ground = true,", 1)), "stance.feet.LF.ground"),
     ];
     for (k, (text_or_path, field)) in cases.into_iter().enumerate() {
         let path = if text_or_path.ends_with(".toml") {

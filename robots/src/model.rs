@@ -324,6 +324,10 @@ impl RobotModel {
                 }
             };
             law.backlash = spec.backlash;
+            let prismatic = urdf_joints[name.as_str()].joint_type == urdf_rs::JointType::Prismatic;
+            if prismatic && matches!(actuator, Actuator::Dynamixel { .. }) {
+                return Err(RobotError::invalid(path, field("servo"), format!("joint `{name}` is prismatic and `{}` is a Dynamixel, which turns: a sliding joint's actuator is given by its law (N/m, N·s/m, N)", spec.servo)));
+            }
             let bus = match &spec.bus {
                 None => 0,
                 Some(b) => buses.iter().position(|x| &x.name == b).ok_or_else(|| {

@@ -236,6 +236,9 @@ fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::pat
     let loaded = Loaded::load(scenario)?;
     let sc = &loaded.scenario;
     println!("chimney: {} ({}), robot {}, world {}", sc.name, scenario.display(), loaded.robot.name, sc.world_path().display());
+    for r in &loaded.robot.repaired_inertias {
+        eprintln!("warning: {}: {r}", loaded.robot.urdf_path.display());
+    }
     let options = RunOptions { duration, trace_rate, progress: !extra.dxl_pty, dxl_pty: extra.dxl_pty, free: extra.free, realtime_factor: extra.realtime_factor, rerun: extra.rerun, ..Default::default() };
     let started = std::time::Instant::now();
     let setup = Setup::plan(loaded)?;

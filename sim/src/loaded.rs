@@ -62,6 +62,14 @@ impl Loaded {
                 _ => {}
             }
         }
+        // rapier3d-urdf leaves a <mimic> joint free: refuse rather than let it flop.
+        if let Some(j) = robot.urdf.joints.iter().find(|j| j.mimic.is_some()) {
+            return Err(SimError::Stance {
+                path: robot.urdf_path.clone(),
+                field: format!("joint `{}` <mimic>", j.name),
+                message: "the simulator does not couple mimic joints yet (the kinematics and planners do)".into(),
+            });
+        }
         let world = scenario.load_world()?;
         let loaded = Loaded { scenario, robot, world };
         loaded.check_faults()?;

@@ -49,6 +49,9 @@ pub struct JointHandle {
     pub handle: MultibodyJointHandle,
     /// The child link's body.
     pub body: RigidBodyHandle,
+    /// The joint's coordinate among rapier's six: 3 (AngX) for a revolute joint, 0
+    /// (LinX) for a prismatic one (rapier3d-urdf puts the URDF axis on local x).
+    pub axis: usize,
 }
 
 /// The simulated world of one run (the mutable state; the `RobotModel` and `World`
@@ -189,7 +192,8 @@ impl Physics {
             let k = joint_index.iter().position(|i| *i == ui).ok_or_else(|| urdf_err(format!("joint `{name}` was dropped by the loader")))?;
             let h = &handles.joints[k];
             let handle = h.joint.ok_or_else(|| urdf_err(format!("joint `{name}` is not a multibody joint")))?;
-            Ok(JointHandle { handle, body: h.link2 })
+            let axis = if urdf.joints[ui].joint_type == urdf_rs::JointType::Prismatic { 0 } else { 3 };
+            Ok(JointHandle { handle, body: h.link2, axis })
         };
         let joints = robot.joints.iter().map(|j| joint_handle(&j.name)).collect::<Result<Vec<_>, _>>()?;
         let flexures = springs.iter().map(|s| joint_handle(&s.joint)).collect::<Result<Vec<_>, _>>()?;
@@ -271,7 +275,7 @@ impl Physics {
         for (jh, qi) in self.joints.iter().zip(q) {
             let Some((mb, link_id)) = self.multibody_joints.get(jh.handle) else { continue };
             let link = mb.link(link_id).expect("link of its own multibody");
-            let current = link.joint().coords()[3];
+            let current = link.joint().coords()[jh.axis];
             disp[link.assembly_id()] = *qi as f32 - current;
         }
         let (mb, _) = self.multibody_joints.get_mut(self.joints[0].handle).expect("checked above");
@@ -285,7 +289,7 @@ impl Physics {
         for (jh, o) in self.joints.iter().zip(out.iter_mut()) {
             if let Some((mb, link_id)) = self.multibody_joints.get(jh.handle) {
                 let link = mb.link(link_id).expect("link of its own multibody");
-                *o = (link.joint().coords()[3] as f64, mb.joint_velocity(link)[0] as f64);
+                *o = (link.joint().coords()[jh.axis] as f64, mb.joint_velocity(link)[0] as f64);
             }
         }
     }
@@ -296,7 +300,7 @@ impl Physics {
             let (rest, k, b) = s.spring_command();
             if let Some((mb, link_id)) = self.multibody_joints.get_mut(jh.handle) {
                 let link = mb.link_mut(link_id).expect("link of its own multibody");
-                link.joint.set_spring(3, k as f32, rest as f32); // 3 = AngX, the revolute DoF
+                link.joint.set_spring(jh.axis, k as f32, rest as f32); // the joint's one DoF
                 let dof = link.assembly_id();
                 mb.damping_mut()[dof] = b as f32;
             }
