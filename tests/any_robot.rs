@@ -13,6 +13,9 @@ use std::path::{Path, PathBuf};
 /// limits (rad), the child link's mass (kg) and its centre along x (m).
 struct LegJoint {
     name: &'static str,
+    /// A prismatic joint sliding along `axis` (m), driven by a law actuator of 20 kN/m;
+    /// else revolute, a pair of MX-106.
+    slide: bool,
     axis: [f64; 3],
     offset: f64,
     limits: [f64; 2],
@@ -32,7 +35,7 @@ fn hexapod(dir: &Path, joints: &[LegJoint], foot: f64, reference: &[f64]) -> Pat
         format!(r#"<inertia ixx="{a:.6e}" ixy="0" ixz="0" iyy="{b:.6e}" iyz="0" izz="{b:.6e}"/>"#)
     };
     let mut urdf = String::from(r#"<?xml version="1.0"?><robot name="hexapod"><link name="body"><inertial><origin xyz="0 0 0"/><mass value="3.7"/><inertia ixx="0.0389733" ixy="0" ixz="0" iyy="0.0389733" iyz="0" izz="0.074"/></inertial><collision><geometry><cylinder radius="0.2" length="0.08"/></geometry></collision></link>"#);
-    let mut toml = String::from("name = \"generated hexapod\"\nurdf = \"hexapod.urdf\"\nbody_link = \"body\"\n\n[servo_models.MX-106]\nmodel_number = 321\nfirmware = \"2.0\"\nstall_torque = 12.5\nno_load_speed = 4.712\n\n");
+    let mut toml = String::from("name = \"generated hexapod\"\nurdf = \"hexapod.urdf\"\nbody_link = \"body\"\n\n[servo_models.MX-106]\nmodel_number = 321\nfirmware = \"2.0\"\nstall_torque = 12.5\nno_load_speed = 4.712\n\n[servo_models.slide]\nlaw = { stiffness = 20000.0, damping = 50.0, torque_limit = 300.0 }\n\n");
     let mut servo_toml = String::new();
     let mut id = 1;
     for (leg, x, y, yaw) in legs {
@@ -50,11 +53,16 @@ fn hexapod(dir: &Path, joints: &[LegJoint], foot: f64, reference: &[f64]) -> Pat
             let origin = if k == 0 { format!(r#"xyz="{x} {y} 0" rpy="0 0 {}""#, f64::to_radians(yaw)) } else { format!(r#"xyz="{} 0 0""#, j.offset) };
             write!(
                 urdf,
-                r#"<joint name="{child}" type="revolute"><parent link="{parent}"/><child link="{child}"/><origin {origin}/><axis xyz="{} {} {}"/><limit lower="{}" upper="{}" effort="25" velocity="4.7"/></joint>"#,
+                r#"<joint name="{child}" type="{}"><parent link="{parent}"/><child link="{child}"/><origin {origin}/><axis xyz="{} {} {}"/><limit lower="{}" upper="{}" effort="25" velocity="4.7"/></joint>"#,
+                if j.slide { "prismatic" } else { "revolute" },
                 j.axis[0], j.axis[1], j.axis[2], j.limits[0], j.limits[1]
             )
             .unwrap();
-            write!(servo_toml, "[joints.{child}]\nservo = \"MX-106\"\nids = [{}, {}]\np_gain = 850\ntorque_limit = 25.0\nlimits = [{}, {}]\n\n", id, id + 1, j.limits[0], j.limits[1]).unwrap();
+            if j.slide {
+                write!(servo_toml, "[joints.{child}]\nservo = \"slide\"\nids = [{id}]\ntorque_limit = 300.0\nlimits = [{}, {}]\n\n", j.limits[0], j.limits[1]).unwrap();
+            } else {
+                write!(servo_toml, "[joints.{child}]\nservo = \"MX-106\"\nids = [{}, {}]\np_gain = 850\ntorque_limit = 25.0\nlimits = [{}, {}]\n\n", id, id + 1, j.limits[0], j.limits[1]).unwrap();
+            }
             id += 2;
             parent = child;
         }
@@ -87,11 +95,12 @@ fn brace_scenario(dir: &Path, robot: &Path, world: &Path, feet: &[(&str, &str, f
     path
 }
 
-/// SiLVIA's footholds (worlds/scenarios/brace.toml) between walls 1.23 m apart.
-fn silvia_brace(dir: &Path, robot: &Path, duration: f64) -> PathBuf {
+/// SiLVIA's footholds (worlds/scenarios/brace.toml) between walls 1.23 m apart, through
+/// the buses when `bus`.
+fn silvia_brace(dir: &Path, robot: &Path, bus: bool, duration: f64) -> PathBuf {
     let world = common::root().join("worlds/worlds/parallel_walls.toml");
     let feet = [("LF", "left", 0.28, -0.12), ("LM", "left", 0.0, -0.12), ("LR", "left", -0.28, -0.12), ("RF", "right", 0.28, -0.12), ("RM", "right", 0.0, -0.12), ("RR", "right", -0.28, -0.12)];
-    brace_scenario(dir, robot, &world, &feet, 0.8, 0.02, true, duration)
+    brace_scenario(dir, robot, &world, &feet, 0.8, 0.02, bus, duration)
 }
 
 /// The braced equilibrium the compliance model predicts (eq 4.14-4.18 with the legs'
@@ -147,10 +156,10 @@ fn braced_against_the_model(setup: &Setup, settle: f64) -> (f64, f64) {
 /// tibia, tarsus) to the same reach, 0.057 + 0.195 + 0.2 + 0.175 m.
 fn four_joint_legs() -> Vec<LegJoint> {
     vec![
-        LegJoint { name: "coxa", axis: [0.0, 0.0, 1.0], offset: 0.0, limits: [-1.05, 1.05], mass: 0.4, com: 0.0285 },
-        LegJoint { name: "femur", axis: [0.0, 1.0, 0.0], offset: 0.057, limits: [-1.6, 1.6], mass: 0.45, com: 0.117 },
-        LegJoint { name: "tibia", axis: [0.0, 1.0, 0.0], offset: 0.195, limits: [-0.5, 2.7], mass: 0.15, com: 0.1 },
-        LegJoint { name: "tarsus", axis: [0.0, 1.0, 0.0], offset: 0.2, limits: [-1.5, 1.5], mass: 0.1, com: 0.0875 },
+        LegJoint { name: "coxa", slide: false, axis: [0.0, 0.0, 1.0], offset: 0.0, limits: [-1.05, 1.05], mass: 0.4, com: 0.0285 },
+        LegJoint { name: "femur", slide: false, axis: [0.0, 1.0, 0.0], offset: 0.057, limits: [-1.6, 1.6], mass: 0.45, com: 0.117 },
+        LegJoint { name: "tibia", slide: false, axis: [0.0, 1.0, 0.0], offset: 0.195, limits: [-0.5, 2.7], mass: 0.15, com: 0.1 },
+        LegJoint { name: "tarsus", slide: false, axis: [0.0, 1.0, 0.0], offset: 0.2, limits: [-1.5, 1.5], mass: 0.1, com: 0.0875 },
     ]
 }
 
@@ -158,7 +167,7 @@ fn four_joint_legs() -> Vec<LegJoint> {
 fn a_generated_hexapod_with_four_joint_legs_braces_as_the_compliance_model_predicts() {
     let dir = common::scratch("hexapod4");
     let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
-    let setup = Setup::load(silvia_brace(&dir, &robot, 3.0)).unwrap();
+    let setup = Setup::load(silvia_brace(&dir, &robot, true, 3.0)).unwrap();
     let r = &setup.robot;
     assert_eq!((r.legs.len(), r.joints.len()), (6, 24));
     assert!(r.legs.iter().all(|l| l.kinematics.dof() == 4 && l.kinematics.analytic.is_none()));
@@ -171,8 +180,29 @@ fn a_generated_hexapod_with_four_joint_legs_braces_as_the_compliance_model_predi
         assert!((at - hold.contact).norm() < 1e-7, "{}: {at} vs {}", leg.name, hold.contact);
     }
     let (worst, total) = braced_against_the_model(&setup, 2.0);
-    // Measured 2.3 % at the worst foot, 0.4 % in total; asserted at 5 % and 1 % (SiLVIA's
+    // Measured 2.5 % at the worst foot, 0.4 % in total; asserted at 5 % and 1 % (SiLVIA's
     // own, tests/compliance.rs, are 10 % and 2 %).
+    assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
+    assert!(total < 0.01, "total push error {:.2} %", total * 100.0);
+}
+
+#[test]
+fn a_generated_hexapod_with_telescoping_tibias_braces_as_the_compliance_model_predicts() {
+    // SiLVIA's leg whose tibia slides in and out along itself (a prismatic joint, ±5 cm).
+    let mut joints = four_joint_legs();
+    joints.truncate(3);
+    joints[2].offset = 0.195;
+    joints.push(LegJoint { name: "slide", slide: true, axis: [1.0, 0.0, 0.0], offset: 0.2, limits: [-0.05, 0.05], mass: 0.1, com: 0.0875 });
+    let dir = common::scratch("hexapod-slide");
+    let robot = hexapod(&dir, &joints, 0.175, &[0.0, -0.9, 1.7, 0.0]);
+    let setup = Setup::load(silvia_brace(&dir, &robot, false, 3.0)).unwrap();
+    let r = &setup.robot;
+    assert!(r.joints.iter().filter(|j| j.motion == robots::chain::Motion::Prismatic).count() == 6);
+    // The slide is the redundant joint: where the leg settles among the postures that
+    // reach each foothold is its springs' choice (`planners::contact::settled_angles`;
+    // the inverse kinematics' choice put the model 546 % off). Measured 0.11 % at the
+    // worst foot, 0.03 % in total; asserted at 5 % and 1 %.
+    let (worst, total) = braced_against_the_model(&setup, 2.0);
     assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
     assert!(total < 0.01, "total push error {:.2} %", total * 100.0);
 }
@@ -367,3 +397,4 @@ fn anymal_c_as_it_comes_stands_on_the_ground() {
     assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
     assert!(total < 0.01, "total support error {:.2} %", total * 100.0);
 }
+

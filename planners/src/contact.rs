@@ -103,7 +103,30 @@ impl Posture {
 
     /// Builds the compliance model at this posture under gravity `g` (m/s², downward).
     pub fn model(&self, robot: &RobotModel, g: f64) -> Result<PostureModel, PlannerError> {
-        let q = self.joint_angles(robot)?;
+        self.model_at(robot, g, None)
+    }
+
+    /// As [`Posture::model`], with the feet commanded to `commanded` (body frame, one per
+    /// contact): a leg of more than three joints then takes the posture its springs
+    /// settle in at its contact point ([`settled_angles`]), not the inverse kinematics'
+    /// choice among the postures that reach it.
+    pub fn model_at(&self, robot: &RobotModel, g: f64, commanded: Option<&[Point3<f64>]>) -> Result<PostureModel, PlannerError> {
+        let mut q = self.joint_angles(robot)?;
+        if let Some(commanded) = commanded {
+            let g_body = self.body.rotation.inverse() * Vector3::new(0.0, 0.0, -g);
+            for (c, cmd) in self.contacts.iter().zip(commanded) {
+                let leg = &robot.legs[c.leg];
+                if leg.joints.len() <= 3 {
+                    continue;
+                }
+                let toward = self.body.rotation.inverse() * -c.normal;
+                let q_cmd = leg.kinematics.inverse_contact(cmd, &toward)?;
+                let settled = settled_angles(robot, c.leg, &robot.leg_angles(c.leg, &q), &q_cmd, &toward, &g_body);
+                for (&j, v) in leg.joints.iter().zip(settled) {
+                    q[j] = v;
+                }
+            }
+        }
         let rot = self.body.rotation.to_rotation_matrix();
         let g_body = self.body.rotation.inverse() * Vector3::new(0.0, 0.0, -g);
         let mut feet = Vec::new();
@@ -195,9 +218,9 @@ impl Posture {
         let mut out = Vec::with_capacity(self.contacts.len());
         for (c, cmd) in self.contacts.iter().zip(commanded) {
             let leg = &robot.legs[c.leg];
-            let q = robot.leg_angles(c.leg, &model.q);
             let toward = rot.inverse() * -c.normal;
             let q_cmd = leg.kinematics.inverse_contact(cmd, &toward)?;
+            let q = settled_angles(robot, c.leg, &robot.leg_angles(c.leg, &model.q), &q_cmd, &toward, &g_body);
             let j = leg.kinematics.contact_jacobian(&q, &toward);
             let k = robot.leg_joint_stiffness(c.leg);
             let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
@@ -221,7 +244,7 @@ impl Posture {
         const TOLERANCE: f64 = 1e-6; // N and N·m
         let mut posture = self.clone();
         for it in 0.. {
-            let model = posture.model(robot, g)?;
+            let model = posture.model_at(robot, g, Some(commanded))?;
             let forces = posture.foot_forces(robot, &model, commanded, g)?;
             let mut residual = model.load;
             for (f, foot) in forces.iter().zip(&model.feet) {
@@ -280,4 +303,46 @@ pub fn force_from_torques(jacobian: &Matrix3xX<f64>, tau: &DVector<f64>) -> Opti
     let jjt = jacobian * jacobian.transpose();
     let f = jjt.try_inverse()? * (jacobian * tau);
     f.iter().all(|x| x.is_finite()).then_some(f)
+}
+
+/// The posture a leg of more than three joints settles in with its contact point held
+/// where `q` puts it and its servos commanded to `q_cmd`: among the postures that reach
+/// the point, the one whose spring torques `k(θ − θ_cmd) − τ_g` are `Jᵀf` for some force
+/// (eq 4.3-4.5; what is left over would turn the leg in its null space). Newton's method
+/// in the null space, `(P k P + I − P) Δθ = −P r` with `P = I − J⁺J`, then the contact
+/// point put back. A leg of three joints or fewer has `q` alone.
+pub fn settled_angles(robot: &RobotModel, leg: usize, q: &[f64], q_cmd: &[f64], toward: &Vector3<f64>, g_body: &Vector3<f64>) -> Vec<f64> {
+    let kin = &robot.legs[leg].kinematics;
+    let n = q.len();
+    if n <= 3 {
+        return q.to_vec();
+    }
+    let k = robot.leg_joint_stiffness(leg);
+    let target = kin.contact_point(q, toward);
+    let mut theta = q.to_vec();
+    for _ in 0..50 {
+        let j = kin.contact_jacobian(&theta, toward);
+        let Ok(pinv) = j.clone().pseudo_inverse(1e-12) else { break };
+        let p = nalgebra::DMatrix::identity(n, n) - &pinv * &j;
+        let tau_g = kin.gravity_torque(&theta, g_body);
+        let r = DVector::from_fn(n, |i, _| k[i] * (theta[i] - q_cmd[i]) - tau_g[i]);
+        let kd = nalgebra::DMatrix::from_diagonal(&DVector::from_column_slice(&k));
+        let a = &p * kd * &p + (nalgebra::DMatrix::identity(n, n) - &p);
+        let Some(step) = a.lu().solve(&(-(&p * &r))) else { break };
+        for (v, d) in theta.iter_mut().zip(step.iter()) {
+            *v += d;
+        }
+        // Back onto the contact point.
+        for _ in 0..3 {
+            let miss = target - kin.contact_point(&theta, toward);
+            let Ok(pinv) = kin.contact_jacobian(&theta, toward).pseudo_inverse(1e-12) else { break };
+            for (v, d) in theta.iter_mut().zip((pinv * miss).iter()) {
+                *v += d;
+            }
+        }
+        if step.norm() < 1e-12 {
+            break;
+        }
+    }
+    theta
 }
