@@ -239,6 +239,18 @@ fn shared(file: &str) -> PathBuf {
     robots::shared_robots_dir().expect("a shared/robots folder beside the checkout or at /work/shared (set CHIMNEY_SHARED to the folder holding robots/)").join(file)
 }
 
+/// Appends a leg to a robot.toml being written: its `[[legs]]` entry (`extra` lines
+/// added: the foot point, the reference posture) and its joints, each `(name, servo,
+/// torque limit, limits)` on an actuator given by its law, numbered from `id`.
+fn law_leg(t: &mut String, id: &mut u8, leg: &str, foot: &str, foot_link: &str, extra: &str, joints: &[(String, &str, f64, [f64; 2])]) {
+    let names: Vec<&str> = joints.iter().map(|j| j.0.as_str()).collect();
+    write!(t, "[[legs]]\nname = \"{leg}\"\njoints = {names:?}\nfoot = \"{foot}\"\nfoot_link = \"{foot_link}\"\n{extra}\n").unwrap();
+    for (j, servo, torque, limits) in joints {
+        write!(t, "[joints.{j}]\nservo = \"{servo}\"\nids = [{id}]\ntorque_limit = {torque}\nlimits = {limits:?}\n\n").unwrap();
+        *id += 1;
+    }
+}
+
 /// PhantomX's robot.toml as a user would write it for the URDF as it comes: its legs'
 /// three joints, the foot a point of each tibia (the URDF has no foot link), its AX-12A
 /// servos (Protocol 1.0, which chimney does not emulate) given by their law, and
@@ -255,12 +267,8 @@ fn phantomx(dir: &Path, invalid_inertia: &str) -> PathBuf {
     t += "[servo_models.AX-12A]\nlaw = { stiffness = 15.0, damping = 0.24, torque_limit = 1.5 }\n\n";
     let mut id = 1;
     for leg in ["lf", "lm", "lr", "rf", "rm", "rr"] {
-        let joints = [format!("j_c1_{leg}"), format!("j_thigh_{leg}"), format!("j_tibia_{leg}")];
-        write!(t, "[[legs]]\nname = \"{}\"\njoints = {joints:?}\nfoot = \"foot_{leg}\"\nfoot_link = \"tibia_{leg}\"\nfoot_point = [0.0, 0.165, 0.02]\nfoot_radius = 0.01\nreference = [0.0, -0.6, 0.0]\n\n", leg.to_uppercase()).unwrap();
-        for j in joints {
-            write!(t, "[joints.{j}]\nservo = \"AX-12A\"\nids = [{id}]\ntorque_limit = 1.5\nlimits = [-2.6, 2.6]\n\n").unwrap();
-            id += 1;
-        }
+        let joints = ["c1", "thigh", "tibia"].map(|j| (format!("j_{j}_{leg}"), "AX-12A", 1.5, [-2.6, 2.6]));
+        law_leg(&mut t, &mut id, &leg.to_uppercase(), &format!("foot_{leg}"), &format!("tibia_{leg}"), "foot_point = [0.0, 0.165, 0.02]\nfoot_radius = 0.01\nreference = [0.0, -0.6, 0.0]\n", &joints);
     }
     let path = dir.join("robot.toml");
     std::fs::write(&path, t).unwrap();
@@ -320,12 +328,8 @@ fn go1(dir: &Path) -> PathBuf {
     t += "[servo_models.go1-hip]\nlaw = { stiffness = 80.0, damping = 2.0, torque_limit = 23.7 }\n\n[servo_models.go1-knee]\nlaw = { stiffness = 80.0, damping = 2.0, torque_limit = 35.55 }\n\n";
     let mut id = 1;
     for leg in ["FR", "FL", "RR", "RL"] {
-        let joints = [format!("{leg}_hip_joint"), format!("{leg}_thigh_joint"), format!("{leg}_calf_joint")];
-        write!(t, "[[legs]]\nname = \"{leg}\"\njoints = {joints:?}\nfoot = \"{leg}_foot\"\nfoot_link = \"{leg}_foot\"\nreference = [0.0, 0.8, -1.5]\n\n").unwrap();
-        for (j, (servo, torque, limits)) in joints.iter().zip([("go1-hip", 23.7, [-0.863, 0.863]), ("go1-hip", 23.7, [-0.686, 4.501]), ("go1-knee", 35.55, [-2.818, -0.888])]) {
-            write!(t, "[joints.{j}]\nservo = \"{servo}\"\nids = [{id}]\ntorque_limit = {torque}\nlimits = {limits:?}\n\n").unwrap();
-            id += 1;
-        }
+        let joints = [("hip", "go1-hip", 23.7, [-0.863, 0.863]), ("thigh", "go1-hip", 23.7, [-0.686, 4.501]), ("calf", "go1-knee", 35.55, [-2.818, -0.888])].map(|(j, servo, torque, limits)| (format!("{leg}_{j}_joint"), servo, torque, limits));
+        law_leg(&mut t, &mut id, leg, &format!("{leg}_foot"), &format!("{leg}_foot"), "reference = [0.0, 0.8, -1.5]\n", &joints);
     }
     let path = dir.join("robot.toml");
     std::fs::write(&path, t).unwrap();
@@ -374,13 +378,9 @@ fn anymal_c_as_it_comes_stands_on_the_ground() {
     let mut t = format!("name = \"ANYmal C\"\nurdf = {:?}\nbody_link = \"base\"\ninvalid_inertia = \"repair\"\nworld_contact = \"feet\"\n\n[servo_models.ANYdrive]\nlaw = {{ stiffness = 400.0, damping = 8.0, torque_limit = 80.0 }}\n\n", urdf.display().to_string());
     let mut id = 1;
     for leg in ["LF", "RF", "LH", "RH"] {
-        let joints = [format!("{leg}_HAA"), format!("{leg}_HFE"), format!("{leg}_KFE")];
-        write!(t, "[[legs]]\nname = \"{leg}\"\njoints = {joints:?}\nfoot = \"{leg}_sphere\"\nfoot_link = \"{leg}_FOOT\"\nreference = [0.0, 0.4, -0.8]\n\n").unwrap();
         let haa = if leg.starts_with('L') { [-0.72, 0.49] } else { [-0.49, 0.72] };
-        for (j, limits) in joints.iter().zip([haa, [-3.14, 3.14], [-3.14, 3.14]]) {
-            write!(t, "[joints.{j}]\nservo = \"ANYdrive\"\nids = [{id}]\ntorque_limit = 80.0\nlimits = {limits:?}\n\n").unwrap();
-            id += 1;
-        }
+        let joints = [("HAA", haa), ("HFE", [-3.14, 3.14]), ("KFE", [-3.14, 3.14])].map(|(j, limits)| (format!("{leg}_{j}"), "ANYdrive", 80.0, limits));
+        law_leg(&mut t, &mut id, leg, &format!("{leg}_sphere"), &format!("{leg}_FOOT"), "reference = [0.0, 0.4, -0.8]\n", &joints);
     }
     let robot = dir.join("robot.toml");
     std::fs::write(&robot, t).unwrap();
@@ -398,3 +398,29 @@ fn anymal_c_as_it_comes_stands_on_the_ground() {
     assert!(total < 0.01, "total support error {:.2} %", total * 100.0);
 }
 
+
+#[test]
+fn a_generated_hexapod_with_four_joint_legs_climbs_between_parallel_walls() {
+    // SiLVIA's climb (worlds/scenarios/climb_parallel.toml: posture plan, a force plan a
+    // critical instant, the one-leg gait through the buses) with the 4-joint legs:
+    // every inverse kinematics of the stance, the gait and the odometry is numerical.
+    let dir = common::scratch("hexapod4-climb");
+    let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
+    let scenarios = common::root().join("worlds/scenarios");
+    let text = std::fs::read_to_string(scenarios.join("climb_parallel.toml")).unwrap()
+        .replace("robot = \"silvia\"", &format!("robot = {:?}", robot.display().to_string()))
+        .replace("world = \"../worlds/", &format!("world = \"{}/../worlds/", scenarios.display()));
+    let path = dir.join("climb.toml");
+    std::fs::write(&path, text).unwrap();
+    let setup = Setup::load(&path).unwrap();
+    let r = sim::run(&setup, &sim::RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
+    let c = r.climb.clone().expect("a climb reports its metrics");
+    println!(
+        "4-joint hexapod: climbed {:.3} m (plan {:.3}) in {} rounds, {:.1} s simulated; slip {:.2} mm; peak torque {:.0} %; forces median {:.1} % p90 {:.1} %; S_mu {:.2}/{:.2}",
+        c.height_climbed, c.planned_climb, c.rounds_done, r.sim_time, c.max_slip * 1e3, c.peak_torque_ratio * 100.0, c.force_error_median * 100.0, c.force_error_p90 * 100.0, c.planned_s_mu, c.simulated_s_mu
+    );
+    assert!(r.outcome.success, "{}", r.outcome.reason);
+    assert!(c.height_climbed >= 0.5 && (c.height_climbed - c.planned_climb).abs() < 0.03, "climbed {:.3} m of {:.3}", c.height_climbed, c.planned_climb);
+    assert!(c.max_slip <= 0.001, "a foot slid {:.2} mm", c.max_slip * 1e3);
+    assert!(c.force_error_median <= 0.05 && c.force_error_p90 <= 0.10, "forces {:.1} % / {:.1} % off the plan", c.force_error_median * 100.0, c.force_error_p90 * 100.0);
+}

@@ -302,3 +302,19 @@ fn reruns_and_job_counts_give_bit_identical_results() {
     assert_eq!(a.0.len(), 60);
     assert!(a == b, "--jobs 1 and --jobs 2 differ");
 }
+
+#[test]
+fn robot_describes_a_robot_or_names_what_is_wrong() {
+    let out = chimney(&["robot", "silvia"]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("6 legs, 18 actuated joints") && text.contains("leg RR: 3 joints"), "{text}");
+    let dir = common::scratch("cli-robot");
+    let toml = std::fs::read_to_string(common::root().join("robots/silvia/robot.toml")).unwrap().replace("urdf = \"silvia.urdf\"", &format!("urdf = {:?}", common::root().join("robots/silvia/silvia.urdf").display().to_string()));
+    let path = dir.join("robot.toml");
+    std::fs::write(&path, toml.replacen(r#"joints = ["LF_coxa", "LF_femur", "LF_tibia"]"#, r#"joints = ["LF_coxa", "LF_tibia"]"#, 1)).unwrap();
+    let out = chimney(&["robot", path.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("robot.toml") && err.contains("legs[0] (LF).joints"), "{err}");
+}

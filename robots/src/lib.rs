@@ -16,6 +16,7 @@ mod kinematics;
 mod model;
 mod servo;
 mod structure;
+mod summary;
 
 pub use description::{BusSpec, InvalidInertia, JointSpec, LawSpec, WorldContact, LegSpec, RobotDescription, ServoModelSpec, StructureSpec};
 pub use error::RobotError;

@@ -86,6 +86,13 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
     },
+    /// Describe a robot as chimney reads it (its URDF and robot.toml): mass, legs and
+    /// their joints, actuators, limits and feet, where each foot is at rest, and any
+    /// inertia repaired; exit 2 naming the file and field if it does not load.
+    Robot {
+        /// A robot.toml, or the name of a robot shipped in robots/ (e.g. `silvia`).
+        robot: String,
+    },
     /// Drive a robot's servos with the scenario's controller (stance or climb, with its
     /// plans), alone, over serial ports: the robot's (U2D2 or any USB-RS485 adapter) or
     /// those `chimney run --dxl-pty --free` prints. Checks every servo first (model,
@@ -173,6 +180,19 @@ pub fn main() -> ExitCode {
         Some(Command::Batch { sweep, jobs, shard, out, max_points, rerun }) => return batch(&sweep, jobs, shard, out, max_points, rerun.as_deref()),
         Some(Command::Merge { inputs, out }) => return merge(&inputs, &out),
         Some(Command::Plot { results, out, agreement }) => return plot(&results, out, agreement),
+        Some(Command::Robot { robot }) => {
+            let found = robots::find_robot(&robot, std::path::Path::new("."));
+            return match found.and_then(robots::RobotModel::load) {
+                Ok(r) => {
+                    print!("{}", r.summary());
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("error: {e}");
+                    ExitCode::from(2)
+                }
+            };
+        }
         Some(Command::Plan { scenario, mps, json }) => {
             return match plan(&scenario, mps.as_deref(), json.as_deref()) {
                 Ok(()) => ExitCode::SUCCESS,
