@@ -248,10 +248,12 @@ impl Chain {
     }
 
     /// The coordinates that put the tip's point `at` on `target` (root frame): damped
-    /// least squares from `reference` and from `settings.seeds` more seeds spread over
-    /// the limits, each step clamped to the limits; of those that reach the target, the
-    /// nearest `reference` (by the sum of squared differences: continuous joints are not
-    /// wrapped; mimic joints follow their masters and their own limits are not checked).
+    /// least squares from `reference`, each step clamped to the limits, and its answer
+    /// if it reaches the target (the branch the reference is in); else from
+    /// `settings.seeds` more seeds spread over the limits, and of those that reach the
+    /// target the nearest `reference` (by the sum of squared differences: continuous
+    /// joints are not wrapped; mimic joints follow their masters and their own limits
+    /// are not checked).
     /// `limb` names the chain in the error when none reaches it.
     pub fn inverse(&self, limb: &str, target: &Point3<f64>, at: &Point3<f64>, reference: &[f64], settings: &IkSettings) -> Result<Vec<f64>, RobotError> {
         let coords = self.coordinates();
@@ -278,7 +280,7 @@ impl Chain {
         let mut best: Option<(f64, Vec<f64>)> = None;
         let mut closest = f64::INFINITY;
         let accept = settings.tolerance;
-        for mut q in seeds {
+        for (seed_index, mut q) in seeds.into_iter().enumerate() {
             clamp(&mut q);
             // Levenberg-Marquardt: the damping grows while a step would not bring the
             // point nearer (a limit, a singular posture) and shrinks while it does.
@@ -329,6 +331,11 @@ impl Chain {
                 }
             }
             closest = closest.min(miss);
+            if miss < accept && best.is_none() && closest == miss && seed_index == 0 {
+                // The reference's own branch: Levenberg-Marquardt moved continuously from
+                // it. The spread seeds are for when it does not reach.
+                return Ok(q);
+            }
             if miss < accept {
                 let d: f64 = q.iter().zip(reference).map(|(a, b)| (a - b).powi(2)).sum();
                 if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
