@@ -23,22 +23,49 @@ struct LegJoint {
     com: f64,
 }
 
+/// The servos of a generated robot's revolute joints: a pair of one Dynamixel model a
+/// joint, at a P gain, with the joint's torque limit.
+struct Pair {
+    model: &'static str,
+    /// Its `[servo_models]` entry.
+    spec: &'static str,
+    p_gain: u16,
+    torque_limit: f64,
+}
+
+/// A pair of MX-106 at P gain 850, 25 N·m a joint: SiLVIA's.
+const MX106: Pair = Pair { model: "MX-106", spec: "model_number = 321\nfirmware = \"2.0\"\nstall_torque = 12.5\nno_load_speed = 4.712\n", p_gain: 850, torque_limit: 25.0 };
+
 /// A hexapod shaped as SiLVIA (body 3.7 kg, hips on the same ring), its legs the chain
 /// `joints`, the foot sphere (radius 15 mm) `foot` beyond the last joint, each joint a
-/// pair of MX-106 at P gain 850 on one bus. Writes `robot.toml` and `hexapod.urdf` into
+/// pair of MX-106 at P gain 850 on one bus. Writes `robot.toml` and `robot.urdf` into
 /// `dir` and returns the robot.toml's path.
 fn hexapod(dir: &Path, joints: &[LegJoint], foot: f64, reference: &[f64]) -> PathBuf {
     let legs = [("LF", 0.19, 0.11, 60.0), ("LM", 0.0, 0.16, 90.0), ("LR", -0.19, 0.11, 120.0), ("RF", 0.19, -0.11, -60.0), ("RM", 0.0, -0.16, -90.0), ("RR", -0.19, -0.11, -120.0)];
+    legged(dir, "generated hexapod", 3.7, 0.0, &legs, joints, foot, reference, &MX106)
+}
+
+/// A robot of `legs` (name, hip x, y, yaw in degrees), each the chain `joints` with its
+/// foot `foot` beyond the last, a body of `body` kg (SiLVIA's inertia) carrying a
+/// `payload` kg box fixed on top (none if 0), revolute joints driven by `servos`.
+#[allow(clippy::too_many_arguments)]
+fn legged(dir: &Path, name: &str, body: f64, payload: f64, legs: &[(&str, f64, f64, f64)], joints: &[LegJoint], foot: f64, reference: &[f64], servos: &Pair) -> PathBuf {
     let inertia = |m: f64, l: f64| {
         // A rod of length l along x, 5 cm thick.
         let (a, b) = (m * (0.05f64.powi(2)) / 6.0, m * (l * l + 0.05f64.powi(2)) / 12.0);
         format!(r#"<inertia ixx="{a:.6e}" ixy="0" ixz="0" iyy="{b:.6e}" iyz="0" izz="{b:.6e}"/>"#)
     };
-    let mut urdf = String::from(r#"<?xml version="1.0"?><robot name="hexapod"><link name="body"><inertial><origin xyz="0 0 0"/><mass value="3.7"/><inertia ixx="0.0389733" ixy="0" ixz="0" iyy="0.0389733" iyz="0" izz="0.074"/></inertial><collision><geometry><cylinder radius="0.2" length="0.08"/></geometry></collision></link>"#);
-    let mut toml = String::from("name = \"generated hexapod\"\nurdf = \"hexapod.urdf\"\nbody_link = \"body\"\n\n[servo_models.MX-106]\nmodel_number = 321\nfirmware = \"2.0\"\nstall_torque = 12.5\nno_load_speed = 4.712\n\n[servo_models.slide]\nlaw = { stiffness = 20000.0, damping = 50.0, torque_limit = 300.0 }\n\n");
+    let scale = body / 3.7;
+    let mut urdf = format!(r#"<?xml version="1.0"?><robot name="generated"><link name="body"><inertial><origin xyz="0 0 0"/><mass value="{body}"/><inertia ixx="{:.6e}" ixy="0" ixz="0" iyy="{:.6e}" iyz="0" izz="{:.6e}"/></inertial><collision><geometry><cylinder radius="0.2" length="0.08"/></geometry></collision></link>"#, 0.0389733 * scale, 0.0389733 * scale, 0.074 * scale);
+    if payload > 0.0 {
+        // A 20 × 20 × 10 cm box on the body's top.
+        let (a, c) = (payload * (0.04 + 0.01) / 12.0, payload * 0.08 / 12.0);
+        write!(urdf, r#"<link name="payload"><inertial><origin xyz="0 0 0"/><mass value="{payload}"/><inertia ixx="{a:.6e}" ixy="0" ixz="0" iyy="{a:.6e}" iyz="0" izz="{c:.6e}"/></inertial></link><joint name="payload" type="fixed"><parent link="body"/><child link="payload"/><origin xyz="0 0 0.09"/></joint>"#).unwrap();
+    }
+    let mut toml = format!("name = \"{name}\"\nurdf = \"robot.urdf\"\nbody_link = \"body\"\n\n[servo_models.{}]\n{}\n[servo_models.slide]\nlaw = {{ stiffness = 20000.0, damping = 50.0, torque_limit = 300.0 }}\n\n", servos.model, servos.spec);
     let mut servo_toml = String::new();
     let mut id = 1;
-    for (leg, x, y, yaw) in legs {
+    for &(leg, x, y, yaw) in legs {
         let mut parent = "body".to_string();
         let names: Vec<String> = joints.iter().map(|j| format!("{leg}_{}", j.name)).collect();
         for (k, j) in joints.iter().enumerate() {
@@ -61,7 +88,7 @@ fn hexapod(dir: &Path, joints: &[LegJoint], foot: f64, reference: &[f64]) -> Pat
             if j.slide {
                 write!(servo_toml, "[joints.{child}]\nservo = \"slide\"\nids = [{id}]\ntorque_limit = 300.0\nlimits = [{}, {}]\n\n", j.limits[0], j.limits[1]).unwrap();
             } else {
-                write!(servo_toml, "[joints.{child}]\nservo = \"MX-106\"\nids = [{}, {}]\np_gain = 850\ntorque_limit = 25.0\nlimits = [{}, {}]\n\n", id, id + 1, j.limits[0], j.limits[1]).unwrap();
+                write!(servo_toml, "[joints.{child}]\nservo = \"{}\"\nids = [{}, {}]\np_gain = {}\ntorque_limit = {}\nlimits = [{}, {}]\n\n", servos.model, id, id + 1, servos.p_gain, servos.torque_limit, j.limits[0], j.limits[1]).unwrap();
             }
             id += 2;
             parent = child;
@@ -70,7 +97,7 @@ fn hexapod(dir: &Path, joints: &[LegJoint], foot: f64, reference: &[f64]) -> Pat
     }
     urdf += "</robot>";
     toml += &servo_toml;
-    std::fs::write(dir.join("hexapod.urdf"), urdf).unwrap();
+    std::fs::write(dir.join("robot.urdf"), urdf).unwrap();
     let path = dir.join("robot.toml");
     std::fs::write(&path, toml).unwrap();
     path
@@ -120,20 +147,37 @@ fn braced_against_the_model(setup: &Setup, settle: f64) -> (f64, f64) {
         run.step();
     }
     let z2 = run.physics().body_pose().translation.z;
-    while run.physics().time < settle + 1.0 {
+    while run.physics().time < settle + 0.9 {
         run.step();
     }
+    // The last 0.1 s averaged: a contact that chatters step to step (the sum of the
+    // feet's forces alternating about the weight) is judged by its mean.
+    let n = setup.robot.legs.len();
+    let (mut mean, mut centres, mut steps) = (vec![Vector3::zeros(); n], vec![Vector3::zeros(); n], 0.0);
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    while run.physics().time < settle + 1.0 {
+        run.step();
+        let mut sum = 0.0;
+        for (k, (c, p)) in run.feet().iter().enumerate() {
+            mean[k] += c.force();
+            centres[k] += p.coords;
+            sum += c.force().z;
+        }
+        (lo, hi) = (lo.min(sum), hi.max(sum));
+        steps += 1.0;
+    }
+    let feet: Vec<(Vector3<f64>, nalgebra::Point3<f64>)> = mean.iter().zip(&centres).map(|(f, p)| (f / steps, nalgebra::Point3::from(p / steps))).collect();
+    println!("the feet's vertical forces summed, each step of the last 0.1 s: {lo:.2} to {hi:.2} N");
     let body = run.physics().body_pose();
     let creep = (body.translation.z - z2).abs();
-    let feet = run.feet();
-    let total: Vector3<f64> = feet.iter().map(|(c, _)| c.force()).sum();
+    let total: Vector3<f64> = feet.iter().map(|(f, _)| f).sum();
     let weight = r.total_mass * g;
     println!("{}, {:.2} kg: body settled {:.4} m (model {:.4} m), creep {:.4} mm in the last second, feet carry {:.2} N of {weight:.2} N", r.name, r.total_mass, body.translation.z, settled.body.translation.z, creep * 1e3, total.z);
     assert!(creep < 1e-4, "the body creeps {creep} m in a second");
     assert!((total.z - weight).abs() < 0.01 * weight, "vertical {:.3} vs weight {weight:.3}", total.z);
     let (mut worst, mut push_sim, mut push_model) = (0.0f64, 0.0, 0.0);
     for (c, f_model) in posture.contacts.iter().zip(&settled.forces) {
-        let f_sim = feet[c.leg].0.force();
+        let f_sim = feet[c.leg].0;
         let err = (f_sim - f_model).norm() / f_model.norm();
         let centre = feet[c.leg].1;
         let moved = (centre + c.normal * r.legs[c.leg].kinematics.foot_radius) - c.point;
@@ -345,7 +389,7 @@ fn go1_as_it_comes_stands_on_the_ground_as_the_compliance_model_predicts() {
     assert!(r.repaired_inertias.is_empty(), "{:?}", r.repaired_inertias);
     println!("Go1: {:.2} kg", r.total_mass);
     let feet = [("FR", 0.19, -0.13), ("FL", 0.19, 0.13), ("RR", -0.19, -0.13), ("RL", -0.19, 0.13)];
-    let scenario = stand_scenario(&dir, &robot, 0.3, &feet, 0.005, 5.0);
+    let scenario = stand_scenario(&dir, &robot, 0.3, &feet, 0.005, false, 5.0);
     let setup = Setup::load(&scenario).unwrap();
     let (worst, total) = braced_against_the_model(&setup, 4.0);
     assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
@@ -353,12 +397,12 @@ fn go1_as_it_comes_stands_on_the_ground_as_the_compliance_model_predicts() {
 }
 
 /// A quadruped standing on flat ground (μ 0.8), its body at `height`, its feet straight
-/// below the body points `feet` (leg, x, y), each pushed `push` into the ground; driven
-/// directly (its actuators are not Dynamixels). Returns the scenario's path.
-fn stand_scenario(dir: &Path, robot: &Path, height: f64, feet: &[(&str, f64, f64)], push: f64, duration: f64) -> PathBuf {
+/// below the body points `feet` (leg, x, y), each pushed `push` into the ground; through
+/// the emulated buses when `bus`, else driven directly. Returns the scenario's path.
+fn stand_scenario(dir: &Path, robot: &Path, height: f64, feet: &[(&str, f64, f64)], push: f64, bus: bool, duration: f64) -> PathBuf {
     let world = dir.join("ground.toml");
     std::fs::write(&world, "[ground]\nheight = 0.0\nmu = 0.8\n").unwrap();
-    let mut s = format!("name = \"stand\"\nrobot = {:?}\nworld = {:?}\nseed = 0\nduration = {duration}\n\n[physics]\nbacklash = false\n\n[bus]\nin_loop = false\n\n[stance]\nbody_position = [0.0, 0.0, {height}]\npush = {push}\npush_ramp = 0.3\nrelease = 0.3\n\n[stance.feet]\n", robot.display().to_string(), world.display().to_string());
+    let mut s = format!("name = \"stand\"\nrobot = {:?}\nworld = {:?}\nseed = 0\nduration = {duration}\n\n[physics]\nbacklash = false\n\n[bus]\nin_loop = {bus}\n\n[stance]\nbody_position = [0.0, 0.0, {height}]\npush = {push}\npush_ramp = 0.3\nrelease = 0.3\n\n[stance.feet]\n", robot.display().to_string(), world.display().to_string());
     for (leg, x, y) in feet {
         writeln!(s, "{leg} = {{ ground = true, x = {x}, y = {y} }}").unwrap();
     }
@@ -389,7 +433,7 @@ fn anymal_c_as_it_comes_stands_on_the_ground() {
     assert_eq!(r.repaired_inertias.len(), 5);
     assert!((r.total_mass - 52.135).abs() < 1e-3, "{}", r.total_mass);
     let feet = [("LF", 0.45, 0.3), ("RF", 0.45, -0.3), ("LH", -0.45, 0.3), ("RH", -0.45, -0.3)];
-    let setup = Setup::load(stand_scenario(&dir, &robot, 0.55, &feet, 0.005, 5.0)).unwrap();
+    let setup = Setup::load(stand_scenario(&dir, &robot, 0.55, &feet, 0.005, false, 5.0)).unwrap();
     for (leg, hold) in setup.robot.legs.iter().zip(&setup.stance.footholds) {
         println!("{}: standing at {:.3?} rad", leg.name, hold.as_ref().unwrap().q_touch);
     }
