@@ -308,7 +308,7 @@ fn robot_describes_a_robot_or_names_what_is_wrong() {
     let out = chimney(&["robot", "silvia"]);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(text.contains("6 legs, 18 actuated joints") && text.contains("leg RR: 3 joints"), "{text}");
+    assert!(text.contains("6 legs, 18 actuated joints") && text.contains("leg RR: 3 joints") && text.contains("simulator: can build it, its servos on the emulated buses"), "{text}");
     let dir = common::scratch("cli-robot");
     let toml = std::fs::read_to_string(common::root().join("robots/silvia/robot.toml")).unwrap().replace("urdf = \"silvia.urdf\"", &format!("urdf = {:?}", common::root().join("robots/silvia/silvia.urdf").display().to_string()));
     let path = dir.join("robot.toml");
@@ -317,4 +317,10 @@ fn robot_describes_a_robot_or_names_what_is_wrong() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("robot.toml") && err.contains("legs[0] (LF).joints"), "{err}");
+    // It loads, but no emulated Dynamixel has model number 999.
+    std::fs::write(&path, toml.replacen("model_number = 321", "model_number = 999", 1)).unwrap();
+    let out = chimney(&["robot", path.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot build it") && err.contains("servo_models.MX-106.model_number") && err.contains("999"), "{err}");
 }

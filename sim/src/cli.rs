@@ -87,8 +87,9 @@ enum Command {
         json: Option<PathBuf>,
     },
     /// Describe a robot as chimney reads it (its URDF and robot.toml): mass, legs and
-    /// their joints, actuators, limits and feet, where each foot is at rest, and any
-    /// inertia repaired; exit 2 naming the file and field if it does not load.
+    /// their joints, actuators, limits and feet, where each foot is at rest, any inertia
+    /// repaired, and whether the simulator can build it; exit 2 naming the file and
+    /// field if it does not load or cannot be simulated.
     Robot {
         /// A robot.toml, or the name of a robot shipped in robots/ (e.g. `silvia`).
         robot: String,
@@ -185,7 +186,20 @@ pub fn main() -> ExitCode {
             return match found.and_then(robots::RobotModel::load) {
                 Ok(r) => {
                     print!("{}", r.summary());
-                    ExitCode::SUCCESS
+                    match crate::loaded::simulable(&r) {
+                        Ok(()) if r.joints.iter().any(|j| j.model_number.is_none()) => {
+                            println!("simulator: can build it; its actuators given by a law are driven directly (scenario `[bus] in_loop = false`)");
+                            ExitCode::SUCCESS
+                        }
+                        Ok(()) => {
+                            println!("simulator: can build it, its servos on the emulated buses");
+                            ExitCode::SUCCESS
+                        }
+                        Err(e) => {
+                            eprintln!("error: the simulator cannot build it: {e}");
+                            ExitCode::from(2)
+                        }
+                    }
                 }
                 Err(e) => {
                     eprintln!("error: {e}");

@@ -14,6 +14,30 @@ pub struct Loaded {
     pub world: World,
 }
 
+/// Whether the simulator can build `robot`: every servo a Dynamixel it emulates (refused
+/// rather than emulated as something else) or an actuator given by its law, and no
+/// `<mimic>` joint (rapier3d-urdf would leave it free). The error names the file and
+/// the field or element.
+pub fn simulable(robot: &RobotModel) -> Result<(), SimError> {
+    for j in &robot.joints {
+        if let Some(n) = j.model_number.filter(|n| dynamixel::Model::from_number(*n).is_none()) {
+            return Err(SimError::Stance {
+                path: robot.description_path.clone(),
+                field: format!("servo_models.{}.model_number", j.servo),
+                message: format!("{n} is not a Dynamixel model chimney emulates (MX-106 2.0: 321, XM430-W350: 1020)"),
+            });
+        }
+    }
+    if let Some(j) = robot.urdf.joints.iter().find(|j| j.mimic.is_some()) {
+        return Err(SimError::Stance {
+            path: robot.urdf_path.clone(),
+            field: format!("joint `{}` <mimic>", j.name),
+            message: "the simulator does not couple mimic joints yet (the kinematics and planners do)".into(),
+        });
+    }
+    Ok(())
+}
+
 impl Loaded {
     /// Loads a scenario file and the robot and world it names.
     pub fn load(path: impl AsRef<Path>) -> Result<Self, SimError> {
@@ -40,34 +64,13 @@ impl Loaded {
                 leg.flexures.clear();
             }
         }
-        // Every servo on a bus is emulated as the Dynamixel its model number names:
-        // refuse one chimney does not know rather than emulate something else; an
-        // actuator given by its law is driven directly, never through a bus.
-        for j in &robot.joints {
-            match j.model_number {
-                Some(n) if dynamixel::Model::from_number(n).is_none() => {
-                    return Err(SimError::Stance {
-                        path: robot_path.clone(),
-                        field: format!("servo_models.{}.model_number", j.servo),
-                        message: format!("{n} is not a Dynamixel model chimney emulates (MX-106 2.0: 321, XM430-W350: 1020)"),
-                    });
-                }
-                None if scenario.bus.in_loop => {
-                    return Err(SimError::Stance {
-                        path: scenario.path.clone(),
-                        field: "bus.in_loop".into(),
-                        message: format!("joint `{}` is driven by `{}`, an actuator given by its law and not a Dynamixel: no emulated bus carries it; set `[bus] in_loop = false` to drive it directly", j.name, j.servo),
-                    });
-                }
-                _ => {}
-            }
-        }
-        // rapier3d-urdf leaves a <mimic> joint free: refuse rather than let it flop.
-        if let Some(j) = robot.urdf.joints.iter().find(|j| j.mimic.is_some()) {
+        simulable(&robot)?;
+        // An actuator given by its law is driven directly, never through a bus.
+        if let Some(j) = robot.joints.iter().find(|j| j.model_number.is_none()).filter(|_| scenario.bus.in_loop) {
             return Err(SimError::Stance {
-                path: robot.urdf_path.clone(),
-                field: format!("joint `{}` <mimic>", j.name),
-                message: "the simulator does not couple mimic joints yet (the kinematics and planners do)".into(),
+                path: scenario.path.clone(),
+                field: "bus.in_loop".into(),
+                message: format!("joint `{}` is driven by `{}`, an actuator given by its law and not a Dynamixel: no emulated bus carries it; set `[bus] in_loop = false` to drive it directly", j.name, j.servo),
             });
         }
         let world = scenario.load_world()?;
