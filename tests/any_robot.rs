@@ -130,6 +130,14 @@ fn silvia_brace(dir: &Path, robot: &Path, bus: bool, duration: f64) -> PathBuf {
     brace_scenario(dir, robot, &world, &feet, 0.8, 0.02, bus, duration)
 }
 
+/// [`braced_against_the_model`], asserting the worst foot's force within `foot` of the
+/// model's and the total within `total` (fractions).
+fn agrees_with_the_model(setup: &Setup, settle: f64, foot: f64, total: f64) {
+    let (worst, sum) = braced_against_the_model(setup, settle);
+    assert!(worst < foot, "worst foot force error {:.2} %", worst * 100.0);
+    assert!(sum < total, "total force error {:.2} %", sum * 100.0);
+}
+
 /// The braced equilibrium the compliance model predicts (eq 4.14-4.18 with the legs'
 /// exact springs, `Posture::equilibrium`) against the simulator after `settle` s and
 /// one more second: prints both, asserts no creep and the weight carried, and returns
@@ -223,11 +231,9 @@ fn a_generated_hexapod_with_four_joint_legs_braces_as_the_compliance_model_predi
         let at = setup.stance.body_pose * leg.kinematics.contact_point(&hold.q_touch, &toward);
         assert!((at - hold.contact).norm() < 1e-7, "{}: {at} vs {}", leg.name, hold.contact);
     }
-    let (worst, total) = braced_against_the_model(&setup, 2.0);
     // Measured 2.5 % at the worst foot, 0.4 % in total; asserted at 5 % and 1 % (SiLVIA's
     // own, tests/compliance.rs, are 10 % and 2 %).
-    assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
-    assert!(total < 0.01, "total push error {:.2} %", total * 100.0);
+    agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
 }
 
 #[test]
@@ -246,9 +252,7 @@ fn a_generated_hexapod_with_telescoping_tibias_braces_as_the_compliance_model_pr
     // reach each foothold is its springs' choice (`planners::contact::settled_angles`;
     // the inverse kinematics' choice put the model 546 % off). Measured 0.11 % at the
     // worst foot, 0.03 % in total; asserted at 5 % and 1 %.
-    let (worst, total) = braced_against_the_model(&setup, 2.0);
-    assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
-    assert!(total < 0.01, "total push error {:.2} %", total * 100.0);
+    agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
 }
 
 #[test]
@@ -347,17 +351,15 @@ fn phantomx_as_it_comes_braces_between_walls() {
     for (leg, hold) in setup.robot.legs.iter().zip(&setup.stance.footholds) {
         println!("{}: touching at {:.3?} rad", leg.name, hold.as_ref().unwrap().q_touch);
     }
-    let (worst, total) = braced_against_the_model(&setup, 2.0);
-    // It holds (no creep, its weight carried: asserted above), the total push is the
+    // It holds (no creep, its weight carried: asserted there), the total push is the
     // model's (measured 0.3 %, asserted at 1 %) and so is the body's rise (0.3 %,
-    // asserted at 5 % above). How the push shares among the feet is not: measured 12 %
+    // asserted at 5 %). How the push shares among the feet is not: measured 12 %
     // off at the outer feet, 29 % at the middle ones, whose vertical forces the model
     // puts lower (0.55 N against 2.1 N). The short legs (0.16 m tibias) turn by 0.06 rad
     // as the body rises 12 mm, which rolls the 1 cm feet 0.6 mm along the walls, where
     // the model pins each contact point; SiLVIA's long legs keep within 10 %. Asserted
     // at 35 % to catch a change, not as the model's claim.
-    assert!(total < 0.01, "total push error {:.2} %", total * 100.0);
-    assert!(worst < 0.35, "worst foot force error {:.2} %", worst * 100.0);
+    agrees_with_the_model(&setup, 2.0, 0.35, 0.01);
 }
 
 
@@ -391,9 +393,7 @@ fn go1_as_it_comes_stands_on_the_ground_as_the_compliance_model_predicts() {
     let feet = [("FR", 0.19, -0.13), ("FL", 0.19, 0.13), ("RR", -0.19, -0.13), ("RL", -0.19, 0.13)];
     let scenario = stand_scenario(&dir, &robot, 0.3, &feet, 0.005, false, 5.0);
     let setup = Setup::load(&scenario).unwrap();
-    let (worst, total) = braced_against_the_model(&setup, 4.0);
-    assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
-    assert!(total < 0.01, "total support error {:.2} %", total * 100.0);
+    agrees_with_the_model(&setup, 4.0, 0.05, 0.01);
 }
 
 /// A quadruped standing on flat ground (μ 0.8), its body at `height`, its feet straight
@@ -437,11 +437,8 @@ fn anymal_c_as_it_comes_stands_on_the_ground() {
     for (leg, hold) in setup.robot.legs.iter().zip(&setup.stance.footholds) {
         println!("{}: standing at {:.3?} rad", leg.name, hold.as_ref().unwrap().q_touch);
     }
-    let (worst, total) = braced_against_the_model(&setup, 4.0);
-    assert!(worst < 0.05, "worst foot force error {:.2} %", worst * 100.0);
-    assert!(total < 0.01, "total support error {:.2} %", total * 100.0);
+    agrees_with_the_model(&setup, 4.0, 0.05, 0.01);
 }
-
 
 #[test]
 fn a_generated_hexapod_with_four_joint_legs_climbs_between_parallel_walls() {
