@@ -465,3 +465,34 @@ fn a_generated_hexapod_with_four_joint_legs_climbs_between_parallel_walls() {
     assert!(c.max_slip <= 0.001, "a foot slid {:.2} mm", c.max_slip * 1e3);
     assert!(c.force_error_median <= 0.05 && c.force_error_p90 <= 0.10, "forces {:.1} % / {:.1} % off the plan", c.force_error_median * 100.0, c.force_error_p90 * 100.0);
 }
+
+#[test]
+fn a_generated_quadruped_on_paired_xm430s_stands_with_a_payload_through_the_buses() {
+    // SCALER's walking numbers where the dissertation gives them (Table 3.2: body 2.5 kg,
+    // a leg 0.95 kg; paired XM430-W350, section 3.1), a 3 kg payload fixed on its body,
+    // its legs SiLVIA-shaped serial chains (not SCALER's 5-bar linkages): the XM430's
+    // control table and firmware law in the loop, feet on the ground.
+    const XM430: Pair = Pair { model: "XM430-W350", spec: "model_number = 1020\nfirmware = \"46\"\nstall_torque = 4.1\nno_load_speed = 4.8\nstall_current = 2.3\n", p_gain: 800, torque_limit: 8.2 };
+    let joints = vec![
+        LegJoint { name: "coxa", slide: false, axis: [0.0, 0.0, 1.0], offset: 0.0, limits: [-1.0, 1.0], mass: 0.45, com: 0.02 },
+        LegJoint { name: "femur", slide: false, axis: [0.0, 1.0, 0.0], offset: 0.05, limits: [-1.6, 1.6], mass: 0.3, com: 0.08 },
+        LegJoint { name: "tibia", slide: false, axis: [0.0, 1.0, 0.0], offset: 0.16, limits: [0.0, 2.7], mass: 0.2, com: 0.1 },
+    ];
+    let legs = [("FL", 0.15, 0.1, 45.0), ("FR", 0.15, -0.1, -45.0), ("HL", -0.15, 0.1, 135.0), ("HR", -0.15, -0.1, -135.0)];
+    let dir = common::scratch("quadruped-xm430");
+    let robot = legged(&dir, "generated quadruped", 2.5, 3.0, &legs, &joints, 0.2, &[0.0, -0.6, 1.8], &XM430);
+    let r = robots::RobotModel::load(&robot).unwrap();
+    assert!((r.total_mass - 9.3).abs() < 1e-9, "{}", r.total_mass);
+    let feet = [("FL", 0.24, 0.19), ("FR", 0.24, -0.19), ("HL", -0.24, 0.19), ("HR", -0.24, -0.19)];
+    // With friction solved outside the bias pass (the default: it keeps braces from
+    // creeping), these light legs chatter on the ground from step to step (the feet's
+    // forces summing 31-151 N about the 91 N weight; 90-93 N with 2 substeps) and the
+    // feet creep 14-22 mm while loading; solved in it, they stand still.
+    let path = stand_scenario(&dir, &robot, 0.25, &feet, 0.005, true, 5.0);
+    let text = std::fs::read_to_string(&path).unwrap().replace("[physics]\nbacklash = false\n", "[physics]\nbacklash = false\nfriction_in_bias_pass = true\n");
+    std::fs::write(&path, text).unwrap();
+    let setup = Setup::load(&path).unwrap();
+    assert!(setup.scenario.physics.friction_in_bias_pass && setup.scenario.bus.in_loop);
+    // Measured 0.99 % at the worst foot, 0.00 % in total; asserted at 5 % and 1 %.
+    agrees_with_the_model(&setup, 4.0, 0.05, 0.01);
+}
