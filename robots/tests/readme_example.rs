@@ -1,0 +1,14 @@
+//! The robot.toml in robots/README.md is one chimney reads: every field it shows exists
+//! and has the type it says.
+
+#[test]
+fn the_readme_robot_toml_parses() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let start = readme.find("```toml\n").expect("a toml block") + "```toml\n".len();
+    let end = start + readme[start..].find("```").unwrap();
+    let desc: robots::RobotDescription = toml::from_str(&readme[start..end]).unwrap_or_else(|e| panic!("robots/README.md: {e}"));
+    assert_eq!(desc.legs[0].joints.len(), 3);
+    assert_eq!(desc.invalid_inertia, robots::InvalidInertia::Repair);
+    assert_eq!(desc.world_contact, robots::WorldContact::Feet);
+    assert!(desc.servo_models["knee-motor"].law.is_some() && desc.servo_models["XM430-W350"].model_number == Some(1020));
+}
