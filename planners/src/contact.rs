@@ -225,7 +225,7 @@ impl Posture {
             let k = robot.leg_joint_stiffness(c.leg);
             let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
             let tau = DVector::from_fn(k.len(), |i, _| k[i] * (q[i] - q_cmd[i]) - tau_g[i]);
-            let mut f = force_from_torques(&j, &tau).ok_or_else(|| PlannerError::Singular { leg: leg.name.clone() })?;
+            let mut f = robots::force_from_torques(&j, &tau).ok_or_else(|| PlannerError::Singular { leg: leg.name.clone() })?;
             if !leg.flexures.is_empty() {
                 f = flexed_force(robot, c.leg, &q, &q_cmd, &toward, &g_body, f)?;
             }
@@ -286,7 +286,7 @@ fn flexed_force(robot: &RobotModel, leg_index: usize, q: &[f64], q_cmd: &[f64], 
         theta = kin.inverse_bent(&center, flex, &bend, &theta).ok_or_else(singular)?;
         let (j, _) = kin.bent_jacobian(&theta, toward, flex, &bend);
         let tau = DVector::from_fn(k.len(), |i, _| k[i] * (theta[i] - q_cmd[i]) - tau_g[i]);
-        let next = force_from_torques(&j, &tau).ok_or_else(singular)?;
+        let next = robots::force_from_torques(&j, &tau).ok_or_else(singular)?;
         let step = (next - f).norm();
         f = next;
         if step < 1e-10 * (1.0 + f.norm()) {
@@ -296,14 +296,6 @@ fn flexed_force(robot: &RobotModel, leg_index: usize, q: &[f64], q_cmd: &[f64], 
     Ok(f)
 }
 
-/// The contact force `f` whose joint torques `Jᵀf` are `tau` (eq 4.3 solved for `f`):
-/// exact for a leg of three joints, least squares for more (the torques a redundant
-/// leg's springs put in `Jᵀ`'s null space hold no force); `None` at a singular posture.
-pub fn force_from_torques(jacobian: &Matrix3xX<f64>, tau: &DVector<f64>) -> Option<Vector3<f64>> {
-    let jjt = jacobian * jacobian.transpose();
-    let f = jjt.try_inverse()? * (jacobian * tau);
-    f.iter().all(|x| x.is_finite()).then_some(f)
-}
 
 /// The posture a leg of more than three joints settles in with its contact point held
 /// where `q` puts it and its servos commanded to `q_cmd`: among the postures that reach

@@ -39,6 +39,8 @@ pub struct LegKinematics {
     pub ik: IkSettings,
     /// The closed form, where the leg has SiLVIA's shape.
     pub analytic: Option<Analytic>,
+    /// `chain.coordinate_of()`, kept: the coordinate each chain joint moves with.
+    coordinate_of: Vec<(usize, f64)>,
 }
 
 /// SiLVIA's leg in closed form: a coxa about ±z at `hip`, then femur and tibia about ±y,
@@ -66,6 +68,15 @@ pub struct LegFrames {
     /// Pose of each joint's child link frame in the body frame (straight, before any
     /// flexure of that link bends).
     pub links: Vec<Isometry3<f64>>,
+}
+
+/// The contact force `f` whose joint torques `Jᵀf` are `tau` (eq 4.3 solved for `f`):
+/// exact for a leg of three joints, least squares for more (the torques a redundant
+/// leg's springs put in `Jᵀ`'s null space hold no force); `None` at a singular posture.
+pub fn force_from_torques(jacobian: &Matrix3xX<f64>, tau: &DVector<f64>) -> Option<Vector3<f64>> {
+    let jjt = jacobian * jacobian.transpose();
+    let f = jjt.try_inverse()? * (jacobian * tau);
+    f.iter().all(|x| x.is_finite()).then_some(f)
 }
 
 impl Analytic {
@@ -155,6 +166,7 @@ impl LegKinematics {
         }
         let analytic = Analytic::recognise(&chain, &foot_point);
         LegKinematics {
+            coordinate_of: chain.coordinate_of(),
             name: name.into(),
             joint_names: chain.coordinates().iter().map(|j| j.name.clone()).collect(),
             link_masses: masses.iter().map(|m| m.0).collect(),
@@ -220,7 +232,7 @@ impl LegKinematics {
     /// times its multiplier.
     pub fn point_jacobian(&self, fr: &LegFrames, p: &Point3<f64>, upto: usize) -> Matrix3xX<f64> {
         let mut jac = Matrix3xX::zeros(self.dof());
-        for (s, (c, m)) in self.chain.coordinate_of().into_iter().enumerate().take(upto.saturating_add(1)) {
+        for (s, &(c, m)) in self.coordinate_of.iter().enumerate().take(upto.saturating_add(1)) {
             let a = fr.joint_axes[s];
             let col = match fr.motions[s] {
                 Motion::Revolute => a.cross(&(p - fr.joint_origins[s])),

@@ -20,7 +20,7 @@ mod summary;
 
 pub use description::{BusSpec, InvalidInertia, JointSpec, LawSpec, WorldContact, LegSpec, RobotDescription, ServoModelSpec, StructureSpec};
 pub use error::RobotError;
-pub use kinematics::{Analytic, LegFrames, LegKinematics};
-pub use model::{find_robot, known_robots, massless, rigid_inertia, shared_robots_dir, Joint, Leg, RobotModel, MAX_LEGS, MAX_LEG_JOINTS, ROBOTS_DIR};
+pub use kinematics::{force_from_torques, Analytic, LegFrames, LegKinematics};
+pub use model::{find_robot, known_robots, massless, rigid_group, rigid_inertia, shared_robots_dir, Joint, Leg, RobotModel, MAX_LEGS, MAX_LEG_JOINTS, ROBOTS_DIR};
 pub use structure::Flexure;
 pub use servo::{ServoLaw, GOAL_PWM_FULL, KP_PER_REGISTER_PER_STALL};

@@ -464,7 +464,7 @@ fn pose(o: &urdf_rs::Pose) -> Isometry3<f64> {
 
 /// Each link rigidly attached to `link` (itself and, recursively, its children by fixed
 /// joints) with its pose in `link`'s frame.
-fn rigid_group(urdf: &urdf_rs::Robot, link: &str) -> Vec<(String, Isometry3<f64>)> {
+pub fn rigid_group(urdf: &urdf_rs::Robot, link: &str) -> Vec<(String, Isometry3<f64>)> {
     let mut out = vec![(link.to_string(), Isometry3::identity())];
     let mut k = 0;
     while k < out.len() {

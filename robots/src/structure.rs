@@ -145,8 +145,7 @@ impl crate::RobotModel {
             let law = &self.joints[l.joints[k]].law;
             -law.stiffness * law.effective_error(goals[k] - q[k]) - tau_g[k]
         });
-        let Ok(pinv) = kin.contact_jacobian(q, toward).transpose().pseudo_inverse(1e-12) else { return kin.contact_point(q, toward) };
-        let f: Vector3<f64> = Vector3::from_iterator((pinv * jt_f).iter().copied());
+        let Some(f) = crate::force_from_torques(&kin.contact_jacobian(q, toward), &jt_f) else { return kin.contact_point(q, toward) };
         let cols = kin.flexure_jacobian(q, toward, &l.flexures);
         let tau_f = kin.flexure_gravity_torque(q, g, &l.flexures);
         let bend = Flexure::bends(&l.flexures, &cols, &tau_f, &f);

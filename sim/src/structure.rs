@@ -90,16 +90,7 @@ fn lump_bare_body(robot: &RobotModel, urdf: &mut urdf_rs::Robot) {
         return;
     }
     let (m, c, i) = robots::rigid_inertia(urdf, &robot.body_link);
-    let group: Vec<String> = {
-        let mut names = vec![robot.body_link.clone()];
-        let mut at = 0;
-        while at < names.len() {
-            let parent = names[at].clone();
-            names.extend(urdf.joints.iter().filter(|j| j.parent.link == parent && j.joint_type == JointType::Fixed).map(|j| j.child.link.clone()));
-            at += 1;
-        }
-        names
-    };
+    let group: Vec<String> = robots::rigid_group(urdf, &robot.body_link).into_iter().map(|(name, _)| name).collect();
     for l in urdf.links.iter_mut().filter(|l| group.contains(&l.name)) {
         l.inertial = urdf_rs::Inertial::default();
     }
