@@ -178,6 +178,9 @@ fn braced_against_the_model(setup: &Setup, settle: f64) -> (f64, f64) {
     println!("the feet's vertical forces summed, each step of the last 0.1 s: {lo:.2} to {hi:.2} N");
     let body = run.physics().body_pose();
     let creep = (body.translation.z - z2).abs();
+    // The scenario's own success criteria held too (creep over its window, slip, torque).
+    let outcome = run.finish(Vec::new()).outcome;
+    assert!(outcome.success, "{}", outcome.reason);
     let total: Vector3<f64> = feet.iter().map(|(f, _)| f).sum();
     let weight = r.total_mass * g;
     println!("{}, {:.2} kg: body settled {:.4} m (model {:.4} m), creep {:.4} mm in the last second, feet carry {:.2} N of {weight:.2} N", r.name, r.total_mass, body.translation.z, settled.body.translation.z, creep * 1e3, total.z);
@@ -397,12 +400,14 @@ fn go1_as_it_comes_stands_on_the_ground_as_the_compliance_model_predicts() {
 }
 
 /// A quadruped standing on flat ground (μ 0.8), its body at `height`, its feet straight
-/// below the body points `feet` (leg, x, y), each pushed `push` into the ground; through
+/// below the body points `feet` (leg, x, y), each pushed `push` into the ground over 1 s
+/// while a hand holds the body, which it lets go over 2 s (a stand's legs sag as they
+/// take the weight: the creep window starts once they have); through
 /// the emulated buses when `bus`, else driven directly. Returns the scenario's path.
 fn stand_scenario(dir: &Path, robot: &Path, height: f64, feet: &[(&str, f64, f64)], push: f64, bus: bool, duration: f64) -> PathBuf {
     let world = dir.join("ground.toml");
     std::fs::write(&world, "[ground]\nheight = 0.0\nmu = 0.8\n").unwrap();
-    let mut s = format!("name = \"stand\"\nrobot = {:?}\nworld = {:?}\nseed = 0\nduration = {duration}\n\n[physics]\nbacklash = false\n\n[bus]\nin_loop = {bus}\n\n[stance]\nbody_position = [0.0, 0.0, {height}]\npush = {push}\npush_ramp = 0.3\nrelease = 0.3\n\n[stance.feet]\n", robot.display().to_string(), world.display().to_string());
+    let mut s = format!("name = \"stand\"\nrobot = {:?}\nworld = {:?}\nseed = 0\nduration = {duration}\n\n[physics]\nbacklash = false\n\n[bus]\nin_loop = {bus}\n\n[stance]\nbody_position = [0.0, 0.0, {height}]\npush = {push}\npush_ramp = 1.0\nrelease = 2.0\n\n[stance.feet]\n", robot.display().to_string(), world.display().to_string());
     for (leg, x, y) in feet {
         writeln!(s, "{leg} = {{ ground = true, x = {x}, y = {y} }}").unwrap();
     }
@@ -485,14 +490,31 @@ fn a_generated_quadruped_on_paired_xm430s_stands_with_a_payload_through_the_buse
     assert!((r.total_mass - 9.3).abs() < 1e-9, "{}", r.total_mass);
     let feet = [("FL", 0.24, 0.19), ("FR", 0.24, -0.19), ("HL", -0.24, 0.19), ("HR", -0.24, -0.19)];
     // With friction solved outside the bias pass (the default: it keeps braces from
-    // creeping), these light legs chatter on the ground from step to step (the feet's
-    // forces summing 31-151 N about the 91 N weight; 90-93 N with 2 substeps) and the
-    // feet creep 14-22 mm while loading; solved in it, they stand still.
+    // creeping), these light legs chatter on the ground from step to step and their feet
+    // slide: loaded in 0.3 s, the feet's forces summed 31-151 N about the 91 N weight and
+    // the feet slid 14-22 mm; loaded in 1 s as here, 85-98 N, and a foot slides 2.1 mm
+    // (the scenario allows 2). Solved in it, they stand still.
     let path = stand_scenario(&dir, &robot, 0.25, &feet, 0.005, true, 5.0);
+    // Without: the feet's forces summed, step to step, over 50 steps after 4 s (the hand
+    // let go at 3 s; measured 85-98 N, asserted to swing by more than 5 N, so that this
+    // test says so when a rapier without the chatter makes the setting needless).
+    let chattering = Setup::load(&path).unwrap();
+    let mut run = Run::new(&chattering, Default::default()).unwrap();
+    while run.physics().time < 4.0 {
+        run.step();
+    }
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for _ in 0..50 {
+        run.step();
+        let sum: f64 = run.feet().iter().map(|(c, _)| c.force().z).sum();
+        (lo, hi) = (lo.min(sum), hi.max(sum));
+    }
+    println!("friction outside the bias pass: the feet's forces sum to {lo:.1}..{hi:.1} N step to step");
+    assert!(hi - lo > 5.0, "no chatter without friction in the bias pass ({lo:.1}..{hi:.1} N): is the setting still needed?");
     let text = std::fs::read_to_string(&path).unwrap().replace("[physics]\nbacklash = false\n", "[physics]\nbacklash = false\nfriction_in_bias_pass = true\n");
     std::fs::write(&path, text).unwrap();
     let setup = Setup::load(&path).unwrap();
     assert!(setup.scenario.physics.friction_in_bias_pass && setup.scenario.bus.in_loop);
-    // Measured 0.99 % at the worst foot, 0.00 % in total; asserted at 5 % and 1 %.
+    // Measured 1.0 % at the worst foot, 0.00 % in total; asserted at 5 % and 1 %.
     agrees_with_the_model(&setup, 4.0, 0.05, 0.01);
 }

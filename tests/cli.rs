@@ -180,6 +180,13 @@ fn a_robot_that_cannot_be_is_exit_2_naming_the_element() {
         ),
         ("baud 0", Box::new(|u| u), Box::new(|t: String| t.replacen("baud = 1000000", "baud = 0", 1)), vec!["robot.toml", "buses.left.baud"]),
         ("unknown model", Box::new(|u| u), Box::new(|t: String| t.replacen("model_number = 321", "model_number = 999", 1)), vec!["robot.toml", "servo_models.MX-106.model_number", "999"]),
+        ("a negative law stiffness", Box::new(|u| u), Box::new(|t: String| {
+                let a = t.find("model_number = 321").unwrap();
+                let b = a + t[a..].find("stall_current").unwrap();
+                format!("{}law = {{ stiffness = -1.0, damping = 1.0, torque_limit = 25.0 }}\n{}", &t[..a], &t[b..])
+            }), vec!["robot.toml", "servo_models.MX-106.law.stiffness"]),
+        ("a foot point without a radius", Box::new(|u| u), Box::new(|t: String| t.replacen("foot = \"LF_foot\"", "foot = \"LF_toe\"\nfoot_point = [0.3, 0.0, 0.0]", 1)), vec!["robot.toml", "legs[0] (LF).foot_point"]),
+        ("an unknown inertia policy", Box::new(|u| u), Box::new(|t: String| t.replacen("body_link = \"body\"", "body_link = \"body\"\ninvalid_inertia = \"maybe\"", 1)), vec!["robot.toml", "invalid_inertia"]),
         // A leg lists the joints its chain moves by, all of them, in order.
         ("a leg short of a joint", Box::new(|u| u), Box::new(|t: String| t.replacen(r#"joints = ["LF_coxa", "LF_femur", "LF_tibia"]"#, r#"joints = ["LF_coxa", "LF_femur"]"#, 1)), vec!["robot.toml", "legs[0] (LF).joints", "LF_tibia"]),
         // An actuator is a Dynamixel or a law, not both; a law has no P gain register.
