@@ -111,7 +111,34 @@ impl Posture {
     /// settle in at its contact point ([`settled_angles`]), not the inverse kinematics'
     /// choice among the postures that reach it.
     pub fn model_at(&self, robot: &RobotModel, g: f64, commanded: Option<&[Point3<f64>]>) -> Result<PostureModel, PlannerError> {
-        let mut q = self.joint_angles(robot)?;
+        let q = self.joint_angles(robot)?;
+        self.model_with(robot, g, commanded, q)
+    }
+
+    /// Joint angles with each contact leg's foot *rolled* from `from` (this posture's
+    /// contacts at another body pose): the material point of each foot that touched at
+    /// `from` held on its contact point (friction holds it; the sphere rolls, its centre
+    /// moving `r·Δφ` as the foot turns by `Δφ`), not the foot's centre held above it.
+    /// To first order in the body's motion this is the rolling sphere. A stiff leg
+    /// hardly turns its foot; a soft one with a large foot does: SCALER's 2 cm feet
+    /// roll 0.1 mm as it stands, a tenth of its sag (tests/scaler.rs).
+    pub fn rolled_angles(&self, robot: &RobotModel, from: &Posture) -> Result<Vec<f64>, RobotError> {
+        let reference = from.joint_angles(robot)?;
+        let mut q = reference.clone();
+        for (c, c0) in self.contacts.iter().zip(&from.contacts) {
+            let leg = &robot.legs[c.leg];
+            let q0 = robot.leg_angles(c.leg, &reference);
+            let at = leg.kinematics.material_contact_point(&q0, &(from.body.rotation.inverse() * -c0.normal));
+            let ql = leg.kinematics.inverse_point(&(self.body.inverse() * c.point), &at, &q0)?;
+            for (&j, v) in leg.joints.iter().zip(&ql) {
+                q[j] = *v;
+            }
+        }
+        Ok(q)
+    }
+
+    /// As [`Posture::model_at`], at joint angles `q` (per `RobotModel::joints`).
+    pub fn model_with(&self, robot: &RobotModel, g: f64, commanded: Option<&[Point3<f64>]>, mut q: Vec<f64>) -> Result<PostureModel, PlannerError> {
         if let Some(commanded) = commanded {
             let g_body = self.body.rotation.inverse() * Vector3::new(0.0, 0.0, -g);
             for (c, cmd) in self.contacts.iter().zip(commanded) {
@@ -238,13 +265,15 @@ impl Posture {
     /// Newton's method with the whole-body stiffness `A` (eq 4.18) as the Jacobian. The
     /// dissertation's single linearization (`compliance::solve`) is 8 % off in total push
     /// for a braced SiLVIA, whose body rises 2.5 cm under a 2 cm push; this is within
-    /// 0.5 % per foot of the simulator (tests/compliance.rs).
+    /// 0.5 % per foot of the simulator (tests/compliance.rs). The feet roll as the body
+    /// moves from this posture ([`Posture::rolled_angles`]).
     pub fn equilibrium(&self, robot: &RobotModel, commanded: &[Point3<f64>], g: f64) -> Result<Equilibrium, PlannerError> {
         const MAX_ITERATIONS: usize = 20;
         const TOLERANCE: f64 = 1e-6; // N and N·m
         let mut posture = self.clone();
         for it in 0.. {
-            let model = posture.model_at(robot, g, Some(commanded))?;
+            let q = posture.rolled_angles(robot, self)?;
+            let model = posture.model_with(robot, g, Some(commanded), q)?;
             let forces = posture.foot_forces(robot, &model, commanded, g)?;
             let mut residual = model.load;
             for (f, foot) in forces.iter().zip(&model.feet) {

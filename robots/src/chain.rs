@@ -206,10 +206,7 @@ impl Chain {
         for (j, v) in self.joints.iter().zip(values) {
             t *= j.origin;
             frames.push(t);
-            t *= match j.motion {
-                Motion::Revolute => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&j.axis, v)),
-                Motion::Prismatic => Isometry3::from_parts(Translation3::from(j.axis.into_inner() * v), UnitQuaternion::identity()),
-            };
+            t *= motion(j, v);
         }
         (frames, t * self.tip_offset)
     }
@@ -256,93 +253,153 @@ impl Chain {
     /// are not checked).
     /// `limb` names the chain in the error when none reaches it.
     pub fn inverse(&self, limb: &str, target: &Point3<f64>, at: &Point3<f64>, reference: &[f64], settings: &IkSettings) -> Result<Vec<f64>, RobotError> {
-        let coords = self.coordinates();
-        let n = coords.len();
-        if reference.len() != n {
-            return Err(RobotError::Unreachable { limb: format!("{limb} (a reference of {} coordinates for {n} joints)", reference.len()), target: [target.x, target.y, target.z], miss: f64::INFINITY });
-        }
-        let clamp = |q: &mut [f64]| {
-            for (v, j) in q.iter_mut().zip(&coords) {
-                *v = v.clamp(j.limits[0], j.limits[1]);
+        let limits: Vec<[f64; 2]> = self.coordinates().iter().map(|j| j.limits).collect();
+        levenberg_marquardt(limb, &limits, target, &|q| self.point(q, at), &|q| self.jacobian(q, at), reference, settings)
+    }
+
+    /// The pose of each joint's child link (after the joint moves) in the root frame, at
+    /// coordinates `q`.
+    pub fn link_frames(&self, q: &[f64]) -> Vec<Isometry3<f64>> {
+        let values = self.joint_values(q);
+        let mut t = Isometry3::identity();
+        self.joints.iter().zip(values).map(|(j, v)| {
+            t = t * j.origin * motion(j, v);
+            t
+        }).collect()
+    }
+
+    /// The 3×N Jacobian of the point `p` (root frame) moving with the chain's joints up
+    /// to joint `upto` (an index into [`Chain::joints`]), at coordinates `q`.
+    pub fn point_jacobian(&self, q: &[f64], p: &Point3<f64>, upto: usize) -> DMatrix<f64> {
+        let (frames, _) = self.frames(q);
+        let mut jac = DMatrix::zeros(3, self.dof());
+        for (s, ((j, f), (c, m))) in self.joints.iter().zip(&frames).zip(self.coordinate_of()).enumerate() {
+            if s > upto {
+                break;
             }
-        };
-        let mut seeds = vec![reference.to_vec()];
-        for s in 1..=settings.seeds {
-            // A Halton sequence (base the k-th prime for joint k): seeds spread evenly
-            // over the limits (continuous joints over ±π).
-            let seed: Vec<f64> = coords.iter().enumerate().map(|(k, j)| {
-                let f = radical_inverse(s, PRIMES[k % PRIMES.len()]);
-                let (lo, hi) = (j.limits[0].max(-std::f64::consts::PI), j.limits[1].min(std::f64::consts::PI));
-                lo + f * (hi - lo)
-            }).collect();
-            seeds.push(seed);
+            let a = f.rotation * j.axis.into_inner();
+            let col = match j.motion {
+                Motion::Revolute => a.cross(&(p - f * Point3::origin())),
+                Motion::Prismatic => a,
+            };
+            for r in 0..3 {
+                jac[(r, c)] += m * col[r];
+            }
         }
-        let mut best: Option<(f64, Vec<f64>)> = None;
-        let mut closest = f64::INFINITY;
-        let accept = settings.tolerance;
-        for (seed_index, mut q) in seeds.into_iter().enumerate() {
-            clamp(&mut q);
-            // Levenberg-Marquardt: the damping grows while a step would not bring the
-            // point nearer (a limit, a singular posture) and shrinks while it does.
-            let mut lambda = settings.damping;
-            let mut miss = (target - self.point(&q, at)).norm();
-            for _ in 0..settings.iterations {
-                if miss < accept {
-                    break;
-                }
-                let e = DVector::from_column_slice((target - self.point(&q, at)).as_slice());
-                let j_full = self.jacobian(&q, at);
-                let mut improved = false;
-                for _ in 0..12 {
-                    // A coordinate at a limit that the step would push past is held
-                    // there (its column dropped), and the step solved again for the rest.
-                    let mut j = j_full.clone();
-                    let mut dq = DVector::zeros(n);
-                    for _ in 0..=n {
-                        let Some(inv) = (&j * j.transpose() + DMatrix::identity(3, 3) * (lambda * lambda)).try_inverse() else { break };
-                        dq = j.transpose() * inv * &e;
-                        let mut held = false;
-                        for k in 0..n {
-                            let [lo, hi] = coords[k].limits;
-                            if j.column(k).norm() > 0.0 && ((q[k] <= lo && dq[k] < 0.0) || (q[k] >= hi && dq[k] > 0.0)) {
-                                j.column_mut(k).fill(0.0);
-                                held = true;
-                            }
-                        }
-                        if !held {
-                            break;
-                        }
-                    }
-                    let mut next = q.clone();
+        jac
+    }
+}
+
+/// The transform a joint adds when it moves by `v` (rad or m).
+fn motion(j: &ChainJoint, v: f64) -> Isometry3<f64> {
+    match j.motion {
+        Motion::Revolute => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&j.axis, v)),
+        Motion::Prismatic => Isometry3::from_parts(Translation3::from(j.axis.into_inner() * v), UnitQuaternion::identity()),
+    }
+}
+
+/// Levenberg-Marquardt on any limb whose point is `point(q)` with Jacobian `jacobian(q)`
+/// (3×N), inside `limits`: [`Chain::inverse`]'s search, for serial chains and closed
+/// linkages alike. A `point` that is not finite (a linkage that cannot close there) is a
+/// miss.
+pub(crate) fn levenberg_marquardt(
+    limb: &str,
+    limits: &[[f64; 2]],
+    target: &Point3<f64>,
+    point: &dyn Fn(&[f64]) -> Point3<f64>,
+    jacobian: &dyn Fn(&[f64]) -> DMatrix<f64>,
+    reference: &[f64],
+    settings: &IkSettings,
+) -> Result<Vec<f64>, RobotError> {
+    let n = limits.len();
+    if reference.len() != n {
+        return Err(RobotError::Unreachable { limb: format!("{limb} (a reference of {} coordinates for {n} joints)", reference.len()), target: [target.x, target.y, target.z], miss: f64::INFINITY });
+    }
+    let clamp = |q: &mut [f64]| {
+        for (v, l) in q.iter_mut().zip(limits) {
+            *v = v.clamp(l[0], l[1]);
+        }
+    };
+    let distance = |q: &[f64]| -> f64 {
+        let d = (target - point(q)).norm();
+        if d.is_finite() { d } else { f64::INFINITY }
+    };
+    let mut seeds = vec![reference.to_vec()];
+    for s in 1..=settings.seeds {
+        // A Halton sequence (base the k-th prime for joint k): seeds spread evenly over
+        // the limits (continuous joints over ±π).
+        let seed: Vec<f64> = limits.iter().enumerate().map(|(k, l)| {
+            let f = radical_inverse(s, PRIMES[k % PRIMES.len()]);
+            let (lo, hi) = (l[0].max(-std::f64::consts::PI), l[1].min(std::f64::consts::PI));
+            lo + f * (hi - lo)
+        }).collect();
+        seeds.push(seed);
+    }
+    let mut best: Option<(f64, Vec<f64>)> = None;
+    let mut closest = f64::INFINITY;
+    let accept = settings.tolerance;
+    for (seed_index, mut q) in seeds.into_iter().enumerate() {
+        clamp(&mut q);
+        // The damping grows while a step would not bring the point nearer (a limit, a
+        // singular posture) and shrinks while it does.
+        let mut lambda = settings.damping;
+        let mut miss = distance(&q);
+        for _ in 0..settings.iterations {
+            if !(miss.is_finite()) || miss < accept {
+                break;
+            }
+            let e = DVector::from_column_slice((target - point(&q)).as_slice());
+            let j_full = jacobian(&q);
+            let mut improved = false;
+            for _ in 0..12 {
+                // A coordinate at a limit that the step would push past is held there
+                // (its column dropped), and the step solved again for the rest.
+                let mut j = j_full.clone();
+                let mut dq = DVector::zeros(n);
+                for _ in 0..=n {
+                    let Some(inv) = (&j * j.transpose() + DMatrix::identity(3, 3) * (lambda * lambda)).try_inverse() else { break };
+                    dq = j.transpose() * inv * &e;
+                    let mut held = false;
                     for k in 0..n {
-                        next[k] += dq[k];
+                        let [lo, hi] = limits[k];
+                        if j.column(k).norm() > 0.0 && ((q[k] <= lo && dq[k] < 0.0) || (q[k] >= hi && dq[k] > 0.0)) {
+                            j.column_mut(k).fill(0.0);
+                            held = true;
+                        }
                     }
-                    clamp(&mut next);
-                    let m = (target - self.point(&next, at)).norm();
-                    if m < miss {
-                        (q, miss, improved) = (next, m, true);
-                        lambda = (lambda / 3.0).max(1e-9);
+                    if !held {
                         break;
                     }
-                    lambda *= 4.0;
                 }
-                if !improved {
+                let mut next = q.clone();
+                for k in 0..n {
+                    next[k] += dq[k];
+                }
+                clamp(&mut next);
+                let m = distance(&next);
+                if m < miss {
+                    (q, miss, improved) = (next, m, true);
+                    lambda = (lambda / 3.0).max(1e-9);
                     break;
                 }
+                lambda *= 4.0;
             }
-            closest = closest.min(miss);
-            if miss < accept && best.is_none() && closest == miss && seed_index == 0 {
-                // The reference's own branch: Levenberg-Marquardt moved continuously from
-                // it. The spread seeds are for when it does not reach.
-                return Ok(q);
-            }
-            if miss < accept {
-                let d: f64 = q.iter().zip(reference).map(|(a, b)| (a - b).powi(2)).sum();
-                if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
-                    best = Some((d, q));
-                }
+            if !improved {
+                break;
             }
         }
-        best.map(|(_, q)| q).ok_or(RobotError::Unreachable { limb: limb.into(), target: [target.x, target.y, target.z], miss: closest })
+        closest = closest.min(miss);
+        if miss < accept && best.is_none() && closest == miss && seed_index == 0 {
+            // The reference's own branch: Levenberg-Marquardt moved continuously from it.
+            // The spread seeds are for when it does not reach.
+            return Ok(q);
+        }
+        if miss < accept {
+            let d: f64 = q.iter().zip(reference).map(|(a, b)| (a - b).powi(2)).sum();
+            if best.as_ref().is_none_or(|(bd, _)| d < *bd) {
+                best = Some((d, q));
+            }
+        }
     }
+    best.map(|(_, q)| q).ok_or(RobotError::Unreachable { limb: limb.into(), target: [target.x, target.y, target.z], miss: closest })
 }

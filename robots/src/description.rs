@@ -148,6 +148,29 @@ pub struct LegSpec {
     /// The posture whose branch numerical inverse kinematics keeps (knee up or down),
     /// rad; `rest` if absent. Unused where the leg has SiLVIA's closed form.
     pub reference: Option<Vec<f64>>,
+    /// Loop closures inside the leg (a 5-bar linkage): the URDF is a tree, these close it.
+    #[serde(default)]
+    pub loops: Vec<LoopSpec>,
+    /// The leg's passive joints: revolute joints of its loops that no servo drives (the
+    /// closures fix them). With loops, `joints` lists the actuated joints of the chains
+    /// to the foot and to each closure, in that order.
+    #[serde(default)]
+    pub passive: Vec<String>,
+}
+
+/// One loop closure: a point of one link that coincides with a point of another.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoopSpec {
+    /// The two URDF links that meet.
+    pub links: [String; 2],
+    /// The point on each, in its link's frame, m; both links' origins if absent.
+    pub points: Option<[[f64; 3]; 2]>,
+    /// For a planar loop (a 5-bar), the axis its joints turn about, in the first link's
+    /// frame: the simulator then holds the points together in the plane only (the
+    /// out-of-plane direction is held by the linkage itself, and a constraint there
+    /// would be redundant). Absent: the points are held together in all directions.
+    pub axis: Option<[f64; 3]>,
 }
 
 /// One actuated joint: the servos that drive it and how they are set.

@@ -12,8 +12,9 @@
 //! coordinates, one per actuated joint in chain order; Cartesian ones stay 3-vectors.
 
 use crate::chain::{Chain, IkSettings, Motion};
+use crate::linkage::Linkage;
 use crate::RobotError;
-use nalgebra::{DVector, Isometry3, Matrix3xX, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3xX, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
 /// Kinematic and mass parameters of one leg, read from the URDF.
 #[derive(Debug, Clone)]
@@ -39,6 +40,10 @@ pub struct LegKinematics {
     pub ik: IkSettings,
     /// The closed form, where the leg has SiLVIA's shape.
     pub analytic: Option<Analytic>,
+    /// The leg's closed linkage, when robot.toml names loop closures in it: `chain` is
+    /// then its chain to the foot, whose coordinates may be passive joints, and the leg's
+    /// coordinates are the linkage's actuated ones.
+    pub linkage: Option<Linkage>,
     /// `chain.coordinate_of()`, kept: the coordinate each chain joint moves with.
     coordinate_of: Vec<(usize, f64)>,
 }
@@ -68,6 +73,9 @@ pub struct LegFrames {
     /// Pose of each joint's child link frame in the body frame (straight, before any
     /// flexure of that link bends).
     pub links: Vec<Isometry3<f64>>,
+    /// A closed linkage's `∂(chain coordinates)/∂(leg coordinates)` at these frames (see
+    /// [`Linkage`]); `None` for a serial leg, whose chain coordinates are its own.
+    pub actuation: Option<DMatrix<f64>>,
 }
 
 /// The contact force `f` whose joint torques `Jᵀf` are `tau` (eq 4.3 solved for `f`):
@@ -178,7 +186,22 @@ impl LegKinematics {
             reference,
             ik: IkSettings::default(),
             analytic,
+            linkage: None,
         }
+    }
+
+    /// The leg of a closed `linkage` (its `chains[0]` to the foot), with its foot sphere
+    /// at `foot_point` (foot link frame) of `foot_radius`, `limits` and `reference` per
+    /// actuated coordinate: as [`LegKinematics::new`], with no closed form.
+    pub fn closed(name: &str, linkage: Linkage, foot_point: Point3<f64>, foot_radius: f64, limits: Vec<[f64; 2]>, reference: Vec<f64>) -> LegKinematics {
+        let chain = linkage.chains[0].clone();
+        let masses: Vec<(f64, Vector3<f64>)> = vec![(0.0, Vector3::zeros()); chain.joints.len()];
+        let mut leg = LegKinematics::new(name, chain, foot_point, foot_radius, vec![[f64::NEG_INFINITY, f64::INFINITY]; linkage.chains[0].dof()], masses, reference);
+        leg.joint_names = linkage.actuated.iter().map(|&k| linkage.coordinates[k].clone()).collect();
+        leg.limits = limits;
+        leg.analytic = None;
+        leg.linkage = Some(linkage);
+        leg
     }
 
     /// Number of coordinates (actuated joints).
@@ -196,7 +219,14 @@ impl LegKinematics {
     /// `links` are the links' own (near) frames; `foot_link` is the foot's, bent.
     pub fn frames_bent(&self, q: &[f64], flexures: &[crate::Flexure], bend: &[f64]) -> LegFrames {
         let n = self.chain.joints.len();
-        let values = self.chain.joint_values(q);
+        let (values, actuation) = match &self.linkage {
+            None => (self.chain.joint_values(q), None),
+            Some(l) => match l.assemble(q) {
+                Some(u) => (self.chain.joint_values(&l.chain_coordinates(0, &u)), Some(l.chain_actuation(0, &l.actuation(&u)))),
+                // Beyond the linkage's workspace: no posture.
+                None => (vec![f64::NAN; n], Some(DMatrix::from_element(self.chain.dof(), self.dof(), f64::NAN))),
+            },
+        };
         let mut fr = LegFrames {
             joint_origins: Vec::with_capacity(n),
             joint_axes: Vec::with_capacity(n),
@@ -204,6 +234,7 @@ impl LegKinematics {
             foot_center: Point3::origin(),
             foot_link: Isometry3::identity(),
             links: Vec::with_capacity(n),
+            actuation,
         };
         let mut t = Isometry3::identity();
         for (s, (j, v)) in self.chain.joints.iter().zip(values).enumerate() {
@@ -231,7 +262,7 @@ impl LegKinematics {
     /// revolute joint, `a` of a prismatic one, a mimic joint's added to its master's
     /// times its multiplier.
     pub fn point_jacobian(&self, fr: &LegFrames, p: &Point3<f64>, upto: usize) -> Matrix3xX<f64> {
-        let mut jac = Matrix3xX::zeros(self.dof());
+        let mut jac = Matrix3xX::zeros(self.chain.dof());
         for (s, &(c, m)) in self.coordinate_of.iter().enumerate().take(upto.saturating_add(1)) {
             let a = fr.joint_axes[s];
             let col = match fr.motions[s] {
@@ -241,7 +272,10 @@ impl LegKinematics {
             let mut dst = jac.column_mut(c);
             dst += col * m;
         }
-        jac
+        match &fr.actuation {
+            None => jac,
+            Some(s) => jac * s,
+        }
     }
 
     /// Forward kinematics: the foot-sphere centre in the body frame, m.
@@ -275,6 +309,12 @@ impl LegKinematics {
     /// Jacobian of mass `l`'s centre through the joints it hangs from. The joint springs
     /// must supply `−τ_g` to hold the leg's own weight.
     pub fn gravity_torque(&self, q: &[f64], g: &Vector3<f64>) -> DVector<f64> {
+        if let Some(l) = &self.linkage {
+            return match l.assemble(q) {
+                Some(u) => l.gravity_torque(&u, g),
+                None => DVector::from_element(self.dof(), f64::NAN),
+            };
+        }
         let fr = self.frames(q);
         let mut tau = DVector::zeros(self.dof());
         for (l, (link, (m, c))) in fr.links.iter().zip(self.link_masses.iter().zip(&self.link_coms)).enumerate() {
@@ -308,7 +348,49 @@ impl LegKinematics {
     /// The numerical inverse (Levenberg-Marquardt from `reference` and spread seeds,
     /// inside the limits, the solution nearest `reference`; [`Chain::inverse`]).
     pub fn inverse_numerical(&self, foot_center: &Point3<f64>, reference: &[f64]) -> Result<Vec<f64>, RobotError> {
-        self.chain.inverse(&self.name, foot_center, &self.foot_point, reference, &self.ik)
+        if self.linkage.is_none() {
+            return self.chain.inverse(&self.name, foot_center, &self.foot_point, reference, &self.ik);
+        }
+        let jacobian = |q: &[f64]| -> DMatrix<f64> {
+            let fr = self.frames(q);
+            let j = self.point_jacobian(&fr, &fr.foot_center, usize::MAX);
+            DMatrix::from_column_slice(3, j.ncols(), j.as_slice())
+        };
+        crate::chain::levenberg_marquardt(&self.name, &self.limits, foot_center, &|q| self.foot_center(q), &jacobian, reference, &self.ik)
+    }
+
+    /// Inverse kinematics for a point of the foot link: the joint angles that put `at`
+    /// (foot link frame) on `target` (body frame), nearest `reference` (the numerical
+    /// inverse, any leg). With `at` the material point that touched the ground or a wall
+    /// ([`Self::material_contact_point`]) this is where a foot that holds by friction,
+    /// rolling on its sphere rather than sliding, has its joints once the body moves.
+    pub fn inverse_point(&self, target: &Point3<f64>, at: &Point3<f64>, reference: &[f64]) -> Result<Vec<f64>, RobotError> {
+        if self.linkage.is_none() {
+            return self.chain.inverse(&self.name, target, at, reference, &self.ik);
+        }
+        let point = |q: &[f64]| self.frames(q).foot_link * at;
+        let jacobian = |q: &[f64]| -> DMatrix<f64> {
+            let fr = self.frames(q);
+            let j = self.point_jacobian(&fr, &(fr.foot_link * at), usize::MAX);
+            DMatrix::from_column_slice(3, j.ncols(), j.as_slice())
+        };
+        crate::chain::levenberg_marquardt(&self.name, &self.limits, target, &point, &jacobian, reference, &self.ik)
+    }
+
+    /// The material point of the foot (foot link frame) that touches in direction
+    /// `toward_contact` (body frame) at joint angles `q`.
+    pub fn material_contact_point(&self, q: &[f64], toward_contact: &Vector3<f64>) -> Point3<f64> {
+        let fr = self.frames(q);
+        fr.foot_link.inverse() * (fr.foot_center + toward_contact.normalize() * self.foot_radius)
+    }
+
+    /// Each mass of the leg (kg) with its centre (body frame, m) at joint angles `q`:
+    /// what each chain joint moves, and for a closed linkage every link of its loops.
+    pub fn mass_points(&self, q: &[f64]) -> Vec<(f64, Point3<f64>)> {
+        match &self.linkage {
+            None => self.link_masses.iter().copied().zip(self.link_centers_of_mass(q)).collect(),
+            Some(l) => l.assemble(q).map(|u| l.mass_points(&u)).unwrap_or_default(),
+        }
     }
 
     /// Inverse kinematics for a contact point: the foot touches `contact` with its

@@ -1,6 +1,7 @@
 //! What a robot is: its URDF, its `robot.toml` (servos, bus IDs, gains, legs, feet),
 //! the servo firmware law that turns register values into joint stiffness, and the
-//! analytic leg kinematics (forward kinematics, foot Jacobian, inverse kinematics).
+//! leg kinematics of any chain or closed linkage (forward kinematics, foot Jacobian,
+//! inverse kinematics).
 //!
 //! Nothing here knows about the simulator: planners and the simulator both read a
 //! [`RobotModel`], which is constant for the life of a run.
@@ -13,14 +14,16 @@ mod description;
 mod error;
 pub mod fuzzing;
 mod kinematics;
+pub mod linkage;
 mod model;
 mod servo;
 mod structure;
 mod summary;
 
-pub use description::{BusSpec, InvalidInertia, JointSpec, LawSpec, WorldContact, LegSpec, RobotDescription, ServoModelSpec, StructureSpec};
+pub use description::{BusSpec, InvalidInertia, JointSpec, LawSpec, LoopSpec, WorldContact, LegSpec, RobotDescription, ServoModelSpec, StructureSpec};
 pub use error::RobotError;
 pub use kinematics::{force_from_torques, Analytic, LegFrames, LegKinematics};
 pub use model::{find_robot, known_robots, massless, rigid_group, rigid_inertia, shared_robots_dir, Joint, Leg, RobotModel, MAX_LEGS, MAX_LEG_JOINTS, ROBOTS_DIR};
+pub use linkage::{Linkage, LoopClosure};
 pub use structure::Flexure;
 pub use servo::{ServoLaw, GOAL_PWM_FULL, KP_PER_REGISTER_PER_STALL};

@@ -251,14 +251,33 @@ impl RobotModel {
             }
         }
 
-        // Every actuated joint has a servo, and every servo entry a joint.
+        // Every actuated joint has a servo, and every servo entry a joint; a passive joint
+        // (one a leg's loop closures fix) has none.
         let urdf_joints: BTreeMap<&str, &urdf_rs::Joint> = urdf.joints.iter().map(|j| (j.name.as_str(), j)).collect();
+        let mut passive: BTreeMap<&str, String> = BTreeMap::new();
+        for (i, leg) in desc.legs.iter().enumerate() {
+            for n in &leg.passive {
+                let field = format!("legs[{i}] ({}).passive", leg.name);
+                let Some(j) = urdf_joints.get(n.as_str()) else {
+                    return Err(RobotError::invalid(path, field, format!("no joint `{n}` in {}", urdf_path.display())));
+                };
+                if !matches!(j.joint_type, urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous | urdf_rs::JointType::Prismatic) || j.mimic.is_some() {
+                    return Err(RobotError::invalid(path, field, format!("`{n}` is {:?}{}: a passive joint is a revolute, continuous or prismatic joint of its own", j.joint_type, if j.mimic.is_some() { " and a mimic joint" } else { "" })));
+                }
+                if desc.joints.contains_key(n) {
+                    return Err(RobotError::invalid(path, field, format!("`{n}` has a servo (`[joints.{n}]`): a joint is actuated or passive, not both")));
+                }
+                if let Some(other) = passive.insert(n.as_str(), field.clone()) {
+                    return Err(RobotError::invalid(path, field, format!("`{n}` is already passive in {other}")));
+                }
+            }
+        }
         for j in &urdf.joints {
             let moving = matches!(j.joint_type, urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous | urdf_rs::JointType::Prismatic);
-            let listed = desc.joints.contains_key(&j.name);
+            let listed = desc.joints.contains_key(&j.name) || passive.contains_key(j.name.as_str());
             match (&j.mimic, moving, listed) {
                 (None, true, false) => {
-                    return Err(RobotError::invalid(path, format!("joints.{}", j.name), "missing: the URDF joint has no servo"));
+                    return Err(RobotError::invalid(path, format!("joints.{}", j.name), "missing: the URDF joint has no servo (or, fixed by a loop closure, list it in its leg's `passive`)"));
                 }
                 (Some(m), _, true) => {
                     return Err(RobotError::invalid(path, format!("joints.{}", j.name), format!("the URDF joint mimics `{}` and moves with it: it has no servo of its own", m.joint)));
@@ -381,6 +400,9 @@ impl RobotModel {
             let Some((leg, segment)) = place else {
                 return Err(RobotError::invalid(path, field("link"), format!("`{}` is not a link of any leg (the child of a leg's joint)", s.link)));
             };
+            if legs[leg].kinematics.linkage.is_some() {
+                return Err(RobotError::invalid(path, field("link"), format!("`{}` is a link of leg {}, a closed linkage: flexures are modelled on serial legs only", s.link, legs[leg].name)));
+            }
             if legs[leg].flexures.iter().any(|f| f.link == s.link) {
                 return Err(RobotError::invalid(path, field("link"), format!("`{}` already has a flexure: one a link", s.link)));
             }
@@ -437,8 +459,8 @@ impl RobotModel {
         let mut sum = cb.coords * mb;
         for leg in &self.legs {
             let ql: Vec<f64> = leg.joints.iter().map(|&j| q[j]).collect();
-            for (c, m) in leg.kinematics.link_centers_of_mass(&ql).iter().zip(&leg.kinematics.link_masses) {
-                sum += c.coords * *m;
+            for (m, c) in leg.kinematics.mass_points(&ql) {
+                sum += c.coords * m;
             }
         }
         nalgebra::Point3::from(sum / self.total_mass)
@@ -623,7 +645,13 @@ fn leg_kinematics(
     let chain = crate::chain::Chain::from_urdf(urdf, urdf_path, body, &spec.foot_link)
         .map_err(|e| RobotError::invalid(path, format!("{field}.foot_link"), format!("no limb from the body `{body}` to `{}`: {e}", spec.foot_link)))?;
     let coordinates: Vec<String> = chain.coordinates().iter().map(|j| j.name.clone()).collect();
-    if coordinates != spec.joints {
+    if let Some(n) = spec.joints.iter().find(|n| !joints.iter().any(|j| &j.name == *n)) {
+        return Err(RobotError::invalid(path, format!("{field}.joints"), format!("`{n}` has no servo (`[joints.{n}]`): a leg's `joints` are its actuated ones")));
+    }
+    if !spec.passive.is_empty() && spec.loops.is_empty() {
+        return Err(RobotError::invalid(path, format!("{field}.passive"), "passive joints need loop closures (`loops`) that fix them; a joint nothing drives or fixes would swing freely"));
+    }
+    if spec.loops.is_empty() && coordinates != spec.joints {
         return Err(RobotError::invalid(
             path,
             format!("{field}.joints"),
@@ -673,7 +701,50 @@ fn leg_kinematics(
     if reference.len() != spec.joints.len() || !reference.iter().all(|v| v.is_finite()) {
         return Err(RobotError::invalid(path, format!("{field}.reference"), format!("gives {} angles for {} joints (one finite angle a joint)", reference.len(), spec.joints.len())));
     }
-    Ok(LegKinematics::new(&spec.name, chain, foot_point, foot_radius, limits, masses, reference))
+    if spec.loops.is_empty() {
+        return Ok(LegKinematics::new(&spec.name, chain, foot_point, foot_radius, limits, masses, reference));
+    }
+    // A closed linkage: the chains from the body to each closure's links.
+    let mut chains = vec![chain];
+    let mut closures = Vec::new();
+    for (k, l) in spec.loops.iter().enumerate() {
+        let lfield = format!("{field}.loops[{k}]");
+        for link in &l.links {
+            let c = crate::chain::Chain::from_urdf(urdf, urdf_path, body, link)
+                .map_err(|e| RobotError::invalid(path, format!("{lfield}.links"), format!("`{link}`: no chain from the body `{body}` to it: {e}")))?;
+            chains.push(c);
+        }
+        if l.links[0] == l.links[1] {
+            return Err(RobotError::invalid(path, format!("{lfield}.links"), format!("names `{}` twice: a closure joins two links", l.links[0])));
+        }
+        let points = l.points.unwrap_or([[0.0; 3]; 2]);
+        if !points.iter().flatten().all(|x| x.is_finite()) {
+            return Err(RobotError::invalid(path, format!("{lfield}.points"), "must be two finite points, m"));
+        }
+        let axis = match l.axis {
+            None => None,
+            Some(a) => {
+                let a = Vector3::from(a);
+                if !(a.norm() > 1e-9) || !a.iter().all(|x| x.is_finite()) {
+                    return Err(RobotError::invalid(path, format!("{lfield}.axis"), "must be a finite, non-zero vector"));
+                }
+                Some(nalgebra::Unit::new_normalize(a))
+            }
+        };
+        closures.push(crate::LoopClosure { links: l.links.clone(), points: points.map(nalgebra::Point3::from), axis });
+    }
+    let mass_of = |joint: &str| {
+        let uj = urdf.joints.iter().find(|j| j.name == joint).expect("chain joints are URDF joints");
+        rigid_mass(urdf, &uj.child.link)
+    };
+    let linkage = crate::Linkage::new(chains, closures, &spec.joints, &spec.passive, mass_of, &reference).map_err(|m| {
+        let f = if m.starts_with("lists") { "joints" } else if m.contains("passive joint `") { "passive" } else { "loops" };
+        RobotError::invalid(path, format!("{field}.{f}"), m)
+    })?;
+    if spec.joints.is_empty() || spec.joints.len() > MAX_LEG_JOINTS {
+        return Err(RobotError::invalid(path, format!("{field}.joints"), format!("{} joints: a leg has 1 to {MAX_LEG_JOINTS}", spec.joints.len())));
+    }
+    Ok(LegKinematics::closed(&spec.name, linkage, foot_point, foot_radius, limits, reference))
 }
 
 #[cfg(test)]

@@ -20,6 +20,7 @@ pub mod faults;
 pub mod hand;
 pub mod hardware;
 pub mod imu;
+pub mod linkages;
 pub mod loaded;
 pub mod metrics;
 pub mod observers;

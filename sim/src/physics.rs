@@ -81,6 +81,11 @@ pub struct Physics {
     pub feet: Vec<ColliderHandle>,
     /// The links' flexures (`[physics] link_compliance`), passive springs.
     pub flexures: Vec<JointHandle>,
+    /// The legs with loop closures: their passive joints (`crate::linkages`).
+    closed_legs: Vec<crate::linkages::ClosedLeg>,
+    /// Each mimic joint that copies an actuated joint: its handle, the master's index in
+    /// `joints`, multiplier and offset (for its start; the coupling holds it after).
+    mimics: Vec<(JointHandle, usize, f64, f64)>,
     /// Rest coordinates of the body's free joint (the pose a holding hand keeps).
     hold_rest: Option<[f32; 6]>,
     /// Simulated time, s (`steps · dt`, in f64).
@@ -197,6 +202,15 @@ impl Physics {
         };
         let joints = robot.joints.iter().map(|j| joint_handle(&j.name)).collect::<Result<Vec<_>, _>>()?;
         let flexures = springs.iter().map(|s| joint_handle(&s.joint)).collect::<Result<Vec<_>, _>>()?;
+        let closed_legs = crate::linkages::ClosedLeg::of(robot, &joint_handle)?;
+        let mut mimics = Vec::new();
+        for j in urdf.joints.iter().filter(|j| j.mimic.is_some()) {
+            let m = j.mimic.as_ref().expect("filtered");
+            if let Some(master) = robot.joint_index(&m.joint) {
+                mimics.push((joint_handle(&j.name)?, master, m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0)));
+            }
+        }
+        crate::linkages::couple_mimics(&urdf, &mut multibody_joints, &joint_handle)?;
         let mut feet = Vec::new();
         for leg in &robot.legs {
             // A flexed foot link's far half carries the foot.
@@ -241,12 +255,19 @@ impl Physics {
             joints,
             feet,
             flexures,
+            closed_legs,
+            mimics,
             hold_rest: None,
             time: 0.0,
             dt: settings.dt,
             steps: 0,
         };
         physics.set_joint_positions(q);
+        {
+            let Physics { bodies, impulse_joints, links, link_names, .. } = &mut physics;
+            let body_of = |name: &str| link_names.iter().position(|n| n == name).map(|k| links[k]);
+            crate::linkages::close_loops(robot, bodies, impulse_joints, &body_of)?;
+        }
         if !options.fixed_base {
             let (mb, _) = physics.multibody_joints.get(physics.joints[0].handle).expect("robot multibody");
             let c = mb.root().joint().coords();
@@ -272,7 +293,12 @@ impl Physics {
     pub fn set_joint_positions(&mut self, q: &[f64]) {
         let Some((mb, _)) = self.multibody_joints.get_mut(self.joints[0].handle) else { return };
         let mut disp = vec![0.0f32; mb.ndofs()];
-        for (jh, qi) in self.joints.iter().zip(q) {
+        let mut targets: Vec<(JointHandle, f64)> = self.joints.iter().copied().zip(q.iter().copied()).collect();
+        for leg in &self.closed_legs {
+            targets.extend(leg.passive_positions(q).unwrap_or_default());
+        }
+        targets.extend(self.mimics.iter().map(|(h, m, a, b)| (*h, a * q[*m] + b)));
+        for (jh, qi) in targets.iter().map(|(h, v)| (h, v)) {
             let Some((mb, link_id)) = self.multibody_joints.get(jh.handle) else { continue };
             let link = mb.link(link_id).expect("link of its own multibody");
             let current = link.joint().coords()[jh.axis];

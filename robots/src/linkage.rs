@@ -1,0 +1,257 @@
+//! Closed linkages inside a leg (issue #12 item 2): SCALER's legs are 5-bar linkages,
+//! two servos driving a parallel linkage (dissertation section 3.1, Fig 3.2: "a
+//! 5-bar-linkage to increase the leg strength"). A URDF is a tree, so robot.toml names
+//! each loop closure: two links and the point on each that coincide. The leg is then a
+//! tree of chains from the body (one to the foot, two to each closure) whose coordinates
+//! `u` are the leg's actuated joints `a` and its passive joints `p`, tied by the closure
+//! constraints `φ(u) = 0` (one 3-vector a closure: the two points' distance).
+//!
+//! Everything the planners use is in the actuated coordinates. With `Φ = ∂φ/∂u` split
+//! into `Φ_a` and `Φ_p`, a motion of the servos `δa` moves the passive joints by
+//! `δp = −Φ_p⁺ Φ_a δa`, so `δu = S δa` with the actuation map `S = [I; −Φ_p⁺ Φ_a]`:
+//! the foot's Jacobian is `J_a = J_u S` (eq 4.2 through the linkage), the servos'
+//! torques for a foot force are `τ_a = J_aᵀ f` (eq 4.3, the closure's internal forces
+//! doing no work), gravity's is `Sᵀ τ_g,u`, and the foot's compliance is
+//! `J_a K_a⁻¹ J_aᵀ` (eq 4.7): the servos' stiffness mapped through the linkage. The
+//! pseudo-inverse also takes the closure rows that are satisfied identically (a planar
+//! 5-bar's out-of-plane row).
+
+use crate::chain::Chain;
+use nalgebra::{DMatrix, DVector, Point3, Vector3};
+
+/// One loop closure: the point `points[0]` of link `links[0]` and `points[1]` of
+/// `links[1]` (each in its link's frame, m) coincide.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoopClosure {
+    pub links: [String; 2],
+    pub points: [Point3<f64>; 2],
+    /// A planar loop's axis in `links[0]`'s frame (robot.toml `loops[].axis`).
+    pub axis: Option<nalgebra::Unit<Vector3<f64>>>,
+}
+
+/// A leg with loop closures: its chains, coordinates and closures (module docs).
+#[derive(Debug, Clone)]
+pub struct Linkage {
+    /// `chains[0]` runs from the body to the foot link; `chains[1 + 2c]` and
+    /// `chains[2 + 2c]` from the body to closure `c`'s two links.
+    pub chains: Vec<Chain>,
+    /// The tree's coordinates: every moving joint of any chain but the mimic ones, the
+    /// foot chain's first, then each closure's chains' new ones, in order from the body.
+    pub coordinates: Vec<String>,
+    /// The actuated coordinates (indices into `coordinates`), in order; and the passive.
+    pub actuated: Vec<usize>,
+    pub passive: Vec<usize>,
+    pub closures: Vec<LoopClosure>,
+    /// The tree's coordinates assembled at the leg's reference posture: every assembly
+    /// starts from it, so a linkage keeps the assembly mode (elbow in or out) it has there.
+    pub reference: Vec<f64>,
+    /// For each chain, the index in `coordinates` of each of its coordinates.
+    slots: Vec<Vec<usize>>,
+    /// Each moving joint of the tree once: (chain, joint index in the chain, the mass it
+    /// moves in kg, that mass's centre in its child link's frame in m).
+    masses: Vec<(usize, usize, f64, Vector3<f64>)>,
+}
+
+/// Largest step of the actuated coordinates between two assemblies, rad: a linkage is
+/// followed from its reference in steps this small so Newton's method keeps the mode.
+const ASSEMBLY_STEP: f64 = 0.2;
+/// Accepted closure error, m.
+const CLOSED: f64 = 1e-12;
+
+/// `A⁺ b` by the singular value decomposition, singular values below `1e-9` of the
+/// largest taken as zero (the rows a linkage satisfies identically).
+fn pseudo_solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    let svd = a.clone().svd(true, true);
+    let eps = 1e-9 * svd.singular_values.max();
+    svd.solve(b, eps).ok()
+}
+
+impl Linkage {
+    /// The linkage of `chains` (as [`Linkage::chains`]) with `closures`, `actuated` and
+    /// `passive` naming its coordinates, `mass_of(joint)` the mass a joint moves and its
+    /// centre, assembled at the actuated posture `reference` from the URDF's zero.
+    /// Errors say what is wrong in words (the caller names the file and field).
+    pub fn new(
+        chains: Vec<Chain>,
+        closures: Vec<LoopClosure>,
+        actuated: &[String],
+        passive: &[String],
+        mass_of: impl Fn(&str) -> (f64, Vector3<f64>),
+        reference: &[f64],
+    ) -> Result<Linkage, String> {
+        let mut coordinates: Vec<String> = Vec::new();
+        let mut slots = Vec::new();
+        for c in &chains {
+            let s = c.coordinates().iter().map(|j| match coordinates.iter().position(|n| n == &j.name) {
+                Some(k) => k,
+                None => {
+                    coordinates.push(j.name.clone());
+                    coordinates.len() - 1
+                }
+            }).collect();
+            slots.push(s);
+        }
+        let index = |n: &String| coordinates.iter().position(|c| c == n);
+        let actuated_idx: Vec<usize> = actuated.iter().map(|n| index(n).ok_or_else(|| format!("`{n}` is not a joint of the leg's chains (to the foot and to its loop closures)"))).collect::<Result<_, _>>()?;
+        let passive_idx: Vec<usize> = passive.iter().map(|n| index(n).ok_or_else(|| format!("passive joint `{n}` is not a joint of the leg's chains (to the foot and to its loop closures)"))).collect::<Result<_, _>>()?;
+        let expected: Vec<&String> = coordinates.iter().filter(|c| !passive.contains(c)).collect();
+        if actuated.iter().collect::<Vec<_>>() != expected {
+            return Err(format!(
+                "lists {actuated:?}, but with passive joints {passive:?} the leg's linkage is actuated by {expected:?} (every revolute, continuous or prismatic joint of the chains to the foot and to the loop closures, in that order, but the mimic and the passive ones)"
+            ));
+        }
+        let mut masses = Vec::new();
+        let mut seen: Vec<&str> = Vec::new();
+        for (ci, c) in chains.iter().enumerate() {
+            for (ji, j) in c.joints.iter().enumerate() {
+                if !seen.contains(&j.name.as_str()) {
+                    seen.push(&j.name);
+                    let (m, com) = mass_of(&j.name);
+                    masses.push((ci, ji, m, com));
+                }
+            }
+        }
+        let mut linkage = Linkage { chains, coordinates, actuated: actuated_idx, passive: passive_idx, closures, reference: Vec::new(), slots, masses };
+        linkage.reference = vec![0.0; linkage.coordinates.len()];
+        let mut zero = linkage.reference.clone();
+        let gap = linkage.residual(&zero).norm();
+        if linkage.close(&mut zero).is_none() {
+            return Err(format!("the loop closures cannot close with the actuated joints at zero (they are {:.1} mm open with every joint at the URDF's zero): check the links and points", gap * 1e3));
+        }
+        let closed = linkage.follow(&zero, reference).ok_or("the linkage cannot close at the leg's reference posture (`reference`, else `rest`)")?;
+        let phi_p = linkage.constraint_jacobian(&closed).select_columns(&linkage.passive);
+        let rank = phi_p.clone().svd(false, false).rank(1e-9 * phi_p.norm().max(1e-300));
+        if rank < linkage.passive.len() {
+            return Err(format!(
+                "the loop closures fix {rank} of its {} passive joints: the others would swing freely (add a closure, or give them servos)",
+                linkage.passive.len()
+            ));
+        }
+        linkage.reference = closed;
+        Ok(linkage)
+    }
+
+    /// Chain `c`'s coordinates out of the tree's `u`.
+    pub fn chain_coordinates(&self, c: usize, u: &[f64]) -> Vec<f64> {
+        self.slots[c].iter().map(|&k| u[k]).collect()
+    }
+
+    /// The closures' gaps `φ(u)`: for each, its second point minus its first, root frame, m.
+    pub fn residual(&self, u: &[f64]) -> DVector<f64> {
+        let mut r = DVector::zeros(3 * self.closures.len());
+        for (k, cl) in self.closures.iter().enumerate() {
+            let a = self.chains[1 + 2 * k].point(&self.chain_coordinates(1 + 2 * k, u), &cl.points[0]);
+            let b = self.chains[2 + 2 * k].point(&self.chain_coordinates(2 + 2 * k, u), &cl.points[1]);
+            r.fixed_rows_mut::<3>(3 * k).copy_from(&(b - a));
+        }
+        r
+    }
+
+    /// The point `p` (root frame)'s Jacobian through chain `c`'s joints up to `upto`,
+    /// in the tree's coordinates (3 × `coordinates.len()`).
+    fn tree_jacobian(&self, c: usize, u: &[f64], p: &Point3<f64>, upto: usize) -> DMatrix<f64> {
+        let j = self.chains[c].point_jacobian(&self.chain_coordinates(c, u), p, upto);
+        let mut out = DMatrix::zeros(3, self.coordinates.len());
+        for (col, &k) in self.slots[c].iter().enumerate() {
+            let mut dst = out.column_mut(k);
+            dst += j.column(col);
+        }
+        out
+    }
+
+    /// `Φ = ∂φ/∂u`, `3·closures × coordinates`.
+    pub fn constraint_jacobian(&self, u: &[f64]) -> DMatrix<f64> {
+        let mut phi = DMatrix::zeros(3 * self.closures.len(), self.coordinates.len());
+        for (k, cl) in self.closures.iter().enumerate() {
+            let (ca, cb) = (1 + 2 * k, 2 + 2 * k);
+            let pa = self.chains[ca].point(&self.chain_coordinates(ca, u), &cl.points[0]);
+            let pb = self.chains[cb].point(&self.chain_coordinates(cb, u), &cl.points[1]);
+            let d = self.tree_jacobian(cb, u, &pb, usize::MAX) - self.tree_jacobian(ca, u, &pa, usize::MAX);
+            phi.rows_mut(3 * k, 3).copy_from(&d);
+        }
+        phi
+    }
+
+    /// Newton's method on the passive coordinates of `u` (the actuated ones held) until
+    /// the closures close; `None` if they do not within 40 steps.
+    fn close(&self, u: &mut [f64]) -> Option<()> {
+        for _ in 0..40 {
+            let r = self.residual(u);
+            if r.norm() < CLOSED {
+                return Some(());
+            }
+            let phi_p = self.constraint_jacobian(u).select_columns(&self.passive);
+            let dp = pseudo_solve(&phi_p, &DMatrix::from_column_slice(r.len(), 1, r.as_slice()))?;
+            for (i, &k) in self.passive.iter().enumerate() {
+                u[k] -= dp[(i, 0)];
+            }
+            if !u.iter().all(|v| v.is_finite()) {
+                return None;
+            }
+        }
+        (self.residual(u).norm() < 1e-9).then_some(())
+    }
+
+    /// The tree's coordinates with the actuated ones at `a`, closed by moving the
+    /// passive ones continuously from `start` (a closed posture), `None` where the
+    /// linkage cannot close (beyond its workspace).
+    fn follow(&self, start: &[f64], a: &[f64]) -> Option<Vec<f64>> {
+        let a0: Vec<f64> = self.actuated.iter().map(|&k| start[k]).collect();
+        let span = a.iter().zip(&a0).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        let steps = (span / ASSEMBLY_STEP).ceil().max(1.0) as usize;
+        let mut u = start.to_vec();
+        for s in 1..=steps {
+            let t = s as f64 / steps as f64;
+            for (i, &k) in self.actuated.iter().enumerate() {
+                u[k] = a0[i] + t * (a[i] - a0[i]);
+            }
+            self.close(&mut u)?;
+        }
+        Some(u)
+    }
+
+    /// The tree's coordinates at the actuated posture `a` (the passive joints solved,
+    /// in the reference's assembly mode); `None` beyond the linkage's workspace.
+    pub fn assemble(&self, a: &[f64]) -> Option<Vec<f64>> {
+        self.follow(&self.reference, a)
+    }
+
+    /// The actuation map `S = ∂u/∂a` at the closed posture `u` (module docs).
+    pub fn actuation(&self, u: &[f64]) -> DMatrix<f64> {
+        let phi = self.constraint_jacobian(u);
+        let (phi_a, phi_p) = (phi.select_columns(&self.actuated), phi.select_columns(&self.passive));
+        let dp = pseudo_solve(&phi_p, &phi_a).unwrap_or_else(|| DMatrix::from_element(self.passive.len(), self.actuated.len(), f64::NAN));
+        let mut s = DMatrix::zeros(self.coordinates.len(), self.actuated.len());
+        for (i, &k) in self.actuated.iter().enumerate() {
+            s[(k, i)] = 1.0;
+        }
+        for (i, &k) in self.passive.iter().enumerate() {
+            for c in 0..self.actuated.len() {
+                s[(k, c)] = -dp[(i, c)];
+            }
+        }
+        s
+    }
+
+    /// The rows of `S` for chain `c`'s coordinates: `∂(chain c's coordinates)/∂a`.
+    pub fn chain_actuation(&self, c: usize, s: &DMatrix<f64>) -> DMatrix<f64> {
+        s.select_rows(&self.slots[c])
+    }
+
+    /// Each mass of the linkage (kg) with its centre (root frame, m) at the closed `u`.
+    pub fn mass_points(&self, u: &[f64]) -> Vec<(f64, Point3<f64>)> {
+        let frames: Vec<_> = (0..self.chains.len()).map(|c| self.chains[c].link_frames(&self.chain_coordinates(c, u))).collect();
+        self.masses.iter().map(|&(c, j, m, com)| (m, frames[c][j] * Point3::from(com))).collect()
+    }
+
+    /// Generalized gravity force on the actuated joints (N·m, or N), gravity `g` in the
+    /// root frame: `Sᵀ Σ_l J_lᵀ m_l g` over every moving link of the linkage.
+    pub fn gravity_torque(&self, u: &[f64], g: &Vector3<f64>) -> DVector<f64> {
+        let points = self.mass_points(u);
+        let mut tau_u = DVector::zeros(self.coordinates.len());
+        for (&(c, j, m, _), (_, p)) in self.masses.iter().zip(&points) {
+            tau_u += self.tree_jacobian(c, u, p, j).transpose() * (g * m);
+        }
+        self.actuation(u).transpose() * tau_u
+    }
+}

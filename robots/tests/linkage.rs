@@ -1,0 +1,250 @@
+//! Closed linkages (issue #12 item 2): SCALER's 5-bar legs and a 5-bar leg these tests
+//! build with other dimensions, through robot.toml loop closures and passive joints.
+//! Forward kinematics closes the loops, the foot Jacobian in the actuated coordinates
+//! equals finite differences through the linkage, inverse kinematics round-trips,
+//! gravity's torque on the servos is the gradient of the potential energy of every link
+//! (the loop's too), and bad loop descriptions are clear errors naming the field.
+
+use nalgebra::{DMatrix, Point3, Vector3};
+use robots::{LegKinematics, RobotModel};
+use std::path::{Path, PathBuf};
+
+/// A small deterministic generator (SplitMix64) for joint samples.
+struct Rng(u64);
+impl Rng {
+    fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+fn scaler() -> RobotModel {
+    RobotModel::load(robots::find_robot("scaler", Path::new(".")).unwrap()).unwrap()
+}
+
+/// A one-leg robot whose leg is a 5-bar of other dimensions than SCALER's: pivots side by
+/// side (not above each other), a foot beyond the closure on the straight line of link E,
+/// its cranks about −y, and the URDF's zero not assembled (the loader closes it).
+fn generated(dir: &Path, extra_toml: &str, loops: &str) -> Result<RobotModel, robots::RobotError> {
+    let urdf = r#"<?xml version="1.0"?>
+<robot name="fivebar">
+  <link name="base"><inertial><mass value="1.5"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <link name="hip"><inertial><origin xyz="0 0 -0.02"/><mass value="0.3"/><inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial></link>
+  <link name="a"><inertial><origin xyz="0.03 0 -0.03"/><mass value="0.05"/><inertia ixx="2e-5" ixy="0" ixz="0" iyy="4e-5" iyz="0" izz="2e-5"/></inertial></link>
+  <link name="b"><inertial><origin xyz="-0.045 0 -0.07"/><mass value="0.06"/><inertia ixx="5e-5" ixy="0" ixz="0" iyy="6e-5" iyz="0" izz="1e-5"/></inertial></link>
+  <link name="f"><inertial><origin xyz="-0.03 0 -0.03"/><mass value="0.05"/><inertia ixx="2e-5" ixy="0" ixz="0" iyy="4e-5" iyz="0" izz="2e-5"/></inertial></link>
+  <link name="e"><inertial><origin xyz="0.09 0 -0.105"/><mass value="0.12"/><inertia ixx="2e-4" ixy="0" ixz="0" iyy="2.4e-4" iyz="0" izz="4e-5"/></inertial>
+    <collision name="toe"><origin xyz="0.18 0 -0.21"/><geometry><sphere radius="0.015"/></geometry></collision></link>
+  <joint name="yaw" type="revolute"><parent link="base"/><child link="hip"/><origin xyz="0.1 0.05 0" rpy="0 0 0.3"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="5" velocity="5"/></joint>
+  <joint name="left" type="revolute"><parent link="hip"/><child link="a"/><origin xyz="0.03 0 -0.05"/><axis xyz="0 -1 0"/><limit lower="-1.5" upper="1.5" effort="5" velocity="5"/></joint>
+  <joint name="knee_b" type="continuous"><parent link="a"/><child link="b"/><origin xyz="0.06 0 -0.06"/><axis xyz="0 -1 0"/></joint>
+  <joint name="right" type="revolute"><parent link="hip"/><child link="f"/><origin xyz="-0.03 0 -0.05"/><axis xyz="0 -1 0"/><limit lower="-1.5" upper="1.5" effort="5" velocity="5"/></joint>
+  <joint name="knee_e" type="continuous"><parent link="f"/><child link="e"/><origin xyz="-0.06 0 -0.06"/><axis xyz="0 -1 0"/></joint>
+</robot>
+"#;
+    // Closure: b's point (-0.09, 0, -0.14) and e's (0.12, 0, -0.14) are 3 cm apart at
+    // zero (couplers of 166 and 184 mm); the loader turns the passive knees to close it.
+    std::fs::write(dir.join("fivebar.urdf"), urdf).unwrap();
+    let toml = format!(
+        r#"name = "five-bar"
+urdf = "fivebar.urdf"
+body_link = "base"
+[servo_models.servo]
+law = {{ stiffness = 30.0, damping = 0.5, torque_limit = 5.0 }}
+[[legs]]
+name = "L"
+joints = ["yaw", "right", "left"]
+passive = ["knee_e", "knee_b"]
+foot = "toe"
+foot_link = "e"
+rest = [0.0, 0.0, 0.0]
+{loops}
+[joints.yaw]
+servo = "servo"
+ids = [1]
+torque_limit = 5.0
+limits = [-1.0, 1.0]
+[joints.left]
+servo = "servo"
+ids = [2]
+torque_limit = 5.0
+limits = [-1.5, 1.5]
+[joints.right]
+servo = "servo"
+ids = [3]
+torque_limit = 5.0
+limits = [-1.5, 1.5]
+{extra_toml}"#
+    );
+    std::fs::write(dir.join("robot.toml"), toml).unwrap();
+    RobotModel::load(dir.join("robot.toml"))
+}
+
+const GENERATED_LOOP: &str = r#"loops = [{ links = ["b", "e"], points = [[-0.09, 0.0, -0.14], [0.12, 0.0, -0.14]] }]"#;
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("chimney-linkage-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// The leg's loops close, its Jacobian equals finite differences of the foot through the
+/// linkage, IK round-trips, and gravity's torque is the potential's gradient, at `n`
+/// random postures inside 80 % of the limits that the linkage can assemble.
+fn check(name: &str, leg: &LegKinematics, n: usize, seed: u64) {
+    let link = leg.linkage.as_ref().expect("a closed linkage");
+    let mut rng = Rng(seed);
+    let (mut tried, mut done) = (0, 0);
+    let (mut worst_j, mut worst_g, mut worst_ik): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    let g = Vector3::new(0.3, -1.1, -9.81);
+    while done < n {
+        tried += 1;
+        assert!(tried < 20 * n, "{name}: the linkage assembles at {done} of {tried} postures");
+        let q: Vec<f64> = leg.limits.iter().zip(&leg.reference).map(|(l, r)| {
+            let (lo, hi) = ((r - 0.6).max(l[0]), (r + 0.6).min(l[1]));
+            lo + (0.1 + 0.8 * rng.unit()) * (hi - lo)
+        }).collect();
+        let Some(u) = link.assemble(&q) else { continue };
+        assert!(link.residual(&u).norm() < 1e-11, "{name}: the loops are open by {} m at {q:?}", link.residual(&u).norm());
+        // The Jacobian against central differences of the foot through the linkage.
+        let h = 1e-6;
+        let fr = leg.frames(&q);
+        let j = leg.point_jacobian(&fr, &fr.foot_center, usize::MAX);
+        let mut fd = DMatrix::zeros(3, q.len());
+        let potential = |q: &[f64]| -> f64 { leg.mass_points(q).iter().map(|(m, c)| -m * g.dot(&c.coords)).sum() };
+        let tau = leg.gravity_torque(&q, &g);
+        for k in 0..q.len() {
+            let (mut a, mut b) = (q.clone(), q.clone());
+            a[k] += h;
+            b[k] -= h;
+            let d = (leg.foot_center(&a) - leg.foot_center(&b)) / (2.0 * h);
+            fd.set_column(k, &d);
+            let generalized = -(potential(&a) - potential(&b)) / (2.0 * h);
+            worst_g = worst_g.max((generalized - tau[k]).abs());
+        }
+        worst_j = worst_j.max((DMatrix::from_column_slice(3, q.len(), j.as_slice()) - &fd).abs().max());
+        // IK from the reference back to this foot position.
+        let target = leg.foot_center(&q);
+        let sol = leg.inverse(&target).unwrap_or_else(|e| panic!("{name}: {e} at {q:?}"));
+        worst_ik = worst_ik.max((leg.foot_center(&sol) - target).norm());
+        for (v, l) in sol.iter().zip(&leg.limits) {
+            assert!(*v >= l[0] - 1e-12 && *v <= l[1] + 1e-12, "{name}: IK left the limits: {sol:?}");
+        }
+        done += 1;
+    }
+    println!("{name}: {n} postures ({tried} drawn): Jacobian within {worst_j:.1e} m/rad of finite differences, gravity within {worst_g:.1e} N·m of the potential's gradient, IK within {worst_ik:.1e} m");
+    // Central differences with h = 1e-6 through a Newton-closed linkage (closed to 1e-12 m).
+    assert!(worst_j < 1e-6, "{name}: Jacobian off finite differences by {worst_j}");
+    assert!(worst_g < 1e-6, "{name}: gravity torque off the potential's gradient by {worst_g}");
+    assert!(worst_ik < 1e-7, "{name}: IK missed by {worst_ik} m");
+}
+
+#[test]
+fn scaler_walking_matches_table_3_2_and_its_5_bar_legs_close() {
+    let r = scaler();
+    assert!((r.total_mass - 6.3).abs() < 1e-9, "Table 3.2: 6.3 kg, got {}", r.total_mass);
+    assert!((r.body_inertial().0 - 2.5).abs() < 1e-9);
+    assert_eq!((r.legs.len(), r.joints.len()), (4, 12));
+    for leg in &r.legs {
+        let link = leg.kinematics.linkage.as_ref().expect("5-bar");
+        assert_eq!(link.passive.len(), 2);
+        let leg_mass: f64 = leg.kinematics.mass_points(&leg.rest).iter().map(|m| m.0).sum();
+        assert!((leg_mass - 0.95).abs() < 1e-9, "{}: a leg of {leg_mass} kg (Table 3.2: 0.95)", leg.name);
+    }
+    // Paired XM430-W350s: 9.6 N·m a pair at 14.8 V (Table 3.2: 10 N·m).
+    assert!(r.joints.iter().all(|j| j.model_number == Some(1020) && j.ids.len() == 2 && (j.law.torque_max - 9.6).abs() < 1e-9));
+    for leg in &r.legs {
+        check(&leg.name, &leg.kinematics, 20, 7);
+    }
+}
+
+#[test]
+fn a_generated_5_bar_leg_closes_from_an_unassembled_zero() {
+    let dir = temp("generated");
+    let r = generated(&dir, "", GENERATED_LOOP).unwrap();
+    let leg = &r.legs[0].kinematics;
+    let link = leg.linkage.as_ref().unwrap();
+    assert_eq!(link.coordinates, ["yaw", "right", "knee_e", "left", "knee_b"]);
+    // The URDF's zero is open; the loader closed it at the reference.
+    assert!(link.residual(&[0.0; 5]).norm() > 0.01);
+    assert!(link.residual(&link.reference).norm() < 1e-12);
+    check("generated", leg, 30, 11);
+}
+
+/// Stiffness through the linkage: the compliance `J K⁻¹ Jᵀ` (eq 4.7) with `J` through the
+/// 5-bar gives the foot displacement of the linkage under a foot force, computed here
+/// independently by minimising the springs' energy minus the force's work over the
+/// actuated angles (the servos the only springs).
+#[test]
+fn the_servos_stiffness_maps_through_the_linkage_to_the_foot() {
+    let r = scaler();
+    let leg = &r.legs[0];
+    let kin = &leg.kinematics;
+    let k = r.leg_joint_stiffness(0);
+    let q0 = vec![0.1, 0.2, -0.15];
+    let toward = -Vector3::z();
+    let j = kin.contact_jacobian(&q0, &toward);
+    let kinv = DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(3, k.iter().map(|v| 1.0 / v)));
+    let jd = DMatrix::from_column_slice(3, 3, j.as_slice());
+    let c = &jd * kinv * jd.transpose();
+    // A small force; the linear model holds to second order.
+    let f = Vector3::new(0.3, -0.2, 0.5);
+    let predicted = &c * nalgebra::DVector::from_column_slice(f.as_slice());
+    // Energy minimum: Newton on q with springs k about q0 and the force at the contact.
+    let mut q = q0.clone();
+    // The contact is a material point of the foot (the Jacobian's point).
+    let material = kin.frames(&q0).foot_link.inverse() * kin.contact_point(&q0, &toward);
+    let p = |q: &[f64]| kin.frames(q).foot_link * material;
+    for _ in 0..20 {
+        let jq = kin.contact_jacobian(&q, &toward);
+        let grad: Vec<f64> = (0..3).map(|i| k[i] * (q[i] - q0[i]) - (jq.column(i).dot(&f))).collect();
+        let hess = DMatrix::from_fn(3, 3, |a, b| if a == b { k[a] } else { 0.0 });
+        let dq = hess.lu().solve(&nalgebra::DVector::from_vec(grad)).unwrap();
+        for i in 0..3 {
+            q[i] -= dq[i];
+        }
+    }
+    let moved = p(&q) - p(&q0);
+    let err = (moved - Vector3::new(predicted[0], predicted[1], predicted[2])).norm() / moved.norm();
+    println!("foot moved {:.3e} m, the compliance model {:.3e} m: {:.2} % apart", moved.norm(), predicted.norm(), 100.0 * err);
+    assert!(err < 0.01, "compliance through the linkage off by {:.2} %", 100.0 * err);
+}
+
+#[test]
+fn bad_loops_are_clear_errors_naming_the_field() {
+    let dir = temp("bad");
+    let cases: [(&str, &str, &[&str]); 6] = [
+        (r#"loops = [{ links = ["b", "nowhere"] }]"#, "", &["legs[0] (L).loops[0].links", "nowhere"]),
+        (r#"loops = [{ links = ["b", "b"] }]"#, "", &["loops[0].links", "twice"]),
+        (r#"loops = [{ links = ["b", "e"], points = [[-0.09, 0.0, -0.14], [0.12, 0.0, -0.14]], axis = [0.0, 0.0, 0.0] }]"#, "", &["loops[0].axis"]),
+        // Points 1 m apart: the loop cannot close.
+        (r#"loops = [{ links = ["b", "e"], points = [[0.91, 0.0, -0.14], [0.12, 0.0, -0.14]] }]"#, "", &["legs[0] (L).loops", "cannot close"]),
+        // A passive joint with a servo too.
+        (GENERATED_LOOP, "[joints.knee_b]\nservo = \"servo\"\nids = [9]\ntorque_limit = 5.0\nlimits = [-1.0, 1.0]\n", &["legs[0] (L).passive", "knee_b", "actuated or passive"]),
+        // No loop: the passive joints would swing.
+        ("", "", &["legs[0] (L).passive", "loop closures"]),
+    ];
+    for (loops, extra, want) in cases {
+        let e = generated(&dir, extra, loops).expect_err(loops);
+        let msg = e.to_string();
+        assert!(msg.contains("robot.toml"), "{msg}");
+        for w in want {
+            assert!(msg.contains(w), "{loops}: `{w}` not in: {msg}");
+        }
+    }
+    // A loop that leaves a passive joint free: closing `b` on the hip holds `knee_b` (and
+    // `left` with it), but nothing holds `knee_e`.
+    let e = generated(&dir, "", r#"loops = [{ links = ["b", "hip"], points = [[-0.09, 0.0, -0.14], [0.0, 0.0, -0.25]] }]"#).unwrap_err().to_string();
+    assert!(e.contains("legs[0] (L).") && e.contains("swing"), "{e}");
+    // The wrong actuated order names the expected one.
+    let toml_dir = temp("order");
+    generated(&toml_dir, "", GENERATED_LOOP).unwrap();
+    let text = std::fs::read_to_string(toml_dir.join("robot.toml")).unwrap().replace(r#"joints = ["yaw", "right", "left"]"#, r#"joints = ["yaw", "left", "right"]"#);
+    std::fs::write(toml_dir.join("robot.toml"), text).unwrap();
+    let e = RobotModel::load(toml_dir.join("robot.toml")).unwrap_err().to_string();
+    assert!(e.contains("legs[0] (L).joints") && e.contains(r#"["yaw", "right", "left"]"#), "{e}");
+    let _ = Point3::<f64>::origin();
+}

@@ -1,0 +1,78 @@
+//! SCALER (robots/scaler, issue #12): the walking configuration, its legs 5-bar linkages
+//! closed in the simulator, its paired XM430-W350s on two buses, stands on the ground
+//! with a 3 kg payload and braces between two walls, the compliance model (through the
+//! linkages) predicting each foot's force.
+
+mod common;
+mod stands;
+
+use sim::Setup;
+use std::path::{Path, PathBuf};
+use stands::{agrees_with_the_model, stand_scenario};
+
+/// The physics settings for SCALER's loop closures: rapier solves each closure joint
+/// iteratively with the contacts, and at one substep a braced SCALER's push came out 1.3 %
+/// short of the model (the closures stretching 25 µm under load), at two 0.4 %
+/// (`substeps = 2`; four PGS iterations at one substep: 0.3 %).
+const LOOPS: &str = "substeps = 2\n";
+
+/// SCALER (walking) with `payload` kg fixed on its body's top (a 20 × 20 × 10 cm box),
+/// written into `dir`: its robot.toml and a URDF with the payload. Returns the robot.toml.
+fn scaler_with_payload(dir: &Path, payload: f64) -> PathBuf {
+    let src = Path::new(robots::ROBOTS_DIR).join("scaler");
+    let urdf = std::fs::read_to_string(src.join("scaler.urdf")).unwrap();
+    let (a, c) = (payload * (0.04 + 0.01) / 12.0, payload * 0.08 / 12.0);
+    let box_xml = format!(r#"  <link name="payload"><inertial><origin xyz="0 0 0"/><mass value="{payload}"/><inertia ixx="{a:.6e}" ixy="0" ixz="0" iyy="{a:.6e}" iyz="0" izz="{c:.6e}"/></inertial></link>
+  <joint name="payload" type="fixed"><parent link="body"/><child link="payload"/><origin xyz="0 0 0.09"/></joint>
+</robot>"#);
+    std::fs::write(dir.join("scaler.urdf"), urdf.replace("</robot>", &box_xml)).unwrap();
+    std::fs::copy(src.join("robot.toml"), dir.join("robot.toml")).unwrap();
+    dir.join("robot.toml")
+}
+
+#[test]
+fn scaler_walking_stands_with_a_3_kg_payload_through_the_buses() {
+    let dir = common::scratch("scaler-stand");
+    let robot = scaler_with_payload(&dir, 3.0);
+    let r = robots::RobotModel::load(&robot).unwrap();
+    assert!((r.total_mass - 9.3).abs() < 1e-9, "{}", r.total_mass);
+    let feet = [("LF", 0.1355, 0.31), ("RF", 0.1355, -0.31), ("LR", -0.1355, 0.31), ("RR", -0.1355, -0.31)];
+    let path = stand_scenario(&dir, &robot, 0.29, &feet, 0.005, true, 10.0);
+    // Light legs on the ground chatter with friction solved outside the bias pass
+    // (tests/any_robot.rs measures it on a quadruped of SCALER's masses); the loop
+    // closures want two substeps (see `LOOPS`).
+    let text = std::fs::read_to_string(&path).unwrap().replace("[physics]\nbacklash = false\n", &format!("[physics]\nbacklash = false\nfriction_in_bias_pass = true\n{LOOPS}"));
+    std::fs::write(&path, text).unwrap();
+    let setup = Setup::load(&path).unwrap();
+    assert!(setup.scenario.bus.in_loop && setup.robot.buses.len() == 2);
+    for (leg, hold) in setup.robot.legs.iter().zip(&setup.stance.footholds) {
+        println!("{}: standing at {:.3?} rad", leg.name, hold.as_ref().unwrap().q_touch);
+    }
+    // Held for the scenario's 10 s (no creep, the weight carried: asserted there), judged
+    // over the last second: each foot's force within 5 % of the compliance model through
+    // the 5-bars (measured 1.3 %), their sum within 1 % (0.00 %).
+    agrees_with_the_model(&setup, 9.0, 0.05, 0.01);
+}
+
+
+#[test]
+fn scaler_walking_braces_between_two_walls() {
+    // Walls 0.72 m apart: each foot 0.22 m outward of its shoulder and 0.2 m below the
+    // body's plane, pushed 2 cm into its wall (53 N a foot; the scenario's
+    // success criteria keep every servo within its torque).
+    let dir = common::scratch("scaler-brace");
+    let robot = Path::new(robots::ROBOTS_DIR).join("scaler/robot.toml");
+    let world = dir.join("walls.toml");
+    std::fs::write(&world, "[ground]\nheight = 0.0\nmu = 0.8\n\n[chimney]\ndistance = 0.72\nalpha_deg = 0.0\nmu = 1.0\nwidth = 2.0\nheight = 2.0\n").unwrap();
+    let feet = [("LF", "left", 0.1355, -0.2), ("RF", "right", 0.1355, -0.2), ("LR", "left", -0.1355, -0.2), ("RR", "right", -0.1355, -0.2)];
+    let path = stands::brace_scenario(&dir, &robot, &world, &feet, 0.5, 0.02, true, 3.0);
+    let text = std::fs::read_to_string(&path).unwrap().replace("[physics]\nbacklash = false\n", &format!("[physics]\nbacklash = false\n{LOOPS}"));
+    std::fs::write(&path, text).unwrap();
+    let setup = Setup::load(&path).unwrap();
+    for (leg, hold) in setup.robot.legs.iter().zip(&setup.stance.footholds) {
+        println!("{}: touching at {:.3?} rad", leg.name, hold.as_ref().unwrap().q_touch);
+    }
+    // Measured: each foot 0.36 % off the model, the total push 0.37 %, the body's rise
+    // 1.1 %; asserted at 5 %, 1 % and 5 %.
+    agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
+}
