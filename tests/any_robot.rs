@@ -145,6 +145,51 @@ fn a_generated_hexapod_with_four_joint_legs_braces_as_the_compliance_model_predi
 }
 
 #[test]
+fn a_generated_hexapod_whose_tarsus_mimics_its_tibia_braces_as_the_compliance_model_predicts() {
+    // The 4-joint hexapod with each tarsus a URDF <mimic> of its tibia (half its angle
+    // plus 0.1 rad) and no servo of its own: the legs have three coordinates, and the
+    // simulator couples the tarsus to the tibia (a rapier multibody DoF coupling).
+    let dir = common::scratch("hexapod-mimic");
+    let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
+    let (mut urdf, mut toml) = (std::fs::read_to_string(dir.join("robot.urdf")).unwrap(), std::fs::read_to_string(&robot).unwrap());
+    for leg in ["LF", "LM", "LR", "RF", "RM", "RR"] {
+        let open = format!(r#"<joint name="{leg}_tarsus" type="revolute">"#);
+        assert!(urdf.contains(&open));
+        urdf = urdf.replace(&open, &format!(r#"{open}<mimic joint="{leg}_tibia" multiplier="0.5" offset="0.1"/>"#));
+        toml = toml.replace(&format!(r#", "{leg}_tarsus"]"#), "]");
+        let block = format!("[joints.{leg}_tarsus]\n");
+        let start = toml.find(&block).unwrap();
+        let end = start + toml[start..].find("\n\n").unwrap() + 2;
+        toml.replace_range(start..end, "");
+    }
+    toml = toml.replace("reference = [0.0, -0.4, 1.0, 0.4]", "reference = [0.0, -0.4, 0.9]");
+    std::fs::write(dir.join("robot.urdf"), urdf).unwrap();
+    std::fs::write(&robot, toml).unwrap();
+    let setup = Setup::load(silvia_brace(&dir, &robot, true, 3.0)).unwrap();
+    let r = &setup.robot;
+    assert_eq!(r.joints.len(), 18);
+    assert!(r.legs.iter().all(|l| l.kinematics.dof() == 3 && l.kinematics.chain.joints.len() == 4 && l.kinematics.chain.joints[3].mimic.is_some()));
+    // The coupling holds in the simulator: after the brace each tarsus is at half its
+    // tibia plus 0.1 rad.
+    let mut run = Run::new(&setup, Default::default()).unwrap();
+    while run.physics().time < 1.0 {
+        run.step();
+    }
+    let p = run.physics();
+    let angle = |name: &str| {
+        let k = p.link_names.iter().position(|n| n == name).unwrap();
+        let (_, _, _, link) = p.multibody_joints.iter().find(|(_, _, _, l)| l.rigid_body_handle() == p.links[k]).unwrap();
+        link.joint().coords()[3] as f64
+    };
+    for leg in ["LF", "RM"] {
+        let (tibia, tarsus) = (angle(&format!("{leg}_tibia")), angle(&format!("{leg}_tarsus")));
+        println!("{leg}: tibia {tibia:.5} rad, tarsus {tarsus:.5} rad");
+        assert!((tarsus - (0.5 * tibia + 0.1)).abs() < 1e-4, "{leg}: tarsus {tarsus} does not mimic tibia {tibia}");
+    }
+    agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
+}
+
+#[test]
 fn a_generated_hexapod_with_telescoping_tibias_braces_as_the_compliance_model_predicts() {
     // SiLVIA's leg whose tibia slides in and out along itself (a prismatic joint, ±5 cm).
     let mut joints = four_joint_legs();

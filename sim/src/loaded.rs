@@ -15,9 +15,8 @@ pub struct Loaded {
 }
 
 /// Whether the simulator can build `robot`: every servo a Dynamixel it emulates (refused
-/// rather than emulated as something else) or an actuator given by its law, and no
-/// `<mimic>` joint (rapier3d-urdf would leave it free). The error names the file and
-/// the field or element.
+/// rather than emulated as something else) or an actuator given by its law. The error
+/// names the file and the field or element.
 pub fn simulable(robot: &RobotModel) -> Result<(), SimError> {
     for j in &robot.joints {
         if let Some(n) = j.model_number.filter(|n| dynamixel::Model::from_number(*n).is_none()) {
@@ -27,13 +26,6 @@ pub fn simulable(robot: &RobotModel) -> Result<(), SimError> {
                 message: format!("{n} is not a Dynamixel model chimney emulates (MX-106 2.0: 321, XM430-W350: 1020)"),
             });
         }
-    }
-    if let Some(j) = robot.urdf.joints.iter().find(|j| j.mimic.is_some()) {
-        return Err(SimError::Stance {
-            path: robot.urdf_path.clone(),
-            field: format!("joint `{}` <mimic>", j.name),
-            message: "the simulator does not couple mimic joints yet (the kinematics and planners do)".into(),
-        });
     }
     Ok(())
 }

@@ -87,10 +87,15 @@ pub fn braced_against_the_model(setup: &Setup, settle: f64) -> (f64, f64) {
         let f_sim = feet[c.leg].0;
         let err = (f_sim - f_model).norm() / f_model.norm();
         let centre = feet[c.leg].1;
-        let moved = (centre + c.normal * r.legs[c.leg].kinematics.foot_radius) - c.point;
-        println!("{}: model [{:.2}, {:.2}, {:.2}] N, sim [{:.2}, {:.2}, {:.2}] N ({:.2} %), contact {:.2} mm off its foothold along its surface", r.legs[c.leg].name, f_model.x, f_model.y, f_model.z, f_sim.x, f_sim.y, f_sim.z, err * 100.0, (moved - c.normal * moved.dot(&c.normal)).norm() * 1e3);
+        // The foot's centre along its surface, in the simulator and as the model rolls it.
+        let along = |v: Vector3<f64>| v - c.normal * v.dot(&c.normal);
+        let kin = &r.legs[c.leg].kinematics;
+        let rolled = settled.body * kin.foot_center(&r.leg_angles(c.leg, &settled.model.q));
+        let start = c.point + c.normal * kin.foot_radius;
+        let (moved, modelled) = (along(centre - start), along(rolled - start));
+        println!("{}: model [{:.2}, {:.2}, {:.2}] N, sim [{:.2}, {:.2}, {:.2}] N ({:.2} %); its centre moved {:.2} mm along its surface ({:.2} mm rolling in the model)", r.legs[c.leg].name, f_model.x, f_model.y, f_model.z, f_sim.x, f_sim.y, f_sim.z, err * 100.0, moved.norm() * 1e3, modelled.norm() * 1e3);
         worst = worst.max(err);
-        slid = slid.max((moved - c.normal * moved.dot(&c.normal)).norm());
+        slid = slid.max((moved - modelled).norm());
         push_sim += f_sim.dot(&c.normal);
         push_model += f_model.dot(&c.normal);
     }
@@ -99,11 +104,11 @@ pub fn braced_against_the_model(setup: &Setup, settle: f64) -> (f64, f64) {
     let model_dz = settled.body.translation.z - posture.body.translation.z;
     let sim_dz = body.translation.z - posture.body.translation.z;
     println!("body rise: model {:.3} mm, sim {:.3} mm", model_dz * 1e3, sim_dz * 1e3);
-    // Within 5 %, or within how far the feet moved along their surfaces while they
-    // loaded (rapier's friction lets a loading foot creep a little before it holds: on
-    // SCALER's 1.2 mm sag, 0.1-0.25 mm; the model holds each foot where it touched).
+    // Within 5 %, or within how far the feet slid along their surfaces while they loaded
+    // (beyond the model's rolling: rapier's friction lets a loading foot creep a little
+    // before it holds; on SCALER's 1.2 mm sag, 0.1-0.25 mm).
     let tolerance = (0.05 * sim_dz.abs().max(1e-3)).max(slid);
-    assert!((model_dz - sim_dz).abs() < tolerance, "body rise: model {model_dz} m, sim {sim_dz} m (feet moved up to {slid} m)");
+    assert!((model_dz - sim_dz).abs() < tolerance, "body rise: model {model_dz} m, sim {sim_dz} m (feet slid up to {slid} m)");
     assert!(push_model > 6.0 * r.total_mass * g * 0.1, "the push should be a good part of the weight a foot");
     (worst, total_err)
 }
