@@ -32,11 +32,29 @@ pub struct RobotDescription {
     /// `RobotModel::repaired_inertias` lists what was replaced.
     #[serde(default)]
     pub invalid_inertia: InvalidInertia,
+    /// The body's own joints (SCALER's, section 3.1: "the SCALER robot body also has 1
+    /// degree of freedom"): actuated joints between the body link and some legs, each
+    /// held by its servo at `angle`. Those legs' kinematics start beyond them, at that
+    /// angle (the planners take the body joints as rigid there: their compliance is not
+    /// in the model); `<mimic>` joints of a body joint move with it.
+    #[serde(default)]
+    pub body_joints: Vec<BodyJointSpec>,
     /// Which of the robot's collision shapes touch the world in the simulator: `all`
     /// (the default), or `feet` only, where the URDF's other shapes are stand-ins that
     /// must not (a mesh's bounding box around a leg that would hit a wall before its foot).
     #[serde(default)]
     pub world_contact: WorldContact,
+}
+
+/// One of the body's own joints (robot.toml `body_joints`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodyJointSpec {
+    /// The URDF joint (with a servo in `[joints]`).
+    pub joint: String,
+    /// Where its servo holds it, rad (or m); 0 if absent.
+    #[serde(default)]
+    pub angle: f64,
 }
 
 /// robot.toml `world_contact`.

@@ -55,8 +55,12 @@ pub struct Linkage {
 /// Largest step of the actuated coordinates between two assemblies, rad: a linkage is
 /// followed from its reference in steps this small so Newton's method keeps the mode.
 const ASSEMBLY_STEP: f64 = 0.2;
-/// Accepted closure error, m.
+/// Closure error taken as closed, m.
 const CLOSED: f64 = 1e-12;
+/// The largest gap a closed linkage may keep where its passive joints cannot move the
+/// points together any further, m: 10 µm (SCALER's ClimbSim model keeps 2 µm, its
+/// 5-bars' frames rounded by its CAD export).
+pub const GAP: f64 = 1e-5;
 
 /// `A⁺ b` by the singular value decomposition, singular values below `1e-9` of the
 /// largest taken as zero (the rows a linkage satisfies identically).
@@ -116,7 +120,11 @@ impl Linkage {
         let mut zero = linkage.reference.clone();
         let gap = linkage.residual(&zero).norm();
         if linkage.close(&mut zero).is_none() {
-            return Err(format!("the loop closures cannot close with the actuated joints at zero (they are {:.1} mm open with every joint at the URDF's zero): check the links and points", gap * 1e3));
+            return Err(format!(
+                "the loop closures cannot close with the actuated joints at zero (they are {:.3} mm open with every joint at the URDF's zero, {:.3} mm after moving the passive joints): check the links and points",
+                gap * 1e3,
+                linkage.residual(&zero).norm() * 1e3
+            ));
         }
         let closed = linkage.follow(&zero, reference).ok_or("the linkage cannot close at the leg's reference posture (`reference`, else `rest`)")?;
         let phi_p = linkage.constraint_jacobian(&closed).select_columns(&linkage.passive);
@@ -172,8 +180,10 @@ impl Linkage {
         phi
     }
 
-    /// Newton's method on the passive coordinates of `u` (the actuated ones held) until
-    /// the closures close; `None` if they do not within 40 steps.
+    /// Gauss-Newton on the passive coordinates of `u` (the actuated ones held) until the
+    /// closures close, or, where what is left is a gap no passive joint can move (a loop
+    /// whose URDF frames are not exactly planar, from rounded CAD exports), until the
+    /// steps vanish with it under [`GAP`]; `None` otherwise within 40 steps.
     fn close(&self, u: &mut [f64]) -> Option<()> {
         for _ in 0..40 {
             let r = self.residual(u);
@@ -188,8 +198,11 @@ impl Linkage {
             if !u.iter().all(|v| v.is_finite()) {
                 return None;
             }
+            if dp.norm() < 1e-14 {
+                break;
+            }
         }
-        (self.residual(u).norm() < 1e-9).then_some(())
+        (self.residual(u).norm() < GAP).then_some(())
     }
 
     /// The tree's coordinates with the actuated ones at `a`, closed by moving the

@@ -139,6 +139,12 @@ pub struct RobotModel {
     pub repaired_inertias: Vec<String>,
     /// Which collision shapes touch the world (robot.toml `world_contact`).
     pub world_contact: crate::WorldContact,
+    /// The body's own joints (robot.toml `body_joints`): index into `joints`, and the
+    /// angle its servo holds.
+    pub body_joints: Vec<(usize, f64)>,
+    /// The links the body joints move (and no leg joint): each one's mass, kg, and centre
+    /// in the body frame at the body joints' angles, m.
+    pub body_parts: Vec<(f64, nalgebra::Point3<f64>)>,
 }
 
 impl RobotModel {
@@ -374,10 +380,32 @@ impl RobotModel {
             });
         }
 
+        // The body's own joints: actuated, moving, not mimics, each once.
+        let mut body_joints = Vec::new();
+        let mut body_angles: BTreeMap<String, f64> = BTreeMap::new();
+        for (i, b) in desc.body_joints.iter().enumerate() {
+            let field = format!("body_joints[{i}].joint");
+            let Some(k) = joints.iter().position(|j| j.name == b.joint) else {
+                return Err(RobotError::invalid(path, field, format!("`{}` has no servo in [joints] (a body joint is actuated)", b.joint)));
+            };
+            if !b.angle.is_finite() || b.angle < joints[k].limits[0] || b.angle > joints[k].limits[1] {
+                return Err(RobotError::invalid(path, format!("body_joints[{i}].angle"), format!("{} is outside `{}`'s limits {:?}", b.angle, b.joint, joints[k].limits)));
+            }
+            if body_angles.insert(b.joint.clone(), b.angle).is_some() {
+                return Err(RobotError::invalid(path, field, format!("`{}` is named twice", b.joint)));
+            }
+            body_joints.push((k, b.angle));
+        }
+        if let Some(j) = desc.legs.iter().flat_map(|l| &l.joints).find(|j| body_angles.contains_key(*j)) {
+            return Err(RobotError::invalid(path, "body_joints", format!("`{j}` is a body joint and a leg's joint: a body joint is no leg's")));
+        }
+        let limbs = Limbs { urdf: &urdf, urdf_path: &urdf_path, body: &desc.body_link, body_joints: &body_angles };
+        let body_parts = limbs.body_parts()?;
+
         let mut legs = Vec::new();
         for (i, spec) in desc.legs.iter().enumerate() {
             let field = format!("legs[{i}] ({})", spec.name);
-            let kinematics = leg_kinematics(path, &urdf_path, &urdf, &field, spec, &joints, &desc.body_link)?;
+            let kinematics = leg_kinematics(path, &limbs, &field, spec, &joints)?;
             let idx: Vec<usize> = spec.joints.iter().map(|n| joints.iter().position(|j| &j.name == n).expect("the chain's joints all have servos")).collect();
             let rest = match &spec.rest {
                 None => vec![0.0; idx.len()],
@@ -437,6 +465,8 @@ impl RobotModel {
             total_mass,
             repaired_inertias: repaired,
             world_contact: desc.world_contact,
+            body_joints,
+            body_parts,
         })
     }
 
@@ -457,6 +487,9 @@ impl RobotModel {
     pub fn center_of_mass(&self, q: &[f64]) -> nalgebra::Point3<f64> {
         let (mb, cb) = self.body_inertial();
         let mut sum = cb.coords * mb;
+        for (m, c) in &self.body_parts {
+            sum += c.coords * *m;
+        }
         for leg in &self.legs {
             let ql: Vec<f64> = leg.joints.iter().map(|&j| q[j]).collect();
             for (m, c) in leg.kinematics.mass_points(&ql) {
@@ -497,6 +530,25 @@ pub fn rigid_group(urdf: &urdf_rs::Robot, link: &str) -> Vec<(String, Isometry3<
         k += 1;
     }
     out
+}
+
+/// The mass that link `link` carries (kg) and its centre in `link`'s frame (m): itself,
+/// the links fixed to it, and those beyond moving joints not named in `stops` (at their
+/// zero: a gripper's fingers on a leg), recursively.
+fn carried_mass(urdf: &urdf_rs::Robot, link: &str, stops: &[String]) -> (f64, Vector3<f64>) {
+    let (mut m, mut first) = (0.0, Vector3::zeros());
+    let mut todo = vec![(link.to_string(), Isometry3::identity())];
+    while let Some((at, p)) = todo.pop() {
+        if let Some(l) = urdf.links.iter().find(|l| l.name == at) {
+            let c = p * pose(&l.inertial.origin) * nalgebra::Point3::origin();
+            m += l.inertial.mass.value;
+            first += c.coords * l.inertial.mass.value;
+        }
+        for j in urdf.joints.iter().filter(|j| j.parent.link == at && !stops.contains(&j.name)) {
+            todo.push((j.child.link.clone(), p * pose(&j.origin)));
+        }
+    }
+    if m > 0.0 { (m, first / m) } else { (0.0, Vector3::zeros()) }
 }
 
 /// The mass of `link` and the links fixed to it, kg, and its centre in `link`'s frame, m.
@@ -626,6 +678,96 @@ fn actuator(path: &Path, name: &str, m: &crate::ServoModelSpec) -> Result<Actuat
     Ok(Actuator::Dynamixel { model_number, stall_torque, no_load_speed })
 }
 
+/// The URDF's limbs as seen from the body: chains from the body link, those that pass
+/// through body joints starting beyond them (robot.toml `body_joints`).
+struct Limbs<'a> {
+    urdf: &'a urdf_rs::Robot,
+    urdf_path: &'a Path,
+    body: &'a str,
+    /// Each body joint's angle, by name.
+    body_joints: &'a BTreeMap<String, f64>,
+}
+
+impl Limbs<'_> {
+    /// Whether URDF joint `j` is a body joint or mimics one.
+    fn moves_the_body(&self, j: &urdf_rs::Joint) -> bool {
+        self.body_joints.contains_key(&j.name) || j.mimic.as_ref().is_some_and(|m| self.body_joints.contains_key(&m.joint))
+    }
+
+    /// The joints from the body link to `tip`, from the body out.
+    fn path(&self, tip: &str) -> Vec<&urdf_rs::Joint> {
+        let mut out = Vec::new();
+        let mut at = tip.to_string();
+        while at != self.body {
+            let Some(j) = self.urdf.joints.iter().find(|j| j.child.link == at) else { break };
+            out.push(j);
+            at = j.parent.link.clone();
+            if out.len() > self.urdf.joints.len() {
+                break;
+            }
+        }
+        out.reverse();
+        out
+    }
+
+    /// The pose of link `link` in the body frame with the body joints at their angles,
+    /// `link` hanging from the body through body joints (and fixed joints) alone.
+    fn mount(&self, link: &str) -> Result<Isometry3<f64>, RobotError> {
+        let mut t = Isometry3::identity();
+        for j in self.path(link) {
+            let value = match (&j.mimic, self.body_joints.get(&j.name)) {
+                (_, Some(a)) => *a,
+                (Some(m), None) => m.multiplier.unwrap_or(1.0) * self.body_joints.get(&m.joint).copied().unwrap_or(0.0) + m.offset.unwrap_or(0.0),
+                (None, None) if j.joint_type == urdf_rs::JointType::Fixed => 0.0,
+                (None, None) => return Err(RobotError::invalid(self.urdf_path, format!("joint `{}`", j.name), format!("lies between the body and `{link}`, which hangs from a body joint: name it in robot.toml `body_joints` too"))),
+            };
+            let axis = nalgebra::Unit::new_normalize(Vector3::new(j.axis.xyz[0], j.axis.xyz[1], j.axis.xyz[2]));
+            t = t * pose(&j.origin) * match j.joint_type {
+                urdf_rs::JointType::Prismatic => Isometry3::from_parts(Translation3::from(axis.into_inner() * value), UnitQuaternion::identity()),
+                urdf_rs::JointType::Fixed => Isometry3::identity(),
+                _ => Isometry3::from_parts(Translation3::identity(), UnitQuaternion::from_axis_angle(&axis, value)),
+            };
+        }
+        Ok(t)
+    }
+
+    /// The chain from the body to `tip` (body frame): from the body link, or, where the
+    /// way passes body joints, from the link beyond the last of them, its first joint's
+    /// origin (or the tip, with no joint) placed by the body joints at their angles.
+    fn chain(&self, tip: &str) -> Result<crate::chain::Chain, RobotError> {
+        let path = self.path(tip);
+        let Some(last) = path.iter().rposition(|j| self.moves_the_body(j)) else {
+            return crate::chain::Chain::from_urdf(self.urdf, self.urdf_path, self.body, tip);
+        };
+        let bad = |m: String| RobotError::invalid(self.urdf_path, format!("chain {} -> {tip}", self.body), m);
+        if let Some(j) = path[..last].iter().find(|j| j.joint_type != urdf_rs::JointType::Fixed && !self.moves_the_body(j)) {
+            return Err(bad(format!("joint `{}` lies between the body and its body joint `{}`: name it in `body_joints` too", j.name, path[last].name)));
+        }
+        let root = &path[last].child.link;
+        let mount = self.mount(root)?;
+        let mut c = crate::chain::Chain::from_urdf(self.urdf, self.urdf_path, root, tip)?;
+        match c.joints.first_mut() {
+            Some(j) => j.origin = mount * j.origin,
+            None => c.tip_offset = mount * c.tip_offset,
+        }
+        c.root = self.body.to_string();
+        Ok(c)
+    }
+
+    /// The links the body joints move that no leg joint does: each one's mass and centre
+    /// (body frame) at the body joints' angles.
+    fn body_parts(&self) -> Result<Vec<(f64, nalgebra::Point3<f64>)>, RobotError> {
+        let mut out = Vec::new();
+        for j in self.urdf.joints.iter().filter(|j| self.moves_the_body(j)) {
+            let (m, c) = rigid_mass(self.urdf, &j.child.link);
+            if m > 0.0 {
+                out.push((m, self.mount(&j.child.link)? * nalgebra::Point3::from(c)));
+            }
+        }
+        Ok(out)
+    }
+}
+
 /// A robot has at most this many legs.
 pub const MAX_LEGS: usize = 8;
 /// A leg has at most this many actuated joints.
@@ -633,16 +775,9 @@ pub const MAX_LEG_JOINTS: usize = 7;
 
 /// Reads a leg's chain, foot and masses from the URDF: the chain from the body to the
 /// foot link, whose actuated joints must be the ones robot.toml lists, in order.
-fn leg_kinematics(
-    path: &Path,
-    urdf_path: &Path,
-    urdf: &urdf_rs::Robot,
-    field: &str,
-    spec: &crate::LegSpec,
-    joints: &[Joint],
-    body: &str,
-) -> Result<LegKinematics, RobotError> {
-    let chain = crate::chain::Chain::from_urdf(urdf, urdf_path, body, &spec.foot_link)
+fn leg_kinematics(path: &Path, limbs: &Limbs, field: &str, spec: &crate::LegSpec, joints: &[Joint]) -> Result<LegKinematics, RobotError> {
+    let (urdf, urdf_path, body) = (limbs.urdf, limbs.urdf_path, limbs.body);
+    let chain = limbs.chain(&spec.foot_link)
         .map_err(|e| RobotError::invalid(path, format!("{field}.foot_link"), format!("no limb from the body `{body}` to `{}`: {e}", spec.foot_link)))?;
     let coordinates: Vec<String> = chain.coordinates().iter().map(|j| j.name.clone()).collect();
     if let Some(n) = spec.joints.iter().find(|n| !joints.iter().any(|j| &j.name == *n)) {
@@ -690,10 +825,16 @@ fn leg_kinematics(
         (None, _, _) => return Err(RobotError::invalid(path, format!("{field}.foot_point"), "foot_point and foot_radius go together")),
     };
     let limits: Vec<[f64; 2]> = spec.joints.iter().map(|n| joints.iter().find(|j| &j.name == n).expect("every actuated joint has a servo").limits).collect();
-    let masses: Vec<(f64, Vector3<f64>)> = chain.joints.iter().map(|cj| {
-        let uj = urdf.joints.iter().find(|j| j.name == cj.name).expect("chain joints are URDF joints");
-        rigid_mass(urdf, &uj.child.link)
-    }).collect();
+    // What each joint moves: its child and what hangs from it but by another joint of
+    // the leg (fixed links, and a gripper's fingers at their zero).
+    let mut stops: Vec<String> = chain.joints.iter().map(|j| j.name.clone()).collect();
+    stops.extend(spec.passive.iter().cloned());
+    stops.extend(spec.joints.iter().cloned());
+    let moved = |joint: &str| {
+        let uj = urdf.joints.iter().find(|j| j.name == joint).expect("chain joints are URDF joints");
+        carried_mass(urdf, &uj.child.link, &stops)
+    };
+    let masses: Vec<(f64, Vector3<f64>)> = chain.joints.iter().map(|cj| moved(&cj.name)).collect();
     let reference = match (&spec.reference, &spec.rest) {
         (Some(r), _) | (None, Some(r)) => r.clone(),
         (None, None) => vec![0.0; spec.joints.len()],
@@ -710,8 +851,7 @@ fn leg_kinematics(
     for (k, l) in spec.loops.iter().enumerate() {
         let lfield = format!("{field}.loops[{k}]");
         for link in &l.links {
-            let c = crate::chain::Chain::from_urdf(urdf, urdf_path, body, link)
-                .map_err(|e| RobotError::invalid(path, format!("{lfield}.links"), format!("`{link}`: no chain from the body `{body}` to it: {e}")))?;
+            let c = limbs.chain(link).map_err(|e| RobotError::invalid(path, format!("{lfield}.links"), format!("`{link}`: no chain from the body `{body}` to it: {e}")))?;
             chains.push(c);
         }
         if l.links[0] == l.links[1] {
@@ -733,11 +873,7 @@ fn leg_kinematics(
         };
         closures.push(crate::LoopClosure { links: l.links.clone(), points: points.map(nalgebra::Point3::from), axis });
     }
-    let mass_of = |joint: &str| {
-        let uj = urdf.joints.iter().find(|j| j.name == joint).expect("chain joints are URDF joints");
-        rigid_mass(urdf, &uj.child.link)
-    };
-    let linkage = crate::Linkage::new(chains, closures, &spec.joints, &spec.passive, mass_of, &reference).map_err(|m| {
+    let linkage = crate::Linkage::new(chains, closures, &spec.joints, &spec.passive, moved, &reference).map_err(|m| {
         let f = if m.starts_with("lists") { "joints" } else if m.contains("passive joint `") { "passive" } else { "loops" };
         RobotError::invalid(path, format!("{field}.{f}"), m)
     })?;

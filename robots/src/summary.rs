@@ -19,9 +19,21 @@ impl RobotModel {
             let n = self.joints.iter().filter(|j| j.model_number.is_some() && self.buses[j.bus].name == b.name).map(|j| j.ids.len()).sum::<usize>();
             let _ = writeln!(s, "bus `{}`: {} bit/s, Return Delay Time {}, {n} servos", b.name, b.baud, b.return_delay_time);
         }
+        for &(j, angle) in &self.body_joints {
+            let joint = &self.joints[j];
+            let _ = writeln!(s, "body joint {}: held at {angle:.3} by {}× {} (the planners take it as rigid there); the links it moves weigh {:.3} kg", joint.name, joint.ids.len(), joint.servo, self.body_parts.iter().map(|p| p.0).sum::<f64>());
+        }
         for leg in &self.legs {
             let k = &leg.kinematics;
-            let how = if k.analytic.is_some() { "SiLVIA's closed form" } else { "numerical inverse kinematics" };
+            let how = match (&k.analytic, &k.linkage) {
+                (Some(_), _) => "SiLVIA's closed form".to_string(),
+                (None, None) => "numerical inverse kinematics".to_string(),
+                (None, Some(l)) => format!(
+                    "a closed linkage: {} loop closure(s), passive {:?}; numerical inverse kinematics",
+                    l.closures.len(),
+                    l.passive.iter().map(|&p| l.coordinates[p].as_str()).collect::<Vec<_>>()
+                ),
+            };
             let rest = k.foot_center(&leg.rest);
             let _ = writeln!(
                 s,

@@ -95,6 +95,11 @@ fn temp(name: &str) -> PathBuf {
 /// linkage, IK round-trips, and gravity's torque is the potential's gradient, at `n`
 /// random postures inside 80 % of the limits that the linkage can assemble.
 fn check(name: &str, leg: &LegKinematics, n: usize, seed: u64) {
+    check_closing(name, leg, n, seed, 1e-11);
+}
+
+/// [`check`] with the loops closed to `gap` (m).
+fn check_closing(name: &str, leg: &LegKinematics, n: usize, seed: u64, gap: f64) {
     let link = leg.linkage.as_ref().expect("a closed linkage");
     let mut rng = Rng(seed);
     let (mut tried, mut done) = (0, 0);
@@ -108,7 +113,7 @@ fn check(name: &str, leg: &LegKinematics, n: usize, seed: u64) {
             lo + (0.1 + 0.8 * rng.unit()) * (hi - lo)
         }).collect();
         let Some(u) = link.assemble(&q) else { continue };
-        assert!(link.residual(&u).norm() < 1e-11, "{name}: the loops are open by {} m at {q:?}", link.residual(&u).norm());
+        assert!(link.residual(&u).norm() < gap, "{name}: the loops are open by {} m at {q:?}", link.residual(&u).norm());
         // The Jacobian against central differences of the foot through the linkage.
         let h = 1e-6;
         let fr = leg.frames(&q);
@@ -136,9 +141,11 @@ fn check(name: &str, leg: &LegKinematics, n: usize, seed: u64) {
         done += 1;
     }
     println!("{name}: {n} postures ({tried} drawn): Jacobian within {worst_j:.1e} m/rad of finite differences, gravity within {worst_g:.1e} N·m of the potential's gradient, IK within {worst_ik:.1e} m");
-    // Central differences with h = 1e-6 through a Newton-closed linkage (closed to 1e-12 m).
-    assert!(worst_j < 1e-6, "{name}: Jacobian off finite differences by {worst_j}");
-    assert!(worst_g < 1e-6, "{name}: gravity torque off the potential's gradient by {worst_g}");
+    // Central differences with h = 1e-6 through a Newton-closed linkage (closed to 1e-12 m;
+    // a linkage that keeps a gap `gap` is smooth only to about ten times it).
+    let tolerance = 1e-6 + 10.0 * gap;
+    assert!(worst_j < tolerance, "{name}: Jacobian off finite differences by {worst_j}");
+    assert!(worst_g < tolerance, "{name}: gravity torque off the potential's gradient by {worst_g}");
     assert!(worst_ik < 1e-7, "{name}: IK missed by {worst_ik} m");
 }
 
@@ -247,4 +254,90 @@ fn bad_loops_are_clear_errors_naming_the_field() {
     let e = RobotModel::load(toml_dir.join("robot.toml")).unwrap_err().to_string();
     assert!(e.contains("legs[0] (L).joints") && e.contains(r#"["yaw", "right", "left"]"#), "{e}");
     let _ = Point3::<f64>::origin();
+}
+
+/// SCALER as ClimbSim models it (../shared/robots/scaler, not written for chimney): its
+/// robot.toml, written here. Four 6-DoF limbs, each a 5-bar (passive `B`, `E`, closed
+/// where `C_Link_0` meets `C_Link_1`) and a 3-DoF wrist to a gripper whose two fingers
+/// slide; the body's own joint (`BodyTopleft_Joint`, two mimic joints following it)
+/// between the rear half, the body link, and the front half that carries legs 0 and 1.
+fn climbsim_scaler(dir: &Path, invalid_inertia: &str) -> Result<RobotModel, robots::RobotError> {
+    let urdf = robots::shared_robots_dir().expect("../shared/robots").join("scaler/scaler.urdf");
+    let mut t = format!(
+        "name = \"SCALER (ClimbSim)\"\nurdf = {:?}\nbody_link = \"BodyLeft_Link\"\ninvalid_inertia = \"{invalid_inertia}\"\nbody_joints = [{{ joint = \"BodyTopleft_Joint\" }}]\n\n[servo_models.XM430-W350]\nmodel_number = 1020\nfirmware = \"46\"\nstall_torque = 4.8\nno_load_speed = 5.97\n\n[servo_models.finger]\nlaw = {{ stiffness = 2000.0, damping = 5.0, torque_limit = 20.0 }}\n\n",
+        urdf.display().to_string()
+    );
+    let mut joints = String::new();
+    let mut id = 1;
+    let mut servo = |name: &str, limits: [f64; 2], joints: &mut String| {
+        joints.push_str(&format!("[joints.{name}]\nservo = \"XM430-W350\"\nids = [{id}, {}]\np_gain = 800\ntorque_limit = 9.6\nlimits = [{}, {}]\n\n", id + 1, limits[0], limits[1]));
+        id += 2;
+    };
+    servo("BodyTopleft_Joint", [-0.5, 0.5], &mut joints);
+    for i in 0..4 {
+        t += &format!(
+            "[[legs]]\nname = \"leg{i}\"\njoints = [\"Shoulder_Joint{i}\", \"F_Joint{i}\", \"wrist1_Joint{i}\", \"wrist2_Joint{i}\", \"wrist3_Joint{i}\", \"A_Joint{i}\"]\npassive = [\"E_Joint{i}\", \"B_Joint{i}\"]\nfoot = \"gripper{i}\"\nfoot_link = \"fk_gripper{i}_link\"\nfoot_point = [0.0, 0.0, 0.0]\nfoot_radius = 0.01\nloops = [{{ links = [\"C_Link{i}0\", \"C_Link{i}1\"], axis = [0.0, 0.0, 1.0] }}]\n\n"
+        );
+        for j in ["Shoulder", "F", "A"] {
+            servo(&format!("{j}_Joint{i}"), [-1.5, 1.5], &mut joints);
+        }
+        for w in 1..=3 {
+            servo(&format!("wrist{w}_Joint{i}"), [-3.1, 3.1], &mut joints);
+        }
+        let suffix = if i == 0 { String::new() } else { i.to_string() };
+        for (finger, limits) in [("right", [0.01, 0.065]), ("left", [-0.065, -0.01])] {
+            joints.push_str(&format!("[joints.base_joint_gripper_{finger}{i}]\nservo = \"finger\"\nids = [{}]\ntorque_limit = 20.0\nlimits = [{}, {}]\n\n", 200 + 2 * i + usize::from(finger == "left"), limits[0], limits[1]));
+            let _ = &suffix;
+        }
+    }
+    std::fs::write(dir.join("robot.toml"), t + &joints).unwrap();
+    RobotModel::load(dir.join("robot.toml"))
+}
+
+#[test]
+fn scaler_as_climbsim_models_it_loads_with_its_body_joint_loops_and_grippers() {
+    let dir = temp("climbsim");
+    // Its inertias as they come are physical (positive definite, triangle inequality).
+    let r = climbsim_scaler(&dir, "refuse").unwrap_or_else(|e| panic!("{e}"));
+    println!("{}", r.summary());
+    assert!(r.repaired_inertias.is_empty());
+    assert!((r.total_mass - 3.0807).abs() < 1e-3, "{}", r.total_mass);
+    assert_eq!((r.legs.len(), r.joints.len(), r.body_joints.len()), (4, 1 + 4 * 6 + 8, 1));
+    // The links the body joint moves (its parallelogram's three links) count in the
+    // robot's centre of mass: the whole robot weighs what its URDF's links do.
+    let urdf_mass: f64 = r.urdf.links.iter().map(|l| l.inertial.mass.value).sum();
+    assert!((r.total_mass - urdf_mass).abs() < 1e-9);
+    let parts: f64 = r.body_parts.iter().map(|p| p.0).sum();
+    let legs: f64 = r.legs.iter().map(|l| l.kinematics.mass_points(&l.rest).iter().map(|m| m.0).sum::<f64>()).sum();
+    let fingers: f64 = r.urdf.links.iter().filter(|l| l.name.contains("finger")).map(|l| l.inertial.mass.value).sum();
+    println!("body {:.3} kg, body parts {parts:.3} kg, legs {legs:.3} kg (fingers {fingers:.3} kg with them), total {:.3} kg", r.body_inertial().0, r.total_mass);
+    // Every link counted once: the body, what the body joint moves, and the legs with
+    // their grippers' fingers.
+    assert!((r.body_inertial().0 + parts + legs - r.total_mass).abs() < 1e-9);
+    for leg in &r.legs {
+        let l = leg.kinematics.linkage.as_ref().expect("a 5-bar");
+        assert_eq!((leg.kinematics.dof(), l.passive.len()), (6, 2));
+        // Its 5-bars' frames are rounded (CAD export): each keeps a gap of a few
+        // micrometres that no passive joint moves.
+        println!("{}: gap at rest {:.2e} m", leg.name, l.residual(&l.reference).norm());
+        check_closing(&leg.name, &leg.kinematics, 10, 3, robots::linkage::GAP);
+    }
+}
+
+#[test]
+fn a_body_joint_must_be_named_and_actuated() {
+    let dir = temp("climbsim-bad");
+    climbsim_scaler(&dir, "refuse").unwrap();
+    let good = std::fs::read_to_string(dir.join("robot.toml")).unwrap();
+    let load = |text: String| {
+        std::fs::write(dir.join("robot.toml"), text).unwrap();
+        RobotModel::load(dir.join("robot.toml")).map(|_| ()).unwrap_err().to_string()
+    };
+    // Without it, the front legs' chains move by the body joint too.
+    let e = load(good.replace("body_joints = [{ joint = \"BodyTopleft_Joint\" }]\n", ""));
+    assert!(e.contains("legs[0] (leg0).joints") && e.contains("BodyTopleft_Joint"), "{e}");
+    let e = load(good.replace("joint = \"BodyTopleft_Joint\"", "joint = \"NoSuchJoint\""));
+    assert!(e.contains("body_joints[0].joint") && e.contains("NoSuchJoint"), "{e}");
+    let e = load(good.replace("body_joints = [{ joint = \"BodyTopleft_Joint\" }]", "body_joints = [{ joint = \"BodyTopleft_Joint\", angle = 2.0 }]"));
+    assert!(e.contains("body_joints[0].angle"), "{e}");
 }

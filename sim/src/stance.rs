@@ -100,6 +100,11 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
         }
         footholds.push(Some(Foothold { wall, contact, normal, q_touch: touch, q_push: push }));
     }
+    // The body's own joints held where robot.toml puts them.
+    for &(j, angle) in &robot.body_joints {
+        q_touch[j] = angle;
+        q_push[j] = angle;
+    }
     // Gravity compensation: k (goal − q) = −τ_g  =>  goal = q − τ_g / k (and the
     // joints turned to make up for the flexures' sag, with flexible links).
     let g_body = inv.rotation * Vector3::new(0.0, 0.0, -scenario.physics.gravity);
