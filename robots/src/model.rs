@@ -21,27 +21,44 @@ pub fn shared_robots_dir() -> Option<PathBuf> {
     from_env.or(beside).or(workplace)
 }
 
-/// The robots shipped in [`ROBOTS_DIR`], by folder name.
+/// The robots shipped in [`ROBOTS_DIR`], by folder name, and their other configurations
+/// as `name/configuration` (every other `.toml` in the folder).
 pub fn known_robots() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(ROBOTS_DIR)
-        .into_iter()
-        .flatten()
-        .flatten()
-        .filter(|e| e.path().join("robot.toml").is_file())
-        .filter_map(|e| e.file_name().to_str().map(str::to_owned))
-        .collect();
+    let mut names: Vec<String> = Vec::new();
+    for e in std::fs::read_dir(ROBOTS_DIR).into_iter().flatten().flatten() {
+        let (dir, Some(name)) = (e.path(), e.file_name().to_str().map(str::to_owned)) else { continue };
+        if !dir.join("robot.toml").is_file() {
+            continue;
+        }
+        for f in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+            let p = f.path();
+            if let (Some("toml"), Some(stem)) = (p.extension().and_then(|x| x.to_str()), p.file_stem().and_then(|x| x.to_str())) {
+                if stem != "robot" {
+                    names.push(format!("{name}/{stem}"));
+                }
+            }
+        }
+        names.push(name);
+    }
     names.sort();
     names
 }
 
-/// Resolves a robot reference: a path to a `robot.toml` (relative to `base`), or the
-/// name of a robot shipped in [`ROBOTS_DIR`].
+/// Resolves a robot reference: a path to a `robot.toml` (relative to `base`), the name
+/// of a robot shipped in [`ROBOTS_DIR`], or `name/configuration` for another of its
+/// configurations (`scaler/climbing`: `robots/scaler/climbing.toml`).
 pub fn find_robot(reference: &str, base: &Path) -> Result<PathBuf, RobotError> {
     if reference.ends_with(".toml") {
         return Ok(base.join(reference));
     }
-    let path = Path::new(ROBOTS_DIR).join(reference).join("robot.toml");
-    if !reference.is_empty() && !reference.contains(['/', '\\']) && path.is_file() {
+    let parts: Vec<&str> = reference.split('/').collect();
+    let path = match parts.as_slice() {
+        [name] => Path::new(ROBOTS_DIR).join(name).join("robot.toml"),
+        [name, configuration] => Path::new(ROBOTS_DIR).join(name).join(format!("{configuration}.toml")),
+        _ => PathBuf::new(),
+    };
+    let plain = |p: &str| !p.is_empty() && !p.contains(['\\', '.']);
+    if parts.iter().all(|p| plain(p)) && path.is_file() {
         Ok(path)
     } else {
         Err(RobotError::Unknown { name: reference.to_owned(), known: known_robots() })

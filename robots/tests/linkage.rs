@@ -169,6 +169,26 @@ fn scaler_walking_matches_table_3_2_and_its_5_bar_legs_close() {
 }
 
 #[test]
+fn scaler_climbing_matches_table_3_2_and_its_limbs_close() {
+    let r = RobotModel::load(robots::find_robot("scaler/climbing", Path::new(".")).unwrap()).unwrap();
+    // Table 3.2: 8.8 kg, a leg 1.57 kg (8.78 kg in the model: 2.5 kg of body and
+    // parallelogram, four legs of 1.57 kg).
+    assert!((r.total_mass - 8.78).abs() < 1e-9, "{}", r.total_mass);
+    assert_eq!((r.legs.len(), r.body_joints.len()), (4, 1));
+    let parts: f64 = r.body_parts.iter().map(|p| p.0).sum();
+    assert!((r.body_inertial().0 + parts - 2.5).abs() < 1e-9, "body {} + parts {parts}", r.body_inertial().0);
+    for leg in &r.legs {
+        // 7 DoF a limb: the 3 of walking, the 3 of the wrist (these six its kinematics'),
+        // and the gripper's finger, which the leg carries.
+        assert_eq!(leg.kinematics.dof(), 6);
+        assert!(r.joint_index(&format!("{}_finger", leg.name)).is_some());
+        let mass: f64 = leg.kinematics.mass_points(&leg.rest).iter().map(|m| m.0).sum();
+        assert!((mass - 1.57).abs() < 1e-9, "{}: {mass} kg", leg.name);
+        check(&leg.name, &leg.kinematics, 15, 5);
+    }
+}
+
+#[test]
 fn a_generated_5_bar_leg_closes_from_an_unassembled_zero() {
     let dir = temp("generated");
     let r = generated(&dir, "", GENERATED_LOOP).unwrap();

@@ -11,4 +11,8 @@ fn the_readme_robot_toml_parses() {
     assert_eq!(desc.invalid_inertia, robots::InvalidInertia::Repair);
     assert_eq!(desc.world_contact, robots::WorldContact::Feet);
     assert!(desc.servo_models["knee-motor"].law.is_some() && desc.servo_models["XM430-W350"].model_number == Some(1020));
+    let closed = &desc.legs[1];
+    assert_eq!((closed.joints.len(), closed.passive.len(), closed.loops.len()), (3, 2, 1));
+    assert!(closed.loops[0].axis.is_some() && closed.loops[0].points.is_some());
+    assert_eq!(desc.body_joints[0].joint, "body_yaw");
 }
