@@ -76,3 +76,57 @@ fn scaler_walking_braces_between_two_walls() {
     // 1.1 %; asserted at 5 %, 1 % and 5 %.
     agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
 }
+
+/// SCALER held on its stand, one foot on a wall, for an outside controller.
+fn held_scenario(dir: &Path) -> PathBuf {
+    std::fs::write(dir.join("walls.toml"), "[ground]\nheight = 0.0\nmu = 0.8\n\n[chimney]\ndistance = 0.72\nalpha_deg = 0.0\nmu = 1.0\nwidth = 2.0\nheight = 2.0\n").unwrap();
+    let s = format!("name = \"scaler-held\"\nrobot = \"scaler\"\nworld = {:?}\nseed = 0\nduration = 6.0\n\n[physics]\n{LOOPS}\n[stance]\nbody_position = [0.0, 0.0, 0.5]\npush = 0.0\n\n[stance.feet]\nLR = {{ wall = \"left\", x = -0.1355, z = -0.2 }}\n\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0\nmax_slip = 1.0\nmin_body_height = 0.1\nmax_torque_ratio = 1.0\n", dir.join("walls.toml").display().to_string());
+    let path = dir.join("held.toml");
+    std::fs::write(&path, s).unwrap();
+    path
+}
+
+#[test]
+fn the_official_sdk_drives_scalers_xm430s_in_velocity_and_current_based_position_modes() {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let py = common::python();
+    let dir = common::scratch("scaler-modes");
+    let mut sim = Command::new(env!("CARGO_BIN_EXE_chimney"))
+        .args(["run", held_scenario(&dir).to_str().unwrap(), "--dxl-pty", "--duration", "6", "--trace-rate", "0"])
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(sim.stdout.take().unwrap()).lines();
+    let mut paths = Vec::new();
+    while paths.len() < 2 {
+        let line = lines.next().expect("chimney printed the pty paths").unwrap();
+        if let Some(p) = line.strip_prefix("bus ").and_then(|l| l.rsplit(' ').next()) {
+            paths.push(p.to_owned());
+        }
+    }
+    let client = Command::new(&py).arg(common::root().join("tests/python/sdk_modes.py")).args(&paths).output().unwrap();
+    assert!(client.status.success(), "SDK client failed: {}", String::from_utf8_lossy(&client.stderr));
+    for _ in lines {}
+    sim.wait().unwrap();
+    let read: serde_json::Value = serde_json::from_slice(&client.stdout).unwrap();
+    println!("{read}");
+    assert_eq!(read["ping"].as_object().unwrap().len(), 24);
+    assert!(read["ping"].as_object().unwrap().values().all(|m| m == 1020), "every servo an XM430-W350");
+    assert_eq!(read["modes"]["1"], 1);
+    assert_eq!(read["modes"]["7"], 5);
+    // Velocity mode: the PI loop takes the free shoulder to its goal velocity, 15 units
+    // (0.36 rad/s), and holds it still at 0.
+    let pairs = |key: &str| -> Vec<f64> { read[key].as_array().unwrap().iter().flat_map(|p| p.as_array().unwrap().iter().map(|x| x.as_f64().unwrap())).collect() };
+    let v = pairs("velocity");
+    assert!(v.iter().all(|x| (x - 15.0).abs() <= 1.0), "Present Velocity {v:?}, goal 15");
+    let stopped = pairs("velocity_after_stop");
+    assert!(stopped.iter().all(|x| x.abs() <= 1.0), "after Goal Velocity 0: {stopped:?}");
+    // Current-based position: a goal 0.6 rad away, each servo's torque held at its Goal
+    // Current (10 units: 27 mA of the 2.7 A stall, 0.048 N·m), whatever the speed (the
+    // current loop): the shoulder accelerates steadily toward its goal.
+    let currents = pairs("current");
+    assert!(currents.iter().all(|c| (c - 10.0).abs() <= 0.5), "Present Current {currents:?}, Goal Current 10");
+    let speeds: Vec<f64> = read["current_velocity"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert!(speeds.windows(2).all(|w| w[1] >= w[0]) && speeds[0] > 0.0 && speeds.last().unwrap() > &(2.0 * speeds[0]), "Present Velocity {speeds:?}: rising under a constant torque");
+}

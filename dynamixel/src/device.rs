@@ -77,12 +77,14 @@ impl Device {
         }
     }
 
-    /// A servo bound to a simulated joint emulates the position modes only: 3 (position)
-    /// and 4 (extended position). Other modes answer with a Data Range Error.
+    /// A servo bound to a simulated joint emulates the modes the simulator gives a law
+    /// (`sim::hardware`): 1 (velocity), 3 (position), 4 (extended position) and 5
+    /// (current-based position). Modes 0 (current) and 16 (PWM) answer with a Data Range
+    /// Error.
     fn check_supported(&self, addr: u16, data: &[u8]) -> Result<(), u8> {
         let at = OPERATING_MODE as usize;
         let (start, end) = (addr as usize, addr as usize + data.len());
-        if !self.ideal && (start..end).contains(&at) && !matches!(data[at - start], 3 | 4) {
+        if !self.ideal && (start..end).contains(&at) && !matches!(data[at - start], 1 | 3 | 4 | 5) {
             return Err(err::DATA_RANGE);
         }
         Ok(())

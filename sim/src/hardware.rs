@@ -172,29 +172,75 @@ impl RobotHardware {
     }
 
     /// The joint servo laws from the control tables: each servo with torque on adds
-    /// `Kp_eff = 0.0057548 · P · tau_stall`, its back-EMF damping and its torque
-    /// (`tau_stall · GoalPWM / 885`); the goal is their stiffness-weighted mean.
+    /// its law to its joint's (stiffness, damping and torque add; the goal is the
+    /// stiffness-weighted mean of the servos' goals). By Operating Mode:
+    /// - 3, 4 (position, extended position): `Kp_eff = 0.0057548 · P · tau_stall`, its
+    ///   back-EMF damping `tau_stall / ω_0`, torque up to `tau_stall · GoalPWM / 885`;
+    /// - 5 (current-based position): the same, its torque also capped by Goal Current
+    ///   (`|I_goal| / I_stall · tau_stall`: the current loop holds the torque whatever
+    ///   the speed);
+    /// - 1 (velocity): the firmware's PI velocity loop on Goal Velocity (0.229 rpm
+    ///   units), duty `KVP/128 · e + KVI/65536 · Σe` per 1 kHz firmware tick (an
+    ///   assumption: the e-Manual gives the gains' scales, not the loop's rate), so a
+    ///   damper `tau_stall · KVP/128 / 885 / u` toward the goal velocity and a spring
+    ///   `tau_stall · 1000 · KVI/65536 / 885 / u` on its integral (`Servo::velocity_loop`).
     pub fn actuate(&self, robot: &RobotModel, servos: &mut [Servo]) {
+        const FIRMWARE_RATE: f64 = 1000.0;
+        let unit_velocity = 0.229 * 2.0 * std::f64::consts::PI / 60.0;
         for (j, servo) in servos.iter_mut().enumerate() {
             let joint = &robot.joints[j];
             let (mut k, mut b, mut tmax, mut kg, mut on) = (0.0, 0.0, 0.0, 0.0, false);
+            // Velocity servos: their stiffness, their proportional terms (N·m), and the
+            // stiffness-weighted goal velocity.
+            let (mut kv, mut push, mut kw) = (0.0, 0.0, 0.0);
             for &(bus, id) in &self.joints[j] {
-                let t = &self.buses[bus].device(id).expect("added").table;
+                let device = self.buses[bus].device(id).expect("added");
+                let t = &device.table;
                 if t.get(table::TORQUE_ENABLE) == 0 {
                     continue;
                 }
                 on = true;
-                let p = t.get(table::POSITION_P_GAIN) as f64;
                 let pwm = (t.get(table::GOAL_PWM).unsigned_abs() as f64).min(t.get(36) as f64);
-                let ki = KP_PER_REGISTER_PER_STALL * p * joint.stall_torque;
-                k += ki;
+                let mut cap = joint.stall_torque * pwm / 885.0;
                 b += joint.stall_torque / joint.no_load_speed;
-                tmax += joint.stall_torque * pwm / 885.0;
-                kg += ki * ticks_to_radians(t.get(table::GOAL_POSITION) as i32);
+                match t.get(table::OPERATING_MODE) {
+                    1 => {
+                        let per_duty = joint.stall_torque / 885.0 / unit_velocity;
+                        let c = per_duty * t.get(table::VELOCITY_P_GAIN) as f64 / 128.0;
+                        let ki = per_duty * FIRMWARE_RATE * t.get(table::VELOCITY_I_GAIN) as f64 / 65536.0;
+                        let w = t.get(table::GOAL_VELOCITY) as f64 * unit_velocity;
+                        b += c;
+                        k += ki;
+                        kv += ki;
+                        push += c * w;
+                        kw += ki * w;
+                    }
+                    mode => {
+                        if mode == 5 {
+                            let current = t.get(table::GOAL_CURRENT).unsigned_abs() as f64 * device.table.model.current_unit();
+                            cap = cap.min(current / joint.stall_current * joint.stall_torque);
+                        }
+                        let ki = KP_PER_REGISTER_PER_STALL * t.get(table::POSITION_P_GAIN) as f64 * joint.stall_torque;
+                        k += ki;
+                        kg += ki * ticks_to_radians(t.get(table::GOAL_POSITION) as i32);
+                    }
+                }
+                tmax += cap;
             }
             servo.torque_enabled = on;
-            if on {
-                servo.law = ServoLaw { stiffness: k, damping: b, torque_max: tmax.min(joint.torque_limit), backlash: joint.law.backlash };
+            if !on {
+                servo.velocity_loop = None;
+                continue;
+            }
+            servo.law = ServoLaw { stiffness: k, damping: b, torque_max: tmax.min(joint.torque_limit), backlash: joint.law.backlash };
+            if kv > 0.0 {
+                // Entering the velocity mode, the integral starts at the joint.
+                let reference = servo.velocity_loop.map_or(servo.position, |v| v.reference);
+                let v = crate::servo::VelocityLoop { reference, velocity: kw / kv, scale: kv / k, offset: (kg + push) / k, windup: servo.law.torque_max / kv };
+                servo.goal = v.scale * v.reference + v.offset;
+                servo.velocity_loop = Some(v);
+            } else {
+                servo.velocity_loop = None;
                 if k > 0.0 {
                     servo.goal = kg / k;
                 }

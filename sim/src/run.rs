@@ -149,6 +149,9 @@ impl<'a> Run<'a> {
         self.imu.sample(t, self.physics.body_pose().rotation);
         self.drive.control(t, self.setup, &self.physics, &mut self.servos, &mut *self.task, &mut self.imu);
         self.servo_alarms();
+        for s in &mut self.servos {
+            s.advance(sc.physics.dt);
+        }
         self.physics.command_servos(&self.servos);
         self.hand.apply(t, sc.stance.push_ramp, sc.stance.release, &mut self.physics, robot.total_mass);
         self.physics.step(1.0);

@@ -13,12 +13,31 @@
 use robots::ServoLaw;
 use serde::Serialize;
 
+/// A joint some of whose servos run the velocity mode (Operating Mode 1): the firmware's
+/// velocity loop, PI on the velocity error, is a spring on the integral of the goal
+/// velocity (`reference`, rad) plus a damper toward the goal velocity. The joint's goal
+/// is `scale · reference + offset` (the velocity servos' share of the stiffness, and the
+/// position servos' goals with the velocity loops' proportional terms).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct VelocityLoop {
+    pub reference: f64,
+    /// The goal velocity the reference moves at, rad/s.
+    pub velocity: f64,
+    pub scale: f64,
+    pub offset: f64,
+    /// How far the reference may run ahead of the joint, rad (the integral held where it
+    /// alone would saturate the servos: anti-windup).
+    pub windup: f64,
+}
+
 /// The state of one servo-driven joint.
 #[derive(Debug, Clone, Serialize)]
 pub struct Servo {
     pub law: ServoLaw,
     /// Goal position, rad.
     pub goal: f64,
+    /// The velocity loop, when servos of the joint run the velocity mode.
+    pub velocity_loop: Option<VelocityLoop>,
     /// Whether the motor is on (Torque Enable). Off: the joint is free.
     pub torque_enabled: bool,
     /// Last measured position and speed, rad and rad/s.
@@ -28,7 +47,16 @@ pub struct Servo {
 
 impl Servo {
     pub fn new(law: ServoLaw, goal: f64) -> Self {
-        Servo { law, goal, torque_enabled: true, position: goal, velocity: 0.0 }
+        Servo { law, goal, velocity_loop: None, torque_enabled: true, position: goal, velocity: 0.0 }
+    }
+
+    /// One physics step of `dt` s: a velocity loop's reference moves at its goal
+    /// velocity, and the goal with it.
+    pub fn advance(&mut self, dt: f64) {
+        if let Some(v) = self.velocity_loop.as_mut() {
+            v.reference = (v.reference + v.velocity * dt).clamp(self.position - v.windup, self.position + v.windup);
+            self.goal = v.scale * v.reference + v.offset;
+        }
     }
 
     /// Torque the servo applies at the last measured state, N·m.

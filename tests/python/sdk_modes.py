@@ -1,0 +1,113 @@
+#!/usr/bin/env python3
+"""Drives SCALER's XM430-W350s in their other operating modes with the official ROBOTIS SDK.
+
+Usage: sdk_modes.py FRONT_PTY REAR_PTY > readings.json
+
+SCALER (walking) on chimney's emulated buses, held on its stand: pings the 24 servos,
+holds every joint where it is, then
+- LF_shoulder (IDs 1, 2) in velocity mode (Operating Mode 1): Goal Velocity 15
+  (0.229 rpm units: 0.36 rad/s), reading Present Velocity after 1 s, then 0, reading it
+  again after 1 s;
+- RF_shoulder (IDs 7, 8) in current-based position mode (5): Goal Current 10
+  (2.69 mA units: 27 mA, 0.048 N·m a servo) and a goal 0.6 rad away, reading Present
+  Current and Present Velocity while it moves.
+Prints what it read as JSON; tests/scaler.rs checks it against the firmware laws.
+"""
+import json
+import math
+import sys
+import time
+
+from dynamixel_sdk import COMM_SUCCESS, GroupSyncRead, GroupSyncWrite, PacketHandler, PortHandler
+
+BAUD = 4_000_000
+MODE, TORQUE, GOAL_CURRENT, GOAL_VELOCITY, GOAL_POSITION = 11, 64, 102, 104, 116
+PRESENT_CURRENT, PRESENT_VELOCITY, PRESENT_POSITION = 126, 128, 132
+
+
+def signed(v, bits):
+    return v - (1 << bits) if v >= 1 << (bits - 1) else v
+
+
+def check(res, err, what):
+    assert res == COMM_SUCCESS and err == 0, f"{what}: result {res}, error {err}"
+
+
+def main():
+    ph = PacketHandler(2.0)
+    ports = []
+    for p in sys.argv[1:3]:
+        port = PortHandler(p)
+        assert port.openPort(), f"cannot open {p}"
+        assert port.setBaudRate(BAUD)
+        ports.append(port)
+    bus_ids = [list(range(1, 13)), list(range(13, 25))]
+    out = {"ping": {}, "velocity": [], "velocity_after_stop": [], "current": [], "current_velocity": [], "modes": {}}
+    for port, ids in zip(ports, bus_ids):
+        for i in ids:
+            model, res, err = ph.ping(port, i)
+            check(res, err, f"ping {i}")
+            out["ping"][i] = model
+    # Hold every joint where it is.
+    for port, ids in zip(ports, bus_ids):
+        g = GroupSyncRead(port, ph, PRESENT_POSITION, 4)
+        for i in ids:
+            g.addParam(i)
+        assert g.txRxPacket() == COMM_SUCCESS
+        here = {i: signed(g.getData(i, PRESENT_POSITION, 4), 32) for i in ids}
+        for addr, size, value in ((GOAL_POSITION, 4, lambda i: here[i]), (TORQUE, 1, lambda i: 1)):
+            w = GroupSyncWrite(port, ph, addr, size)
+            for i in ids:
+                w.addParam(i, list(int(value(i)).to_bytes(size, "little", signed=True)))
+            assert w.txPacket() == COMM_SUCCESS
+    front = ports[0]
+
+    def read2(i, addr):
+        v, res, err = (ph.read4ByteTxRx if addr != PRESENT_CURRENT else ph.read2ByteTxRx)(front, i, addr)
+        check(res, err, f"read {addr} of {i}")
+        return signed(v, 32 if addr != PRESENT_CURRENT else 16)
+
+    def set_mode(ids, mode):
+        for i in ids:
+            check(*ph.write1ByteTxRx(front, i, TORQUE, 0), f"torque off {i}")
+            check(*ph.write1ByteTxRx(front, i, MODE, mode), f"mode {mode} on {i}")
+            check(*ph.write1ByteTxRx(front, i, TORQUE, 1), f"torque on {i}")
+            m, res, err = ph.read1ByteTxRx(front, i, MODE)
+            check(res, err, f"read mode {i}")
+            out["modes"][i] = m
+
+    # Velocity mode.
+    set_mode([1, 2], 1)
+    for i in (1, 2):
+        check(*ph.write4ByteTxRx(front, i, GOAL_VELOCITY, 15), f"goal velocity {i}")
+    time.sleep(1.0)
+    for _ in range(10):
+        out["velocity"].append([read2(1, PRESENT_VELOCITY), read2(2, PRESENT_VELOCITY)])
+        time.sleep(0.03)
+    for i in (1, 2):
+        check(*ph.write4ByteTxRx(front, i, GOAL_VELOCITY, 0), f"stop {i}")
+    time.sleep(1.0)
+    for _ in range(5):
+        out["velocity_after_stop"].append([read2(1, PRESENT_VELOCITY), read2(2, PRESENT_VELOCITY)])
+        time.sleep(0.02)
+
+    # Current-based position mode.
+    set_mode([7, 8], 5)
+    start = read2(7, PRESENT_POSITION)
+    goal = start + round(0.6 * 4096 / (2 * math.pi))
+    for i in (7, 8):
+        check(*ph.write2ByteTxRx(front, i, GOAL_CURRENT, 10), f"goal current {i}")
+    for i in (7, 8):
+        check(*ph.write4ByteTxRx(front, i, GOAL_POSITION, goal), f"goal {i}")
+    time.sleep(0.05)
+    for _ in range(8):
+        out["current"].append([read2(7, PRESENT_CURRENT), read2(8, PRESENT_CURRENT)])
+        out["current_velocity"].append(read2(7, PRESENT_VELOCITY))
+        time.sleep(0.03)
+    for port in ports:
+        port.closePort()
+    json.dump(out, sys.stdout)
+
+
+if __name__ == "__main__":
+    main()
