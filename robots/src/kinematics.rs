@@ -221,8 +221,8 @@ impl LegKinematics {
         let n = self.chain.joints.len();
         let (values, actuation) = match &self.linkage {
             None => (self.chain.joint_values(q), None),
-            Some(l) => match l.assemble(q) {
-                Some(u) => (self.chain.joint_values(&l.chain_coordinates(0, &u)), Some(l.chain_actuation(0, &l.actuation(&u)))),
+            Some(l) => match l.assembly(q) {
+                Some(x) => (self.chain.joint_values(&l.chain_coordinates(0, &x.0)), Some(l.chain_actuation(0, &x.1))),
                 // Beyond the linkage's workspace: no posture.
                 None => (vec![f64::NAN; n], Some(DMatrix::from_element(self.chain.dof(), self.dof(), f64::NAN))),
             },
@@ -310,8 +310,8 @@ impl LegKinematics {
     /// must supply `−τ_g` to hold the leg's own weight.
     pub fn gravity_torque(&self, q: &[f64], g: &Vector3<f64>) -> DVector<f64> {
         if let Some(l) = &self.linkage {
-            return match l.assemble(q) {
-                Some(u) => l.gravity_torque(&u, g),
+            return match l.assembly(q) {
+                Some(x) => l.gravity_torque_with(&x.0, &x.1, g),
                 None => DVector::from_element(self.dof(), f64::NAN),
             };
         }

@@ -50,11 +50,30 @@ pub struct Linkage {
     /// Each moving joint of the tree once: (chain, joint index in the chain, the mass it
     /// moves in kg, that mass's centre in its child link's frame in m).
     masses: Vec<(usize, usize, f64, Vector3<f64>)>,
+    /// The last few assemblies, by their exact actuated posture.
+    memo: Memo,
+}
+
+/// A closed posture and its actuation map.
+pub type Assembly = std::sync::Arc<(Vec<f64>, DMatrix<f64>)>;
+
+/// The last [`MEMO`] assemblies, keyed by the actuated angles' exact bits: a planner asks
+/// for the foot, its Jacobian and gravity's torque at one posture, and the loops are
+/// solved once. A pure function's memo: the answers are the same with or without it.
+#[derive(Debug, Default)]
+struct Memo(std::sync::Mutex<Vec<(Vec<u64>, Assembly)>>);
+
+const MEMO: usize = 8;
+
+impl Clone for Memo {
+    fn clone(&self) -> Self {
+        Memo::default()
+    }
 }
 
 /// Largest step of the actuated coordinates between two assemblies, rad: a linkage is
 /// followed from its reference in steps this small so Newton's method keeps the mode.
-const ASSEMBLY_STEP: f64 = 0.2;
+const ASSEMBLY_STEP: f64 = 0.5;
 /// Closure error taken as closed, m.
 const CLOSED: f64 = 1e-12;
 /// The largest gap a closed linkage may keep where its passive joints cannot move the
@@ -65,6 +84,16 @@ pub const GAP: f64 = 1e-5;
 /// `A⁺ b` by the singular value decomposition, singular values below `1e-9` of the
 /// largest taken as zero (the rows a linkage satisfies identically).
 fn pseudo_solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
+    // The normal equations where `A` has full column rank and is well conditioned (the
+    // passive joints of a linkage away from its singular postures), else the SVD.
+    let ata = a.transpose() * a;
+    if let Some(chol) = ata.clone().cholesky() {
+        let d = ata.diagonal();
+        let (lo, hi) = (chol.l().diagonal().iter().fold(f64::INFINITY, |m, v| m.min(v * v)), d.max());
+        if lo > 1e-8 * hi {
+            return Some(chol.solve(&(a.transpose() * b)));
+        }
+    }
     let svd = a.clone().svd(true, true);
     let eps = 1e-9 * svd.singular_values.max();
     svd.solve(b, eps).ok()
@@ -115,7 +144,7 @@ impl Linkage {
                 }
             }
         }
-        let mut linkage = Linkage { chains, coordinates, actuated: actuated_idx, passive: passive_idx, closures, reference: Vec::new(), slots, masses };
+        let mut linkage = Linkage { chains, coordinates, actuated: actuated_idx, passive: passive_idx, closures, reference: Vec::new(), slots, masses, memo: Memo::default() };
         linkage.reference = vec![0.0; linkage.coordinates.len()];
         let mut zero = linkage.reference.clone();
         let gap = linkage.residual(&zero).norm();
@@ -169,15 +198,37 @@ impl Linkage {
 
     /// `Φ = ∂φ/∂u`, `3·closures × coordinates`.
     pub fn constraint_jacobian(&self, u: &[f64]) -> DMatrix<f64> {
+        self.closure_state(u).1
+    }
+
+    /// `φ(u)` and `Φ(u)` together, each chain's frames computed once.
+    fn closure_state(&self, u: &[f64]) -> (DVector<f64>, DMatrix<f64>) {
+        let mut r = DVector::zeros(3 * self.closures.len());
         let mut phi = DMatrix::zeros(3 * self.closures.len(), self.coordinates.len());
         for (k, cl) in self.closures.iter().enumerate() {
-            let (ca, cb) = (1 + 2 * k, 2 + 2 * k);
-            let pa = self.chains[ca].point(&self.chain_coordinates(ca, u), &cl.points[0]);
-            let pb = self.chains[cb].point(&self.chain_coordinates(cb, u), &cl.points[1]);
-            let d = self.tree_jacobian(cb, u, &pb, usize::MAX) - self.tree_jacobian(ca, u, &pa, usize::MAX);
-            phi.rows_mut(3 * k, 3).copy_from(&d);
+            let ends: Vec<(Point3<f64>, DMatrix<f64>)> = (0..2).map(|e| {
+                let c = 1 + 2 * k + e;
+                let chain = &self.chains[c];
+                let (frames, tip) = chain.frames(&self.chain_coordinates(c, u));
+                let p = tip * cl.points[e];
+                let mut jac = DMatrix::zeros(3, self.coordinates.len());
+                for ((j, f), (col, m)) in chain.joints.iter().zip(&frames).zip(chain.coordinate_of()) {
+                    let a = f.rotation * j.axis.into_inner();
+                    let v = match j.motion {
+                        crate::chain::Motion::Revolute => a.cross(&(p - f * Point3::origin())),
+                        crate::chain::Motion::Prismatic => a,
+                    };
+                    let slot = self.slots[c][col];
+                    for row in 0..3 {
+                        jac[(row, slot)] += m * v[row];
+                    }
+                }
+                (p, jac)
+            }).collect();
+            r.fixed_rows_mut::<3>(3 * k).copy_from(&(ends[1].0 - ends[0].0));
+            phi.rows_mut(3 * k, 3).copy_from(&(&ends[1].1 - &ends[0].1));
         }
-        phi
+        (r, phi)
     }
 
     /// Gauss-Newton on the passive coordinates of `u` (the actuated ones held) until the
@@ -186,11 +237,11 @@ impl Linkage {
     /// steps vanish with it under [`GAP`]; `None` otherwise within 40 steps.
     fn close(&self, u: &mut [f64]) -> Option<()> {
         for _ in 0..40 {
-            let r = self.residual(u);
+            let (r, phi) = self.closure_state(u);
             if r.norm() < CLOSED {
                 return Some(());
             }
-            let phi_p = self.constraint_jacobian(u).select_columns(&self.passive);
+            let phi_p = phi.select_columns(&self.passive);
             let dp = pseudo_solve(&phi_p, &DMatrix::from_column_slice(r.len(), 1, r.as_slice()))?;
             for (i, &k) in self.passive.iter().enumerate() {
                 u[k] -= dp[(i, 0)];
@@ -226,7 +277,27 @@ impl Linkage {
     /// The tree's coordinates at the actuated posture `a` (the passive joints solved,
     /// in the reference's assembly mode); `None` beyond the linkage's workspace.
     pub fn assemble(&self, a: &[f64]) -> Option<Vec<f64>> {
-        self.follow(&self.reference, a)
+        self.assembly(a).map(|x| x.0.clone())
+    }
+
+    /// [`Self::assemble`] with the actuation map there ([`Self::actuation`]), memoised.
+    pub fn assembly(&self, a: &[f64]) -> Option<Assembly> {
+        let key: Vec<u64> = a.iter().map(|v| v.to_bits()).collect();
+        if let Ok(memo) = self.memo.0.lock() {
+            if let Some((_, x)) = memo.iter().find(|(k, _)| *k == key) {
+                return Some(x.clone());
+            }
+        }
+        let u = self.follow(&self.reference, a)?;
+        let s = self.actuation(&u);
+        let x: Assembly = std::sync::Arc::new((u, s));
+        if let Ok(mut memo) = self.memo.0.lock() {
+            if memo.len() >= MEMO {
+                memo.remove(0);
+            }
+            memo.push((key, x.clone()));
+        }
+        Some(x)
     }
 
     /// The actuation map `S = ∂u/∂a` at the closed posture `u` (module docs).
@@ -260,11 +331,16 @@ impl Linkage {
     /// Generalized gravity force on the actuated joints (N·m, or N), gravity `g` in the
     /// root frame: `Sᵀ Σ_l J_lᵀ m_l g` over every moving link of the linkage.
     pub fn gravity_torque(&self, u: &[f64], g: &Vector3<f64>) -> DVector<f64> {
+        self.gravity_torque_with(u, &self.actuation(u), g)
+    }
+
+    /// [`Self::gravity_torque`] with the actuation map `s` at `u` given.
+    pub fn gravity_torque_with(&self, u: &[f64], s: &DMatrix<f64>, g: &Vector3<f64>) -> DVector<f64> {
         let points = self.mass_points(u);
         let mut tau_u = DVector::zeros(self.coordinates.len());
         for (&(c, j, m, _), (_, p)) in self.masses.iter().zip(&points) {
             tau_u += self.tree_jacobian(c, u, p, j).transpose() * (g * m);
         }
-        self.actuation(u).transpose() * tau_u
+        s.transpose() * tau_u
     }
 }

@@ -2,7 +2,9 @@
 //! for every robot) against SiLVIA's closed form (`robots::Analytic`), in the same run,
 //! and against a physics step (issue #12: the general path should cost under 5 % of a
 //! step): forward kinematics + contact Jacobian of all six legs (the closed form's
-//! forward kinematics alone, for scale), and one leg's inverse kinematics.
+//! forward kinematics alone, for scale), and one leg's inverse kinematics; then SCALER,
+//! whose 5-bar legs solve their loops (`robots::Linkage`) in every forward kinematics,
+//! against its own physics step.
 //!
 //! Run: `cargo bench -p sim --bench kinematics`.
 
@@ -70,4 +72,46 @@ fn main() {
     println!("  IK, one leg (from its rest pose): analytic {:.2} µs, general chain {:.1} µs ({:.0}x; {:.1} % of a step)", analytic_ik * 1e6, general_ik * 1e6, general_ik / analytic_ik, general_ik / step * 100.0);
     println!("  IK tracking (from 0.01 rad off, no other seeds): general chain {:.2} µs ({:.0}x analytic; {:.1} % of a step)", tracking_ik * 1e6, tracking_ik / analytic_ik, tracking_ik / step * 100.0);
     println!("  target: FK + Jacobian of all limbs under 5 % of a physics step -> {}", if general_fk < 0.05 * step { "met" } else { "NOT met" });
+    scaler(n / 4, m);
+}
+
+/// SCALER (walking) standing: its physics step (two substeps, loop closures) against
+/// FK + contact Jacobian of its four closed legs and one leg's inverse kinematics.
+fn scaler(n: usize, m: usize) {
+    let dir = std::env::temp_dir().join(format!("chimney-bench-scaler-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("ground.toml"), "[ground]\nheight = 0.0\nmu = 0.8\n").unwrap();
+    let scenario = format!(
+        "name = \"bench\"\nrobot = \"scaler\"\nworld = {:?}\nseed = 0\nduration = 3.0\n\n[physics]\nbacklash = false\nfriction_in_bias_pass = true\nsubsteps = 2\n\n[stance]\nbody_position = [0.0, 0.0, 0.29]\npush = 0.005\npush_ramp = 1.0\nrelease = 1.0\n\n[stance.feet]\nLF = {{ ground = true, x = 0.1355, y = 0.31 }}\nRF = {{ ground = true, x = 0.1355, y = -0.31 }}\nLR = {{ ground = true, x = -0.1355, y = 0.31 }}\nRR = {{ ground = true, x = -0.1355, y = -0.31 }}\n\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0e-4\nmax_slip = 0.002\nmin_body_height = 0.1\nmax_torque_ratio = 1.0\n",
+        dir.join("ground.toml").display().to_string()
+    );
+    std::fs::write(dir.join("stand.toml"), scenario).unwrap();
+    let setup = Setup::load(dir.join("stand.toml")).unwrap();
+    let robot = &setup.robot;
+    let q: Vec<Vec<f64>> = setup.stance.footholds.iter().map(|h| h.as_ref().unwrap().q_touch.clone()).collect();
+    let mut run = Run::new(&setup, Default::default()).unwrap();
+    while run.physics().time < 2.0 {
+        run.step();
+    }
+    let step = per_call(2000, |_| run.step());
+    let down = -Vector3::z();
+    let fk = per_call(n, |i| {
+        for (l, leg) in robot.legs.iter().enumerate() {
+            let qq = [q[l][0] + 1e-9 * i as f64, q[l][1], q[l][2]];
+            black_box(leg.kinematics.foot_center(&qq));
+            black_box(leg.kinematics.contact_jacobian(&qq, &down));
+        }
+    });
+    let kin = &robot.legs[0].kinematics;
+    let target = kin.foot_center(&q[0]);
+    // Each target a little apart, so that no posture repeats (the linkage remembers its
+    // last few assemblies by their exact angles).
+    let ik = per_call(m / 4, |i| {
+        black_box(kin.inverse(&(target + Vector3::new(1e-7 * i as f64, 0.0, 0.0))).unwrap());
+    });
+    println!("SCALER (walking, 5-bar legs), single thread; a physics step standing (2 substeps): {:.1} µs", step * 1e6);
+    println!("  all 4 legs: FK + contact Jacobian through the linkages {:.2} µs ({:.1} % of a step)", fk * 1e6, fk / step * 100.0);
+    println!("  IK, one leg (from its rest pose): {:.1} µs ({:.1} % of a step)", ik * 1e6, ik / step * 100.0);
+    println!("  target: FK + Jacobian of all limbs under 5 % of a physics step -> {}", if fk < 0.05 * step { "met" } else { "NOT met" });
+    let _ = std::fs::remove_dir_all(&dir);
 }
