@@ -190,6 +190,44 @@ fn a_generated_hexapod_whose_tarsus_mimics_its_tibia_braces_as_the_compliance_mo
 }
 
 #[test]
+fn a_force_torque_sensor_at_an_ankle_reads_what_its_servo_holds() {
+    // The 4-joint hexapod braced, a six-axis sensor at LM's ankle (the tarsus link, at
+    // its joint): the wrench the wall and gravity put on the tarsus, about the ankle. At
+    // rest the ankle's servo holds exactly its moment about the joint's axis (y):
+    // τ_servo + M_y = 0, the servo's torque from its law, the sensor's from the contact
+    // impulses and the link's weight.
+    let dir = common::scratch("hexapod4-ft");
+    let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
+    let toml = std::fs::read_to_string(&robot).unwrap() + "[[ft_sensors]]\nname = \"LM_ankle\"\nlink = \"LM_tarsus\"\n";
+    std::fs::write(&robot, toml).unwrap();
+    let setup = Setup::load(silvia_brace(&dir, &robot, false, 3.0)).unwrap();
+    assert_eq!(setup.robot.ft_sensors[0].carries, ["LM_tarsus"]);
+    let mut run = Run::new(&setup, Default::default()).unwrap();
+    while run.physics().time < 2.0 {
+        run.step();
+    }
+    let r = run.readings().clone();
+    let w = r.force_torque[0];
+    let j = setup.robot.joint_index("LM_tarsus").unwrap();
+    let tau = run.servos()[j].torque();
+    println!("LM ankle: sensor force {:.3?} N, torque {:.4?} N·m; the ankle servo {tau:.4} N·m", w.force, w.torque);
+    assert!(tau.abs() > 1.0, "the ankle carries a real load ({tau} N·m)");
+    // Measured 4.2253 against 4.2252 N·m; asserted at 1 %.
+    assert!((w.torque[1] + tau).abs() < 0.01 * tau.abs(), "sensor M_y {} vs servo {tau}", w.torque[1]);
+    // Its force is the wall's on the foot and the tarsus's weight, in the tarsus's axes.
+    let leg = setup.robot.legs.iter().position(|l| l.name == "LM").unwrap();
+    let foot = run.feet()[leg].0.force();
+    let m = setup.robot.urdf.links.iter().find(|l| l.name == "LM_tarsus").unwrap().inertial.mass.value;
+    let pose = run.physics().pose_of(run.physics().ft[0].body);
+    let expected = pose.rotation.inverse() * (foot + nalgebra::Vector3::new(0.0, 0.0, -9.81 * m));
+    assert!((nalgebra::Vector3::from(w.force) - expected).norm() < 1e-6 * expected.norm().max(1.0), "{:?} vs {expected}", w.force);
+    // The IMU reads the body's orientation through the same interface (its last sample,
+    // taken at the step's start: the braced body is still).
+    let off = r.imu.angle_to(&run.physics().body_pose().rotation);
+    assert!(off < 1e-6, "IMU {off} rad off the body");
+}
+
+#[test]
 fn a_generated_hexapod_with_telescoping_tibias_braces_as_the_compliance_model_predicts() {
     // SiLVIA's leg whose tibia slides in and out along itself (a prismatic joint, ±5 cm).
     let mut joints = four_joint_legs();

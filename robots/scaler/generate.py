@@ -251,6 +251,11 @@ def robot_toml(climbing=False):
             out.append(f'[joints.{n}_finger]\nservo = "GOAT-gripper"\nbus = "{bus}"\nids = [{sid}]\n'
                        f'torque_limit = 20.0\nlimits = [{lo}, {hi}]\n\n')
             sid += 1
+    if climbing:
+        out.append('# The wrists\' force/torque sensors (section 3.1): each carries the wrist\'s last\n'
+                   '# link, the gripper and its finger.\n')
+        for n, _, _ in LEGS:
+            out.append(f'[[ft_sensors]]\nname = "{n}_wrist"\nlink = "{n}_wrist3"\n\n')
     return "".join(out)
 
 

@@ -39,6 +39,10 @@ pub struct RobotDescription {
     /// in the model); `<mimic>` joints of a body joint move with it.
     #[serde(default)]
     pub body_joints: Vec<BodyJointSpec>,
+    /// Six-axis force/torque sensors (SCALER's wrists, section 3.1): each measures the
+    /// wrench on a link and everything beyond it.
+    #[serde(default)]
+    pub ft_sensors: Vec<FtSensorSpec>,
     /// Which of the robot's collision shapes touch the world in the simulator: `all`
     /// (the default), or `feet` only, where the URDF's other shapes are stand-ins that
     /// must not (a mesh's bounding box around a leg that would hit a wall before its foot).
@@ -55,6 +59,19 @@ pub struct BodyJointSpec {
     /// Where its servo holds it, rad (or m); 0 if absent.
     #[serde(default)]
     pub angle: f64,
+}
+
+/// One force/torque sensor (robot.toml `ft_sensors`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FtSensorSpec {
+    pub name: String,
+    /// The URDF link on the sensor's tool side: the sensor carries it and what hangs
+    /// from it.
+    pub link: String,
+    /// The sensor's origin in that link's frame, m (its axes are the link's); the
+    /// link's origin if absent.
+    pub origin: Option<[f64; 3]>,
 }
 
 /// robot.toml `world_contact`.

@@ -162,6 +162,20 @@ pub struct RobotModel {
     /// The links the body joints move (and no leg joint): each one's mass, kg, and centre
     /// in the body frame at the body joints' angles, m.
     pub body_parts: Vec<(f64, nalgebra::Point3<f64>)>,
+    /// The force/torque sensors (robot.toml `ft_sensors`).
+    pub ft_sensors: Vec<FtSensor>,
+}
+
+/// A six-axis force/torque sensor: it carries `link` and every link beyond it, and
+/// reads the wrench the world and gravity put on them, at `origin` (link frame), in the
+/// link's axes.
+#[derive(Debug, Clone)]
+pub struct FtSensor {
+    pub name: String,
+    pub link: String,
+    pub origin: nalgebra::Point3<f64>,
+    /// `link` and the links beyond it.
+    pub carries: Vec<String>,
 }
 
 impl RobotModel {
@@ -470,7 +484,37 @@ impl RobotModel {
             legs[leg].flexures.sort_by_key(|f| f.segment);
         }
 
+        let mut ft_sensors: Vec<FtSensor> = Vec::new();
+        for (i, f) in desc.ft_sensors.iter().enumerate() {
+            let field = |x: &str| format!("ft_sensors[{i}].{x}");
+            if !urdf.links.iter().any(|l| l.name == f.link) {
+                return Err(RobotError::invalid(path, field("link"), format!("`{}` is not a link of {}", f.link, urdf_path.display())));
+            }
+            if ft_sensors.iter().any(|o| o.name == f.name) {
+                return Err(RobotError::invalid(path, field("name"), format!("`{}` names two sensors", f.name)));
+            }
+            let origin = f.origin.unwrap_or([0.0; 3]);
+            if !origin.iter().all(|x| x.is_finite()) {
+                return Err(RobotError::invalid(path, field("origin"), "must be a finite point, m"));
+            }
+            let mut carries = vec![f.link.clone()];
+            let mut k = 0;
+            while k < carries.len() {
+                let at = carries[k].clone();
+                carries.extend(urdf.joints.iter().filter(|j| j.parent.link == at).map(|j| j.child.link.clone()));
+                k += 1;
+            }
+            // A loop closure's joint force would cross the sensor unmeasured.
+            for leg in &legs {
+                if let Some(c) = leg.kinematics.linkage.iter().flat_map(|l| &l.closures).find(|c| carries.contains(&c.links[0]) != carries.contains(&c.links[1])) {
+                    return Err(RobotError::invalid(path, field("link"), format!("the loop closure between `{}` and `{}` would cross the sensor: mount it beyond the loop", c.links[0], c.links[1])));
+                }
+            }
+            ft_sensors.push(FtSensor { name: f.name.clone(), link: f.link.clone(), origin: nalgebra::Point3::from(origin), carries });
+        }
+
         Ok(RobotModel {
+            ft_sensors,
             name: desc.name,
             description_path: path.to_path_buf(),
             urdf_path,

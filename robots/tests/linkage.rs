@@ -186,6 +186,10 @@ fn scaler_climbing_matches_table_3_2_and_its_limbs_close() {
         assert!((mass - 1.57).abs() < 1e-9, "{}: {mass} kg", leg.name);
         check(&leg.name, &leg.kinematics, 15, 5);
     }
+    // A force/torque sensor at each wrist, carrying the wrist's last link, the gripper
+    // and its finger.
+    assert_eq!(r.ft_sensors.len(), 4);
+    assert_eq!(r.ft_sensors[0].carries, ["LF_wrist3", "LF_gripper", "LF_finger"]);
 }
 
 #[test]
@@ -360,4 +364,17 @@ fn a_body_joint_must_be_named_and_actuated() {
     assert!(e.contains("body_joints[0].joint") && e.contains("NoSuchJoint"), "{e}");
     let e = load(good.replace("body_joints = [{ joint = \"BodyTopleft_Joint\" }]", "body_joints = [{ joint = \"BodyTopleft_Joint\", angle = 2.0 }]"));
     assert!(e.contains("body_joints[0].angle"), "{e}");
+}
+
+#[test]
+fn a_force_torque_sensor_must_sit_on_a_link_and_beyond_any_loop() {
+    let dir = temp("ft-bad");
+    let e = generated(&dir, "[[ft_sensors]]\nname = \"x\"\nlink = \"nowhere\"\n", GENERATED_LOOP).unwrap_err().to_string();
+    assert!(e.contains("ft_sensors[0].link") && e.contains("nowhere"), "{e}");
+    // On link `e`, the closure from `b` would cross it.
+    let e = generated(&dir, "[[ft_sensors]]\nname = \"x\"\nlink = \"e\"\n", GENERATED_LOOP).unwrap_err().to_string();
+    assert!(e.contains("ft_sensors[0].link") && e.contains("loop closure"), "{e}");
+    // On the hip, the whole loop is beyond it: fine.
+    let r = generated(&dir, "[[ft_sensors]]\nname = \"x\"\nlink = \"hip\"\n", GENERATED_LOOP).unwrap();
+    assert_eq!(r.ft_sensors[0].carries.len(), 5);
 }

@@ -15,4 +15,5 @@ fn the_readme_robot_toml_parses() {
     assert_eq!((closed.joints.len(), closed.passive.len(), closed.loops.len()), (3, 2, 1));
     assert!(closed.loops[0].axis.is_some() && closed.loops[0].points.is_some());
     assert_eq!(desc.body_joints[0].joint, "body_yaw");
+    assert_eq!(desc.ft_sensors[0].link, "FL_calf");
 }

@@ -43,6 +43,16 @@ impl Touchable {
     }
 }
 
+/// A force/torque sensor in rapier: the body of its link, its origin there, and the
+/// bodies and colliders it carries.
+#[derive(Debug, Clone)]
+pub struct FtMount {
+    pub body: RigidBodyHandle,
+    pub origin: Point3<f64>,
+    pub bodies: Vec<RigidBodyHandle>,
+    pub colliders: Vec<ColliderHandle>,
+}
+
 /// One actuated joint of the robot in rapier.
 #[derive(Debug, Clone, Copy)]
 pub struct JointHandle {
@@ -83,6 +93,8 @@ pub struct Physics {
     pub flexures: Vec<JointHandle>,
     /// The legs with loop closures: their passive joints (`crate::linkages`).
     closed_legs: Vec<crate::linkages::ClosedLeg>,
+    /// Per `RobotModel::ft_sensors` entry: where it sits and what it carries.
+    pub ft: Vec<FtMount>,
     /// Each mimic joint that copies an actuated joint: its handle, the master's index in
     /// `joints`, multiplier and offset (for its start; the coupling holds it after).
     mimics: Vec<(JointHandle, usize, f64, f64)>,
@@ -232,8 +244,20 @@ impl Physics {
                 colliders[c].set_collision_groups(InteractionGroups::none());
             }
         }
-        let links = handles.links.iter().map(|l| l.body).collect();
-        let link_names = link_index.iter().map(|&i| urdf.links[i].name.clone()).collect();
+        let links: Vec<RigidBodyHandle> = handles.links.iter().map(|l| l.body).collect();
+        let link_names: Vec<String> = link_index.iter().map(|&i| urdf.links[i].name.clone()).collect();
+        let mut ft = Vec::new();
+        for f in &robot.ft_sensors {
+            let carried = |name: &String| f.carries.iter().any(|c| c == name || crate::structure::distal(c) == *name);
+            let ks: Vec<usize> = (0..links.len()).filter(|&k| carried(&link_names[k])).collect();
+            let body = link_names.iter().position(|n| *n == f.link).map(|k| links[k]).ok_or_else(|| urdf_err(format!("sensor `{}`: link `{}` has no body", f.name, f.link)))?;
+            ft.push(FtMount {
+                body,
+                origin: f.origin,
+                bodies: ks.iter().map(|&k| links[k]).collect(),
+                colliders: ks.iter().flat_map(|&k| handles.links[k].colliders.iter().map(|c| c.handle)).collect(),
+            });
+        }
 
         let mut physics = Physics {
             params,
@@ -256,6 +280,7 @@ impl Physics {
             feet,
             flexures,
             closed_legs,
+            ft,
             mimics,
             hold_rest: None,
             time: 0.0,

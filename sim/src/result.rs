@@ -87,6 +87,9 @@ pub struct RunResult {
     pub force_plan: Option<planners::force::ForcePlan>,
     /// The buses, when they are in the loop.
     pub bus: Option<BusMetrics>,
+    /// Each force/torque sensor's last reading (robot.toml `ft_sensors`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub ft_sensors: Vec<(String, crate::sensors::Wrench)>,
     /// What a climbing task did.
     pub climb: Option<ClimbMetrics>,
     /// The faults injected, and what the controller saw of them (only with `[faults]`).

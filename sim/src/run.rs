@@ -39,6 +39,8 @@ pub struct Run<'a> {
     feet: Vec<(FootContact, Point3<f64>)>,
     /// The IMU the controller reads.
     imu: Imu,
+    /// What the controller's sensors read after the last step.
+    readings: sensors::Readings,
     /// Servo alarms of the controller seen so far, and those no injected fault explains.
     alarms_seen: usize,
     other_alarms: Vec<OtherAlarm>,
@@ -79,12 +81,14 @@ impl<'a> Run<'a> {
             drive,
             task,
             feet: Vec::new(),
+            readings: sensors::Readings { imu: nalgebra::UnitQuaternion::identity(), angular_velocity: [0.0; 3], force_torque: Vec::new() },
             imu,
             alarms_seen: 0,
             other_alarms: Vec::new(),
             body_at_alarm: None,
         };
         run.feet = run.measure_feet();
+        run.readings = sensors::readings(&run.physics, run.imu.read());
         Ok(run)
     }
 
@@ -111,6 +115,11 @@ impl<'a> Run<'a> {
         &self.monitor
     }
     /// The contact and centre of every foot after the last step.
+    /// What the controller's sensors (IMU, force/torque) read after the last step.
+    pub fn readings(&self) -> &sensors::Readings {
+        &self.readings
+    }
+
     pub fn feet(&self) -> &[(FootContact, Point3<f64>)] {
         &self.feet
     }
@@ -167,6 +176,8 @@ impl<'a> Run<'a> {
             self.monitor.set_foothold(leg, on);
         }
         self.task.observe(t, &feet);
+        self.readings = sensors::readings(&self.physics, self.imu.read());
+        self.task.sense(t, &self.readings);
         // Each holding foot's sliding speed at its contact point.
         let sliding: Vec<f64> = feet
             .iter()
@@ -255,6 +266,7 @@ impl<'a> Run<'a> {
             joints: self.monitor.joint_metrics.clone(),
             force_plan: self.setup.stance.force_plan.clone(),
             bus: self.drive.metrics(),
+            ft_sensors: self.setup.robot.ft_sensors.iter().zip(&self.readings.force_torque).map(|(f, w)| (f.name.clone(), *w)).collect(),
             faults: self.fault_report(),
             climb: match report {
                 TaskReport::Climb(m) => Some(*m),

@@ -1,5 +1,6 @@
 //! What the simulator measures: foot contact forces (as a foot force sensor would
-//! read them) and the body state (as the IMU and a motion-capture system would).
+//! read them), six-axis force/torque sensors (SCALER's wrists), and the body state (as
+//! the IMU and a motion-capture system would).
 
 use crate::convert::to_na;
 use crate::physics::{Physics, Touchable};
@@ -122,4 +123,70 @@ pub fn foot_position(physics: &Physics, leg: usize) -> Point3<f64> {
 /// The IMU's orientation reading: the body's rotation in the world.
 pub fn imu(physics: &Physics) -> nalgebra::UnitQuaternion<f64> {
     physics.body_pose().rotation
+}
+
+/// A six-axis force/torque reading, in the sensor's axes: N and N·m about its origin.
+#[derive(Debug, Clone, Copy, Default, Serialize, PartialEq)]
+pub struct Wrench {
+    pub force: [f64; 3],
+    pub torque: [f64; 3],
+}
+
+/// What force/torque sensor `k` (`RobotModel::ft_sensors`) reads after the last step:
+/// the wrench the world's contacts and gravity put on what it carries, about its origin,
+/// in its link's axes. Quasi-static: the carried links' inertia is not in it (at rest,
+/// the wrench the sensor passes to the limb; moving, short of it by their `m·a`).
+pub fn force_torque(physics: &Physics, k: usize) -> Wrench {
+    let mount = &physics.ft[k];
+    let inv_dt = 1.0 / physics.params.dt as f64;
+    let pose = physics.pose_of(mount.body);
+    let origin = pose * mount.origin;
+    let (mut f, mut tau) = (Vector3::zeros(), Vector3::zeros());
+    for &c in &mount.colliders {
+        for pair in physics.narrow_phase.contact_pairs_with(c) {
+            let Some(rigid) = pair.rigid() else { continue };
+            let (other, sign) = if pair.collider1 == c { (pair.collider2, 1.0) } else { (pair.collider1, -1.0) };
+            if physics.touchable(other).is_none() {
+                continue;
+            }
+            let at1 = physics.colliders[pair.collider1].position();
+            for m in rigid.solver_manifolds() {
+                let dir1 = -m.data.normal;
+                let t1 = dir1.orthonormal_vector();
+                let t2 = dir1.cross(t1);
+                for p in &m.points {
+                    let on1 = dir1 * p.data.impulse + t1 * p.data.tangent_impulse.x + t2 * p.data.tangent_impulse.y;
+                    let force = to_na(on1) * sign * inv_dt;
+                    let at = Point3::from(to_na(at1.transform_point(p.local_p1)));
+                    f += force;
+                    tau += (at - origin).cross(&force);
+                }
+            }
+        }
+    }
+    let g = Vector3::new(0.0, 0.0, -physics.gravity);
+    for &b in &mount.bodies {
+        let body = &physics.bodies[b];
+        let weight = g * body.mass() as f64;
+        let com = Point3::from(to_na(body.center_of_mass()));
+        f += weight;
+        tau += (com - origin).cross(&weight);
+    }
+    let inv = pose.rotation.inverse();
+    Wrench { force: (inv * f).into(), torque: (inv * tau).into() }
+}
+
+/// What a controller's sensors read after a step (`Task::sense`): the body IMU
+/// (orientation, and angular velocity in the body frame) and each force/torque sensor.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Readings {
+    pub imu: nalgebra::UnitQuaternion<f64>,
+    pub angular_velocity: [f64; 3],
+    pub force_torque: Vec<Wrench>,
+}
+
+/// The readings after the last step, the IMU as `imu` reads it.
+pub fn readings(physics: &Physics, imu: nalgebra::UnitQuaternion<f64>) -> Readings {
+    let w = physics.body_pose().rotation.inverse() * physics.body_velocity().1;
+    Readings { imu, angular_velocity: w.into(), force_torque: (0..physics.ft.len()).map(|k| force_torque(physics, k)).collect() }
 }

@@ -111,6 +111,11 @@ pub trait Task {
     /// After each physics step, the feet's contacts and centres: what the task measures.
     fn observe(&mut self, _t: f64, _feet: &[(FootContact, Point3<f64>)]) {}
 
+    /// After each physics step, what the controller's sensors read (the IMU, the
+    /// force/torque sensors), for a controller that uses them (admittance on a wrist's
+    /// F/T sensor, eq 3.1).
+    fn sense(&mut self, _t: f64, _readings: &crate::sensors::Readings) {}
+
     /// What the task is doing at `t`, as an index that changes when it moves on to
     /// something else (`None`: nothing of its own yet), for the event log.
     fn activity(&self, _t: f64) -> Option<usize> {
