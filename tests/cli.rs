@@ -225,6 +225,10 @@ fn a_robot_that_cannot_be_is_exit_2_naming_the_element() {
         ("zero flexure axis", Box::new(|u| u), Box::new(|t: String| t.replacen("axis = [0.0, 1.0, 0.0]", "axis = [0.0, 0.0, 0.0]", 1)), vec!["robot.toml", "structure[0].axis"]),
         ("negative flexure stiffness", Box::new(|u| u), Box::new(|t: String| t.replacen("stiffness = 99.0", "stiffness = -99.0", 1)), vec!["robot.toml", "structure[0].stiffness"]),
         ("NaN flexure point", Box::new(|u| u), Box::new(|t: String| t.replacen("at = [0.0975, 0.0, 0.0]", "at = [nan, 0.0, 0.0]", 1)), vec!["robot.toml", "structure[0].at"]),
+        ("a loop closure naming a missing link", Box::new(|u| u), Box::new(|t: String| t.replacen("foot_link = \"LF_tibia\"", "foot_link = \"LF_tibia\"\nloops = [{ links = [\"LF_femur\", \"LF_hand\"] }]", 1)), vec!["robot.toml", "legs[0] (LF).loops[0].links", "LF_hand"]),
+        ("a passive joint no loop fixes", Box::new(|u| u), Box::new(|t: String| t.replacen("foot_link = \"LF_tibia\"", "foot_link = \"LF_tibia\"\npassive = [\"LF_ankle\"]", 1)), vec!["robot.toml", "legs[0] (LF).passive", "LF_ankle"]),
+        ("a body joint without a servo", Box::new(|u| u), Box::new(|t: String| t.replacen("body_link = \"body\"", "body_link = \"body\"\nbody_joints = [{ joint = \"waist\" }]", 1)), vec!["robot.toml", "body_joints[0].joint", "waist"]),
+        ("a sensor on no link", Box::new(|u| u), Box::new(|t: String| t + "\n[[ft_sensors]]\nname = \"wrist\"\nlink = \"LF_hand\"\n"), vec!["robot.toml", "ft_sensors[0].link", "LF_hand"]),
     ];
     for (what, urdf, toml, words) in cases {
         let dir = common::scratch(&format!("cli-robot-{}", what.replace(' ', "-")));

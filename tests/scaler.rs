@@ -57,18 +57,12 @@ fn scaler_walking_stands_with_a_3_kg_payload_through_the_buses() {
 
 #[test]
 fn scaler_walking_braces_between_two_walls() {
-    // Walls 0.72 m apart: each foot 0.22 m outward of its shoulder and 0.2 m below the
-    // body's plane, pushed 2 cm into its wall (53 N a foot; the scenario's
-    // success criteria keep every servo within its torque).
-    let dir = common::scratch("scaler-brace");
-    let robot = Path::new(robots::ROBOTS_DIR).join("scaler/robot.toml");
-    let world = dir.join("walls.toml");
-    std::fs::write(&world, "[ground]\nheight = 0.0\nmu = 0.8\n\n[chimney]\ndistance = 0.72\nalpha_deg = 0.0\nmu = 1.0\nwidth = 2.0\nheight = 2.0\n").unwrap();
-    let feet = [("LF", "left", 0.1355, -0.2), ("RF", "right", 0.1355, -0.2), ("LR", "left", -0.1355, -0.2), ("RR", "right", -0.1355, -0.2)];
-    let path = stands::brace_scenario(&dir, &robot, &world, &feet, 0.5, 0.02, true, 3.0);
-    let text = std::fs::read_to_string(&path).unwrap().replace("[physics]\nbacklash = false\n", &format!("[physics]\nbacklash = false\n{LOOPS}"));
-    std::fs::write(&path, text).unwrap();
-    let setup = Setup::load(&path).unwrap();
+    // worlds/scenarios/scaler_brace.toml: walls 0.72 m apart, each foot 0.22 m outward of
+    // its shoulder and 0.2 m below the body's plane, pushed 2 cm into its wall (53 N a
+    // foot; the scenario's success criteria keep every servo within its torque), two
+    // substeps (see `LOOPS`). Without gear play, as the model.
+    let setup = Setup::plan(common::without_play(common::root().join("worlds/scenarios/scaler_brace.toml"))).unwrap();
+    assert_eq!(setup.scenario.physics.substeps, 2);
     for (leg, hold) in setup.robot.legs.iter().zip(&setup.stance.footholds) {
         println!("{}: touching at {:.3?} rad", leg.name, hold.as_ref().unwrap().q_touch);
     }

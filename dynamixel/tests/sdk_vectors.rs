@@ -179,13 +179,18 @@ fn parser_and_bus_survive_a_mutated_corpus() {
 }
 
 #[test]
-fn a_joint_servo_supports_the_position_modes_only() {
-    let mut d = Device::new(Model::Mx106, 1);
-    d.ideal = false;
-    assert_eq!(d.write(11, &[4]), Ok(()));
-    assert_eq!(d.write(11, &[3]), Ok(()));
-    for mode in [0u8, 1, 5, 16] {
-        assert_eq!(d.write(11, &[mode]), Err(0x04), "mode {mode}");
+fn a_joint_servo_supports_the_modes_the_simulator_gives_a_law() {
+    // Velocity (1), position (3), extended position (4), current-based position (5):
+    // sim::hardware's laws; current (0) and PWM (16) are refused.
+    for model in [Model::Mx106, Model::Xm430W350] {
+        let mut d = Device::new(model, 1);
+        d.ideal = false;
+        for mode in [1u8, 4, 5, 3] {
+            assert_eq!(d.write(11, &[mode]), Ok(()), "{model:?} mode {mode}");
+        }
+        for mode in [0u8, 16] {
+            assert_eq!(d.write(11, &[mode]), Err(0x04), "{model:?} mode {mode}");
+        }
+        assert_eq!(d.table.get(11), 3);
     }
-    assert_eq!(d.table.get(11), 3);
 }
