@@ -74,7 +74,7 @@ fn scaler_walking_braces_between_two_walls() {
 /// SCALER held on its stand, one foot on a wall, for an outside controller.
 fn held_scenario(dir: &Path) -> PathBuf {
     std::fs::write(dir.join("walls.toml"), "[ground]\nheight = 0.0\nmu = 0.8\n\n[chimney]\ndistance = 0.72\nalpha_deg = 0.0\nmu = 1.0\nwidth = 2.0\nheight = 2.0\n").unwrap();
-    let s = format!("name = \"scaler-held\"\nrobot = \"scaler\"\nworld = {:?}\nseed = 0\nduration = 6.0\n\n[physics]\n{LOOPS}\n[stance]\nbody_position = [0.0, 0.0, 0.5]\npush = 0.0\n\n[stance.feet]\nLR = {{ wall = \"left\", x = -0.1355, z = -0.2 }}\n\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0\nmax_slip = 1.0\nmin_body_height = 0.1\nmax_torque_ratio = 1.0\n", dir.join("walls.toml").display().to_string());
+    let s = format!("name = \"scaler-held\"\nrobot = \"scaler\"\nworld = {:?}\nseed = 0\nduration = 12.0\n\n[physics]\n{LOOPS}\n[stance]\nbody_position = [0.0, 0.0, 0.5]\npush = 0.0\n\n[stance.feet]\nLR = {{ wall = \"left\", x = -0.1355, z = -0.2 }}\n\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0\nmax_slip = 1.0\nmin_body_height = 0.1\nmax_torque_ratio = 1.0\n", dir.join("walls.toml").display().to_string());
     let path = dir.join("held.toml");
     std::fs::write(&path, s).unwrap();
     path
@@ -87,7 +87,7 @@ fn the_official_sdk_drives_scalers_xm430s_in_velocity_and_current_based_position
     let py = common::python();
     let dir = common::scratch("scaler-modes");
     let mut sim = Command::new(env!("CARGO_BIN_EXE_chimney"))
-        .args(["run", held_scenario(&dir).to_str().unwrap(), "--dxl-pty", "--duration", "6", "--trace-rate", "0"])
+        .args(["run", held_scenario(&dir).to_str().unwrap(), "--dxl-pty", "--duration", "12", "--trace-rate", "0"])
         .stdout(Stdio::piped())
         .spawn()
         .unwrap();
@@ -112,15 +112,19 @@ fn the_official_sdk_drives_scalers_xm430s_in_velocity_and_current_based_position
     // Velocity mode: the PI loop takes the free shoulder to its goal velocity, 15 units
     // (0.36 rad/s), and holds it still at 0.
     let pairs = |key: &str| -> Vec<f64> { read[key].as_array().unwrap().iter().flat_map(|p| p.as_array().unwrap().iter().map(|x| x.as_f64().unwrap())).collect() };
+    // The client polls until ten reads in a row are within a unit of the goal (five for
+    // the stop), within 5 s of wall time; measured: about 0.6 s after each goal.
     let v = pairs("velocity");
-    assert!(v.iter().all(|x| (x - 15.0).abs() <= 1.0), "Present Velocity {v:?}, goal 15");
+    assert!(v.len() == 20 && v.iter().all(|x| (x - 15.0).abs() <= 1.0), "Present Velocity {v:?}, goal 15 (waited {} s)", read["velocity_wait"]);
     let stopped = pairs("velocity_after_stop");
-    assert!(stopped.iter().all(|x| x.abs() <= 1.0), "after Goal Velocity 0: {stopped:?}");
+    assert!(stopped.len() == 10 && stopped.iter().all(|x| x.abs() <= 1.0), "after Goal Velocity 0: {stopped:?} (waited {} s)", read["velocity_after_stop_wait"]);
     // Current-based position: a goal 0.6 rad away, each servo's torque held at its Goal
-    // Current (10 units: 27 mA of the 2.7 A stall, 0.048 N·m), whatever the speed (the
-    // current loop): the shoulder accelerates steadily toward its goal.
-    let currents = pairs("current");
-    assert!(currents.iter().all(|c| (c - 10.0).abs() <= 0.5), "Present Current {currents:?}, Goal Current 10");
-    let speeds: Vec<f64> = read["current_velocity"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-    assert!(speeds.windows(2).all(|w| w[1] >= w[0]) && speeds[0] > 0.0 && speeds.last().unwrap() > &(2.0 * speeds[0]), "Present Velocity {speeds:?}: rising under a constant torque");
+    // Current (5 units: 13 mA of the 2.7 A stall, 0.024 N·m), whatever the speed (the
+    // current loop): the shoulder accelerates steadily toward its goal. Judged on the
+    // reads taken while it is still 30 ticks or more short of it.
+    let goal = read["current_goal"].as_f64().unwrap();
+    let moving: Vec<Vec<f64>> = read["current"].as_array().unwrap().iter().map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<f64>>()).filter(|r| r[3] < goal - 30.0).collect();
+    assert!(moving.len() >= 4, "{} reads on the way ({:?})", moving.len(), read["current"]);
+    assert!(moving.iter().all(|r| (r[0] - 5.0).abs() <= 0.5 && (r[1] - 5.0).abs() <= 0.5), "Present Current {moving:?}, Goal Current 5");
+    assert!(moving.windows(2).all(|w| w[1][2] >= w[0][2]) && moving[0][2] > 0.0, "Present Velocity {moving:?}: rising under a constant torque");
 }

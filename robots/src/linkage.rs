@@ -52,6 +52,22 @@ pub struct Linkage {
     masses: Vec<(usize, usize, f64, Vector3<f64>)>,
     /// The last few assemblies, by their exact actuated posture.
     memo: Memo,
+    /// The closed form, where the linkage is a planar loop of two passive joints.
+    pub planar: Option<Planar>,
+}
+
+/// A planar loop in closed form (a 5-bar): one closure, each of its two chains ending in
+/// a passive revolute joint, the two joints' axes parallel. The actuated joints place
+/// the passive joints; each passive joint's link swings the closure point on a circle
+/// about it, and the loop closes where the two circles meet, on the side it closes at
+/// the reference (the assembly mode). Used in place of Gauss-Newton where
+/// robots/tests/linkage.rs shows the two equal.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Planar {
+    /// Each side's passive joint: its index in `coordinates`, and in its chain's joints.
+    side: [(usize, usize); 2],
+    /// Which of the two intersections: +1 or −1 (`(n × d̂) · (C − base)` at the reference).
+    mode: f64,
 }
 
 /// A closed posture and its actuation map.
@@ -144,7 +160,7 @@ impl Linkage {
                 }
             }
         }
-        let mut linkage = Linkage { chains, coordinates, actuated: actuated_idx, passive: passive_idx, closures, reference: Vec::new(), slots, masses, memo: Memo::default() };
+        let mut linkage = Linkage { chains, coordinates, actuated: actuated_idx, passive: passive_idx, closures, reference: Vec::new(), slots, masses, memo: Memo::default(), planar: None };
         linkage.reference = vec![0.0; linkage.coordinates.len()];
         let mut zero = linkage.reference.clone();
         let gap = linkage.residual(&zero).norm();
@@ -165,6 +181,7 @@ impl Linkage {
             ));
         }
         linkage.reference = closed;
+        linkage.planar = linkage.recognise_planar();
         Ok(linkage)
     }
 
@@ -288,7 +305,10 @@ impl Linkage {
                 return Some(x.clone());
             }
         }
-        let u = self.follow(&self.reference, a)?;
+        let u = match self.planar {
+            Some(p) => self.solve_planar(&p, a)?,
+            None => self.follow(&self.reference, a)?,
+        };
         let s = self.actuation(&u);
         let x: Assembly = std::sync::Arc::new((u, s));
         if let Ok(mut memo) = self.memo.0.lock() {
@@ -298,6 +318,96 @@ impl Linkage {
             memo.push((key, x.clone()));
         }
         Some(x)
+    }
+
+    /// The tree's coordinates at actuated `a` by Gauss-Newton, followed from the
+    /// reference (the general path, whatever the loops).
+    pub fn assemble_general(&self, a: &[f64]) -> Option<Vec<f64>> {
+        self.follow(&self.reference, a)
+    }
+
+    /// Each side's circle at `u` (its passive joints' own angles do not move it): the
+    /// passive joint's origin, its axis, and the closure point relative to the origin
+    /// with the joint at zero, all in the root frame.
+    fn circles(&self, p: &Planar, u: &[f64]) -> [(Point3<f64>, Vector3<f64>, Vector3<f64>); 2] {
+        [0, 1].map(|e| {
+            let c = 1 + e;
+            let chain = &self.chains[c];
+            let mut q = self.chain_coordinates(c, u);
+            let (_, ji) = p.side[e];
+            let col = chain.coordinate_of()[ji].0;
+            q[col] = 0.0;
+            let (frames, tip) = chain.frames(&q);
+            let f = frames[ji];
+            let o = f * Point3::origin();
+            let n = f.rotation * chain.joints[ji].axis.into_inner();
+            (o, n, tip * self.closures[0].points[e] - o)
+        })
+    }
+
+    /// The planar closed form, if this linkage is one (see [`Planar`]).
+    fn recognise_planar(&self) -> Option<Planar> {
+        if self.closures.len() != 1 || self.passive.len() != 2 {
+            return None;
+        }
+        let mut side = [(0, 0); 2];
+        for e in 0..2 {
+            let chain = &self.chains[1 + e];
+            let ji = chain.joints.len().checked_sub(1)?;
+            let j = &chain.joints[ji];
+            if j.motion != crate::chain::Motion::Revolute || j.mimic.is_some() {
+                return None;
+            }
+            let k = self.slots[1 + e][chain.coordinate_of()[ji].0];
+            if !self.passive.contains(&k) {
+                return None;
+            }
+            side[e] = (k, ji);
+        }
+        if side[0].0 == side[1].0 {
+            return None;
+        }
+        let mut p = Planar { side, mode: 1.0 };
+        let [(o1, n1, _), (o2, n2, _)] = self.circles(&p, &self.reference);
+        if n1.cross(&n2).norm() > 1e-9 || self.residual(&self.reference).norm() > CLOSED {
+            return None;
+        }
+        let closed = self.chains[1].point(&self.chain_coordinates(1, &self.reference), &self.closures[0].points[0]);
+        let n = n1.normalize();
+        let d = (o2 - o1) - n * (o2 - o1).dot(&n);
+        p.mode = if n.cross(&d).dot(&(closed - o1)) >= 0.0 { 1.0 } else { -1.0 };
+        // The closed form must reproduce the reference.
+        let u = self.solve_planar(&p, &self.actuated.iter().map(|&k| self.reference[k]).collect::<Vec<_>>())?;
+        (self.residual(&u).norm() < 1e-10).then_some(p)
+    }
+
+    /// The planar closed form at actuated `a` (`None` where the circles do not meet).
+    fn solve_planar(&self, p: &Planar, a: &[f64]) -> Option<Vec<f64>> {
+        let mut u = self.reference.clone();
+        for (i, &k) in self.actuated.iter().enumerate() {
+            u[k] = a[i];
+        }
+        let [(o1, n1, w1), (o2, n2, w2)] = self.circles(p, &u);
+        let n = n1.normalize();
+        let flat = |v: Vector3<f64>| v - n * v.dot(&n);
+        let (r1, r2) = (flat(w1).norm(), flat(w2).norm());
+        let d = flat(o2 - o1);
+        let dist = d.norm();
+        if !(dist > 0.0) || dist > r1 + r2 || dist < (r1 - r2).abs() {
+            return None;
+        }
+        let along = (r1 * r1 - r2 * r2 + dist * dist) / (2.0 * dist);
+        let h = (r1 * r1 - along * along).max(0.0).sqrt();
+        let dh = d / dist;
+        let c = o1 + dh * along + n.cross(&dh) * (p.mode * h);
+        for (e, (o, axis, w)) in [(o1, n1, w1), (o2, n2, w2)].into_iter().enumerate() {
+            let (from, to) = (flat(w), flat(c - o));
+            let mut theta = axis.normalize().dot(&from.cross(&to)).atan2(from.dot(&to));
+            let k = p.side[e].0;
+            theta += std::f64::consts::TAU * ((self.reference[k] - theta) / std::f64::consts::TAU).round();
+            u[k] = theta;
+        }
+        Some(u)
     }
 
     /// The actuation map `S = ∂u/∂a` at the closed posture `u` (module docs).

@@ -91,6 +91,23 @@ fn temp(name: &str) -> PathBuf {
     d
 }
 
+/// The planar closed form (`robots::linkage::Planar`, a 5-bar's circle intersection)
+/// equals Gauss-Newton's assembly at `n` random postures the linkage closes at.
+fn closed_form_is_the_general_one(name: &str, leg: &LegKinematics, n: usize, seed: u64) {
+    let link = leg.linkage.as_ref().unwrap();
+    assert!(link.planar.is_some(), "{name}: a planar loop");
+    let mut rng = Rng(seed);
+    let (mut worst, mut done) = (0.0f64, 0);
+    while done < n {
+        let a: Vec<f64> = leg.limits.iter().zip(&leg.reference).map(|(l, r)| ((r - 0.6).max(l[0])) + rng.unit() * ((r + 0.6).min(l[1]) - (r - 0.6).max(l[0]))).collect();
+        let (Some(fast), Some(general)) = (link.assemble(&a), link.assemble_general(&a)) else { continue };
+        worst = worst.max(fast.iter().zip(&general).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max));
+        done += 1;
+    }
+    println!("{name}: the closed form within {worst:.1e} rad of Gauss-Newton at {n} postures");
+    assert!(worst < 1e-9, "{name}: closed form {worst} rad off");
+}
+
 /// The leg's loops close, its Jacobian equals finite differences of the foot through the
 /// linkage, IK round-trips, and gravity's torque is the potential's gradient, at `n`
 /// random postures inside 80 % of the limits that the linkage can assemble.
@@ -165,6 +182,7 @@ fn scaler_walking_matches_table_3_2_and_its_5_bar_legs_close() {
     assert!(r.joints.iter().all(|j| j.model_number == Some(1020) && j.ids.len() == 2 && (j.law.torque_max - 9.6).abs() < 1e-9));
     for leg in &r.legs {
         check(&leg.name, &leg.kinematics, 20, 7);
+        closed_form_is_the_general_one(&leg.name, &leg.kinematics, 50, 17);
     }
 }
 
@@ -185,6 +203,7 @@ fn scaler_climbing_matches_table_3_2_and_its_limbs_close() {
         let mass: f64 = leg.kinematics.mass_points(&leg.rest).iter().map(|m| m.0).sum();
         assert!((mass - 1.57).abs() < 1e-9, "{}: {mass} kg", leg.name);
         check(&leg.name, &leg.kinematics, 15, 5);
+        closed_form_is_the_general_one(&leg.name, &leg.kinematics, 20, 19);
     }
     // A force/torque sensor at each wrist, carrying the wrist's last link, the gripper
     // and its finger.
@@ -203,6 +222,7 @@ fn a_generated_5_bar_leg_closes_from_an_unassembled_zero() {
     assert!(link.residual(&[0.0; 5]).norm() > 0.01);
     assert!(link.residual(&link.reference).norm() < 1e-12);
     check("generated", leg, 30, 11);
+    closed_form_is_the_general_one("generated", leg, 50, 13);
 }
 
 /// Stiffness through the linkage: the compliance `J K⁻¹ Jᵀ` (eq 4.7) with `J` through the
@@ -341,6 +361,8 @@ fn scaler_as_climbsim_models_it_loads_with_its_body_joint_loops_and_grippers() {
     for leg in &r.legs {
         let l = leg.kinematics.linkage.as_ref().expect("a 5-bar");
         assert_eq!((leg.kinematics.dof(), l.passive.len()), (6, 2));
+        // Its loops keep a gap (rounded frames): no closed form, Gauss-Newton.
+        assert!(l.planar.is_none());
         // Its 5-bars' frames are rounded (CAD export): each keeps a gap of a few
         // micrometres that no passive joint moves.
         println!("{}: gap at rest {:.2e} m", leg.name, l.residual(&l.reference).norm());

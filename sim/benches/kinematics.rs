@@ -102,6 +102,15 @@ fn scaler(n: usize, m: usize) {
             black_box(leg.kinematics.contact_jacobian(&qq, &down));
         }
     });
+    // One leg's loop solved by the planar closed form (what FK uses) and by the general
+    // Gauss-Newton from the reference, fresh angles each call.
+    let link = robot.legs[0].kinematics.linkage.as_ref().expect("a 5-bar");
+    let assemble_fast = per_call(n, |i| {
+        black_box(link.assemble(&[q[0][0] + 1e-9 * i as f64, q[0][1], q[0][2]]));
+    });
+    let assemble_general = per_call(n, |i| {
+        black_box(link.assemble_general(&[q[0][0] + 1e-9 * i as f64, q[0][1], q[0][2]]));
+    });
     let kin = &robot.legs[0].kinematics;
     let target = kin.foot_center(&q[0]);
     // Each target a little apart, so that no posture repeats (the linkage remembers its
@@ -111,6 +120,7 @@ fn scaler(n: usize, m: usize) {
     });
     println!("SCALER (walking, 5-bar legs), single thread; a physics step standing (2 substeps): {:.1} µs", step * 1e6);
     println!("  all 4 legs: FK + contact Jacobian through the linkages {:.2} µs ({:.1} % of a step)", fk * 1e6, fk / step * 100.0);
+    println!("  one leg's loop closed: planar closed form + actuation map {:.2} µs; Gauss-Newton alone {:.2} µs ({:.1}x)", assemble_fast * 1e6, assemble_general * 1e6, assemble_general / assemble_fast);
     println!("  IK, one leg (from its rest pose): {:.1} µs ({:.1} % of a step)", ik * 1e6, ik / step * 100.0);
     println!("  target: FK + Jacobian of all limbs under 5 % of a physics step -> {}", if fk < 0.05 * step { "met" } else { "NOT met" });
     let _ = std::fs::remove_dir_all(&dir);

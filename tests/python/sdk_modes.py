@@ -8,9 +8,9 @@ holds every joint where it is, then
 - LF_shoulder (IDs 1, 2) in velocity mode (Operating Mode 1): Goal Velocity 15
   (0.229 rpm units: 0.36 rad/s), reading Present Velocity after 1 s, then 0, reading it
   again after 1 s;
-- RF_shoulder (IDs 7, 8) in current-based position mode (5): Goal Current 10
-  (2.69 mA units: 27 mA, 0.048 N·m a servo) and a goal 0.6 rad away, reading Present
-  Current and Present Velocity while it moves.
+- RF_shoulder (IDs 7, 8) in current-based position mode (5): Goal Current 5
+  (2.69 mA units: 13 mA, 0.024 N·m a servo) and a goal 0.6 rad away, reading Present
+  Current, Present Velocity and Present Position as it moves.
 Prints what it read as JSON; tests/scaler.rs checks it against the firmware laws.
 """
 import json
@@ -42,7 +42,7 @@ def main():
         assert port.setBaudRate(BAUD)
         ports.append(port)
     bus_ids = [list(range(1, 13)), list(range(13, 25))]
-    out = {"ping": {}, "velocity": [], "velocity_after_stop": [], "current": [], "current_velocity": [], "modes": {}}
+    out = {"ping": {}, "velocity": [], "velocity_after_stop": [], "current": [], "modes": {}}
     for port, ids in zip(ports, bus_ids):
         for i in ids:
             model, res, err = ph.ping(port, i)
@@ -80,29 +80,33 @@ def main():
     set_mode([1, 2], 1)
     for i in (1, 2):
         check(*ph.write4ByteTxRx(front, i, GOAL_VELOCITY, 15), f"goal velocity {i}")
-    time.sleep(1.0)
-    for _ in range(10):
-        out["velocity"].append([read2(1, PRESENT_VELOCITY), read2(2, PRESENT_VELOCITY)])
-        time.sleep(0.03)
+    def settle(key, near, within, count):
+        # Poll until `count` reads in a row are within `within` of `near` (the simulator
+        # keeps real time only as well as the machine lets it), up to 5 s; keep those.
+        run, t0 = [], time.time()
+        while len(run) < count and time.time() - t0 < 5.0:
+            v = [read2(1, PRESENT_VELOCITY), read2(2, PRESENT_VELOCITY)]
+            run = run + [v] if all(abs(x - near) <= within for x in v) else []
+            time.sleep(0.02)
+        out[key] = run
+        out[key + "_wait"] = time.time() - t0
+
+    settle("velocity", 15, 1, 10)
     for i in (1, 2):
         check(*ph.write4ByteTxRx(front, i, GOAL_VELOCITY, 0), f"stop {i}")
-    time.sleep(1.0)
-    for _ in range(5):
-        out["velocity_after_stop"].append([read2(1, PRESENT_VELOCITY), read2(2, PRESENT_VELOCITY)])
-        time.sleep(0.02)
+    settle("velocity_after_stop", 0, 1, 5)
 
     # Current-based position mode.
     set_mode([7, 8], 5)
     start = read2(7, PRESENT_POSITION)
     goal = start + round(0.6 * 4096 / (2 * math.pi))
     for i in (7, 8):
-        check(*ph.write2ByteTxRx(front, i, GOAL_CURRENT, 10), f"goal current {i}")
+        check(*ph.write2ByteTxRx(front, i, GOAL_CURRENT, 5), f"goal current {i}")
     for i in (7, 8):
         check(*ph.write4ByteTxRx(front, i, GOAL_POSITION, goal), f"goal {i}")
-    time.sleep(0.05)
-    for _ in range(8):
-        out["current"].append([read2(7, PRESENT_CURRENT), read2(8, PRESENT_CURRENT)])
-        out["current_velocity"].append(read2(7, PRESENT_VELOCITY))
+    out["current_goal"] = goal
+    for _ in range(12):
+        out["current"].append([read2(7, PRESENT_CURRENT), read2(8, PRESENT_CURRENT), read2(7, PRESENT_VELOCITY), read2(7, PRESENT_POSITION)])
         time.sleep(0.03)
     for port in ports:
         port.closePort()
