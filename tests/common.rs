@@ -64,3 +64,38 @@ pub fn python() -> String {
         })
         .clone()
 }
+
+/// `chimney run SCENARIO --dxl-pty` with `extra` flags, its `buses` buses on
+/// pseudo-terminals for an outside client: runs `client` (a script under tests/python)
+/// with the buses' paths in order, waits for both, and returns what the client printed
+/// (JSON).
+pub fn run_with_sdk_client(scenario: &str, buses: usize, extra: &[&str], client: &str) -> serde_json::Value {
+    use std::io::{BufRead, BufReader};
+    use std::process::{Command, Stdio};
+    let py = python();
+    let probe = Command::new(&py).args(["-c", "import dynamixel_sdk"]).output();
+    assert!(
+        probe.as_ref().is_ok_and(|o| o.status.success()),
+        "{py} cannot import dynamixel_sdk: run .ci/run, or `pip install dynamixel-sdk==4.1.0` and set CHIMNEY_PYTHON"
+    );
+    let mut sim = Command::new(env!("CARGO_BIN_EXE_chimney"))
+        .args(["run", scenario, "--dxl-pty"])
+        .args(extra)
+        .current_dir(root())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(sim.stdout.take().unwrap()).lines();
+    let mut paths = Vec::new();
+    while paths.len() < buses {
+        let line = lines.next().expect("chimney printed the pty paths").unwrap();
+        if let Some(p) = line.strip_prefix("bus ").and_then(|l| l.rsplit(' ').next()) {
+            paths.push(p.to_owned());
+        }
+    }
+    let out = Command::new(&py).arg(root().join("tests/python").join(client)).args(&paths).output().unwrap();
+    assert!(out.status.success(), "SDK client failed: {}", String::from_utf8_lossy(&out.stderr));
+    for _ in lines {}
+    sim.wait().unwrap();
+    serde_json::from_slice(&out.stdout).unwrap()
+}

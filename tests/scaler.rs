@@ -82,28 +82,8 @@ fn held_scenario(dir: &Path) -> PathBuf {
 
 #[test]
 fn the_official_sdk_drives_scalers_xm430s_in_velocity_and_current_based_position_modes() {
-    use std::io::{BufRead, BufReader};
-    use std::process::{Command, Stdio};
-    let py = common::python();
     let dir = common::scratch("scaler-modes");
-    let mut sim = Command::new(env!("CARGO_BIN_EXE_chimney"))
-        .args(["run", held_scenario(&dir).to_str().unwrap(), "--dxl-pty", "--duration", "12", "--trace-rate", "0"])
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(sim.stdout.take().unwrap()).lines();
-    let mut paths = Vec::new();
-    while paths.len() < 2 {
-        let line = lines.next().expect("chimney printed the pty paths").unwrap();
-        if let Some(p) = line.strip_prefix("bus ").and_then(|l| l.rsplit(' ').next()) {
-            paths.push(p.to_owned());
-        }
-    }
-    let client = Command::new(&py).arg(common::root().join("tests/python/sdk_modes.py")).args(&paths).output().unwrap();
-    assert!(client.status.success(), "SDK client failed: {}", String::from_utf8_lossy(&client.stderr));
-    for _ in lines {}
-    sim.wait().unwrap();
-    let read: serde_json::Value = serde_json::from_slice(&client.stdout).unwrap();
+    let read = common::run_with_sdk_client(held_scenario(&dir).to_str().unwrap(), 2, &["--duration", "12", "--trace-rate", "0"], "sdk_modes.py");
     println!("{read}");
     assert_eq!(read["ping"].as_object().unwrap().len(), 24);
     assert!(read["ping"].as_object().unwrap().values().all(|m| m == 1020), "every servo an XM430-W350");

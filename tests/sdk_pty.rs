@@ -5,43 +5,11 @@
 
 mod common;
 
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
-
-fn python() -> String {
-    common::python()
-}
-
 #[test]
 fn the_official_sdk_drives_the_simulated_robot_over_ptys() {
-    let py = python();
-    let probe = Command::new(&py).args(["-c", "import dynamixel_sdk"]).output();
-    assert!(
-        probe.as_ref().is_ok_and(|o| o.status.success()),
-        "{py} cannot import dynamixel_sdk: run .ci/run, or `pip install dynamixel-sdk==4.1.0` and set CHIMNEY_PYTHON"
-    );
     let dir = common::scratch("pty");
     let json = dir.join("run.json");
-    let mut sim = Command::new(env!("CARGO_BIN_EXE_chimney"))
-        .args(["run", "worlds/scenarios/brace.toml", "--dxl-pty", "--duration", "4", "--trace-rate", "0", "--json"])
-        .arg(&json)
-        .current_dir(common::root())
-        .stdout(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(sim.stdout.take().unwrap()).lines();
-    let mut paths = Vec::new();
-    while paths.len() < 2 {
-        let line = lines.next().expect("chimney printed the pty paths").unwrap();
-        if let Some(p) = line.strip_prefix("bus ").and_then(|l| l.rsplit(' ').next()) {
-            paths.push(p.to_owned());
-        }
-    }
-    let client = Command::new(&py).arg(common::root().join("tests/python/sdk_client.py")).args(&paths).output().unwrap();
-    assert!(client.status.success(), "SDK client failed: {}", String::from_utf8_lossy(&client.stderr));
-    for _ in lines {}
-    sim.wait().unwrap();
-    let read: serde_json::Value = serde_json::from_slice(&client.stdout).unwrap();
+    let read = common::run_with_sdk_client("worlds/scenarios/brace.toml", 2, &["--duration", "4", "--trace-rate", "0", "--json", json.to_str().unwrap()], "sdk_client.py");
     let result: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
 
     // Every servo answers its ping as an MX-106 (2.0 firmware, model 321).

@@ -5,21 +5,13 @@
 //! gravity's torque on the servos is the gradient of the potential energy of every link
 //! (the loop's too), and bad loop descriptions are clear errors naming the field.
 
+mod common;
+
 use nalgebra::{DMatrix, Point3, Vector3};
 use robots::{LegKinematics, RobotModel};
 use std::path::{Path, PathBuf};
 
-/// A small deterministic generator (SplitMix64) for joint samples.
-struct Rng(u64);
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use common::Rng;
 
 fn scaler() -> RobotModel {
     RobotModel::load(robots::find_robot("scaler", Path::new(".")).unwrap()).unwrap()
