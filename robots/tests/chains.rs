@@ -4,13 +4,11 @@
 //! a hexapod with 4-DoF legs, with fixed joints, joint offsets, a prismatic foot and a
 //! mimic joint), and on public URDFs not written for chimney (../shared/robots).
 
-mod common;
-
 use nalgebra::{DMatrix, Point3};
 use robots::chain::{Chain, IkSettings};
 use std::path::{Path, PathBuf};
 
-use common::Rng;
+use worlds::SplitMix64 as Rng;
 
 /// Coordinates drawn inside the limits (continuous joints within ±π), away from the
 /// limits by 5 % of the range.

@@ -5,13 +5,11 @@
 //! gravity's torque on the servos is the gradient of the potential energy of every link
 //! (the loop's too), and bad loop descriptions are clear errors naming the field.
 
-mod common;
-
 use nalgebra::{DMatrix, Point3, Vector3};
 use robots::{LegKinematics, RobotModel};
 use std::path::{Path, PathBuf};
 
-use common::Rng;
+use worlds::SplitMix64 as Rng;
 
 fn scaler() -> RobotModel {
     RobotModel::load(robots::find_robot("scaler", Path::new(".")).unwrap()).unwrap()
