@@ -100,11 +100,20 @@ fn the_official_sdk_drives_scalers_xm430s_in_velocity_and_current_based_position
     assert!(stopped.len() == 10 && stopped.iter().all(|x| x.abs() <= 1.0), "after Goal Velocity 0: {stopped:?} (waited {} s)", read["velocity_after_stop_wait"]);
     // Current-based position: a goal 0.6 rad away, each servo's torque held at its Goal
     // Current (5 units: 13 mA of the 2.7 A stall, 0.024 N·m), whatever the speed (the
-    // current loop): the shoulder accelerates steadily toward its goal. Judged on the
-    // reads taken while it is still 30 ticks or more short of it.
-    let goal = read["current_goal"].as_f64().unwrap();
-    let moving: Vec<Vec<f64>> = read["current"].as_array().unwrap().iter().map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<f64>>()).filter(|r| r[3] < goal - 30.0).collect();
-    assert!(moving.len() >= 4, "{} reads on the way ({:?})", moving.len(), read["current"]);
-    assert!(moving.iter().all(|r| (r[0] - 5.0).abs() <= 0.5 && (r[1] - 5.0).abs() <= 0.5), "Present Current {moving:?}, Goal Current 5");
-    assert!(moving.windows(2).all(|w| w[1][2] >= w[0][2]) && moving[0][2] > 0.0, "Present Velocity {moving:?}: rising under a constant torque");
+    // current loop): the shoulder accelerates steadily toward its goal, then brakes at
+    // the same cap (the law's damping term turns the demand round before the goal).
+    // Judged on the reads taken while it accelerates.
+    let reads: Vec<Vec<f64>> = read["current"].as_array().unwrap().iter().map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()).collect();
+    let moving: Vec<Vec<f64>> = reads.iter().take_while(|r| (r[0] - 5.0).abs() <= 0.5 && (r[1] - 5.0).abs() <= 0.5).cloned().collect();
+    assert!(moving.len() >= 4, "{} reads at the cap from the start ({reads:?}), Goal Current 5", moving.len());
+    assert!(reads.iter().flat_map(|r| &r[..2]).all(|c| c.abs() <= 5.5), "Present Current beyond the cap: {reads:?}");
+    // A constant torque from rest: v² = 2·a·(θ − θ₀), the same a at every read (a
+    // spurious damping would have it fall off as the speed grows).
+    let start = read["current_start"].as_f64().unwrap();
+    // (Reads 60 ticks on or more: each register is read in its own exchange, and the
+    // integer units and the reads' skew weigh on the first few ticks.)
+    let accel: Vec<f64> = moving.iter().filter(|r| r[3] - start > 60.0).map(|r| r[2] * r[2] / (r[3] - start)).collect();
+    let (lo, hi) = accel.iter().fold((f64::INFINITY, 0.0f64), |(l, h), a| (l.min(*a), h.max(*a)));
+    println!("current-based: v²/(θ − θ₀) from {lo:.2} to {hi:.2} units²/tick over {} reads", accel.len());
+    assert!(accel.len() >= 3 && hi < 1.25 * lo, "the acceleration changes as the shoulder speeds up: v²/Δθ {accel:?} ({moving:?})");
 }

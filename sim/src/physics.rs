@@ -347,8 +347,10 @@ impl Physics {
 
     /// Sets each joint's implicit spring and damping to deliver its servo's law.
     pub fn command_servos(&mut self, servos: &[Servo]) {
+        let substeps = self.params.num_solver_iterations.max(1) as f64;
+        let lag = self.dt * (substeps + 1.0) / (2.0 * substeps);
         for (jh, s) in self.joints.iter().zip(servos) {
-            let (rest, k, b) = s.spring_command();
+            let (rest, k, b) = s.spring_command(lag);
             if let Some((mb, link_id)) = self.multibody_joints.get_mut(jh.handle) {
                 let link = mb.link_mut(link_id).expect("link of its own multibody");
                 link.joint.set_spring(jh.axis, k as f32, rest as f32); // the joint's one DoF

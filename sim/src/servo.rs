@@ -7,8 +7,9 @@
 //! velocity constraint without warm start, and one solver iteration left the delivered
 //! torque 3-5 % off the law in a static push (see the single-leg test). When the law
 //! saturates, the spring's rest point is moved so that it gives exactly `±tau_max` at the
-//! current state. Rapier does not report these torques, so the servo reports its own,
-//! from the same law and state. Backlash is a dead band of the position error.
+//! current state, leading by the joint's motion over the step so that the clamped torque
+//! carries no spurious damping. Rapier does not report these torques, so the servo
+//! reports its own, from the same law and state. Backlash is a dead band of the position error.
 
 use robots::ServoLaw;
 use serde::Serialize;
@@ -79,8 +80,12 @@ impl Servo {
     }
 
     /// `(rest, stiffness, damping)` of the implicit joint spring that delivers the law at
-    /// the last measured state.
-    pub fn spring_command(&self) -> (f64, f64, f64) {
+    /// the last measured state. Saturated, the spring must give `±τ_max` through the
+    /// step, but rapier evaluates it at the end of each substep, the joint having moved
+    /// on by `ω·lag` on average (`lag = dt (s + 1) / 2s` for `s` substeps): the rest leads
+    /// by as much, or the clamped servo would carry a spurious damping `k·lag` (a
+    /// current-limited joint's speed levelled off at τ_max / (k·lag)).
+    pub fn spring_command(&self, lag: f64) -> (f64, f64, f64) {
         if !self.torque_enabled {
             return (self.position, 0.0, 0.0);
         }
@@ -90,8 +95,8 @@ impl Servo {
         let rest = if demand.abs() <= law.torque_max {
             self.position + e
         } else {
-            // k (rest − q) − b ω = ±tau_max
-            self.position + (law.torque_max.copysign(demand) + law.damping * self.velocity) / law.stiffness
+            // k (rest − (q + ω·lag)) − b ω = ±tau_max
+            self.position + self.velocity * lag + (law.torque_max.copysign(demand) + law.damping * self.velocity) / law.stiffness
         };
         (rest, law.stiffness, law.damping)
     }

@@ -105,6 +105,7 @@ def main():
     for i in (7, 8):
         check(*ph.write4ByteTxRx(front, i, GOAL_POSITION, goal), f"goal {i}")
     out["current_goal"] = goal
+    out["current_start"] = start
     for _ in range(12):
         out["current"].append([read2(7, PRESENT_CURRENT), read2(8, PRESENT_CURRENT), read2(7, PRESENT_VELOCITY), read2(7, PRESENT_POSITION)])
         time.sleep(0.03)
