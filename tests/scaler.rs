@@ -117,3 +117,28 @@ fn the_official_sdk_drives_scalers_xm430s_in_velocity_and_current_based_position
     println!("current-based: v²/(θ − θ₀) from {lo:.2} to {hi:.2} units²/tick over {} reads", accel.len());
     assert!(accel.len() >= 3 && hi < 1.25 * lo, "the acceleration changes as the shoulder speeds up: v²/Δθ {accel:?} ({moving:?})");
 }
+
+#[test]
+fn scaler_climbing_braces_between_two_walls() {
+    // The climbing configuration driven directly (its gripper fingers are law actuators,
+    // which no emulated bus carries): 6-DoF limbs (5-bar + wrist) to the grasp points,
+    // the body's parallelogram joint and its two mimics held by their servo, walls 0.8 m
+    // apart, each grasp point pushed 3 cm. Measured: each foot 0.17 % off the model,
+    // the total push 0.18 %; the body rises 15.1 mm against the model's 16.8: the
+    // grasp points slide about a millimetre while they load (friction used 0.73 of μ =
+    // 1; at a 2 cm push, 0.87 and 3 mm). Asserted at 5 %, 1 %, and the rise within what
+    // they slid.
+    let dir = common::scratch("scaler-climbing-brace");
+    let world = dir.join("walls.toml");
+    std::fs::write(&world, "[ground]\nheight = 0.0\nmu = 0.8\n\n[chimney]\ndistance = 0.8\nalpha_deg = 0.0\nmu = 1.0\nwidth = 2.0\nheight = 2.0\n").unwrap();
+    let robot = Path::new(robots::ROBOTS_DIR).join("scaler/climbing.toml");
+    let feet = [("LF", "left", 0.1355, -0.3), ("RF", "right", 0.1355, -0.3), ("LR", "left", -0.1355, -0.3), ("RR", "right", -0.1355, -0.3)];
+    let path = stands::brace_scenario(&dir, &robot, &world, &feet, 0.6, 0.03, false, 3.0);
+    let text = std::fs::read_to_string(&path).unwrap().replace("[physics]\nbacklash = false\n", &format!("[physics]\nbacklash = false\n{LOOPS}"));
+    std::fs::write(&path, text).unwrap();
+    let setup = Setup::load(&path).unwrap();
+    for (leg, hold) in setup.robot.legs.iter().zip(&setup.stance.footholds) {
+        println!("{}: touching at {:.3?} rad", leg.name, hold.as_ref().unwrap().q_touch);
+    }
+    agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
+}
