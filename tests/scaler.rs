@@ -71,10 +71,11 @@ fn scaler_walking_braces_between_two_walls() {
     agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
 }
 
-/// SCALER held on its stand, one foot on a wall, for an outside controller.
+/// SCALER held on its stand, one foot on a wall of scaler_brace.toml's world, for an
+/// outside controller.
 fn held_scenario(dir: &Path) -> PathBuf {
-    std::fs::write(dir.join("walls.toml"), "[ground]\nheight = 0.0\nmu = 0.8\n\n[chimney]\ndistance = 0.72\nalpha_deg = 0.0\nmu = 1.0\nwidth = 2.0\nheight = 2.0\n").unwrap();
-    let s = format!("name = \"scaler-held\"\nrobot = \"scaler\"\nworld = {:?}\nseed = 0\nduration = 12.0\n\n[physics]\n{LOOPS}\n[stance]\nbody_position = [0.0, 0.0, 0.5]\npush = 0.0\n\n[stance.feet]\nLR = {{ wall = \"left\", x = -0.1355, z = -0.2 }}\n\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0\nmax_slip = 1.0\nmin_body_height = 0.1\nmax_torque_ratio = 1.0\n", dir.join("walls.toml").display().to_string());
+    let walls = common::root().join("worlds/worlds/scaler_walls.toml");
+    let s = format!("name = \"scaler-held\"\nrobot = \"scaler\"\nworld = {:?}\nseed = 0\nduration = 12.0\n\n[physics]\n{LOOPS}\n[stance]\nbody_position = [0.0, 0.0, 0.5]\npush = 0.0\n\n[stance.feet]\nLR = {{ wall = \"left\", x = -0.1355, z = -0.2 }}\n\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0\nmax_slip = 1.0\nmin_body_height = 0.1\nmax_torque_ratio = 1.0\n", walls.display().to_string());
     let path = dir.join("held.toml");
     std::fs::write(&path, s).unwrap();
     path

@@ -221,27 +221,7 @@ impl Chain {
     /// times its column to its master's.
     pub fn jacobian(&self, q: &[f64], at: &Point3<f64>) -> DMatrix<f64> {
         let (frames, tip) = self.frames(q);
-        let p = tip * at;
-        let mut jac = DMatrix::zeros(3, self.dof());
-        let mut k = 0;
-        for (j, f) in self.joints.iter().zip(&frames) {
-            let a = f.rotation * j.axis.into_inner();
-            let col = match j.motion {
-                Motion::Revolute => a.cross(&(p - f * Point3::origin())),
-                Motion::Prismatic => a,
-            };
-            let (c, scale) = match j.mimic {
-                None => {
-                    k += 1;
-                    (k - 1, 1.0)
-                }
-                Some((m, a, _)) => (m, a),
-            };
-            for r in 0..3 {
-                jac[(r, c)] += scale * col[r];
-            }
-        }
-        jac
+        self.jacobian_at(&frames, &(tip * at), usize::MAX)
     }
 
     /// The coordinates that put the tip's point `at` on `target` (root frame): damped
@@ -271,9 +251,13 @@ impl Chain {
     /// The 3×N Jacobian of the point `p` (root frame) moving with the chain's joints up
     /// to joint `upto` (an index into [`Chain::joints`]), at coordinates `q`.
     pub fn point_jacobian(&self, q: &[f64], p: &Point3<f64>, upto: usize) -> DMatrix<f64> {
-        let (frames, _) = self.frames(q);
+        self.jacobian_at(&self.frames(q).0, p, upto)
+    }
+
+    /// As [`Chain::point_jacobian`], from the joints' `frames` ([`Chain::frames`]).
+    pub fn jacobian_at(&self, frames: &[Isometry3<f64>], p: &Point3<f64>, upto: usize) -> DMatrix<f64> {
         let mut jac = DMatrix::zeros(3, self.dof());
-        for (s, ((j, f), (c, m))) in self.joints.iter().zip(&frames).zip(self.coordinate_of()).enumerate() {
+        for (s, ((j, f), (c, m))) in self.joints.iter().zip(frames).zip(self.coordinate_of()).enumerate() {
             if s > upto {
                 break;
             }

@@ -348,15 +348,7 @@ impl LegKinematics {
     /// The numerical inverse (Levenberg-Marquardt from `reference` and spread seeds,
     /// inside the limits, the solution nearest `reference`; [`Chain::inverse`]).
     pub fn inverse_numerical(&self, foot_center: &Point3<f64>, reference: &[f64]) -> Result<Vec<f64>, RobotError> {
-        if self.linkage.is_none() {
-            return self.chain.inverse(&self.name, foot_center, &self.foot_point, reference, &self.ik);
-        }
-        let jacobian = |q: &[f64]| -> DMatrix<f64> {
-            let fr = self.frames(q);
-            let j = self.point_jacobian(&fr, &fr.foot_center, usize::MAX);
-            DMatrix::from_column_slice(3, j.ncols(), j.as_slice())
-        };
-        crate::chain::levenberg_marquardt(&self.name, &self.limits, foot_center, &|q| self.foot_center(q), &jacobian, reference, &self.ik)
+        self.inverse_point(foot_center, &self.foot_point, reference)
     }
 
     /// Inverse kinematics for a point of the foot link: the joint angles that put `at`

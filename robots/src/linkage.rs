@@ -192,19 +192,17 @@ impl Linkage {
 
     /// The closures' gaps `φ(u)`: for each, its second point minus its first, root frame, m.
     pub fn residual(&self, u: &[f64]) -> DVector<f64> {
-        let mut r = DVector::zeros(3 * self.closures.len());
-        for (k, cl) in self.closures.iter().enumerate() {
-            let a = self.chains[1 + 2 * k].point(&self.chain_coordinates(1 + 2 * k, u), &cl.points[0]);
-            let b = self.chains[2 + 2 * k].point(&self.chain_coordinates(2 + 2 * k, u), &cl.points[1]);
-            r.fixed_rows_mut::<3>(3 * k).copy_from(&(b - a));
-        }
-        r
+        self.closure_state(u).0
     }
 
     /// The point `p` (root frame)'s Jacobian through chain `c`'s joints up to `upto`,
     /// in the tree's coordinates (3 × `coordinates.len()`).
     fn tree_jacobian(&self, c: usize, u: &[f64], p: &Point3<f64>, upto: usize) -> DMatrix<f64> {
-        let j = self.chains[c].point_jacobian(&self.chain_coordinates(c, u), p, upto);
+        self.to_tree(c, &self.chains[c].point_jacobian(&self.chain_coordinates(c, u), p, upto))
+    }
+
+    /// Chain `c`'s 3×N Jacobian `j` in the tree's coordinates.
+    fn to_tree(&self, c: usize, j: &DMatrix<f64>) -> DMatrix<f64> {
         let mut out = DMatrix::zeros(3, self.coordinates.len());
         for (col, &k) in self.slots[c].iter().enumerate() {
             let mut dst = out.column_mut(k);
@@ -225,22 +223,9 @@ impl Linkage {
         for (k, cl) in self.closures.iter().enumerate() {
             let ends: Vec<(Point3<f64>, DMatrix<f64>)> = (0..2).map(|e| {
                 let c = 1 + 2 * k + e;
-                let chain = &self.chains[c];
-                let (frames, tip) = chain.frames(&self.chain_coordinates(c, u));
+                let (frames, tip) = self.chains[c].frames(&self.chain_coordinates(c, u));
                 let p = tip * cl.points[e];
-                let mut jac = DMatrix::zeros(3, self.coordinates.len());
-                for ((j, f), (col, m)) in chain.joints.iter().zip(&frames).zip(chain.coordinate_of()) {
-                    let a = f.rotation * j.axis.into_inner();
-                    let v = match j.motion {
-                        crate::chain::Motion::Revolute => a.cross(&(p - f * Point3::origin())),
-                        crate::chain::Motion::Prismatic => a,
-                    };
-                    let slot = self.slots[c][col];
-                    for row in 0..3 {
-                        jac[(row, slot)] += m * v[row];
-                    }
-                }
-                (p, jac)
+                (p, self.to_tree(c, &self.chains[c].jacobian_at(&frames, &p, usize::MAX)))
             }).collect();
             r.fixed_rows_mut::<3>(3 * k).copy_from(&(ends[1].0 - ends[0].0));
             phi.rows_mut(3 * k, 3).copy_from(&(&ends[1].1 - &ends[0].1));

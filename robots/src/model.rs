@@ -581,11 +581,17 @@ fn pose(o: &urdf_rs::Pose) -> Isometry3<f64> {
 /// Each link rigidly attached to `link` (itself and, recursively, its children by fixed
 /// joints) with its pose in `link`'s frame.
 pub fn rigid_group(urdf: &urdf_rs::Robot, link: &str) -> Vec<(String, Isometry3<f64>)> {
+    group(urdf, link, &|j| j.joint_type == urdf_rs::JointType::Fixed)
+}
+
+/// `link` and, recursively, its children by the joints `follow` takes (each at its zero),
+/// with their poses in `link`'s frame.
+fn group(urdf: &urdf_rs::Robot, link: &str, follow: &dyn Fn(&urdf_rs::Joint) -> bool) -> Vec<(String, Isometry3<f64>)> {
     let mut out = vec![(link.to_string(), Isometry3::identity())];
     let mut k = 0;
     while k < out.len() {
         let (at, pose_at) = out[k].clone();
-        for j in urdf.joints.iter().filter(|j| j.parent.link == at && j.joint_type == urdf_rs::JointType::Fixed) {
+        for j in urdf.joints.iter().filter(|j| j.parent.link == at && follow(j)) {
             out.push((j.child.link.clone(), pose_at * pose(&j.origin)));
         }
         k += 1;
@@ -597,19 +603,8 @@ pub fn rigid_group(urdf: &urdf_rs::Robot, link: &str) -> Vec<(String, Isometry3<
 /// the links fixed to it, and those beyond moving joints not named in `stops` (at their
 /// zero: a gripper's fingers on a leg), recursively.
 fn carried_mass(urdf: &urdf_rs::Robot, link: &str, stops: &[String]) -> (f64, Vector3<f64>) {
-    let (mut m, mut first) = (0.0, Vector3::zeros());
-    let mut todo = vec![(link.to_string(), Isometry3::identity())];
-    while let Some((at, p)) = todo.pop() {
-        if let Some(l) = urdf.links.iter().find(|l| l.name == at) {
-            let c = p * pose(&l.inertial.origin) * nalgebra::Point3::origin();
-            m += l.inertial.mass.value;
-            first += c.coords * l.inertial.mass.value;
-        }
-        for j in urdf.joints.iter().filter(|j| j.parent.link == at && !stops.contains(&j.name)) {
-            todo.push((j.child.link.clone(), p * pose(&j.origin)));
-        }
-    }
-    if m > 0.0 { (m, first / m) } else { (0.0, Vector3::zeros()) }
+    let (m, c, _) = group_inertia(urdf, &group(urdf, link, &|j| !stops.contains(&j.name)));
+    (m, c)
 }
 
 /// The mass of `link` and the links fixed to it, kg, and its centre in `link`'s frame, m.
@@ -621,12 +616,18 @@ fn rigid_mass(urdf: &urdf_rs::Robot, link: &str) -> (f64, Vector3<f64>) {
 /// The mass of `link` and the links fixed to it (kg), its centre (m) and its inertia
 /// about that centre (kg·m²), both in `link`'s frame.
 pub fn rigid_inertia(urdf: &urdf_rs::Robot, link: &str) -> (f64, Vector3<f64>, nalgebra::Matrix3<f64>) {
-    let parts: Vec<(f64, Vector3<f64>, nalgebra::Matrix3<f64>)> = rigid_group(urdf, link)
-        .into_iter()
+    group_inertia(urdf, &rigid_group(urdf, link))
+}
+
+/// The mass (kg), centre (m) and inertia about it (kg·m²) of the links `parts` (each with
+/// its pose in one frame), in that frame.
+fn group_inertia(urdf: &urdf_rs::Robot, parts: &[(String, Isometry3<f64>)]) -> (f64, Vector3<f64>, nalgebra::Matrix3<f64>) {
+    let parts: Vec<(f64, Vector3<f64>, nalgebra::Matrix3<f64>)> = parts
+        .iter()
         .map(|(name, p)| {
-            let l = urdf.links.iter().find(|l| l.name == name).expect("joint links exist");
+            let l = urdf.links.iter().find(|l| l.name == *name).expect("joint links exist");
             let i = &l.inertial;
-            let frame = p * pose(&i.origin);
+            let frame = *p * pose(&i.origin);
             let t = nalgebra::Matrix3::new(i.inertia.ixx, i.inertia.ixy, i.inertia.ixz, i.inertia.ixy, i.inertia.iyy, i.inertia.iyz, i.inertia.ixz, i.inertia.iyz, i.inertia.izz);
             let r = frame.rotation.to_rotation_matrix();
             (i.mass.value, frame.translation.vector, r * t * r.transpose())
