@@ -229,21 +229,166 @@ fn a_force_torque_sensor_at_an_ankle_reads_what_its_servo_holds() {
 
 #[test]
 fn a_generated_hexapod_with_telescoping_tibias_braces_as_the_compliance_model_predicts() {
-    // SiLVIA's leg whose tibia slides in and out along itself (a prismatic joint, ±5 cm).
+    // SiLVIA's leg whose tibia slides in and out along itself (a prismatic joint, ±5 cm,
+    // a law actuator behind a law bridge), through the buses: the slides' goals go on
+    // the wire in the bridge's ticks (24.4 µm, so that ±5 cm fit the 4096).
+    let dir = common::scratch("hexapod-slide");
+    let robot = hexapod(&dir, &telescoping_legs(), 0.175, &[0.0, -0.9, 1.7, 0.0]);
+    let setup = Setup::load(silvia_brace(&dir, &robot, true, 3.0)).unwrap();
+    let r = &setup.robot;
+    let slides: Vec<&robots::Joint> = r.joints.iter().filter(|j| j.motion == robots::chain::Motion::Prismatic).collect();
+    assert!(slides.len() == 6 && slides.iter().all(|j| j.model_number.is_none() && j.ticks(0.05) == 4095 && j.ticks(-0.05) == 1));
+    assert!(setup.scenario.bus.in_loop);
+    // The slide is the redundant joint: where the leg settles among the postures that
+    // reach each foothold is its springs' choice (`planners::contact::settled_angles`;
+    // the inverse kinematics' choice put the model 546 % off). Measured through the
+    // buses 0.35 % at the worst foot, 0.17 % in total (driven directly: 0.11 and 0.03 %;
+    // the bus adds its 24 µm ticks, 0.5 N of a slide's 20 kN/m); asserted at 5 % and 1 %.
+    agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
+}
+
+/// SiLVIA's leg with a telescoping tibia: coxa, femur, tibia, then a ±5 cm slide.
+fn telescoping_legs() -> Vec<LegJoint> {
     let mut joints = four_joint_legs();
     joints.truncate(3);
     joints[2].offset = 0.195;
     joints.push(LegJoint { name: "slide", slide: true, axis: [1.0, 0.0, 0.0], offset: 0.2, limits: [-0.05, 0.05], mass: 0.1, com: 0.0875 });
-    let dir = common::scratch("hexapod-slide");
-    let robot = hexapod(&dir, &joints, 0.175, &[0.0, -0.9, 1.7, 0.0]);
-    let setup = Setup::load(silvia_brace(&dir, &robot, false, 3.0)).unwrap();
+    joints
+}
+
+/// The generated 3-joint hexapod with its front pair of legs on a segment that pitches:
+/// `body_pitch`, a revolute joint about y 0.1 m ahead of the body's centre, a pair of
+/// MX-106 held at 0, the segment 0.5 kg.
+fn hexapod_with_a_pitching_front(dir: &Path) -> PathBuf {
+    let mut joints = four_joint_legs();
+    joints.truncate(3);
+    joints[2].offset = 0.195;
+    let path = hexapod(dir, &joints, 0.375, &[0.0, -0.4, 1.0]);
+    let urdf = std::fs::read_to_string(dir.join("robot.urdf")).unwrap();
+    let mut urdf = urdf.replacen("</robot>", r#"<link name="front"><inertial><origin xyz="0.05 0 0"/><mass value="0.5"/><inertia ixx="1e-3" ixy="0" ixz="0" iyy="1e-3" iyz="0" izz="1e-3"/></inertial></link><joint name="body_pitch" type="revolute"><parent link="body"/><child link="front"/><origin xyz="0.1 0 0"/><axis xyz="0 1 0"/><limit lower="-0.5" upper="0.5" effort="25" velocity="4.7"/></joint></robot>"#, 1);
+    for leg in ["LF", "RF"] {
+        let from = format!(r#"<parent link="body"/><child link="{leg}_coxa"/><origin xyz="0.19 "#);
+        assert!(urdf.contains(&from));
+        urdf = urdf.replacen(&from, &format!(r#"<parent link="front"/><child link="{leg}_coxa"/><origin xyz="0.09 "#), 1);
+    }
+    std::fs::write(dir.join("robot.urdf"), urdf).unwrap();
+    let toml = std::fs::read_to_string(&path).unwrap().replacen("body_link = \"body\"\n", "body_link = \"body\"\nbody_joints = [{ joint = \"body_pitch\", angle = 0.0 }]\n", 1)
+        + "[joints.body_pitch]\nservo = \"MX-106\"\nids = [100, 101]\np_gain = 850\ntorque_limit = 25.0\nlimits = [-0.5, 0.5]\n";
+    std::fs::write(&path, toml).unwrap();
+    path
+}
+
+#[test]
+fn a_generated_hexapod_whose_front_pitches_braces_as_the_compliance_model_predicts() {
+    // The front legs carry their share of the weight (friction up the walls) ahead of
+    // the body joint: the joint's servos hold a torque. The stance preloads them by it
+    // (`robots::body_joint`: the virtual work of the feet's forces and the weights), so
+    // that the joint sits at the angle the planners hold it rigid at. Measured through
+    // the buses: the joint holds 2.6 N·m (goal 0.021 rad); preloaded, the worst foot
+    // (a middle one, 35 N) 2.1 % off the model and the total 0.17 %, as the same robot
+    // with its front fixed on (1.7 %, 0.15 %); held at 0 instead, 13.0 % and 0.31 %.
+    // Asserted: 5 % and 1 %, within 1 % of the rigid body's, and held at 0 twice as far.
+    let dir = common::scratch("hexapod-pitch");
+    let robot = hexapod_with_a_pitching_front(&dir);
+    let mut setup = Setup::load(silvia_brace(&dir, &robot, true, 3.0)).unwrap();
     let r = &setup.robot;
-    assert!(r.joints.iter().filter(|j| j.motion == robots::chain::Motion::Prismatic).count() == 6);
-    // The slide is the redundant joint: where the leg settles among the postures that
-    // reach each foothold is its springs' choice (`planners::contact::settled_angles`;
-    // the inverse kinematics' choice put the model 546 % off). Measured 0.11 % at the
-    // worst foot, 0.03 % in total; asserted at 5 % and 1 %.
-    agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
+    let (j, _) = r.body_joints[0];
+    let k = r.joints[j].law.stiffness;
+    let preload = setup.stance.q_push[j];
+    println!("body_pitch: goal {preload:.5} rad ({:.3} N·m at {k:.1} N·m/rad)", -preload * k);
+    assert!((-preload * k).abs() > 1.0, "a load worth holding: {} N·m", -preload * k);
+    let (worst, total) = stands::braced_against_the_model(&setup, 2.0);
+    println!("preloaded: worst foot {:.2} %, total {:.2} %", worst * 100.0, total * 100.0);
+    // Without the preload the joint gives by the torque over its stiffness.
+    setup.stance.q_push[j] = 0.0;
+    setup.stance.q_hover[j] = 0.0;
+    let (worst_rigid, total_rigid) = stands::braced_against_the_model(&setup, 2.0);
+    println!("held at 0: worst foot {:.2} %, total {:.2} %", worst_rigid * 100.0, total_rigid * 100.0);
+    // The same hexapod with a rigid body (its front 0.5 kg fixed on), the baseline.
+    let plain = common::scratch("hexapod-pitch-plain");
+    let robot = hexapod_with_a_pitching_front(&plain);
+    let toml = std::fs::read_to_string(&robot).unwrap().replacen("body_joints = [{ joint = \"body_pitch\", angle = 0.0 }]\n", "", 1);
+    let toml = &toml[..toml.find("[joints.body_pitch]").unwrap()];
+    std::fs::write(&robot, toml).unwrap();
+    let urdf = std::fs::read_to_string(plain.join("robot.urdf")).unwrap().replacen(r#"<joint name="body_pitch" type="revolute">"#, r#"<joint name="body_pitch" type="fixed">"#, 1);
+    std::fs::write(plain.join("robot.urdf"), urdf).unwrap();
+    let (worst_plain, total_plain) = stands::braced_against_the_model(&Setup::load(silvia_brace(&plain, &robot, true, 3.0)).unwrap(), 2.0);
+    println!("rigid body: worst foot {:.2} %, total {:.2} %", worst_plain * 100.0, total_plain * 100.0);
+    assert!(worst < 0.05 && total < 0.01, "worst foot {worst}, total {total}");
+    assert!(worst < worst_plain + 0.01, "preloaded {worst} against the rigid body's {worst_plain}");
+    assert!(worst_rigid > 2.0 * worst, "the preload makes no difference: {worst_rigid} vs {worst}");
+}
+
+#[test]
+fn a_generated_quadruped_with_two_joint_legs_stands_and_the_force_planner_says_why_it_cannot_plan_it() {
+    // Legs of a hip yaw and a pitch (a 2-DoF leg yields in two directions only): the
+    // simulator stands it on the ground through the buses; the compliance model, which
+    // needs a leg that yields in every direction (eq 4.7), refuses it naming the leg.
+    let dir = common::scratch("quadruped-2dof");
+    let joints = [
+        LegJoint { name: "hip", slide: false, axis: [0.0, 0.0, 1.0], offset: 0.0, limits: [-1.0, 1.0], mass: 0.3, com: 0.02 },
+        LegJoint { name: "thigh", slide: false, axis: [0.0, 1.0, 0.0], offset: 0.05, limits: [-1.6, 1.6], mass: 0.2, com: 0.1 },
+    ];
+    let legs = [("LF", 0.15, 0.1, 45.0), ("RF", 0.15, -0.1, -45.0), ("LR", -0.15, 0.1, 135.0), ("RR", -0.15, -0.1, -135.0)];
+    let reference = [0.0, 0.9];
+    let robot = legged(&dir, "two-joint quadruped", 2.0, 0.0, &legs, &joints, 0.25, &reference, &MX106);
+    let r = robots::RobotModel::load(&robot).unwrap();
+    assert!(r.legs.iter().all(|l| l.joints.len() == 2));
+    // Footholds where the legs reach at the reference posture, the body at the height
+    // that puts the foot spheres on the ground.
+    let feet: Vec<(&str, f64, f64)> = r.legs.iter().map(|l| {
+        let p = l.kinematics.foot_center(&reference);
+        (l.name.as_str(), p.x, p.y)
+    }).collect();
+    let leg = &r.legs[0];
+    let height = -leg.kinematics.foot_center(&reference).z + leg.kinematics.foot_radius;
+    let scenario = stand_scenario(&dir, &robot, height, &feet, 0.0, true, 4.0);
+    let setup = Setup::load(&scenario).unwrap();
+    let mut run = Run::new(&setup, Default::default()).unwrap();
+    while run.physics().time < 3.0 {
+        run.step();
+    }
+    let z3 = run.physics().body_pose().translation.z;
+    while run.physics().time < 4.0 {
+        run.step();
+    }
+    let z4 = run.physics().body_pose().translation.z;
+    let carried: f64 = run.feet().iter().map(|(c, _)| c.force().z).sum();
+    let weight = r.total_mass * setup.scenario.physics.gravity;
+    println!("two-joint quadruped, {:.2} kg: body at {z4:.4} m (stance {height:.4}), {:.4} mm in the last second, feet carry {carried:.2} N of {weight:.2}", r.total_mass, (z4 - z3) * 1e3);
+    assert!((z4 - height).abs() < 0.02 && (z4 - z3).abs() < 1e-4 && (carried - weight).abs() < 0.01 * weight);
+    // Asked for a force plan: refused, naming the scenario's field, the leg and why.
+    let text = std::fs::read_to_string(&scenario).unwrap().replacen("[stance.feet]", "[stance.force_plan]\n\n[stance.feet]", 1);
+    std::fs::write(&scenario, text).unwrap();
+    let msg = Setup::load(&scenario).err().expect("refused").to_string();
+    assert!(msg.contains("stance.force_plan") && msg.contains("leg LF") && msg.contains("2 joint") && msg.contains("three joints or more"), "{msg}");
+}
+
+#[test]
+fn a_law_bridges_tick_must_hold_its_joint() {
+    let dir = common::scratch("hexapod-slide-bad");
+    let path = hexapod(&dir, &telescoping_legs(), 0.175, &[0.0, -0.9, 1.7, 0.0]);
+    let good = std::fs::read_to_string(&path).unwrap();
+    let law = "law = { stiffness = 20000.0, damping = 50.0, torque_limit = 300.0 }";
+    let load = |law_line: &str| {
+        std::fs::write(&path, good.replacen(law, law_line, 1)).unwrap();
+        robots::RobotModel::load(&path)
+    };
+    // A 10 µm tick cannot count ±5 cm in 4096 ticks: an error naming the tick and the joint.
+    let msg = load("law = { stiffness = 20000.0, damping = 50.0, torque_limit = 300.0, tick = 1e-5 }").unwrap_err().to_string();
+    assert!(msg.contains("robot.toml") && msg.contains("servo_models.slide.law.tick") && msg.contains("LF_slide") && msg.contains("0..4095"), "{msg}");
+    let msg = load("law = { stiffness = 20000.0, damping = 50.0, torque_limit = 300.0, tick = -1e-4 }").unwrap_err().to_string();
+    assert!(msg.contains("servo_models.slide.law.tick"), "{msg}");
+    // 0.1 mm a tick holds it: ±500 ticks about 2048.
+    let r = load("law = { stiffness = 20000.0, damping = 50.0, torque_limit = 300.0, tick = 1e-4 }").unwrap();
+    let slide = r.joints.iter().find(|j| j.name == "LF_slide").unwrap();
+    assert_eq!((slide.ticks(0.05), slide.ticks(-0.05), slide.ticks(0.01234)), (2548, 1548, 2171));
+    assert!((slide.from_ticks(2171) - 0.0123).abs() < 1e-12);
+    // A turning joint's bridge counts 4096 ticks a turn: no tick.
+    let turning = good.replacen("[servo_models.slide]\n", "[servo_models.turning]\nlaw = { stiffness = 50.0, damping = 1.0, torque_limit = 25.0, tick = 1e-4 }\n\n[servo_models.slide]\n", 1).replacen("servo = \"MX-106\"", "servo = \"turning\"", 1).replacen("p_gain = 850\n", "", 1);
+    std::fs::write(&path, turning).unwrap();
+    let msg = robots::RobotModel::load(&path).unwrap_err().to_string();
+    assert!(msg.contains("servo_models.turning.law.tick") && msg.contains("turns"), "{msg}");
 }
 
 #[test]

@@ -73,9 +73,9 @@ fn scaler_walking_braces_between_two_walls() {
 
 /// SCALER held on its stand, one foot on a wall of scaler_brace.toml's world, for an
 /// outside controller.
-fn held_scenario(dir: &Path) -> PathBuf {
+fn held_scenario(dir: &Path, robot: &str) -> PathBuf {
     let walls = common::root().join("worlds/worlds/scaler_walls.toml");
-    let s = format!("name = \"scaler-held\"\nrobot = \"scaler\"\nworld = {:?}\nseed = 0\nduration = 12.0\n\n[physics]\n{LOOPS}\n[stance]\nbody_position = [0.0, 0.0, 0.5]\npush = 0.0\n\n[stance.feet]\nLR = {{ wall = \"left\", x = -0.1355, z = -0.2 }}\n\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0\nmax_slip = 1.0\nmin_body_height = 0.1\nmax_torque_ratio = 1.0\n", walls.display().to_string());
+    let s = format!("name = \"scaler-held\"\nrobot = \"{robot}\"\nworld = {:?}\nseed = 0\nduration = 12.0\n\n[physics]\n{LOOPS}\n[stance]\nbody_position = [0.0, 0.0, 0.5]\npush = 0.0\n\n[stance.feet]\nLR = {{ wall = \"left\", x = -0.1355, z = -0.2 }}\n\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0\nmax_slip = 1.0\nmin_body_height = 0.1\nmax_torque_ratio = 1.0\n", walls.display().to_string());
     let path = dir.join("held.toml");
     std::fs::write(&path, s).unwrap();
     path
@@ -84,7 +84,7 @@ fn held_scenario(dir: &Path) -> PathBuf {
 #[test]
 fn the_official_sdk_drives_scalers_xm430s_in_velocity_and_current_based_position_modes() {
     let dir = common::scratch("scaler-modes");
-    let read = common::run_with_sdk_client(held_scenario(&dir).to_str().unwrap(), 2, &["--duration", "12", "--trace-rate", "0"], "sdk_modes.py");
+    let read = common::run_with_sdk_client(held_scenario(&dir, "scaler").to_str().unwrap(), 2, &["--duration", "12", "--trace-rate", "0"], "sdk_modes.py");
     println!("{read}");
     assert_eq!(read["ping"].as_object().unwrap().len(), 24);
     assert!(read["ping"].as_object().unwrap().values().all(|m| m == 1020), "every servo an XM430-W350");
@@ -120,12 +120,50 @@ fn the_official_sdk_drives_scalers_xm430s_in_velocity_and_current_based_position
 }
 
 #[test]
+fn the_official_sdk_drives_a_gripper_finger_behind_its_law_bridge() {
+    // SCALER (climbing) on its two buses, the official SDK on their terminals
+    // (tests/python/sdk_bridge.py): every XM430 answers a broadcast ping as model 1020,
+    // each finger (a law actuator) as the law bridge; the bridge refuses the velocity
+    // mode; the LF finger goes to its closed goal and then 20 mm open (1000 ticks of 20 µm), and
+    // settles where its law puts it: within its weight's deflection (m g / k) of the goal.
+    let dir = common::scratch("scaler-bridge");
+    let scenario = held_scenario(&dir, "scaler/climbing");
+    let setup = Setup::load(&scenario).unwrap();
+    let read = common::run_with_sdk_client(scenario.to_str().unwrap(), 2, &["--duration", "12", "--trace-rate", "0"], "sdk_bridge.py");
+    println!("{read}");
+    let models = read["models"].as_object().unwrap();
+    assert_eq!(models.len(), setup.robot.joints.iter().map(|j| j.ids.len()).sum::<usize>());
+    for j in &setup.robot.joints {
+        let want = j.model_number.unwrap_or(dynamixel::table::LAW_BRIDGE_MODEL_NUMBER);
+        assert!(j.ids.iter().all(|id| models[&id.to_string()] == want), "{}: {:?}", j.name, j.ids);
+    }
+    assert_eq!(setup.robot.joints.iter().filter(|j| j.model_number.is_none()).count(), 4, "the four fingers");
+    // Operating Mode 1 refused with a Data Range Error (0x04); still position mode.
+    assert_eq!(read["velocity_mode"]["result"], 0);
+    assert_eq!(read["velocity_mode"]["error"], 4);
+    assert_eq!(read["mode"], 3);
+    let finger = setup.robot.joints.iter().find(|j| j.name == "LF_finger").unwrap();
+    assert_eq!(finger.ticks(0.02), 2048 + 1000);
+    let mass = setup.robot.urdf.links.iter().find(|l| l.name == "LF_finger").unwrap().inertial.mass.value;
+    let sag = mass * 9.81 / finger.law.stiffness / 2e-5;
+    for (key, goal) in [("open", 3048.0), ("closed", 2048.0)] {
+        let reads: Vec<f64> = read[key].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        let last = *reads.last().unwrap();
+        println!("{key}: settled at {last} ticks after {} reads, goal {goal}, its weight's deflection {sag:.1} ticks", reads.len());
+        assert!(reads.len() >= 10 && (last - goal).abs() <= sag + 1.0, "{key}: {reads:?}");
+    }
+    // It moved: it started (torque off: slid to its 30 mm stop) far from the first goal.
+    let start = read["start"].as_f64().unwrap();
+    assert!((start - 2048.0).abs() > 500.0, "started at {start} ticks");
+}
+
+#[test]
 fn scaler_climbing_braces_between_two_walls() {
-    // The climbing configuration driven directly (its gripper fingers are law actuators,
-    // which no emulated bus carries): 6-DoF limbs (5-bar + wrist) to the grasp points,
+    // The climbing configuration through its two buses (its gripper fingers, law
+    // actuators, each behind a law bridge): 6-DoF limbs (5-bar + wrist) to the grasp points,
     // the body's parallelogram joint and its two mimics held by their servo, walls 0.8 m
-    // apart, each grasp point pushed 3 cm. Measured: each foot 0.17 % off the model,
-    // the total push 0.18 %; the body rises 15.1 mm against the model's 16.8: the
+    // apart, each grasp point pushed 3 cm. Measured: each foot 0.11 % off the model,
+    // the total push 0.11 % (driven directly, 0.17 and 0.18 %); the body rises 15.1 mm against the model's 16.8: the
     // grasp points slide about a millimetre while they load (friction used 0.73 of μ =
     // 1; at a 2 cm push, 0.87 and 3 mm). Asserted at 5 %, 1 %, and the rise within what
     // they slid.
@@ -134,7 +172,7 @@ fn scaler_climbing_braces_between_two_walls() {
     std::fs::write(&world, "[ground]\nheight = 0.0\nmu = 0.8\n\n[chimney]\ndistance = 0.8\nalpha_deg = 0.0\nmu = 1.0\nwidth = 2.0\nheight = 2.0\n").unwrap();
     let robot = Path::new(robots::ROBOTS_DIR).join("scaler/climbing.toml");
     let feet = [("LF", "left", 0.1355, -0.3), ("RF", "right", 0.1355, -0.3), ("LR", "left", -0.1355, -0.3), ("RR", "right", -0.1355, -0.3)];
-    let path = stands::brace_scenario(&dir, &robot, &world, &feet, 0.6, 0.03, false, 3.0);
+    let path = stands::brace_scenario(&dir, &robot, &world, &feet, 0.6, 0.03, true, 3.0);
     let text = std::fs::read_to_string(&path).unwrap().replace("[physics]\nbacklash = false\n", &format!("[physics]\nbacklash = false\n{LOOPS}"));
     std::fs::write(&path, text).unwrap();
     let setup = Setup::load(&path).unwrap();

@@ -80,11 +80,12 @@ impl Device {
     /// A servo bound to a simulated joint emulates the modes the simulator gives a law
     /// (`sim::hardware`): 1 (velocity), 3 (position), 4 (extended position) and 5
     /// (current-based position). Modes 0 (current) and 16 (PWM) answer with a Data Range
-    /// Error.
+    /// Error. A law bridge runs position mode (3) alone.
     fn check_supported(&self, addr: u16, data: &[u8]) -> Result<(), u8> {
         let at = OPERATING_MODE as usize;
         let (start, end) = (addr as usize, addr as usize + data.len());
-        if !self.ideal && (start..end).contains(&at) && !matches!(data[at - start], 1 | 3 | 4 | 5) {
+        let supported = |mode: u8| if self.table.model == Model::LawBridge { mode == 3 } else { matches!(mode, 1 | 3 | 4 | 5) };
+        if (!self.ideal || self.table.model == Model::LawBridge) && (start..end).contains(&at) && !supported(data[at - start]) {
             return Err(err::DATA_RANGE);
         }
         Ok(())
@@ -161,5 +162,27 @@ mod tests {
         assert_eq!(d.table.get(HARDWARE_ERROR_STATUS), 0);
         d.write(TORQUE_ENABLE, &[1]).unwrap();
         assert_eq!(d.table.get(TORQUE_ENABLE), 1);
+    }
+
+    #[test]
+    fn a_law_bridge_names_itself_and_runs_position_mode_only() {
+        let mut d = Device::new(Model::LawBridge, 9);
+        // Ping: model number 0x4C42 little-endian, then the firmware version.
+        let ping = d.ping();
+        assert_eq!(&ping[9..12], &[0x42, 0x4C, 1], "{ping:02X?}");
+        assert_eq!(d.read(0, 2).unwrap(), vec![0x42, 0x4C]);
+        assert_eq!(d.read(6, 1).unwrap(), vec![1]);
+        // The X series' items at their addresses, the XM430's defaults.
+        assert_eq!(d.read(POSITION_P_GAIN, 2).unwrap(), LAW_BRIDGE_UNITY_P_GAIN.to_le_bytes().to_vec());
+        assert_eq!(d.read(OPERATING_MODE, 1).unwrap(), vec![3]);
+        for mode in [0u8, 1, 4, 5, 16] {
+            assert_eq!(d.write(OPERATING_MODE, &[mode]), Err(err::DATA_RANGE), "mode {mode}");
+        }
+        assert_eq!(d.write(OPERATING_MODE, &[3]), Ok(()));
+        // A factory reset keeps what it is.
+        d.factory_reset(0xFF).unwrap();
+        assert_eq!(d.read(0, 2).unwrap(), vec![0x42, 0x4C]);
+        assert_eq!(Model::from_number(LAW_BRIDGE_MODEL_NUMBER), Some(Model::LawBridge));
+        assert!(!Model::LawBridge.has_fast_read());
     }
 }

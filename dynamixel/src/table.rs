@@ -1,6 +1,8 @@
 //! Control tables of the MX-106 (2.0 firmware, model 321) and the XM430-W350 (model
 //! 1020): addresses, sizes, access, EEPROM lock, power-on defaults and ranges, from
-//! shared/reference/dynamixel-notes.md and the ROBOTIS e-Manual.
+//! shared/reference/dynamixel-notes.md and the ROBOTIS e-Manual; and of the law bridge
+//! ([`Model::LawBridge`]), a Protocol 2.0 device fronting an actuator that is not a
+//! Dynamixel.
 
 use crate::codec::err;
 
@@ -9,13 +11,33 @@ use crate::codec::err;
 pub enum Model {
     Mx106,
     Xm430W350,
+    /// A Protocol 2.0 device (a microcontroller on the bus, as ROBOTIS's Dynamixel2Arduino
+    /// slave makes of one) fronting an actuator given by its law: a hobby servo, a
+    /// quasi-direct drive, a gripper's slide. Its control table is the X series' at the
+    /// items a position controller uses (Torque Enable, Position P Gain, Goal PWM, Goal
+    /// and Present Position, Present Current, Hardware Error Status), its defaults the
+    /// XM430's; it runs position mode (3) only. Its Position P Gain scales the law's
+    /// stiffness ([`LAW_BRIDGE_UNITY_P_GAIN`] = the law as given), Goal PWM its torque
+    /// limit (885 = all of it), as a Dynamixel's do; its Goal and Present Position are
+    /// 4096 ticks a turn, or a sliding joint's length per tick. Model number
+    /// [`LAW_BRIDGE_MODEL_NUMBER`] (chosen by chimney: a real bridge's firmware reports
+    /// the same).
+    LawBridge,
 }
+
+/// The law bridge's model number (control table address 0): "LB".
+pub const LAW_BRIDGE_MODEL_NUMBER: u16 = 0x4C42;
+
+/// The law bridge's Position P Gain that gives its actuator's law as robot.toml states it
+/// (the XM430's power-on default).
+pub const LAW_BRIDGE_UNITY_P_GAIN: u16 = 800;
 
 impl Model {
     pub fn from_number(n: u16) -> Option<Model> {
         match n {
             321 => Some(Model::Mx106),
             1020 => Some(Model::Xm430W350),
+            LAW_BRIDGE_MODEL_NUMBER => Some(Model::LawBridge),
             _ => None,
         }
     }
@@ -23,6 +45,7 @@ impl Model {
         match self {
             Model::Mx106 => 321,
             Model::Xm430W350 => 1020,
+            Model::LawBridge => LAW_BRIDGE_MODEL_NUMBER,
         }
     }
     /// Firmware version reported by ping.
@@ -30,6 +53,7 @@ impl Model {
         match self {
             Model::Mx106 => 45,
             Model::Xm430W350 => 46,
+            Model::LawBridge => 1,
         }
     }
     /// Fast sync/bulk read are X-series instructions.
@@ -41,6 +65,7 @@ impl Model {
         match self {
             Model::Mx106 => 3.36e-3,
             Model::Xm430W350 => 2.69e-3,
+            Model::LawBridge => 1e-3,
         }
     }
 }
@@ -197,7 +222,11 @@ impl ControlTable {
     }
 
     fn default_of(&self, item: &Item) -> i64 {
-        item.default[if self.model == Model::Mx106 { 0 } else { 1 }]
+        match item.addr {
+            0 => self.model.number() as i64,
+            6 => self.model.firmware() as i64,
+            _ => item.default[if self.model == Model::Mx106 { 0 } else { 1 }],
+        }
     }
 
     fn reset_all(&mut self) {

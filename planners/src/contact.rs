@@ -162,6 +162,9 @@ impl Posture {
         let mut gravity_torques = Vec::new();
         for c in &self.contacts {
             let leg = &robot.legs[c.leg];
+            if leg.joints.len() < 3 {
+                return Err(PlannerError::TooFewJoints { leg: leg.name.clone(), joints: leg.joints.len() });
+            }
             let ql = robot.leg_angles(c.leg, &q);
             let toward = self.body.rotation.inverse() * -c.normal;
             let j_body = leg.kinematics.contact_jacobian(&ql, &toward);

@@ -12,6 +12,10 @@ pub enum PlannerError {
     /// The limb model (eq 4.7) has no stiffness in some direction.
     #[error("leg {leg}: singular posture, the limb has no stiffness in some direction")]
     Singular { leg: String },
+    /// A leg of fewer than three joints in contact: it yields in fewer directions than a
+    /// force has, so the limb model (eq 4.7) has no stiffness to invert.
+    #[error("leg {leg}: its {joints} joint(s) cannot yield in every direction of its foot's force, and the compliance model (eq 4.7, K = (J k⁻¹ Jᵀ)⁻¹) needs a leg that does: the force planner and the compliance model take legs of three joints or more in contact")]
+    TooFewJoints { leg: String, joints: usize },
     #[error("no contact surface of the world holds the point {point:?} (within {tolerance} m)")]
     NoSurface { point: [f64; 3], tolerance: f64 },
 
@@ -55,6 +59,6 @@ impl PlannerError {
     /// Whether the posture itself is at fault (kinematics, the limb model, the surface)
     /// rather than the forces: a sweep counts these as kinematically infeasible.
     pub fn is_kinematic(&self) -> bool {
-        matches!(self, PlannerError::Robot(_) | PlannerError::Singular { .. } | PlannerError::NoSurface { .. })
+        matches!(self, PlannerError::Robot(_) | PlannerError::Singular { .. } | PlannerError::TooFewJoints { .. } | PlannerError::NoSurface { .. })
     }
 }

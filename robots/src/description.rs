@@ -152,7 +152,16 @@ pub struct LawSpec {
     pub damping: f64,
     /// N·m.
     pub torque_limit: f64,
+    /// For a sliding joint: its length per Goal/Present Position tick on the bus (its law
+    /// bridge's unit), m. Default [`DEFAULT_SLIDE_TICK`], or longer where the joint's
+    /// limits need it to fit the 4096 ticks (2048 at zero). A turning joint's bridge
+    /// counts 4096 ticks a turn, as a Dynamixel does.
+    pub tick: Option<f64>,
 }
+
+/// A sliding joint's length per position tick on its law bridge when robot.toml gives
+/// none: 20 µm, so the 4096 ticks span ±41 mm about the joint's zero.
+pub const DEFAULT_SLIDE_TICK: f64 = 2e-5;
 
 fn default_stall_current() -> f64 {
     5.2

@@ -10,6 +10,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord, clippy::needless_range_loop)]
 
 pub mod chain;
+pub mod body_joint;
 mod description;
 mod error;
 pub mod fuzzing;
@@ -20,10 +21,10 @@ mod servo;
 mod structure;
 mod summary;
 
-pub use description::{BodyJointSpec, BusSpec, FtSensorSpec, InvalidInertia, JointSpec, LawSpec, LoopSpec, WorldContact, LegSpec, RobotDescription, ServoModelSpec, StructureSpec};
+pub use description::{BodyJointSpec, BusSpec, FtSensorSpec, InvalidInertia, JointSpec, LawSpec, DEFAULT_SLIDE_TICK, LoopSpec, WorldContact, LegSpec, RobotDescription, ServoModelSpec, StructureSpec};
 pub use error::RobotError;
 pub use kinematics::{force_from_torques, Analytic, LegFrames, LegKinematics};
 pub use model::{find_robot, FtSensor, known_robots, massless, rigid_group, rigid_inertia, shared_robots_dir, Joint, Leg, RobotModel, MAX_LEGS, MAX_LEG_JOINTS, ROBOTS_DIR};
 pub use linkage::{Linkage, LoopClosure};
 pub use structure::Flexure;
-pub use servo::{ServoLaw, GOAL_PWM_FULL, KP_PER_REGISTER_PER_STALL};
+pub use servo::{radians_to_ticks, ticks_to_radians, ServoLaw, CENTER_TICK, GOAL_PWM_FULL, KP_PER_REGISTER_PER_STALL, TICKS_PER_REV};

@@ -119,6 +119,22 @@ pub struct Joint {
     pub torque_limit: f64,
     /// Whether it turns (revolute, continuous) or slides (prismatic).
     pub motion: crate::chain::Motion,
+    /// Wire angle per joint unit: Goal/Present Position carry `q · wire_scale` in ticks of
+    /// 4096 a turn ([`Joint::ticks`]). 1 for a turning joint; `(2π/4096) / tick` for a
+    /// sliding joint on a law bridge (robot.toml `law.tick`, m).
+    pub wire_scale: f64,
+}
+
+impl Joint {
+    /// The Goal/Present Position value of joint coordinate `q` (rad, or m if it slides).
+    pub fn ticks(&self, q: f64) -> i32 {
+        crate::servo::radians_to_ticks(q * self.wire_scale)
+    }
+
+    /// The joint coordinate of a Goal/Present Position value.
+    pub fn from_ticks(&self, t: i32) -> f64 {
+        crate::servo::ticks_to_radians(t) / self.wire_scale
+    }
 }
 
 /// One leg: its joints (indices into [`RobotModel::joints`]), foot and kinematics.
@@ -162,6 +178,8 @@ pub struct RobotModel {
     /// The links the body joints move (and no leg joint): each one's mass, kg, and centre
     /// in the body frame at the body joints' angles, m.
     pub body_parts: Vec<(f64, nalgebra::Point3<f64>)>,
+    /// Per body joint (as `body_joints`): how it moves each leg's mount and body part.
+    pub body_joint_motion: Vec<crate::body_joint::BodyJointMotion>,
     /// The force/torque sensors (robot.toml `ft_sensors`).
     pub ft_sensors: Vec<FtSensor>,
 }
@@ -384,6 +402,22 @@ impl RobotModel {
             if prismatic && matches!(actuator, Actuator::Dynamixel { .. }) {
                 return Err(RobotError::invalid(path, field("servo"), format!("joint `{name}` is prismatic and `{}` is a Dynamixel, which turns: a sliding joint's actuator is given by its law (N/m, N·s/m, N)", spec.servo)));
             }
+            let wire_scale = match actuator {
+                Actuator::Law(l) if prismatic => {
+                    let reach = spec.limits[0].abs().max(spec.limits[1].abs()) / 2047.0;
+                    let tick = l.tick.unwrap_or(crate::description::DEFAULT_SLIDE_TICK.max(reach));
+                    let scale = 2.0 * std::f64::consts::PI / crate::servo::TICKS_PER_REV / tick;
+                    let [lo, hi] = spec.limits.map(|q| crate::servo::radians_to_ticks(q * scale));
+                    if lo < 0 || hi > 4095 {
+                        return Err(RobotError::invalid(path, format!("servo_models.{}.law.tick", spec.servo), format!("joint `{name}` slides {:.4}..{:.4} m: at {tick:e} m a tick that is ticks {lo}..{hi}, outside the bridge's 0..4095 (2048 at zero); give a longer tick", spec.limits[0], spec.limits[1])));
+                    }
+                    scale
+                }
+                Actuator::Law(l) if l.tick.is_some() => {
+                    return Err(RobotError::invalid(path, format!("servo_models.{}.law.tick", spec.servo), format!("joint `{name}` turns: its bridge counts 4096 ticks a turn; `tick` is for a sliding joint")));
+                }
+                _ => 1.0,
+            };
             let bus = match &spec.bus {
                 None => 0,
                 Some(b) => buses.iter().position(|x| &x.name == b).ok_or_else(|| {
@@ -407,7 +441,8 @@ impl RobotModel {
                 goal_pwm: spec.goal_pwm,
                 law,
                 limits: spec.limits,
-                motion: if urdf_joints[name.as_str()].joint_type == urdf_rs::JointType::Prismatic { crate::chain::Motion::Prismatic } else { crate::chain::Motion::Revolute },
+                motion: if prismatic { crate::chain::Motion::Prismatic } else { crate::chain::Motion::Revolute },
+                wire_scale,
             });
         }
 
@@ -513,6 +548,7 @@ impl RobotModel {
             ft_sensors.push(FtSensor { name: f.name.clone(), link: f.link.clone(), origin: nalgebra::Point3::from(origin), carries });
         }
 
+        let body_joint_motion = body_joints.iter().map(|&(j, _)| limbs.motion(&joints[j].name, &legs)).collect::<Result<_, _>>()?;
         Ok(RobotModel {
             ft_sensors,
             name: desc.name,
@@ -526,6 +562,7 @@ impl RobotModel {
             total_mass,
             repaired_inertias: repaired,
             world_contact: desc.world_contact,
+            body_joint_motion,
             body_joints,
             body_parts,
         })
@@ -722,7 +759,7 @@ fn actuator(path: &Path, name: &str, m: &crate::ServoModelSpec) -> Result<Actuat
         if !given.is_empty() {
             return Err(RobotError::invalid(path, field("law"), format!("an actuator given by its law is not a Dynamixel: drop {given:?}, or the law")));
         }
-        for (f, v, zero_ok) in [("stiffness", l.stiffness, false), ("damping", l.damping, true), ("torque_limit", l.torque_limit, false)] {
+        for (f, v, zero_ok) in [("stiffness", l.stiffness, false), ("damping", l.damping, true), ("torque_limit", l.torque_limit, false), ("tick", l.tick.unwrap_or(1.0), false)] {
             if !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0))) {
                 return Err(RobotError::invalid(path, field(&format!("law.{f}")), format!("{v} must be {}", if zero_ok { "zero or positive" } else { "positive" })));
             }
@@ -820,13 +857,49 @@ impl Limbs<'_> {
     /// (body frame) at the body joints' angles.
     fn body_parts(&self) -> Result<Vec<(f64, nalgebra::Point3<f64>)>, RobotError> {
         let mut out = Vec::new();
-        for j in self.urdf.joints.iter().filter(|j| self.moves_the_body(j)) {
-            let (m, c) = rigid_mass(self.urdf, &j.child.link);
-            if m > 0.0 {
-                out.push((m, self.mount(&j.child.link)? * nalgebra::Point3::from(c)));
-            }
+        for link in self.body_part_links() {
+            let (m, c) = rigid_mass(self.urdf, link);
+            out.push((m, self.mount(link)? * nalgebra::Point3::from(c)));
         }
         Ok(out)
+    }
+
+    /// The links of [`Self::body_parts`], in order.
+    fn body_part_links(&self) -> Vec<&str> {
+        let moved = self.urdf.joints.iter().filter(|j| self.moves_the_body(j));
+        moved.map(|j| j.child.link.as_str()).filter(|l| rigid_mass(self.urdf, l).0 > 0.0).collect()
+    }
+
+    /// The link a limb to `tip` is mounted on beyond the body joints; `None` when it
+    /// hangs from the body itself.
+    fn mount_link(&self, tip: &str) -> Option<&str> {
+        let path = self.path(tip);
+        let last = path.iter().rposition(|j| self.moves_the_body(j))?;
+        Some(path[last].child.link.as_str())
+    }
+
+    /// How body joint `joint` moves each leg's mount and each body part, by central
+    /// differences of their mounts (its mimics follow it; 1e-6 rad: the mounts are
+    /// rotations and translations, exact to about 1e-10).
+    fn motion(&self, joint: &str, legs: &[Leg]) -> Result<crate::body_joint::BodyJointMotion, RobotError> {
+        const H: f64 = 1e-6;
+        let at = |delta: f64| {
+            let mut angles = self.body_joints.clone();
+            *angles.get_mut(joint).expect("a body joint") += delta;
+            angles
+        };
+        let (plus, minus) = (at(H), at(-H));
+        let (up, down) = (Limbs { body_joints: &plus, ..*self }, Limbs { body_joints: &minus, ..*self });
+        let of = |link: &str| -> Result<crate::body_joint::PartMotion, RobotError> {
+            let (t, a, b) = (self.mount(link)?, up.mount(link)?, down.mount(link)?);
+            let rate = (a.rotation.to_rotation_matrix().into_inner() - b.rotation.to_rotation_matrix().into_inner()) / (2.0 * H) * t.rotation.to_rotation_matrix().into_inner().transpose();
+            let omega = Vector3::new(rate[(2, 1)] - rate[(1, 2)], rate[(0, 2)] - rate[(2, 0)], rate[(1, 0)] - rate[(0, 1)]) / 2.0;
+            let velocity = (a.translation.vector - b.translation.vector) / (2.0 * H);
+            Ok(crate::body_joint::PartMotion { omega, origin: nalgebra::Point3::from(t.translation.vector), velocity })
+        };
+        let legs = legs.iter().map(|l| self.mount_link(&l.foot_link).map(of).transpose()).collect::<Result<_, _>>()?;
+        let parts = self.body_part_links().into_iter().map(|link| of(link).map(Some)).collect::<Result<_, _>>()?;
+        Ok(crate::body_joint::BodyJointMotion { legs, parts })
     }
 }
 

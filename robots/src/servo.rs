@@ -12,6 +12,20 @@
 
 use std::f64::consts::PI;
 
+/// Position ticks per revolution (Goal and Present Position); tick 2048 is joint angle 0.
+pub const TICKS_PER_REV: f64 = 4096.0;
+pub const CENTER_TICK: i32 = 2048;
+
+/// Joint angle (rad) to a Goal Position value.
+pub fn radians_to_ticks(q: f64) -> i32 {
+    CENTER_TICK + (q * TICKS_PER_REV / (2.0 * PI)).round() as i32
+}
+
+/// A Present/Goal Position value to a joint angle (rad).
+pub fn ticks_to_radians(t: i32) -> f64 {
+    (t - CENTER_TICK) as f64 * 2.0 * PI / TICKS_PER_REV
+}
+
 /// Goal PWM register value for 100 % duty.
 pub const GOAL_PWM_FULL: u16 = 885;
 
@@ -91,6 +105,15 @@ impl ServoLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn ticks_round_trip_within_half_a_tick() {
+        for q in [-1.3, -0.001, 0.0, 0.4, 2.7] {
+            assert!((ticks_to_radians(radians_to_ticks(q)) - q).abs() <= PI / TICKS_PER_REV + 1e-12);
+        }
+        assert_eq!(radians_to_ticks(0.0), 2048);
+        assert_eq!(radians_to_ticks(PI), 4096);
+    }
 
     #[test]
     fn constant_matches_the_notes() {

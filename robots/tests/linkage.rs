@@ -390,3 +390,71 @@ fn a_force_torque_sensor_must_sit_on_a_link_and_beyond_any_loop() {
     let r = generated(&dir, "[[ft_sensors]]\nname = \"x\"\nlink = \"hip\"\n", GENERATED_LOOP).unwrap();
     assert_eq!(r.ft_sensors[0].carries.len(), 5);
 }
+
+/// SCALER (climbing) with its body joint at `angle`, from a copy of its robot.toml.
+fn scaler_climbing_at(dir: &Path, angle: f64) -> RobotModel {
+    let source = Path::new(robots::ROBOTS_DIR).join("scaler");
+    let text = std::fs::read_to_string(source.join("climbing.toml")).unwrap();
+    let urdf = source.join("scaler_climbing.urdf");
+    let text = text
+        .replacen("urdf = \"scaler_climbing.urdf\"", &format!("urdf = {:?}", urdf.display().to_string()), 1)
+        .replacen("{ joint = \"body_shift\", angle = 0.0 }", &format!("{{ joint = \"body_shift\", angle = {angle:e} }}"), 1);
+    let path = dir.join(format!("climbing-{angle:e}.toml"));
+    std::fs::write(&path, text).unwrap();
+    RobotModel::load(path).unwrap()
+}
+
+#[test]
+fn a_body_joints_motion_and_load_are_its_kinematics_derivatives() {
+    // SCALER's parallelogram body joint (`body_shift` and its two mimics): the motion
+    // `robots::body_joint` gives each leg's mount and body part is the derivative of
+    // where they are with the joint turned (robot.toml loaded at ±1e-4 rad), and the
+    // generalized gravity force on it is minus the derivative of the potential energy.
+    let dir = temp("body-joint");
+    let r = scaler_climbing_at(&dir, 0.0);
+    let h = 1e-4;
+    let (up, down) = (scaler_climbing_at(&dir, h), scaler_climbing_at(&dir, -h));
+    assert_eq!(r.body_joint_motion.len(), 1);
+    let motion = &r.body_joint_motion[0];
+    let hanging = motion.legs.iter().filter(|m| m.is_some()).count();
+    assert_eq!(hanging, 2, "the front legs hang from the body joint");
+    let mut worst: f64 = 0.0;
+    for (li, leg) in r.legs.iter().enumerate() {
+        let q = &leg.rest;
+        let fd = (up.legs[li].kinematics.foot_center(q) - down.legs[li].kinematics.foot_center(q)) / (2.0 * h);
+        let said = motion.legs[li].map_or(Vector3::zeros(), |m| m.of(&leg.kinematics.foot_center(q)));
+        println!("{}: foot moves {:.5?} m/rad (differences {:.5?})", leg.name, said, fd);
+        worst = worst.max((said - fd).norm());
+    }
+    for (k, ((_, c), m)) in r.body_parts.iter().zip(&motion.parts).enumerate() {
+        let fd = (up.body_parts[k].1 - down.body_parts[k].1) / (2.0 * h);
+        worst = worst.max((m.unwrap().of(c) - fd).norm());
+    }
+    // A parallelogram shifts the front sideways: at its bars' 0.1 m length, 0.1 m/rad.
+    let front = motion.legs.iter().flatten().next().unwrap().of(&Point3::origin());
+    assert!((front.norm() - 0.1).abs() < 0.02, "{front:?}");
+    assert!(worst < 1e-6, "motion off the differences by {worst:e} m/rad");
+    // Gravity along the shift (the robot on its side): Q = −dV/dθ = M g · dc/dθ.
+    let g = Vector3::new(0.0, -9.81, 0.0);
+    let q: Vec<f64> = {
+        let mut q = vec![0.0; r.joints.len()];
+        for leg in &r.legs {
+            for (&j, a) in leg.joints.iter().zip(&leg.rest) {
+                q[j] = *a;
+            }
+        }
+        q
+    };
+    let dc = (up.center_of_mass(&q) - down.center_of_mass(&q)) / (2.0 * h);
+    let want = r.total_mass * g.dot(&dc);
+    let got = r.body_joint_loads(&q, &[], &g)[0];
+    println!("gravity on the body joint: {got:.6} N·m, the potential's derivative {want:.6}");
+    assert!(want.abs() > 0.1 && (got - want).abs() < 1e-6 * want.abs().max(1.0), "{got} vs {want}");
+    // A force on a front foot: its virtual work, f · ∂p/∂θ.
+    let li = motion.legs.iter().position(Option::is_some).unwrap();
+    let p = r.legs[li].kinematics.foot_center(&r.legs[li].rest);
+    let f = Vector3::new(3.0, -20.0, 5.0);
+    let with = r.body_joint_loads(&q, &[(li, p, f)], &g)[0];
+    let fd = (up.legs[li].kinematics.foot_center(&r.legs[li].rest) - down.legs[li].kinematics.foot_center(&r.legs[li].rest)) / (2.0 * h);
+    assert!((with - got - f.dot(&fd)).abs() < 1e-6, "{} vs {}", with - got, f.dot(&fd));
+}

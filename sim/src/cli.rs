@@ -188,7 +188,7 @@ pub fn main() -> ExitCode {
                     print!("{}", r.summary());
                     match crate::loaded::simulable(&r) {
                         Ok(()) if r.joints.iter().any(|j| j.model_number.is_none()) => {
-                            println!("simulator: can build it; its actuators given by a law are driven directly (scenario `[bus] in_loop = false`)");
+                            println!("simulator: can build it, its servos on the emulated buses; its actuators given by a law each behind a law bridge (model number {}, position mode)", dynamixel::table::LAW_BRIDGE_MODEL_NUMBER);
                             ExitCode::SUCCESS
                         }
                         Ok(()) => {

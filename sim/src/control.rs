@@ -10,7 +10,7 @@ use dynamixel::client::Inspection;
 use dynamixel::witmotion::ImuPort;
 use dynamixel::{table, Client, Serial};
 use nalgebra::{Quaternion, UnitQuaternion};
-use planners::control::{radians_to_ticks, ServoBus};
+use planners::control::ServoBus;
 use std::time::{Duration, Instant};
 
 /// Operating mode the controllers drive in: position control (Goal Position).
@@ -120,15 +120,17 @@ pub fn check_servos(setup: &Setup, clients: &mut [Client<Serial>]) -> Vec<ServoC
             match client.inspect(id) {
                 Err(e) => check.problems.push(format!("no valid answer ({e})")),
                 Ok(i) => {
-                    if Some(i.identity.model_number) != joint.model_number {
+                    // An actuator given by its law answers as its law bridge.
+                    let expected = joint.model_number.unwrap_or(dynamixel::table::LAW_BRIDGE_MODEL_NUMBER);
+                    if i.identity.model_number != expected {
                         let name = dynamixel::Model::from_number(i.identity.model_number).map_or("unknown".to_string(), |m| format!("{m:?}"));
-                        let says = joint.model_number.map_or("no Dynamixel".to_string(), |n| n.to_string());
+                        let says = joint.model_number.map_or(format!("{expected}, a law bridge"), |n| n.to_string());
                         check.problems.push(format!("model number {} ({name}), robot.toml says {says} ({})", i.identity.model_number, joint.servo));
                     }
                     if i.operating_mode != POSITION_MODE {
                         check.problems.push(format!("operating mode {}, the controller drives position mode ({POSITION_MODE})", i.operating_mode));
                     }
-                    let (lo, hi) = (radians_to_ticks(joint.limits[0]) as i64, radians_to_ticks(joint.limits[1]) as i64);
+                    let (lo, hi) = (joint.ticks(joint.limits[0]) as i64, joint.ticks(joint.limits[1]) as i64);
                     if lo < i.min_position || hi > i.max_position {
                         check.problems.push(format!("position limits {}..{} ticks do not hold the joint's {lo}..{hi}", i.min_position, i.max_position));
                     }

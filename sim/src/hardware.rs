@@ -4,7 +4,7 @@
 use dynamixel::table::{self, Model};
 use dynamixel::{instructions, Bus, BusSettings, Device};
 use crate::servo::Servo;
-use planners::control::{radians_to_ticks, ticks_to_radians, ServoBus};
+use planners::control::ServoBus;
 use planners::PlannerError;
 use robots::{RobotModel, ServoLaw, KP_PER_REGISTER_PER_STALL};
 
@@ -93,7 +93,8 @@ impl RobotHardware {
         let mut buses: Vec<Bus> = robot.buses.iter().map(|b| Bus::new(b.baud, settings)).collect();
         let mut joints = Vec::new();
         for j in &robot.joints {
-            let model = j.model_number.and_then(Model::from_number).expect("a bus carries known Dynamixels only (checked by sim::Loaded)");
+            // An actuator given by its law sits behind a law bridge.
+            let model = j.model_number.map_or(Some(Model::LawBridge), Model::from_number).expect("a bus carries known Dynamixels only (checked by sim::Loaded)");
             let mut list = Vec::new();
             for &id in &j.ids {
                 let mut d = Device::new(model, id);
@@ -184,6 +185,10 @@ impl RobotHardware {
     ///   assumption: the e-Manual gives the gains' scales, not the loop's rate), so a
     ///   damper `tau_stall · KVP/128 / 885 / u` toward the goal velocity and a spring
     ///   `tau_stall · 1000 · KVI/65536 / 885 / u` on its integral (`Servo::velocity_loop`).
+    ///
+    /// A law bridge (an actuator given by its law, `dynamixel::Model::LawBridge`) gives
+    /// its share of the law, the stiffness scaled by `P / 800`, its torque limit by
+    /// `GoalPWM / 885`.
     pub fn actuate(&self, robot: &RobotModel, servos: &mut [Servo]) {
         const FIRMWARE_RATE: f64 = 1000.0;
         let unit_velocity = 0.229 * 2.0 * std::f64::consts::PI / 60.0;
@@ -220,9 +225,14 @@ impl RobotHardware {
                             let current = t.get(table::GOAL_CURRENT).unsigned_abs() as f64 * device.table.model.current_unit();
                             cap = cap.min(current / joint.stall_current * joint.stall_torque);
                         }
-                        let ki = KP_PER_REGISTER_PER_STALL * t.get(table::POSITION_P_GAIN) as f64 * joint.stall_torque;
+                        let p = t.get(table::POSITION_P_GAIN) as f64;
+                        let ki = if device.table.model == Model::LawBridge {
+                            joint.law.stiffness / joint.ids.len() as f64 * p / table::LAW_BRIDGE_UNITY_P_GAIN as f64
+                        } else {
+                            KP_PER_REGISTER_PER_STALL * p * joint.stall_torque
+                        };
                         k += ki;
-                        kg += ki * ticks_to_radians(t.get(table::GOAL_POSITION) as i32);
+                        kg += ki * joint.from_ticks(t.get(table::GOAL_POSITION) as i32);
                     }
                 }
                 tmax += cap;
@@ -282,8 +292,8 @@ impl RobotHardware {
 fn write_present(t: &mut dynamixel::table::ControlTable, joint: &robots::Joint, servo: &Servo, noise: f64) {
     let share = servo.torque() / joint.ids.len() as f64;
     let unit = t.model.current_unit();
-    t.set(table::PRESENT_POSITION, radians_to_ticks(servo.position + noise) as i64);
-    t.set(table::PRESENT_VELOCITY, (servo.velocity * 60.0 / (2.0 * std::f64::consts::PI) / 0.229).round() as i64);
+    t.set(table::PRESENT_POSITION, joint.ticks(servo.position + noise) as i64);
+    t.set(table::PRESENT_VELOCITY, (servo.velocity * joint.wire_scale * 60.0 / (2.0 * std::f64::consts::PI) / 0.229).round() as i64);
     t.set(table::PRESENT_CURRENT, (share / joint.stall_torque * joint.stall_current / unit).round() as i64);
     t.set(table::PRESENT_PWM, (share / joint.stall_torque * 885.0).round().clamp(-885.0, 885.0) as i64);
     t.set(table::MOVING, (servo.velocity.abs() > 0.01) as i64);
@@ -423,7 +433,7 @@ mod tests {
             let built = start + (14 + 18 + 15 * k) as f64 * 10e-6;
             let step = ((built + 1e-9) / dt).floor();
             let ticks = i32::from_le_bytes(r.as_ref().unwrap().data[..4].try_into().unwrap());
-            assert_eq!(ticks, radians_to_ticks(0.01 * step), "servo {} built its status at {:.3} ms", ids[k], built * 1e3);
+            assert_eq!(ticks, robots::radians_to_ticks(0.01 * step), "servo {} built its status at {:.3} ms", ids[k], built * 1e3);
         }
         // The read spans 3.02 ms: its statuses come from three steps, none late.
         let steps: std::collections::BTreeSet<i32> = readings.iter().map(|r| i32::from_le_bytes(r.as_ref().unwrap().data[..4].try_into().unwrap())).collect();

@@ -57,14 +57,6 @@ impl Loaded {
             }
         }
         simulable(&robot)?;
-        // An actuator given by its law is driven directly, never through a bus.
-        if let Some(j) = robot.joints.iter().find(|j| j.model_number.is_none()).filter(|_| scenario.bus.in_loop) {
-            return Err(SimError::Stance {
-                path: scenario.path.clone(),
-                field: "bus.in_loop".into(),
-                message: format!("joint `{}` is driven by `{}`, an actuator given by its law and not a Dynamixel: no emulated bus carries it; set `[bus] in_loop = false` to drive it directly", j.name, j.servo),
-            });
-        }
         let world = scenario.load_world()?;
         let loaded = Loaded { scenario, robot, world };
         loaded.check_faults()?;

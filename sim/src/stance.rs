@@ -142,7 +142,44 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
         }
         plan.force_plan = Some(fp);
     }
+    preload_body_joints(robot, world, scenario, &mut plan).map_err(|e| err("stance".into(), e.to_string()))?;
     Ok(plan)
+}
+
+/// The body's own joints preloaded by what they carry (`robots::body_joint`): the legs'
+/// and body parts' weight while the feet only touch (the hover goals), and with the
+/// planned forces on the feet, or without a force plan the compliance model's
+/// equilibrium under the push (the pushed goals), so that each sits at its angle where
+/// the planners, which hold it rigid, put it. A stance on fewer than three feet cannot
+/// stand by itself (the hand holds it, as on a stand for outside clients): its body
+/// joints carry the weights alone.
+fn preload_body_joints(robot: &RobotModel, world: &World, scenario: &Scenario, plan: &mut StancePlan) -> Result<(), planners::PlannerError> {
+    if robot.body_joints.is_empty() {
+        return Ok(());
+    }
+    let g = scenario.physics.gravity;
+    let posture = plan.posture(world);
+    let (body, forces) = match &plan.force_plan {
+        Some(fp) => (plan.body_pose, fp.forces.clone()),
+        None if posture.contacts.len() < 3 => (plan.body_pose, vec![Vector3::zeros(); posture.contacts.len()]),
+        None => {
+            let inv = plan.body_pose.inverse();
+            let commanded: Vec<Point3<f64>> = posture.contacts.iter().map(|c| inv * (c.point - c.normal * plan.push)).collect();
+            let settled = posture.equilibrium(robot, &commanded, g)?;
+            (settled.body, settled.forces)
+        }
+    };
+    let inv = body.inverse();
+    let g_body = inv.rotation * Vector3::new(0.0, 0.0, -g);
+    let feet: Vec<_> = posture.contacts.iter().zip(&forces).map(|(c, f)| (c.leg, inv * c.point, inv.rotation * f)).collect();
+    let pushed = robot.body_joint_loads(&plan.q_push, &feet, &g_body);
+    let hovering = robot.body_joint_loads(&plan.q_touch, &[], &(plan.body_pose.inverse().rotation * Vector3::new(0.0, 0.0, -g)));
+    for ((&(j, angle), q_push), q_hover) in robot.body_joints.iter().zip(pushed).zip(hovering) {
+        let k = robot.joints[j].law.stiffness;
+        plan.q_push[j] = angle - q_push / k;
+        plan.q_hover[j] = angle - q_hover / k;
+    }
+    Ok(())
 }
 
 /// The force planner's settings from a scenario's `[stance.force_plan]` (its defaults

@@ -10,7 +10,6 @@ mod wire;
 
 use crate::PlannerError;
 pub use dynamixel::instructions::Reading;
-use std::f64::consts::PI;
 
 /// Control-table addresses the controllers use (Protocol 2.0, MX-106 2.0 and X series).
 pub mod addr {
@@ -26,30 +25,6 @@ pub trait ServoBus {
     fn sync_read(&mut self, addr: u16, len: u16, ids: &[u8]) -> Result<Vec<Option<Reading>>, PlannerError>;
 }
 
-/// Position ticks per revolution; tick 2048 is joint angle 0.
-pub const TICKS_PER_REV: f64 = 4096.0;
-pub const CENTER_TICK: i32 = 2048;
-
-/// Joint angle (rad) to a Goal Position value.
-pub fn radians_to_ticks(q: f64) -> i32 {
-    CENTER_TICK + (q * TICKS_PER_REV / (2.0 * PI)).round() as i32
-}
-
-/// A Present/Goal Position value to a joint angle (rad).
-pub fn ticks_to_radians(t: i32) -> f64 {
-    (t - CENTER_TICK) as f64 * 2.0 * PI / TICKS_PER_REV
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn ticks_round_trip_within_half_a_tick() {
-        for q in [-1.3, -0.001, 0.0, 0.4, 2.7] {
-            assert!((ticks_to_radians(radians_to_ticks(q)) - q).abs() <= PI / TICKS_PER_REV + 1e-12);
-        }
-        assert_eq!(radians_to_ticks(0.0), 2048);
-        assert_eq!(radians_to_ticks(PI), 4096);
-    }
-}
+/// Position ticks on the wire (4096 a turn, 2048 at zero): a joint's own, for a sliding
+/// joint on a law bridge, by `robots::Joint::ticks`.
+pub use robots::{radians_to_ticks, ticks_to_radians, CENTER_TICK, TICKS_PER_REV};

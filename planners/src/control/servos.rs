@@ -91,6 +91,8 @@ pub struct ServoGroup {
     servos: Vec<Vec<(usize, u8)>>,
     p_gain: Vec<u16>,
     goal_pwm: Vec<u16>,
+    /// Per joint: its wire angle per joint unit (`robots::Joint::wire_scale`).
+    wire_scale: Vec<f64>,
     /// Whether the servos have been powered up.
     pub started: bool,
     /// Joint angles read back in the last cycle (mean of each joint's servos), rad.
@@ -131,7 +133,10 @@ impl ServoGroup {
             unanswered: servos.iter().map(|s| vec![0; s.len()]).collect(),
             confirmed: servos.iter().map(|s| vec![[false; 3]; s.len()]).collect(),
             servos,
-            p_gain: robot.joints.iter().map(|j| j.p_gain).collect(),
+            // An actuator given by its law is behind a law bridge, whose P gain of 800
+            // gives the law as robot.toml states it.
+            p_gain: robot.joints.iter().map(|j| if j.model_number.is_none() { dynamixel::table::LAW_BRIDGE_UNITY_P_GAIN } else { j.p_gain }).collect(),
+            wire_scale: robot.joints.iter().map(|j| j.wire_scale).collect(),
             goal_pwm: robot.joints.iter().map(|j| j.goal_pwm).collect(),
             started: false,
             present: vec![None; robot.joints.len()],
@@ -182,7 +187,7 @@ impl ServoGroup {
     /// power-up writes until they are confirmed.
     pub fn send(&mut self, goals: &[f64], buses: &mut [&mut dyn ServoBus]) -> Result<(), PlannerError> {
         for (k, bus) in buses.iter_mut().enumerate() {
-            let goal: Vec<(u8, Vec<u8>)> = self.servos[k].iter().map(|&(j, id)| (id, radians_to_ticks(goals[j]).to_le_bytes().to_vec())).collect();
+            let goal: Vec<(u8, Vec<u8>)> = self.servos[k].iter().map(|&(j, id)| (id, radians_to_ticks(goals[j] * self.wire_scale[j]).to_le_bytes().to_vec())).collect();
             // Power-up (gains and PWM, the goal, then torque on) to the servos that have
             // not confirmed it yet: one confirmed keeps what it showed, and a fault that
             // strikes it later is not written over.
@@ -251,7 +256,7 @@ impl ServoGroup {
                 match r.as_ref().filter(|r| r.data.len() == 4) {
                     Some(r) => {
                         let d = &r.data;
-                        sum[j].0 += ticks_to_radians(i32::from_le_bytes([d[0], d[1], d[2], d[3]]));
+                        sum[j].0 += ticks_to_radians(i32::from_le_bytes([d[0], d[1], d[2], d[3]])) / self.wire_scale[j];
                         sum[j].1 += 1;
                         self.unanswered[k][i] = 0;
                     }
