@@ -14,8 +14,8 @@ import math
 import sys
 import time
 
-from dynamixel_sdk import (COMM_SUCCESS, GroupBulkRead, GroupSyncRead, GroupSyncWrite,
-                           PacketHandler, PortHandler)
+from dynamixel_sdk import COMM_SUCCESS, GroupBulkRead, GroupSyncRead, GroupSyncWrite
+from sdk_common import open_buses, signed
 
 BAUD = 1_000_000
 ADDR_TORQUE, ADDR_GOAL, ADDR_CURRENT, ADDR_POSITION = 64, 116, 126, 132
@@ -25,19 +25,8 @@ def ticks(q):
     return 2048 + round(q * 4096 / (2 * math.pi))
 
 
-def signed(v, bits):
-    return v - (1 << bits) if v >= 1 << (bits - 1) else v
-
-
 def main():
-    paths = sys.argv[1:3]
-    ph = PacketHandler(2.0)
-    ports = []
-    for p in paths:
-        port = PortHandler(p)
-        assert port.openPort(), f"cannot open {p}"
-        assert port.setBaudRate(BAUD)
-        ports.append(port)
+    ph, ports = open_buses(sys.argv[1:3], BAUD)
     bus_ids = [list(range(1, 19)), list(range(19, 37))]
     out = {"ping": {}, "positions_before": {}, "positions": {}, "bulk_positions": {}, "bulk_currents": {}, "goals": {}}
 

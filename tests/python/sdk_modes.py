@@ -18,29 +18,15 @@ import math
 import sys
 import time
 
-from dynamixel_sdk import COMM_SUCCESS, GroupSyncRead, GroupSyncWrite, PacketHandler, PortHandler
+from sdk_common import (GOAL_CURRENT, GOAL_POSITION, GOAL_VELOCITY, MODE, PRESENT_CURRENT, PRESENT_POSITION,
+                        PRESENT_VELOCITY, TORQUE, check, hold_where_they_are, open_buses, signed)
 
-BAUD = 4_000_000
-MODE, TORQUE, GOAL_CURRENT, GOAL_VELOCITY, GOAL_POSITION = 11, 64, 102, 104, 116
-PRESENT_CURRENT, PRESENT_VELOCITY, PRESENT_POSITION = 126, 128, 132
-
-
-def signed(v, bits):
-    return v - (1 << bits) if v >= 1 << (bits - 1) else v
-
-
-def check(res, err, what):
-    assert res == COMM_SUCCESS and err == 0, f"{what}: result {res}, error {err}"
+# SCALER's two RS-485 chains.
+SCALER_BAUD = 4_000_000
 
 
 def main():
-    ph = PacketHandler(2.0)
-    ports = []
-    for p in sys.argv[1:3]:
-        port = PortHandler(p)
-        assert port.openPort(), f"cannot open {p}"
-        assert port.setBaudRate(BAUD)
-        ports.append(port)
+    ph, ports = open_buses(sys.argv[1:3], SCALER_BAUD)
     bus_ids = [list(range(1, 13)), list(range(13, 25))]
     out = {"ping": {}, "velocity": [], "velocity_after_stop": [], "current": [], "modes": {}}
     for port, ids in zip(ports, bus_ids):
@@ -50,16 +36,7 @@ def main():
             out["ping"][i] = model
     # Hold every joint where it is.
     for port, ids in zip(ports, bus_ids):
-        g = GroupSyncRead(port, ph, PRESENT_POSITION, 4)
-        for i in ids:
-            g.addParam(i)
-        assert g.txRxPacket() == COMM_SUCCESS
-        here = {i: signed(g.getData(i, PRESENT_POSITION, 4), 32) for i in ids}
-        for addr, size, value in ((GOAL_POSITION, 4, lambda i: here[i]), (TORQUE, 1, lambda i: 1)):
-            w = GroupSyncWrite(port, ph, addr, size)
-            for i in ids:
-                w.addParam(i, list(int(value(i)).to_bytes(size, "little", signed=True)))
-            assert w.txPacket() == COMM_SUCCESS
+        hold_where_they_are(ph, port, ids)
     front = ports[0]
 
     def read2(i, addr):
