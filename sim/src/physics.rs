@@ -20,6 +20,7 @@ pub enum Touchable {
     Wall(usize),
     Step(usize),
     Obstacle(usize),
+    Hold(usize),
 }
 
 impl Touchable {
@@ -29,6 +30,7 @@ impl Touchable {
             Touchable::Wall(i) => (2 << 64) | i as u128,
             Touchable::Step(i) => (3 << 64) | i as u128,
             Touchable::Obstacle(i) => (4 << 64) | i as u128,
+            Touchable::Hold(i) => (5 << 64) | i as u128,
         }
     }
     fn decode(data: u128) -> Option<Self> {
@@ -38,6 +40,7 @@ impl Touchable {
             2 => Some(Touchable::Wall(i)),
             3 => Some(Touchable::Step(i)),
             4 => Some(Touchable::Obstacle(i)),
+            5 => Some(Touchable::Hold(i)),
             _ => None,
         }
     }
@@ -539,6 +542,13 @@ fn add_world_colliders(world: &World, bodies: &mut RigidBodySet, colliders: &mut
         let c = world_collider(shape, face_box_pose(&face, centre), mu, 0.0, Touchable::Step(i));
         colliders.insert_with_parent(c, fixed, bodies);
     }
+    for (i, h) in world.holds.iter().enumerate() {
+        let (_, centre, half, axes) = h.placement(world).expect("validated");
+        let shape = SharedShape::cuboid(half[0] as f32, half[1] as f32, half[2] as f32);
+        let pose = Isometry3::from_parts(centre.into(), nalgebra::UnitQuaternion::from_rotation_matrix(&axes));
+        let c = world_collider(shape, to_pose(&pose), h.mu, 0.0, Touchable::Hold(i));
+        colliders.insert_with_parent(c, fixed, bodies);
+    }
     for (i, o) in world.obstacles.iter().enumerate() {
         let shape = SharedShape::cuboid((0.5 * o.size[0]) as f32, (0.5 * o.size[1]) as f32, (0.5 * o.size[2]) as f32);
         let c = world_collider(shape, to_pose(&o.pose.isometry()), o.mu, 0.0, Touchable::Obstacle(i));
@@ -601,6 +611,29 @@ mod tests {
         let centre = front.polygon.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / 4.0;
         let step = physics.colliders.iter().find(|(_, c)| Touchable::decode(c.user_data) == Some(Touchable::Step(0))).unwrap().1;
         let d = step.shape().distance_to_point(step.position(), to_glam(&(centre + front.normal * 0.01)), true);
+        assert!((d - 0.01).abs() < 1e-5, "{d}");
+    }
+
+    /// A turned hold's collider: its grasp face lies on the box's surface (every corner,
+    /// and the middle 1 cm out is 1 cm away), and it carries the hold's friction.
+    #[test]
+    fn a_holds_collider_is_its_grasp_face() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../worlds/worlds/parallel_walls.toml");
+        let mut world = World::load(&path).unwrap();
+        world.holds.push(worlds::Hold { name: "h".into(), wall: "left".into(), u: 0.2, v: 1.1, size: [0.1, 0.04, 0.03], angle_deg: 35.0, mu: 0.65, surface: worlds::HoldSurface::Rough });
+        let robot = RobotModel::load(robots::find_robot("silvia", std::path::Path::new(".")).unwrap()).unwrap();
+        let q = vec![0.0; robot.joints.len()];
+        let physics = Physics::new(&robot, &world, &PhysicsSettings::default(), &Isometry3::translation(0.0, 0.0, 2.5), &q, BuildOptions::default()).unwrap();
+        let surface = world.contact_surfaces().into_iter().find(|s| s.kind == worlds::SurfaceKind::Hold).unwrap();
+        assert_eq!((surface.name.as_str(), surface.mu), ("h", 0.65));
+        let hold = physics.colliders.iter().find(|(_, c)| Touchable::decode(c.user_data) == Some(Touchable::Hold(0))).unwrap().1;
+        assert!((hold.friction() - 0.65).abs() < 1e-6);
+        for p in &surface.polygon {
+            let d = hold.shape().distance_to_point(hold.position(), to_glam(&p.coords), true);
+            assert!(d.abs() < 1e-5, "corner {p} is {d} m off the box");
+        }
+        let centre = surface.polygon.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / 4.0;
+        let d = hold.shape().distance_to_point(hold.position(), to_glam(&(centre + surface.normal * 0.01)), true);
         assert!((d - 0.01).abs() < 1e-5, "{d}");
     }
 }

@@ -1,6 +1,6 @@
 //! Where the robot is and what it must do.
 //!
-//! A [`World`] (ground, walls, steps, obstacles, friction patches) is the one source of
+//! A [`World`] (ground, walls, steps, obstacles, friction patches, holds) is the one source of
 //! world geometry: the simulator builds its colliders from it and the planners take
 //! their contact regions from [`World::contact_surfaces`]. A [`Scenario`] names a
 //! robot and a world, an initial stance, a task, a duration and success criteria.
@@ -11,6 +11,7 @@
 mod error;
 pub mod fuzzing;
 mod geometry;
+mod holds;
 mod rng;
 mod scenario;
 mod surfaces;
@@ -19,6 +20,7 @@ mod world;
 
 pub use error::WorldError;
 pub use geometry::{Face, Pose};
+pub use holds::{Hold, HoldField, HoldSurface};
 pub use rng::SplitMix64;
 pub use scenario::{BusConfig, ClimbTask, ControllerSettings, Faults, FootPlacement, ForcePlanSpec, Placement, FrictionDrop, OnServoFault, PhysicsSettings, Scenario, ServoFault, ServoFaultKind, Stance, SuccessCriteria, Task};
 pub use surfaces::{ContactSurface, SurfaceKind};

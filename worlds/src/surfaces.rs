@@ -12,6 +12,8 @@ pub enum SurfaceKind {
     Wall,
     Step,
     Obstacle,
+    /// A climbing hold's grasp face (`World::holds`).
+    Hold,
 }
 
 /// A convex planar contact region.
@@ -121,6 +123,12 @@ impl World {
                     mu,
                 });
             }
+        }
+        // Each hold's outer face, one region a hold (its sides and the wall under it are
+        // not separated out: the wall's regions still span the holds' footprints).
+        for h in &self.holds {
+            let (polygon, normal) = h.grasp_face(self).expect("validated");
+            out.push(ContactSurface { name: h.name.clone(), kind: SurfaceKind::Hold, polygon, normal, mu: h.mu });
         }
         for o in &self.obstacles {
             let iso = o.pose.isometry();

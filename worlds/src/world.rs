@@ -26,6 +26,11 @@ pub struct World {
     /// Regions of a wall with their own friction coefficient.
     #[serde(default)]
     pub patches: Vec<FrictionPatch>,
+    /// Climbing holds on the walls (the hold field's appended on load).
+    #[serde(default)]
+    pub holds: Vec<crate::holds::Hold>,
+    /// Holds scattered from a seed and a density.
+    pub hold_field: Option<crate::holds::HoldField>,
 }
 
 #[derive(Debug, Clone, Deserialize, Serialize)]
@@ -182,7 +187,8 @@ impl World {
             }
             self.chimney = Some(c);
         }
-        self.validate(path)
+        self.validate(path)?;
+        self.expand_and_validate_holds(path)
     }
 
     fn validate(&self, path: &Path) -> Result<(), WorldError> {

@@ -58,6 +58,19 @@ fn log_world(rec: &RecordingStream, run: &View<'_>) -> RecordingStreamResult<()>
             &rerun::Boxes3D::from_centers_and_half_sizes([p3(&centre)], [half.map(|h| h as f32)]).with_quaternions([quat(&face_rotation(&face))]).with_colors([layout::WALL]).with_fill_mode(rerun::FillMode::Solid),
         )?;
     }
+    // Holds in their friction's colour (as patches), labelled with their surface.
+    for h in &world.holds {
+        let Some((_, centre, half, axes)) = h.placement(world) else { continue };
+        rec.log_static(
+            format!("/world/holds/{}", h.name),
+            &rerun::Boxes3D::from_centers_and_half_sizes([p3(&centre)], [half.map(|x| x as f32)])
+                .with_quaternions([quat(&UnitQuaternion::from_rotation_matrix(&axes))])
+                .with_colors([layout::mu_color(h.mu)])
+                .with_fill_mode(rerun::FillMode::Solid)
+                .with_labels([format!("{} μ={} {:?}", h.name, h.mu, h.surface).to_lowercase()])
+                .with_show_labels(false),
+        )?;
+    }
     for o in &world.obstacles {
         let iso = o.pose.isometry();
         rec.log_static(
