@@ -10,6 +10,7 @@ pub mod contact;
 pub mod control;
 mod error;
 pub mod force;
+pub mod grasp;
 pub mod mip;
 pub mod posture;
 

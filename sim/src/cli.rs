@@ -86,6 +86,22 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
     },
+    /// Write the synthetic spine-gripper shear dataset (section 3.4: the dissertation
+    /// gives no data): samples of a documented ground truth plus noise, from a seed,
+    /// labelled synthetic in its header (planners::grasp::synthetic). Then fits the
+    /// gripper's Gaussian process to it and prints the hyperparameters and how far its
+    /// mean is from the truth at fresh states.
+    GraspData {
+        /// Samples to draw.
+        #[arg(long, value_name = "N", default_value_t = 200)]
+        samples: usize,
+        /// The generator's seed.
+        #[arg(long, value_name = "S", default_value_t = 1)]
+        seed: u64,
+        /// The CSV to write.
+        #[arg(long, value_name = "FILE", default_value = "robots/scaler/grasp_shear.csv")]
+        out: PathBuf,
+    },
     /// Describe a robot as chimney reads it (its URDF and robot.toml): mass, legs and
     /// their joints, actuators, limits and feet, where each foot is at rest, any inertia
     /// repaired, and whether the simulator can build it; exit 2 naming the file and
@@ -207,6 +223,7 @@ pub fn main() -> ExitCode {
                 }
             };
         }
+        Some(Command::GraspData { samples, seed, out }) => return grasp_data(samples, seed, &out),
         Some(Command::Plan { scenario, mps, json }) => {
             return match plan(&scenario, mps.as_deref(), json.as_deref()) {
                 Ok(()) => ExitCode::SUCCESS,
@@ -634,4 +651,35 @@ fn plot(results: &std::path::Path, out: Option<PathBuf>, agreement: Option<PathB
         println!("agreement map: {}", a.display());
     }
     ExitCode::from(0)
+}
+
+/// `chimney grasp-data`: the synthetic shear dataset written, then fitted and checked.
+fn grasp_data(samples: usize, seed: u64, out: &std::path::Path) -> ExitCode {
+    use planners::grasp::{dataset, synthetic, ShearGp};
+    if samples < 3 {
+        eprintln!("error: --samples: a Gaussian process needs at least 3 samples, got {samples}");
+        return ExitCode::from(2);
+    }
+    let data = synthetic::samples(samples, seed);
+    if let Err(e) = std::fs::write(out, dataset::write(&data, &synthetic::header(samples, seed))) {
+        eprintln!("error: --out {}: {e}", out.display());
+        return ExitCode::from(2);
+    }
+    println!("wrote {samples} synthetic samples (seed {seed}) to {}", out.display());
+    let start = std::time::Instant::now();
+    let gp = match ShearGp::fit(&data) {
+        Ok(gp) => gp,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let h = gp.hyper;
+    println!("fitted in {:.2} s: sigma_f {:.3} N, length {:.3} (standardized inputs), sigma_n {:.3} N (the data's noise: {} N), log marginal likelihood {:.2}", start.elapsed().as_secs_f64(), h.sigma_f, h.length, h.sigma_n, synthetic::NOISE, gp.log_likelihood);
+    let fresh = synthetic::samples(1000, seed ^ 0xF8E5);
+    let errors: Vec<f64> = fresh.iter().map(|s| gp.predict(&s.state).0 - synthetic::truth(&s.state)).collect();
+    let rms = (errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64).sqrt();
+    let cautious = fresh.iter().filter(|s| gp.cautious(&s.state, 2.0) <= synthetic::truth(&s.state)).count();
+    println!("at 1000 fresh states: mean {rms:.3} N RMS from the truth; mean - 2 sigma below the truth at {:.1} %", cautious as f64 / 10.0);
+    ExitCode::SUCCESS
 }
