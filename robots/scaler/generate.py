@@ -256,6 +256,15 @@ def robot_toml(climbing=False):
                    '# link, the gripper and its finger.\n')
         for n, _, _ in LEGS:
             out.append(f'[[ft_sensors]]\nname = "{n}_wrist"\nlink = "{n}_wrist3"\n\n')
+        out.append('# Each limb ends in its GOAT gripper (section 3.4): closed with the finger at 0,\n'
+                   '# open at its full stroke; its shear adhesion fitted to grasp_shear.csv\n'
+                   '# (synthetic: see its header); it presses along wrist 3\'s axis, its finger\n'
+                   '# closes along y.\n')
+        for n, _, _ in LEGS:
+            a3 = WRIST_3_AXIS
+            out.append(f'[[grippers]]\nleg = "{n}"\nfinger = "{n}_finger"\nclosed = {FINGER_STROKE[0]}\n'
+                       f'open = {FINGER_STROKE[1]}\nshear_data = "grasp_shear.csv"\n'
+                       f'approach = [{a3[0]}, {a3[1]}, {a3[2]}]\nacross = [0.0, 1.0, 0.0]\n\n')
     return "".join(out)
 
 

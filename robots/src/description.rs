@@ -43,6 +43,9 @@ pub struct RobotDescription {
     /// wrench on a link and everything beyond it.
     #[serde(default)]
     pub ft_sensors: Vec<FtSensorSpec>,
+    /// Limbs that end in a gripper (section 3.4).
+    #[serde(default)]
+    pub grippers: Vec<crate::gripper::GripperSpec>,
     /// Which of the robot's collision shapes touch the world in the simulator: `all`
     /// (the default), or `feet` only, where the URDF's other shapes are stand-ins that
     /// must not (a mesh's bounding box around a leg that would hit a wall before its foot).

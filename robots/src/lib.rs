@@ -11,12 +11,14 @@
 
 pub mod chain;
 pub mod body_joint;
+pub mod gripper;
 mod description;
 mod error;
 pub mod fuzzing;
 mod kinematics;
 pub mod linkage;
 mod model;
+mod oriented;
 mod servo;
 mod structure;
 mod summary;

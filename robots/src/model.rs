@@ -182,6 +182,8 @@ pub struct RobotModel {
     pub body_joint_motion: Vec<crate::body_joint::BodyJointMotion>,
     /// The force/torque sensors (robot.toml `ft_sensors`).
     pub ft_sensors: Vec<FtSensor>,
+    /// The grippers (robot.toml `grippers`).
+    pub grippers: Vec<crate::gripper::Gripper>,
 }
 
 /// A six-axis force/torque sensor: it carries `link` and every link beyond it, and
@@ -548,8 +550,10 @@ impl RobotModel {
             ft_sensors.push(FtSensor { name: f.name.clone(), link: f.link.clone(), origin: nalgebra::Point3::from(origin), carries });
         }
 
+        let grippers = crate::gripper::grippers(path, &desc.grippers, &urdf, &legs, &joints)?;
         let body_joint_motion = body_joints.iter().map(|&(j, _)| limbs.motion(&joints[j].name, &legs)).collect::<Result<_, _>>()?;
         Ok(RobotModel {
+            grippers,
             ft_sensors,
             name: desc.name,
             description_path: path.to_path_buf(),

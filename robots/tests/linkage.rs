@@ -396,7 +396,9 @@ fn scaler_climbing_at(dir: &Path, angle: f64) -> RobotModel {
     let source = Path::new(robots::ROBOTS_DIR).join("scaler");
     let text = std::fs::read_to_string(source.join("climbing.toml")).unwrap();
     let urdf = source.join("scaler_climbing.urdf");
+    let shear = source.join("grasp_shear.csv");
     let text = text
+        .replace("shear_data = \"grasp_shear.csv\"", &format!("shear_data = {:?}", shear.display().to_string()))
         .replacen("urdf = \"scaler_climbing.urdf\"", &format!("urdf = {:?}", urdf.display().to_string()), 1)
         .replacen("{ joint = \"body_shift\", angle = 0.0 }", &format!("{{ joint = \"body_shift\", angle = {angle:e} }}"), 1);
     let path = dir.join(format!("climbing-{angle:e}.toml"));
@@ -457,4 +459,34 @@ fn a_body_joints_motion_and_load_are_its_kinematics_derivatives() {
     let with = r.body_joint_loads(&q, &[(li, p, f)], &g)[0];
     let fd = (up.legs[li].kinematics.foot_center(&r.legs[li].rest) - down.legs[li].kinematics.foot_center(&r.legs[li].rest)) / (2.0 * h);
     assert!((with - got - f.dot(&fd)).abs() < 1e-6, "{} vs {}", with - got, f.dot(&fd));
+}
+
+#[test]
+fn a_gripper_must_end_its_limb_and_carry_its_finger() {
+    let dir = temp("grippers-bad");
+    let good = scaler_climbing_at(&dir, 0.0);
+    assert_eq!(good.grippers.len(), 4);
+    let g = &good.grippers[0];
+    assert!(good.legs[g.leg].name == "LF" && good.joints[g.finger].name == "LF_finger" && g.closed == 0.0 && g.open == 0.03);
+    let text = std::fs::read_to_string(dir.join("climbing-0e0.toml")).unwrap();
+    let load = |from: &str, to: &str| {
+        assert!(text.contains(from), "{from}");
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, text.replacen(from, to, 1)).unwrap();
+        RobotModel::load(&path).map(|_| ()).unwrap_err().to_string()
+    };
+    let e = load("leg = \"LF\"\nfinger", "leg = \"XX\"\nfinger");
+    assert!(e.contains("bad.toml") && e.contains("grippers[0].leg") && e.contains("no limb `XX`"), "{e}");
+    let e = load("finger = \"LF_finger\"", "finger = \"LF_wrist1\"");
+    assert!(e.contains("grippers[0].finger") && e.contains("not a finger"), "{e}");
+    let e = load("finger = \"LF_finger\"", "finger = \"RF_finger\"");
+    assert!(e.contains("grippers[0].finger") && e.contains("not carried by limb `LF`"), "{e}");
+    let e = load("finger = \"LF_finger\"", "finger = \"LF_thumb\"");
+    assert!(e.contains("grippers[0].finger") && e.contains("no servo"), "{e}");
+    let e = load("closed = 0.0\nopen = 0.03", "closed = 0.5\nopen = 0.03");
+    assert!(e.contains("grippers[0].closed") && e.contains("outside"), "{e}");
+    let e = load("approach = [0.3845, 0.0, -0.9231]", "approach = [0.0, 0.0, 0.0]");
+    assert!(e.contains("grippers[0].approach"), "{e}");
+    let e = load("leg = \"RF\"\nfinger", "leg = \"LF\"\nfinger");
+    assert!(e.contains("grippers[1].leg") && e.contains("has a gripper already"), "{e}");
 }

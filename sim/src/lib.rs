@@ -17,6 +17,7 @@ mod convert;
 pub mod drive;
 pub mod error;
 pub mod faults;
+pub mod grasp;
 pub mod hand;
 pub mod hardware;
 pub mod imu;

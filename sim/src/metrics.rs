@@ -34,6 +34,8 @@ pub enum FailureKind {
     Plan,
     /// The controller found a servo at fault (silent, torque off, a hardware error).
     ServoFault,
+    /// A gripper's grasp failed (sheared or pulled off its hold).
+    GraspFailure,
 }
 
 /// One failure, the first time it happened.

@@ -56,6 +56,13 @@ pub struct FtMount {
     pub colliders: Vec<ColliderHandle>,
 }
 
+/// A link pinned to the world (a grasp): the joint and the fixed body it hangs from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pin {
+    joint: ImpulseJointHandle,
+    fixed: RigidBodyHandle,
+}
+
 /// One actuated joint of the robot in rapier.
 #[derive(Debug, Clone, Copy)]
 pub struct JointHandle {
@@ -416,6 +423,40 @@ impl Physics {
                 }
             }
         }
+    }
+
+    /// The world pose of URDF link `link`'s body, if it has one.
+    pub fn link_pose(&self, link: &str) -> Option<Isometry3<f64>> {
+        let k = self.link_names.iter().position(|n| n == link)?;
+        Some(self.pose_of(self.links[k]))
+    }
+
+    /// Pins link `link` to the world at world point `anchor` (a grasp: a ball joint from
+    /// a fixed body there, the link free to turn about it); `None` if it has no body.
+    pub fn pin(&mut self, link: &str, anchor: &Point3<f64>) -> Option<Pin> {
+        let k = self.link_names.iter().position(|n| n == link)?;
+        let body = self.links[k];
+        let local = self.pose_of(body).inverse() * anchor;
+        let fixed = self.bodies.insert(RigidBodyBuilder::fixed().translation(to_glam(&anchor.coords)));
+        let joint = GenericJointBuilder::new(JointAxesMask::LIN_AXES).local_anchor1(Vector::ZERO).local_anchor2(to_glam(&local.coords)).contacts_enabled(true).build();
+        let handle = self.impulse_joints.insert(fixed, body, joint, true);
+        Some(Pin { joint: handle, fixed })
+    }
+
+    /// Removes a pin.
+    pub fn unpin(&mut self, pin: Pin) {
+        self.impulse_joints.remove(pin.joint, true);
+        self.bodies.remove(pin.fixed, &mut self.islands, &mut self.colliders, &mut self.impulse_joints, &mut self.multibody_joints, &mut self.soft_bodies, true);
+    }
+
+    /// The force the world puts on the pinned link through `pin` in the last step, N
+    /// (world axes): the joint's impulse of the last substep over the substep, with its
+    /// sign turned (rapier keeps the impulse on the fixed body's side). Measured: a
+    /// pinned leg's servos hold this force to 0.1 % (tests/grasp.rs).
+    pub fn pin_force(&self, pin: &Pin) -> Vector3<f64> {
+        let j = &self.impulse_joints.get(pin.joint).expect("a live pin").impulses;
+        let substep = self.dt / self.params.num_solver_iterations.max(1) as f64;
+        -Vector3::new(j[0] as f64, j[1] as f64, j[2] as f64) / substep
     }
 
     /// Body pose in the world.

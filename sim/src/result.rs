@@ -95,5 +95,15 @@ pub struct RunResult {
     /// The faults injected, and what the controller saw of them (only with `[faults]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub faults: Option<FaultReport>,
+    /// The grippers' grasps, in a world with holds.
+    pub grasps: Option<GraspReport>,
     pub trace: Vec<TraceSample>,
+}
+
+/// What the grippers did: per gripper its grasps, failures, misses and peak use of its
+/// capacity, and every grasp event in order.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GraspReport {
+    pub grippers: Vec<crate::grasp::GripperMetrics>,
+    pub events: Vec<crate::grasp::GraspEvent>,
 }

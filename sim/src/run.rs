@@ -46,6 +46,8 @@ pub struct Run<'a> {
     other_alarms: Vec<OtherAlarm>,
     /// Where the body was when the first servo alarm was raised.
     body_at_alarm: Option<Point3<f64>>,
+    /// The grippers' grasps.
+    grasping: crate::grasp::Grasping,
 }
 
 impl<'a> Run<'a> {
@@ -86,6 +88,7 @@ impl<'a> Run<'a> {
             alarms_seen: 0,
             other_alarms: Vec::new(),
             body_at_alarm: None,
+            grasping: crate::grasp::Grasping::new(robot, &sc.grasping, sc.seed),
         };
         run.feet = run.measure_feet();
         run.readings = sensors::readings(&run.physics, run.imu.read());
@@ -172,6 +175,16 @@ impl<'a> Run<'a> {
             return;
         }
         let feet = self.measure_feet();
+        if !self.setup.grippers.is_empty() {
+            let contacts: Vec<_> = feet.iter().map(|(c, _)| *c).collect();
+            let seen = self.grasping.events.len();
+            self.grasping.step(t, robot, &self.setup.world, &self.setup.grippers, &mut self.physics, &self.servos, &contacts);
+            for e in &self.grasping.events[seen..] {
+                if let crate::grasp::GraspEventKind::Failed { hold, reason, .. } = &e.kind {
+                    self.monitor.record(FailureKind::GraspFailure, t, format!("gripper {} on hold {hold}: {reason}", e.gripper));
+                }
+            }
+        }
         for (leg, on) in self.task.footholds(t).into_iter().flatten().enumerate() {
             self.monitor.set_foothold(leg, on);
         }
@@ -241,6 +254,11 @@ impl<'a> Run<'a> {
         self.steps >= steps || self.monitor.must_stop()
     }
 
+    /// The grippers' grasps so far.
+    pub fn grasping(&self) -> &crate::grasp::Grasping {
+        &self.grasping
+    }
+
     /// The task judges, the monitor closes, and the result is assembled.
     pub fn finish(mut self, trace: Vec<crate::result::TraceSample>) -> RunResult {
         let (sc, t) = (&self.setup.scenario, self.physics.time);
@@ -268,6 +286,7 @@ impl<'a> Run<'a> {
             bus: self.drive.metrics(),
             ft_sensors: self.setup.robot.ft_sensors.iter().zip(&self.readings.force_torque).map(|(f, w)| (f.name.clone(), *w)).collect(),
             faults: self.fault_report(),
+            grasps: (!self.setup.grippers.is_empty()).then(|| crate::result::GraspReport { grippers: self.grasping.metrics.clone(), events: self.grasping.events.clone() }),
             climb: match report {
                 TaskReport::Climb(m) => Some(*m),
                 TaskReport::Hold => None,

@@ -18,6 +18,9 @@ pub struct Setup {
     pub world: World,
     pub stance: StancePlan,
     pub task: TaskPlan,
+    /// Per `RobotModel::grippers`: its shear adhesion's GP, fitted to its dataset (none
+    /// in a world without holds: nothing to grasp).
+    pub grippers: Vec<planners::grasp::ShearGp>,
 }
 
 impl Setup {
@@ -35,7 +38,8 @@ impl Setup {
         let Loaded { scenario, robot, world } = loaded;
         let stance = plan_stance(&robot, &world, &scenario)?;
         let task = TaskPlan::new(&robot, &world, &scenario, &stance)?;
-        Ok(Setup { scenario, robot, world, stance, task })
+        let grippers = crate::grasp::fit_grippers(&robot, &world)?;
+        Ok(Setup { scenario, robot, world, stance, task, grippers })
     }
 
     /// What it was planned from, to vary and plan again.

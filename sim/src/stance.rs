@@ -10,8 +10,10 @@ use worlds::{Scenario, SplitMix64, World};
 /// One leg's foothold.
 #[derive(Debug, Clone)]
 pub struct Foothold {
-    /// The wall it is on (index into `World::walls`); `None` on the ground.
+    /// The wall it is on (index into `World::walls`); `None` on the ground or a hold.
     pub wall: Option<usize>,
+    /// The hold it is on (index into `World::holds`).
+    pub hold: Option<usize>,
     /// Contact point on the wall face or the ground, world frame, m.
     pub contact: Point3<f64>,
     /// Outward surface normal (toward the robot), world frame.
@@ -69,6 +71,7 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
             continue;
         };
         let field = format!("stance.feet.{}", leg.name);
+        let mut on_hold = None;
         let (wall, contact, normal) = match place.placement().expect("checked by Scenario::load") {
             worlds::Placement::Wall { wall: name, x, z } => {
                 let wall = world.wall_index(name).expect("checked by Scenario::load_world");
@@ -84,6 +87,13 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
                 }
                 (Some(wall), contact, face.normal)
             }
+            worlds::Placement::Hold { hold } => {
+                let hi = world.holds.iter().position(|h| h.name == hold).expect("checked by Scenario::load_world");
+                let (corners, normal) = world.holds[hi].grasp_face(world).expect("validated");
+                let middle = corners.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / corners.len() as f64;
+                on_hold = Some(hi);
+                (None, Point3::from(middle), normal)
+            }
             worlds::Placement::Ground { x, y } => {
                 let ground = world.ground.as_ref().expect("checked by Scenario::load_world");
                 let above = body_pose * Point3::new(x, y, 0.0);
@@ -92,13 +102,22 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
         };
         // The foot touches from its centre toward the wall.
         let ik = |p: Point3<f64>| leg.kinematics.reach_in(&body_pose, &p, &-normal).map_err(|e| err(field.clone(), e.to_string()));
-        let touch = ik(contact)?;
-        let push = ik(contact - normal * st.push)?;
+        let mut touch = ik(contact)?;
+        let mut push = ik(contact - normal * st.push)?;
+        // A gripper on a hold is placed square to it (its approach axis along the inward
+        // normal, its wrist turned to it), to grasp; elsewhere it stands as a foot.
+        if let Some(g) = robot.grippers.iter().find(|g| robot.legs[g.leg].name == leg.name).filter(|_| on_hold.is_some()) {
+            let radius = leg.kinematics.foot_radius;
+            let along = inv.rotation * -normal;
+            let square = |c: Point3<f64>, q: &[f64]| leg.kinematics.reach_oriented(&(inv * (c + normal * radius)), &g.approach, &along, q).map_err(|e| err(field.clone(), format!("placing the gripper square to its surface: {e}")));
+            touch = square(contact, &touch)?;
+            push = square(contact - normal * st.push, &touch)?;
+        }
         for (k, &j) in leg.joints.iter().enumerate() {
             q_touch[j] = touch[k];
             q_push[j] = push[k];
         }
-        footholds.push(Some(Foothold { wall, contact, normal, q_touch: touch, q_push: push }));
+        footholds.push(Some(Foothold { wall, hold: on_hold, contact, normal, q_touch: touch, q_push: push }));
     }
     // The body's own joints held where robot.toml puts them.
     for &(j, angle) in &robot.body_joints {
@@ -202,9 +221,10 @@ impl StancePlan {
             .enumerate()
             .filter_map(|(leg, f)| {
                 let f = f.as_ref()?;
-                let mu = match f.wall {
-                    Some(w) => world.wall_mu_at(w, &f.contact),
-                    None => world.ground.as_ref().map_or(0.0, |g| g.mu),
+                let mu = match (f.wall, f.hold) {
+                    (Some(w), _) => world.wall_mu_at(w, &f.contact),
+                    (None, Some(h)) => world.holds[h].mu,
+                    (None, None) => world.ground.as_ref().map_or(0.0, |g| g.mu),
                 };
                 Some(planners::contact::Contact { leg, point: f.contact, normal: f.normal, mu })
             })

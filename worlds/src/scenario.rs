@@ -36,9 +36,46 @@ pub struct Scenario {
     /// How the controllers watch the servos and react to a failed one.
     #[serde(default)]
     pub controller: ControllerSettings,
+    /// How grippers grasp holds in the simulator.
+    #[serde(default)]
+    pub grasping: GraspSettings,
     /// Where the scenario was read from (set on load).
     #[serde(skip)]
     pub path: PathBuf,
+}
+
+/// How the simulator's grippers grasp (section 3.4): a gripper whose finger has been
+/// closed for `closing_time` grasps the hold whose grasp face its grasp point is within
+/// `reach` of; planners keep `caution` standard deviations below the gripper's predicted
+/// adhesion.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GraspSettings {
+    /// s.
+    #[serde(default = "default_closing_time")]
+    pub closing_time: f64,
+    /// m, between the grasp sphere's surface and the hold's face.
+    #[serde(default = "default_reach")]
+    pub reach: f64,
+    /// `k` of the cautious bound `mean − k σ`.
+    #[serde(default = "default_caution")]
+    pub caution: f64,
+}
+
+impl Default for GraspSettings {
+    fn default() -> Self {
+        GraspSettings { closing_time: default_closing_time(), reach: default_reach(), caution: default_caution() }
+    }
+}
+
+fn default_closing_time() -> f64 {
+    0.3
+}
+fn default_reach() -> f64 {
+    0.01
+}
+fn default_caution() -> f64 {
+    2.0
 }
 
 /// Faults injected into a run, all seeded by the scenario's seed.
@@ -249,7 +286,9 @@ pub struct FootPlacement {
     pub wall: Option<String>,
     #[serde(default)]
     pub ground: bool,
-    pub x: f64,
+    /// A climbing hold (`World::holds` by name): the foot on its grasp face's middle.
+    pub hold: Option<String>,
+    pub x: Option<f64>,
     pub y: Option<f64>,
     pub z: Option<f64>,
 }
@@ -261,21 +300,32 @@ pub enum Placement<'a> {
     Wall { wall: &'a str, x: f64, z: f64 },
     /// On the ground below body-frame `x`, `y`.
     Ground { x: f64, y: f64 },
+    /// On hold `hold`'s grasp face, at its middle.
+    Hold { hold: &'a str },
 }
 
 impl FootPlacement {
     /// The placement, or what is wrong with it (the field and why).
     pub fn placement(&self) -> Result<Placement<'_>, (&'static str, &'static str)> {
         let finite = |v: f64| v.is_finite();
+        if let Some(h) = &self.hold {
+            return match (&self.wall, self.ground, self.x, self.y, self.z) {
+                (None, false, None, None, None) => Ok(Placement::Hold { hold: h }),
+                _ => Err(("hold", "a foothold on a hold names the hold alone (no wall, ground, x, y or z)")),
+            };
+        }
+        let Some(x) = self.x.filter(|x| finite(*x)) else {
+            return Err(("x", "missing: a foothold on a wall or the ground is at a finite body-frame x, m"));
+        };
         match (&self.wall, self.ground, self.y, self.z) {
             (Some(_), true, _, _) => Err(("ground", "a foothold is on a wall or on the ground, not both")),
-            (Some(w), false, None, Some(z)) if finite(self.x) && finite(z) => Ok(Placement::Wall { wall: w, x: self.x, z }),
+            (Some(w), false, None, Some(z)) if finite(z) => Ok(Placement::Wall { wall: w, x, z }),
             (Some(_), false, Some(_), _) => Err(("y", "a wall foothold is at body-frame x and z (the wall gives y)")),
             (Some(_), false, _, _) => Err(("z", "a wall foothold needs a finite x and z, m (body frame)")),
-            (None, true, Some(y), None) if finite(self.x) && finite(y) => Ok(Placement::Ground { x: self.x, y }),
+            (None, true, Some(y), None) if finite(y) => Ok(Placement::Ground { x, y }),
             (None, true, _, Some(_)) => Err(("z", "a ground foothold is at body-frame x and y (the ground gives z)")),
             (None, true, _, _) => Err(("y", "a ground foothold needs a finite x and y, m (body frame)")),
-            (None, false, _, _) => Err(("wall", "missing: name the wall the foot stands on, or set ground = true")),
+            (None, false, _, _) => Err(("wall", "missing: name the wall the foot stands on, or set ground = true, or name a hold")),
         }
     }
 }
@@ -505,6 +555,9 @@ impl Scenario {
                 Ok(Placement::Ground { .. }) if world.ground.is_none() => {
                     return Err(WorldError::invalid(&self.path, format!("stance.feet.{leg}.ground"), format!("{} has no [ground]", self.world_path().display())));
                 }
+                Ok(Placement::Hold { hold }) if !world.holds.iter().any(|h| h.name == hold) => {
+                    return Err(WorldError::invalid(&self.path, format!("stance.feet.{leg}.hold"), format!("no hold `{hold}` in {}", self.world_path().display())));
+                }
                 _ => {}
             }
         }
@@ -527,6 +580,10 @@ impl Scenario {
         }
         if p.substeps == 0 || p.substeps > 64 {
             return bad("physics.substeps", "must be in 1..=64");
+        }
+        let g = &self.grasping;
+        if !(g.closing_time >= 0.0 && g.closing_time.is_finite() && g.reach > 0.0 && g.reach.is_finite() && g.caution >= 0.0 && g.caution.is_finite()) {
+            return bad("grasping", "closing_time (s) and caution must be >= 0, reach (m) positive");
         }
         if p.pgs_iterations == 0 || p.pgs_iterations > 64 {
             return bad("physics.pgs_iterations", "must be in 1..=64");
@@ -664,6 +721,15 @@ mod tests {
             }
         }
         assert!(n >= 1);
+    }
+
+    #[test]
+    fn a_foothold_on_a_hold_names_the_hold_alone() {
+        let place = |t: &str| toml::from_str::<FootPlacement>(t).unwrap();
+        assert_eq!(place("hold = \"h3\"").placement(), Ok(Placement::Hold { hold: "h3" }));
+        assert_eq!(place("hold = \"h3\"\nx = 0.1").placement().unwrap_err().0, "hold");
+        assert_eq!(place("wall = \"left\"\nz = 0.1").placement().unwrap_err().0, "x");
+        assert_eq!(place("wall = \"left\"\nx = 0.2\nz = 0.1").placement(), Ok(Placement::Wall { wall: "left", x: 0.2, z: 0.1 }));
     }
 
     #[test]

@@ -37,6 +37,8 @@ pub struct ShearGp {
     /// Per input: its dataset mean and spread.
     pub scale: [(f64, f64); 4],
     pub mean_shear: f64,
+    /// The span of each state in the data (`[α, β, γ, λ]` lows and highs).
+    pub data_range: [[f64; 2]; 4],
     inputs: Vec<[f64; 4]>,
     /// The training shears less their mean.
     targets: DVector<f64>,
@@ -113,7 +115,8 @@ impl ShearGp {
         let (_, theta) = best.ok_or(GpError::NotPositiveDefinite(spread, 1.0, 0.1 * spread))?;
         let hyper = Hyperparameters { sigma_f: theta[0].exp(), length: theta[1].exp(), sigma_n: theta[2].exp() };
         let (log_likelihood, _, chol, alpha) = likelihood(&inputs, &y, &hyper).ok_or(GpError::NotPositiveDefinite(hyper.sigma_f, hyper.length, hyper.sigma_n))?;
-        Ok(ShearGp { hyper, scale, mean_shear, inputs, targets: y, alpha, chol, log_likelihood })
+        let data_range = super::state::data_range(samples);
+        Ok(ShearGp { hyper, scale, mean_shear, data_range, inputs, targets: y, alpha, chol, log_likelihood })
     }
 
     /// The log marginal likelihood of the training data at other hyperparameters (the

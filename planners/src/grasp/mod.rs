@@ -4,6 +4,7 @@
 
 pub mod dataset;
 pub mod gp;
+pub mod state;
 pub mod synthetic;
 
 pub use dataset::DatasetError;

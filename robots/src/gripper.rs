@@ -1,0 +1,104 @@
+//! Grippers (robot.toml `[[grippers]]`; section 3.4): a limb whose end effector grasps.
+//! Its finger is an actuated joint carried by the limb's foot link (SCALER's GOAT finger,
+//! a law actuator on its bus); the grasp point is the limb's foot, the gripper's frame
+//! the foot link's. The gripper is closed when its finger is at `closed`.
+
+use crate::error::RobotError;
+use crate::model::{Joint, Leg};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// One gripper as robot.toml gives it.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GripperSpec {
+    /// The limb (`legs[].name`) it ends.
+    pub leg: String,
+    /// Its finger: a joint in `[joints]` that the limb's foot link carries.
+    pub finger: String,
+    /// The finger's position closed and open (m for a sliding finger, rad for a turning one).
+    pub closed: f64,
+    pub open: f64,
+    /// Its measured shear adhesion (a CSV, `planners::grasp::dataset`), relative to robot.toml.
+    pub shear_data: PathBuf,
+    /// In the foot link's frame: the direction the gripper presses toward a surface
+    /// (square to it at α = β = 0), and the one its fingers close along (γ = 0 along the
+    /// hold's horizontal axis).
+    pub approach: [f64; 3],
+    pub across: [f64; 3],
+}
+
+/// A gripper of the model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Gripper {
+    /// Index into `RobotModel::legs`, and its finger's into `RobotModel::joints`.
+    pub leg: usize,
+    pub finger: usize,
+    pub closed: f64,
+    pub open: f64,
+    /// The shear dataset, resolved.
+    pub shear_data: PathBuf,
+    /// Unit axes in the foot link's frame (see [`GripperSpec`]).
+    pub approach: nalgebra::Vector3<f64>,
+    pub across: nalgebra::Vector3<f64>,
+}
+
+/// The grippers of robot.toml `path`, checked: each on a limb, its finger a joint with a
+/// servo that the limb's foot link carries (and not one of the limb's own), `closed`
+/// and `open` apart and inside the finger's limits, its dataset a file.
+pub(crate) fn grippers(path: &Path, specs: &[GripperSpec], urdf: &urdf_rs::Robot, legs: &[Leg], joints: &[Joint]) -> Result<Vec<Gripper>, RobotError> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let mut out: Vec<Gripper> = Vec::new();
+    for (i, g) in specs.iter().enumerate() {
+        let field = |x: &str| format!("grippers[{i}].{x}");
+        let Some(leg) = legs.iter().position(|l| l.name == g.leg) else {
+            let names: Vec<&str> = legs.iter().map(|l| l.name.as_str()).collect();
+            return Err(RobotError::invalid(path, field("leg"), format!("no limb `{}`; the limbs are {names:?}", g.leg)));
+        };
+        if out.iter().any(|o| o.leg == leg) {
+            return Err(RobotError::invalid(path, field("leg"), format!("limb `{}` has a gripper already", g.leg)));
+        }
+        let Some(finger) = joints.iter().position(|j| j.name == g.finger) else {
+            return Err(RobotError::invalid(path, field("finger"), format!("`{}` has no servo in [joints] (a finger is actuated)", g.finger)));
+        };
+        if legs[leg].joints.contains(&finger) {
+            return Err(RobotError::invalid(path, field("finger"), format!("`{}` is one of limb `{}`'s own joints, not a finger", g.finger, g.leg)));
+        }
+        // The finger hangs from the foot link (or a link beyond it).
+        let foot = &legs[leg].foot_link;
+        let mut at = urdf.joints.iter().find(|j| j.name == g.finger).map(|j| j.parent.link.clone());
+        let mut carried = false;
+        while let Some(link) = at {
+            if &link == foot {
+                carried = true;
+                break;
+            }
+            at = urdf.joints.iter().find(|j| j.child.link == link).map(|j| j.parent.link.clone());
+        }
+        if !carried {
+            return Err(RobotError::invalid(path, field("finger"), format!("`{}` is not carried by limb `{}`'s foot link `{foot}`: a gripper's finger is on its gripper", g.finger, g.leg)));
+        }
+        let limits = joints[finger].limits;
+        for (name, v) in [("closed", g.closed), ("open", g.open)] {
+            if !(v >= limits[0] - 1e-12 && v <= limits[1] + 1e-12) {
+                return Err(RobotError::invalid(path, field(name), format!("{v} is outside `{}`'s limits {limits:?}", g.finger)));
+            }
+        }
+        if !((g.open - g.closed).abs() > 1e-6) {
+            return Err(RobotError::invalid(path, field("open"), "open and closed must differ"));
+        }
+        let shear_data = dir.join(&g.shear_data);
+        if !shear_data.is_file() {
+            return Err(RobotError::invalid(path, field("shear_data"), format!("{} is not a file", shear_data.display())));
+        }
+        let unit = |v: [f64; 3], name: &str| {
+            nalgebra::Vector3::from(v).try_normalize(1e-9).ok_or_else(|| RobotError::invalid(path, field(name), "must be a non-zero direction"))
+        };
+        let (approach, across) = (unit(g.approach, "approach")?, unit(g.across, "across")?);
+        if approach.dot(&across).abs() > 0.1 {
+            return Err(RobotError::invalid(path, field("across"), "must be across `approach` (their angle within 6° of square)"));
+        }
+        out.push(Gripper { leg, finger, closed: g.closed, open: g.open, shear_data, approach, across });
+    }
+    Ok(out)
+}
