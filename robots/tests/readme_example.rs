@@ -16,4 +16,5 @@ fn the_readme_robot_toml_parses() {
     assert!(closed.loops[0].axis.is_some() && closed.loops[0].points.is_some());
     assert_eq!(desc.body_joints[0].joint, "body_yaw");
     assert_eq!(desc.ft_sensors[0].link, "FL_calf");
+    assert_eq!((desc.grippers[0].leg.as_str(), desc.grippers[0].open), ("FL", 0.03));
 }
