@@ -181,3 +181,40 @@ fn twelve_critical_instants_between_two_postures() {
     let worst = plans.iter().enumerate().min_by(|a, b| a.1.as_ref().unwrap().s_tau.total_cmp(&b.1.as_ref().unwrap().s_tau)).unwrap().0;
     assert!(worst % 2 == 0, "lowest S_tau at {}", instants[worst].label);
 }
+
+#[test]
+fn a_grippers_shear_carries_what_friction_cannot() {
+    // Eq 3.2 in the force planner: at μ = 0.1 no push holds SiLVIA's brace inside the
+    // cones shrunk by S_μ = 1.8 (μ/S_μ = 0.056); with each foot a gripper that may count on
+    // 15 N of shear, it does: every gripping force within its 15 N, every reaction
+    // f − f_g inside its shrunk cone (the S_μ reported is over the reactions), the body's
+    // load balanced; more adhesion, less squeeze.
+    let (setup, mut posture) = brace_posture();
+    for c in &mut posture.contacts {
+        c.mu = 0.1;
+    }
+    let settings = ForceSettings::default();
+    assert!(matches!(plan_forces(&setup.robot, &posture, &settings), Err(PlannerError::Infeasible { family: ConstraintFamily::Friction, .. })));
+    let squeeze = |adhesion: f64| {
+        let mut p = posture.clone();
+        for c in &mut p.contacts {
+            c.adhesion = adhesion;
+        }
+        let plan = plan_forces(&setup.robot, &p, &settings).unwrap_or_else(|e| panic!("adhesion {adhesion} N: {e}"));
+        for ((c, f), fg) in p.contacts.iter().zip(&plan.forces).zip(&plan.grips) {
+            assert!(fg.norm() <= adhesion * (1.0 + 1e-6) + 1e-6 && fg.dot(&c.normal).abs() < 1e-6, "f_g {fg:?} beyond {adhesion} N or not shear");
+            let fr = f - fg;
+            let (n, t) = (fr.dot(&c.normal), (fr - c.normal * fr.dot(&c.normal)).norm());
+            assert!(t <= c.mu / settings.s_mu * n * (1.0 + 1e-5) + 1e-6, "reaction outside its cone: {t} N of shear on {n} N");
+        }
+        assert!(plan.s_mu >= settings.s_mu * (1.0 - 1e-5), "S_μ {}", plan.s_mu);
+        let weight = setup.robot.total_mass * settings.gravity;
+        let up: f64 = plan.forces.iter().map(|f| f.z).sum();
+        assert!((up - weight).abs() < 1e-4 * weight, "{up} N up for {weight} N");
+        let pushed: f64 = p.contacts.iter().zip(&plan.forces).map(|(c, f)| f.dot(&c.normal)).sum();
+        println!("adhesion {adhesion} N a foot: total push {pushed:.2} N, S_μ {:.3}, gripping {:.2?} N", plan.s_mu, plan.grips.iter().map(|g| g.norm()).collect::<Vec<_>>());
+        pushed
+    };
+    let (some, more) = (squeeze(15.0), squeeze(30.0));
+    assert!(more < some, "more adhesion, more squeeze: {more} vs {some} N");
+}

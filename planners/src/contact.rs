@@ -19,6 +19,9 @@ pub struct Contact {
     /// Unit normal of the surface, out of it toward the robot.
     pub normal: Vector3<f64>,
     pub mu: f64,
+    /// The shear a gripper grasping here may count on (eq 3.2's `f_g`: the cautious
+    /// bound of its adhesion, `planners::grasp`), N; 0 for a foot that only pushes.
+    pub adhesion: f64,
 }
 
 /// The body pose and the feet in contact; legs not in contact rest at `Leg::rest`.
@@ -57,7 +60,7 @@ impl Contact {
         let tolerance = 1e-3;
         let s = surface_at(&surfaces, &point, tolerance)
             .ok_or(PlannerError::NoSurface { point: point.into(), tolerance })?;
-        Ok(Contact { leg, point, normal: s.normal, mu: s.mu })
+        Ok(Contact { leg, point, normal: s.normal, mu: s.mu, adhesion: 0.0 })
     }
 }
 

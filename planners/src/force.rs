@@ -88,7 +88,11 @@ pub struct ForcePlan {
     /// Commanded deflection of each foot into its wall, world frame, m: the commanded
     /// point (with the body at the posture's pose) minus the contact point.
     pub deflections: Vec<Vector3<f64>>,
-    /// Safety factors the solution achieves: `min τ_max/|τ|` and `min μ nᵀf / |f_t|`.
+    /// The gripping force `f_g` of each contact (eq 3.2: the gripper's shear, world
+    /// frame, N; zero where a foot only pushes): the surface's reaction is `f − f_g`.
+    pub grips: Vec<Vector3<f64>>,
+    /// Safety factors the solution achieves: `min τ_max/|τ|` and `min μ nᵀf_r / |f_r,t|`
+    /// over the reactions `f_r = f − f_g`.
     pub s_tau: f64,
     pub s_mu: f64,
     /// Clarabel's interior-point iterations, and its solve time, s (wall clock: not
@@ -139,10 +143,24 @@ impl Rows {
     }
 }
 
+/// The variable of gripping force `f_g` of adhesive contact `a` (of `grips`), tangent
+/// component `k` (0, 1), after the forces and `S_τ_inv`.
+fn v_grip(n: usize, a: usize, k: usize) -> usize {
+    3 * n + 1 + 2 * a + k
+}
+
+/// Two unit tangents of a surface of normal `nrm`.
+fn tangents(nrm: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let t1 = nrm.cross(&if nrm.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() }).normalize();
+    (t1, nrm.cross(&t1))
+}
+
 fn build(posture: &Posture, model: &PostureModel, settings: &ForceSettings, fam: Families) -> Program {
     let n = posture.contacts.len();
     let s = 3 * n; // S_τ_inv
-    let nv = s + 1;
+    // The contacts where a gripper adds shear (eq 3.2).
+    let grips: Vec<usize> = (0..n).filter(|&c| posture.contacts[c].adhesion > 0.0).collect();
+    let nv = s + 1 + 2 * grips.len();
     let mut rows = Rows { i: vec![], j: vec![], v: vec![], b: vec![] };
     let mut cones = Vec::new();
     // Eq 4.17 with eq 4.14 substituted = eq 4.15-4.16: Σ f = −F, Σ P f = −M.
@@ -184,14 +202,28 @@ fn build(posture: &Posture, model: &PostureModel, settings: &ForceSettings, fam:
     if fam.friction {
         for (c, contact) in posture.contacts.iter().enumerate() {
             let nrm = contact.normal;
-            let t1 = nrm.cross(&if nrm.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() }).normalize();
-            let t2 = nrm.cross(&t1);
+            let (t1, t2) = tangents(&nrm);
             let scale = contact.mu / settings.s_mu;
+            // Eq 3.2: the surface's force is the reaction f_r, in the friction cone, plus
+            // the gripper's shear f_g (none for a foot): ‖t·(f − f_g)‖ ≤ μ/S_μ nᵀf.
+            let grip = grips.iter().position(|&g| g == c);
             rows.row(&(0..3).map(|k| (v_force(c, k), -scale * nrm[k])).collect::<Vec<_>>(), 0.0);
-            rows.row(&(0..3).map(|k| (v_force(c, k), -t1[k])).collect::<Vec<_>>(), 0.0);
-            rows.row(&(0..3).map(|k| (v_force(c, k), -t2[k])).collect::<Vec<_>>(), 0.0);
+            for (i, t) in [t1, t2].iter().enumerate() {
+                let mut e: Vec<(usize, f64)> = (0..3).map(|k| (v_force(c, k), -t[k])).collect();
+                if let Some(a) = grip {
+                    e.push((v_grip(n, a, i), 1.0));
+                }
+                rows.row(&e, 0.0);
+            }
             cones.push(SupportedConeT::SecondOrderConeT(3));
         }
+    }
+    // Each gripper's shear within what it may count on: ‖f_g‖ ≤ adhesion.
+    for (a, &c) in grips.iter().enumerate() {
+        rows.row(&[], posture.contacts[c].adhesion);
+        rows.row(&[(v_grip(n, a, 0), -1.0)], 0.0);
+        rows.row(&[(v_grip(n, a, 1), -1.0)], 0.0);
+        cones.push(SupportedConeT::SecondOrderConeT(3));
     }
 
     let mut q = vec![0.0; nv];
@@ -263,11 +295,17 @@ pub fn plan_forces(robot: &RobotModel, posture: &Posture, settings: &ForceSettin
         .zip(&model.torque_max)
         .flat_map(|(t, m)| (0..t.len()).map(move |k| m[k] / t[k].abs()))
         .fold(f64::INFINITY, f64::min);
-    let s_mu = posture.contacts.iter().zip(&forces).map(|(c, f)| friction_safety(f, &c.normal, c.mu)).fold(f64::INFINITY, f64::min);
+    let mut grips = vec![Vector3::zeros(); n];
+    for (a, c) in (0..n).filter(|&c| posture.contacts[c].adhesion > 0.0).enumerate() {
+        let (t1, t2) = tangents(&posture.contacts[c].normal);
+        grips[c] = t1 * sol.x[v_grip(n, a, 0)] + t2 * sol.x[v_grip(n, a, 1)];
+    }
+    let s_mu = posture.contacts.iter().zip(forces.iter().zip(&grips)).map(|(c, (f, fg))| friction_safety(&(f - fg), &c.normal, c.mu)).fold(f64::INFINITY, f64::min);
     let deflections = posture.contacts.iter().zip(&commanded).map(|(c, cmd)| body * cmd - c.point).collect();
     Ok(ForcePlan {
         legs: posture.contacts.iter().map(|c| c.leg).collect(),
         forces,
+        grips,
         torques,
         commanded,
         deflections,

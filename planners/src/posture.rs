@@ -589,7 +589,7 @@ impl PosturePlan {
                 .iter()
                 .zip(&r.feet)
                 .zip(&r.regions)
-                .map(|((&leg, p), &reg)| Contact { leg, point: Point3::from(*p), normal: self.region_data[reg].normal, mu: self.region_data[reg].mu })
+                .map(|((&leg, p), &reg)| Contact { leg, point: Point3::from(*p), normal: self.region_data[reg].normal, mu: self.region_data[reg].mu, adhesion: 0.0 })
                 .collect(),
         }
     }

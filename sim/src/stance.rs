@@ -226,7 +226,7 @@ impl StancePlan {
                     (None, Some(h)) => world.holds[h].mu,
                     (None, None) => world.ground.as_ref().map_or(0.0, |g| g.mu),
                 };
-                Some(planners::contact::Contact { leg, point: f.contact, normal: f.normal, mu })
+                Some(planners::contact::Contact { leg, point: f.contact, normal: f.normal, mu, adhesion: 0.0 })
             })
             .collect();
         planners::contact::Posture { body: self.body_pose, contacts }
