@@ -98,3 +98,78 @@ fn a_gripper_grasps_its_hold_carries_what_its_servos_hold_and_shears_off_under_t
     let other_limit = run.grasping().events.iter().find_map(|e| match e.kind { GraspEventKind::Grasped { limit, .. } => Some(limit), _ => None }).unwrap();
     assert_ne!(other_limit, limit);
 }
+
+/// SCALER facing a vertical wall (rolled 90°, 1 m up), a hold where each limb's grasp
+/// point is at rest, each hold's face 1 cm beyond it; the force plan counts on each
+/// gripper's cautious adhesion.
+fn hanging(dir: &Path) -> PathBuf {
+    let robot_path = Path::new(robots::ROBOTS_DIR).join("scaler/climbing.toml");
+    let r = robots::RobotModel::load(&robot_path).unwrap();
+    let body = nalgebra::Isometry3::from_parts(nalgebra::Translation3::new(0.0, 0.0, 1.0), nalgebra::UnitQuaternion::from_euler_angles(90f64.to_radians(), 0.0, 0.0));
+    // Each limb at rest with its wrist's pitch (wrist 2) turned to put the gripper square
+    // to the wall (its approach axis along the body's −z, toward the wall).
+    let square = |l: &robots::Leg| -> Vec<f64> {
+        let k = l.joints.iter().position(|&j| r.joints[j].name.ends_with("wrist2")).unwrap();
+        let g = r.grippers.iter().find(|g| r.legs[g.leg].name == l.name).unwrap();
+        let off = |a: f64| {
+            let mut q = l.rest.clone();
+            q[k] = a;
+            ((l.kinematics.frames(&q).foot_link.rotation * g.approach) + nalgebra::Vector3::z()).norm()
+        };
+        let best = (-150..=150).map(|i| i as f64 * 0.01).fold((0.0, f64::MAX), |(b, e), a| if off(a) < e { (a, off(a)) } else { (b, e) });
+        let mut q = l.rest.clone();
+        q[k] = best.0;
+        q
+    };
+    let feet: Vec<nalgebra::Point3<f64>> = r.legs.iter().map(|l| body * l.kinematics.foot_center(&square(l))).collect();
+    let radius = r.legs[0].kinematics.foot_radius;
+    let wall_y = feet.iter().map(|p| p.y).fold(f64::MIN, f64::max) + radius + 0.04;
+    let mut w = format!("[ground]\nheight = 0.0\nmu = 0.8\n\n[[walls]]\nname = \"climb\"\npoint = [0.0, {wall_y}, 0.0]\nnormal = [0.0, -1.0, 0.0]\nwidth = 2.0\nheight = 2.5\nmu = 0.6\n\n");
+    let mut stance = String::new();
+    for (l, p) in r.legs.iter().zip(&feet) {
+        let depth = wall_y - (p.y + radius + 0.01);
+        w += &format!("[[holds]]\nname = \"h_{}\"\nwall = \"climb\"\nu = {}\nv = {}\nsize = [0.08, 0.08, {depth}]\nmu = 0.9\n\n", l.name, p.x, p.z);
+        stance += &format!("{} = {{ hold = \"h_{}\" }}\n", l.name, l.name);
+    }
+    std::fs::write(dir.join("holds.toml"), w).unwrap();
+    let s = format!(
+        "name = \"hang\"\nrobot = {:?}\nworld = \"holds.toml\"\nseed = 1\nduration = 4.0\n\n[physics]\nbacklash = false\nsubsteps = 2\n\n[bus]\nin_loop = false\n\n[stance]\nbody_position = [0.0, 0.0, 1.0]\nbody_roll_pitch_deg = [90.0, 0.0]\npush = 0.01\npush_ramp = 1.0\nrelease = 1.0\n\n[stance.force_plan]\n\n[stance.feet]\n{stance}\n[task]\nkind = \"hold\"\n\n[success]\nmax_creep_speed = 1.0e-4\nmax_slip = 0.002\nmin_body_height = 0.5\nmax_torque_ratio = 1.0\n",
+        robot_path.display().to_string()
+    );
+    let path = dir.join("hang.toml");
+    std::fs::write(&path, s).unwrap();
+    path
+}
+
+#[test]
+fn grippers_square_on_their_holds_count_on_their_cautious_adhesion_and_spines_cannot_hang_the_robot_out_from_its_wall() {
+    // The stance turns each wrist so that the gripper is square to its hold (α = β = 0)
+    // and counts on the GP's mean − 2σ there. Hanging from four shear-only grasps with
+    // its centre of mass 0.33 m out from the wall, the robot would need the upper grasps
+    // to pull (tension) against the weight's moment: the force planner finds no plan,
+    // as eq 3.2 says (f_r in the friction cone, f_g pure shear).
+    let dir = common::scratch("hang");
+    let mut loaded = sim::loaded::Loaded::load(hanging(&dir)).unwrap();
+    let fp = loaded.scenario.stance.force_plan.take();
+    let setup = Setup::plan(loaded.clone()).unwrap();
+    let (r, world) = (&setup.robot, &setup.world);
+    for (k, g) in r.grippers.iter().enumerate() {
+        let f = setup.stance.footholds[g.leg].as_ref().unwrap();
+        let h = f.hold.unwrap();
+        let rotation = setup.stance.body_pose.rotation * r.legs[g.leg].kinematics.frames(&f.q_touch).foot_link.rotation;
+        let (_, _, _, axes) = world.holds[h].placement(world).unwrap();
+        let m = axes.matrix();
+        let frame = planners::grasp::state::SurfaceFrame { u: m.column(0).into(), v: m.column(1).into(), normal: m.column(2).into() };
+        let state = planners::grasp::state::grasp_state(&(rotation * g.approach), &(rotation * g.across), &frame, world.holds[h].mu);
+        let cautious = setup.grippers[k].cautious(&state, 2.0);
+        println!("{}: state {state:.4?}, adhesion {:.3} N (cautious {cautious:.3})", r.legs[g.leg].name, setup.stance.adhesion[g.leg]);
+        assert!(state[0].abs() < 0.01 && state[1].abs() < 0.01, "not square: {state:?}");
+        assert!(cautious > 10.0 && (setup.stance.adhesion[g.leg] - cautious).abs() < 1e-9);
+    }
+    let com = setup.stance.body_pose * r.center_of_mass(&setup.stance.q_touch);
+    let wall = &world.walls[0];
+    println!("centre of mass {:.3} m out from the wall", wall.point[1] - com.y);
+    loaded.scenario.stance.force_plan = fp;
+    let e = Setup::plan(loaded).err().expect("no plan hangs it").to_string();
+    assert!(e.contains("stance.force_plan") && e.contains("infeasible"), "{e}");
+}

@@ -166,7 +166,11 @@ pub fn guard(sweep: &Sweep, point: &SweepPoint, f: impl FnOnce() -> PointResult)
 
 fn plan_point(setup: &Loaded, sweep: &Sweep, metrics: &mut BTreeMap<String, f64>) -> (PointOutcome, String) {
     use planners::force::{plan_forces, ForceSettings};
-    let stance = match crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario) {
+    let grippers = match crate::grasp::fit_grippers(&setup.robot, &setup.world) {
+        Ok(g) => g,
+        Err(e) => return (PointOutcome::Error, e.to_string()),
+    };
+    let stance = match crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &grippers) {
         Ok(s) => s,
         Err(e) => return (PointOutcome::InfeasibleKinematics, e.to_string()),
     };

@@ -324,7 +324,7 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
     let worlds::Task::Climb(task) = &setup.scenario.task else {
         anyhow::bail!("{}: task: `chimney plan` plans climbs; this scenario's task is {:?}", scenario.display(), setup.scenario.task);
     };
-    let stance = crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario)?;
+    let stance = crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &crate::grasp::fit_grippers(&setup.robot, &setup.world)?)?;
     if let Some(path) = mps {
         let (problem, settings, _, _) = crate::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, &stance)?;
         let program = problem.program(&settings).map_err(|e| anyhow::anyhow!("{}: task: {e}", scenario.display()))?;

@@ -36,9 +36,9 @@ impl Setup {
     /// The stance, then the task's plan from it.
     pub fn plan(loaded: Loaded) -> Result<Self, SimError> {
         let Loaded { scenario, robot, world } = loaded;
-        let stance = plan_stance(&robot, &world, &scenario)?;
-        let task = TaskPlan::new(&robot, &world, &scenario, &stance)?;
         let grippers = crate::grasp::fit_grippers(&robot, &world)?;
+        let stance = plan_stance(&robot, &world, &scenario, &grippers)?;
+        let task = TaskPlan::new(&robot, &world, &scenario, &stance)?;
         Ok(Setup { scenario, robot, world, stance, task, grippers })
     }
 

@@ -39,10 +39,15 @@ pub struct StancePlan {
     pub push: f64,
     /// The force plan the push follows, when the scenario asks for one.
     pub force_plan: Option<planners::force::ForcePlan>,
+    /// Per `RobotModel::legs`: the shear its gripper may count on at its foothold (the
+    /// cautious bound of its GP at the grasp's state, `[grasping] caution` σ below the
+    /// mean), N; 0 for a foot, or a gripper off any hold.
+    pub adhesion: Vec<f64>,
 }
 
-/// Footholds and joint angles for the scenario's stance.
-pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Result<StancePlan, SimError> {
+/// Footholds and joint angles for the scenario's stance; `grippers` are the robot's
+/// grippers' GPs (none: no gripper counts on adhesion).
+pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario, grippers: &[planners::grasp::ShearGp]) -> Result<StancePlan, SimError> {
     let st = &scenario.stance;
     let err = |field: String, message: String| SimError::Stance { path: scenario.path.clone(), field, message };
     for name in st.feet.keys() {
@@ -55,7 +60,7 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
     let jitter = Vector3::new(rng.symmetric(), rng.symmetric(), rng.symmetric()) * st.jitter;
     let body_pose = Isometry3::from_parts(
         Translation3::from(Vector3::from(st.body_position) + jitter),
-        UnitQuaternion::from_euler_angles(0.0, 0.0, st.body_yaw_deg.to_radians()),
+        UnitQuaternion::from_euler_angles(st.body_roll_pitch_deg[0].to_radians(), st.body_roll_pitch_deg[1].to_radians(), st.body_yaw_deg.to_radians()),
     );
     let inv = body_pose.inverse();
     let mut footholds = Vec::new();
@@ -134,7 +139,19 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario) -> Re
             q_hover[j] = g;
         }
     }
-    let mut plan = StancePlan { body_pose, footholds, q_touch, q_hover, q_push, push: st.push, force_plan: None };
+    let mut adhesion = vec![0.0; robot.legs.len()];
+    for (g, gp) in robot.grippers.iter().zip(grippers) {
+        let Some(f) = footholds[g.leg].as_ref() else { continue };
+        let Some(h) = f.hold else { continue };
+        let leg = &robot.legs[g.leg];
+        let rotation = body_pose.rotation * leg.kinematics.frames(&f.q_touch).foot_link.rotation;
+        let (_, _, _, axes) = world.holds[h].placement(world).expect("validated");
+        let m = axes.matrix();
+        let frame = planners::grasp::state::SurfaceFrame { u: m.column(0).into(), v: m.column(1).into(), normal: m.column(2).into() };
+        let state = planners::grasp::state::grasp_state(&(rotation * g.approach), &(rotation * g.across), &frame, world.holds[h].mu);
+        adhesion[g.leg] = gp.cautious(&state, scenario.grasping.caution);
+    }
+    let mut plan = StancePlan { body_pose, footholds, q_touch, q_hover, q_push, push: st.push, force_plan: None, adhesion };
     if let Some(spec) = &st.force_plan {
         let settings = force_settings(Some(spec), scenario.physics.gravity);
         let posture = plan.posture(world);
@@ -226,7 +243,7 @@ impl StancePlan {
                     (None, Some(h)) => world.holds[h].mu,
                     (None, None) => world.ground.as_ref().map_or(0.0, |g| g.mu),
                 };
-                Some(planners::contact::Contact { leg, point: f.contact, normal: f.normal, mu, adhesion: 0.0 })
+                Some(planners::contact::Contact { leg, point: f.contact, normal: f.normal, mu, adhesion: self.adhesion.get(leg).copied().unwrap_or(0.0) })
             })
             .collect();
         planners::contact::Posture { body: self.body_pose, contacts }

@@ -227,6 +227,10 @@ pub struct Stance {
     pub body_position: [f64; 3],
     #[serde(default)]
     pub body_yaw_deg: f64,
+    /// The body's roll and pitch, degrees (about x, then y; a robot on a wall of holds
+    /// faces it), applied before the yaw.
+    #[serde(default)]
+    pub body_roll_pitch_deg: [f64; 2],
     /// Each foot is commanded this far into its wall, m, along the wall normal.
     pub push: f64,
     /// Time over which the push is ramped in while a hand holds the body still, s
