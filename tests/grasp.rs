@@ -71,6 +71,16 @@ fn a_gripper_grasps_its_hold_carries_what_its_servos_hold_and_shears_off_under_t
     let off = (f_pin - f_servos).norm() / f_pin.norm();
     println!("pin {f_pin:.3?} N, from the servos {f_servos:.3?} N: {:.2} % apart; pressing {:.2} N", off * 100.0, f_pin.dot(&normal));
     assert!(f_pin.dot(&normal) > 1.0, "the push presses the gripper into the hold");
+    // The wrist's force/torque sensor reads the grasp too: the hold's force plus the
+    // weight of the gripper and finger it carries.
+    let ft = r.ft_sensors.iter().position(|s| s.name == "LF_wrist").unwrap();
+    let wrench = run.readings().force_torque[ft];
+    let link = run.physics().link_pose("LF_wrist3").unwrap();
+    let carried: f64 = ["LF_wrist3", "LF_gripper", "LF_finger"].iter().map(|l| r.urdf.links.iter().find(|k| k.name == *l).unwrap().inertial.mass.value).sum();
+    let sensed = link.rotation * nalgebra::Vector3::from(wrench.force);
+    let expected = f_pin + nalgebra::Vector3::new(0.0, 0.0, -carried * setup.scenario.physics.gravity);
+    println!("wrist F/T {sensed:.3?} N, grasp + carried weight {expected:.3?} N");
+    assert!((sensed - expected).norm() < 0.02 * expected.norm(), "the wrist sensor misses the grasp");
     assert!(off < 0.05, "pin and servos {:.2} % apart", off * 100.0);
     // Let go by the hand: the robot's weight shears the grasp off, and it falls.
     while run.physics().time < 4.0 && !run.monitor().must_stop() {

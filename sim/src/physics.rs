@@ -61,6 +61,9 @@ pub struct FtMount {
 pub struct Pin {
     joint: ImpulseJointHandle,
     fixed: RigidBodyHandle,
+    /// The pinned link's body, and the pin's point in its frame.
+    pub body: RigidBodyHandle,
+    pub local: Point3<f64>,
 }
 
 /// One actuated joint of the robot in rapier.
@@ -105,6 +108,8 @@ pub struct Physics {
     closed_legs: Vec<crate::linkages::ClosedLeg>,
     /// Per `RobotModel::ft_sensors` entry: where it sits and what it carries.
     pub ft: Vec<FtMount>,
+    /// The links pinned to the world (grasps), in the order pinned.
+    pub pins: Vec<Pin>,
     /// Each mimic joint that copies an actuated joint: its handle, the master's index in
     /// `joints`, multiplier and offset (for its start; the coupling holds it after).
     mimics: Vec<(JointHandle, usize, f64, f64)>,
@@ -291,6 +296,7 @@ impl Physics {
             flexures,
             closed_legs,
             ft,
+            pins: Vec::new(),
             mimics,
             hold_rest: None,
             time: 0.0,
@@ -440,11 +446,14 @@ impl Physics {
         let fixed = self.bodies.insert(RigidBodyBuilder::fixed().translation(to_glam(&anchor.coords)));
         let joint = GenericJointBuilder::new(JointAxesMask::LIN_AXES).local_anchor1(Vector::ZERO).local_anchor2(to_glam(&local.coords)).contacts_enabled(true).build();
         let handle = self.impulse_joints.insert(fixed, body, joint, true);
-        Some(Pin { joint: handle, fixed })
+        let pin = Pin { joint: handle, fixed, body, local };
+        self.pins.push(pin);
+        Some(pin)
     }
 
     /// Removes a pin.
     pub fn unpin(&mut self, pin: Pin) {
+        self.pins.retain(|p| *p != pin);
         self.impulse_joints.remove(pin.joint, true);
         self.bodies.remove(pin.fixed, &mut self.islands, &mut self.colliders, &mut self.impulse_joints, &mut self.multibody_joints, &mut self.soft_bodies, true);
     }

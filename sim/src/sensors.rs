@@ -133,7 +133,7 @@ pub struct Wrench {
 }
 
 /// What force/torque sensor `k` (`RobotModel::ft_sensors`) reads after the last step:
-/// the wrench the world's contacts and gravity put on what it carries, about its origin,
+/// the wrench the world's contacts, grasps and gravity put on what it carries, about its origin,
 /// in its link's axes. Quasi-static: the carried links' inertia is not in it (at rest,
 /// the wrench the sensor passes to the limb; moving, short of it by their `m·a`).
 pub fn force_torque(physics: &Physics, k: usize) -> Wrench {
@@ -163,6 +163,12 @@ pub fn force_torque(physics: &Physics, k: usize) -> Wrench {
                 }
             }
         }
+    }
+    // A grasp's pin on a carried link: its force at its point.
+    for pin in physics.pins.iter().filter(|p| mount.bodies.contains(&p.body)) {
+        let force = physics.pin_force(pin);
+        f += force;
+        tau += (physics.pose_of(pin.body) * pin.local - origin).cross(&force);
     }
     let g = Vector3::new(0.0, 0.0, -physics.gravity);
     for &b in &mount.bodies {
