@@ -99,3 +99,12 @@ pub fn run_with_sdk_client(scenario: &str, buses: usize, extra: &[&str], client:
     sim.wait().unwrap();
     serde_json::from_slice(&out.stdout).unwrap()
 }
+
+/// Entities, rows and static data of a Rerun recording, as the Python SDK's RrdReader
+/// sees it (tests/python/check_rrd.py).
+#[allow(dead_code)]
+pub fn read_rrd(rrd: &std::path::Path) -> serde_json::Value {
+    let out = std::process::Command::new(python()).arg(root().join("tests/python/check_rrd.py")).arg(rrd).output().unwrap();
+    assert!(out.status.success(), "RrdReader: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}

@@ -183,3 +183,24 @@ fn grippers_square_on_their_holds_count_on_their_cautious_adhesion_and_spines_ca
     let e = Setup::plan(loaded).err().expect("no plan hangs it").to_string();
     assert!(e.contains("stance.force_plan") && e.contains("infeasible"), "{e}");
 }
+
+#[cfg(feature = "rerun")]
+#[test]
+fn a_recording_shows_the_grasps_shear_against_its_capacity_and_its_events() {
+    // The first grasp scenario recorded at 50 Hz to 2.5 s: the LF gripper's shear and
+    // capacity while it holds (0.3 s on), and the grasp events in the log.
+    let dir = common::scratch("grasp-rerun");
+    let setup = Setup::load(scenario(&dir, 3)).unwrap();
+    let rrd = dir.join("grasp.rrd");
+    let opts = sim::RunOptions { duration: Some(2.5), trace_rate: 0.0, rerun: Some((rrd.to_str().unwrap().to_owned(), 50.0)), ..Default::default() };
+    let r = sim::run(&setup, &opts).unwrap();
+    let v = common::read_rrd(&rrd);
+    let rows = |e: &str| v["rows"][e].as_u64().unwrap_or(0);
+    let holding = r.grasps.as_ref().unwrap().events.iter().find(|e| matches!(e.kind, GraspEventKind::Failed { .. })).map_or(2.5, |e| e.time) - 0.3;
+    let n = rows("/grasps/LF");
+    println!("/grasps/LF: {n} rows over {holding:.2} s held; /events/grasps: {} rows", rows("/events/grasps"));
+    assert!((n as f64 - 50.0 * holding).abs() <= 2.0, "{n} rows for {holding} s at 50 Hz");
+    assert_eq!(rows("/grasps/RF"), 0, "RF never held");
+    assert_eq!(rows("/events/grasps"), 4 + u64::from(holding < 2.2), "one grasp, three misses (and the failure)");
+    assert!(v["static"].as_array().unwrap().iter().any(|s| s == "/world/holds/h"));
+}

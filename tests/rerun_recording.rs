@@ -23,12 +23,7 @@ fn rerun_cli() -> PathBuf {
     }
 }
 
-/// Entities, rows and static data of a recording, as the Python SDK's RrdReader sees it.
-fn read_rrd(rrd: &std::path::Path) -> serde_json::Value {
-    let out = Command::new(python()).arg(common::root().join("tests/python/check_rrd.py")).arg(rrd).output().unwrap();
-    assert!(out.status.success(), "RrdReader: {}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).unwrap()
-}
+use common::read_rrd;
 
 #[test]
 fn a_recording_verifies_and_holds_the_expected_entities() {

@@ -72,6 +72,9 @@ enum State {
 pub struct Grasping {
     settings: GraspSettings,
     states: Vec<State>,
+    /// Per gripper, while it holds: the shear on it and its capacity (the adhesion limit
+    /// plus friction on the pressing force) in the last step, N.
+    pub demand: Vec<Option<(f64, f64)>>,
     rng: SplitMix64,
     pub events: Vec<GraspEvent>,
     pub metrics: Vec<GripperMetrics>,
@@ -135,6 +138,7 @@ impl Grasping {
         Grasping {
             settings: settings.clone(),
             states: vec![State::Open; robot.grippers.len()],
+            demand: vec![None; robot.grippers.len()],
             rng: SplitMix64(seed ^ 0x6752_4153_5000_0000),
             events: Vec::new(),
             metrics: robot.grippers.iter().map(|g| GripperMetrics { gripper: robot.legs[g.leg].name.clone(), ..Default::default() }).collect(),
@@ -165,6 +169,7 @@ impl Grasping {
             let closed = (servos[g.finger].position - g.closed).abs() < 0.2 * (g.open - g.closed).abs();
             let name = robot.legs[g.leg].name.clone();
             let state = std::mem::replace(&mut self.states[k], State::Open);
+            self.demand[k] = None;
             self.states[k] = match state {
                 State::Open if closed => State::Closing { since: t },
                 State::Closing { .. } | State::Spent if !closed => State::Open,
@@ -197,6 +202,7 @@ impl Grasping {
                     let normal = f.dot(&frame.normal);
                     let shear = (f - frame.normal * normal).norm();
                     let capacity = limit + world.holds[hold].mu * normal.max(0.0);
+                    self.demand[k] = Some((shear, capacity));
                     let m = &mut self.metrics[k];
                     m.peak_utilization = m.peak_utilization.max(if capacity > 0.0 { shear / capacity } else { f64::INFINITY });
                     let reason = if normal < -PULL_OFF {

@@ -138,7 +138,7 @@ impl<'a> Run<'a> {
 
     /// What observers see.
     pub fn view(&self) -> View<'_> {
-        View { setup: self.setup, physics: &self.physics, servos: &self.servos, feet: &self.feet, task: &*self.task, failures: &self.monitor.failures, steps: self.steps }
+        View { setup: self.setup, physics: &self.physics, servos: &self.servos, feet: &self.feet, task: &*self.task, failures: &self.monitor.failures, steps: self.steps, grasping: &self.grasping }
     }
 
     fn measure_feet(&self) -> Vec<(FootContact, Point3<f64>)> {

@@ -29,6 +29,8 @@ pub struct View<'a> {
     pub failures: &'a [Failure],
     /// Steps taken.
     pub steps: u64,
+    /// The grippers' grasps.
+    pub grasping: &'a crate::grasp::Grasping,
 }
 
 pub trait Observer {

@@ -149,6 +149,8 @@ pub struct Recorder {
     rec: RecordingStream,
     every: u64,
     events_seen: usize,
+    /// Grasp events logged so far.
+    grasps_seen: usize,
     phase: &'static str,
     /// The task's activity last logged.
     activity: Option<usize>,
@@ -185,7 +187,7 @@ impl Recorder {
             ..Default::default()
         };
         let legs = robot.legs.iter().map(|l| l.name.clone()).collect();
-        let mut r = Recorder { rec, every, events_seen: 0, phase: "", activity: None, s_mu, links, legs, series, columns };
+        let mut r = Recorder { rec, every, events_seen: 0, grasps_seen: 0, phase: "", activity: None, s_mu, links, legs, series, columns };
         scene::log_static(&r.rec, run, s_mu).map_err(err)?;
         r.log(run);
         Ok(r)
@@ -290,6 +292,27 @@ impl Recorder {
                 let _ = self.rec.log("/events/gait", &rerun::TextLog::new(text.as_str()).with_level(rerun::TextLogLevel::DEBUG));
                 // The current activity, labelled where the robot is (it moves with the body).
                 let _ = self.rec.log("/robot/body/activity", &rerun::Points3D::new([[0.0, 0.0, 0.12]]).with_radii([0.004]).with_colors([layout::PLAN]).with_labels([text]));
+            }
+        }
+        // Grasps: each event where it happened (the gripper's grasp point), and while a
+        // gripper holds, its shear against its capacity.
+        for e in &run.grasping.events[self.grasps_seen..] {
+            self.rec.set_duration_secs("sim_time", e.time);
+            let (text, level) = match &e.kind {
+                crate::grasp::GraspEventKind::Grasped { hold, limit, cautious, .. } => (format!("{} grasped {hold}: adhesion limit {limit:.1} N (planners count on {cautious:.1})", e.gripper), rerun::TextLogLevel::INFO),
+                crate::grasp::GraspEventKind::Missed { reason } => (format!("{} missed: {reason}", e.gripper), rerun::TextLogLevel::WARN),
+                crate::grasp::GraspEventKind::Released { hold } => (format!("{} let go of {hold}", e.gripper), rerun::TextLogLevel::INFO),
+                crate::grasp::GraspEventKind::Failed { hold, reason, .. } => (format!("{} lost {hold}: {reason}", e.gripper), rerun::TextLogLevel::ERROR),
+            };
+            let _ = self.rec.log("/events/grasps", &rerun::TextLog::new(text.as_str()).with_level(level));
+        }
+        self.grasps_seen = run.grasping.events.len();
+        if run.steps.is_multiple_of(self.every) {
+            for (g, d) in run.setup.robot.grippers.iter().zip(&run.grasping.demand) {
+                if let Some((shear, capacity)) = d {
+                    self.rec.set_duration_secs("sim_time", t);
+                    let _ = self.rec.log(format!("/grasps/{}", run.setup.robot.legs[g.leg].name), &rerun::Scalars::new([*shear, *capacity]));
+                }
             }
         }
         let new_failures = run.failures.len() > self.events_seen;

@@ -200,11 +200,19 @@ fn layout_of(run: &View<'_>) -> Node {
             Node::vertical(
                 vec![0.55, 0.25, 0.2],
                 vec![
-                    Node::tabs(vec![
-                        per_leg("normal", "normal force: simulated vs planned"),
-                        per_leg("friction", "friction: μ_c vs μ/S_μ"),
-                        Node::time_series("joint torque vs limit", &["/plots/torque/**"]),
-                    ]),
+                    Node::tabs({
+                        let mut tabs = vec![
+                            per_leg("normal", "normal force: simulated vs planned"),
+                            per_leg("friction", "friction: μ_c vs μ/S_μ"),
+                            Node::time_series("joint torque vs limit", &["/plots/torque/**"]),
+                        ];
+                        // Each gripper's shear against its capacity (adhesion limit plus
+                        // friction) while it holds.
+                        if !run.setup.robot.grippers.is_empty() {
+                            tabs.push(Node::time_series("grasps: shear vs adhesion limit + friction", &["/grasps/**"]));
+                        }
+                        tabs
+                    }),
                     Node::time_series("body height and safety factors", &["/plots/body_height", "/plots/safety"]),
                     Node::text_log("events", "/events"),
                 ],
