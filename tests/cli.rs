@@ -335,3 +335,16 @@ fn robot_describes_a_robot_or_names_what_is_wrong() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("cannot build it") && err.contains("servo_models.MX-106.model_number") && err.contains("999"), "{err}");
 }
+
+#[test]
+fn a_hold_off_its_wall_is_exit_2_naming_the_world_and_the_hold() {
+    let dir = common::scratch("cli-hold");
+    let world = dir.join("holds.toml");
+    let base = std::fs::read_to_string(common::root().join("worlds/worlds/parallel_walls.toml")).unwrap();
+    std::fs::write(&world, base + "\n[[holds]]\nname = \"far\"\nwall = \"left\"\nu = 5.0\nv = 0.5\nsize = [0.05, 0.05, 0.03]\nmu = 0.9\n").unwrap();
+    let scenario = scenario_copy(&dir, "hold.toml", |t| t.replace(&common::root().join("worlds/worlds/parallel_walls.toml").display().to_string(), &world.display().to_string()));
+    let o = chimney(&["run", &scenario]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("holds.toml") && e.contains("holds[0] (far).u/v") && e.contains("outside wall `left`"), "{e}");
+}

@@ -16,12 +16,16 @@ impl RobotModel {
         let _ = writeln!(s, "mass {:.3} kg; body `{}` {:.3} kg (with the links fixed to it), centre of mass [{:.4}, {:.4}, {:.4}] m", self.total_mass, self.body_link, mb, cb.x, cb.y, cb.z);
         let _ = writeln!(s, "{} legs, {} actuated joints; world contact: {:?}", self.legs.len(), self.joints.len(), self.world_contact);
         for b in &self.buses {
-            let n = self.joints.iter().filter(|j| j.model_number.is_some() && self.buses[j.bus].name == b.name).map(|j| j.ids.len()).sum::<usize>();
-            let _ = writeln!(s, "bus `{}`: {} bit/s, Return Delay Time {}, {n} servos", b.name, b.baud, b.return_delay_time);
+            let on = |law: bool| self.joints.iter().filter(|j| j.model_number.is_none() == law && self.buses[j.bus].name == b.name).map(|j| j.ids.len()).sum::<usize>();
+            let bridges = match on(true) {
+                0 => String::new(),
+                n => format!(" and {n} law bridge(s) (actuators given by their law)"),
+            };
+            let _ = writeln!(s, "bus `{}`: {} bit/s, Return Delay Time {}, {} servos{bridges}", b.name, b.baud, b.return_delay_time, on(false));
         }
         for &(j, angle) in &self.body_joints {
             let joint = &self.joints[j];
-            let _ = writeln!(s, "body joint {}: held at {angle:.3} by {}× {} (the planners take it as rigid there); the links it moves weigh {:.3} kg", joint.name, joint.ids.len(), joint.servo, self.body_parts.iter().map(|p| p.0).sum::<f64>());
+            let _ = writeln!(s, "body joint {}: held at {angle:.3} by {}× {} (the planners take it as rigid there, the stance preloads it by its load); the links it moves weigh {:.3} kg", joint.name, joint.ids.len(), joint.servo, self.body_parts.iter().map(|p| p.0).sum::<f64>());
         }
         for leg in &self.legs {
             let k = &leg.kinematics;
@@ -52,6 +56,9 @@ impl RobotModel {
             for f in &leg.flexures {
                 let _ = writeln!(s, "  flexure on `{}`: {:.1} N·m/rad", f.link, f.stiffness);
             }
+        }
+        for g in &self.grippers {
+            let _ = writeln!(s, "gripper on leg {}: finger `{}` closed at {} and open at {}, shear data {}", self.legs[g.leg].name, self.joints[g.finger].name, g.closed, g.open, g.shear_data.display());
         }
         for r in &self.repaired_inertias {
             let _ = writeln!(s, "repaired: {r}");
