@@ -167,10 +167,7 @@ fn grippers_square_on_their_holds_count_on_their_cautious_adhesion_and_spines_ca
         let f = setup.stance.footholds[g.leg].as_ref().unwrap();
         let h = f.hold.unwrap();
         let rotation = setup.stance.body_pose.rotation * r.legs[g.leg].kinematics.frames(&f.q_touch).foot_link.rotation;
-        let (_, _, _, axes) = world.holds[h].placement(world).unwrap();
-        let m = axes.matrix();
-        let frame = planners::grasp::state::SurfaceFrame { u: m.column(0).into(), v: m.column(1).into(), normal: m.column(2).into() };
-        let state = planners::grasp::state::grasp_state(&(rotation * g.approach), &(rotation * g.across), &frame, world.holds[h].mu);
+        let state = planners::grasp::state::gripper_state(g, &rotation, world, h).unwrap();
         let cautious = setup.grippers[k].cautious(&state, 2.0);
         println!("{}: state {state:.4?}, adhesion {:.3} N (cautious {cautious:.3})", r.legs[g.leg].name, setup.stance.adhesion[g.leg]);
         assert!(state[0].abs() < 0.01 && state[1].abs() < 0.01, "not square: {state:?}");

@@ -14,7 +14,7 @@ use crate::physics::{Physics, Pin};
 use crate::sensors::FootContact;
 use crate::servo::Servo;
 use nalgebra::{Point3, Vector3};
-use planners::grasp::state::{grasp_state, SurfaceFrame};
+use planners::grasp::state::{gripper_state, SurfaceFrame};
 use planners::grasp::ShearGp;
 use robots::RobotModel;
 use serde::Serialize;
@@ -63,7 +63,9 @@ pub struct GripperMetrics {
 enum State {
     Open,
     Closing { since: f64 },
-    Holding { hold: usize, pin: Pin, limit: f64 },
+    /// On `hold` (its surface frame kept: the hold does not move), pinned, with its
+    /// drawn adhesion limit.
+    Holding { hold: usize, frame: SurfaceFrame, pin: Pin, limit: f64 },
     /// Closed after a miss or a failure: it must open again to grasp.
     Spent,
 }
@@ -89,11 +91,10 @@ fn hold_contact(foot: &FootContact, hold: usize) -> Vector3<f64> {
     }
 }
 
-/// A hold's surface frame: its axes (along, up, out) in the world.
+/// A hold's surface frame, the middle of its grasp face and its half extents.
 fn hold_frame(world: &World, hold: usize) -> Option<(SurfaceFrame, Point3<f64>, [f64; 3])> {
-    let (_, centre, half, axes) = world.holds[hold].placement(world)?;
-    let m = axes.matrix();
-    let frame = SurfaceFrame { u: m.column(0).into(), v: m.column(1).into(), normal: m.column(2).into() };
+    let (_, centre, half, _) = world.holds[hold].placement(world)?;
+    let frame = SurfaceFrame::of_hold(world, hold)?;
     Some((frame, centre + frame.normal * half[2], half))
 }
 
@@ -164,7 +165,7 @@ impl Grasping {
     /// feet's contacts (a grasping gripper presses on its hold by contact as well as
     /// through its pin).
     #[allow(clippy::too_many_arguments)]
-    pub fn step(&mut self, t: f64, robot: &RobotModel, world: &World, models: &[ShearGp], physics: &mut Physics, servos: &[Servo], feet: &[FootContact]) {
+    pub fn step(&mut self, t: f64, robot: &RobotModel, world: &World, models: &[ShearGp], physics: &mut Physics, servos: &[Servo], feet: &[(FootContact, Point3<f64>)]) {
         for (k, g) in robot.grippers.iter().enumerate() {
             let closed = (servos[g.finger].position - g.closed).abs() < 0.2 * (g.open - g.closed).abs();
             let name = robot.legs[g.leg].name.clone();
@@ -174,14 +175,14 @@ impl Grasping {
                 State::Open if closed => State::Closing { since: t },
                 State::Closing { .. } | State::Spent if !closed => State::Open,
                 State::Closing { since } if t - since + 1e-9 >= self.settings.closing_time => match self.attempt(robot, world, &models[k], physics, k) {
-                    Ok((hold, pin, kind)) => {
+                    Ok((hold, frame, pin, kind)) => {
                         self.metrics[k].grasps += 1;
                         let limit = match kind {
                             GraspEventKind::Grasped { limit, .. } => limit,
                             _ => unreachable!("attempt grasps"),
                         };
                         self.events.push(GraspEvent { time: t, gripper: name, kind });
-                        State::Holding { hold, pin, limit }
+                        State::Holding { hold, frame, pin, limit }
                     }
                     Err(reason) => {
                         self.metrics[k].missed += 1;
@@ -194,11 +195,10 @@ impl Grasping {
                     self.events.push(GraspEvent { time: t, gripper: name, kind: GraspEventKind::Released { hold: world.holds[hold].name.clone() } });
                     State::Open
                 }
-                State::Holding { hold, pin, limit } => {
-                    let (frame, _, _) = hold_frame(world, hold).expect("validated");
+                State::Holding { hold, frame, pin, limit } => {
                     // The hold's force on the gripper: its pressing part along the
                     // normal, the rest shear.
-                    let f = physics.pin_force(&pin) + hold_contact(&feet[g.leg], hold);
+                    let f = physics.pin_force(&pin) + hold_contact(&feet[g.leg].0, hold);
                     let normal = f.dot(&frame.normal);
                     let shear = (f - frame.normal * normal).norm();
                     let capacity = limit + world.holds[hold].mu * normal.max(0.0);
@@ -213,7 +213,7 @@ impl Grasping {
                         None
                     };
                     match reason {
-                        None => State::Holding { hold, pin, limit },
+                        None => State::Holding { hold, frame, pin, limit },
                         Some(reason) => {
                             physics.unpin(pin);
                             m.failures += 1;
@@ -229,7 +229,7 @@ impl Grasping {
 
     /// Gripper `k` closing: the nearest hold within reach, its state inside the data,
     /// pinned with its adhesion limit drawn; or why not.
-    fn attempt(&mut self, robot: &RobotModel, world: &World, model: &ShearGp, physics: &mut Physics, k: usize) -> Result<(usize, Pin, GraspEventKind), String> {
+    fn attempt(&mut self, robot: &RobotModel, world: &World, model: &ShearGp, physics: &mut Physics, k: usize) -> Result<(usize, SurfaceFrame, Pin, GraspEventKind), String> {
         let g = &robot.grippers[k];
         let leg = &robot.legs[g.leg];
         let centre = physics.foot_center(g.leg);
@@ -250,9 +250,8 @@ impl Grasping {
         };
         let (frame, _, _) = hold_frame(world, h).expect("validated");
         let pose = physics.link_pose(&leg.foot_link).ok_or_else(|| format!("the gripper's link `{}` has no body", leg.foot_link))?;
-        let (approach, across): (Vector3<f64>, Vector3<f64>) = (pose.rotation * g.approach, pose.rotation * g.across);
         let hold = &world.holds[h];
-        let state = grasp_state(&approach, &across, &frame, hold.mu);
+        let state = gripper_state(g, &pose.rotation, world, h).expect("validated");
         let range = model.data_range;
         if let Some(i) = (0..4).find(|&i| !(range[i][0]..=range[i][1]).contains(&state[i])) {
             let names = ["α", "β", "γ", "λ"];
@@ -262,6 +261,6 @@ impl Grasping {
         let (mean, _) = model.predict(&state);
         let cautious = model.cautious(&state, self.settings.caution);
         let pin = physics.pin(&leg.foot_link, &(centre - frame.normal * radius)).ok_or_else(|| format!("the gripper's link `{}` has no body", leg.foot_link))?;
-        Ok((h, pin, GraspEventKind::Grasped { hold: hold.name.clone(), state, limit, mean, cautious }))
+        Ok((h, frame, pin, GraspEventKind::Grasped { hold: hold.name.clone(), state, limit, mean, cautious }))
     }
 }

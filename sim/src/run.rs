@@ -176,9 +176,8 @@ impl<'a> Run<'a> {
         }
         let feet = self.measure_feet();
         if !self.setup.grippers.is_empty() {
-            let contacts: Vec<_> = feet.iter().map(|(c, _)| *c).collect();
             let seen = self.grasping.events.len();
-            self.grasping.step(t, robot, &self.setup.world, &self.setup.grippers, &mut self.physics, &self.servos, &contacts);
+            self.grasping.step(t, robot, &self.setup.world, &self.setup.grippers, &mut self.physics, &self.servos, &feet);
             for e in &self.grasping.events[seen..] {
                 if let crate::grasp::GraspEventKind::Failed { hold, reason, .. } = &e.kind {
                     self.monitor.record(FailureKind::GraspFailure, t, format!("gripper {} on hold {hold}: {reason}", e.gripper));

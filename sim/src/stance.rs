@@ -145,10 +145,7 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario, gripp
         let Some(h) = f.hold else { continue };
         let leg = &robot.legs[g.leg];
         let rotation = body_pose.rotation * leg.kinematics.frames(&f.q_touch).foot_link.rotation;
-        let (_, _, _, axes) = world.holds[h].placement(world).expect("validated");
-        let m = axes.matrix();
-        let frame = planners::grasp::state::SurfaceFrame { u: m.column(0).into(), v: m.column(1).into(), normal: m.column(2).into() };
-        let state = planners::grasp::state::grasp_state(&(rotation * g.approach), &(rotation * g.across), &frame, world.holds[h].mu);
+        let state = planners::grasp::state::gripper_state(g, &rotation, world, h).expect("validated");
         adhesion[g.leg] = gp.cautious(&state, scenario.grasping.caution);
     }
     let mut plan = StancePlan { body_pose, footholds, q_touch, q_hover, q_push, push: st.push, force_plan: None, adhesion };

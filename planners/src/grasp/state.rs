@@ -4,7 +4,7 @@
 //! normal from the hold's horizontal axis (folded into [−π/2, π/2]: two fingers closing
 //! either way are the same grasp), λ the surface's friction coefficient.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// A hold's surface frame (world axes): its horizontal axis, up-the-face axis and
 /// outward normal.
@@ -13,6 +13,24 @@ pub struct SurfaceFrame {
     pub u: Vector3<f64>,
     pub v: Vector3<f64>,
     pub normal: Vector3<f64>,
+}
+
+impl SurfaceFrame {
+    /// Hold `hold` of `world`: its grasp face's axes (along, up, out); `None` if its wall
+    /// is not in the world.
+    pub fn of_hold(world: &worlds::World, hold: usize) -> Option<SurfaceFrame> {
+        let (_, _, _, axes) = world.holds[hold].placement(world)?;
+        let m = axes.matrix();
+        Some(SurfaceFrame { u: m.column(0).into(), v: m.column(1).into(), normal: m.column(2).into() })
+    }
+}
+
+/// The grasp state of `gripper` on hold `hold` of `world`, its foot link turned by
+/// `foot` (world from link): its approach and finger axes against the hold's frame, λ the
+/// hold's friction.
+pub fn gripper_state(gripper: &robots::gripper::Gripper, foot: &UnitQuaternion<f64>, world: &worlds::World, hold: usize) -> Option<[f64; 4]> {
+    let frame = SurfaceFrame::of_hold(world, hold)?;
+    Some(grasp_state(&(foot * gripper.approach), &(foot * gripper.across), &frame, world.holds[hold].mu))
 }
 
 /// The grasp state of a gripper pressing along `approach` with fingers closing along
