@@ -632,3 +632,68 @@ fn a_generated_quadruped_on_paired_xm430s_stands_with_a_payload_through_the_buse
     // Measured 1.0 % at the worst foot, 0.00 % in total; asserted at 5 % and 1 %.
     agrees_with_the_model(&setup, 4.0, 0.05, 0.01);
 }
+
+/// The generated hexapod with six-joint legs (a wrist of roll, pitch and yaw after the
+/// tibia) and, on LF, a gripper: a sliding finger on its last link (a law actuator on
+/// the bus), pressing along that link's x.
+fn hexapod_with_a_gripper(dir: &Path) -> PathBuf {
+    let mut joints = four_joint_legs();
+    joints.truncate(3);
+    joints[2].offset = 0.195;
+    joints.push(LegJoint { name: "wrist_roll", slide: false, axis: [1.0, 0.0, 0.0], offset: 0.2, limits: [-1.5, 1.5], mass: 0.05, com: 0.0 });
+    joints.push(LegJoint { name: "wrist_pitch", slide: false, axis: [0.0, 1.0, 0.0], offset: 0.0, limits: [-1.5, 1.5], mass: 0.05, com: 0.0 });
+    joints.push(LegJoint { name: "wrist_yaw", slide: false, axis: [0.0, 0.0, 1.0], offset: 0.0, limits: [-1.5, 1.5], mass: 0.1, com: 0.05 });
+    let path = hexapod(dir, &joints, 0.12, &[0.0, -0.4, 1.0, 0.0, -0.6, 0.0]);
+    let urdf = std::fs::read_to_string(dir.join("robot.urdf")).unwrap().replacen("</robot>", r#"<link name="LF_finger"><inertial><origin xyz="0 0 0"/><mass value="0.03"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial></link><joint name="LF_finger" type="prismatic"><parent link="LF_wrist_yaw"/><child link="LF_finger"/><origin xyz="0.1 0 0"/><axis xyz="0 1 0"/><limit lower="0.0" upper="0.03" effort="20" velocity="0.1"/></joint></robot>"#, 1);
+    std::fs::write(dir.join("robot.urdf"), urdf).unwrap();
+    let shear = Path::new(robots::ROBOTS_DIR).join("scaler/grasp_shear.csv");
+    let toml = std::fs::read_to_string(&path).unwrap()
+        + "[servo_models.finger]\nlaw = { stiffness = 2000.0, damping = 20.0, torque_limit = 20.0 }\n\n[joints.LF_finger]\nservo = \"finger\"\nids = [200]\ntorque_limit = 20.0\nlimits = [0.0, 0.03]\n\n"
+        + &format!("[[grippers]]\nleg = \"LF\"\nfinger = \"LF_finger\"\nclosed = 0.0\nopen = 0.03\nshear_data = {:?}\napproach = [1.0, 0.0, 0.0]\nacross = [0.0, 1.0, 0.0]\n", shear.display().to_string());
+    std::fs::write(&path, toml).unwrap();
+    path
+}
+
+#[test]
+fn a_generated_hexapod_braces_with_one_gripper_grasping_a_hold() {
+    // Any robot's gripper: the generated hexapod braces between SiLVIA's walls through
+    // the buses, its LF gripper squared on a hold where SiLVIA's LF foot stands and
+    // grasping it; the grasp's force is what LF's six servos hold (statics, eq 4.3).
+    // Measured: grasped at 0.301 s, no failure; pressing 91 N, the grasp's force and the
+    // servos' 1.6 % apart (asserted 5 %); 5.5 s of the suite.
+    let dir = common::scratch("hexapod-gripper");
+    let robot = hexapod_with_a_gripper(&dir);
+    let base = std::fs::read_to_string(common::root().join("worlds/worlds/parallel_walls.toml")).unwrap();
+    let world = dir.join("walls.toml");
+    std::fs::write(&world, base + "\n[[holds]]\nname = \"h\"\nwall = \"left\"\nu = 0.28\nv = 0.68\nsize = [0.08, 0.08, 0.03]\nmu = 0.9\n").unwrap();
+    let feet = [("LF", "left", 0.28, -0.12), ("LM", "left", 0.0, -0.12), ("LR", "left", -0.28, -0.12), ("RF", "right", 0.28, -0.12), ("RM", "right", 0.0, -0.12), ("RR", "right", -0.28, -0.12)];
+    let path = brace_scenario(&dir, &robot, &world, &feet, 0.8, 0.02, true, 2.0);
+    let text = std::fs::read_to_string(&path).unwrap().replacen("LF = { wall = \"left\", x = 0.28, z = -0.12 }", "LF = { hold = \"h\" }", 1);
+    assert!(text.contains("LF = { hold = \"h\" }"), "{text}");
+    std::fs::write(&path, &text).unwrap();
+    let setup = Setup::load(&path).unwrap();
+    let r = &setup.robot;
+    assert_eq!((r.grippers.len(), r.legs[0].joints.len()), (1, 6));
+    let mut run = Run::new(&setup, Default::default()).unwrap();
+    while run.physics().time < 2.0 && !run.monitor().must_stop() {
+        run.step();
+    }
+    let events = run.grasping().events.clone();
+    println!("{events:?}\n{:?}", run.monitor().failures);
+    assert!(matches!(&events[..], [e] if e.gripper == "LF" && matches!(e.kind, sim::grasp::GraspEventKind::Grasped { .. })), "{events:?}");
+    assert!(run.monitor().failures.is_empty(), "{:?}", run.monitor().failures);
+    let lf = 0;
+    let f = run.grasping().force(0, run.physics(), &run.feet()[lf].0).unwrap();
+    let body = run.physics().body_pose();
+    let leg = &r.legs[lf];
+    let q: Vec<f64> = leg.joints.iter().map(|&j| run.servos()[j].position).collect();
+    let toward = body.rotation.inverse() * nalgebra::Vector3::y();
+    let jac = leg.kinematics.contact_jacobian(&q, &toward);
+    let g_body = body.rotation.inverse() * nalgebra::Vector3::new(0.0, 0.0, -setup.scenario.physics.gravity);
+    let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
+    let tau = nalgebra::DVector::from_iterator(q.len(), leg.joints.iter().zip(tau_g.iter()).map(|(&j, tg)| -run.servos()[j].torque() - tg));
+    let f_servos = body.rotation * robots::force_from_torques(&jac, &tau).unwrap();
+    let off = (f - f_servos).norm() / f.norm();
+    println!("grasp {f:.3?} N, from LF's servos {f_servos:.3?} N: {:.2} % apart", off * 100.0);
+    assert!(f.y < -5.0 && off < 0.05, "grasp {f:?} vs servos {f_servos:?}");
+}

@@ -170,7 +170,7 @@ fn grippers_square_on_their_holds_count_on_their_cautious_adhesion_and_spines_ca
         let state = planners::grasp::state::gripper_state(g, &rotation, world, h).unwrap();
         let cautious = setup.grippers[k].cautious(&state, 2.0);
         println!("{}: state {state:.4?}, adhesion {:.3} N (cautious {cautious:.3})", r.legs[g.leg].name, setup.stance.adhesion[g.leg]);
-        assert!(state[0].abs() < 0.01 && state[1].abs() < 0.01, "not square: {state:?}");
+        assert!(state[0].abs() < 1e-3 && state[1].abs() < 1e-3, "not square: {state:?}");
         assert!(cautious > 10.0 && (setup.stance.adhesion[g.leg] - cautious).abs() < 1e-9);
     }
     let com = setup.stance.body_pose * r.center_of_mass(&setup.stance.q_touch);
