@@ -259,6 +259,9 @@ fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
         (scenario_copy(&dir, "b1.toml", |t| t + "\n[bus]\nread_timeout = 0.0\n"), "bus.read_timeout"),
         (scenario_copy(&dir, "s1.toml", |t| t.replacen("LF = { wall = \"left\",", "LF = { ground = true,", 1)), "stance.feet.LF.z"),
         (scenario_copy(&dir, "s2.toml", |t| t.replacen("LF = { wall = \"left\",", "LF = { wall = \"left\", ground = true,", 1)), "stance.feet.LF.ground"),
+        (scenario_copy(&dir, "s3.toml", |t| t.replacen("LF = { wall = \"left\", x = 0.28, z = -0.12 }", "LF = { hold = \"nowhere\" }", 1)), "stance.feet.LF.hold"),
+        (scenario_copy(&dir, "s4.toml", |t| t.replacen("LF = { wall = \"left\",", "LF = { hold = \"h\", wall = \"left\",", 1)), "stance.feet.LF.hold"),
+        (scenario_copy(&dir, "g1.toml", |t| t + "\n[grasping]\nreach = 0.0\n"), "grasping"),
     ];
     for (k, (text_or_path, field)) in cases.into_iter().enumerate() {
         let path = if text_or_path.ends_with(".toml") {
