@@ -157,7 +157,9 @@ fn grippers_square_on_their_holds_count_on_their_cautious_adhesion_and_spines_ca
     // and counts on the GP's mean − 2σ there. Hanging from four shear-only grasps with
     // its centre of mass 0.33 m out from the wall, the robot would need the upper grasps
     // to pull (tension) against the weight's moment: the force planner finds no plan,
-    // as eq 3.2 says (f_r in the friction cone, f_g pure shear).
+    // as eq 3.2 says (f_r in the friction cone, f_g pure shear). SCALER's grippers pinch
+    // their holds (robot.toml `pull_off` 40 N): the upper two then pull, each within its
+    // 40 N / S_μ, and the plan hangs it.
     let dir = common::scratch("hang");
     let mut loaded = sim::loaded::Loaded::load(hanging(&dir)).unwrap();
     let fp = loaded.scenario.stance.force_plan.take();
@@ -177,8 +179,33 @@ fn grippers_square_on_their_holds_count_on_their_cautious_adhesion_and_spines_ca
     let wall = &world.walls[0];
     println!("centre of mass {:.3} m out from the wall", wall.point[1] - com.y);
     loaded.scenario.stance.force_plan = fp;
-    let e = Setup::plan(loaded).err().expect("no plan hangs it").to_string();
+    let mut shear_only = loaded.clone();
+    for g in &mut shear_only.robot.grippers {
+        g.pull_off = 0.0;
+    }
+    let e = Setup::plan(shear_only).err().expect("no plan hangs it").to_string();
     assert!(e.contains("stance.force_plan") && e.contains("infeasible"), "{e}");
+    let setup = Setup::plan(loaded).unwrap();
+    let fp = setup.stance.force_plan.as_ref().unwrap();
+    let posture = setup.stance.posture(&setup.world);
+    let s_mu = setup.scenario.stance.force_plan.as_ref().unwrap().s_mu;
+    let weight = setup.robot.total_mass * setup.scenario.physics.gravity;
+    let up: f64 = fp.forces.iter().map(|f| f.z).sum();
+    assert!((up - weight).abs() < 1e-4 * weight, "{up} N up for {weight} N");
+    for ((c, f), fg) in posture.contacts.iter().zip(&fp.forces).zip(&fp.grips) {
+        let name = &setup.robot.legs[c.leg].name;
+        let pull = -fg.dot(&c.normal);
+        let shear = (fg + c.normal * pull).norm();
+        let fr = f - fg;
+        let (n, t) = (fr.dot(&c.normal), (fr - c.normal * fr.dot(&c.normal)).norm());
+        println!("{name}: force {f:.2?} N, pull {pull:.2} N, grip shear {shear:.2} N (adhesion {:.2}), reaction {n:.2} N normal", c.adhesion);
+        assert!(pull >= -1e-6 && pull <= 40.0 / s_mu + 1e-6 && shear <= c.adhesion * (1.0 + 1e-6) + 1e-6, "{name}");
+        assert!(n >= -1e-6 && t <= c.mu / s_mu * n * (1.0 + 1e-5) + 1e-6, "{name}: reaction outside its cone");
+        // The upper limbs (body +y is up) hang by their pull; the lower press.
+        if name.starts_with('L') {
+            assert!(f.dot(&c.normal) < -1.0, "{name} should pull: {f:?}");
+        }
+    }
 }
 
 #[cfg(feature = "rerun")]

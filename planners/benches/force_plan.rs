@@ -18,7 +18,7 @@ fn brace(robot: &robots::RobotModel, z: f64) -> Posture {
         .map(|(leg, l)| {
             let side = if l.name.starts_with('L') { 1.0 } else { -1.0 };
             let x = match &l.name[1..] { "F" => 0.28, "M" => 0.0, _ => -0.28 };
-            Contact { leg, point: Point3::new(x, 0.615 * side, z - 0.12), normal: Vector3::new(0.0, -side, 0.0), mu: 1.0, adhesion: 0.0 }
+            Contact { leg, point: Point3::new(x, 0.615 * side, z - 0.12), normal: Vector3::new(0.0, -side, 0.0), mu: 1.0, adhesion: 0.0, pull_off: 0.0 }
         })
         .collect();
     Posture { body: Isometry3::translation(0.0, 0.0, z), contacts }

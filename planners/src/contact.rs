@@ -22,6 +22,10 @@ pub struct Contact {
     /// The shear a gripper grasping here may count on (eq 3.2's `f_g`: the cautious
     /// bound of its adhesion, `planners::grasp`), N; 0 for a foot that only pushes.
     pub adhesion: f64,
+    /// The pull off the surface a gripper grasping here holds (a pinching gripper's
+    /// normal adhesion, `robots::gripper::GripperSpec::pull_off`), N; 0 for a foot or a
+    /// shear-only spine gripper.
+    pub pull_off: f64,
 }
 
 /// The body pose and the feet in contact; legs not in contact rest at `Leg::rest`.
@@ -60,7 +64,7 @@ impl Contact {
         let tolerance = 1e-3;
         let s = surface_at(&surfaces, &point, tolerance)
             .ok_or(PlannerError::NoSurface { point: point.into(), tolerance })?;
-        Ok(Contact { leg, point, normal: s.normal, mu: s.mu, adhesion: 0.0 })
+        Ok(Contact { leg, point, normal: s.normal, mu: s.mu, adhesion: 0.0, pull_off: 0.0 })
     }
 }
 

@@ -10,6 +10,12 @@
 //!             nᵢᵀfᵢ ≥ f_min,  ‖fᵢ − (nᵢᵀfᵢ)nᵢ‖ ≤ (μᵢ/S_μ) nᵢᵀfᵢ    (f_min = 0 in the text)
 //! ```
 //!
+//! A gripper's contact (eq 3.2) splits its force into the reaction `f_r = f − f_g`, in
+//! the cone above, and the gripping force `f_g`: shear `‖f_g,t‖ ≤ adhesion` (the cautious
+//! bound of its GP), and, for a gripper that pinches its hold, a pull `−nᵀf_g` of at most
+//! its `pull_off / S_μ` (the friction margin kept on the grasp's normal capacity too; 0
+//! for the dissertation's shear-only spines).
+//!
 //! Decision variables δCM (6), fᵢ, δᵢ = δᵢ_wall, τᵢ (3 each per contact), S_τ_inv.
 //! `τ_g,ᵢ` is the torque of leg i's own weight (zero for the dissertation's massless
 //! legs): with it, planned and simulated peak joint torques agree within 1 %.
@@ -88,8 +94,9 @@ pub struct ForcePlan {
     /// Commanded deflection of each foot into its wall, world frame, m: the commanded
     /// point (with the body at the posture's pose) minus the contact point.
     pub deflections: Vec<Vector3<f64>>,
-    /// The gripping force `f_g` of each contact (eq 3.2: the gripper's shear, world
-    /// frame, N; zero where a foot only pushes): the surface's reaction is `f − f_g`.
+    /// The gripping force `f_g` of each contact (eq 3.2: the gripper's shear, and a
+    /// pinching gripper's pull along −n, world frame, N; zero where a foot only pushes):
+    /// the surface's reaction is `f − f_g`.
     pub grips: Vec<Vector3<f64>>,
     /// Safety factors the solution achieves: `min τ_max/|τ|` and `min μ nᵀf_r / |f_r,t|`
     /// over the reactions `f_r = f − f_g`.
@@ -143,10 +150,15 @@ impl Rows {
     }
 }
 
-/// The variable of gripping force `f_g` of adhesive contact `a` (of `grips`), tangent
-/// component `k` (0, 1), after the forces and `S_τ_inv`.
+/// The variable of gripping force `f_g` of adhesive contact `a` (of `grips`): tangent
+/// component `k` (0, 1) or the normal one (2), after the forces and `S_τ_inv`.
 fn v_grip(n: usize, a: usize, k: usize) -> usize {
-    3 * n + 1 + 2 * a + k
+    3 * n + 1 + 3 * a + k
+}
+
+/// Whether a contact grips (shear adhesion or a pull).
+fn grips_at(c: &crate::contact::Contact) -> bool {
+    c.adhesion > 0.0 || c.pull_off > 0.0
 }
 
 /// Two unit tangents of a surface of normal `nrm`.
@@ -159,8 +171,8 @@ fn build(posture: &Posture, model: &PostureModel, settings: &ForceSettings, fam:
     let n = posture.contacts.len();
     let s = 3 * n; // S_τ_inv
     // The contacts where a gripper adds shear (eq 3.2).
-    let grips: Vec<usize> = (0..n).filter(|&c| posture.contacts[c].adhesion > 0.0).collect();
-    let nv = s + 1 + 2 * grips.len();
+    let grips: Vec<usize> = (0..n).filter(|&c| grips_at(&posture.contacts[c])).collect();
+    let nv = s + 1 + 3 * grips.len();
     let mut rows = Rows { i: vec![], j: vec![], v: vec![], b: vec![] };
     let mut cones = Vec::new();
     // Eq 4.17 with eq 4.14 substituted = eq 4.15-4.16: Σ f = −F, Σ P f = −M.
@@ -195,7 +207,17 @@ fn build(posture: &Posture, model: &PostureModel, settings: &ForceSettings, fam:
     }
     for (c, contact) in posture.contacts.iter().enumerate() {
         let nrm = contact.normal;
-        rows.row(&(0..3).map(|k| (v_force(c, k), -nrm[k])).collect::<Vec<_>>(), -settings.min_normal); // nᵀf ≥ f_min
+        // nᵀ(f − f_g) ≥ f_min: the reaction pushes (f_g's normal part is the grasp's pull).
+        let mut e: Vec<(usize, f64)> = (0..3).map(|k| (v_force(c, k), -nrm[k])).collect();
+        if let Some(a) = grips.iter().position(|&g| g == c) {
+            e.push((v_grip(n, a, 2), 1.0));
+        }
+        rows.row(&e, -settings.min_normal);
+    }
+    // The grasp's pull: −pull_off/S_μ ≤ nᵀf_g ≤ 0.
+    for (a, &c) in grips.iter().enumerate() {
+        rows.row(&[(v_grip(n, a, 2), 1.0)], 0.0);
+        rows.row(&[(v_grip(n, a, 2), -1.0)], posture.contacts[c].pull_off / settings.s_mu);
     }
     cones.push(SupportedConeT::NonnegativeConeT(rows.b.len() - nonneg_start));
 
@@ -207,7 +229,11 @@ fn build(posture: &Posture, model: &PostureModel, settings: &ForceSettings, fam:
             // Eq 3.2: the surface's force is the reaction f_r, in the friction cone, plus
             // the gripper's shear f_g (none for a foot): ‖t·(f − f_g)‖ ≤ μ/S_μ nᵀf.
             let grip = grips.iter().position(|&g| g == c);
-            rows.row(&(0..3).map(|k| (v_force(c, k), -scale * nrm[k])).collect::<Vec<_>>(), 0.0);
+            let mut e: Vec<(usize, f64)> = (0..3).map(|k| (v_force(c, k), -scale * nrm[k])).collect();
+            if let Some(a) = grip {
+                e.push((v_grip(n, a, 2), scale));
+            }
+            rows.row(&e, 0.0);
             for (i, t) in [t1, t2].iter().enumerate() {
                 let mut e: Vec<(usize, f64)> = (0..3).map(|k| (v_force(c, k), -t[k])).collect();
                 if let Some(a) = grip {
@@ -296,9 +322,10 @@ pub fn plan_forces(robot: &RobotModel, posture: &Posture, settings: &ForceSettin
         .flat_map(|(t, m)| (0..t.len()).map(move |k| m[k] / t[k].abs()))
         .fold(f64::INFINITY, f64::min);
     let mut grips = vec![Vector3::zeros(); n];
-    for (a, c) in (0..n).filter(|&c| posture.contacts[c].adhesion > 0.0).enumerate() {
-        let (t1, t2) = tangents(&posture.contacts[c].normal);
-        grips[c] = t1 * sol.x[v_grip(n, a, 0)] + t2 * sol.x[v_grip(n, a, 1)];
+    for (a, c) in (0..n).filter(|&c| grips_at(&posture.contacts[c])).enumerate() {
+        let nrm = posture.contacts[c].normal;
+        let (t1, t2) = tangents(&nrm);
+        grips[c] = t1 * sol.x[v_grip(n, a, 0)] + t2 * sol.x[v_grip(n, a, 1)] + nrm * sol.x[v_grip(n, a, 2)];
     }
     let s_mu = posture.contacts.iter().zip(forces.iter().zip(&grips)).map(|(c, (f, fg))| friction_safety(&(f - fg), &c.normal, c.mu)).fold(f64::INFINITY, f64::min);
     let deflections = posture.contacts.iter().zip(&commanded).map(|(c, cmd)| body * cmd - c.point).collect();

@@ -12,13 +12,17 @@
 //! ```
 //!
 //! with `R(Θ) = I + [Θ]×`, the linearised rotation of eq 5.5 (valid for the small turns of
-//! climbing: under 3 % error below 10°), `J_COM = w_B ‖Δp_B‖²`, `J_ROT = w_R ‖ΔΘ‖²`,
+//! climbing: under 3 % error below 10°), taken about the start's orientation `R₀` (Θ is
+//! the turn from it, world axes, so `R(Θ) vᵢ ≈ R₀vᵢ + Θ × R₀vᵢ`: a robot that starts
+//! turned, SCALER facing its wall, is linearised where it is), `J_COM = w_B ‖Δp_B‖²`, `J_ROT = w_R ‖ΔΘ‖²`,
 //! `J_S = w_S Σᵢ ‖Δpᵢ‖²`. The step bounds are the dissertation's per-axis vectors; the
 //! body point is the body frame's origin (SiLVIA's centre of mass is within 1 mm of it
 //! in the braced postures) and `vᵢ` the foot's nominal place in the body frame. The goal
 //! `gᵢ = goal_body · vᵢ`. Regions are the wall-like faces of
 //! [`worlds::World::contact_surfaces`] shrunk by a margin, each foot choosing among the
-//! faces turned toward it.
+//! faces turned toward it, or the grasp faces of holds ([`hold_regions`]), each foot
+//! choosing among the holds its workspace ball passes along the climb: a gripper grasps
+//! one hold a round, and as one limb moves the others keep theirs.
 
 use crate::contact::{Contact, Posture};
 use crate::mip::{self, BranchSettings, MipSolution, Program, Sense};
@@ -90,6 +94,32 @@ pub fn wall_regions(world: &World, margin: f64) -> Vec<Region> {
         .collect()
 }
 
+/// The regions grippers may grasp: the holds' grasp faces, shrunk by `margin` (m), or
+/// to a point at their middle if they are smaller than that.
+pub fn hold_regions(world: &World, margin: f64) -> Vec<Region> {
+    world
+        .contact_surfaces()
+        .iter()
+        .filter(|s| s.kind == SurfaceKind::Hold)
+        .filter_map(|s| Region::from_surface(s, margin).or_else(|| Region::from_surface(s, 0.0).map(|r| r.shrunk_to_middle(s))))
+        .collect()
+}
+
+impl Region {
+    /// The region shrunk to the middle of its surface's polygon.
+    fn shrunk_to_middle(mut self, surface: &ContactSurface) -> Region {
+        let mid = Point3::from(surface.polygon.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / surface.polygon.len() as f64);
+        self.edges = self.edges.iter().map(|(a, _)| (*a, a.dot(&mid.coords))).collect();
+        (self.min, self.max) = (mid, mid);
+        self
+    }
+
+    /// The middle of its bounds.
+    pub fn middle(&self) -> Point3<f64> {
+        Point3::from((self.min.coords + self.max.coords) * 0.5)
+    }
+}
+
 /// Settings of the posture planner: step bounds, workspace, weights.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -114,6 +144,9 @@ pub struct PostureSettings {
     pub w_foot: [f64; 3],
     /// Regions shrink by this much on every edge, m.
     pub margin: f64,
+    /// Holds' grasp faces shrink by this much, m (they are small: a gripper needs their
+    /// middle, not a margin off a wall's edge).
+    pub hold_margin: f64,
     /// Relative optimality gap at which branch-and-bound stops.
     pub gap: f64,
     pub max_nodes: usize,
@@ -153,6 +186,7 @@ impl Default for PostureSettings {
             w_rotation: 1.0,
             w_foot: [1.0, 0.0, 1.0],
             margin: 0.03,
+            hold_margin: 0.01,
             gap: 1e-4,
             max_nodes: 2_000,
             formulation: RegionFormulation::Gcs,
@@ -169,13 +203,16 @@ pub struct PostureProblem {
     /// ball), in the order of `start.contacts`.
     pub nominal: Vec<Point3<f64>>,
     pub regions: Vec<Region>,
+    /// Which of `regions` are holds' grasp faces (see [`hold_regions`]).
+    pub holds: Vec<usize>,
 }
 
 /// One planned round: body pose and the foothold of each foot (same order as the start).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PlannedRound {
     pub body_position: [f64; 3],
-    /// Roll, pitch, yaw `Θ = [α, β, γ]`, rad.
+    /// Roll, pitch, yaw `Θ = [α, β, γ]` of the body's turn from the start's orientation
+    /// (world axes; the start's own orientation is `PosturePlan::start_rotation`), rad.
     pub rotation: [f64; 3],
     pub feet: Vec<[f64; 3]>,
     /// Index into `PosturePlan::regions` of each foot's region.
@@ -188,6 +225,9 @@ pub struct PosturePlan {
     /// Round 0 is the start; rounds 1..=M are planned.
     pub rounds: Vec<PlannedRound>,
     pub legs: Vec<usize>,
+    /// The start's body orientation, which every round's `rotation` turns from.
+    #[serde(skip)]
+    pub start_rotation: UnitQuaternion<f64>,
     pub region_names: Vec<String>,
     #[serde(skip)]
     pub region_data: Vec<Region>,
@@ -207,27 +247,41 @@ struct Layout {
     choice: Vec<Vec<Vec<(usize, Option<usize>)>>>,
 }
 
-/// Roll, pitch, yaw of a rotation.
-fn rpy(q: &UnitQuaternion<f64>) -> [f64; 3] {
-    let (r, p, y) = q.euler_angles();
-    [r, p, y]
-}
-
-/// The body pose of a planned round (the exact rotation of its roll, pitch, yaw).
-pub fn body_pose(round: &PlannedRound) -> Isometry3<f64> {
+/// The body pose of a planned round turned from `start` (the exact rotation of its roll,
+/// pitch, yaw).
+pub fn body_pose(round: &PlannedRound, start: &UnitQuaternion<f64>) -> Isometry3<f64> {
     let [r, p, y] = round.rotation;
-    Isometry3::from_parts(Translation3::from(Vector3::from(round.body_position)), UnitQuaternion::from_euler_angles(r, p, y))
+    Isometry3::from_parts(Translation3::from(Vector3::from(round.body_position)), UnitQuaternion::from_euler_angles(r, p, y) * start)
 }
 
 impl PostureProblem {
     /// The candidate regions of each foot: faces turned toward it (normal against the
-    /// foot's horizontal offset from the body).
-    fn candidates(&self) -> Vec<Vec<usize>> {
+    /// foot's horizontal offset from the body); holds turned toward the body whose
+    /// middle the foot's workspace ball passes near (within its radius and `slack`) as
+    /// the body goes straight from the start to the goal.
+    fn candidates(&self, s: &PostureSettings) -> Vec<Vec<usize>> {
+        let slack = 0.05;
+        let body0 = self.start.body.translation.vector;
         self.nominal
             .iter()
-            .map(|v| {
+            .enumerate()
+            .map(|(i, v)| {
                 let out = (self.start.body.rotation * Vector3::new(v.x, v.y, 0.0)).normalize();
-                (0..self.regions.len()).filter(|&r| self.regions[r].normal.dot(&out) < -0.5).collect()
+                let (a, b) = (self.start.body * v, self.goal_body * v);
+                (0..self.regions.len())
+                    .filter(|&r| {
+                        let reg = &self.regions[r];
+                        if !self.holds.contains(&r) {
+                            return reg.normal.dot(&out) < -0.5;
+                        }
+                        let m = reg.middle();
+                        let facing = reg.normal.dot(&(body0 - m.coords)) > 0.0;
+                        let along = (b - a).dot(&(m - a)) / (b - a).norm_squared().max(1e-12);
+                        let near = m - (a + (b - a) * along.clamp(0.0, 1.0));
+                        let start_here = reg.contains(&self.start.contacts[i].point, 2e-3 + s.margin.max(s.hold_margin));
+                        facing && (near.norm() <= s.workspace_radius + slack || start_here)
+                    })
+                    .collect()
             })
             .collect()
     }
@@ -239,14 +293,14 @@ impl PostureProblem {
         let mut p = Program::default();
         let inf = f64::INFINITY;
         let body0 = self.start.body.translation.vector;
-        let theta0 = rpy(&self.start.body.rotation);
-        let candidates = self.candidates();
+        let theta0 = [0.0; 3];
+        let candidates = self.candidates(s);
         for (i, c) in candidates.iter().enumerate() {
             if c.is_empty() {
                 return Err(PlannerError::NoRegion { leg: self.start.contacts[i].leg });
             }
             let p0 = self.start.contacts[i].point;
-            if !c.iter().any(|&r| self.regions[r].contains(&p0, 2e-3 + s.margin)) {
+            if !c.iter().any(|&r| self.regions[r].contains(&p0, 2e-3 + s.margin.max(s.hold_margin))) {
                 return Err(PlannerError::StartOutside { leg: self.start.contacts[i].leg, point: p0.into() });
             }
         }
@@ -296,11 +350,11 @@ impl PostureProblem {
                 step(&mut p, &format!("foot{j}_{i}"), ft(j, i).unwrap(), ft(j - 1, i), p0, s.foot_step, w);
             }
         }
-        // Workspace balls: u = pᵢ − p_B − vᵢ + [vᵢ]×Θ, ‖u‖ ≤ ΔFK.
+        // Workspace balls: u = pᵢ − p_B − R₀vᵢ + [R₀vᵢ]×Θ, ‖u‖ ≤ ΔFK.
         for j in 1..=m {
             let (bj, tj) = (b(j).unwrap(), th(j).unwrap());
             for i in 0..nf {
-                let v = self.nominal[i].coords;
+                let v = self.start.body.rotation * self.nominal[i].coords;
                 let vx = crate::compliance::cross_matrix(&v);
                 let f = ft(j, i).unwrap();
                 let components = (0..3)
@@ -431,7 +485,7 @@ impl PostureProblem {
         let m = s.rounds;
         for i in 0..self.start.contacts.len() {
             let p0 = self.start.contacts[i].point;
-            let r0 = candidates[i].iter().copied().find(|&r| self.regions[r].contains(&p0, 2e-3 + s.margin)).expect("checked in build");
+            let r0 = candidates[i].iter().copied().find(|&r| self.regions[r].contains(&p0, 2e-3 + s.margin.max(s.hold_margin))).expect("checked in build");
             let side = |j: usize| -> Vec<(usize, Side)> {
                 if j == 0 {
                     return vec![(r0, Side::Start)];
@@ -536,13 +590,13 @@ impl PostureProblem {
         let nf = self.start.contacts.len();
         let mut rounds = vec![PlannedRound {
             body_position: self.start.body.translation.vector.into(),
-            rotation: rpy(&self.start.body.rotation),
+            rotation: [0.0; 3],
             feet: self.start.contacts.iter().map(|c| c.point.into()).collect(),
             regions: self
                 .start
                 .contacts
                 .iter()
-                .map(|c| (0..self.regions.len()).find(|&r| self.regions[r].contains(&c.point, 2e-3 + settings.margin)).unwrap_or(0))
+                .map(|c| (0..self.regions.len()).find(|&r| self.regions[r].contains(&c.point, 2e-3 + settings.margin.max(settings.hold_margin))).unwrap_or(0))
                 .collect(),
         }];
         for j in 1..=settings.rounds {
@@ -568,6 +622,7 @@ impl PostureProblem {
         Ok(PosturePlan {
             rounds,
             legs: self.start.contacts.iter().map(|c| c.leg).collect(),
+            start_rotation: self.start.body.rotation,
             region_names: self.regions.iter().map(|r| r.name.clone()).collect(),
             region_data: self.regions.clone(),
             variables: prog.names.len(),
@@ -583,13 +638,13 @@ impl PosturePlan {
     pub fn posture(&self, j: usize) -> Posture {
         let r = &self.rounds[j];
         Posture {
-            body: body_pose(r),
+            body: body_pose(r, &self.start_rotation),
             contacts: self
                 .legs
                 .iter()
                 .zip(&r.feet)
                 .zip(&r.regions)
-                .map(|((&leg, p), &reg)| Contact { leg, point: Point3::from(*p), normal: self.region_data[reg].normal, mu: self.region_data[reg].mu, adhesion: 0.0 })
+                .map(|((&leg, p), &reg)| Contact { leg, point: Point3::from(*p), normal: self.region_data[reg].normal, mu: self.region_data[reg].mu, adhesion: 0.0, pull_off: 0.0 })
                 .collect(),
         }
     }

@@ -46,6 +46,10 @@ WRIST_1_MASS, WRIST_2_MASS, WRIST_3_MASS, GRIPPER_MASS, FINGER_MASS = 0.12, 0.12
 WRIST_LIMITS = (-1.5, 1.5)
 WRIST_TORQUE = 4.8             # one XM430-W350 a wrist joint
 FINGER_STROKE = (0.0, 0.03)    # m
+# The pull a closed gripper holds off its hold (its two fingers pinch the hold): not
+# measured in the dissertation; section 3.1 has SCALER climbing upside down, which takes
+# three grasps pulled by about a third of its weight each (86 N / 3 = 29 N), so 40 N.
+PULL_OFF = 40.0                 # N
 # The body's own joint (section 3.1), as ClimbSim has it: the front half hangs from the
 # rear half by a parallelogram of two bars turning about z (`body_shift`; the front half
 # and the second bar follow it as <mimic> joints), so the front half slides sideways
@@ -259,12 +263,13 @@ def robot_toml(climbing=False):
         out.append('# Each limb ends in its GOAT gripper (section 3.4): closed with the finger at 0,\n'
                    '# open at its full stroke; its shear adhesion fitted to grasp_shear.csv\n'
                    '# (synthetic: see its header); it presses along wrist 3\'s axis, its finger\n'
-                   '# closes along y.\n')
+                   '# closes along y; its two fingers pinch the hold, which then holds a pull\n'
+                   f'# of up to {PULL_OFF} N off it (not measured: see generate.py).\n')
         for n, _, _ in LEGS:
             a3 = WRIST_3_AXIS
             out.append(f'[[grippers]]\nleg = "{n}"\nfinger = "{n}_finger"\nclosed = {FINGER_STROKE[0]}\n'
                        f'open = {FINGER_STROKE[1]}\nshear_data = "grasp_shear.csv"\n'
-                       f'approach = [{a3[0]}, {a3[1]}, {a3[2]}]\nacross = [0.0, 1.0, 0.0]\n\n')
+                       f'approach = [{a3[0]}, {a3[1]}, {a3[2]}]\nacross = [0.0, 1.0, 0.0]\npull_off = {PULL_OFF}\n\n')
     return "".join(out)
 
 

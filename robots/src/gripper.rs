@@ -26,6 +26,12 @@ pub struct GripperSpec {
     /// hold's horizontal axis).
     pub approach: [f64; 3],
     pub across: [f64; 3],
+    /// The pull it holds off its hold while closed, N (a grasp's normal adhesion). 0, the
+    /// default, is the dissertation's spine gripper that generates shear only (section
+    /// 3.4, eq 3.2); a gripper whose fingers pinch the hold (SCALER's, which climbs
+    /// upside down, section 3.1) resists a pull too.
+    #[serde(default)]
+    pub pull_off: f64,
 }
 
 /// A gripper of the model.
@@ -41,6 +47,8 @@ pub struct Gripper {
     /// Unit axes in the foot link's frame (see [`GripperSpec`]).
     pub approach: nalgebra::Vector3<f64>,
     pub across: nalgebra::Vector3<f64>,
+    /// N (see [`GripperSpec::pull_off`]).
+    pub pull_off: f64,
 }
 
 /// The grippers of robot.toml `path`, checked: each on a limb, its finger a joint with a
@@ -98,7 +106,10 @@ pub(crate) fn grippers(path: &Path, specs: &[GripperSpec], urdf: &urdf_rs::Robot
         if approach.dot(&across).abs() > 0.1 {
             return Err(RobotError::invalid(path, field("across"), "must be across `approach` (their angle within 6° of square)"));
         }
-        out.push(Gripper { leg, finger, closed: g.closed, open: g.open, shear_data, approach, across });
+        if !(g.pull_off >= 0.0 && g.pull_off.is_finite()) {
+            return Err(RobotError::invalid(path, field("pull_off"), format!("{} N: a pull a grasp holds is a finite force >= 0", g.pull_off)));
+        }
+        out.push(Gripper { leg, finger, closed: g.closed, open: g.open, shear_data, approach, across, pull_off: g.pull_off });
     }
     Ok(out)
 }

@@ -20,8 +20,8 @@ use robots::RobotModel;
 use serde::Serialize;
 use worlds::{GraspSettings, SplitMix64, World};
 
-/// A pull off the hold beyond this, N, breaks a grasp (the spines give shear only; a
-/// little tension is the solver's noise).
+/// A pull off the hold beyond the gripper's `pull_off` by more than this, N, breaks a
+/// grasp (a shear-only spine gripper's 0 N: a little tension is the solver's noise).
 pub const PULL_OFF: f64 = 1.0;
 
 /// What happened to a gripper.
@@ -205,8 +205,13 @@ impl Grasping {
                     self.demand[k] = Some((shear, capacity));
                     let m = &mut self.metrics[k];
                     m.peak_utilization = m.peak_utilization.max(if capacity > 0.0 { shear / capacity } else { f64::INFINITY });
-                    let reason = if normal < -PULL_OFF {
-                        Some(format!("pulled off the hold ({:.2} N of tension; the spines hold shear only)", -normal))
+                    let pull_off = robot.grippers[k].pull_off;
+                    let reason = if normal < -(pull_off + PULL_OFF) {
+                        Some(if pull_off > 0.0 {
+                            format!("pulled off the hold ({:.2} N of tension beyond the {pull_off} N its fingers hold)", -normal)
+                        } else {
+                            format!("pulled off the hold ({:.2} N of tension; the spines hold shear only)", -normal)
+                        })
                     } else if shear > capacity {
                         Some(format!("sheared off: {shear:.2} N of shear beyond its {limit:.2} N adhesion limit plus {:.2} N of friction", capacity - limit))
                     } else {

@@ -670,7 +670,7 @@ mod tests {
     fn a_holds_collider_is_its_grasp_face() {
         let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../worlds/worlds/parallel_walls.toml");
         let mut world = World::load(&path).unwrap();
-        world.holds.push(worlds::Hold { name: "h".into(), wall: "left".into(), u: 0.2, v: 1.1, size: [0.1, 0.04, 0.03], angle_deg: 35.0, mu: 0.65, surface: worlds::HoldSurface::Rough });
+        world.holds.push(worlds::Hold { name: "h".into(), wall: "left".into(), u: 0.2, v: 1.1, size: [0.1, 0.04, 0.03], angle_deg: 35.0, tilt_deg: 0.0, mu: 0.65, surface: worlds::HoldSurface::Rough });
         let robot = RobotModel::load(robots::find_robot("silvia", std::path::Path::new(".")).unwrap()).unwrap();
         let q = vec![0.0; robot.joints.len()];
         let physics = Physics::new(&robot, &world, &PhysicsSettings::default(), &Isometry3::translation(0.0, 0.0, 2.5), &q, BuildOptions::default()).unwrap();

@@ -43,6 +43,9 @@ pub struct StancePlan {
     /// cautious bound of its GP at the grasp's state, `[grasping] caution` σ below the
     /// mean), N; 0 for a foot, or a gripper off any hold.
     pub adhesion: Vec<f64>,
+    /// Per `RobotModel::legs`: the pull its gripper holds off its hold
+    /// (`robots::gripper::Gripper::pull_off`), N; 0 for a foot or a gripper off any hold.
+    pub pull_off: Vec<f64>,
 }
 
 /// Footholds and joint angles for the scenario's stance; `grippers` are the robot's
@@ -140,6 +143,7 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario, gripp
         }
     }
     let mut adhesion = vec![0.0; robot.legs.len()];
+    let mut pull_off = vec![0.0; robot.legs.len()];
     for (g, gp) in robot.grippers.iter().zip(grippers) {
         let Some(f) = footholds[g.leg].as_ref() else { continue };
         let Some(h) = f.hold else { continue };
@@ -147,8 +151,9 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario, gripp
         let rotation = body_pose.rotation * leg.kinematics.frames(&f.q_touch).foot_link.rotation;
         let state = planners::grasp::state::gripper_state(g, &rotation, world, h).expect("validated");
         adhesion[g.leg] = gp.cautious(&state, scenario.grasping.caution);
+        pull_off[g.leg] = g.pull_off;
     }
-    let mut plan = StancePlan { body_pose, footholds, q_touch, q_hover, q_push, push: st.push, force_plan: None, adhesion };
+    let mut plan = StancePlan { body_pose, footholds, q_touch, q_hover, q_push, push: st.push, force_plan: None, adhesion, pull_off };
     if let Some(spec) = &st.force_plan {
         let settings = force_settings(Some(spec), scenario.physics.gravity);
         let posture = plan.posture(world);
@@ -240,7 +245,7 @@ impl StancePlan {
                     (None, Some(h)) => world.holds[h].mu,
                     (None, None) => world.ground.as_ref().map_or(0.0, |g| g.mu),
                 };
-                Some(planners::contact::Contact { leg, point: f.contact, normal: f.normal, mu, adhesion: self.adhesion.get(leg).copied().unwrap_or(0.0) })
+                Some(planners::contact::Contact { leg, point: f.contact, normal: f.normal, mu, adhesion: self.adhesion.get(leg).copied().unwrap_or(0.0), pull_off: self.pull_off.get(leg).copied().unwrap_or(0.0) })
             })
             .collect();
         planners::contact::Posture { body: self.body_pose, contacts }

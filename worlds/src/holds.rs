@@ -38,6 +38,12 @@ pub struct Hold {
     /// Turned about the face's normal, degrees (counter-clockwise seen from the free side).
     #[serde(default)]
     pub angle_deg: f64,
+    /// Its outer face tilted about its along axis, degrees: positive turns the face up
+    /// (an incut edge, a jug, that a foot or gripper can press down on), negative down
+    /// (an undercling). The hold is then a box sunk into the wall far enough that no
+    /// edge of it stands off the face; its outer face's centre stays `size[2]` out.
+    #[serde(default)]
+    pub tilt_deg: f64,
     pub mu: f64,
     #[serde(default)]
     pub surface: HoldSurface,
@@ -67,31 +73,46 @@ pub struct HoldField {
     pub spacing: f64,
     #[serde(default)]
     pub max_angle_deg: f64,
+    /// `[low, high]` tilt of the holds' faces (see [`Hold::tilt_deg`]), degrees;
+    /// `[0, 0]` (the default) draws none.
+    #[serde(default)]
+    pub tilt_deg: [f64; 2],
     #[serde(default)]
     pub seed: u64,
 }
+
+/// The most a hold's face may tilt, degrees (beyond it the face looks along the wall).
+pub const MAX_TILT_DEG: f64 = 60.0;
 
 fn default_spacing() -> f64 {
     0.1
 }
 
 impl Hold {
-    /// The wall face it stands on, and its centre, half extents and axes (along, up, out).
+    /// The wall face it stands on, and the box's centre, half extents and axes (along,
+    /// up, out: its outer face is at `centre + axes·z · half[2]`, normal `axes·z`).
     pub fn placement(&self, world: &World) -> Option<(Face, Point3<f64>, [f64; 3], Rotation3<f64>)> {
         let face = world.walls[world.wall_index(&self.wall)?].face()?;
-        let centre = face.point(self.u, self.v, 0.5 * self.size[2]);
         let turn = Rotation3::from_axis_angle(&Unit::new_unchecked(face.normal), self.angle_deg.to_radians());
-        let axes = Rotation3::from_basis_unchecked(&[turn * face.u, turn * face.v, face.normal]);
-        Some((face, centre, self.size.map(|s| 0.5 * s), axes))
+        let along = turn * face.u;
+        // Tilting up turns the outer normal toward the face's up direction.
+        let tilt = Rotation3::from_axis_angle(&Unit::new_normalize(along), -self.tilt_deg.to_radians());
+        let axes = Rotation3::from_basis_unchecked(&[along, tilt * turn * face.v, tilt * face.normal]);
+        let mut half = self.size.map(|s| 0.5 * s);
+        let top = face.point(self.u, self.v, self.size[2]);
+        // Sunk in by what its tilted lower (or upper) edge would otherwise leave open.
+        let t = self.tilt_deg.to_radians();
+        half[2] = 0.5 * (self.size[2] + half[1] * t.sin().abs()) / t.cos();
+        Some((face, top - axes * Vector3::z() * half[2], half, axes))
     }
 
     /// The face a gripper grasps: the hold's outer face, corners counter-clockwise seen
     /// from the free side, and its outward normal.
     pub fn grasp_face(&self, world: &World) -> Option<(Vec<Point3<f64>>, Vector3<f64>)> {
-        let (face, centre, half, axes) = self.placement(world)?;
-        let (a, b) = (axes * Vector3::x() * half[0], axes * Vector3::y() * half[1]);
-        let top = centre + face.normal * half[2];
-        Some((vec![top - a - b, top + a - b, top + a + b, top - a + b], face.normal))
+        let (_, centre, half, axes) = self.placement(world)?;
+        let (a, b, n) = (axes * Vector3::x() * half[0], axes * Vector3::y() * half[1], axes * Vector3::z());
+        let top = centre + n * half[2];
+        Some((vec![top - a - b, top + a - b, top + a + b, top - a + b], n))
     }
 
     /// The corners of its footprint on the face, in face coordinates.
@@ -124,7 +145,9 @@ impl HoldField {
             let mu = lerp(&mut rng, self.mu);
             let surface = if rng.unit() < self.smooth { HoldSurface::Smooth } else { HoldSurface::Rough };
             let angle_deg = self.max_angle_deg * rng.symmetric();
-            let hold = Hold { name: format!("hold{}", first + out.len()), wall: self.wall.clone(), u, v, size, angle_deg, mu, surface };
+            // (Drawn only when asked for, so that fields without it stay as they were.)
+            let tilt_deg = if self.tilt_deg == [0.0, 0.0] { 0.0 } else { lerp(&mut rng, self.tilt_deg) };
+            let hold = Hold { name: format!("hold{}", first + out.len()), wall: self.wall.clone(), u, v, size, angle_deg, tilt_deg, mu, surface };
             if hold.footprint().iter().all(|&(u, v)| face.contains(u, v)) {
                 out.push(hold);
             }
@@ -156,6 +179,13 @@ impl HoldField {
         if !(self.spacing >= 0.0 && self.spacing.is_finite()) || !(0.0..=90.0).contains(&self.max_angle_deg) {
             return Err(WorldError::invalid(path, f("spacing/max_angle_deg"), "spacing must be >= 0 m and max_angle_deg in [0, 90]"));
         }
+        if !(self.tilt_deg[0] <= self.tilt_deg[1] && self.tilt_deg.iter().all(|t| t.abs() <= MAX_TILT_DEG)) {
+            return Err(WorldError::invalid(path, f("tilt_deg"), format!("must be [low, high] degrees with low <= high, each within ±{MAX_TILT_DEG}")));
+        }
+        let steepest = self.tilt_deg.iter().fold(0.0f64, |a, t| a.max(t.abs())).to_radians();
+        if self.size[0][2] <= 0.5 * self.size[1][1] * steepest.sin() {
+            return Err(WorldError::invalid(path, f("size"), "the shallowest hold tilted the most would sink its face's edge into the wall: deepen the holds or tilt them less"));
+        }
         Ok(())
     }
 }
@@ -185,6 +215,12 @@ impl World {
             };
             if !h.size.iter().all(|s| *s > 0.0 && s.is_finite()) {
                 return Err(WorldError::invalid(path, f("size"), "extents must be positive"));
+            }
+            if !(h.tilt_deg.abs() <= MAX_TILT_DEG) {
+                return Err(WorldError::invalid(path, f("tilt_deg"), format!("{}: a face tilts at most ±{MAX_TILT_DEG} degrees", h.tilt_deg)));
+            }
+            if h.size[2] <= 0.5 * h.size[1] * h.tilt_deg.to_radians().sin().abs() {
+                return Err(WorldError::invalid(path, f("tilt_deg"), format!("tilted {}°, the face's edge would sink into the wall: a hold {} m up its face needs to stand more than {:.4} m out", h.tilt_deg, h.size[1], 0.5 * h.size[1] * h.tilt_deg.to_radians().sin().abs())));
             }
             if !(h.mu.is_finite() && h.mu >= 0.0) {
                 return Err(WorldError::invalid(path, f("mu"), format!("friction coefficient {} must be finite and >= 0", h.mu)));
@@ -225,6 +261,27 @@ mod tests {
         // Counter-clockwise seen from the free side: (b − a) × (c − b) along the normal.
         let turn = (corners[1] - corners[0]).cross(&(corners[2] - corners[1]));
         assert!(turn.dot(&normal) > 0.0);
+    }
+
+    #[test]
+    fn a_tilted_hold_turns_its_face_up_and_sinks_its_box_into_the_wall() {
+        // 30° up: the face's normal leans toward the wall's up direction by 30°, its
+        // centre still 4 cm out; every corner of the box's back is in the wall, the
+        // face's lower edge out of it.
+        let w = wall("[[holds]]\nwall = \"climb\"\nu = 0.0\nv = 1.0\nsize = [0.08, 0.06, 0.04]\ntilt_deg = 30.0\nmu = 0.9\n").unwrap();
+        let (face, centre, half, axes) = w.holds[0].placement(&w).unwrap();
+        let (corners, normal) = w.holds[0].grasp_face(&w).unwrap();
+        assert!((normal.dot(&face.v) - 0.5).abs() < 1e-12 && (normal.dot(&face.normal) - 0.75f64.sqrt()).abs() < 1e-12, "{normal:?}");
+        let mid = corners.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / 4.0;
+        assert!((face.coordinates(&Point3::from(mid)).2 - 0.04).abs() < 1e-12);
+        for c in &corners {
+            assert!(face.coordinates(c).2 > 0.0, "a face corner in the wall: {c:?}");
+        }
+        for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let back = centre + axes * Vector3::new(a * half[0], b * half[1], -half[2]);
+            assert!(face.coordinates(&back).2 <= 1e-12, "the back stands off the wall at {back:?}");
+        }
+        assert!(wall("[[holds]]\nwall = \"climb\"\nu = 0.0\nv = 1.0\nsize = [0.08, 0.06, 0.01]\ntilt_deg = 40.0\nmu = 0.9\n").unwrap_err().to_string().contains("tilt_deg"));
     }
 
     #[test]

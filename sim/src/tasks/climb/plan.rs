@@ -6,7 +6,7 @@ use crate::stance::StancePlan;
 use crate::SimError;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use planners::control::gait::{self, GaitSettings, Schedule};
-use planners::posture::{wall_regions, PosturePlan, PostureProblem, PostureSettings};
+use planners::posture::{hold_regions, wall_regions, PosturePlan, PostureProblem, PostureSettings};
 use robots::RobotModel;
 use worlds::{ClimbTask, Scenario, World};
 
@@ -80,10 +80,23 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
         return Err(err("task.order", "must list exactly the legs with a foothold in [stance.feet]".into()));
     }
     let nominal = start.contacts.iter().map(|c| start.body.inverse() * c.point).collect();
-    let goal_body = start.body
-        * Isometry3::from_parts(Translation3::new(task.goal_x, 0.0, task.height), UnitQuaternion::from_euler_angles(0.0, 0.0, task.goal_yaw_deg.to_radians()));
-    let regions = wall_regions(world, posture_settings.margin);
-    Ok((PostureProblem { start, goal_body, nominal, regions }, posture_settings, gait, order))
+    // Up by `height` (world z), along the body's x by `goal_x`, turned by the yaw.
+    let goal_body = Translation3::new(0.0, 0.0, task.height)
+        * start.body
+        * Isometry3::from_parts(Translation3::new(task.goal_x, 0.0, 0.0), UnitQuaternion::from_euler_angles(0.0, 0.0, task.goal_yaw_deg.to_radians()));
+    // A stance on holds climbs from hold to hold; else on the walls' faces.
+    let on_holds = stance.footholds.iter().flatten().any(|f| f.hold.is_some());
+    let (regions, holds) = if on_holds {
+        if let Some((li, _)) = stance.footholds.iter().enumerate().find(|(_, f)| f.as_ref().is_some_and(|f| f.hold.is_none())) {
+            return Err(err(&format!("stance.feet.{}", robot.legs[li].name), "a climb on holds starts with every foot on a hold".into()));
+        }
+        let r = hold_regions(world, posture_settings.hold_margin);
+        let n = r.len();
+        (r, (0..n).collect())
+    } else {
+        (wall_regions(world, posture_settings.margin), Vec::new())
+    };
+    Ok((PostureProblem { start, goal_body, nominal, regions, holds }, posture_settings, gait, order))
 }
 
 /// Plans the climb of `task` from the stance: postures, then the force plan of every
