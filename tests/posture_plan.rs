@@ -18,7 +18,7 @@ fn problem(scenario: &str, edit: impl Fn(&mut toml::Table)) -> (Loaded, PostureP
     edit(&mut task.posture);
     let task = task.clone();
     let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
-    let (p, s, _, _) = posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance).unwrap();
+    let (p, s, _, _) = posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance, &[]).unwrap();
     (setup, p, s)
 }
 

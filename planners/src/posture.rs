@@ -137,6 +137,12 @@ pub struct PostureSettings {
     pub workspace_radius: f64,
     /// Weights: goal W_g, body step W_COM, rotation step W_ROT, foot step W_S.
     pub w_goal: f64,
+    /// Weight of the body's own goal, `w_gB (‖p_B[M] − p_goal‖² + ‖Θ[M] − Θ_goal‖²)`
+    /// (0, the default, is the dissertation's objective: the feet's goal only, and the
+    /// body lags the feet by as much of its workspace as saves body motion; a limb whose
+    /// reach is much smaller than its workspace ball, SCALER's squared gripper, needs the
+    /// body kept with the feet).
+    pub w_goal_body: f64,
     pub w_body: f64,
     pub w_rotation: f64,
     /// Foot step weight per world axis (W_s = diag): y, across the chimney, is 0 by
@@ -182,6 +188,7 @@ impl Default for PostureSettings {
             rotation_max: [0.1, 0.1, 0.25],
             workspace_radius: 0.09,
             w_goal: 100.0,
+            w_goal_body: 0.0,
             w_body: 1.0,
             w_rotation: 1.0,
             w_foot: [1.0, 0.0, 1.0],
@@ -205,6 +212,10 @@ pub struct PostureProblem {
     pub regions: Vec<Region>,
     /// Which of `regions` are holds' grasp faces (see [`hold_regions`]).
     pub holds: Vec<usize>,
+    /// Per region, per contact (in the order of `start.contacts`): what a gripper
+    /// grasping there may count on, `[adhesion, pull_off]` N (`Contact::adhesion`,
+    /// `Contact::pull_off`); empty: nothing (feet).
+    pub grips: Vec<Vec<[f64; 2]>>,
 }
 
 /// One planned round: body pose and the foothold of each foot (same order as the start).
@@ -231,6 +242,9 @@ pub struct PosturePlan {
     pub region_names: Vec<String>,
     #[serde(skip)]
     pub region_data: Vec<Region>,
+    /// As [`PostureProblem::grips`].
+    #[serde(skip)]
+    pub grips: Vec<Vec<[f64; 2]>>,
     pub solution: MipSolution,
     /// Size of the program.
     pub variables: usize,
@@ -451,7 +465,16 @@ impl PostureProblem {
         if s.formulation == RegionFormulation::Gcs {
             self.paths(&mut p, s, &lay, &candidates);
         }
-        // Goal: the feet of the last round at the goal body pose's nominal places.
+        // Goal: the body of the last round at the goal (if weighted) ...
+        if s.w_goal_body > 0.0 {
+            let (bm, tm) = (b(m).unwrap(), th(m).unwrap());
+            let (r, pi, y) = (self.goal_body.rotation * self.start.body.rotation.inverse()).euler_angles();
+            for k in 0..3 {
+                p.add_square(&[(bm[k], 1.0)], -self.goal_body.translation.vector[k], s.w_goal_body);
+                p.add_square(&[(tm[k], 1.0)], -[r, pi, y][k], s.w_goal_body);
+            }
+        }
+        // ... and its feet at the goal body pose's nominal places.
         for i in 0..nf {
             let g = self.goal_body * self.nominal[i];
             let f = ft(m, i).unwrap();
@@ -625,6 +648,7 @@ impl PostureProblem {
             start_rotation: self.start.body.rotation,
             region_names: self.regions.iter().map(|r| r.name.clone()).collect(),
             region_data: self.regions.clone(),
+            grips: self.grips.clone(),
             variables: prog.names.len(),
             binaries: prog.binaries(),
             constraints: prog.rows.len() + prog.cones.len(),
@@ -644,7 +668,11 @@ impl PosturePlan {
                 .iter()
                 .zip(&r.feet)
                 .zip(&r.regions)
-                .map(|((&leg, p), &reg)| Contact { leg, point: Point3::from(*p), normal: self.region_data[reg].normal, mu: self.region_data[reg].mu, adhesion: 0.0, pull_off: 0.0 })
+                .enumerate()
+                .map(|(c, ((&leg, p), &reg))| {
+                    let [adhesion, pull_off] = self.grips.get(reg).and_then(|g| g.get(c)).copied().unwrap_or([0.0; 2]);
+                    Contact { leg, point: Point3::from(*p), normal: self.region_data[reg].normal, mu: self.region_data[reg].mu, adhesion, pull_off }
+                })
                 .collect(),
         }
     }

@@ -113,3 +113,17 @@ pub(crate) fn grippers(path: &Path, specs: &[GripperSpec], urdf: &urdf_rs::Robot
     }
     Ok(out)
 }
+
+impl crate::RobotModel {
+    /// The same robot with each gripper limb's inverse kinematics squaring its gripper
+    /// to the surface it touches (`LegKinematics::square`): the model a climb on holds
+    /// plans and controls with, so that every grasp is made at the state its adhesion
+    /// was planned for.
+    pub fn squaring_grippers(&self) -> crate::RobotModel {
+        let mut r = self.clone();
+        for g in &self.grippers {
+            r.legs[g.leg].kinematics.square = Some(g.approach);
+        }
+        r
+    }
+}

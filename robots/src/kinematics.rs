@@ -44,6 +44,12 @@ pub struct LegKinematics {
     /// then its chain to the foot, whose coordinates may be passive joints, and the leg's
     /// coordinates are the linkage's actuated ones.
     pub linkage: Option<Linkage>,
+    /// A gripper's approach axis (foot link frame) when the limb grasps: then every
+    /// contact's inverse kinematics ([`LegKinematics::inverse_contact`]) also turns it
+    /// along the contact direction, the gripper square to its surface (α = β = 0 of
+    /// section 3.4). `None`: a foot, placed by its position alone. See
+    /// `RobotModel::squaring_grippers`.
+    pub square: Option<Vector3<f64>>,
     /// `chain.coordinate_of()`, kept: the coordinate each chain joint moves with.
     coordinate_of: Vec<(usize, f64)>,
 }
@@ -187,6 +193,7 @@ impl LegKinematics {
             ik: IkSettings::default(),
             analytic,
             linkage: None,
+            square: None,
         }
     }
 
@@ -388,7 +395,13 @@ impl LegKinematics {
     /// Inverse kinematics for a contact point: the foot touches `contact` with its
     /// sphere surface in direction `toward_contact` from its centre.
     pub fn inverse_contact(&self, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<Vec<f64>, RobotError> {
-        self.inverse(&(contact - toward_contact.normalize() * self.foot_radius))
+        let toward = toward_contact.normalize();
+        let center = contact - toward * self.foot_radius;
+        let q = self.inverse(&center)?;
+        match &self.square {
+            None => Ok(q),
+            Some(axis) => self.reach_oriented(&center, axis, &toward, &q),
+        }
     }
 
     /// Inverse kinematics for a contact point given in the world: the joint angles that

@@ -18,7 +18,7 @@ fn plan(name: &str) -> (f64, f64, sim::tasks::climb::ClimbPlan) {
     let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
     let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
     let t = Instant::now();
-    let p = sim::tasks::climb::plan_climb(&setup.robot, &setup.world, &setup.scenario, task, &stance).unwrap();
+    let p = sim::tasks::climb::plan_climb(&setup.robot, &setup.world, &setup.scenario, task, &stance, &setup.grippers).unwrap();
     let whole = t.elapsed().as_secs_f64();
     (p.plan.solution.time, whole, p)
 }
@@ -61,7 +61,7 @@ fn main() {
         task.posture.insert("formulation".into(), toml::Value::String("hull".into()));
         task.posture.insert("max_nodes".into(), toml::Value::Integer(400));
         let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
-        let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance).unwrap();
+        let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance, &setup.grippers).unwrap();
         let plan = problem.solve(&settings).unwrap();
         let sol = &plan.solution;
         println!(

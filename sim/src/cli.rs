@@ -324,15 +324,16 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
     let worlds::Task::Climb(task) = &setup.scenario.task else {
         anyhow::bail!("{}: task: `chimney plan` plans climbs; this scenario's task is {:?}", scenario.display(), setup.scenario.task);
     };
-    let stance = crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &crate::grasp::fit_grippers(&setup.robot, &setup.world)?)?;
+    let grippers = crate::grasp::fit_grippers(&setup.robot, &setup.world)?;
+    let stance = crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &grippers)?;
     if let Some(path) = mps {
-        let (problem, settings, _, _) = crate::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, &stance)?;
+        let (problem, settings, _, _) = crate::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, &stance, &grippers)?;
         let program = problem.program(&settings).map_err(|e| anyhow::anyhow!("{}: task: {e}", scenario.display()))?;
         std::fs::write(path, planners::mip::to_mps(&program, &setup.scenario.name)).with_context(|| format!("{}: cannot write", path.display()))?;
         println!("posture program written to {} (objective constant {:.12e})", path.display(), program.constant);
     }
     let started = std::time::Instant::now();
-    let climb = crate::tasks::climb::plan_climb(&setup.robot, &setup.world, &setup.scenario, task, &stance)?;
+    let climb = crate::tasks::climb::plan_climb(&setup.robot, &setup.world, &setup.scenario, task, &stance, &grippers)?;
     let total = started.elapsed().as_secs_f64();
     let (p, sol) = (&climb.plan, &climb.plan.solution);
     println!(

@@ -38,7 +38,7 @@ impl Setup {
         let Loaded { scenario, robot, world } = loaded;
         let grippers = crate::grasp::fit_grippers(&robot, &world)?;
         let stance = plan_stance(&robot, &world, &scenario, &grippers)?;
-        let task = TaskPlan::new(&robot, &world, &scenario, &stance)?;
+        let task = TaskPlan::new(&robot, &world, &scenario, &stance, &grippers)?;
         Ok(Setup { scenario, robot, world, stance, task, grippers })
     }
 

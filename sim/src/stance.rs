@@ -53,6 +53,15 @@ pub struct StancePlan {
 pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario, grippers: &[planners::grasp::ShearGp]) -> Result<StancePlan, SimError> {
     let st = &scenario.stance;
     let err = |field: String, message: String| SimError::Stance { path: scenario.path.clone(), field, message };
+    // On holds, every gripper's inverse kinematics squares it to its surface (the force
+    // plan's commands too, so that the push does not turn a wrist off its grasp).
+    let squared;
+    let robot = if st.feet.values().any(|p| matches!(p.placement(), Ok(worlds::Placement::Hold { .. }))) && !robot.grippers.is_empty() {
+        squared = robot.squaring_grippers();
+        &squared
+    } else {
+        robot
+    };
     for name in st.feet.keys() {
         if !robot.legs.iter().any(|l| &l.name == name) {
             let legs: Vec<_> = robot.legs.iter().map(|l| l.name.as_str()).collect();

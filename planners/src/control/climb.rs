@@ -141,6 +141,17 @@ impl ClimbController {
                 self.goals[joint] = *v;
             }
         }
+        // Each gripper's finger open or closed as the phase has it; the moving one ramped
+        // over FINGER_RAMP at the start of its release or grasp.
+        let ramp = ((tau - phase.start) / super::gait::FINGER_RAMP).clamp(0.0, 1.0);
+        for g in &self.robot.grippers {
+            self.goals[g.finger] = match phase.kind {
+                super::gait::PhaseKind::Release if phase.leg == g.leg => g.closed + (g.open - g.closed) * ramp,
+                super::gait::PhaseKind::Grasp if phase.leg == g.leg => g.open + (g.closed - g.open) * ramp,
+                _ if phase.open[g.leg] => g.open,
+                _ => g.closed,
+            };
+        }
         self.goals.clone()
     }
 

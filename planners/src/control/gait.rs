@@ -42,16 +42,22 @@ pub struct GaitSettings {
     /// (1) and integral (1/s) gains; 0 and 0 turn it off.
     pub imu_kp: f64,
     pub imu_ki: f64,
+    /// A gripper's release, its finger opening, after the unload, s.
+    pub release: f64,
+    /// A gripper's grasp, its finger closing on the placed hold ([`FINGER_RAMP`]) and held
+    /// closed before the load, s (at least the ramp plus the scenario's `[grasping]
+    /// closing_time`).
+    pub grasp: f64,
 }
 
 impl Default for GaitSettings {
     fn default() -> Self {
-        GaitSettings { unload: 0.4, lift: 0.3, swing: 0.6, place: 0.3, load: 0.3, push: 0.5, settle: 0.2, lift_height: 0.05, place_depth: 0.004, imu_kp: 0.3, imu_ki: 1.0 }
+        GaitSettings { unload: 0.4, lift: 0.3, swing: 0.6, place: 0.3, load: 0.3, push: 0.5, settle: 0.2, lift_height: 0.05, place_depth: 0.004, imu_kp: 0.3, imu_ki: 1.0, release: 0.2, grasp: 0.5 }
     }
 }
 
 impl GaitSettings {
-    /// Time one leg's move takes, s.
+    /// Time one leg's move takes, s (a gripper's release and grasp not counted).
     pub fn leg_time(&self) -> f64 {
         self.unload + self.lift + self.swing + self.place + self.load + self.push + self.settle
     }
@@ -61,9 +67,13 @@ impl GaitSettings {
 #[serde(rename_all = "lowercase")]
 pub enum PhaseKind {
     Unload,
+    /// A gripper opens its finger (it lets go of its hold).
+    Release,
     Lift,
     Swing,
     Place,
+    /// A gripper closes its finger on the hold it was placed on.
+    Grasp,
     Load,
     Push,
     Settle,
@@ -94,6 +104,8 @@ pub struct Phase {
     pub preload: Vec<[Vec<f64>; 2]>,
     /// Whether the moving leg is off the wall (its weight is then compensated).
     pub airborne: bool,
+    /// Per robot leg: whether its gripper is open (none: false).
+    pub open: Vec<bool>,
     /// The critical instant reached at the end of this phase (index into `instants`).
     pub instant: Option<usize>,
 }
@@ -118,6 +130,10 @@ pub struct Schedule {
     /// Wall time of all force plans, s.
     pub force_time: f64,
 }
+
+/// How long a gripper's finger takes to open or close at the start of its release or
+/// grasp phase, s.
+pub const FINGER_RAMP: f64 = 0.1;
 
 /// The least clearance a swing may have over the farther of its two surfaces, m.
 const MIN_CLEARANCE: f64 = 0.01;
@@ -166,6 +182,7 @@ struct Builder {
     next_preload: Vec<Vec<f64>>,
     round: usize,
     leg: usize,
+    open: Vec<bool>,
     phases: Vec<Phase>,
 }
 
@@ -184,7 +201,8 @@ impl Builder {
             toward: self.toward.clone(),
             footholds: self.footholds.clone(),
             preload: self.preload.iter().zip(&self.next_preload).map(|(a, b)| [a.clone(), b.clone()]).collect(),
-            airborne: matches!(kind, PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place),
+            airborne: matches!(kind, PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place | PhaseKind::Grasp),
+            open: self.open.clone(),
             instant: None,
         });
         self.t += dt;
@@ -223,8 +241,11 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
         next_preload: robot.legs.iter().map(|l| vec![0.0; l.joints.len()]).collect(),
         round: 0,
         leg: 0,
+        open: vec![false; nlegs],
         phases: Vec::new(),
     };
+    let grips = |c: &crate::contact::Contact| c.adhesion > 0.0 || c.pull_off > 0.0;
+    let gripper = |leg: usize| robot.grippers.iter().any(|g| g.leg == leg);
     preloads(robot, &start_posture, &start, &mut b.next_preload);
     b.preload = b.next_preload.clone();
     for (c, contact) in start_posture.contacts.iter().enumerate() {
@@ -257,6 +278,11 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             preloads(robot, &crit[2 * k].posture, &planned[0], &mut b.next_preload);
             b.next_preload[leg].fill(0.0);
             b.ramp(PhaseKind::Unload, gait.unload, crit[2 * k].posture.body, ends);
+            // A gripper lets go of its hold before it lifts.
+            if gripper(leg) && grips(a) {
+                b.open[leg] = true;
+                b.move_leg(PhaseKind::Release, gait.release, b.targets[leg]);
+            }
             // Lift, swing, place, clear of the farther surface by lift_height, or by as
             // much of it as the leg reaches (down to MIN_CLEARANCE).
             let n = a.normal;
@@ -279,6 +305,12 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             b.toward[leg] = -to_hold.normal;
             b.footholds[leg] = to_hold.point;
             b.move_leg(PhaseKind::Place, gait.place, to_hold.point - to_hold.normal * gait.place_depth);
+            // And grasps the next before it takes load (open for the swing even if the
+            // hold it left was not grasped).
+            if gripper(leg) && grips(to_hold) {
+                b.open[leg] = false;
+                b.move_leg(PhaseKind::Grasp, gait.grasp, b.targets[leg]);
+            }
             // Load: the placed foot pressed to its planned deflection; then push: every
             // foot to its planned deflection as the body moves its share.
             let mut ends = b.targets.clone();

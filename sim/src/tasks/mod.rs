@@ -30,10 +30,10 @@ pub enum TaskPlan {
 
 impl TaskPlan {
     /// Plans the scenario's task from its stance.
-    pub fn new(robot: &RobotModel, world: &World, scenario: &Scenario, stance: &StancePlan) -> Result<Self, SimError> {
+    pub fn new(robot: &RobotModel, world: &World, scenario: &Scenario, stance: &StancePlan, grippers: &[planners::grasp::ShearGp]) -> Result<Self, SimError> {
         Ok(match &scenario.task {
             worlds::Task::Hold => TaskPlan::Hold,
-            worlds::Task::Climb(task) => TaskPlan::Climb(Box::new(climb::plan_climb(robot, world, scenario, task, stance)?)),
+            worlds::Task::Climb(task) => TaskPlan::Climb(Box::new(climb::plan_climb(robot, world, scenario, task, stance, grippers)?)),
         })
     }
 

@@ -57,7 +57,7 @@ impl<'a> Climb<'a> {
             legs: robot.legs.iter().map(|l| l.name.clone()).collect(),
             start_height: stance.body_pose.translation.z,
             stance: super::hold::stance_controller(robot, scenario, stance),
-            climber: ClimbController::new(robot, plan.schedule.clone(), plan.gait, start, servos, stance.q_push.clone()),
+            climber: ClimbController::new(&if plan.on_holds { robot.squaring_grippers() } else { robot.clone() }, plan.schedule.clone(), plan.gait, start, servos, stance.q_push.clone()),
             instants: Vec::new(),
             next_phase: 0,
             stance_forces: super::hold::stance_forces(world, stance),
@@ -76,9 +76,13 @@ impl<'a> Climb<'a> {
     fn metrics(&self, t: f64, end: &BodyState, monitor: &Monitor) -> ClimbMetrics {
         let (plan, c) = (self.plan, &self.climber);
         let tau = c.clock(t) - c.start_time;
-        let per_round = plan.gait.leg_time() * plan.order.len() as f64;
         let rounds_planned = plan.plan.rounds.len() - 1;
-        let rounds_done = if tau <= 0.0 { 0 } else { ((tau + 1e-9) / per_round).floor() as usize }.min(rounds_planned);
+        // A round is done when its last phase has ended.
+        let phases = &plan.schedule.phases;
+        let rounds_done = match phases.iter().find(|p| p.end > tau + 1e-9) {
+            Some(p) => p.round - 1,
+            None => rounds_planned,
+        };
         let errors: Vec<f64> = self.instants.iter().flat_map(|i| i.errors.iter().copied()).collect();
         let (median, p90) = percentiles(errors);
         let peak = monitor.joint_metrics.iter().map(|j| j.peak_torque_ratio).fold(0.0, f64::max);
@@ -188,7 +192,7 @@ impl Task for Climb<'_> {
         let phase = &c.schedule.phases[c.schedule.phase_index(tau)?];
         (tau >= 0.0).then(|| {
             (0..self.legs.len())
-                .map(|li| !(phase.leg == li && matches!(phase.kind, PhaseKind::Unload | PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place | PhaseKind::Load)))
+                .map(|li| !(phase.leg == li && matches!(phase.kind, PhaseKind::Unload | PhaseKind::Release | PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place | PhaseKind::Grasp | PhaseKind::Load)))
                 .collect()
         })
     }

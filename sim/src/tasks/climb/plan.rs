@@ -7,6 +7,7 @@ use crate::SimError;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use planners::control::gait::{self, GaitSettings, Schedule};
 use planners::posture::{hold_regions, wall_regions, PosturePlan, PostureProblem, PostureSettings};
+use planners::grasp::ShearGp;
 use robots::RobotModel;
 use worlds::{ClimbTask, Scenario, World};
 
@@ -24,6 +25,8 @@ pub struct ClimbPlan {
     pub order: Vec<usize>,
     pub plan: PosturePlan,
     pub schedule: Schedule,
+    /// Whether it climbs from hold to hold (its grippers squared, grasping).
+    pub on_holds: bool,
 }
 
 fn settings<T: serde::de::DeserializeOwned>(scenario: &Scenario, field: &str, table: &toml::Table) -> Result<T, SimError> {
@@ -35,7 +38,7 @@ pub const MAX_ROUNDS: usize = 200;
 
 /// The gait's durations and distances are usable: the field at fault and why, if not.
 fn check_gait(g: &GaitSettings) -> Result<(), (&'static str, String)> {
-    for (field, v) in [("unload", g.unload), ("lift", g.lift), ("swing", g.swing), ("place", g.place), ("load", g.load), ("push", g.push), ("settle", g.settle)] {
+    for (field, v) in [("unload", g.unload), ("lift", g.lift), ("swing", g.swing), ("place", g.place), ("load", g.load), ("push", g.push), ("settle", g.settle), ("release", g.release), ("grasp", g.grasp)] {
         if !(v > 0.0 && v <= 60.0) {
             return Err((field, format!("{v}: a phase lasts more than 0 and at most 60 s")));
         }
@@ -55,7 +58,9 @@ fn check_gait(g: &GaitSettings) -> Result<(), (&'static str, String)> {
 }
 
 /// The posture planner's problem and settings for `task` from the stance.
-pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, stance: &StancePlan) -> Result<(PostureProblem, PostureSettings, GaitSettings, Vec<usize>), SimError> {
+/// On holds, `grippers` (the robot's grippers' GPs) give what each gripper may count on
+/// at each hold.
+pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, stance: &StancePlan, grippers: &[ShearGp]) -> Result<(PostureProblem, PostureSettings, GaitSettings, Vec<usize>), SimError> {
     let err = |field: &str, message: String| SimError::field(scenario, field, message);
     let posture_settings: PostureSettings = settings(scenario, "task.posture", &task.posture)?;
     let gait: GaitSettings = settings(scenario, "task.gait", &task.gait)?;
@@ -96,18 +101,64 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
     } else {
         (wall_regions(world, posture_settings.margin), Vec::new())
     };
-    Ok((PostureProblem { start, goal_body, nominal, regions, holds }, posture_settings, gait, order))
+    let grips = if on_holds {
+        let needed = scenario.grasping.closing_time + planners::control::gait::FINGER_RAMP;
+        if gait.grasp + 1e-9 < needed {
+            return Err(err("task.gait.grasp", format!("{} s is shorter than the {needed} s a grasp takes: the finger's {} s to close and the {} s it must stay closed ([grasping] closing_time)", gait.grasp, planners::control::gait::FINGER_RAMP, scenario.grasping.closing_time)));
+        }
+        hold_grips(robot, world, scenario, stance, &start, &regions, grippers)
+    } else {
+        Vec::new()
+    };
+    Ok((PostureProblem { start, goal_body, nominal, regions, holds, grips }, posture_settings, gait, order))
+}
+
+/// Per hold region, per contact of `start`: `[adhesion, pull_off]` of the contact's
+/// gripper there (none: zeros), the adhesion the cautious bound of its GP with the
+/// gripper square to the hold (α = β = 0), turned about the hold's normal as it was on
+/// its start hold (γ), λ the hold's friction.
+fn hold_grips(robot: &RobotModel, world: &World, scenario: &Scenario, stance: &StancePlan, start: &planners::contact::Posture, regions: &[planners::posture::Region], grippers: &[ShearGp]) -> Vec<Vec<[f64; 2]>> {
+    let names: Vec<&str> = world.holds.iter().map(|h| h.name.as_str()).collect();
+    regions
+        .iter()
+        .map(|reg| {
+            let hold = names.iter().position(|n| *n == reg.name);
+            start
+                .contacts
+                .iter()
+                .map(|c| {
+                    let (Some(h), Some(k)) = (hold, robot.grippers.iter().position(|g| g.leg == c.leg)) else { return [0.0; 2] };
+                    let (g, Some(gp)) = (&robot.grippers[k], grippers.get(k)) else { return [0.0; 2] };
+                    let gamma = stance.footholds[c.leg].as_ref().and_then(|f| {
+                        let rotation = stance.body_pose.rotation * robot.legs[c.leg].kinematics.frames(&f.q_touch).foot_link.rotation;
+                        planners::grasp::state::gripper_state(g, &rotation, world, f.hold?)
+                    });
+                    let state = [0.0, 0.0, gamma.map_or(0.0, |s| s[2]), world.holds[h].mu];
+                    [gp.cautious(&state, scenario.grasping.caution), g.pull_off]
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// Plans the climb of `task` from the stance: postures, then the force plan of every
 /// critical instant and the gait's schedule.
-pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, stance: &StancePlan) -> Result<ClimbPlan, SimError> {
+pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, stance: &StancePlan, grippers: &[ShearGp]) -> Result<ClimbPlan, SimError> {
     let err = |field: &str, message: String| SimError::field(scenario, field, message);
-    let (problem, posture_settings, gait, order) = posture_problem(robot, world, scenario, task, stance)?;
+    let (problem, posture_settings, gait, order) = posture_problem(robot, world, scenario, task, stance, grippers)?;
+    // On holds, every contact's inverse kinematics squares its gripper (the grasps'
+    // states as their adhesion was planned).
+    let squared;
+    let robot = if problem.holds.is_empty() {
+        robot
+    } else {
+        squared = robot.squaring_grippers();
+        &squared
+    };
     let plan = problem.solve(&posture_settings).map_err(|e| err("task", e.to_string()))?;
     let force = crate::stance::force_settings(scenario.stance.force_plan.as_ref(), scenario.physics.gravity);
     let schedule = gait::schedule(robot, &plan, &order, &force, &gait).map_err(|e| err("task", format!("force plan: {e}")))?;
-    Ok(ClimbPlan { task: task.clone(), posture_settings, gait, order, plan, schedule })
+    Ok(ClimbPlan { task: task.clone(), posture_settings, gait, order, plan, schedule, on_holds: !problem.holds.is_empty() })
 }
 
 impl ClimbPlan {
