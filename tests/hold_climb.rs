@@ -1,5 +1,5 @@
-//! SCALER climbing from hold to hold (issue #13 item 4, in progress): the plan of
-//! worlds/scenarios/scaler_climb.toml and the first limbs' moves through the buses.
+//! SCALER climbs a vertical wall from hold to hold (issue #13 items 4-5): the plan of
+//! worlds/scenarios/scaler_climb.toml and its run through the buses.
 //!
 //! The plan: three rounds of 8 cm on the jug ladder (worlds/worlds/hold_ladder.toml),
 //! each limb one hold up a round, every foothold on a hold's grasp face, the body kept
@@ -7,20 +7,22 @@
 //! within each gripper's cautious adhesion and pull. The gait: each gripper releases
 //! after its unload and grasps after its place, its finger open in between.
 //!
-//! The run (measured, seed 0): LF releases f11 at 2.934 s and grasps f12 at 4.694 s, LR
-//! releases r11 at 6.234 s and grasps r12 at 7.994 s, each grasp square to its hold
-//! (α, β under 0.01 rad). What is left (see the issue's note): the climb fails later,
-//! during RF's swing (the three grasps shear off); this test stops at 8.2 s.
+//! The run (seed 0, through the buses): every limb lets go and grasps the next hold up,
+//! three rounds, 16 grasps, none failing, each square to its hold (α, β under 0.05 rad);
+//! the body climbs 0.236 m of the 0.239 m planned; the simulated forces at the 24
+//! critical instants 2.2 % off the plan (median; 6.5 % at the 90th percentile), the peak
+//! sustained servo demand 94 % of its limit. About 70 s of the suite (a 43 s climb at
+//! 0.7x real time, and one GP fit).
 
 mod common;
 
 use planners::control::gait::PhaseKind;
 use sim::grasp::GraspEventKind;
 use sim::tasks::TaskPlan;
-use sim::{Run, Setup};
+use sim::Setup;
 
 #[test]
-fn scaler_plans_a_climb_from_hold_to_hold_and_its_grippers_let_go_and_grasp_the_next_holds_through_the_bus() {
+fn scaler_climbs_a_vertical_wall_from_hold_to_hold_its_grippers_through_the_bus() {
     let setup = Setup::load(common::root().join("worlds/scenarios/scaler_climb.toml")).unwrap();
     let TaskPlan::Climb(climb) = &setup.task else { panic!("a climb") };
     let plan = &climb.plan;
@@ -69,25 +71,38 @@ fn scaler_plans_a_climb_from_hold_to_hold_and_its_grippers_let_go_and_grasp_the_
             _ => assert!(!p.open.iter().any(|&o| o), "{:?} with a gripper open", p.kind),
         }
     }
-    // The run through the buses, to 8.2 s: LF, then LR, let go and grasp the next hold up.
-    let mut run = Run::new(&setup, Default::default()).unwrap();
-    while run.physics().time < 8.2 {
-        run.step();
+    // The climb through the buses: every limb lets go and grasps the next hold up, three
+    // times, no grasp failing, the body up as planned, the forces as planned.
+    let t0 = std::time::Instant::now();
+    let result = sim::run(&setup, &Default::default()).unwrap();
+    println!("simulated {:.1} s in {:.1} s wall; {:?}", result.sim_time, t0.elapsed().as_secs_f64(), result.outcome);
+    assert!(result.outcome.success, "{}", result.outcome.reason);
+    let m = result.climb.as_ref().unwrap();
+    println!(
+        "climbed {:.4} m of {:.4} m planned, {}/{} rounds; forces vs plan median {:.2} %, 90th pct {:.2} %; peak torque {:.0} %; grasp use planned {:.0} %",
+        m.height_climbed, m.planned_climb, m.rounds_done, m.rounds_planned, m.force_error_median * 100.0, m.force_error_p90 * 100.0, m.peak_torque_ratio * 100.0, m.planned_grasp_utilization * 100.0
+    );
+    assert_eq!((m.rounds_done, m.rounds_planned), (3, 3));
+    assert!(m.height_climbed >= m.planned_climb - 0.01, "climbed {:.4} m of {:.4}", m.height_climbed, m.planned_climb);
+    assert!(m.force_error_median < 0.04 && m.force_error_p90 < 0.10, "forces {:.3} / {:.3} off the plan", m.force_error_median, m.force_error_p90);
+    assert!(m.peak_torque_ratio < 1.0 && m.planned_grasp_utilization < 1.0);
+    let grasps = result.grasps.as_ref().unwrap();
+    for g in &grasps.grippers {
+        println!("{}: {} grasps, peak use {:.0} %", g.gripper, g.grasps, g.peak_utilization * 100.0);
+        assert!(g.grasps == 4 && g.failures == 0 && g.missed == 0 && g.peak_utilization < 1.0, "{g:?}");
     }
-    let events = run.grasping().events.clone();
-    let of = |g: &str| events.iter().filter(|e| e.gripper == g).map(|e| e.kind.clone()).collect::<Vec<_>>();
-    for (g, from, to) in [("LF", "f11", "f12"), ("LR", "r11", "r12")] {
-        let kinds = of(g);
-        assert_eq!(kinds.len(), 3, "{g}: {kinds:?}");
-        assert!(matches!(&kinds[0], GraspEventKind::Grasped { hold, .. } if hold == from), "{g}: {kinds:?}");
-        assert!(matches!(&kinds[1], GraspEventKind::Released { hold } if hold == from), "{g}: {kinds:?}");
-        let GraspEventKind::Grasped { hold, state, limit, .. } = &kinds[2] else { panic!("{g}: {kinds:?}") };
-        println!("{g}: grasped {hold} at state {state:.4?}, limit {limit:.2} N");
-        assert!(hold == to && state[0].abs() < 0.01 && state[1].abs() < 0.01, "{g} grasped {hold} at {state:?}");
-    }
-    for g in ["RF", "RR"] {
-        assert_eq!(of(g).len(), 1, "{g} still holds its first hold: {:?}", of(g));
-    }
-    let released = events.iter().find(|e| matches!(e.kind, GraspEventKind::Released { .. })).unwrap().time;
-    assert!((released - 2.934).abs() < 0.01, "LF released at {released} s");
+    let order: Vec<(String, String)> = grasps.events.iter().filter_map(|e| match &e.kind {
+        GraspEventKind::Grasped { hold, state, .. } => {
+            assert!(state[0].abs() < 0.05 && state[1].abs() < 0.05, "{} grasped {hold} askew: {state:?}", e.gripper);
+            Some((e.gripper.clone(), hold.clone()))
+        }
+        _ => None,
+    }).collect();
+    // The start's four, then one hold up at a time in the gait's order.
+    let expected: Vec<(String, String)> = [("LF", "f11"), ("RF", "f3"), ("LR", "r11"), ("RR", "r3")]
+        .into_iter()
+        .map(|(g, h)| (g.to_string(), h.to_string()))
+        .chain((1..=3).flat_map(|k| [("LF", 'f', 11), ("LR", 'r', 11), ("RF", 'f', 3), ("RR", 'r', 3)].map(|(g, c, h)| (g.to_string(), format!("{c}{}", h + k)))))
+        .collect();
+    assert_eq!(order, expected);
 }

@@ -11,10 +11,12 @@
 //! ```
 //!
 //! A gripper's contact (eq 3.2) splits its force into the reaction `f_r = f − f_g`, in
-//! the cone above, and the gripping force `f_g`: shear `‖f_g,t‖ ≤ adhesion` (the cautious
-//! bound of its GP), and, for a gripper that pinches its hold, a pull `−nᵀf_g` of at most
-//! its `pull_off / S_μ` (the friction margin kept on the grasp's normal capacity too; 0
-//! for the dissertation's shear-only spines).
+//! the cone above, and the gripping force `f_g`: shear `‖f_g,t‖ ≤ adhesion / S_μ`
+//! (adhesion the cautious bound of its GP), and, for a gripper that pinches its hold, a
+//! pull `−nᵀf_g` of at most its `pull_off / S_μ` (0 for the dissertation's shear-only
+//! spines): the friction margin S_μ is kept on the grasp's capacities too, since the
+//! simulated forces follow the plan only to a few percent and a grasp pulled by its
+//! upper limbs has no friction to spare.
 //!
 //! Decision variables δCM (6), fᵢ, δᵢ = δᵢ_wall, τᵢ (3 each per contact), S_τ_inv.
 //! `τ_g,ᵢ` is the torque of leg i's own weight (zero for the dissertation's massless
@@ -244,9 +246,10 @@ fn build(posture: &Posture, model: &PostureModel, settings: &ForceSettings, fam:
             cones.push(SupportedConeT::SecondOrderConeT(3));
         }
     }
-    // Each gripper's shear within what it may count on: ‖f_g‖ ≤ adhesion.
+    // Each gripper's shear within what it may count on, shrunk by S_μ as the cone is:
+    // ‖f_g,t‖ ≤ adhesion / S_μ.
     for (a, &c) in grips.iter().enumerate() {
-        rows.row(&[], posture.contacts[c].adhesion);
+        rows.row(&[], posture.contacts[c].adhesion / settings.s_mu);
         rows.row(&[(v_grip(n, a, 0), -1.0)], 0.0);
         rows.row(&[(v_grip(n, a, 1), -1.0)], 0.0);
         cones.push(SupportedConeT::SecondOrderConeT(3));

@@ -115,6 +115,15 @@ pub(crate) fn grippers(path: &Path, specs: &[GripperSpec], urdf: &urdf_rs::Robot
 }
 
 impl crate::RobotModel {
+    /// The force/torque sensor on limb `leg`'s wrist: the first whose link is the foot
+    /// link or joined to it by fixed joints; its index in `ft_sensors`, its frame in the
+    /// foot link's, and the mass it carries (kg).
+    pub fn wrist_sensor(&self, leg: usize) -> Option<(usize, nalgebra::Rotation3<f64>, f64)> {
+        let foot = &self.legs[leg].foot_link;
+        let mass = |l: &str| self.urdf.links.iter().find(|k| k.name == l).map_or(0.0, |k| k.inertial.mass.value);
+        self.ft_sensors.iter().enumerate().find_map(|(k, s)| Some((k, fixed_rotation(self, foot, &s.link)?, s.carries.iter().map(|l| mass(l)).sum())))
+    }
+
     /// The same robot with each gripper limb's inverse kinematics squaring its gripper
     /// to the surface it touches (`LegKinematics::square`): the model a climb on holds
     /// plans and controls with, so that every grasp is made at the state its adhesion
@@ -127,3 +136,37 @@ impl crate::RobotModel {
         r
     }
 }
+
+/// The rotation of link `link`'s frame in link `foot`'s, if `link` is `foot` or hangs
+/// from it, or carries it, through fixed joints only.
+fn fixed_rotation(robot: &crate::RobotModel, foot: &str, link: &str) -> Option<nalgebra::Rotation3<f64>> {
+    let joint_to = |child: &str| robot.urdf.joints.iter().find(|j| j.child.link == child);
+    let origin = |j: &urdf_rs::Joint| {
+        let [r, p, y] = j.origin.rpy.0;
+        nalgebra::Rotation3::from_euler_angles(r, p, y)
+    };
+    // Up from the sensor's link to the foot's: sensor in foot = Π origins.
+    let mut r = nalgebra::Rotation3::identity();
+    let mut at = link.to_string();
+    while at != foot {
+        let j = joint_to(&at)?;
+        if !matches!(j.joint_type, urdf_rs::JointType::Fixed) {
+            // Or the other way: the foot below the sensor.
+            let mut r = nalgebra::Rotation3::identity();
+            let mut at = foot.to_string();
+            while at != link {
+                let j = joint_to(&at)?;
+                if !matches!(j.joint_type, urdf_rs::JointType::Fixed) {
+                    return None;
+                }
+                r = origin(j) * r;
+                at = j.parent.link.clone();
+            }
+            return Some(r.inverse());
+        }
+        r = origin(j) * r;
+        at = j.parent.link.clone();
+    }
+    Some(r)
+}
+

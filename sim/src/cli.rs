@@ -423,6 +423,12 @@ fn print_summary(r: &RunResult, wall: f64) {
         let peak = r.joints.iter().map(|j| j.torque_max / j.final_torque.abs()).fold(f64::INFINITY, f64::min);
         println!("force plan: S_tau {:.2}, S_mu {:.2} planned; {peak:.2}, {achieved:.2} in the simulation", p.s_tau, p.s_mu);
     }
+    if let Some(g) = &r.grasps {
+        let sum = |f: fn(&crate::grasp::GripperMetrics) -> usize| g.grippers.iter().map(f).sum::<usize>();
+        let peak = g.grippers.iter().map(|m| m.peak_utilization).fold(0.0, f64::max);
+        let planned = r.climb.as_ref().map_or(String::new(), |c| format!("planned {:.0} %, ", c.planned_grasp_utilization * 100.0));
+        println!("grasps: {} made, {} failed, {} missed; peak use of a grasp's capacity: {planned}simulated {:.0} %", sum(|m| m.grasps), sum(|m| m.failures), sum(|m| m.missed), peak * 100.0);
+    }
     if let Some(c) = &r.climb {
         let sol = &c.posture_solution;
         println!(

@@ -155,6 +155,14 @@ impl Grasping {
         }
     }
 
+    /// The hold gripper `g` holds, and that hold's grasp-face normal, if it holds one.
+    pub fn held(&self, g: usize) -> Option<(usize, Vector3<f64>)> {
+        match &self.states[g] {
+            State::Holding { hold, frame, .. } => Some((*hold, frame.normal)),
+            _ => None,
+        }
+    }
+
     /// Whether gripper `g` holds a hold now.
     pub fn holding(&self, g: usize) -> bool {
         matches!(self.states[g], State::Holding { .. })
@@ -265,7 +273,8 @@ impl Grasping {
         let limit = model.draw(&state, &mut self.rng);
         let (mean, _) = model.predict(&state);
         let cautious = model.cautious(&state, self.settings.caution);
-        let pin = physics.pin(&leg.foot_link, &(centre - frame.normal * radius)).ok_or_else(|| format!("the gripper's link `{}` has no body", leg.foot_link))?;
+        let finger = robot.urdf.joints.iter().find(|j| j.name == robot.joints[g.finger].name).map(|j| j.child.link.clone());
+        let pin = physics.pin(&leg.foot_link, &(centre - frame.normal * radius), finger.as_deref()).ok_or_else(|| format!("the gripper's link `{}` has no body", leg.foot_link))?;
         Ok((h, frame, pin, GraspEventKind::Grasped { hold: hold.name.clone(), state, limit, mean, cautious }))
     }
 }

@@ -8,6 +8,12 @@ use worlds::SuccessCriteria;
 
 /// How long a foot may be without contact before it counts as lost, s.
 pub const FOOT_LOST_AFTER: f64 = 0.05;
+
+/// How long a servo must ask for more than its limit to count as over-torqued, s: a
+/// Dynamixel flags overload on a sustained load, not on one control period's spike (a
+/// grasp's pin let go jolts the wrist's velocity for one step, and with it the damping
+/// term of the demand). The demand judged and reported is its least over this window.
+pub const OVER_TORQUE_AFTER: f64 = 0.005;
 /// Creep is measured from this long after the stance is loaded, s (elastic settling).
 pub const CREEP_WINDOW_DELAY: f64 = 0.5;
 
@@ -67,7 +73,8 @@ pub struct JointMetrics {
     pub joint: String,
     /// Largest |τ| the servo delivered after loading, N·m.
     pub peak_torque: f64,
-    /// Largest |demand| / τ_max after loading (> 1: saturated).
+    /// Largest |demand| / τ_max after loading, held for [`OVER_TORQUE_AFTER`] (> 1:
+    /// saturated).
     pub peak_torque_ratio: f64,
     pub torque_max: f64,
     pub final_torque: f64,
@@ -81,12 +88,17 @@ pub struct Monitor {
     legs: Vec<String>,
     joints: Vec<String>,
     has_foothold: Vec<bool>,
+    /// Per leg: whether its gripper holds a hold (pinned there: it neither slides nor
+    /// loses its foothold while it holds; its grasp is judged instead, `crate::grasp`).
+    held: Vec<bool>,
     /// When the criteria start to apply (stance loaded), s.
     pub settle_time: f64,
     /// Slide integrated since each foot took its foothold, m (`None`: not yet in contact).
     foot_ref: Vec<Option<f64>>,
     last_time: Option<f64>,
     foot_lost_since: Vec<Option<f64>>,
+    /// Per joint: its demand ratio in the last [`OVER_TORQUE_AFTER`], (time, ratio).
+    recent_demand: Vec<std::collections::VecDeque<(f64, f64)>>,
     pub feet: Vec<FootMetrics>,
     pub joint_metrics: Vec<JointMetrics>,
     pub failures: Vec<Failure>,
@@ -114,10 +126,12 @@ impl Monitor {
             legs,
             joints: joints.into_iter().map(|(j, _)| j).collect(),
             has_foothold,
+            held: vec![false; n],
             settle_time,
             foot_ref: vec![None; n],
             last_time: None,
             foot_lost_since: vec![None; n],
+            recent_demand: Vec::new(),
             failures: Vec::new(),
             creep_start: None,
             min_body_height: f64::INFINITY,
@@ -131,6 +145,16 @@ impl Monitor {
     pub fn set_foothold(&mut self, leg: usize, on: bool) {
         if self.has_foothold[leg] != on {
             self.has_foothold[leg] = on;
+            self.foot_ref[leg] = None;
+            self.foot_lost_since[leg] = None;
+        }
+    }
+
+    /// Leg `leg`'s gripper holds (or no longer holds) a hold; slip is measured afresh
+    /// when it lets go.
+    pub fn set_held(&mut self, leg: usize, held: bool) {
+        if self.held[leg] != held {
+            self.held[leg] = held;
             self.foot_ref[leg] = None;
             self.foot_lost_since[leg] = None;
         }
@@ -195,7 +219,7 @@ impl Monitor {
             self.creep_start = Some((time, body));
         }
         for (i, (c, _)) in feet.iter().enumerate() {
-            if !self.has_foothold[i] {
+            if !self.has_foothold[i] || self.held[i] {
                 continue;
             }
             let fm = &mut self.feet[i];
@@ -218,15 +242,25 @@ impl Monitor {
                 }
             }
         }
+        self.recent_demand.resize(torques.len(), Default::default());
         for (i, (tau, demand)) in torques.iter().enumerate() {
             let jm = &mut self.joint_metrics[i];
             jm.peak_torque = jm.peak_torque.max(tau.abs());
             let limit = jm.torque_max;
-            let ratio = demand.abs() / limit;
+            let recent = &mut self.recent_demand[i];
+            recent.push_back((time, demand.abs() / limit));
+            while recent.front().is_some_and(|&(t0, _)| t0 < time - OVER_TORQUE_AFTER - 1e-9) {
+                recent.pop_front();
+            }
+            // Held over the whole window (the window's first entry is its start).
+            if recent.front().is_none_or(|&(t0, _)| t0 > time - OVER_TORQUE_AFTER + 1e-9) {
+                continue;
+            }
+            let (ratio, asked) = recent.iter().fold((f64::INFINITY, 0.0), |(r, a), &(_, x)| if x < r { (x, x * limit) } else { (r, a) });
             jm.peak_torque_ratio = jm.peak_torque_ratio.max(ratio);
             if ratio > self.criteria.max_torque_ratio {
                 let j = self.joints[i].clone();
-                self.fail(FailureKind::OverTorque, time, format!("joint {j} asked for {:.1} N·m, limit {limit:.1} N·m", demand.abs()));
+                self.fail(FailureKind::OverTorque, time, format!("joint {j} asked for {asked:.1} N·m or more for {} ms, limit {limit:.1} N·m", OVER_TORQUE_AFTER * 1e3));
             }
         }
     }

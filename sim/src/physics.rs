@@ -56,11 +56,13 @@ pub struct FtMount {
     pub colliders: Vec<ColliderHandle>,
 }
 
-/// A link pinned to the world (a grasp): the joint and the fixed body it hangs from.
+/// A link pinned to the world (a grasp): the joint to the world's fixed body.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pin {
     joint: ImpulseJointHandle,
-    fixed: RigidBodyHandle,
+    /// A joint that constrains nothing, from the world to the link the gripper's finger
+    /// is, only to keep the finger's contacts with the world off while it holds.
+    finger: Option<ImpulseJointHandle>,
     /// The pinned link's body, and the pin's point in its frame.
     pub body: RigidBodyHandle,
     pub local: Point3<f64>,
@@ -80,6 +82,8 @@ pub struct JointHandle {
 /// The simulated world of one run (the mutable state; the `RobotModel` and `World`
 /// stay constant).
 pub struct Physics {
+    /// The fixed body carrying the world's colliders.
+    world_body: RigidBodyHandle,
     pub params: IntegrationParameters,
     pub gravity: f64,
     pipeline: PhysicsPipeline,
@@ -180,7 +184,7 @@ impl Physics {
 
         let mut bodies = RigidBodySet::new();
         let mut colliders = ColliderSet::new();
-        add_world_colliders(world, &mut bodies, &mut colliders);
+        let world_body = add_world_colliders(world, &mut bodies, &mut colliders);
 
         // The robot: rapier3d-urdf builds links and joints; masses come only from <inertial>
         // (validated by RobotModel::load).
@@ -275,6 +279,7 @@ impl Physics {
         }
 
         let mut physics = Physics {
+            world_body,
             params,
             gravity: settings.gravity,
             pipeline: PhysicsPipeline::new(),
@@ -437,16 +442,25 @@ impl Physics {
         Some(self.pose_of(self.links[k]))
     }
 
-    /// Pins link `link` to the world at world point `anchor` (a grasp: a ball joint from
-    /// a fixed body there, the link free to turn about it); `None` if it has no body.
-    pub fn pin(&mut self, link: &str, anchor: &Point3<f64>) -> Option<Pin> {
+    /// Pins link `link` to the world at world point `anchor` (a grasp: a ball joint to
+    /// the world, the link free to turn about it), with its and link `finger`'s (the
+    /// gripper's finger, if any) contacts with the world off while pinned; `None` if it
+    /// has no body.
+    pub fn pin(&mut self, link: &str, anchor: &Point3<f64>, finger: Option<&str>) -> Option<Pin> {
         let k = self.link_names.iter().position(|n| n == link)?;
         let body = self.links[k];
         let local = self.pose_of(body).inverse() * anchor;
-        let fixed = self.bodies.insert(RigidBodyBuilder::fixed().translation(to_glam(&anchor.coords)));
-        let joint = GenericJointBuilder::new(JointAxesMask::LIN_AXES).local_anchor1(Vector::ZERO).local_anchor2(to_glam(&local.coords)).contacts_enabled(true).build();
-        let handle = self.impulse_joints.insert(fixed, body, joint, true);
-        let pin = Pin { joint: handle, fixed, body, local };
+        // To the world's own body, with the link's contacts with the world off while it
+        // holds: the pin is the grasp and carries all of its force (a contact pressing
+        // where the pin holds would fight it, rapier's contact pushing out what the pin
+        // holds in).
+        let joint = GenericJointBuilder::new(JointAxesMask::LIN_AXES).local_anchor1(to_glam(&anchor.coords)).local_anchor2(to_glam(&local.coords)).contacts_enabled(false).build();
+        let handle = self.impulse_joints.insert(self.world_body, body, joint, true);
+        let finger = finger.and_then(|f| self.link_names.iter().position(|n| n == f)).map(|k| {
+            let free = GenericJointBuilder::new(JointAxesMask::empty()).contacts_enabled(false).build();
+            self.impulse_joints.insert(self.world_body, self.links[k], free, true)
+        });
+        let pin = Pin { joint: handle, finger, body, local };
         self.pins.push(pin);
         Some(pin)
     }
@@ -455,7 +469,9 @@ impl Physics {
     pub fn unpin(&mut self, pin: Pin) {
         self.pins.retain(|p| *p != pin);
         self.impulse_joints.remove(pin.joint, true);
-        self.bodies.remove(pin.fixed, &mut self.islands, &mut self.colliders, &mut self.impulse_joints, &mut self.multibody_joints, &mut self.soft_bodies, true);
+        if let Some(f) = pin.finger {
+            self.impulse_joints.remove(f, true);
+        }
     }
 
     /// The force the world puts on the pinned link through `pin` in the last step, N
@@ -554,7 +570,7 @@ fn face_box_pose(face: &worlds::Face, centre: Point3<f64>) -> Pose {
     to_pose(&Isometry3::from_parts(centre.into(), nalgebra::UnitQuaternion::from_rotation_matrix(&rot)))
 }
 
-fn add_world_colliders(world: &World, bodies: &mut RigidBodySet, colliders: &mut ColliderSet) {
+fn add_world_colliders(world: &World, bodies: &mut RigidBodySet, colliders: &mut ColliderSet) -> RigidBodyHandle {
     let fixed = bodies.insert(RigidBodyBuilder::fixed());
     if let Some(g) = &world.ground {
         let c = world_collider(
@@ -604,6 +620,7 @@ fn add_world_colliders(world: &World, bodies: &mut RigidBodySet, colliders: &mut
         let c = world_collider(shape, to_pose(&o.pose.isometry()), o.mu, 0.0, Touchable::Obstacle(i));
         colliders.insert_with_parent(c, fixed, bodies);
     }
+    fixed
 }
 
 #[cfg(test)]

@@ -174,7 +174,7 @@ impl<'a> Run<'a> {
         if self.monitor.must_stop() {
             return;
         }
-        let feet = self.measure_feet();
+        let mut feet = self.measure_feet();
         if !self.setup.grippers.is_empty() {
             let seen = self.grasping.events.len();
             self.grasping.step(t, robot, &self.setup.world, &self.setup.grippers, &mut self.physics, &self.servos, &feet);
@@ -182,6 +182,23 @@ impl<'a> Run<'a> {
                 if let crate::grasp::GraspEventKind::Failed { hold, reason, .. } = &e.kind {
                     self.monitor.record(FailureKind::GraspFailure, t, format!("gripper {} on hold {hold}: {reason}", e.gripper));
                 }
+            }
+            // A holding gripper's force is its hold's, through the pin and by contact;
+            // the grasp, not the contact, judges it.
+            for (k, g) in robot.grippers.iter().enumerate() {
+                if let (Some(f), Some((hold, n))) = (self.grasping.force(k, &self.physics, &feet[g.leg].0), self.grasping.held(k)) {
+                    let c = &mut feet[g.leg].0;
+                    let pressing = f.dot(&n);
+                    *c = crate::sensors::FootContact {
+                        touching: Some(crate::physics::Touchable::Hold(hold)),
+                        force: f.into(),
+                        normal: n.into(),
+                        normal_force: pressing.max(0.0),
+                        tangential_force: (f - n * pressing).norm(),
+                        mu: self.setup.world.holds[hold].mu,
+                    };
+                }
+                self.monitor.set_held(g.leg, self.grasping.holding(k));
             }
         }
         for (leg, on) in self.task.footholds(t).into_iter().flatten().enumerate() {

@@ -38,6 +38,8 @@ pub struct ClimbController {
     /// When the climb was halted (a servo found at fault), s of run time: from then on
     /// every servo keeps its goal and the schedule's clock stands still.
     pub halted_at: Option<f64>,
+    /// Admittance on the grasping grippers' wrist sensors (eq 3.1).
+    pub admittance: super::admittance::Admittance,
 }
 
 impl ClimbController {
@@ -58,6 +60,7 @@ impl ClimbController {
             phase: None,
             unreachable: vec![0; n],
             halted_at: None,
+            admittance: super::admittance::Admittance::new(robot, gait.admittance, gait.admittance_limit),
         }
     }
 
@@ -98,9 +101,28 @@ impl ClimbController {
                 *t += self.offsets[li] * w;
             }
         }
+        let dt = self.last_time.map_or(0.0, |l| (t - l).max(0.0));
+        // Admittance (eq 3.1) on the gripper that unloads and lets go, and loads again:
+        // it tracks its planned force (down to none before it lets go); the correction
+        // it ends with is kept until it lifts.
+        if self.admittance.on() {
+            use super::gait::PhaseKind::*;
+            let li = phase.leg;
+            if matches!(phase.kind, Unload | Release | Push) {
+                let [a, b] = phase.forces[li];
+                self.admittance.track(li, &(a + (b - a) * s), dt);
+            }
+            if !(phase.airborne || phase.kind == Load) {
+                targets[li] += self.admittance.offsets[li];
+            }
+            for (l, target) in targets.iter_mut().enumerate() {
+                if l != li {
+                    *target += self.admittance.offsets[l];
+                }
+            }
+        }
         // PI on the orientation error e = log(R_imu R_ref⁻¹): command the body frame
         // rotated against it, so the legs' springs turn the body back.
-        let dt = self.last_time.map_or(0.0, |l| (t - l).max(0.0));
         self.last_time = Some(t);
         let mut body = reference;
         if let Some(q) = imu {
@@ -113,30 +135,61 @@ impl ClimbController {
         // feet), so that it lands on its foothold even when the body is off its reference.
         let estimate = self.odometry(phase, None);
         let g_body = body.inverse().rotation * G;
+        // A gripper that has just grasped hands its weight from its own servos to its
+        // hold over the first half of its load (a pinned gripper cannot take the step
+        // a placed foot takes when its weight compensation ends).
+        let handing = phase.kind == super::gait::PhaseKind::Load && k > 0 && self.schedule.phases[k - 1].kind == super::gait::PhaseKind::Grasp;
         for (li, leg) in self.robot.legs.iter().enumerate() {
-            let frame = match estimate {
-                // Where the body is, not where it is commanded: the IMU's rotation.
-                Some(est) if phase.airborne && phase.leg == li => Isometry3::from_parts(est.translation, imu.unwrap_or(est.rotation)),
-                _ => body,
+            // A gripper limb of more joints than its grasp fixes (a point holds 3 of its 6)
+            // is commanded in joint space: squared on its hold, less the deflection its
+            // planned load gives each joint (`k (goal − q) = −τ`, `τ = Jᵀf + τ_g`, eq 4.3),
+            // so that loaded it sits where the force plan put it. (Its commanded contact
+            // point alone would leave the wrist free to settle elsewhere, off the plan's
+            // torques.)
+            let moving = phase.leg == li;
+            let joint_space = leg.kinematics.square.is_some() && !(moving && phase.airborne) && (!phase.open[li] || (moving && phase.kind == super::gait::PhaseKind::Release));
+            let loaded = |f_world: Vector3<f64>| -> Option<Vec<f64>> {
+                let contact = phase.footholds[li] + self.offsets[li] + self.admittance.offsets[li];
+                let q = leg.kinematics.reach_in(&body, &contact, &phase.toward[li]).ok()?;
+                let toward = body.rotation.inverse() * phase.toward[li];
+                let tau = leg.kinematics.contact_jacobian(&q, &toward).transpose() * (body.rotation.inverse() * f_world) + leg.kinematics.gravity_torque(&q, &g_body);
+                Some(q.iter().enumerate().zip(phase.preload_at(li, s)).map(|((j, v), p)| v - tau[j] / self.robot.joints[leg.joints[j]].law.stiffness - p).collect())
             };
-            let Ok(q) = leg.kinematics.reach_in(&frame, &targets[li], &phase.toward[li]) else {
+            let [fa, fb] = phase.forces[li];
+            let f_ref = fa + (fb - fa) * s;
+            let goals = |airborne: bool| -> Option<Vec<f64>> {
+                if joint_space && !airborne {
+                    return loaded(f_ref);
+                }
+                let frame = match estimate {
+                    // Where the body is, not where it is commanded: the IMU's rotation.
+                    Some(est) if airborne => Isometry3::from_parts(est.translation, imu.unwrap_or(est.rotation)),
+                    _ => body,
+                };
+                let mut q = leg.kinematics.reach_in(&frame, &targets[li], &phase.toward[li]).ok()?;
+                if airborne {
+                    // Hold the leg's own weight: k (goal − q) = −τ_g (and its flexures' sag),
+                    // preloaded half the play the way each servo holds it.
+                    let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
+                    q = self.robot.holding_goals(li, &q, &g_body);
+                    for (j, &joint) in leg.joints.iter().enumerate() {
+                        q[j] -= self.robot.joints[joint].law.preload(tau_g[j]);
+                    }
+                } else {
+                    for (v, p) in q.iter_mut().zip(phase.preload_at(li, s)) {
+                        *v -= p;
+                    }
+                }
+                Some(q)
+            };
+            let q = match (moving && handing, goals(phase.airborne && moving)) {
+                (true, Some(placed)) => goals(true).map(|light| light.iter().zip(&placed).map(|(a, b)| a + (b - a) * s).collect()),
+                (_, q) => q,
+            };
+            let Some(q) = q else {
                 self.unreachable[li] += 1;
                 continue;
             };
-            let mut q = q;
-            if phase.airborne && phase.leg == li {
-                // Hold the leg's own weight: k (goal − q) = −τ_g (and its flexures' sag),
-                // preloaded half the play the way each servo holds it.
-                let tau_g = leg.kinematics.gravity_torque(&q, &g_body);
-                q = self.robot.holding_goals(li, &q, &g_body);
-                for (j, &joint) in leg.joints.iter().enumerate() {
-                    q[j] -= self.robot.joints[joint].law.preload(tau_g[j]);
-                }
-            } else {
-                for (v, p) in q.iter_mut().zip(phase.preload_at(li, s)) {
-                    *v -= p;
-                }
-            }
             for (&joint, v) in leg.joints.iter().zip(&q) {
                 self.goals[joint] = *v;
             }
@@ -198,7 +251,10 @@ impl ClimbController {
         let phase = &self.schedule.phases[k];
         let leg = phase.leg;
         match phase.kind {
-            PhaseKind::Lift => self.offsets[leg] = Vector3::zeros(),
+            PhaseKind::Lift => {
+                self.offsets[leg] = Vector3::zeros();
+                self.admittance.reset(leg);
+            }
             PhaseKind::Push => {
                 let Some(body) = self.odometry(phase, Some(leg)) else { return };
                 let l = &self.robot.legs[leg];
@@ -235,6 +291,14 @@ impl ClimbController {
             self.halted_at = Some(t);
         }
         Ok(())
+    }
+
+    /// What the wrists' force/torque sensors read (`forces[k]`: sensor k's force, its
+    /// frame, N), the body turned by `imu`: for the admittance.
+    pub fn sense(&mut self, imu: &UnitQuaternion<f64>, forces: &[[f64; 3]]) {
+        if self.admittance.on() {
+            self.admittance.sense(&self.robot, imu, &self.servos.present, forces, -G.z);
+        }
     }
 
     /// Whether the schedule has run out at run time `t`.

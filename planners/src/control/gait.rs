@@ -44,6 +44,10 @@ pub struct GaitSettings {
     pub imu_ki: f64,
     /// A gripper's release, its finger opening, after the unload, s.
     pub release: f64,
+    /// Admittance on the wrists' force/torque sensors (eq 3.1, [`super::admittance`]):
+    /// the damping `D_d`, N·s/m (0, the default: off), and the largest correction, m.
+    pub admittance: f64,
+    pub admittance_limit: f64,
     /// A gripper's grasp, its finger closing on the placed hold ([`FINGER_RAMP`]) and held
     /// closed before the load, s (at least the ramp plus the scenario's `[grasping]
     /// closing_time`).
@@ -52,7 +56,7 @@ pub struct GaitSettings {
 
 impl Default for GaitSettings {
     fn default() -> Self {
-        GaitSettings { unload: 0.4, lift: 0.3, swing: 0.6, place: 0.3, load: 0.3, push: 0.5, settle: 0.2, lift_height: 0.05, place_depth: 0.004, imu_kp: 0.3, imu_ki: 1.0, release: 0.2, grasp: 0.5 }
+        GaitSettings { unload: 0.4, lift: 0.3, swing: 0.6, place: 0.3, load: 0.3, push: 0.5, settle: 0.2, lift_height: 0.05, place_depth: 0.004, imu_kp: 0.3, imu_ki: 1.0, release: 0.2, grasp: 0.5, admittance: 0.0, admittance_limit: 0.01 }
     }
 }
 
@@ -106,6 +110,9 @@ pub struct Phase {
     pub airborne: bool,
     /// Per robot leg: whether its gripper is open (none: false).
     pub open: Vec<bool>,
+    /// Per robot leg: the planned force of its surface on it at the start and end (the
+    /// force plans of the instants the phase ramps between; zero off its surface), N.
+    pub forces: Vec<[Vector3<f64>; 2]>,
     /// The critical instant reached at the end of this phase (index into `instants`).
     pub instant: Option<usize>,
 }
@@ -183,6 +190,10 @@ struct Builder {
     round: usize,
     leg: usize,
     open: Vec<bool>,
+    /// Per robot leg: the planned force at the end of the last phase, and the one the
+    /// next phase ramps to.
+    forces: Vec<Vector3<f64>>,
+    next_forces: Vec<Vector3<f64>>,
     phases: Vec<Phase>,
 }
 
@@ -203,12 +214,14 @@ impl Builder {
             preload: self.preload.iter().zip(&self.next_preload).map(|(a, b)| [a.clone(), b.clone()]).collect(),
             airborne: matches!(kind, PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place | PhaseKind::Grasp),
             open: self.open.clone(),
+            forces: self.forces.iter().zip(&self.next_forces).map(|(a, b)| [*a, *b]).collect(),
             instant: None,
         });
         self.t += dt;
         self.body = body;
         self.targets = targets;
         self.preload = self.next_preload.clone();
+        self.forces = self.next_forces.clone();
     }
 
     /// Holds the body and ramps only the moving leg's target to `to`.
@@ -242,7 +255,15 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
         round: 0,
         leg: 0,
         open: vec![false; nlegs],
+        forces: vec![Vector3::zeros(); nlegs],
+        next_forces: vec![Vector3::zeros(); nlegs],
         phases: Vec::new(),
+    };
+    let plan_forces_of = |inst: &crate::force::CriticalInstant, fp: &ForcePlan, into: &mut Vec<Vector3<f64>>| {
+        into.fill(Vector3::zeros());
+        for (c, contact) in inst.posture.contacts.iter().enumerate() {
+            into[contact.leg] = fp.forces[c];
+        }
     };
     let grips = |c: &crate::contact::Contact| c.adhesion > 0.0 || c.pull_off > 0.0;
     let gripper = |leg: usize| robot.grippers.iter().any(|g| g.leg == leg);
@@ -252,7 +273,9 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
         b.targets[contact.leg] = start_posture.body * start.commanded[c];
         b.toward[contact.leg] = -contact.normal;
         b.footholds[contact.leg] = contact.point;
+        b.forces[contact.leg] = start.forces[c];
     }
+    b.next_forces = b.forces.clone();
     let mut instants = Vec::new();
     for round in 1..plan.rounds.len() {
         let (from, to) = (plan.posture(round - 1), plan.posture(round));
@@ -277,6 +300,7 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             instants.push(PlannedInstant { round, label: crit[2 * k].label.clone(), posture: crit[2 * k].posture.clone(), plan: planned[0].clone() });
             preloads(robot, &crit[2 * k].posture, &planned[0], &mut b.next_preload);
             b.next_preload[leg].fill(0.0);
+            plan_forces_of(&crit[2 * k], &planned[0], &mut b.next_forces);
             b.ramp(PhaseKind::Unload, gait.unload, crit[2 * k].posture.body, ends);
             // A gripper lets go of its hold before it lifts.
             if gripper(leg) && grips(a) {
@@ -322,6 +346,7 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             // are before their push; the others as they push at the instant.
             preloads(robot, &crit[2 * k + 1].posture, &planned[1], &mut b.next_preload);
             b.move_leg(PhaseKind::Load, 0.5 * gait.load, to_hold.point + to_hold.normal * deflection.dot(&to_hold.normal).min(-gait.place_depth));
+            plan_forces_of(&crit[2 * k + 1], &planned[1], &mut b.next_forces);
             b.move_leg(PhaseKind::Load, 0.5 * gait.load, ends[leg]);
             instants.push(PlannedInstant { round, label: crit[2 * k + 1].label.clone(), posture: crit[2 * k + 1].posture.clone(), plan: planned[1].clone() });
             b.ramp(PhaseKind::Push, gait.push, crit[2 * k + 1].posture.body, ends);

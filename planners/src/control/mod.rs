@@ -2,6 +2,7 @@
 //! through a [`ServoBus`]: Dynamixel instructions out, status data in. The simulator
 //! serves it with an emulated bus (byte-exact packets); on the robot, an SDK port would.
 
+pub mod admittance;
 pub mod climb;
 pub mod gait;
 pub mod servos;

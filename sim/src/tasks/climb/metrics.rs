@@ -15,7 +15,8 @@ pub struct InstantRecord {
     pub simulated: Vec<[f64; 3]>,
     /// Per foot `|f_sim − f_plan| / |f_plan|`.
     pub errors: Vec<f64>,
-    /// Planned and simulated friction safety factor `min μ f_n / |f_t|` over its feet.
+    /// Planned and simulated friction safety factor `min μ f_n / |f_t|` over its feet (a
+    /// grasp's margin is its utilization instead: its feet are left out of the simulated one).
     pub planned_s_mu: f64,
     pub simulated_s_mu: f64,
     pub planned_s_tau: f64,
@@ -39,6 +40,11 @@ pub struct ClimbMetrics {
     pub planned_s_mu: f64,
     pub simulated_s_tau: f64,
     pub simulated_s_mu: f64,
+    /// The highest share of its capacity a grasp was planned to use over every critical
+    /// instant: its shear over its cautious adhesion plus friction on what it presses,
+    /// or its pull over its `pull_off`, whichever is more (0 without grippers). The
+    /// simulated counterpart is each gripper's `peak_utilization` in the run's grasps.
+    pub planned_grasp_utilization: f64,
     /// Planned against simulated foot forces over all measured instants: median and 90th
     /// percentile of the relative error.
     pub force_error_median: f64,

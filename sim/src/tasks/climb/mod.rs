@@ -99,6 +99,19 @@ impl<'a> Climb<'a> {
             planned_s_mu,
             simulated_s_tau: 1.0 / peak.max(1e-12),
             simulated_s_mu: self.instants.iter().map(|i| i.simulated_s_mu).fold(f64::INFINITY, f64::min),
+            planned_grasp_utilization: plan
+                .schedule
+                .instants
+                .iter()
+                .flat_map(|i| i.posture.contacts.iter().zip(&i.plan.forces))
+                .filter(|(c, _)| c.adhesion > 0.0 || c.pull_off > 0.0)
+                .map(|(c, f)| {
+                    let n = f.dot(&c.normal);
+                    let shear = (f - c.normal * n).norm() / (c.adhesion + c.mu * n.max(0.0));
+                    let pull = if c.pull_off > 0.0 { (-n).max(0.0) / c.pull_off } else { 0.0 };
+                    shear.max(pull)
+                })
+                .fold(0.0, f64::max),
             force_error_median: median,
             force_error_p90: p90,
             unreachable_cycles: c.unreachable.clone(),
@@ -217,7 +230,9 @@ impl Task for Climb<'_> {
                 errors.push((f - fp).norm() / fp.norm().max(1e-9));
                 planned.push(fp.into());
                 simulated.push(f.into());
-                s_mu = s_mu.min(friction_safety(&f, &contact.normal, contact.mu));
+                if contact.adhesion == 0.0 && contact.pull_off == 0.0 {
+                    s_mu = s_mu.min(friction_safety(&f, &contact.normal, contact.mu));
+                }
             }
             self.instants.push(InstantRecord {
                 round: inst.round,
@@ -232,6 +247,12 @@ impl Task for Climb<'_> {
                 planned_s_tau: inst.plan.s_tau,
             });
         }
+    }
+
+    /// The wrists' force/torque sensors to the climber's admittance (eq 3.1).
+    fn sense(&mut self, _t: f64, readings: &crate::sensors::Readings) {
+        let forces: Vec<[f64; 3]> = readings.force_torque.iter().map(|w| w.force).collect();
+        self.climber.sense(&readings.imu, &forces);
     }
 
     fn activity(&self, t: f64) -> Option<usize> {

@@ -49,6 +49,12 @@ fn check_gait(g: &GaitSettings) -> Result<(), (&'static str, String)> {
     if !(g.place_depth >= 0.0 && g.place_depth < 0.05) {
         return Err(("place_depth", format!("{}: must be in [0, 0.05) m", g.place_depth)));
     }
+    if !(g.admittance >= 0.0 && g.admittance.is_finite()) {
+        return Err(("admittance", format!("{}: a damping must be >= 0 N·s/m (0: off)", g.admittance)));
+    }
+    if !(g.admittance_limit > 0.0 && g.admittance_limit <= 0.05) {
+        return Err(("admittance_limit", format!("{}: must be in (0, 0.05] m", g.admittance_limit)));
+    }
     for (field, v) in [("imu_kp", g.imu_kp), ("imu_ki", g.imu_ki)] {
         if !(v >= 0.0 && v.is_finite()) {
             return Err((field, format!("{v}: a gain must be >= 0")));
