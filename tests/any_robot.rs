@@ -660,7 +660,7 @@ fn a_generated_hexapod_braces_with_one_gripper_grasping_a_hold() {
     // the buses, its LF gripper squared on a hold where SiLVIA's LF foot stands and
     // grasping it; the grasp's force is what LF's six servos hold (statics, eq 4.3).
     // Measured: grasped at 0.301 s, no failure; pressing 91 N, the grasp's force and the
-    // servos' 1.6 % apart (asserted 5 %); 5.5 s of the suite.
+    // servos' 0.45 % apart (asserted 5 %); 5.5 s of the suite.
     let dir = common::scratch("hexapod-gripper");
     let robot = hexapod_with_a_gripper(&dir);
     let base = std::fs::read_to_string(common::root().join("worlds/worlds/parallel_walls.toml")).unwrap();
@@ -683,7 +683,7 @@ fn a_generated_hexapod_braces_with_one_gripper_grasping_a_hold() {
     assert!(matches!(&events[..], [e] if e.gripper == "LF" && matches!(e.kind, sim::grasp::GraspEventKind::Grasped { .. })), "{events:?}");
     assert!(run.monitor().failures.is_empty(), "{:?}", run.monitor().failures);
     let lf = 0;
-    let f = run.grasping().force(0, run.physics(), &run.feet()[lf].0).unwrap();
+    let f = run.grasping().force(0, run.physics()).unwrap();
     let body = run.physics().body_pose();
     let leg = &r.legs[lf];
     let q: Vec<f64> = leg.joints.iter().map(|&j| run.servos()[j].position).collect();

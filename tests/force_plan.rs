@@ -215,6 +215,7 @@ fn a_grippers_shear_carries_what_friction_cannot() {
         println!("adhesion {adhesion} N a foot: total push {pushed:.2} N, S_μ {:.3}, gripping {:.2?} N", plan.s_mu, plan.grips.iter().map(|g| g.norm()).collect::<Vec<_>>());
         pushed
     };
-    let (some, more) = (squeeze(15.0), squeeze(30.0));
+    // (The planner counts on adhesion / S_μ: 15 and 30 N at S_μ 1.8.)
+    let (some, more) = (squeeze(27.0), squeeze(54.0));
     assert!(more < some, "more adhesion, more squeeze: {more} vs {some} N");
 }

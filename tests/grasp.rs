@@ -2,13 +2,15 @@
 //! a hold, its body in the hand. The closed gripper grasps the hold within reach and
 //! the others, closed on nothing, miss; the grasp's pin carries the force the leg's
 //! servos hold (statics, eq 4.3: `Jᵀ f = −τ − τ_g`), pressing into the hold; when the
-//! hand lets the robot go, its weight shears the grasp off (eq 3.2: beyond the drawn
-//! adhesion limit plus friction), a named failure, and the robot falls.
+//! hand lets the robot go, its weight breaks the grasp (eq 3.2: shear beyond the drawn
+//! adhesion limit plus friction, or a pull beyond what the fingers hold), a named
+//! failure, and the robot falls.
 //!
-//! Measured (seed 3): grasped at 0.301 s; the grasp's force (pin + contact) and the one
-//! the leg's six servos hold (least squares through the 3×6 Jacobian) 0.48 % apart,
-//! pressing 13.6 N (asserted 5 %); sheared off at 2.24 s, 48.6 N of shear beyond its
-//! 31.2 N limit plus 17.1 N of friction. 11.7 s of the suite (one GP fit, three runs).
+//! Measured (seed 3): grasped at 0.301 s; the grasp's force (its pin's: the gripper
+//! touches nothing else while it holds) and the one the leg's six servos hold (least
+//! squares through the 3×6 Jacobian) 0.15 % apart, pressing 13.7 N (asserted 5 %); pulled
+//! off at 3.27 s, 41.1 N of tension beyond the fingers' 40 N (17.1 N of shear, well
+//! inside its 67.0 N limit). 14 s of the suite (one GP fit, three runs).
 
 mod common;
 
@@ -34,7 +36,7 @@ fn scenario(dir: &Path, seed: u64) -> PathBuf {
 }
 
 #[test]
-fn a_gripper_grasps_its_hold_carries_what_its_servos_hold_and_shears_off_under_the_robots_weight() {
+fn a_gripper_grasps_its_hold_carries_what_its_servos_hold_and_lets_go_under_the_robots_weight() {
     let dir = common::scratch("grasp");
     let setup = Setup::load(scenario(&dir, 3)).unwrap();
     let r = &setup.robot;
@@ -57,7 +59,7 @@ fn a_gripper_grasps_its_hold_carries_what_its_servos_hold_and_shears_off_under_t
     let missed: Vec<&str> = events.iter().filter(|e| matches!(&e.kind, GraspEventKind::Missed { reason } if reason.contains("no hold"))).map(|e| e.gripper.as_str()).collect();
     assert_eq!(missed, ["RF", "LR", "RR"]);
     // The pin's force against the LF servos' torques through the leg's contact Jacobian.
-    let f_pin = run.grasping().force(g, run.physics(), &run.feet()[lf].0).unwrap();
+    let f_pin = run.grasping().force(g, run.physics()).unwrap();
     let body = run.physics().body_pose();
     let leg = &r.legs[lf];
     let q: Vec<f64> = leg.joints.iter().map(|&j| run.servos()[j].position).collect();
@@ -82,7 +84,8 @@ fn a_gripper_grasps_its_hold_carries_what_its_servos_hold_and_shears_off_under_t
     println!("wrist F/T {sensed:.3?} N, grasp + carried weight {expected:.3?} N");
     assert!((sensed - expected).norm() < 0.02 * expected.norm(), "the wrist sensor misses the grasp");
     assert!(off < 0.05, "pin and servos {:.2} % apart", off * 100.0);
-    // Let go by the hand: the robot's weight shears the grasp off, and it falls.
+    // Let go by the hand: the robot's weight breaks the grasp (shears it off, or pulls
+    // it beyond what the fingers hold), and it falls.
     while run.physics().time < 4.0 && !run.monitor().must_stop() {
         run.step();
     }
@@ -93,7 +96,9 @@ fn a_gripper_grasps_its_hold_carries_what_its_servos_hold_and_shears_off_under_t
     assert_eq!(failed.len(), 1);
     let GraspEventKind::Failed { hold, shear, normal: pressing, limit: l2, reason } = failed[0].kind.clone() else { unreachable!() };
     assert!(hold == "h" && l2 == limit && failed[0].time > 0.6);
-    assert!(reason.contains("sheared off") && shear > limit + 0.9 * pressing.max(0.0), "{reason}");
+    let sheared = reason.contains("sheared off") && shear > limit + 0.9 * pressing.max(0.0);
+    let pulled = reason.contains("pulled off") && -pressing > 40.0;
+    assert!(sheared || pulled, "{reason}");
     assert!(!result.outcome.success && result.outcome.reason.starts_with("GraspFailure") && result.outcome.reason.contains("gripper LF on hold h"), "{}", result.outcome.reason);
     let m = &grasps.grippers[g];
     assert!(m.grasps == 1 && m.failures == 1 && m.peak_utilization >= 1.0);

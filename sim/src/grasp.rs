@@ -11,7 +11,6 @@
 //! finger lets go.
 
 use crate::physics::{Physics, Pin};
-use crate::sensors::FootContact;
 use crate::servo::Servo;
 use nalgebra::{Point3, Vector3};
 use planners::grasp::state::{gripper_state, SurfaceFrame};
@@ -55,7 +54,8 @@ pub struct GripperMetrics {
     pub grasps: usize,
     pub failures: usize,
     pub missed: usize,
-    /// The highest share of its capacity (limit + friction) a held grasp used.
+    /// The highest share of its capacity a held grasp used: its shear over its limit plus
+    /// friction, or its pull over the gripper's `pull_off`, whichever is more.
     pub peak_utilization: f64,
 }
 
@@ -80,15 +80,6 @@ pub struct Grasping {
     rng: SplitMix64,
     pub events: Vec<GraspEvent>,
     pub metrics: Vec<GripperMetrics>,
-}
-
-/// The force of hold `hold` on a foot by contact (zero if it touches something else).
-fn hold_contact(foot: &FootContact, hold: usize) -> Vector3<f64> {
-    if foot.touching == Some(crate::physics::Touchable::Hold(hold)) {
-        Vector3::from(foot.force)
-    } else {
-        Vector3::zeros()
-    }
 }
 
 /// A hold's surface frame, the middle of its grasp face and its half extents.
@@ -146,11 +137,12 @@ impl Grasping {
         }
     }
 
-    /// The force its hold puts on gripper `g` in the last step (world, N): through the
-    /// pin and by contact (`foot`, its foot's), if it holds one.
-    pub fn force(&self, g: usize, physics: &Physics, foot: &FootContact) -> Option<Vector3<f64>> {
+    /// The force its hold puts on gripper `g` in the last step (world, N), if it holds
+    /// one: its pin's (the gripper touches nothing of the world while it holds, see
+    /// [`Physics::pin`]).
+    pub fn force(&self, g: usize, physics: &Physics) -> Option<Vector3<f64>> {
         match &self.states[g] {
-            State::Holding { pin, hold, .. } => Some(physics.pin_force(pin) + hold_contact(foot, *hold)),
+            State::Holding { pin, .. } => Some(physics.pin_force(pin)),
             _ => None,
         }
     }
@@ -169,11 +161,9 @@ impl Grasping {
     }
 
     /// After the physics step at run time `t`: each gripper's finger read from `servos`,
-    /// grasps made, checked and let go; `models` are the grippers' fitted GPs, `feet` the
-    /// feet's contacts (a grasping gripper presses on its hold by contact as well as
-    /// through its pin).
+    /// grasps made, checked and let go; `models` are the grippers' fitted GPs.
     #[allow(clippy::too_many_arguments)]
-    pub fn step(&mut self, t: f64, robot: &RobotModel, world: &World, models: &[ShearGp], physics: &mut Physics, servos: &[Servo], feet: &[(FootContact, Point3<f64>)]) {
+    pub fn step(&mut self, t: f64, robot: &RobotModel, world: &World, models: &[ShearGp], physics: &mut Physics, servos: &[Servo]) {
         for (k, g) in robot.grippers.iter().enumerate() {
             let closed = (servos[g.finger].position - g.closed).abs() < 0.2 * (g.open - g.closed).abs();
             let name = robot.legs[g.leg].name.clone();
@@ -206,14 +196,15 @@ impl Grasping {
                 State::Holding { hold, frame, pin, limit } => {
                     // The hold's force on the gripper: its pressing part along the
                     // normal, the rest shear.
-                    let f = physics.pin_force(&pin) + hold_contact(&feet[g.leg].0, hold);
+                    let f = physics.pin_force(&pin);
                     let normal = f.dot(&frame.normal);
                     let shear = (f - frame.normal * normal).norm();
                     let capacity = limit + world.holds[hold].mu * normal.max(0.0);
                     self.demand[k] = Some((shear, capacity));
                     let m = &mut self.metrics[k];
-                    m.peak_utilization = m.peak_utilization.max(if capacity > 0.0 { shear / capacity } else { f64::INFINITY });
                     let pull_off = robot.grippers[k].pull_off;
+                    let pull_use = if pull_off > 0.0 { (-normal).max(0.0) / pull_off } else { 0.0 };
+                    m.peak_utilization = m.peak_utilization.max(if capacity > 0.0 { shear / capacity } else { f64::INFINITY }).max(pull_use);
                     let reason = if normal < -(pull_off + PULL_OFF) {
                         Some(if pull_off > 0.0 {
                             format!("pulled off the hold ({:.2} N of tension beyond the {pull_off} N its fingers hold)", -normal)

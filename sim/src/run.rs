@@ -177,7 +177,7 @@ impl<'a> Run<'a> {
         let mut feet = self.measure_feet();
         if !self.setup.grippers.is_empty() {
             let seen = self.grasping.events.len();
-            self.grasping.step(t, robot, &self.setup.world, &self.setup.grippers, &mut self.physics, &self.servos, &feet);
+            self.grasping.step(t, robot, &self.setup.world, &self.setup.grippers, &mut self.physics, &self.servos);
             for e in &self.grasping.events[seen..] {
                 if let crate::grasp::GraspEventKind::Failed { hold, reason, .. } = &e.kind {
                     self.monitor.record(FailureKind::GraspFailure, t, format!("gripper {} on hold {hold}: {reason}", e.gripper));
@@ -186,7 +186,7 @@ impl<'a> Run<'a> {
             // A holding gripper's force is its hold's, through the pin and by contact;
             // the grasp, not the contact, judges it.
             for (k, g) in robot.grippers.iter().enumerate() {
-                if let (Some(f), Some((hold, n))) = (self.grasping.force(k, &self.physics, &feet[g.leg].0), self.grasping.held(k)) {
+                if let (Some(f), Some((hold, n))) = (self.grasping.force(k, &self.physics), self.grasping.held(k)) {
                     let c = &mut feet[g.leg].0;
                     let pressing = f.dot(&n);
                     *c = crate::sensors::FootContact {
