@@ -106,3 +106,34 @@ fn scaler_climbs_a_vertical_wall_from_hold_to_hold_its_grippers_through_the_bus(
         .collect();
     assert_eq!(order, expected);
 }
+
+#[test]
+fn scaler_climbs_an_80_degree_slab_from_hold_to_hold() {
+    // worlds/scenarios/scaler_climb_slab.toml, one round (each limb one hold up, 8 cm up
+    // the slab) to keep the suite lean: the body follows the slab's face (up it, not
+    // straight up away from it), every limb lets go and grasps its next hold, none fails.
+    // Measured: 0.078 m of 0.079 m planned, the body 0.4 mm off its start's distance from
+    // the face, 8 grasps, forces 2.7 % off the plan (median; 6.4 % at the 90th pct); 28 s
+    // of the suite.
+    let mut loaded = sim::Loaded::load(common::root().join("worlds/scenarios/scaler_climb_slab.toml")).unwrap();
+    let worlds::Task::Climb(task) = &mut loaded.scenario.task else { panic!("a climb") };
+    task.height = 0.08;
+    task.min_climb = 0.06;
+    task.posture.insert("rounds".into(), toml::Value::Integer(1));
+    let setup = Setup::plan(loaded).unwrap();
+    let face = setup.world.walls[0].face().unwrap();
+    assert!((face.normal.z.asin().to_degrees() - 10.0).abs() < 1e-3, "an 80° slab: {:?}", face.normal);
+    let result = sim::run(&setup, &Default::default()).unwrap();
+    assert!(result.outcome.success, "{}", result.outcome.reason);
+    let m = result.climb.as_ref().unwrap();
+    let moved = nalgebra::Vector3::from(result.body_end.position) - nalgebra::Vector3::from(result.body_start);
+    println!("climbed {:.4} m of {:.4} m; moved {moved:.4?} m, {:.4} m off the slab's face; forces vs plan {:.2} % / {:.2} %", m.height_climbed, m.planned_climb, moved.dot(&face.normal), m.force_error_median * 100.0, m.force_error_p90 * 100.0);
+    assert_eq!((m.rounds_done, m.rounds_planned), (1, 1));
+    assert!(m.height_climbed >= m.planned_climb - 0.01 && m.planned_climb > 0.07, "climbed {:.4} m of {:.4}", m.height_climbed, m.planned_climb);
+    assert!(moved.dot(&face.normal).abs() < 0.01, "left the slab's face by {:.4} m", moved.dot(&face.normal));
+    assert!(m.force_error_median < 0.05 && m.peak_torque_ratio < 1.0);
+    let grasps = result.grasps.as_ref().unwrap();
+    for g in &grasps.grippers {
+        assert!(g.grasps == 2 && g.failures == 0 && g.missed == 0, "{g:?}");
+    }
+}

@@ -91,12 +91,20 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
         return Err(err("task.order", "must list exactly the legs with a foothold in [stance.feet]".into()));
     }
     let nominal = start.contacts.iter().map(|c| start.body.inverse() * c.point).collect();
-    // Up by `height` (world z), along the body's x by `goal_x`, turned by the yaw.
-    let goal_body = Translation3::new(0.0, 0.0, task.height)
-        * start.body
-        * Isometry3::from_parts(Translation3::new(task.goal_x, 0.0, 0.0), UnitQuaternion::from_euler_angles(0.0, 0.0, task.goal_yaw_deg.to_radians()));
     // A stance on holds climbs from hold to hold; else on the walls' faces.
     let on_holds = stance.footholds.iter().flatten().any(|f| f.hold.is_some());
+    // Up by `height` (world z): straight up between walls, up its face on a wall of
+    // holds (a slab leans back); along the body's x by `goal_x`, turned by the yaw.
+    let up = stance
+        .footholds
+        .iter()
+        .flatten()
+        .find_map(|f| f.hold)
+        .and_then(|h| world.walls[world.wall_index(&world.holds[h].wall)?].face())
+        .map_or(nalgebra::Vector3::z(), |face| face.v / face.v.z);
+    let goal_body = Translation3::from(up * task.height)
+        * start.body
+        * Isometry3::from_parts(Translation3::new(task.goal_x, 0.0, 0.0), UnitQuaternion::from_euler_angles(0.0, 0.0, task.goal_yaw_deg.to_radians()));
     let (regions, holds) = if on_holds {
         if let Some((li, _)) = stance.footholds.iter().enumerate().find(|(_, f)| f.as_ref().is_some_and(|f| f.hold.is_none())) {
             return Err(err(&format!("stance.feet.{}", robot.legs[li].name), "a climb on holds starts with every foot on a hold".into()));
