@@ -243,6 +243,9 @@ fn a_robot_that_cannot_be_is_exit_2_naming_the_element() {
 fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
     let dir = common::scratch("cli-ranges");
     let climb = std::fs::read_to_string(common::root().join("worlds/scenarios/climb_parallel.toml")).unwrap().replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display()));
+    let hold_climb = std::fs::read_to_string(common::root().join("worlds/scenarios/scaler_climb.toml"))
+        .unwrap()
+        .replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display()));
     let cases = [
         (scenario_copy(&dir, "g.toml", |t| t + "\n[physics]\ngravity = -9.81\n"), "physics.gravity"),
         (climb.replace("min_normal_force = 15.0", "min_normal_force = -1.0"), "stance.force_plan.min_normal_force"),
@@ -262,6 +265,10 @@ fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
         (scenario_copy(&dir, "s3.toml", |t| t.replacen("LF = { wall = \"left\", x = 0.28, z = -0.12 }", "LF = { hold = \"nowhere\" }", 1)), "stance.feet.LF.hold"),
         (scenario_copy(&dir, "s4.toml", |t| t.replacen("LF = { wall = \"left\",", "LF = { hold = \"h\", wall = \"left\",", 1)), "stance.feet.LF.hold"),
         (scenario_copy(&dir, "g1.toml", |t| t + "\n[grasping]\nreach = 0.0\n"), "grasping"),
+        // A climb on holds: a grasp phase shorter than the finger's ramp and the closing
+        // time, a negative admittance damping.
+        (hold_climb.replace("admittance = 1000.0", "admittance = 1000.0\ngrasp = 0.2"), "task.gait.grasp"),
+        (hold_climb.replace("admittance = 1000.0", "admittance = -1.0"), "task.gait.admittance"),
     ];
     for (k, (text_or_path, field)) in cases.into_iter().enumerate() {
         let path = if text_or_path.ends_with(".toml") {

@@ -489,4 +489,7 @@ fn a_gripper_must_end_its_limb_and_carry_its_finger() {
     assert!(e.contains("grippers[0].approach"), "{e}");
     let e = load("leg = \"RF\"\nfinger", "leg = \"LF\"\nfinger");
     assert!(e.contains("grippers[1].leg") && e.contains("has a gripper already"), "{e}");
+    assert_eq!(g.pull_off, 40.0, "SCALER's gripper pinches its hold");
+    let e = load("pull_off = 40.0", "pull_off = -1.0");
+    assert!(e.contains("grippers[0].pull_off") && e.contains(">= 0"), "{e}");
 }
