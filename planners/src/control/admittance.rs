@@ -85,3 +85,53 @@ impl Admittance {
         self.offsets[leg] = Vector3::zeros();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scaler() -> RobotModel {
+        RobotModel::load(std::path::Path::new(robots::ROBOTS_DIR).join("scaler/climbing.toml")).unwrap()
+    }
+
+    #[test]
+    fn a_wrist_sensors_reading_is_turned_into_the_holds_force_on_the_gripper() {
+        // SCALER (climbing) with its limbs at rest, the body rolled 90° as on its wall: a
+        // hold's force F on LF's gripper reads, in the wrist sensor's frame, R⁻¹(F − m g ẑ)
+        // (R the sensor frame's turn in the world, m what it carries); sensed back, F.
+        let r = scaler();
+        let imu = UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.0, 0.3);
+        let mut present = vec![None; r.joints.len()];
+        for l in &r.legs {
+            for (&j, q) in l.joints.iter().zip(&l.rest) {
+                present[j] = Some(*q);
+            }
+        }
+        let mut a = Admittance::new(&r, 1000.0, 0.01);
+        let lf = r.legs.iter().position(|l| l.name == "LF").unwrap();
+        let (sensor, in_foot, carried) = r.wrist_sensor(lf).unwrap();
+        assert!(carried > 0.1 && r.ft_sensors[sensor].name == "LF_wrist", "{carried} kg on {}", r.ft_sensors[sensor].name);
+        let foot = r.legs[lf].kinematics.frames(&r.legs[lf].rest).foot_link.rotation;
+        let rot = imu * foot * UnitQuaternion::from_rotation_matrix(&in_foot);
+        let f = Vector3::new(3.0, 25.0, 14.0);
+        let mut forces = vec![[0.0; 3]; r.ft_sensors.len()];
+        forces[sensor] = (rot.inverse() * (f - Vector3::new(0.0, 0.0, carried * 9.81))).into();
+        a.sense(&r, &imu, &present, &forces, 9.81);
+        assert!((a.measured[lf].unwrap() - f).norm() < 1e-9, "{:?}", a.measured[lf]);
+        // Eq 3.1 with M_d = K_d = 0: the correction moves at (f_meas − F_ref) / D_d ...
+        let reference = f - Vector3::new(0.0, 2.0, 0.0);
+        let x = a.track(lf, &reference, 0.01);
+        assert!((x - Vector3::new(0.0, 2.0, 0.0) * (0.01 / 1000.0)).norm() < 1e-15, "{x:?}");
+        // ... and stops at its limit; a release forgets it.
+        for _ in 0..100_000 {
+            a.track(lf, &reference, 0.01);
+        }
+        assert!((a.offsets[lf].norm() - 0.01).abs() < 1e-12 && a.offsets[lf].y > 0.0);
+        a.reset(lf);
+        assert_eq!(a.offsets[lf], Vector3::zeros());
+        // Off, it does nothing.
+        let mut off = Admittance::new(&r, 0.0, 0.01);
+        off.measured[lf] = Some(f);
+        assert_eq!(off.track(lf, &reference, 0.01), Vector3::zeros());
+    }
+}
