@@ -137,35 +137,23 @@ impl crate::RobotModel {
     }
 }
 
-/// The rotation of link `link`'s frame in link `foot`'s, if `link` is `foot` or hangs
-/// from it, or carries it, through fixed joints only.
+
+/// The rotation of link `link`'s frame in link `foot`'s, if one hangs from the other
+/// through fixed joints only (or they are the same link).
 fn fixed_rotation(robot: &crate::RobotModel, foot: &str, link: &str) -> Option<nalgebra::Rotation3<f64>> {
-    let joint_to = |child: &str| robot.urdf.joints.iter().find(|j| j.child.link == child);
-    let origin = |j: &urdf_rs::Joint| {
-        let [r, p, y] = j.origin.rpy.0;
-        nalgebra::Rotation3::from_euler_angles(r, p, y)
-    };
-    // Up from the sensor's link to the foot's: sensor in foot = Π origins.
+    fixed_below(robot, link, foot).or_else(|| fixed_below(robot, foot, link).map(|r| r.inverse()))
+}
+
+/// The rotation of link `child`'s frame in its ancestor `ancestor`'s, up through fixed
+/// joints only; `None` if a moving joint (or the root) comes first.
+fn fixed_below(robot: &crate::RobotModel, child: &str, ancestor: &str) -> Option<nalgebra::Rotation3<f64>> {
     let mut r = nalgebra::Rotation3::identity();
-    let mut at = link.to_string();
-    while at != foot {
-        let j = joint_to(&at)?;
-        if !matches!(j.joint_type, urdf_rs::JointType::Fixed) {
-            // Or the other way: the foot below the sensor.
-            let mut r = nalgebra::Rotation3::identity();
-            let mut at = foot.to_string();
-            while at != link {
-                let j = joint_to(&at)?;
-                if !matches!(j.joint_type, urdf_rs::JointType::Fixed) {
-                    return None;
-                }
-                r = origin(j) * r;
-                at = j.parent.link.clone();
-            }
-            return Some(r.inverse());
-        }
-        r = origin(j) * r;
-        at = j.parent.link.clone();
+    let mut at = child;
+    while at != ancestor {
+        let j = robot.urdf.joints.iter().find(|j| j.child.link == at).filter(|j| matches!(j.joint_type, urdf_rs::JointType::Fixed))?;
+        let [roll, pitch, yaw] = j.origin.rpy.0;
+        r = nalgebra::Rotation3::from_euler_angles(roll, pitch, yaw) * r;
+        at = &j.parent.link;
     }
     Some(r)
 }

@@ -60,13 +60,6 @@ impl Default for GaitSettings {
     }
 }
 
-impl GaitSettings {
-    /// Time one leg's move takes, s (a gripper's release and grasp not counted).
-    pub fn leg_time(&self) -> f64 {
-        self.unload + self.lift + self.swing + self.place + self.load + self.push + self.settle
-    }
-}
-
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PhaseKind {

@@ -52,12 +52,14 @@ impl<'a> Climb<'a> {
         // Replaced by the stance controller's when the climber takes over.
         let servos = ServoGroup::new(robot).with_watch(super::hold::watch(scenario));
         let start = scenario.settle_time() + HOLD_BEFORE;
+        // On holds, the climber controls squared grippers, as they were planned.
+        let squared = plan.on_holds.then(|| robot.squaring_grippers());
         Climb {
             plan,
             legs: robot.legs.iter().map(|l| l.name.clone()).collect(),
             start_height: stance.body_pose.translation.z,
             stance: super::hold::stance_controller(robot, scenario, stance),
-            climber: ClimbController::new(&if plan.on_holds { robot.squaring_grippers() } else { robot.clone() }, plan.schedule.clone(), plan.gait, start, servos, stance.q_push.clone()),
+            climber: ClimbController::new(squared.as_ref().unwrap_or(robot), plan.schedule.clone(), plan.gait, start, servos, stance.q_push.clone()),
             instants: Vec::new(),
             next_phase: 0,
             stance_forces: super::hold::stance_forces(world, stance),
