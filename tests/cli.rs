@@ -269,6 +269,9 @@ fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
         // time, a negative admittance damping.
         (hold_climb.replace("admittance = 1000.0", "admittance = 1000.0\ngrasp = 0.2"), "task.gait.grasp"),
         (hold_climb.replace("admittance = 1000.0", "admittance = -1.0"), "task.gait.admittance"),
+        (climb.replace("[task.posture]", "[task.gait]\nadmittance_limit = 0.0\n\n[task.posture]"), "task.gait.admittance_limit"),
+        (climb.replace("rounds = 6", "rounds = 6\nhold_margin = -0.01"), "task.posture.hold_margin"),
+        (climb.replace("rounds = 6", "rounds = 6\nw_goal_body = nan"), "task.posture.w_goal_body"),
     ];
     for (k, (text_or_path, field)) in cases.into_iter().enumerate() {
         let path = if text_or_path.ends_with(".toml") {

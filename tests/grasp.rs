@@ -96,9 +96,8 @@ fn a_gripper_grasps_its_hold_carries_what_its_servos_hold_and_lets_go_under_the_
     assert_eq!(failed.len(), 1);
     let GraspEventKind::Failed { hold, shear, normal: pressing, limit: l2, reason } = failed[0].kind.clone() else { unreachable!() };
     assert!(hold == "h" && l2 == limit && failed[0].time > 0.6);
-    let sheared = reason.contains("sheared off") && shear > limit + 0.9 * pressing.max(0.0);
-    let pulled = reason.contains("pulled off") && -pressing > 40.0;
-    assert!(sheared || pulled, "{reason}");
+    // (A shear-only gripper would shear off: the pinch's 40 N pull is what goes first.)
+    assert!(reason.contains("pulled off") && -pressing > 40.0 && shear < limit, "{reason}");
     assert!(!result.outcome.success && result.outcome.reason.starts_with("GraspFailure") && result.outcome.reason.contains("gripper LF on hold h"), "{}", result.outcome.reason);
     let m = &grasps.grippers[g];
     assert!(m.grasps == 1 && m.failures == 1 && m.peak_utilization >= 1.0);

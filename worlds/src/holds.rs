@@ -281,7 +281,15 @@ mod tests {
             let back = centre + axes * Vector3::new(a * half[0], b * half[1], -half[2]);
             assert!(face.coordinates(&back).2 <= 1e-12, "the back stands off the wall at {back:?}");
         }
-        assert!(wall("[[holds]]\nwall = \"climb\"\nu = 0.0\nv = 1.0\nsize = [0.08, 0.06, 0.01]\ntilt_deg = 40.0\nmu = 0.9\n").unwrap_err().to_string().contains("tilt_deg"));
+        let e = wall("[[holds]]\nwall = \"climb\"\nu = 0.0\nv = 1.0\nsize = [0.08, 0.06, 0.01]\ntilt_deg = 40.0\nmu = 0.9\n").unwrap_err().to_string();
+        assert!(e.contains("w.toml") && e.contains("holds[0] (hold0).tilt_deg"), "{e}");
+        let field = |tilt: &str, size: &str| wall(&format!("[hold_field]\nwall = \"climb\"\nu = [-0.4, 0.4]\nv = [0.2, 1.8]\ndensity = 5.0\nsize = {size}\nmu = [0.5, 1.0]\ntilt_deg = {tilt}\n"));
+        let e = field("[20.0, 10.0]", "[[0.04, 0.03, 0.03], [0.1, 0.06, 0.05]]").unwrap_err().to_string();
+        assert!(e.contains("hold_field.tilt_deg"), "{e}");
+        let e = field("[0.0, 50.0]", "[[0.04, 0.03, 0.01], [0.1, 0.06, 0.05]]").unwrap_err().to_string();
+        assert!(e.contains("hold_field.size"), "{e}");
+        let tilted = field("[10.0, 30.0]", "[[0.04, 0.03, 0.03], [0.1, 0.06, 0.05]]").unwrap();
+        assert!(tilted.holds.iter().all(|h| (10.0..=30.0).contains(&h.tilt_deg)), "the field draws its tilts in range");
     }
 
     #[test]

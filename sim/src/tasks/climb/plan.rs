@@ -77,6 +77,11 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
         return Err(err("task.posture.rounds", format!("{} rounds is more than the {MAX_ROUNDS} a plan may have", posture_settings.rounds)));
     }
     check_gait(&gait).map_err(|(field, message)| err(&format!("task.gait.{field}"), message))?;
+    for (field, v, what) in [("hold_margin", posture_settings.hold_margin, "a margin, m"), ("w_goal_body", posture_settings.w_goal_body, "a weight")] {
+        if !(v >= 0.0 && v.is_finite()) {
+            return Err(err(&format!("task.posture.{field}"), format!("{v}: {what} must be >= 0")));
+        }
+    }
     let legs: Vec<&str> = robot.legs.iter().map(|l| l.name.as_str()).collect();
     let mut order = Vec::new();
     for name in &task.order {
