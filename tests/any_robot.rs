@@ -649,7 +649,8 @@ fn hexapod_with_a_gripper(dir: &Path) -> PathBuf {
     let shear = Path::new(robots::ROBOTS_DIR).join("scaler/grasp_shear.csv");
     let toml = std::fs::read_to_string(&path).unwrap()
         + "[servo_models.finger]\nlaw = { stiffness = 2000.0, damping = 20.0, torque_limit = 20.0 }\n\n[joints.LF_finger]\nservo = \"finger\"\nids = [200]\ntorque_limit = 20.0\nlimits = [0.0, 0.03]\n\n"
-        + &format!("[[grippers]]\nleg = \"LF\"\nfinger = \"LF_finger\"\nclosed = 0.0\nopen = 0.03\nshear_data = {:?}\napproach = [1.0, 0.0, 0.0]\nacross = [0.0, 1.0, 0.0]\n", shear.display().to_string());
+        + &format!("[[grippers]]\nleg = \"LF\"\nfinger = \"LF_finger\"\nclosed = 0.0\nopen = 0.03\nshear_data = {:?}\napproach = [1.0, 0.0, 0.0]\nacross = [0.0, 1.0, 0.0]\n", shear.display().to_string())
+        + "\n[[ft_sensors]]\nname = \"LF_wrist\"\nlink = \"LF_wrist_yaw\"\n";
     std::fs::write(&path, toml).unwrap();
     path
 }
@@ -660,7 +661,9 @@ fn a_generated_hexapod_braces_with_one_gripper_grasping_a_hold() {
     // the buses, its LF gripper squared on a hold where SiLVIA's LF foot stands and
     // grasping it; the grasp's force is what LF's six servos hold (statics, eq 4.3).
     // Measured: grasped at 0.301 s, no failure; pressing 91 N, the grasp's force and the
-    // servos' 0.45 % apart (asserted 5 %); 5.5 s of the suite.
+    // servos' 0.45 % apart (asserted 5 %); its wrist sensor's reading, turned into the
+    // world as the climb controller's admittance does, equal to the grasp's force to the
+    // printed digits (asserted 2 %); 5.5 s of the suite.
     let dir = common::scratch("hexapod-gripper");
     let robot = hexapod_with_a_gripper(&dir);
     let base = std::fs::read_to_string(common::root().join("worlds/worlds/parallel_walls.toml")).unwrap();
@@ -696,4 +699,14 @@ fn a_generated_hexapod_braces_with_one_gripper_grasping_a_hold() {
     let off = (f - f_servos).norm() / f.norm();
     println!("grasp {f:.3?} N, from LF's servos {f_servos:.3?} N: {:.2} % apart", off * 100.0);
     assert!(f.y < -5.0 && off < 0.05, "grasp {f:?} vs servos {f_servos:?}");
+    // The controller's view of the grasp (the admittance's, eq 3.1): the wrist sensor's
+    // reading turned into the world by the IMU and LF's joint angles, less what the
+    // sensor carries, is the grasp's force.
+    let mut adm = planners::control::admittance::Admittance::new(r, 1000.0, 0.01);
+    let present: Vec<Option<f64>> = run.servos().iter().map(|s| Some(s.position)).collect();
+    let forces: Vec<[f64; 3]> = run.readings().force_torque.iter().map(|w| w.force).collect();
+    adm.sense(r, &run.readings().imu, &present, &forces, setup.scenario.physics.gravity);
+    let sensed = adm.measured[lf].unwrap();
+    println!("the wrist sensor's reading as the controller turns it: {sensed:.3?} N");
+    assert!((sensed - f).norm() < 0.02 * f.norm(), "sensed {sensed:?} vs grasp {f:?}");
 }
