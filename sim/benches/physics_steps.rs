@@ -58,6 +58,18 @@ fn main() {
     flexible.scenario.physics.link_compliance = true;
     let flexible = Setup::plan(sim::Loaded::from_scenario(flexible.scenario).unwrap()).unwrap();
     let flex = measure(&flexible, steps);
+    let mut limbs = setup.loaded();
+    limbs.scenario.physics.articulation = worlds::Articulation::Limbs;
+    let limbs = Setup::plan(limbs).unwrap();
+    let per_limb = measure(&limbs, steps);
+    println!(
+        "  one multibody per limb (articulation = limbs): {:8.0} steps/s full loop ({:5.1}x real time), {:8.0} steps/s physics only ({:5.1}x): {:.2}x the one-multibody robot's speed",
+        per_limb.full_steps_per_s,
+        per_limb.full_steps_per_s * dt,
+        per_limb.physics_steps_per_s,
+        per_limb.physics_steps_per_s * dt,
+        per_limb.physics_steps_per_s / ours.physics_steps_per_s
+    );
     println!("braced SiLVIA, dt = {} ms, {} steps, single thread", dt * 1e3, steps);
     println!(
         "  chimney settings ({} substep, friction_in_bias_pass={}): {:8.0} steps/s full loop ({:5.1}x real time), {:8.0} steps/s physics only ({:5.1}x)",

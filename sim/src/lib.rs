@@ -10,6 +10,7 @@
 
 #![allow(clippy::needless_range_loop, clippy::type_complexity)]
 
+pub mod articulation;
 pub mod batch;
 pub mod cli;
 pub mod control;
@@ -22,6 +23,7 @@ pub mod hand;
 pub mod hardware;
 pub mod imu;
 pub mod linkages;
+pub mod mounts;
 pub mod loaded;
 pub mod metrics;
 pub mod observers;

@@ -97,9 +97,14 @@ pub fn couple_mimics(urdf: &urdf_rs::Robot, multibody_joints: &mut MultibodyJoin
     for j in urdf.joints.iter().filter(|j| j.mimic.is_some()) {
         let m = j.mimic.as_ref().expect("filtered");
         let (follower, master) = (handle(&j.name)?, handle(&m.joint)?);
-        let link_of = |h: &JointHandle, set: &MultibodyJointSet| set.get(h.handle).map(|(_, id)| id);
-        let (Some(l2), Some(l1)) = (link_of(&follower, multibody_joints), link_of(&master, multibody_joints)) else { continue };
-        let Some((mb, _)) = multibody_joints.get_mut(master.handle) else { continue };
+        let (fh, mh) = (follower.handle, master.handle);
+        let mb_of = |b: RigidBodyHandle| multibody_joints.rigid_body_link(b).map(|id| id.multibody);
+        if mb_of(follower.body) != mb_of(master.body) {
+            return Err(SimError::Urdf { path: urdf.name.clone().into(), message: format!("mimic joint `{}` and its master `{}` are in different multibodies (with [physics] articulation = \"limbs\", a mimic must couple joints of one limb)", j.name, m.joint) });
+        }
+        let link_of = |h: MultibodyJointHandle, set: &MultibodyJointSet| set.get(h).map(|(_, id)| id);
+        let (Some(l2), Some(l1)) = (link_of(fh, multibody_joints), link_of(mh, multibody_joints)) else { continue };
+        let Some((mb, _)) = multibody_joints.get_mut(mh) else { continue };
         mb.add_dof_coupling(rapier3d::dynamics::MultibodyDofCoupling {
             link1: l1,
             dof1: 0,

@@ -119,6 +119,11 @@ pub struct Physics {
     mimics: Vec<(JointHandle, usize, f64, f64)>,
     /// Rest coordinates of the body's free joint (the pose a holding hand keeps).
     hold_rest: Option<[f32; 6]>,
+    /// With `articulation = "limbs"`: the body's start pose (the pose a holding hand
+    /// keeps) and the hand's joint to the world while it holds.
+    hand: Option<(Pose, Option<ImpulseJointHandle>)>,
+    /// With `articulation = "limbs"`: each limb's mount's fixed joint to the body.
+    pub mounts: Vec<ImpulseJointHandle>,
     /// Simulated time, s (`steps · dt`, in f64).
     pub time: f64,
     dt: f64,
@@ -205,9 +210,16 @@ impl Physics {
             shift: to_pose(body_pose),
             ..Default::default()
         };
-        let (urdf, springs) = crate::structure::flexed_urdf(robot);
-        let urdf_robot = UrdfRobot::from_robot(&urdf, options_urdf, robot.urdf_path.parent().unwrap_or(std::path::Path::new(".")));
+        let (mut urdf, springs) = crate::structure::flexed_urdf(robot);
+        let limbs = settings.articulation == worlds::Articulation::Limbs && !options.fixed_base;
+        let mount_joints = if limbs { crate::mounts::add_mounts(robot, &mut urdf) } else { Vec::new() };
+        let mut urdf_robot = UrdfRobot::from_robot(&urdf, options_urdf, robot.urdf_path.parent().unwrap_or(std::path::Path::new(".")));
         let link_index: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
+        let urdf_err = |message: String| SimError::Urdf { path: robot.urdf_path.clone(), message };
+        let body_urdf = urdf.links.iter().position(|l| l.name == robot.body_link).expect("validated");
+        let body_k = link_index.iter().position(|i| *i == body_urdf).ok_or_else(|| urdf_err(format!("body link `{}` was dropped by the loader", robot.body_link)))?;
+        let mount_index: Vec<usize> = mount_joints.iter().map(|n| urdf.joints.iter().position(|u| u.name == *n).expect("added")).collect();
+        let taken = crate::articulation::take_mount_joints(&mut urdf_robot, &mount_index);
         let joint_index: Vec<usize> = urdf_robot.joints.iter().map(|j| j.urdf_joint_index).collect();
         let mut multibody_joints = MultibodyJointSet::new();
         let handles = urdf_robot.insert_using_multibody_joints(
@@ -216,20 +228,19 @@ impl Physics {
             &mut multibody_joints,
             UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
         );
-        let urdf_err = |message: String| SimError::Urdf { path: robot.urdf_path.clone(), message };
-        let body_urdf = urdf.links.iter().position(|l| l.name == robot.body_link).expect("validated");
-        let body = link_index
-            .iter()
-            .position(|i| *i == body_urdf)
-            .map(|k| handles.links[k].body)
-            .ok_or_else(|| urdf_err(format!("body link `{}` was dropped by the loader", robot.body_link)))?;
+        let body = handles.links[body_k].body;
+        let axis_of = |ui: usize| if urdf.joints[ui].joint_type == urdf_rs::JointType::Prismatic { 0 } else { 3 };
+        let mut impulse_joints = ImpulseJointSet::new();
+        let mounts: Vec<ImpulseJointHandle> = taken
+            .into_iter()
+            .map(|j| impulse_joints.insert(handles.links[j.link1].body, handles.links[j.link2].body, crate::articulation::mount_data(j.joint), true))
+            .collect();
         let joint_handle = |name: &str| -> Result<JointHandle, SimError> {
             let ui = urdf.joints.iter().position(|u| u.name == name).expect("validated");
             let k = joint_index.iter().position(|i| *i == ui).ok_or_else(|| urdf_err(format!("joint `{name}` was dropped by the loader")))?;
             let h = &handles.joints[k];
             let handle = h.joint.ok_or_else(|| urdf_err(format!("joint `{name}` is not a multibody joint")))?;
-            let axis = if urdf.joints[ui].joint_type == urdf_rs::JointType::Prismatic { 0 } else { 3 };
-            Ok(JointHandle { handle, body: h.link2, axis })
+            Ok(JointHandle { handle, body: h.link2, axis: axis_of(ui) })
         };
         let joints = robot.joints.iter().map(|j| joint_handle(&j.name)).collect::<Result<Vec<_>, _>>()?;
         let flexures = springs.iter().map(|s| joint_handle(&s.joint)).collect::<Result<Vec<_>, _>>()?;
@@ -288,7 +299,7 @@ impl Physics {
             narrow_phase: NarrowPhase::new(),
             bodies,
             colliders,
-            impulse_joints: ImpulseJointSet::new(),
+            impulse_joints,
             multibody_joints,
             soft_bodies: SoftBodySet::new(),
             ccd: CCDSolver::new(),
@@ -304,6 +315,8 @@ impl Physics {
             pins: Vec::new(),
             mimics,
             hold_rest: None,
+            hand: None,
+            mounts,
             time: 0.0,
             dt: settings.dt,
             steps: 0,
@@ -314,14 +327,18 @@ impl Physics {
             let body_of = |name: &str| link_names.iter().position(|n| n == name).map(|k| links[k]);
             crate::linkages::close_loops(robot, bodies, impulse_joints, &body_of)?;
         }
-        if !options.fixed_base {
-            let (mb, _) = physics.multibody_joints.get(physics.joints[0].handle).expect("robot multibody");
+        if limbs {
+            physics.hand = Some((*physics.bodies[body].position(), None));
+        } else if !options.fixed_base {
+            let (mb, _) = physics.multibody_joints.get(physics.robot_multibody()).expect("robot multibody");
             let c = mb.root().joint().coords();
             physics.hold_rest = Some([c[0], c[1], c[2], c[3], c[4], c[5]]);
         }
         // No hidden damping: the servo's back-EMF term is the joints' only damping.
-        if let Some((mb, _)) = physics.multibody_joints.get_mut(physics.joints[0].handle) {
-            mb.damping_mut().fill(0.0);
+        for m in physics.multibodies() {
+            if let Some(mb) = physics.multibody_joints.get_multibody_mut(m) {
+                mb.damping_mut().fill(0.0);
+            }
         }
         // Each flexure: its spring about its straight rest, and its damping.
         for (h, s) in physics.flexures.iter().zip(&springs) {
@@ -335,25 +352,59 @@ impl Physics {
         Ok(physics)
     }
 
+    /// The multibody of the robot's first multibody joint (with `articulation = "robot"`,
+    /// the robot's one multibody).
+    fn robot_multibody(&self) -> MultibodyJointHandle {
+        self.joints.first().map_or(MultibodyJointHandle(self.body.0), |j| j.handle)
+    }
+
+    /// The robot's multibodies (one, or one per limb), each once, in link order.
+    fn multibodies(&self) -> Vec<MultibodyIndex> {
+        let mut out: Vec<MultibodyIndex> = Vec::new();
+        for h in &self.links {
+            if let Some(id) = self.multibody_joints.rigid_body_link(*h) {
+                if !out.contains(&id.multibody) {
+                    out.push(id.multibody);
+                }
+            }
+        }
+        out
+    }
+
     /// Puts the joints at `q` (rad) and updates the link poses; velocities unchanged.
     pub fn set_joint_positions(&mut self, q: &[f64]) {
-        let Some((mb, _)) = self.multibody_joints.get_mut(self.joints[0].handle) else { return };
-        let mut disp = vec![0.0f32; mb.ndofs()];
         let mut targets: Vec<(JointHandle, f64)> = self.joints.iter().copied().zip(q.iter().copied()).collect();
         for leg in &self.closed_legs {
             targets.extend(leg.passive_positions(q).unwrap_or_default());
         }
         targets.extend(self.mimics.iter().map(|(h, m, a, b)| (*h, a * q[*m] + b)));
-        for (jh, qi) in targets.iter().map(|(h, v)| (h, v)) {
+        // Each multibody's displacements: its joints', and for a limb's, its root's from
+        // the hip's coordinate (the body's multibody first, in link order).
+        let multibodies = self.multibodies();
+        let mut disps: Vec<Vec<f32>> = multibodies.iter().map(|m| vec![0.0f32; self.multibody_joints.get_multibody(*m).map_or(0, |mb| mb.ndofs())]).collect();
+        for (jh, qi) in &targets {
             let Some((mb, link_id)) = self.multibody_joints.get(jh.handle) else { continue };
             let link = mb.link(link_id).expect("link of its own multibody");
+            let Some(m) = self.multibody_joints.rigid_body_link(jh.body).map(|id| id.multibody) else { continue };
+            let Some(k) = multibodies.iter().position(|x| *x == m) else { continue };
             let current = link.joint().coords()[jh.axis];
-            disp[link.assembly_id()] = *qi as f32 - current;
+            disps[k][link.assembly_id()] = *qi as f32 - current;
         }
-        let (mb, _) = self.multibody_joints.get_mut(self.joints[0].handle).expect("checked above");
-        mb.apply_displacements(&disp);
-        mb.forward_kinematics(&self.bodies, true);
-        mb.update_rigid_bodies(&mut self.bodies, true);
+        for (k, m) in multibodies.iter().enumerate() {
+            // A limb's root, its mount: posed from the body (posed already, multibodies
+            // being in link order).
+            let root = self.multibody_joints.get_multibody(*m).expect("listed").root().rigid_body_handle();
+            if let Some(j) = self.mounts.iter().filter_map(|h| self.impulse_joints.get(*h)).find(|j| j.body2() == root) {
+                let to = crate::articulation::child_pose(self.bodies[j.body1()].position(), &j.data);
+                let mb = self.multibody_joints.get_multibody(*m).expect("listed");
+                let d = crate::articulation::free_displacement(mb.root().local_to_world(), &to);
+                disps[k][..6].copy_from_slice(&d);
+            }
+            let mb = self.multibody_joints.get_multibody_mut(*m).expect("listed");
+            mb.apply_displacements(&disps[k]);
+            mb.forward_kinematics(&self.bodies, true);
+            mb.update_rigid_bodies(&mut self.bodies, true);
+        }
     }
 
     /// Joint position (rad) and speed (rad/s) of every actuated joint.
@@ -386,17 +437,40 @@ impl Physics {
     /// damped for `mass` kg and `inertia` kg·m². Zero stiffness lets go. (Section 4.2:
     /// "a human is holding the robot body while its limbs stretch out", then releases it.)
     pub fn hold_body(&mut self, linear: f64, angular: f64, mass: f64, inertia: f64) {
+        let (cl, ca) = (2.0 * (linear * mass).sqrt(), 2.0 * (angular * inertia).sqrt());
+        if let Some((start, joint)) = self.hand.as_mut() {
+            // A joint from the world at the start pose, its six axes motors.
+            if let Some(h) = joint.take() {
+                self.impulse_joints.remove(h, true);
+            }
+            if linear > 0.0 || angular > 0.0 {
+                let mut data = GenericJointBuilder::new(JointAxesMask::empty()).local_frame1(*start).contacts_enabled(false).build();
+                for (a, axis) in [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ, JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ].into_iter().enumerate() {
+                    let (k, c) = if a < 3 { (linear, cl) } else { (angular, ca) };
+                    data.set_motor_model(axis, MotorModel::ForceBased);
+                    data.set_motor(axis, 0.0, 0.0, k as f32, c as f32);
+                }
+                *joint = Some(self.impulse_joints.insert(self.world_body, self.body, data, true));
+            }
+            return;
+        }
         let Some(rest) = self.hold_rest else { return };
-        let Some((mb, _)) = self.multibody_joints.get_mut(self.joints[0].handle) else { return };
+        let h = self.robot_multibody();
+        let Some((mb, _)) = self.multibody_joints.get_mut(h) else { return };
         let root = mb.root_mut();
         for a in 0..6 {
             let k = if a < 3 { linear } else { angular };
             root.joint.set_spring(a, k as f32, rest[a]);
         }
-        let (cl, ca) = (2.0 * (linear * mass).sqrt(), 2.0 * (angular * inertia).sqrt());
         for a in 0..6 {
             mb.damping_mut()[a] = if a < 3 { cl } else { ca } as f32;
         }
+    }
+
+    /// How far each limb mount's fixed joint to the body has come apart (`articulation =
+    /// "limbs"`): distance (m) and angle (rad) between its two frames.
+    pub fn mount_errors(&self) -> Vec<(f64, f64)> {
+        self.mounts.iter().filter_map(|h| self.impulse_joints.get(*h)).map(|j| crate::articulation::joint_error(&self.bodies, j)).collect()
     }
 
     /// Advances by one time step with gravity scaled by `gravity_scale`.

@@ -481,6 +481,27 @@ pub struct PhysicsSettings {
     /// flexure is a degree of freedom more for the physics (SiLVIA: 30 instead of 18).
     #[serde(default)]
     pub link_compliance: bool,
+    /// How rapier articulates the robot: `robot` (the default), one multibody for the
+    /// whole robot, its body the free root; `limbs`, one multibody per leg, rooted at a
+    /// small mount held to the body by a fixed impulse joint (sim::mounts). Rapier's
+    /// dense mass matrix costs each link the square of its multibody's coordinates, so
+    /// `limbs` steps SiLVIA's brace 1.8x as fast and SCALER's climb 2x; but the mounts'
+    /// joints are solved with the contacts, not exactly: forces 1-3 % off `robot`'s on
+    /// SiLVIA, and a light robot's feet slide while it loads (PhantomX: a foot 35 % off
+    /// the compliance model; issue 19's note). For sweeps where that is good enough.
+    #[serde(default)]
+    pub articulation: Articulation,
+}
+
+/// How rapier articulates the robot (`[physics] articulation`).
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Articulation {
+    /// One multibody for the whole robot.
+    #[default]
+    Robot,
+    /// One multibody per leg, each held to the body at its first joint's mount.
+    Limbs,
 }
 
 impl Default for PhysicsSettings {
@@ -496,6 +517,7 @@ impl Default for PhysicsSettings {
             max_speed: default_max_speed(),
             backlash: true,
             link_compliance: false,
+            articulation: Articulation::Robot,
         }
     }
 }
