@@ -248,6 +248,7 @@ fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
         .replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display()));
     let cases = [
         (scenario_copy(&dir, "g.toml", |t| t + "\n[physics]\ngravity = -9.81\n"), "physics.gravity"),
+        (scenario_copy(&dir, "a.toml", |t| t + "\n[physics]\narticulation = \"chain\"\n"), "articulation"),
         (climb.replace("min_normal_force = 15.0", "min_normal_force = -1.0"), "stance.force_plan.min_normal_force"),
         (climb.replace("rounds = 6", "rounds = 100000"), "task.posture.rounds"),
         (climb.replace("[task.posture]", "[task.gait]\nswing = 0.0\n\n[task.posture]"), "task.gait.swing"),

@@ -4,7 +4,10 @@
 //! rapier's default of 4 substeps, so the ratio shows what the settings buy.
 //!
 //! Also, in the same run: the cost of flexible links (`[physics] link_compliance`, 12
-//! flexures more: 30 joint coordinates instead of 18).
+//! flexures more: 30 joint coordinates instead of 18), chimney's own per-step work
+//! against rapier's step (issue 19: under 10 %), and how the cost grows with the robot
+//! (the shipped robots braced, 12-29 servos, 24-45 coordinates) in each articulation
+//! (`[physics] articulation`: one multibody, or one per leg).
 //!
 //! Run: `cargo bench -p sim --bench physics_steps` (add `-- --steps N` to change the length).
 
@@ -58,18 +61,6 @@ fn main() {
     flexible.scenario.physics.link_compliance = true;
     let flexible = Setup::plan(sim::Loaded::from_scenario(flexible.scenario).unwrap()).unwrap();
     let flex = measure(&flexible, steps);
-    let mut limbs = setup.loaded();
-    limbs.scenario.physics.articulation = worlds::Articulation::Limbs;
-    let limbs = Setup::plan(limbs).unwrap();
-    let per_limb = measure(&limbs, steps);
-    println!(
-        "  one multibody per limb (articulation = limbs): {:8.0} steps/s full loop ({:5.1}x real time), {:8.0} steps/s physics only ({:5.1}x): {:.2}x the one-multibody robot's speed",
-        per_limb.full_steps_per_s,
-        per_limb.full_steps_per_s * dt,
-        per_limb.physics_steps_per_s,
-        per_limb.physics_steps_per_s * dt,
-        per_limb.physics_steps_per_s / ours.physics_steps_per_s
-    );
     println!("braced SiLVIA, dt = {} ms, {} steps, single thread", dt * 1e3, steps);
     println!(
         "  chimney settings ({} substep, friction_in_bias_pass={}): {:8.0} steps/s full loop ({:5.1}x real time), {:8.0} steps/s physics only ({:5.1}x)",
@@ -95,6 +86,29 @@ fn main() {
         flex.physics_steps_per_s * dt,
         ours.full_steps_per_s / flex.full_steps_per_s
     );
-    println!("  speed-up over baseline: {:.2}x; sensing + monitor overhead: {:.1} %", ours.full_steps_per_s / base.full_steps_per_s, (ours.physics_steps_per_s / ours.full_steps_per_s - 1.0) * 100.0);
+    println!("  chimney's own per-step work (servos, sensing, monitor) against physics only: {:.1} % (target < 10 %)", (ours.physics_steps_per_s / ours.full_steps_per_s - 1.0) * 100.0);
+
+    // How the cost grows with the robot, in each articulation (issue 19): the shipped
+    // robots braced, each multibody's coordinates listed.
+    println!("growth with the robot ({} steps each, physics only):", steps / 2);
+    let scenarios = [("SiLVIA", "brace.toml", false), ("SiLVIA, flexible links", "brace.toml", true), ("SCALER walking", "scaler_brace.toml", false), ("SCALER climbing, on holds", "scaler_climb.toml", false)];
+    for (name, file, flex) in scenarios {
+        let path = format!("{}/../worlds/scenarios/{file}", env!("CARGO_MANIFEST_DIR"));
+        let mut row = Vec::new();
+        for a in [worlds::Articulation::Robot, worlds::Articulation::Limbs] {
+            let mut l = sim::Loaded::load(&path).unwrap();
+            l.scenario.physics.link_compliance = flex;
+            l.scenario.physics.articulation = a;
+            let s = Setup::plan(sim::Loaded::from_scenario(l.scenario).unwrap()).unwrap();
+            let coordinates = Run::new(&s, Default::default()).unwrap().physics().coordinates();
+            row.push((measure(&s, steps / 2), coordinates));
+        }
+        let joints = Setup::load(&path).unwrap().robot.joints.len();
+        println!(
+            "  {name:<26} {joints:2} servos: robot {:7.0} steps/s ({:?} coordinates), limbs {:7.0} steps/s ({:?}): {:.2}x",
+            row[0].0.physics_steps_per_s, row[0].1, row[1].0.physics_steps_per_s, row[1].1, row[1].0.physics_steps_per_s / row[0].0.physics_steps_per_s
+        );
+    }
+    println!("  speed-up over baseline: {:.2}x", ours.full_steps_per_s / base.full_steps_per_s);
     println!("  target: >= 10x real time -> {}", if ours.full_steps_per_s * dt >= 10.0 { "met" } else { "NOT met" });
 }

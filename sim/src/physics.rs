@@ -467,6 +467,12 @@ impl Physics {
         }
     }
 
+    /// Each of the robot's multibodies' coordinates (rapier's `ndofs`): one entry with
+    /// `articulation = "robot"`, one per leg (and the body's own) with `limbs`.
+    pub fn coordinates(&self) -> Vec<usize> {
+        self.multibodies().iter().filter_map(|m| self.multibody_joints.get_multibody(*m)).map(|mb| mb.ndofs()).collect()
+    }
+
     /// How far each limb mount's fixed joint to the body has come apart (`articulation =
     /// "limbs"`): distance (m) and angle (rad) between its two frames.
     pub fn mount_errors(&self) -> Vec<(f64, f64)> {
