@@ -15,6 +15,8 @@
 //! Python: `CHIMNEY_PYTHON`, else `python3`; without MuJoCo there, chimney's rows alone.
 //! `CHIMNEY_KEEP_TASK=1` keeps the task folder (URDF + task.json) to run the script by hand.
 //!
+//! With `--features profiler`, rapier's own timers split its step into stages.
+//!
 //! Run: `cargo bench -p sim --bench engines` (`-- --steps N`, default 20000).
 
 use sim::{Run, Setup};
@@ -25,6 +27,34 @@ struct Measured {
     steps_per_s: f64,
     normal_force: f64,
     creep_speed: f64,
+}
+
+/// Rapier's own timers (its `counters`) summed over `steps` more steps, as shares of
+/// its step time.
+fn stages(run: &mut Run, steps: usize) -> String {
+    run.physics_mut().enable_counters();
+    let mut sum = [0.0f64; 6];
+    for _ in 0..steps {
+        run.physics_mut().step(1.0);
+        let c = run.physics().counters();
+        let t = [c.step_time.time_ms(), c.stages.collision_detection_time.time_ms(), c.stages.island_construction_time.time_ms(), c.stages.update_time.time_ms(), c.stages.solver_time.time_ms(), c.stages.ccd_time.time_ms()];
+        for (s, v) in sum.iter_mut().zip(t) {
+            *s += v;
+        }
+    }
+    if sum[0] == 0.0 {
+        return "not measured (`--features profiler` turns rapier's timers on)".into();
+    }
+    let share = |k: usize| sum[k] / sum[0] * 100.0;
+    format!(
+        "{:.1} µs a step: collision detection {:.0} %, islands {:.0} %, update {:.0} %, solver {:.0} % (the multibodies' mass matrices and the constraints), CCD {:.0} %",
+        sum[0] / steps as f64 * 1e3,
+        share(1),
+        share(2),
+        share(3),
+        share(4),
+        share(5)
+    )
 }
 
 /// Settles `setup`'s brace, then times `steps` physics-only steps.
@@ -114,8 +144,10 @@ fn main() {
     };
     let (one, limbs) = (with(Articulation::Robot), with(Articulation::Limbs));
     let _warm = measure(&limbs, steps / 10);
-    let (m_one, _) = measure(&one, steps);
-    let (m_limbs, run) = measure(&limbs, steps);
+    let (m_one, mut run_one) = measure(&one, steps);
+    let (m_limbs, mut run) = measure(&limbs, steps);
+    let stages_one = stages(&mut run_one, steps / 4);
+    let stages_limbs = stages(&mut run, steps / 4);
 
     let dir = std::env::temp_dir().join(format!("chimney-engines-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -139,6 +171,8 @@ fn main() {
     row("chimney, articulation = robot", &m_one);
     row("chimney, articulation = limbs", &m_limbs);
     println!("  limbs / robot: {:.2}x", m_limbs.steps_per_s / m_one.steps_per_s);
+    println!("  rapier's counters, robot: {stages_one}");
+    println!("  rapier's counters, limbs: {stages_limbs}");
     match mj {
         Ok(variants) => {
             for (k, v) in variants.iter().enumerate() {

@@ -467,6 +467,16 @@ impl Physics {
         }
     }
 
+    /// Turns rapier's per-step timers on (`counters`); they cost a few clock reads a stage.
+    pub fn enable_counters(&mut self) {
+        self.pipeline.counters.enable();
+    }
+
+    /// Rapier's timers of the last step (`enable_counters` first).
+    pub fn counters(&self) -> &rapier3d::counters::Counters {
+        &self.pipeline.counters
+    }
+
     /// Each of the robot's multibodies' coordinates (rapier's `ndofs`): one entry with
     /// `articulation = "robot"`, one per leg (and the body's own) with `limbs`.
     pub fn coordinates(&self) -> Vec<usize> {
