@@ -57,6 +57,9 @@ fn one_multibody_per_leg_braces_as_one_multibody_for_the_robot() {
     assert!(total_err < 0.005, "the feet's total force differs by {:.3} %", total_err * 100.0);
     assert!((z_limbs - z_robot).abs() < 3.0e-3, "body height {z_limbs} vs {z_robot}");
     assert!(gap < 2.0e-4 && turn < 2.0e-3, "a mount came apart: {gap} m, {turn} rad");
+    // Same scenario, same result, bit for bit.
+    let (again, z_again, _, _) = braced(Articulation::Limbs);
+    assert!(again.iter().zip(&f_limbs).all(|(a, b)| a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits())) && z_again.to_bits() == z_limbs.to_bits(), "limbs is not deterministic");
     for (name, rise) in [("robot", rise_robot), ("limbs", rise_limbs)] {
         assert!(rise.abs() < 1.0e-5, "{name}: the body moved {:.4} mm in the last second", rise * 1e3);
     }
