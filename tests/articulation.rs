@@ -49,13 +49,12 @@ fn one_multibody_per_leg_braces_as_one_multibody_for_the_robot() {
     }
     let total_err = (total(&f_limbs) - total(&f_robot)).abs() / total(&f_robot);
     println!("worst foot {:.2} %, total {:.3} %", worst * 100.0, total_err * 100.0);
-    // Measured: worst foot 3.4 %, total 0.16 %, the body 1.5 mm lower, the mounts apart
-    // 0.05 mm and 0.0003 rad: the legs' springs are exact either way, the difference is
-    // the load's history (the mounts' joints solved with the contacts while the push
-    // ramps in, the feet settling elsewhere). The bounds leave about 1.5-3x.
-    assert!(worst < 0.05, "a foot's force differs by {:.2} %", worst * 100.0);
-    assert!(total_err < 0.005, "the feet's total force differs by {:.3} %", total_err * 100.0);
-    assert!((z_limbs - z_robot).abs() < 3.0e-3, "body height {z_limbs} vs {z_robot}");
+    // Measured: worst foot 0.99 %, total 0.015 %, the body 0.07 mm lower, the mounts
+    // apart 0.05 mm and 0.0003 rad (the legs' springs are exact either way; the mounts'
+    // joints are solved with the contacts). The bounds leave about 2-4x.
+    assert!(worst < 0.02, "a foot's force differs by {:.2} %", worst * 100.0);
+    assert!(total_err < 0.001, "the feet's total force differs by {:.3} %", total_err * 100.0);
+    assert!((z_limbs - z_robot).abs() < 3.0e-4, "body height {z_limbs} vs {z_robot}");
     assert!(gap < 2.0e-4 && turn < 2.0e-3, "a mount came apart: {gap} m, {turn} rad");
     // Same scenario, same result, bit for bit.
     let (again, z_again, _, _) = braced(Articulation::Limbs);

@@ -7,13 +7,16 @@
 //!   small link fixed to the body at the limb's first joint), so a three-joint leg's
 //!   multibody has 9 coordinates; every servo stays a multibody spring (implicit and
 //!   exact, as in `robot`); each mount is held to the body by a fixed impulse joint,
-//!   solved with the contacts. tests/articulation.rs measures what that costs in
-//!   accuracy against `robot`, and benches/physics_steps.rs what it buys in speed.
+//!   solved with the contacts. The body stays a multibody's free root (with its body
+//!   joints, or a small anchor), so that the hand holding it is the same implicit
+//!   spring. tests/articulation.rs measures what that costs in accuracy against
+//!   `robot`, and benches/physics_steps.rs and engines.rs what it buys in speed.
 //!
 //! (A first try put the limb's first joint itself in an impulse joint, its servo a
 //! force-based motor: SiLVIA's braced feet forces came out 16-53 % off and the body crept
 //! 5 mm/s at 1 substep, still 0.6 mm/s at 4: the motor's soft constraint is not the
-//! multibody's implicit spring.)
+//! multibody's implicit spring. Rapier warm-starts joints only between substeps of a
+//! step, so a joint solved in one PGS pass starts from nothing each step.)
 
 use rapier3d::prelude::*;
 use rapier3d_urdf::{UrdfJoint, UrdfRobot};

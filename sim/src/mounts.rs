@@ -20,6 +20,16 @@ pub fn mount(child: &str) -> String {
     format!("{child}__mount")
 }
 
+/// Name of the body's anchor: a small link fixed to the body by a multibody joint, so
+/// that the body is a multibody's free root even when all its legs hang from mounts
+/// (the hand of section 4.2 holds the body by that root's implicit springs, as with
+/// one multibody for the robot; an impulse joint's motors in its place loaded the
+/// brace differently: PhantomX's feet slid 1-4 mm and a foot's force came out 35 % off
+/// the compliance model).
+pub fn anchor(body: &str) -> String {
+    format!("{body}__anchor")
+}
+
 /// Name of a mount's fixed joint to the body.
 pub fn mount_joint(child: &str) -> String {
     format!("{child}__mount_joint")
@@ -83,7 +93,37 @@ pub fn add_mounts(robot: &RobotModel, urdf: &mut urdf_rs::Robot) -> Vec<String> 
         let ib = i - mb * s(cb - c) - placed.iter().map(|p| ii + mi * s(p - c)).sum::<Matrix3<f64>>();
         urdf.links[pk].inertial = Inertial { origin: Pose { xyz: Vec3([cb.x, cb.y, cb.z]), rpy: Vec3([0.0; 3]) }, mass: Mass { value: mb }, inertia: to_urdf(&ib) };
     }
+    add_anchor(&robot.body_link, urdf);
     names
+}
+
+/// The body's anchor (`anchor`): at the body's centre of mass, a share of its mass taken
+/// from it there (centre and inertia unchanged but for the anchor's own small sphere).
+fn add_anchor(body: &str, urdf: &mut urdf_rs::Robot) {
+    let Some(bk) = urdf.links.iter().position(|l| l.name == body) else { return };
+    let old = urdf.links[bk].inertial.clone();
+    if old.mass.value <= 0.0 {
+        return;
+    }
+    let mi = MASS_SHARE * old.mass.value;
+    let ii = Matrix3::identity() * (0.4 * mi * RADIUS * RADIUS);
+    let c = origin(&old.origin).translation.vector;
+    let ib = inertia_in_link(&old) - ii;
+    urdf.links[bk].inertial = Inertial { origin: Pose { xyz: Vec3([c.x, c.y, c.z]), rpy: Vec3([0.0; 3]) }, mass: Mass { value: old.mass.value - mi }, inertia: to_urdf(&ib) };
+    urdf.links.push(Link { name: anchor(body), inertial: Inertial { origin: Pose::default(), mass: Mass { value: mi }, inertia: to_urdf(&ii) }, visual: Vec::new(), collision: Vec::new() });
+    urdf.joints.push(Joint {
+        name: format!("{}__joint", anchor(body)),
+        joint_type: JointType::Fixed,
+        origin: Pose { xyz: Vec3([c.x, c.y, c.z]), rpy: Vec3([0.0; 3]) },
+        parent: LinkName { link: body.to_string() },
+        child: LinkName { link: anchor(body) },
+        axis: Default::default(),
+        limit: JointLimit::default(),
+        calibration: None,
+        dynamics: None,
+        mimic: None,
+        safety_controller: None,
+    });
 }
 
 fn origin(p: &Pose) -> Isometry3<f64> {
@@ -122,7 +162,10 @@ mod tests {
         let joints = add_mounts(&robot, &mut urdf);
         assert_eq!(joints.len(), robot.legs.len(), "{name}: one mount per leg");
         let mut parents: Vec<String> = joints.iter().map(|j| urdf.joints.iter().find(|u| u.name == *j).unwrap().parent.link.clone()).collect();
+        parents.push(robot.body_link.clone()); // and the body's anchor
+        parents.sort();
         parents.dedup();
+        assert!(urdf.joints.iter().any(|u| u.child.link == anchor(&robot.body_link) && u.parent.link == robot.body_link), "{name}: the body's anchor");
         for p in parents {
             let (before, after) = (robots::rigid_inertia(&original, &p), robots::rigid_inertia(&urdf, &p));
             assert!((after.0 - before.0).abs() < 1e-12, "{name} {p}: mass {} vs {}", after.0, before.0);

@@ -119,9 +119,6 @@ pub struct Physics {
     mimics: Vec<(JointHandle, usize, f64, f64)>,
     /// Rest coordinates of the body's free joint (the pose a holding hand keeps).
     hold_rest: Option<[f32; 6]>,
-    /// With `articulation = "limbs"`: the body's start pose (the pose a holding hand
-    /// keeps) and the hand's joint to the world while it holds.
-    hand: Option<(Pose, Option<ImpulseJointHandle>)>,
     /// With `articulation = "limbs"`: each limb's mount's fixed joint to the body.
     pub mounts: Vec<ImpulseJointHandle>,
     /// Simulated time, s (`steps · dt`, in f64).
@@ -315,7 +312,6 @@ impl Physics {
             pins: Vec::new(),
             mimics,
             hold_rest: None,
-            hand: None,
             mounts,
             time: 0.0,
             dt: settings.dt,
@@ -327,9 +323,7 @@ impl Physics {
             let body_of = |name: &str| link_names.iter().position(|n| n == name).map(|k| links[k]);
             crate::linkages::close_loops(robot, bodies, impulse_joints, &body_of)?;
         }
-        if limbs {
-            physics.hand = Some((*physics.bodies[body].position(), None));
-        } else if !options.fixed_base {
+        if !options.fixed_base {
             let (mb, _) = physics.multibody_joints.get(physics.robot_multibody()).expect("robot multibody");
             let c = mb.root().joint().coords();
             physics.hold_rest = Some([c[0], c[1], c[2], c[3], c[4], c[5]]);
@@ -352,10 +346,16 @@ impl Physics {
         Ok(physics)
     }
 
-    /// The multibody of the robot's first multibody joint (with `articulation = "robot"`,
-    /// the robot's one multibody).
+    /// A joint of the multibody the body is the root of (with `articulation = "robot"`,
+    /// the robot's one multibody; with `limbs`, the body's own, its anchor or body joints).
     fn robot_multibody(&self) -> MultibodyJointHandle {
-        self.joints.first().map_or(MultibodyJointHandle(self.body.0), |j| j.handle)
+        let of_body = |j: &&JointHandle| self.multibody_joints.rigid_body_link(j.body).map(|l| l.multibody) == self.multibody_joints.rigid_body_link(self.body).map(|l| l.multibody);
+        if let Some(j) = self.joints.iter().find(of_body) {
+            return j.handle;
+        }
+        // The body's anchor (crate::mounts), the body's one child in its multibody.
+        let anchor = self.link_names.iter().position(|n| n.ends_with("__anchor")).map(|k| self.links[k]);
+        MultibodyJointHandle(anchor.unwrap_or(self.body).0)
     }
 
     /// The robot's multibodies (one, or one per limb), each once, in link order.
@@ -438,22 +438,6 @@ impl Physics {
     /// "a human is holding the robot body while its limbs stretch out", then releases it.)
     pub fn hold_body(&mut self, linear: f64, angular: f64, mass: f64, inertia: f64) {
         let (cl, ca) = (2.0 * (linear * mass).sqrt(), 2.0 * (angular * inertia).sqrt());
-        if let Some((start, joint)) = self.hand.as_mut() {
-            // A joint from the world at the start pose, its six axes motors.
-            if let Some(h) = joint.take() {
-                self.impulse_joints.remove(h, true);
-            }
-            if linear > 0.0 || angular > 0.0 {
-                let mut data = GenericJointBuilder::new(JointAxesMask::empty()).local_frame1(*start).contacts_enabled(false).build();
-                for (a, axis) in [JointAxis::LinX, JointAxis::LinY, JointAxis::LinZ, JointAxis::AngX, JointAxis::AngY, JointAxis::AngZ].into_iter().enumerate() {
-                    let (k, c) = if a < 3 { (linear, cl) } else { (angular, ca) };
-                    data.set_motor_model(axis, MotorModel::ForceBased);
-                    data.set_motor(axis, 0.0, 0.0, k as f32, c as f32);
-                }
-                *joint = Some(self.impulse_joints.insert(self.world_body, self.body, data, true));
-            }
-            return;
-        }
         let Some(rest) = self.hold_rest else { return };
         let h = self.robot_multibody();
         let Some((mb, _)) = self.multibody_joints.get_mut(h) else { return };

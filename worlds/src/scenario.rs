@@ -485,10 +485,10 @@ pub struct PhysicsSettings {
     /// whole robot, its body the free root; `limbs`, one multibody per leg, rooted at a
     /// small mount held to the body by a fixed impulse joint (sim::mounts). Rapier's
     /// dense mass matrix costs each link the square of its multibody's coordinates, so
-    /// `limbs` steps SiLVIA's brace 1.8x as fast and SCALER's climb 2x; but the mounts'
-    /// joints are solved with the contacts, not exactly: forces 1-3 % off `robot`'s on
-    /// SiLVIA, and a light robot's feet slide while it loads (PhantomX: a foot 35 % off
-    /// the compliance model; issue 19's note). For sweeps where that is good enough.
+    /// `limbs` steps SiLVIA's brace about 1.5x as fast and SCALER's climb 2-3x; but the
+    /// mounts' joints are solved with the contacts, not exactly: on SiLVIA's brace the
+    /// forces within 1 % of `robot`'s, yet a few accuracy tests miss their bounds by a
+    /// little (issue 19's note), so it is not the default.
     #[serde(default)]
     pub articulation: Articulation,
 }
