@@ -2,7 +2,8 @@
 //! - The posture plan of the 8-round obstacle scenario, and the whole plan (posture plan,
 //!   the force plans of its 96 critical instants and the start). Dissertation Table
 //!   5.1 (Gurobi, i7-8750H): 420 ms and 1.38 s. Targets: at most 100 ms and 150 ms.
-//! - The wall time of each simulated climb, and its real-time factor.
+//! - The wall time of each simulated climb, and its real-time factor, in each
+//!   articulation (one multibody for the robot, one per leg; issue 19: >= 10x).
 //!
 //! Run: `cargo bench -p sim --bench climb` (`-- plan` for the planning part only).
 
@@ -17,8 +18,9 @@ fn plan(name: &str) -> (f64, f64, sim::tasks::climb::ClimbPlan) {
     let setup = scenario(name);
     let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
     let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
+    let grippers = sim::grasp::fit_grippers(&setup.robot, &setup.world).unwrap();
     let t = Instant::now();
-    let p = sim::tasks::climb::plan_climb(&setup.robot, &setup.world, &setup.scenario, task, &stance, &setup.grippers).unwrap();
+    let p = sim::tasks::climb::plan_climb(&setup.robot, &setup.world, &setup.scenario, task, &stance, &grippers).unwrap();
     let whole = t.elapsed().as_secs_f64();
     (p.plan.solution.time, whole, p)
 }
@@ -61,7 +63,7 @@ fn main() {
         task.posture.insert("formulation".into(), toml::Value::String("hull".into()));
         task.posture.insert("max_nodes".into(), toml::Value::Integer(400));
         let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
-        let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance, &setup.grippers).unwrap();
+        let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance, &sim::grasp::fit_grippers(&setup.robot, &setup.world).unwrap()).unwrap();
         let plan = problem.solve(&settings).unwrap();
         let sol = &plan.solution;
         println!(
@@ -82,19 +84,28 @@ fn main() {
     if plan_only {
         return;
     }
-    for name in ["climb_parallel.toml", "climb_step.toml", "climb_obstacle.toml", "climb_angled.toml"] {
-        let setup = Setup::plan(scenario(name)).unwrap();
-        let t = Instant::now(); // the simulation only: the plans are made in the setup
-        let r = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
-        let wall = t.elapsed().as_secs_f64();
-        let c = r.climb.as_ref().unwrap();
-        println!(
-            "{name}: {:.1} s simulated ({:.3} m, {} rounds, {}) in {wall:.2} s wall -> {:.1}x real time",
-            r.sim_time,
-            c.height_climbed,
-            c.rounds_done,
-            if r.outcome.success { "success" } else { "FAILURE" },
-            r.sim_time / wall
-        );
+    // Each climb in each articulation (`[physics] articulation`: one multibody for the
+    // robot, the baseline; one per leg), in the same run. Target (issue 19): >= 10x.
+    for name in ["climb_parallel.toml", "climb_step.toml", "climb_obstacle.toml", "climb_angled.toml", "scaler_climb.toml"] {
+        let mut factors = Vec::new();
+        for a in [worlds::Articulation::Robot, worlds::Articulation::Limbs] {
+            let mut l = scenario(name);
+            l.scenario.physics.articulation = a;
+            let setup = Setup::plan(l).unwrap();
+            let t = Instant::now(); // the simulation only: the plans are made in the setup
+            let r = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
+            let wall = t.elapsed().as_secs_f64();
+            let c = r.climb.as_ref().unwrap();
+            println!(
+                "{name} ({a:?}): {:.1} s simulated ({:.3} m, {} rounds, {}) in {wall:.2} s wall -> {:.1}x real time",
+                r.sim_time,
+                c.height_climbed,
+                c.rounds_done,
+                if r.outcome.success { "success" } else { "FAILURE" },
+                r.sim_time / wall
+            );
+            factors.push(r.sim_time / wall);
+        }
+        println!("  limbs / robot: {:.2}x; target >= 10x real time: {}", factors[1] / factors[0], if factors.iter().any(|&f| f >= 10.0) { "met" } else { "NOT met" });
     }
 }

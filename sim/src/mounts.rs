@@ -67,19 +67,7 @@ pub fn add_mounts(robot: &RobotModel, urdf: &mut urdf_rs::Robot) -> Vec<String> 
                 visual: Vec::new(),
                 collision: Vec::new(),
             });
-            urdf.joints.push(Joint {
-                name: mount_joint(&child),
-                joint_type: JointType::Fixed,
-                origin: at,
-                parent: LinkName { link: parent.clone() },
-                child: LinkName { link: mount(&child) },
-                axis: Default::default(),
-                limit: JointLimit::default(),
-                calibration: None,
-                dynamics: None,
-                mimic: None,
-                safety_controller: None,
-            });
+            urdf.joints.push(fixed(mount_joint(&child), &parent, mount(&child), at));
             let j = &mut urdf.joints[k];
             j.parent.link = mount(&child);
             j.origin = Pose::default();
@@ -111,19 +99,24 @@ fn add_anchor(body: &str, urdf: &mut urdf_rs::Robot) {
     let ib = inertia_in_link(&old) - ii;
     urdf.links[bk].inertial = Inertial { origin: Pose { xyz: Vec3([c.x, c.y, c.z]), rpy: Vec3([0.0; 3]) }, mass: Mass { value: old.mass.value - mi }, inertia: to_urdf(&ib) };
     urdf.links.push(Link { name: anchor(body), inertial: Inertial { origin: Pose::default(), mass: Mass { value: mi }, inertia: to_urdf(&ii) }, visual: Vec::new(), collision: Vec::new() });
-    urdf.joints.push(Joint {
-        name: format!("{}__joint", anchor(body)),
+    urdf.joints.push(fixed(format!("{}__joint", anchor(body)), body, anchor(body), Pose { xyz: Vec3([c.x, c.y, c.z]), rpy: Vec3([0.0; 3]) }));
+}
+
+/// A fixed joint `name` holding link `child` to `parent` at `origin`.
+fn fixed(name: String, parent: &str, child: String, origin: Pose) -> Joint {
+    Joint {
+        name,
         joint_type: JointType::Fixed,
-        origin: Pose { xyz: Vec3([c.x, c.y, c.z]), rpy: Vec3([0.0; 3]) },
-        parent: LinkName { link: body.to_string() },
-        child: LinkName { link: anchor(body) },
+        origin,
+        parent: LinkName { link: parent.to_string() },
+        child: LinkName { link: child },
         axis: Default::default(),
         limit: JointLimit::default(),
         calibration: None,
         dynamics: None,
         mimic: None,
         safety_controller: None,
-    });
+    }
 }
 
 fn origin(p: &Pose) -> Isometry3<f64> {
