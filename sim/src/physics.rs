@@ -354,7 +354,8 @@ impl Physics {
             return j.handle;
         }
         // The body's anchor (crate::mounts), the body's one child in its multibody.
-        let anchor = self.link_names.iter().position(|n| n.ends_with("__anchor")).map(|k| self.links[k]);
+        let body_name = self.links.iter().position(|h| *h == self.body).map(|k| self.link_names[k].clone()).unwrap_or_default();
+        let anchor = self.link_names.iter().position(|n| *n == crate::mounts::anchor(&body_name)).map(|k| self.links[k]);
         MultibodyJointHandle(anchor.unwrap_or(self.body).0)
     }
 
@@ -378,8 +379,8 @@ impl Physics {
             targets.extend(leg.passive_positions(q).unwrap_or_default());
         }
         targets.extend(self.mimics.iter().map(|(h, m, a, b)| (*h, a * q[*m] + b)));
-        // Each multibody's displacements: its joints', and for a limb's, its root's from
-        // the hip's coordinate (the body's multibody first, in link order).
+        // Each multibody's displacements: its joints', and for a leg's, its root's (the
+        // mount's) from its parent's pose (the body's multibody first, in link order).
         let multibodies = self.multibodies();
         let mut disps: Vec<Vec<f32>> = multibodies.iter().map(|m| vec![0.0f32; self.multibody_joints.get_multibody(*m).map_or(0, |mb| mb.ndofs())]).collect();
         for (jh, qi) in &targets {
