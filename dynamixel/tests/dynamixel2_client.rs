@@ -53,7 +53,7 @@ fn dynamixel2_pings_writes_and_reads_the_emulated_servos() {
     // dynamixel2 0.9.1's bulk_read writes each (id, address, count) at offset i instead
     // of 5·i, so its packet asks ID 1 for 146 bytes at 770 and the emulator answers with an
     // Access Error, as a servo would. The official SDK's bulk read is tested in
-    // tests/sdk_vectors.rs and tests/sdk_pty.rs.
+    // tests/sdk_vectors.rs and tests/suite/sdk_pty.rs.
     let bulk = client.bulk_read(&[BulkReadData { motor_id: 1, address: 132, count: 4 }, BulkReadData { motor_id: 2, address: 144, count: 2 }]);
     assert!(bulk.is_err());
     // A write the firmware rejects comes back as the error it is.

@@ -128,7 +128,7 @@ impl Posture {
     /// moving `r·Δφ` as the foot turns by `Δφ`), not the foot's centre held above it.
     /// To first order in the body's motion this is the rolling sphere. A stiff leg
     /// hardly turns its foot; a soft one with a large foot does: SCALER's 2 cm feet
-    /// roll 0.1 mm as it stands, a tenth of its sag (tests/scaler.rs).
+    /// roll 0.1 mm as it stands, a tenth of its sag (tests/suite/scaler.rs).
     pub fn rolled_angles(&self, robot: &RobotModel, from: &Posture) -> Result<Vec<f64>, RobotError> {
         let reference = from.joint_angles(robot)?;
         let mut q = reference.clone();
@@ -275,7 +275,7 @@ impl Posture {
     /// Newton's method with the whole-body stiffness `A` (eq 4.18) as the Jacobian. The
     /// dissertation's single linearization (`compliance::solve`) is 8 % off in total push
     /// for a braced SiLVIA, whose body rises 2.5 cm under a 2 cm push; this is within
-    /// 0.5 % per foot of the simulator (tests/compliance.rs). The feet roll as the body
+    /// 0.5 % per foot of the simulator (tests/suite/compliance.rs). The feet roll as the body
     /// moves from this posture ([`Posture::rolled_angles`]).
     pub fn equilibrium(&self, robot: &RobotModel, commanded: &[Point3<f64>], g: f64) -> Result<Equilibrium, PlannerError> {
         const MAX_ITERATIONS: usize = 20;

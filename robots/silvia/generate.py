@@ -26,11 +26,11 @@ JOINT_LIMITS = {"coxa": (-1.05, 1.05), "femur": (-1.6, 1.6), "tibia": (-0.5, 2.7
 REST = (0.0, -1.2, 2.4)  # joint angles of a leg with no foothold: folded up, clear of the walls
 P_GAIN = 850          # Position P Gain register (addr 84); see README.md
 TORQUE_LIMIT = 25.0   # N·m per joint pair (Table 3.1)
-BACKLASH = 0.0056     # rad per joint: calibrated to Fig 4.3 (tests/world_features.rs)
+BACKLASH = 0.0056     # rad per joint: calibrated to Fig 4.3 (tests/suite/world_features.rs)
 # Link flexures (section 4.3: the structure is ~30 % of a limb's compliance): one bending
 # spring at the middle of each femur and tibia, about the link's pitch axis, N·m/rad.
 # Calibrated so that the structure's share of the toe compliance (trace) at the braced
-# stance is 30 % (tests/structure.rs).
+# stance is 30 % (tests/suite/structure.rs).
 FLEX_STIFFNESS = {"femur": 99.0, "tibia": 99.0}
 
 
@@ -107,7 +107,7 @@ def robot_toml():
                    f'foot = "{name}_foot"\nfoot_link = "{name}_tibia"\nrest = [{REST[0]}, {REST[1]}, {REST[2]}]\n\n')
     out.append('# backlash: the gear play of each joint, rad (section 4.3): 0.0056 rad (0.32 degrees)\n'
                '# shifts the toe\'s zero-force point by 2.5 mm between loading directions at the braced\n'
-               '# stance, as Fig 4.3 measured (tests/world_features.rs). A scenario turns it on with\n'
+               '# stance, as Fig 4.3 measured (tests/suite/world_features.rs). A scenario turns it on with\n'
                '# `[physics] backlash = true`.\n')
     for name, _, _ in LEGS:
         for part in ("coxa", "femur", "tibia"):
@@ -118,7 +118,7 @@ def robot_toml():
             sid += 2
     out.append('# The structure (section 4.3): a flexure at the middle of each femur and tibia, about\n'
                '# its pitch axis, stiff enough that the links take 30 % of the toe compliance at the\n'
-               '# braced stance (tests/structure.rs). A scenario turns it on with\n'
+               '# braced stance (tests/suite/structure.rs). A scenario turns it on with\n'
                '# `[physics] link_compliance = true`.\n')
     for name, _, _ in LEGS:
         for part, length in (("femur", FEMUR), ("tibia", TIBIA)):

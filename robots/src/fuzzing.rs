@@ -1,7 +1,7 @@
 //! The fuzzers' property for the robot loader: any bytes, as a robot.toml beside SiLVIA's
 //! URDF or as a URDF beside SiLVIA's robot.toml, give a robot or an error, never a panic.
 //! Run by `fuzz/fuzz_targets/loaders.rs` and, over the kept corpus, by
-//! tests/fuzz_corpus.rs.
+//! tests/suite/fuzz_corpus.rs.
 
 use std::path::Path;
 

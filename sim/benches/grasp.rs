@@ -19,7 +19,7 @@ fn per_call(n: usize, mut f: impl FnMut(usize)) -> f64 {
     t0.elapsed().as_secs_f64() / n as f64
 }
 
-/// SCALER with its LF grasp point on a hold of a wall at y = 0.43 m (tests/grasp.rs),
+/// SCALER with its LF grasp point on a hold of a wall at y = 0.43 m (tests/suite/grasp.rs),
 /// the body in the hand; `holds` false: the same wall without the hold.
 fn scenario(dir: &Path, holds: bool) -> std::path::PathBuf {
     let hold = if holds { "[[holds]]\nname = \"h\"\nwall = \"left\"\nu = 0.1355\nv = 0.3\nsize = [0.08, 0.06, 0.03]\nmu = 0.9\n" } else { "" };

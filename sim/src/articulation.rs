@@ -9,7 +9,7 @@
 //!   exact, as in `robot`); each mount is held to the body by a fixed impulse joint,
 //!   solved with the contacts. The body stays a multibody's free root (with its body
 //!   joints, or a small anchor), so that the hand holding it is the same implicit
-//!   spring. tests/brace.rs measures what that costs in accuracy against
+//!   spring. tests/suite/brace.rs measures what that costs in accuracy against
 //!   `robot`, and benches/physics_steps.rs and engines.rs what it buys in speed.
 //!
 //! (A first try put the limb's first joint itself in an impulse joint, its servo a

@@ -552,7 +552,7 @@ impl Physics {
     /// The force the world puts on the pinned link through `pin` in the last step, N
     /// (world axes): the joint's impulse of the last substep over the substep, with its
     /// sign turned (rapier keeps the impulse on the fixed body's side). Measured: a
-    /// pinned leg's servos hold this force to 0.1 % (tests/grasp.rs).
+    /// pinned leg's servos hold this force to 0.1 % (tests/suite/grasp.rs).
     pub fn pin_force(&self, pin: &Pin) -> Vector3<f64> {
         let j = &self.impulse_joints.get(pin.joint).expect("a live pin").impulses;
         let substep = self.dt / self.params.num_solver_iterations.max(1) as f64;

@@ -132,7 +132,7 @@ fn halve(i: &mut urdf_rs::Inertial, share: f64) {
 /// A URDF's root that is a bare frame (no mass, no inertia, no collision: a `base_link`)
 /// held to one link by a fixed joint is taken out, so that the link it holds is the
 /// multibody's root. (Kept, it made rapier's free root a massless body: SiLVIA braced
-/// with 2.3 times its feet's forces; tests/world_features.rs.)
+/// with 2.3 times its feet's forces; tests/suite/world_features.rs.)
 fn drop_bare_root(urdf: &mut urdf_rs::Robot) {
     loop {
         let children: std::collections::BTreeSet<&str> = urdf.joints.iter().map(|j| j.child.link.as_str()).collect();

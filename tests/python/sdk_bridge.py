@@ -11,7 +11,7 @@ finger (ID 12 on the front bus, a prismatic joint whose bridge counts 20 um a ti
 - Goal Position 2048 (closed), Present Position polled until ten reads in a row hold
   still, within 10 s of wall time;
 - Goal Position 2048 + 1000 ticks (20 mm open), the same.
-Prints what it read as JSON; tests/scaler.rs checks it against the finger's law.
+Prints what it read as JSON; tests/suite/scaler.rs checks it against the finger's law.
 """
 import json
 import sys

@@ -11,7 +11,7 @@ holds every joint where it is, then
 - RF_shoulder (IDs 7, 8) in current-based position mode (5): Goal Current 5
   (2.69 mA units: 13 mA, 0.024 N·m a servo) and a goal 0.6 rad away, reading Present
   Current, Present Velocity and Present Position as it moves.
-Prints what it read as JSON; tests/scaler.rs checks it against the firmware laws.
+Prints what it read as JSON; tests/suite/scaler.rs checks it against the firmware laws.
 """
 import json
 import math

@@ -1,6 +1,6 @@
 //! The fuzzers' property for this crate's loaders: any bytes, loaded as a scenario (with
 //! the world it names) or a world, give a value or an error, never a panic. Run by
-//! `fuzz/fuzz_targets/loaders.rs` and, over the kept corpus, by tests/fuzz_corpus.rs.
+//! `fuzz/fuzz_targets/loaders.rs` and, over the kept corpus, by tests/suite/fuzz_corpus.rs.
 
 use std::path::Path;
 

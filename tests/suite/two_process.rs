@@ -5,7 +5,7 @@
 //! the servo check refuses a robot that does not match its robot.toml.
 #![cfg(unix)]
 
-mod common;
+use crate::common;
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@
 
 #![allow(clippy::needless_range_loop)]
 
-mod common;
+use crate::common;
 
 use nalgebra::{Matrix3, Vector3};
 use planners::posture::{PosturePlan, PostureProblem, PostureSettings, RegionFormulation};

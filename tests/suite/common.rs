@@ -13,7 +13,7 @@ pub fn brace() -> PathBuf {
 
 /// The scenario at `path` with `[physics] backlash = false`: SiLVIA's joints without gear
 /// play, as the compliance model assumes them (it has no play; the tests that compare
-/// it with the simulator do so with and without: tests/world_features.rs).
+/// it with the simulator do so with and without: tests/suite/world_features.rs).
 pub fn without_play(path: PathBuf) -> sim::Loaded {
     let mut l = sim::Loaded::load(path).unwrap();
     l.scenario.physics.backlash = false;

@@ -1,7 +1,7 @@
 //! Structure compliance (section 4.3): SiLVIA's links bend at flexures, in the simulator
 //! and in the compliance model alike (`[physics] link_compliance = true`).
 
-mod common;
+use crate::common;
 
 use nalgebra::{Matrix3, Vector3};
 use planners::compliance::{joint_compliance, limb_stiffness_with_structure, structure_compliance};
@@ -121,7 +121,7 @@ fn with_flexible_links_the_brace_holds_to_its_plan() {
     // The same scenario again: the same result, byte for byte.
     let again = run(&setup, &RunOptions { duration: Some(3.0), trace_rate: 0.0, ..Default::default() }).unwrap();
     assert_eq!(serde_json::to_string(&again).unwrap(), serde_json::to_string(&r).unwrap());
-    // Measured 0.95 % (rigid links: 0.7 %, tests/world_features.rs): the plan's commands
+    // Measured 0.95 % (rigid links: 0.7 %, tests/suite/world_features.rs): the plan's commands
     // come from the bent leg model, and the hover goals make up for the flexures' sag.
     assert!(median < 0.015, "{median}");
 }

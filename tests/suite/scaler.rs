@@ -3,8 +3,8 @@
 //! with a 3 kg payload and braces between two walls, the compliance model (through the
 //! linkages) predicting each foot's force.
 
-mod common;
-mod stands;
+use crate::common;
+use crate::stands;
 
 use sim::Setup;
 use std::path::{Path, PathBuf};
@@ -39,7 +39,7 @@ fn scaler_walking_stands_with_a_3_kg_payload_through_the_buses() {
     let feet = [("LF", 0.1355, 0.31), ("RF", 0.1355, -0.31), ("LR", -0.1355, 0.31), ("RR", -0.1355, -0.31)];
     let path = stand_scenario(&dir, &robot, 0.29, &feet, 0.005, true, 10.0);
     // Light legs on the ground chatter with friction solved outside the bias pass
-    // (tests/any_robot.rs measures it on a quadruped of SCALER's masses); the loop
+    // (tests/suite/any_robot.rs measures it on a quadruped of SCALER's masses); the loop
     // closures want two substeps (see `LOOPS`).
     let text = std::fs::read_to_string(&path).unwrap().replace("[physics]\nbacklash = false\n", &format!("[physics]\nbacklash = false\nfriction_in_bias_pass = true\n{LOOPS}"));
     std::fs::write(&path, text).unwrap();

@@ -3,7 +3,7 @@
 //! itself (a screenshot under Xvfb). Recording never changes the physics.
 #![cfg(feature = "rerun")]
 
-mod common;
+use crate::common;
 
 use sim::observers::record::layout::leg_color;
 use sim::{run, Loaded, RunOptions, Setup};

@@ -4,7 +4,7 @@
 //! whole robot (`robot`, the default): the same forces and pose within what the mounts'
 //! solved joints cost, the mounts holding, both without creep.
 
-mod common;
+use crate::common;
 
 use sim::{run, Loaded, Run, RunOptions, Setup};
 use worlds::Articulation;

@@ -1,7 +1,7 @@
 //! Sweeps: the same results whatever the parallelism, sharding or interruptions; clear
 //! errors; the map; and Fig 5.7's physics: more friction never makes a posture infeasible.
 
-mod common;
+use crate::common;
 
 use sim::batch::{merge, run_batch, BatchOptions, PointOutcome, PointResult, Shard};
 use std::path::{Path, PathBuf};

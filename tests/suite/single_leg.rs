@@ -1,7 +1,7 @@
 //! One leg of SiLVIA, body fixed, gravity off, pushing its foot into a wall: the
 //! contact force against the limb stiffness model (eq 4.7) and the servo torque clamp.
 
-mod common;
+use crate::common;
 
 use nalgebra::Vector3;
 use planners::compliance::limb_stiffness;

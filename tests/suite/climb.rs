@@ -4,7 +4,7 @@
 //! holds, peak joint torque within the limit, and simulated foot forces within a stated
 //! tolerance of the planned ones at the critical instants.
 
-mod common;
+use crate::common;
 
 use sim::{run, Loaded, RunOptions, Setup};
 

@@ -14,7 +14,7 @@
 //! sustained servo demand 94 % of its limit. About 70 s of the suite (a 43 s climb at
 //! 0.7x real time, and one GP fit).
 
-mod common;
+use crate::common;
 
 use planners::control::gait::PhaseKind;
 use sim::grasp::GraspEventKind;

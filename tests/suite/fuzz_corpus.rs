@@ -1,7 +1,7 @@
 //! The loaders' fuzz property over the corpus the fuzzer kept (fuzz/corpus/loaders: the
 //! shipped files and what coverage-guided fuzzing grew from them): no input panics.
 
-mod common;
+use crate::common;
 
 #[test]
 fn no_kept_fuzz_input_panics_a_loader() {

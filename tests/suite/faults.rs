@@ -3,7 +3,7 @@
 //! three cycles and named, and the controller holds (or ends the run); a noisy bus, IMU
 //! and encoders do not stop the climb; friction that drops under a foot makes it slip.
 
-mod common;
+use crate::common;
 
 use planners::control::gait::PhaseKind;
 use sim::metrics::FailureKind;

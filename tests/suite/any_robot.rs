@@ -2,8 +2,8 @@
 //! and hold in the simulator, and the compliance model predicts their forces as it does
 //! SiLVIA's, without a line of chimney knowing their shape.
 
-mod common;
-mod stands;
+use crate::common;
+use crate::stands;
 
 use sim::{Run, Setup};
 use stands::{agrees_with_the_model, brace_scenario, stand_scenario};
@@ -140,7 +140,7 @@ fn a_generated_hexapod_with_four_joint_legs_braces_as_the_compliance_model_predi
         assert!((at - hold.contact).norm() < 1e-7, "{}: {at} vs {}", leg.name, hold.contact);
     }
     // Measured 2.5 % at the worst foot, 0.4 % in total; asserted at 5 % and 1 % (SiLVIA's
-    // own, tests/compliance.rs, are 10 % and 2 %).
+    // own, tests/suite/compliance.rs, are 10 % and 2 %).
     agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
 }
 

@@ -1,7 +1,7 @@
 //! World elements and run mechanics beyond the plain brace: friction patches, non-parallel
 //! walls, instability detection, and gear backlash.
 
-mod common;
+use crate::common;
 
 use sim::physics::BuildOptions;
 use sim::{run, Loaded, Run, RunOptions, Setup};
@@ -162,7 +162,7 @@ fn with_backlash_the_brace_holds_and_the_plan_is_compared() {
 /// Real URDFs carry bare frames (no <inertial>: a `base_link` root, a sensor mount).
 /// SiLVIA with both added loads, braces, and holds with the same foot forces as without
 /// them (they weigh nothing); a bare link on a moving joint with nothing massive fixed to
-/// it is refused naming the joint (tests/cli.rs has the exit code).
+/// it is refused naming the joint (tests/suite/cli.rs has the exit code).
 #[test]
 fn bare_frame_links_load_and_change_nothing() {
     let dir = common::scratch("bare-frames");

@@ -12,7 +12,7 @@
 //! off at 3.27 s, 41.1 N of tension beyond the fingers' 40 N (17.1 N of shear, well
 //! inside its 67.0 N limit). 14 s of the suite (one GP fit, three runs).
 
-mod common;
+use crate::common;
 
 use robots::force_from_torques;
 use sim::grasp::GraspEventKind;
@@ -20,7 +20,7 @@ use sim::{Run, Setup};
 use std::path::{Path, PathBuf};
 
 /// The hold where LF's grasp point touches the left wall with the body at 0.6 m (as in
-/// the climbing brace of tests/scaler.rs): body-frame x 0.1355, z −0.3.
+/// the climbing brace of tests/suite/scaler.rs): body-frame x 0.1355, z −0.3.
 fn scenario(dir: &Path, seed: u64) -> PathBuf {
     let world = dir.join("wall.toml");
     std::fs::write(&world, "[ground]\nheight = 0.0\nmu = 0.8\n\n[[walls]]\nname = \"left\"\npoint = [0.0, 0.43, 0.0]\nnormal = [0.0, -1.0, 0.0]\nwidth = 2.0\nheight = 2.0\nmu = 0.6\n\n[[holds]]\nname = \"h\"\nwall = \"left\"\nu = 0.1355\nv = 0.3\nsize = [0.08, 0.06, 0.03]\nmu = 0.9\n").unwrap();

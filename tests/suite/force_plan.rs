@@ -1,7 +1,7 @@
 //! The SOCP force planner (section 5.1.4) against the simulator, its infeasibility
 //! reports, and the safety factors it claims.
 
-mod common;
+use crate::common;
 
 use planners::contact::Posture;
 use planners::force::{plan_forces, ConstraintFamily, ForceSettings};
@@ -25,7 +25,7 @@ fn median(mut v: Vec<f64>) -> f64 {
 /// errors of foot force and of each leg's peak joint torque, plan against simulation.
 fn execute(relinearizations: usize, weight: f64) -> (f64, f64) {
     // Without gear play, as the compliance model the plan is made on (with it: 3.4 %,
-    // tests/world_features.rs).
+    // tests/suite/world_features.rs).
     let mut loaded = common::without_play(common::brace());
     loaded.scenario.stance.force_plan = Some(ForcePlanSpec { s_mu: 1.8, weight, relinearizations, min_normal_force: 0.0 });
     let setup = Setup::plan(loaded).unwrap();

@@ -3,7 +3,7 @@
 //! it reads back is the simulation's joint state. `.ci/run` installs the SDK in a venv
 //! and points CHIMNEY_PYTHON at it.
 
-mod common;
+use crate::common;
 
 #[test]
 fn the_official_sdk_drives_the_simulated_robot_over_ptys() {

@@ -1,6 +1,6 @@
 //! The `chimney` binary: exit codes, JSON output, and clear errors on bad input.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::{Command, Output};

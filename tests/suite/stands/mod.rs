@@ -1,5 +1,5 @@
 //! Braces and stands judged against the compliance model, for the tests of robots chimney
-//! was not written for (tests/any_robot.rs, tests/scaler.rs).
+//! was not written for (tests/suite/any_robot.rs, tests/suite/scaler.rs).
 #![allow(dead_code)]
 
 use nalgebra::Vector3;

@@ -1,6 +1,6 @@
 //! The compliance model (eq 4.7, 4.13-4.18) against the simulator for a braced SiLVIA.
 
-mod common;
+use crate::common;
 
 
 use nalgebra::Vector3;
@@ -10,7 +10,7 @@ use sim::{Run, Setup};
 #[test]
 fn compliance_model_predicts_the_braced_foot_forces() {
     // The model's springs have no play: compared without it (with it, the feet's forces
-    // are 3.4 % off the model's: tests/world_features.rs).
+    // are 3.4 % off the model's: tests/suite/world_features.rs).
     let setup = Setup::plan(common::without_play(common::brace())).unwrap();
     let mut run = Run::new(&setup, Default::default()).unwrap();
     let posture = setup.stance.posture(&setup.world);
