@@ -43,8 +43,12 @@ pub fn mount_joint(child: &str) -> String {
 pub fn add_mounts(robot: &RobotModel, urdf: &mut urdf_rs::Robot) -> Vec<String> {
     let firsts: Vec<&str> = robot.legs.iter().filter_map(|l| l.joints.first()).map(|&j| robot.joints[j].name.as_str()).collect();
     let hips: Vec<usize> = (0..urdf.joints.len()).filter(|&k| firsts.contains(&urdf.joints[k].name.as_str())).collect();
-    let mut parents: Vec<String> = hips.iter().map(|&k| urdf.joints[k].parent.link.clone()).collect();
-    parents.dedup();
+    let mut parents: Vec<String> = Vec::new();
+    for &k in &hips {
+        if !parents.contains(&urdf.joints[k].parent.link) {
+            parents.push(urdf.joints[k].parent.link.clone());
+        }
+    }
     let mut names = Vec::new();
     for parent in parents {
         let Some(pk) = urdf.links.iter().position(|l| l.name == parent) else { continue };

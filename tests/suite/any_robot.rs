@@ -144,6 +144,26 @@ fn a_generated_hexapod_with_four_joint_legs_braces_as_the_compliance_model_predi
     agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
 }
 
+/// The same hexapod with one multibody per leg (`[physics] articulation = "limbs"`):
+/// a mount per leg, each leg's multibody its mount's six free coordinates and its four
+/// joints, the body's its own six (its anchor), and the brace still the model's.
+#[test]
+fn a_generated_hexapod_with_one_multibody_per_leg_braces_as_the_compliance_model_predicts() {
+    let dir = common::scratch("hexapod4-limbs");
+    let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
+    let mut loaded = sim::Loaded::load(silvia_brace(&dir, &robot, true, 3.0)).unwrap();
+    loaded.scenario.physics.articulation = worlds::Articulation::Limbs;
+    let setup = Setup::plan(loaded).unwrap();
+    let run = Run::new(&setup, Default::default()).unwrap();
+    assert_eq!(run.physics().mounts.len(), 6);
+    let mut coordinates = run.physics().coordinates();
+    coordinates.sort();
+    assert_eq!(coordinates, vec![6, 10, 10, 10, 10, 10, 10]);
+    // Measured 2.9 % at the worst foot, 0.4 % in total (one multibody: 2.1 %, 0.4 %),
+    // the body's rise 0.84 mm under the model's; the bounds of the one-multibody test.
+    agrees_with_the_model(&setup, 2.0, 0.05, 0.01);
+}
+
 #[test]
 fn a_generated_hexapod_whose_tarsus_mimics_its_tibia_braces_as_the_compliance_model_predicts() {
     // The 4-joint hexapod with each tarsus a URDF <mimic> of its tibia (half its angle
