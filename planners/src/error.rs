@@ -43,8 +43,8 @@ pub enum PlannerError {
     PosturePlan(Box<PlannerError>),
 
     /// The gait schedule.
-    #[error("round {round}, instant `{label}`: {message}")]
-    Instant { round: usize, label: String, message: String },
+    #[error("round {round}, instant `{label}`: {source}")]
+    Instant { round: usize, label: String, source: Box<PlannerError> },
     #[error("round {round}: {message}")]
     Round { round: usize, message: String },
     #[error("round {round}, {kind:?} of leg {moving}: leg {leg} cannot reach its target: {message}")]
@@ -56,6 +56,24 @@ pub enum PlannerError {
 }
 
 impl PlannerError {
+    /// The round of a gait schedule's error and the limb it names, if the limb's
+    /// kinematics are at fault (a target beyond its reach or its joint limits).
+    pub fn unreachable_limb(&self) -> Option<(usize, String)> {
+        let limb = |e: &robots::RobotError| match e {
+            robots::RobotError::OutOfReach { leg, .. } | robots::RobotError::JointLimit { leg, .. } => Some(leg.clone()),
+            robots::RobotError::Unreachable { limb, .. } => Some(limb.clone()),
+            _ => None,
+        };
+        match self {
+            PlannerError::Unreachable { round, leg, .. } => Some((*round, leg.clone())),
+            PlannerError::Instant { round, source, .. } => match source.as_ref() {
+                PlannerError::Robot(e) => limb(e).map(|l| (*round, l)),
+                _ => None,
+            },
+            _ => None,
+        }
+    }
+
     /// Whether the posture itself is at fault (kinematics, the limb model, the surface)
     /// rather than the forces: a sweep counts these as kinematically infeasible.
     pub fn is_kinematic(&self) -> bool {

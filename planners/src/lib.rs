@@ -13,5 +13,6 @@ pub mod force;
 pub mod grasp;
 pub mod mip;
 pub mod posture;
+pub mod reach;
 
 pub use error::PlannerError;

@@ -26,6 +26,7 @@
 
 use crate::contact::{Contact, Posture};
 use crate::mip::{self, BranchSettings, MipSolution, Program, Sense};
+use crate::reach::ReachBox;
 use crate::PlannerError;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use worlds::{ContactSurface, SurfaceKind, World};
@@ -159,6 +160,8 @@ pub struct PostureSettings {
     /// How "foot i is in region r" is written: big-M (the dissertation's) or the convex
     /// hull of the regions (tighter relaxations, far fewer branch-and-bound nodes).
     pub formulation: RegionFormulation,
+    /// The limbs' reachable boxes (`[task.posture.reach]`, see [`crate::reach`]).
+    pub reach: crate::reach::ReachSettings,
 }
 
 /// The disjunctive constraint "foot in one of its regions".
@@ -197,6 +200,7 @@ impl Default for PostureSettings {
             gap: 1e-4,
             max_nodes: 2_000,
             formulation: RegionFormulation::Gcs,
+            reach: crate::reach::ReachSettings::default(),
         }
     }
 }
@@ -216,6 +220,21 @@ pub struct PostureProblem {
     /// grasping there may count on, `[adhesion, pull_off]` N (`Contact::adhesion`,
     /// `Contact::pull_off`); empty: nothing (feet).
     pub grips: Vec<Vec<[f64; 2]>>,
+    /// Per contact (in the order of `start.contacts`): the limb's reachable box and the
+    /// lift of its swing (see [`crate::reach`]); empty: the workspace balls alone.
+    pub reach: Vec<LimbReach>,
+}
+
+/// What the planner keeps a limb inside: its contact points, and each lifted by `lift`
+/// (world, m: the swing's clearance along the surface's normal), in `bounds` (body frame),
+/// whenever it holds them.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LimbReach {
+    pub bounds: ReachBox,
+    pub lift: Vector3<f64>,
+    /// The fraction of each round's body motion made before this limb swings (the gait
+    /// moves the body a share after each limb: its place in the order over the limbs).
+    pub share: f64,
 }
 
 /// One planned round: body pose and the foothold of each foot (same order as the start).
@@ -379,6 +398,66 @@ impl PostureProblem {
                     })
                     .collect();
                 p.cone(format!("ws{j}_{i}"), components, s.workspace_radius);
+            }
+        }
+        // Reachable boxes: v + R₀ᵀu ∈ [lo, hi] for u = pᵢ[j_f] + λ·lift − p_B(σ) − R₀vᵢ +
+        // [R₀vᵢ]×Θ(σ), the body point of the foot (λ = 0) and of its swing's lifted point
+        // (λ = 1), p_B(σ) and Θ(σ) the body a fraction σ of the way from round j − 1 to j.
+        // The gait moves the body a share per limb (section 5.1.4): limb i swings at σ =
+        // `share`; its old foothold is held from σ = 0 (the round before's stance) to
+        // there, its new one from there to σ = 1, and the body between two ends is their
+        // convex combination, inside too.
+        for (i, limb) in self.reach.iter().enumerate() {
+            let v = self.start.body.rotation * self.nominal[i].coords;
+            let vx = crate::compliance::cross_matrix(&v);
+            let r0 = self.start.body.rotation.to_rotation_matrix().into_inner();
+            let p0 = self.start.contacts[i].point.coords;
+            let sigma = limb.share;
+            for j in 1..=m {
+                for (jf, lift, at) in [(j - 1, 0.0, sigma), (j - 1, 1.0, sigma), (j, 1.0, sigma), (j, 0.0, sigma), (j, 0.0, 1.0)] {
+                    // u_l as terms and a constant, per world axis l.
+                    let u: Vec<(Vec<(usize, f64)>, f64)> = (0..3)
+                        .map(|l| {
+                            let mut terms = Vec::new();
+                            let mut c = lift * limb.lift[l] - v[l];
+                            match ft(jf, i) {
+                                Some(f) => terms.push((f[l], 1.0)),
+                                None => c += p0[l],
+                            }
+                            for (jb, w) in [(j - 1, 1.0 - at), (j, at)] {
+                                if w == 0.0 {
+                                    continue;
+                                }
+                                match (b(jb), th(jb)) {
+                                    (Some(bb), Some(tt)) => {
+                                        terms.push((bb[l], -w));
+                                        terms.extend((0..3).map(|q| (tt[q], w * vx[(l, q)])));
+                                    }
+                                    _ => c -= w * body0[l],
+                                }
+                            }
+                            (terms, c)
+                        })
+                        .collect();
+                    for k in 0..3 {
+                        let mut sum = std::collections::BTreeMap::<usize, f64>::new();
+                        let mut c = 0.0;
+                        for l in 0..3 {
+                            for &(x, a) in &u[l].0 {
+                                *sum.entry(x).or_default() += a * r0[(l, k)];
+                            }
+                            c += u[l].1 * r0[(l, k)];
+                        }
+                        let terms: Vec<(usize, f64)> = sum.into_iter().filter(|t| t.1.abs() > 1e-12).collect();
+                        if terms.is_empty() {
+                            continue; // the start's own foothold and body: not the planner's
+                        }
+                        let name = format!("reach{j}_{i}_{jf}_{lift}_{at}_{k}");
+                        let nk = self.nominal[i][k];
+                        p.row(format!("{name}_hi"), terms.clone(), Sense::Le, limb.bounds.hi[k] - nk - c);
+                        p.row(format!("{name}_lo"), terms, Sense::Ge, limb.bounds.lo[k] - nk - c);
+                    }
+                }
             }
         }
         // Regions (big-M over the foot's variable bounds).

@@ -1,7 +1,7 @@
 //! The `chimney` command line.
 
 use crate::run::RunOptions;
-use crate::{Loaded, RunResult, Setup};
+use crate::{Loaded, RunResult, Setup, SimError};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -227,10 +227,7 @@ pub fn main() -> ExitCode {
         Some(Command::Plan { scenario, mps, json }) => {
             return match plan(&scenario, mps.as_deref(), json.as_deref()) {
                 Ok(()) => ExitCode::SUCCESS,
-                Err(e) => {
-                    eprintln!("error: {e:#}");
-                    ExitCode::from(2)
-                }
+                Err(e) => failed(&e),
             }
         }
     };
@@ -257,7 +254,19 @@ pub fn main() -> ExitCode {
     let extra = Extra { dxl_pty, free, realtime_factor, rerun: rerun.map(|s| (s, rerun_rate)), timings };
     match run(&scenario, duration, json.as_deref(), trace_rate, extra) {
         Ok(result) => ExitCode::from(if result.outcome.success { 0 } else { 1 }),
-        Err(e) => {
+        Err(e) => failed(&e),
+    }
+}
+
+/// The exit of a run or plan that could not start: 1 when no plan of the scenario
+/// exists (a physical verdict, named), 2 on bad input.
+fn failed(e: &anyhow::Error) -> ExitCode {
+    match e.downcast_ref::<SimError>() {
+        Some(SimError::Infeasible { path, reason, message }) => {
+            println!("FAILURE: {reason}: {message} ({})", path.display());
+            ExitCode::from(1)
+        }
+        _ => {
             eprintln!("error: {e:#}");
             ExitCode::from(2)
         }

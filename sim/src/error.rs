@@ -8,6 +8,11 @@ pub enum SimError {
     World(#[from] worlds::WorldError),
     #[error("{path}: {field}: {message}")]
     Stance { path: std::path::PathBuf, field: String, message: String },
+    /// The scenario is well formed but asks what the robot cannot do: no plan of it
+    /// exists (`reason`: `infeasible-kinematics`, ...). A run that cannot start for this
+    /// ends as a failure (exit 1), not as bad input.
+    #[error("{path}: {reason}: {message}")]
+    Infeasible { path: std::path::PathBuf, reason: &'static str, message: String },
     #[error("{path}: rapier could not load the URDF: {message}")]
     Urdf { path: std::path::PathBuf, message: String },
 }

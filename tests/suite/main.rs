@@ -11,6 +11,7 @@ mod brace;
 mod cli;
 mod climb;
 mod compliance;
+mod executable_plans;
 mod faults;
 mod force_plan;
 mod fuzz_corpus;

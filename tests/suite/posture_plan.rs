@@ -43,6 +43,32 @@ fn check_constraints(problem: &PostureProblem, s: &PostureSettings, plan: &Postu
             let ball = Vector3::from(*f) - Vector3::from(b.body_position) - r_lin * problem.nominal[i].coords;
             assert!(ball.norm() <= s.workspace_radius + 1e-6, "round {j} foot {i}: {} m from its workspace centre", ball.norm());
         }
+        check_reach(problem, plan, j);
+    }
+}
+
+/// Every foot inside its limb's reachable box (the body frame, eq 5.5's rotation) and its
+/// swing's lifted point too: its old foothold from the body of round j − 1 to the body
+/// when it swings (a share of the round's motion), its new one from there to round j.
+fn check_reach(problem: &PostureProblem, plan: &PosturePlan, j: usize) {
+    let (a, b) = (&plan.rounds[j - 1], &plan.rounds[j]);
+    let r0 = problem.start.body.rotation;
+    for (i, limb) in problem.reach.iter().enumerate() {
+        let v = problem.nominal[i].coords;
+        let body = |sigma: f64| {
+            let lerp = |x: [f64; 3], y: [f64; 3]| Vector3::from(x) * (1.0 - sigma) + Vector3::from(y) * sigma;
+            (lerp(a.body_position, b.body_position), lerp(a.rotation, b.rotation))
+        };
+        for (old, lift, sigma) in [(true, 0.0, limb.share), (true, 1.0, limb.share), (false, 1.0, limb.share), (false, 0.0, limb.share), (false, 0.0, 1.0)] {
+            if old && j == 1 && sigma == 0.0 {
+                continue; // the start's own foothold and body: given, not planned
+            }
+            let foot = if old { a.feet[i] } else { b.feet[i] };
+            let (pb, theta) = body(sigma);
+            let u = Vector3::from(foot) + limb.lift * lift - pb - r0 * v - theta.cross(&(r0 * v));
+            let local = nalgebra::Point3::from(v + r0.inverse() * u);
+            assert!(limb.bounds.contains(&local, 1e-6), "round {j} foot {i} (lift {lift}, body at {sigma}): {:.4?} outside {:.4?}..{:.4?}", local, limb.bounds.lo, limb.bounds.hi);
+        }
     }
 }
 
@@ -97,7 +123,8 @@ fn the_obstacle_plan_is_proven_optimal_turns_the_body_and_uses_three_regions_per
     }
     let hull = p.solve(&PostureSettings { formulation: RegionFormulation::Hull, max_nodes: 400, ..s }).unwrap();
     println!("hull, 400 nodes: objective {:.6}, bound {:.6}, proven {}", hull.solution.objective, hull.solution.bound, hull.solution.proven);
-    assert!(sol.objective <= hull.solution.objective * (1.0 + 1e-9));
+    // (Each is optimal within the gap: the hull may find one up to the gap better.)
+    assert!(sol.objective <= hull.solution.objective * (1.0 + s.gap));
     assert!(hull.solution.bound <= sol.objective * (1.0 + s.gap), "a bound above the optimum");
 }
 

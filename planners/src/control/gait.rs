@@ -277,7 +277,7 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             (b.round, b.leg) = (round, leg);
             let planned: Vec<ForcePlan> = crit[2 * k..2 * k + 2]
                 .iter()
-                .map(|i| plan_forces(robot, &i.posture, force).map_err(|e| PlannerError::Instant { round, label: i.label.clone(), message: e.to_string() }))
+                .map(|i| plan_forces(robot, &i.posture, force).map_err(|e| PlannerError::Instant { round, label: i.label.clone(), source: Box::new(e) }))
                 .collect::<Result<_, _>>()?;
             let world_commands = |inst: &crate::force::CriticalInstant, fp: &ForcePlan, into: &mut Vec<Point3<f64>>| {
                 for (c, contact) in inst.posture.contacts.iter().enumerate() {

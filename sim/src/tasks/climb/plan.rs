@@ -6,7 +6,8 @@ use crate::stance::StancePlan;
 use crate::SimError;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use planners::control::gait::{self, GaitSettings, Schedule};
-use planners::posture::{hold_regions, wall_regions, PosturePlan, PostureProblem, PostureSettings};
+use planners::posture::{hold_regions, wall_regions, LimbReach, PosturePlan, PostureProblem, PostureSettings};
+use planners::reach::inner_box;
 use planners::grasp::ShearGp;
 use robots::RobotModel;
 use worlds::{ClimbTask, Scenario, World};
@@ -32,6 +33,11 @@ pub struct ClimbPlan {
 fn settings<T: serde::de::DeserializeOwned>(scenario: &Scenario, field: &str, table: &toml::Table) -> Result<T, SimError> {
     toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| SimError::field(scenario, field, e.message()))
 }
+
+/// How many times a plan whose schedule a limb cannot reach is made again, its box
+/// shrunk by [`REACH_SHRINK`] each time.
+pub const REACH_RETRIES: usize = 4;
+pub const REACH_SHRINK: f64 = 0.01;
 
 /// The most rounds a posture plan may have (each adds its variables and a round of gait).
 pub const MAX_ROUNDS: usize = 200;
@@ -95,7 +101,7 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
     if start.contacts.len() != order.len() || start.contacts.iter().any(|c| !order.contains(&c.leg)) {
         return Err(err("task.order", "must list exactly the legs with a foothold in [stance.feet]".into()));
     }
-    let nominal = start.contacts.iter().map(|c| start.body.inverse() * c.point).collect();
+    let nominal: Vec<_> = start.contacts.iter().map(|c| start.body.inverse() * c.point).collect();
     // A stance on holds climbs from hold to hold; else on the walls' faces.
     let on_holds = stance.footholds.iter().flatten().any(|f| f.hold.is_some());
     // Up by `height` (world z): straight up between walls, up its face on a wall of
@@ -129,7 +135,55 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
     } else {
         Vec::new()
     };
-    Ok((PostureProblem { start, goal_body, nominal, regions, holds, grips }, posture_settings, gait, order))
+    let reach = if posture_settings.reach.enabled { limb_reach(robot, scenario, &start, &goal_body, &nominal, &order, !holds.is_empty(), &posture_settings)? } else { Vec::new() };
+    Ok((PostureProblem { start, goal_body, nominal, regions, holds, grips, reach }, posture_settings, gait, order))
+}
+
+/// Each contact limb's reachable box about its place in the start posture (its grippers
+/// squared to their holds on holds, as the gait reaches them), and its swing's lift.
+fn limb_reach(
+    robot: &RobotModel,
+    scenario: &Scenario,
+    start: &planners::contact::Posture,
+    goal: &Isometry3<f64>,
+    nominal: &[nalgebra::Point3<f64>],
+    order: &[usize],
+    on_holds: bool,
+    posture: &PostureSettings,
+) -> Result<Vec<LimbReach>, SimError> {
+    let s = &posture.reach;
+    let err = |field: &str, message: String| SimError::field(scenario, field, message);
+    let extent = s.extent.unwrap_or(posture.workspace_radius + s.clearance + s.margin);
+    for (field, v) in [("step", s.step), ("extent", extent), ("margin", s.margin), ("clearance", s.clearance)] {
+        if !(v >= 0.0 && v < 1.0) || (field == "step" && v == 0.0) {
+            return Err(err(&format!("task.posture.reach.{field}"), format!("{v}: must be in {} 1) m", if field == "step" { "(0," } else { "[0," })));
+        }
+    }
+    if !(2..=50).contains(&s.grid) {
+        return Err(err("task.posture.reach.grid", format!("{}: must be 2 to 50 points a side", s.grid)));
+    }
+    let squared;
+    let robot = if on_holds {
+        squared = robot.squaring_grippers();
+        &squared
+    } else {
+        robot
+    };
+    start
+        .contacts
+        .iter()
+        .zip(nominal)
+        .map(|(c, v)| {
+            let leg = &robot.legs[c.leg];
+            let toward = start.body.rotation.inverse() * -c.normal;
+            // The climb moves a foot through the body the way the body goes.
+            let along = start.body.rotation.inverse() * (goal.translation.vector - start.body.translation.vector);
+            let bounds =
+                inner_box(&leg.kinematics, v, &toward, &along, extent, s).ok_or_else(|| err(&format!("stance.feet.{}", leg.name), "the start foothold is out of the leg's reach".to_string()))?;
+            let share = order.iter().position(|&l| l == c.leg).unwrap_or(0) as f64 / order.len() as f64;
+            Ok(LimbReach { bounds, lift: c.normal * s.clearance, share })
+        })
+        .collect()
 }
 
 /// Per hold region, per contact of `start`: `[adhesion, pull_off]` of the contact's
@@ -146,8 +200,12 @@ fn hold_grips(robot: &RobotModel, world: &World, scenario: &Scenario, stance: &S
                 .contacts
                 .iter()
                 .map(|c| {
-                    let (Some(h), Some(k)) = (hold, robot.grippers.iter().position(|g| g.leg == c.leg)) else { return [0.0; 2] };
-                    let (g, Some(gp)) = (&robot.grippers[k], grippers.get(k)) else { return [0.0; 2] };
+                    let (Some(h), Some(k)) = (hold, robot.grippers.iter().position(|g| g.leg == c.leg)) else {
+                        return [0.0; 2];
+                    };
+                    let (g, Some(gp)) = (&robot.grippers[k], grippers.get(k)) else {
+                        return [0.0; 2];
+                    };
                     let gamma = stance.footholds[c.leg].as_ref().and_then(|f| {
                         let rotation = stance.body_pose.rotation * robot.legs[c.leg].kinematics.frames(&f.q_touch).foot_link.rotation;
                         planners::grasp::state::gripper_state(g, &rotation, world, f.hold?)
@@ -174,10 +232,69 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
         squared = robot.squaring_grippers();
         &squared
     };
-    let plan = problem.solve(&posture_settings).map_err(|e| err("task", e.to_string()))?;
     let force = crate::stance::force_settings(scenario.stance.force_plan.as_ref(), scenario.physics.gravity);
-    let schedule = gait::schedule(robot, &plan, &order, &force, &gait).map_err(|e| err("task", format!("force plan: {e}")))?;
+    let infeasible = |message: String| SimError::Infeasible { path: scenario.path.clone(), reason: "infeasible-kinematics", message };
+    // Every plan returned is executable: a schedule whose inverse kinematics fails
+    // (the boxes are an inner approximation up to the linearised rotation and the
+    // deflections) is planned again with that limb's box shrunk, a few times.
+    let mut problem = problem;
+    let mut attempt = 0;
+    let (plan, schedule) = loop {
+        let plan = match problem.solve(&posture_settings) {
+            Ok(plan) => plan,
+            Err(planners::PlannerError::PosturePlan(inner)) if matches!(*inner, planners::PlannerError::ProgramInfeasible) && !problem.reach.is_empty() => {
+                return Err(match outside_reach(robot, &problem, &posture_settings) {
+                    Some(message) => infeasible(message),
+                    None => err("task", planners::PlannerError::PosturePlan(inner).to_string()),
+                });
+            }
+            Err(e) => return Err(err("task", e.to_string())),
+        };
+        match gait::schedule(robot, &plan, &order, &force, &gait) {
+            Ok(schedule) => break (plan, schedule),
+            Err(e) => match e.unreachable_limb() {
+                Some((_, limb)) if !problem.reach.is_empty() && attempt < REACH_RETRIES => {
+                    let c = problem.start.contacts.iter().position(|c| robot.legs[c.leg].name == limb);
+                    let Some(c) = c else {
+                        return Err(err("task", format!("force plan: {e}")));
+                    };
+                    let keep = problem.nominal[c];
+                    problem.reach[c].bounds = problem.reach[c].bounds.shrunk(REACH_SHRINK, &keep);
+                    attempt += 1;
+                }
+                Some(_) => return Err(infeasible(e.to_string())),
+                None => return Err(err("task", format!("force plan: {e}"))),
+            },
+        }
+    };
     Ok(ClimbPlan { task: task.clone(), posture_settings, gait, order, plan, schedule, on_holds: !problem.holds.is_empty() })
+}
+
+/// Why no plan keeps the limbs in their boxes: the plan without them, and the first
+/// round and limb of it outside its box (`None`: there is no plan without them either,
+/// the boxes are not at fault).
+fn outside_reach(robot: &RobotModel, problem: &PostureProblem, settings: &PostureSettings) -> Option<String> {
+    let mut free = problem.clone();
+    free.reach.clear();
+    let plan = free.solve(settings).ok()?;
+    for (j, round) in plan.rounds.iter().enumerate().skip(1) {
+        let body = planners::posture::body_pose(round, &plan.start_rotation);
+        for (c, foot) in round.feet.iter().enumerate() {
+            let local = body.inverse() * nalgebra::Point3::from(*foot);
+            let excess = problem.reach[c].bounds.excess(&local);
+            if excess > 0.0 {
+                let leg = &robot.legs[problem.start.contacts[c].leg].name;
+                return Some(format!(
+                    "round {j}, leg {leg}: no posture plan keeps every limb inside its reachable box ([task.posture.reach]) within the step bounds; without the boxes, its foothold at round {j} would be {:.1} mm outside its box (body frame {:.3?} m, box {:.3?}..{:.3?} m)",
+                    excess * 1e3,
+                    local.coords.as_slice(),
+                    problem.reach[c].bounds.lo.as_slice(),
+                    problem.reach[c].bounds.hi.as_slice()
+                ));
+            }
+        }
+    }
+    Some("no posture plan keeps every limb inside its reachable box ([task.posture.reach]) within the step bounds (a plan without the boxes keeps its footholds inside them: its swings or the body between rounds leave them)".into())
 }
 
 impl ClimbPlan {
