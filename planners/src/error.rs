@@ -74,6 +74,15 @@ impl PlannerError {
         }
     }
 
+    /// Whether a gait schedule failed because an instant has no force plan (the
+    /// friction cones and torque limits cannot carry the load), not for its kinematics.
+    pub fn is_force_infeasible(&self) -> bool {
+        match self {
+            PlannerError::Instant { source, .. } => matches!(source.as_ref(), PlannerError::Infeasible { .. }),
+            _ => false,
+        }
+    }
+
     /// Whether the posture itself is at fault (kinematics, the limb model, the surface)
     /// rather than the forces: a sweep counts these as kinematically infeasible.
     pub fn is_kinematic(&self) -> bool {

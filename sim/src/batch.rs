@@ -124,6 +124,9 @@ pub fn evaluate(base: &Loaded, sweep: &Sweep, point: &SweepPoint) -> PointResult
         Ok(setup) => match sweep.mode {
             SweepMode::Plan => plan_point(&setup, sweep, &mut metrics),
             SweepMode::Simulate => match Setup::plan(setup).and_then(|s| run(&s, &RunOptions { trace_rate: 0.0, ..Default::default() })) {
+                // No plan of it exists: the planners' verdict, as in plan mode.
+                Err(SimError::Infeasible { reason: "infeasible-force", message, .. }) => (PointOutcome::InfeasibleForce, message),
+                Err(SimError::Infeasible { message, .. }) => (PointOutcome::InfeasibleKinematics, message),
                 Err(e) => (PointOutcome::Error, e.to_string()),
                 Ok(r) => {
                     metrics.insert("min_body_height".into(), r.min_body_height);
@@ -172,8 +175,12 @@ fn plan_point(setup: &Loaded, sweep: &Sweep, metrics: &mut BTreeMap<String, f64>
     };
     let stance = match crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &grippers) {
         Ok(s) => s,
+        Err(SimError::Infeasible { reason: "infeasible-force", message, .. }) => return (PointOutcome::InfeasibleForce, message),
         Err(e) => return (PointOutcome::InfeasibleKinematics, e.to_string()),
     };
+    if let worlds::Task::Climb(_) = &setup.scenario.task {
+        return climb_plan_point(setup, &stance, &grippers, metrics);
+    }
     let posture = stance.posture(&setup.world);
     let settings = ForceSettings { s_mu: sweep.s_mu, weight: sweep.weight, gravity: setup.scenario.physics.gravity, ..Default::default() };
     match plan_forces(&setup.robot, &posture, &settings) {
@@ -193,6 +200,27 @@ fn plan_point(setup: &Loaded, sweep: &Sweep, metrics: &mut BTreeMap<String, f64>
         }
         Err(e) if e.is_kinematic() => (PointOutcome::InfeasibleKinematics, e.to_string()),
         Err(e) => (PointOutcome::InfeasibleForce, e.to_string()),
+    }
+}
+
+/// A climb's point in plan mode: its whole plan, posture plan (footholds chosen for this
+/// point's world), force plans of every critical instant and the gait's schedule, as
+/// `chimney run` makes it (the scenario's own `[stance.force_plan]`; the sweep's `s_mu`
+/// is for stances).
+fn climb_plan_point(setup: &Loaded, stance: &crate::stance::StancePlan, grippers: &[planners::grasp::ShearGp], metrics: &mut BTreeMap<String, f64>) -> (PointOutcome, String) {
+    match crate::tasks::TaskPlan::new(&setup.robot, &setup.world, &setup.scenario, stance, grippers) {
+        Ok(crate::tasks::TaskPlan::Climb(plan)) => {
+            let (s_tau, s_mu) = plan.schedule.lowest_safety_factors();
+            metrics.insert("planned_climb".into(), plan.plan.climb());
+            metrics.insert("s_tau".into(), s_tau);
+            metrics.insert("s_mu".into(), s_mu);
+            metrics.insert("posture_nodes".into(), plan.plan.solution.nodes as f64);
+            (PointOutcome::Feasible, format!("plans {:.3} m; lowest S_tau {s_tau:.2}, S_mu {s_mu:.2}", plan.plan.climb()))
+        }
+        Ok(crate::tasks::TaskPlan::Hold) => (PointOutcome::Error, "a climb scenario planned as a hold".into()),
+        Err(SimError::Infeasible { reason: "infeasible-force", message, .. }) => (PointOutcome::InfeasibleForce, message),
+        Err(SimError::Infeasible { message, .. }) => (PointOutcome::InfeasibleKinematics, message),
+        Err(e) => (PointOutcome::Error, e.to_string()),
     }
 }
 

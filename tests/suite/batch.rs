@@ -186,3 +186,33 @@ fn every_shipped_sweep_loads_and_names_its_points() {
         sim::batch::apply(&base, &points[points.len() - 1]).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     }
 }
+
+/// A climb's sweep in plan mode plans every point as `chimney run` would (posture plan
+/// with this point's footholds, the force plans of every instant, the schedule): more
+/// friction never makes a climb infeasible, and the three verdicts are where the physics
+/// puts them (walls at 40° out of the stance's reach, μ 0.2 below what S_μ = 1.8 needs).
+#[test]
+fn a_climb_sweep_plans_every_point_and_friction_is_monotone() {
+    let dir = common::scratch("batch-climb");
+    let scenario = common::root().join("worlds/scenarios/climb_parallel.toml");
+    let text = format!("name = 'climb-small'\nscenario = '{}'\nmode = 'plan'\n[params]\nalpha_deg = {{ from = 0.0, to = 40.0, steps = 3 }}\nmu = {{ from = 0.2, to = 1.0, steps = 5 }}\n", scenario.display());
+    std::fs::write(dir.join("climb.toml"), text).unwrap();
+    let sweep = Sweep::load(dir.join("climb.toml")).unwrap();
+    let results = strip(run_batch(&sweep, &options(dir.join("out"), 2, Shard::ALL)).unwrap().results);
+    assert_eq!(results.len(), 15);
+    let at = |a: f64, m: f64| results.iter().find(|r| (r.params["alpha_deg"] - a).abs() < 1e-9 && (r.params["mu"] - m).abs() < 1e-9).unwrap();
+    for a in [0.0, 20.0, 40.0] {
+        let row: Vec<PointOutcome> = [0.2, 0.4, 0.6, 0.8, 1.0].iter().map(|&m| at(a, m).outcome).collect();
+        println!("alpha {a}: {row:?}");
+        if let Some(i) = row.iter().position(|o| *o == PointOutcome::Feasible) {
+            assert!(row[i..].iter().all(|o| *o == PointOutcome::Feasible), "alpha {a}: feasibility lost at higher mu: {row:?}");
+        }
+    }
+    for a in [0.0, 20.0] {
+        let r = at(a, 1.0);
+        assert_eq!(r.outcome, PointOutcome::Feasible, "{}", r.reason);
+        assert!(r.metrics["planned_climb"] >= 0.5 && r.metrics["s_mu"] >= 1.8 - 1e-6 && r.metrics["posture_nodes"] >= 1.0, "{:?}", r.metrics);
+        assert_eq!(at(a, 0.2).outcome, PointOutcome::InfeasibleForce, "{}", at(a, 0.2).reason);
+    }
+    assert!([0.2, 1.0].iter().all(|&m| at(40.0, m).outcome == PointOutcome::InfeasibleKinematics), "{}", at(40.0, 1.0).reason);
+}

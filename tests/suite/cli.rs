@@ -273,6 +273,11 @@ fn scenario_values_out_of_range_are_exit_2_naming_the_field() {
         (climb.replace("[task.posture]", "[task.gait]\nadmittance_limit = 0.0\n\n[task.posture]"), "task.gait.admittance_limit"),
         (climb.replace("rounds = 6", "rounds = 6\nhold_margin = -0.01"), "task.posture.hold_margin"),
         (climb.replace("rounds = 6", "rounds = 6\nw_goal_body = nan"), "task.posture.w_goal_body"),
+        // The limbs' reachable boxes.
+        (climb.clone() + "\n[task.posture.reach]\ngrid = 1\n", "task.posture.reach.grid"),
+        (climb.clone() + "\n[task.posture.reach]\nmargin = -0.01\n", "task.posture.reach.margin"),
+        (climb.clone() + "\n[task.posture.reach]\nstep = 0.0\n", "task.posture.reach.step"),
+        (climb.clone() + "\n[task.posture.reach]\nsize = 1.0\n", "task.posture"),
     ];
     for (k, (text_or_path, field)) in cases.into_iter().enumerate() {
         let path = if text_or_path.ends_with(".toml") {

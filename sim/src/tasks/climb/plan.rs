@@ -245,8 +245,11 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
             Err(planners::PlannerError::PosturePlan(inner)) if matches!(*inner, planners::PlannerError::ProgramInfeasible) && !problem.reach.is_empty() => {
                 return Err(match outside_reach(robot, &problem, &posture_settings) {
                     Some(message) => infeasible(message),
-                    None => err("task", planners::PlannerError::PosturePlan(inner).to_string()),
+                    None => infeasible(format!("no posture plan exists within the step bounds and workspaces: {}", planners::PlannerError::PosturePlan(inner))),
                 });
+            }
+            Err(planners::PlannerError::PosturePlan(inner)) if matches!(*inner, planners::PlannerError::ProgramInfeasible) => {
+                return Err(infeasible(format!("no posture plan exists within the step bounds and workspaces: {}", planners::PlannerError::PosturePlan(inner))));
             }
             Err(e) => return Err(err("task", e.to_string())),
         };
@@ -263,6 +266,7 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
                     attempt += 1;
                 }
                 Some(_) => return Err(infeasible(e.to_string())),
+                None if e.is_force_infeasible() => return Err(SimError::Infeasible { path: scenario.path.clone(), reason: "infeasible-force", message: e.to_string() }),
                 None => return Err(err("task", format!("force plan: {e}"))),
             },
         }
