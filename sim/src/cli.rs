@@ -521,7 +521,7 @@ fn batch(sweep_path: &std::path::Path, jobs: Option<usize>, shard: Option<String
             }
             if shard.count == 1 {
                 let map = out_dir.join("map.png");
-                match crate::plot::feasibility_map(&map, &s.results) {
+                match crate::plot::feasibility_map(&map, &sweep.name, &s.results) {
                     Ok(()) => println!("map: {}", map.display()),
                     Err(e) => eprintln!("warning: {}: cannot draw the map: {e}", map.display()),
                 }
@@ -629,7 +629,7 @@ fn merge(inputs: &[PathBuf], out: &std::path::Path) -> ExitCode {
     match crate::batch::merge(inputs, out) {
         Ok(r) => {
             let map = out.join("map.png");
-            let _ = crate::plot::feasibility_map(&map, &r);
+            let _ = crate::plot::feasibility_map(&map, &folder_name(out), &r);
             println!("merged {} points into {} (and results.csv, map.png)", r.len(), out.join("results.jsonl").display());
             ExitCode::from(0)
         }
@@ -640,6 +640,11 @@ fn merge(inputs: &[PathBuf], out: &std::path::Path) -> ExitCode {
     }
 }
 
+/// A results folder's name, the sweep's (`out/<name>`), for a map's title.
+fn folder_name(dir: &std::path::Path) -> String {
+    std::fs::canonicalize(dir).ok().as_deref().unwrap_or(dir).file_name().map_or("sweep".into(), |n| n.to_string_lossy().into_owned())
+}
+
 fn plot(results: &std::path::Path, out: Option<PathBuf>, agreement: Option<PathBuf>) -> ExitCode {
     let r = crate::batch::read_results(results);
     if r.is_empty() {
@@ -648,7 +653,7 @@ fn plot(results: &std::path::Path, out: Option<PathBuf>, agreement: Option<PathB
     }
     let dir = results.parent().unwrap_or(std::path::Path::new("."));
     let out = out.unwrap_or_else(|| dir.join("map.png"));
-    if let Err(e) = crate::plot::feasibility_map(&out, &r) {
+    if let Err(e) = crate::plot::feasibility_map(&out, &folder_name(dir), &r) {
         eprintln!("error: {}: {e}", out.display());
         return ExitCode::from(2);
     }
@@ -660,7 +665,7 @@ fn plot(results: &std::path::Path, out: Option<PathBuf>, agreement: Option<PathB
             return ExitCode::from(2);
         }
         let a = dir.join("agreement.png");
-        if let Err(e) = crate::plot::agreement_map(&a, &r, &s) {
+        if let Err(e) = crate::plot::agreement_map(&a, &folder_name(dir), &r, &s) {
             eprintln!("error: {}: {e}", a.display());
             return ExitCode::from(2);
         }

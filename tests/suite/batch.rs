@@ -150,6 +150,12 @@ fn the_fig_5_7_sweep_draws_a_map_and_friction_is_monotone() {
     let w = u32::from_be_bytes(png[16..20].try_into().unwrap());
     let h = u32::from_be_bytes(png[20..24].try_into().unwrap());
     assert_eq!((w, h), (sim::plot::WIDTH, sim::plot::HEIGHT));
+    // And the SVG, readable without the README: the sweep's name, the axes, their tick
+    // values and a legend of the outcomes.
+    let svg = std::fs::read_to_string(dir.join("out/map.svg")).unwrap();
+    for text in ["alpha_mu: 400 points, planned", "α, walls&apos; angle (°)", "μ, friction coefficient", "\n55\n", "\n0.5\n", "\nfeasible\n", "infeasible: force", "infeasible: kinematics"] {
+        assert!(svg.contains(text), "the map lacks `{text}`");
+    }
     // At fixed alpha, feasibility is monotone in mu.
     let mut alphas: Vec<f64> = results.iter().map(|r| r.params["alpha_deg"]).collect();
     alphas.sort_by(f64::total_cmp);
