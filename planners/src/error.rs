@@ -38,6 +38,9 @@ pub enum PlannerError {
     NoRegion { leg: usize },
     #[error("the start foot of leg {leg} at {point:?} is in none of its regions")]
     StartOutside { leg: usize, point: [f64; 3] },
+    /// A learned integer strategy that does not fit the problem it is given.
+    #[error("integer strategy: {0}")]
+    Strategy(String),
     /// Its program had no solution (a branch-and-bound error inside).
     #[error("posture plan: {0}")]
     PosturePlan(Box<PlannerError>),

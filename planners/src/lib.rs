@@ -14,5 +14,6 @@ pub mod grasp;
 pub mod mip;
 pub mod posture;
 pub mod reach;
+pub mod strategies;
 
 pub use error::PlannerError;

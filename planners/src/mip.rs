@@ -152,6 +152,9 @@ pub struct MipSolution {
     pub nodes: usize,
     /// Whether the search finished (gap within the setting) rather than hit a limit.
     pub proven: bool,
+    /// Nodes whose relaxation the solver could not finish (even on a retry): set aside,
+    /// their parents' bounds kept in `bound`.
+    pub lost: usize,
     /// Wall time, s (not serialized: results are deterministic).
     #[serde(skip)]
     pub time: f64,
@@ -246,16 +249,23 @@ fn relax(p: &Program, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>
         presolve_enable: false,
         ..DefaultSettings::default()
     };
-    let mut solver = DefaultSolver::new(&pm, &p.linear, &a, &b, &cones, settings).map_err(|e| PlannerError::Relaxation(format!("{e:?}")))?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {
-            let x = solver.solution.x.clone();
-            Ok(Some(Relaxation { value: p.objective(&x), x }))
+    // A solve that stalls (InsufficientProgress: measured on some of the step climb's
+    // family) is tried once more with ten times the regularization and more iterations.
+    let retry = DefaultSettings { static_regularization_constant: 1e-7, max_iter: 400, equilibrate_max_iter: 30, ..settings.clone() };
+    let mut last = String::new();
+    for settings in [settings, retry] {
+        let mut solver = DefaultSolver::new(&pm, &p.linear, &a, &b, &cones, settings).map_err(|e| PlannerError::Relaxation(format!("{e:?}")))?;
+        solver.solve();
+        match solver.solution.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+                let x = solver.solution.x.clone();
+                return Ok(Some(Relaxation { value: p.objective(&x), x }));
+            }
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => return Ok(None),
+            other => last = format!("{other:?}"),
         }
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(None),
-        other => Err(PlannerError::Relaxation(format!("{other:?}"))),
     }
+    Err(PlannerError::Relaxation(last))
 }
 
 struct Node {
@@ -282,6 +292,12 @@ impl Ord for Node {
     fn cmp(&self, o: &Self) -> std::cmp::Ordering {
         o.bound.total_cmp(&self.bound).then(self.depth.cmp(&o.depth))
     }
+}
+
+/// `p`'s continuous relaxation (binaries in [0, 1]): its value, a lower bound, and its
+/// solution.
+pub fn relaxation(p: &Program) -> Result<(f64, Vec<f64>), PlannerError> {
+    relax(p, &p.lower, &p.upper)?.map(|r| (r.value, r.x)).ok_or(PlannerError::ProgramInfeasible)
 }
 
 /// Solves `p` to proven optimality (within `settings.gap`) by branch-and-bound.
@@ -320,7 +336,8 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, Plan
             }
         }
         *nodes += 1;
-        if let Some(r) = relax(p, &lo, &hi)? {
+        // (A heuristic: a solve the solver cannot finish is no incumbent, not a failure.)
+        if let Ok(Some(r)) = relax(p, &lo, &hi) {
             if best.as_ref().is_none_or(|(v, _)| r.value < *v) {
                 *best = Some((r.value, r.x));
             }
@@ -338,6 +355,7 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, Plan
     // then best bound first.
     let mut stack: Vec<Node> = Vec::new();
     let mut since_rounding = 0usize;
+    let (mut lost, mut lost_bound) = (0usize, f64::INFINITY);
     if best.is_none() {
         stack.extend(heap.pop());
     }
@@ -378,7 +396,17 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, Plan
         });
         nodes += 2;
         for ((value, lo, hi), r) in bounds.into_iter().zip(solved) {
-            let Some(r) = r? else { continue };
+            let r = match r {
+                // A child whose relaxation the solver cannot finish is set aside: its
+                // subtree's bound is at least its parent's, which the result keeps.
+                Err(PlannerError::Relaxation(_)) => {
+                    lost += 1;
+                    lost_bound = lost_bound.min(node.bound);
+                    continue;
+                }
+                r => r?,
+            };
+            let Some(r) = r else { continue };
             if best.as_ref().is_some_and(|(v, _)| r.value >= *v - settings.gap * v.abs().max(1e-9)) {
                 continue;
             }
@@ -409,9 +437,9 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, Plan
     let Some((objective, x)) = best else {
         return if heap.is_empty() { Err(PlannerError::ProgramInfeasible) } else { Err(PlannerError::NodeLimit { nodes, time }) };
     };
-    let bound = if heap.is_empty() { bound.min(objective) } else { heap.iter().map(|n| n.bound).fold(f64::INFINITY, f64::min).min(objective) };
+    let bound = if heap.is_empty() { bound.min(objective) } else { heap.iter().map(|n| n.bound).fold(f64::INFINITY, f64::min).min(objective) }.min(lost_bound);
     let gap = (objective - bound).max(0.0) / objective.abs().max(1e-9);
-    Ok(MipSolution { x, objective, bound, gap, nodes, proven: heap.is_empty() || gap <= settings.gap, time })
+    Ok(MipSolution { x, objective, bound, gap, nodes, lost, proven: (heap.is_empty() && lost == 0) || gap <= settings.gap, time })
 }
 
 /// The program in free-format MPS with the CPLEX/Gurobi extensions for quadratic

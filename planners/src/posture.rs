@@ -688,6 +688,72 @@ impl PostureProblem {
         let (prog, lay) = self.build(settings)?;
         let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, ..BranchSettings::default() };
         let sol = mip::solve(&prog, &branch).map_err(|e| PlannerError::PosturePlan(Box::new(e)))?;
+        Ok(self.plan_of(settings, &prog, &lay, sol))
+    }
+
+    /// The plan of an integer strategy (each foot's region at each round, by name: see
+    /// [`PosturePlan::strategy`]): the convex program left when every region choice is
+    /// fixed (chapter 7's "convex formulation", section 7.2.2.2). `Ok(None)` when it has
+    /// no solution here; an error when the strategy does not fit this problem (a region
+    /// this foot cannot choose at that round, another number of rounds or feet). Its
+    /// `solution.bound` is `bound` if given (the relaxation's, see
+    /// [`PostureProblem::relaxation`]), else the plan's own objective.
+    pub fn solve_strategy(&self, settings: &PostureSettings, strategy: &Strategy, bound: Option<f64>) -> Result<Option<PosturePlan>, PlannerError> {
+        let (mut prog, lay) = self.build(settings)?;
+        let nf = self.start.contacts.len();
+        if strategy.regions.len() != settings.rounds || strategy.regions.iter().any(|r| r.len() != nf) {
+            return Err(PlannerError::Strategy(format!("{} rounds of {} feet, the problem has {} of {nf}", strategy.regions.len(), strategy.regions.first().map_or(0, |r| r.len()), settings.rounds)));
+        }
+        for j in 1..=settings.rounds {
+            for i in 0..nf {
+                let name = &strategy.regions[j - 1][i];
+                let group = &lay.choice[j][i];
+                let Some(&(_, h)) = group.iter().find(|(r, _)| &self.regions[*r].name == name) else {
+                    return Err(PlannerError::Strategy(format!("round {j}, foot {i}: region `{name}` is not one it can reach")));
+                };
+                for &(_, other) in group {
+                    if let Some(v) = other {
+                        let x = if other == h { 1.0 } else { 0.0 };
+                        (prog.lower[v], prog.upper[v]) = (x, x);
+                    }
+                }
+            }
+        }
+        let branch = BranchSettings { gap: settings.gap, max_nodes: 1, ..BranchSettings::default() };
+        match mip::solve(&prog, &branch) {
+            Ok(mut sol) => {
+                if let Some(b) = bound {
+                    sol.bound = b.min(sol.objective);
+                    sol.gap = (sol.objective - sol.bound).max(0.0) / sol.objective.abs().max(1e-9);
+                    sol.proven = sol.gap <= settings.gap;
+                }
+                Ok(Some(self.plan_of(settings, &prog, &lay, sol)))
+            }
+            Err(PlannerError::ProgramInfeasible) => Ok(None),
+            Err(e) => Err(PlannerError::PosturePlan(Box::new(e))),
+        }
+    }
+
+    /// The continuous relaxation's value, a lower bound on every plan of this problem,
+    /// and its rounding: each foot's region at each round the one of largest weight.
+    pub fn relaxation(&self, settings: &PostureSettings) -> Result<(f64, Strategy), PlannerError> {
+        let (prog, lay) = self.build(settings)?;
+        let (value, x) = mip::relaxation(&prog).map_err(|e| PlannerError::PosturePlan(Box::new(e)))?;
+        let regions = (1..=settings.rounds)
+            .map(|j| {
+                lay.choice[j]
+                    .iter()
+                    .map(|group| {
+                        let &(r, _) = group.iter().max_by(|a, b| a.1.map_or(1.0, |h| x[h]).total_cmp(&b.1.map_or(1.0, |h| x[h]))).expect("a foot has a region");
+                        self.regions[r].name.clone()
+                    })
+                    .collect()
+            })
+            .collect();
+        Ok((value, Strategy { regions }))
+    }
+
+    fn plan_of(&self, settings: &PostureSettings, prog: &Program, lay: &Layout, sol: MipSolution) -> PosturePlan {
         let x = &sol.x;
         let nf = self.start.contacts.len();
         let mut rounds = vec![PlannedRound {
@@ -721,7 +787,7 @@ impl PostureProblem {
                 regions,
             });
         }
-        Ok(PosturePlan {
+        PosturePlan {
             rounds,
             legs: self.start.contacts.iter().map(|c| c.leg).collect(),
             start_rotation: self.start.body.rotation,
@@ -732,8 +798,16 @@ impl PostureProblem {
             binaries: prog.binaries(),
             constraints: prog.rows.len() + prog.cones.len(),
             solution: sol,
-        })
+        }
     }
+}
+
+/// An integer strategy of a posture plan (chapter 7): the region of each foot at each
+/// round (rounds 1..=M, feet in the order of the start's contacts), by name, so that it
+/// carries over to other terrains with the same regions.
+#[derive(Debug, Clone, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub struct Strategy {
+    pub regions: Vec<Vec<String>>,
 }
 
 impl PosturePlan {
@@ -754,6 +828,11 @@ impl PosturePlan {
                 })
                 .collect(),
         }
+    }
+
+    /// Its integer strategy: each foot's region at each round, by name.
+    pub fn strategy(&self) -> Strategy {
+        Strategy { regions: self.rounds[1..].iter().map(|r| r.regions.iter().map(|&k| self.region_names[k].clone()).collect()).collect() }
     }
 
     /// Height the body gains from the start to the last round, m.

@@ -102,6 +102,28 @@ enum Command {
         #[arg(long, value_name = "FILE", default_value = "robots/scaler/grasp_shear.csv")]
         out: PathBuf,
     },
+    /// Solve posture problems for learned integer strategies (chapter 7): the climb
+    /// scenario's terrain and goal varied at random (its steps' height, size and depth,
+    /// its obstacles' place, the climb's height), each problem proven optimal by the
+    /// branch-and-bound, its parameters and region strategy a line of a JSON-lines
+    /// dataset. Parallel, with progress; run again, it resumes a dataset it finds at
+    /// --out. `cargo bench -p sim --bench strategies` measures what the strategies buy.
+    PostureData {
+        /// A climb scenario (TOML).
+        scenario: PathBuf,
+        /// Problems to solve.
+        #[arg(long, value_name = "N", default_value_t = 200)]
+        samples: usize,
+        /// The sampler's seed.
+        #[arg(long, value_name = "S", default_value_t = 1)]
+        seed: u64,
+        /// Worker threads (default: every core).
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// The dataset to write (or complete).
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+    },
     /// Describe a robot as chimney reads it (its URDF and robot.toml): mass, legs and
     /// their joints, actuators, limits and feet, where each foot is at rest, any inertia
     /// repaired, and whether the simulator can build it; exit 2 naming the file and
@@ -224,6 +246,7 @@ pub fn main() -> ExitCode {
             };
         }
         Some(Command::GraspData { samples, seed, out }) => return grasp_data(samples, seed, &out),
+        Some(Command::PostureData { scenario, samples, seed, jobs, out }) => return posture_data(&scenario, samples, seed, jobs, &out),
         Some(Command::Plan { scenario, mps, json }) => {
             return match plan(&scenario, mps.as_deref(), json.as_deref()) {
                 Ok(()) => ExitCode::SUCCESS,
@@ -357,6 +380,13 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
         sol.nodes,
         sol.time
     );
+    if let Some(u) = &climb.learned {
+        if u.exact {
+            println!("  learned strategies: none of {} proposals was feasible here; the exact branch-and-bound made it", u.tried);
+        } else {
+            println!("  from learned strategies: {} of {} proposals feasible here (the nearest, their vote, the relaxation rounded), the best taken; gap to the relaxation's bound {:.2e}", u.feasible, u.tried, sol.gap);
+        }
+    }
     let names: Vec<&str> = setup.robot.legs.iter().map(|l| l.name.as_str()).collect();
     for (j, r) in p.rounds.iter().enumerate() {
         let regions: Vec<String> = r.regions.iter().zip(&p.legs).map(|(&g, &l)| format!("{}:{}", names[l], p.region_names[g])).collect();
@@ -672,6 +702,39 @@ fn plot(results: &std::path::Path, out: Option<PathBuf>, agreement: Option<PathB
         println!("agreement map: {}", a.display());
     }
     ExitCode::from(0)
+}
+
+/// `chimney posture-data`: solved posture problems for learned strategies.
+fn posture_data(scenario: &std::path::Path, samples: usize, seed: u64, jobs: Option<usize>, out: &std::path::Path) -> ExitCode {
+    if samples == 0 {
+        eprintln!("error: --samples: must be at least 1");
+        return ExitCode::from(2);
+    }
+    if jobs == Some(0) {
+        eprintln!("error: --jobs: must be at least 1");
+        return ExitCode::from(2);
+    }
+    let family = match Loaded::load(scenario).map_err(|e| e.to_string()).and_then(|l| crate::posture_data::Family::of(l).map_err(|e| e.to_string())) {
+        Ok(f) => f,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    let jobs = jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    println!("chimney posture-data: {} ({}), {samples} problems over {:?}, seed {seed}, {jobs} jobs -> {}", family.base.scenario.name, scenario.display(), family.names, out.display());
+    match crate::posture_data::generate(&family, samples, seed, jobs, out, true) {
+        Ok(d) => {
+            let solved = d.samples.iter().filter(|s| s.strategy.is_some()).count();
+            let strategies: std::collections::BTreeSet<_> = d.samples.iter().filter_map(|s| s.strategy.as_ref().map(|s| format!("{s:?}"))).collect();
+            println!("{} problems: {solved} solved ({} distinct strategies), {} without a plan -> {}", d.samples.len(), strategies.len(), d.samples.len() - solved, out.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        }
+    }
 }
 
 /// `chimney grasp-data`: the synthetic shear dataset written, then fitted and checked.

@@ -32,6 +32,7 @@ pub mod options;
 pub mod outside;
 pub mod physics;
 pub mod plot;
+pub mod posture_data;
 pub mod result;
 pub mod run;
 pub mod sensors;

@@ -23,6 +23,7 @@ mod rerun_recording;
 mod scaler;
 mod sdk_pty;
 mod single_leg;
+mod strategies;
 mod structure;
 mod two_process;
 mod world_features;

@@ -23,7 +23,7 @@ fn problem(scenario: &str, edit: impl Fn(&mut toml::Table)) -> (Loaded, PostureP
 }
 
 /// Every round within its step bounds, every foot in its region and workspace ball.
-fn check_constraints(problem: &PostureProblem, s: &PostureSettings, plan: &PosturePlan) {
+pub(crate) fn check_constraints(problem: &PostureProblem, s: &PostureSettings, plan: &PosturePlan) {
     let tol = 1e-6;
     for j in 1..plan.rounds.len() {
         let (a, b) = (&plan.rounds[j - 1], &plan.rounds[j]);

@@ -7,7 +7,7 @@ mod metrics;
 mod plan;
 
 pub use metrics::{percentiles, ClimbMetrics, InstantRecord};
-pub use plan::{plan_climb, posture_problem, ClimbPlan, HOLD_AFTER, HOLD_BEFORE};
+pub use plan::{learned, plan_climb, posture_problem, ClimbPlan, Learned, LearnedUsage, HOLD_AFTER, HOLD_BEFORE};
 
 use super::{PlannedForce, Task, TaskReport};
 use crate::metrics::{FailureKind, Monitor};

@@ -28,6 +28,18 @@ pub struct ClimbPlan {
     pub schedule: Schedule,
     /// Whether it climbs from hold to hold (its grippers squared, grasping).
     pub on_holds: bool,
+    /// How learned strategies made the posture plan, if the scenario names them.
+    pub learned: Option<LearnedUsage>,
+}
+
+/// How a posture plan came from learned strategies.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LearnedUsage {
+    /// Strategies proposed and how many were feasible here.
+    pub tried: usize,
+    pub feasible: usize,
+    /// None was: the exact branch-and-bound made it.
+    pub exact: bool,
 }
 
 fn settings<T: serde::de::DeserializeOwned>(scenario: &Scenario, field: &str, table: &toml::Table) -> Result<T, SimError> {
@@ -74,7 +86,10 @@ fn check_gait(g: &GaitSettings) -> Result<(), (&'static str, String)> {
 /// at each hold.
 pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, stance: &StancePlan, grippers: &[ShearGp]) -> Result<(PostureProblem, PostureSettings, GaitSettings, Vec<usize>), SimError> {
     let err = |field: &str, message: String| SimError::field(scenario, field, message);
-    let posture_settings: PostureSettings = settings(scenario, "task.posture", &task.posture)?;
+    let mut table = task.posture.clone();
+    table.remove("strategies");
+    table.remove("neighbours");
+    let posture_settings: PostureSettings = settings(scenario, "task.posture", &table)?;
     let gait: GaitSettings = settings(scenario, "task.gait", &task.gait)?;
     if posture_settings.rounds == 0 {
         return Err(err("task.posture.rounds", "must be at least 1".into()));
@@ -237,10 +252,20 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
     // Every plan returned is executable: a schedule whose inverse kinematics fails
     // (the boxes are an inner approximation up to the linearised rotation and the
     // deflections) is planned again with that limb's box shrunk, a few times.
+    let learned = learned(robot, world, scenario, task, &problem, &posture_settings)?;
+    let knn = learned.as_ref().map(|l| planners::strategies::Knn::new(&l.dataset));
     let mut problem = problem;
     let mut attempt = 0;
+    let mut usage = None;
     let (plan, schedule) = loop {
-        let plan = match problem.solve(&posture_settings) {
+        let solved = match (&learned, &knn) {
+            (Some(l), Some(knn)) => planners::strategies::plan(&problem, &posture_settings, knn, &l.theta, l.neighbours, true).map(|lp| {
+                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact });
+                lp.plan
+            }),
+            _ => problem.solve(&posture_settings),
+        };
+        let plan = match solved {
             Ok(plan) => plan,
             Err(planners::PlannerError::PosturePlan(inner)) if matches!(*inner, planners::PlannerError::ProgramInfeasible) && !problem.reach.is_empty() => {
                 return Err(match outside_reach(robot, &problem, &posture_settings) {
@@ -271,7 +296,34 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
             },
         }
     };
-    Ok(ClimbPlan { task: task.clone(), posture_settings, gait, order, plan, schedule, on_holds: !problem.holds.is_empty() })
+    Ok(ClimbPlan { task: task.clone(), posture_settings, gait, order, plan, schedule, on_holds: !problem.holds.is_empty(), learned: usage })
+}
+
+/// Learned integer strategies a climb's posture plan is made from (`[task.posture]
+/// strategies`: a dataset of `chimney posture-data`, relative to the scenario;
+/// `neighbours`: how many of the nearest problems propose theirs, default 10).
+#[derive(Debug, Clone)]
+pub struct Learned {
+    pub dataset: planners::strategies::Dataset,
+    pub neighbours: usize,
+    pub theta: Vec<f64>,
+}
+
+/// The scenario's learned strategies, read and checked against its problem.
+pub fn learned(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, problem: &PostureProblem, settings: &PostureSettings) -> Result<Option<Learned>, SimError> {
+    let Some(v) = task.posture.get("strategies") else { return Ok(None) };
+    let field = "task.posture.strategies";
+    let Some(file) = v.as_str() else { return Err(SimError::field(scenario, field, "a dataset's path (JSON lines of `chimney posture-data`)")) };
+    let neighbours = match task.posture.get("neighbours") {
+        None => 10,
+        Some(toml::Value::Integer(k)) if (1..=1000).contains(k) => *k as usize,
+        Some(other) => return Err(SimError::field(scenario, "task.posture.neighbours", format!("{other}: a count from 1 to 1000"))),
+    };
+    let path = scenario.path.parent().unwrap_or(std::path::Path::new(".")).join(file);
+    let dataset = planners::strategies::Dataset::read(&path).map_err(|e| SimError::field(scenario, field, e.to_string()))?;
+    let (names, theta) = crate::posture_data::theta_of(world, task.height);
+    dataset.check_fits(&robot.name, settings.rounds, problem.start.contacts.len(), &names).map_err(|e| SimError::field(scenario, field, e.to_string()))?;
+    Ok(Some(Learned { dataset, neighbours, theta }))
 }
 
 /// Why no plan keeps the limbs in their boxes: the plan without them, and the first

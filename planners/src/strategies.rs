@@ -1,0 +1,232 @@
+//! Learned integer strategies for the posture planner (dissertation chapter 7, section
+//! 7.2.2.2): a dataset of solved posture problems, each its parameters θ (the terrain and
+//! the goal) and its optimal strategy (each foot's region at each round); online, the K
+//! problems nearest a new θ propose their strategies, each is a convex program (the
+//! regions fixed, [`PostureProblem::solve_strategy`]), and the best feasible one is the
+//! plan, with its gap to the relaxation's bound. The exact branch-and-bound runs only
+//! when asked, or when no proposal is feasible.
+//!
+//! A dataset is JSON lines: a header (what problem family it is for), then one solved
+//! problem a line, written as they finish (a generation that stops resumes where it
+//! was). `chimney posture-data` makes one.
+
+use crate::posture::{PosturePlan, PostureProblem, PostureSettings, Strategy};
+use crate::PlannerError;
+use std::path::{Path, PathBuf};
+
+/// The first line of a dataset: which problems its strategies are for.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Header {
+    /// [`FORMAT`].
+    pub format: String,
+    pub robot: String,
+    /// The climb scenario whose terrain and goal are varied.
+    pub scenario: String,
+    pub rounds: usize,
+    pub feet: usize,
+    /// The names of θ's components.
+    pub theta: Vec<String>,
+    /// Seed of the sampled problems.
+    pub seed: u64,
+}
+
+pub const FORMAT: &str = "chimney-posture-strategies/1";
+
+/// One solved problem.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sample {
+    pub index: usize,
+    pub theta: Vec<f64>,
+    /// Its optimal strategy and objective (`None`: the problem has no plan).
+    pub strategy: Option<Strategy>,
+    pub objective: Option<f64>,
+    pub nodes: usize,
+    pub proven: bool,
+}
+
+/// A dataset that cannot be used: the file, the line (1-based; 0: the whole file) and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}{}: {message}", path.display(), if *line > 0 { format!(":{line}") } else { String::new() })]
+pub struct DatasetError {
+    pub path: PathBuf,
+    pub line: usize,
+    pub message: String,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dataset {
+    pub path: PathBuf,
+    pub header: Header,
+    pub samples: Vec<Sample>,
+}
+
+impl Dataset {
+    /// Reads a dataset (the header checked, every sample's θ the header's length and
+    /// finite, its strategy the header's rounds and feet).
+    pub fn read(path: &Path) -> Result<Dataset, DatasetError> {
+        let bad = |line: usize, message: String| DatasetError { path: path.to_path_buf(), line, message };
+        let text = std::fs::read_to_string(path).map_err(|e| bad(0, e.to_string()))?;
+        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+        let (_, first) = lines.next().ok_or_else(|| bad(0, "empty: no header, no samples".into()))?;
+        let header: Header = serde_json::from_str(first).map_err(|e| bad(1, format!("not a dataset header: {e}")))?;
+        if header.format != FORMAT {
+            return Err(bad(1, format!("format `{}`, expected `{FORMAT}`", header.format)));
+        }
+        let mut samples = Vec::new();
+        for (k, line) in lines {
+            let s: Sample = serde_json::from_str(line).map_err(|e| bad(k + 1, e.to_string()))?;
+            if s.theta.len() != header.theta.len() {
+                return Err(bad(k + 1, format!("theta has {} values, the header names {}", s.theta.len(), header.theta.len())));
+            }
+            if let Some(i) = s.theta.iter().position(|v| !v.is_finite()) {
+                return Err(bad(k + 1, format!("theta.{} ({}) is not a finite number", header.theta[i], s.theta[i])));
+            }
+            if let Some(st) = &s.strategy {
+                if st.regions.len() != header.rounds || st.regions.iter().any(|r| r.len() != header.feet) {
+                    return Err(bad(k + 1, format!("a strategy of {} rounds, the header says {} rounds of {} feet", st.regions.len(), header.rounds, header.feet)));
+                }
+            }
+            samples.push(s);
+        }
+        Ok(Dataset { path: path.to_path_buf(), header, samples })
+    }
+
+    /// That it is for `robot`'s problems of `rounds` rounds, `feet` feet and parameters
+    /// `theta`, and holds at least one strategy.
+    pub fn check_fits(&self, robot: &str, rounds: usize, feet: usize, theta: &[String]) -> Result<(), DatasetError> {
+        let bad = |message: String| DatasetError { path: self.path.clone(), line: 1, message };
+        let h = &self.header;
+        if h.robot != robot {
+            return Err(bad(format!("a dataset of robot `{}`, not `{robot}`", h.robot)));
+        }
+        if (h.rounds, h.feet) != (rounds, feet) {
+            return Err(bad(format!("strategies of {} rounds of {} feet; this problem has {rounds} of {feet}", h.rounds, h.feet)));
+        }
+        if h.theta != theta {
+            return Err(bad(format!("parameters {:?}; this problem's are {theta:?}", h.theta)));
+        }
+        if !self.samples.iter().any(|s| s.strategy.is_some()) {
+            return Err(DatasetError { path: self.path.clone(), line: 0, message: "no solved problem in it".into() });
+        }
+        Ok(())
+    }
+}
+
+/// K-nearest-neighbour proposals: the strategies of the solved problems nearest θ, each
+/// component scaled by its spread over the dataset.
+pub struct Knn<'a> {
+    data: &'a Dataset,
+    scale: Vec<f64>,
+}
+
+impl<'a> Knn<'a> {
+    pub fn new(data: &'a Dataset) -> Self {
+        let n = data.header.theta.len();
+        let solved: Vec<&Sample> = data.samples.iter().filter(|s| s.strategy.is_some()).collect();
+        let scale = (0..n)
+            .map(|k| {
+                let m = solved.iter().map(|s| s.theta[k]).sum::<f64>() / solved.len().max(1) as f64;
+                let var = solved.iter().map(|s| (s.theta[k] - m).powi(2)).sum::<f64>() / solved.len().max(1) as f64;
+                if var > 0.0 { 1.0 / var.sqrt() } else { 0.0 }
+            })
+            .collect();
+        Knn { data, scale }
+    }
+
+    /// Up to `k` distinct strategies, of the nearest solved problems first.
+    pub fn propose(&self, theta: &[f64], k: usize) -> Vec<&'a Strategy> {
+        let d = |s: &Sample| s.theta.iter().zip(theta).zip(&self.scale).map(|((a, b), w)| ((a - b) * w).powi(2)).sum::<f64>();
+        let mut near: Vec<(&Sample, f64)> = self.data.samples.iter().filter(|s| s.strategy.is_some()).map(|s| (s, d(s))).collect();
+        near.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.index.cmp(&b.0.index)));
+        let mut out: Vec<&Strategy> = Vec::new();
+        for (s, _) in near {
+            let st = s.strategy.as_ref().expect("filtered");
+            if !out.contains(&st) {
+                out.push(st);
+                if out.len() == k {
+                    break;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A plan from learned strategies, and how it was found.
+#[derive(Debug, Clone)]
+pub struct LearnedPlan {
+    pub plan: PosturePlan,
+    /// Strategies tried, and how many of them were feasible here.
+    pub tried: usize,
+    pub feasible: usize,
+    /// Whether the exact branch-and-bound made it (no proposal was feasible).
+    pub exact: bool,
+}
+
+/// The best plan for `problem` (θ = `theta`) of the `k` nearest strategies, of their
+/// vote (each foot's region at each round the one most of them choose) and of the
+/// relaxation's rounding, each a convex program (on two threads), its gap measured
+/// against the relaxation's bound; the exact branch-and-bound if none is feasible (or
+/// the error, if `fallback` is false).
+pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, theta: &[f64], k: usize, fallback: bool) -> Result<LearnedPlan, PlannerError> {
+    let relaxed = problem.relaxation(settings).ok();
+    let near = knn.propose(theta, k);
+    let mut proposals: Vec<Strategy> = near.iter().map(|s| (*s).clone()).collect();
+    if let Some(vote) = vote(&near) {
+        if !proposals.contains(&vote) {
+            proposals.push(vote);
+        }
+    }
+    if let Some((_, rounded)) = &relaxed {
+        if !proposals.contains(rounded) {
+            proposals.push(rounded.clone());
+        }
+    }
+    let bound = relaxed.as_ref().map(|r| r.0);
+    let solve = |st: &Strategy| problem.solve_strategy(settings, st, bound).ok().flatten();
+    let half = proposals.len().div_ceil(2);
+    let plans: Vec<Option<PosturePlan>> = std::thread::scope(|scope| {
+        let (a, b) = proposals.split_at(half);
+        let other = scope.spawn(|| b.iter().map(solve).collect::<Vec<_>>());
+        let mut plans: Vec<_> = a.iter().map(solve).collect();
+        plans.extend(other.join().expect("a strategy's solve panicked"));
+        plans
+    });
+    let feasible = plans.iter().filter(|p| p.is_some()).count();
+    // The lowest objective; ties to the earliest proposal (the nearest).
+    let best = plans.into_iter().flatten().fold(None::<PosturePlan>, |b, p| match b {
+        Some(b) if b.solution.objective <= p.solution.objective => Some(b),
+        _ => Some(p),
+    });
+    match best {
+        Some(plan) => Ok(LearnedPlan { plan, tried: proposals.len(), feasible, exact: false }),
+        None if fallback => Ok(LearnedPlan { plan: problem.solve(settings)?, tried: proposals.len(), feasible, exact: true }),
+        None => Err(PlannerError::Strategy(format!("none of the {} proposed strategies is feasible here", proposals.len()))),
+    }
+}
+
+/// Each foot's region at each round the one most of `strategies` choose (ties: the
+/// nearest's).
+fn vote(strategies: &[&Strategy]) -> Option<Strategy> {
+    let first = strategies.first()?;
+    let regions = (0..first.regions.len())
+        .map(|j| {
+            (0..first.regions[j].len())
+                .map(|i| {
+                    let mut best = (&first.regions[j][i], 0);
+                    for s in strategies {
+                        let name = &s.regions[j][i];
+                        let n = strategies.iter().filter(|o| &o.regions[j][i] == name).count();
+                        if n > best.1 {
+                            best = (name, n);
+                        }
+                    }
+                    best.0.clone()
+                })
+                .collect()
+        })
+        .collect();
+    Some(Strategy { regions })
+}

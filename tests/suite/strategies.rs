@@ -1,0 +1,95 @@
+//! Learned integer strategies (issue 18, item 2; chapter 7): the shipped dataset of
+//! solved step-climb problems (`chimney posture-data worlds/scenarios/climb_step.toml
+//! --samples 120 --seed 1 --out worlds/strategies/climb_step.jsonl`), each problem kept
+//! out in turn (leave-one-out): the K nearest of the others propose their strategies,
+//! and the best feasible one is the plan. It never beats the proven optimum, always
+//! passes the posture planner's constraint check, and is within 1 % of the optimum on
+//! most; a scenario names a dataset and plans from it; bad datasets are exit 2.
+
+use crate::common;
+use crate::posture_plan::check_constraints;
+
+use planners::strategies::{plan, Dataset, Knn};
+use sim::posture_data::Family;
+use sim::Loaded;
+
+fn shipped() -> Dataset {
+    Dataset::read(&common::root().join("worlds/strategies/climb_step.jsonl")).unwrap()
+}
+
+#[test]
+fn nearest_strategies_plan_problems_kept_out_of_the_dataset() {
+    let data = shipped();
+    let family = Family::of(Loaded::load(common::root().join("worlds/scenarios/climb_step.toml")).unwrap()).unwrap();
+    assert_eq!(data.header.theta, family.names);
+    let solved: Vec<_> = data.samples.iter().filter(|s| s.strategy.is_some()).collect();
+    assert!(solved.len() >= 100, "{} solved problems of {}", solved.len(), data.samples.len());
+    let (mut within, mut tried, mut times) = (0, 0, Vec::new());
+    for s in solved.iter().take(12) {
+        let mut others = data.clone();
+        others.samples.retain(|o| o.index != s.index);
+        let knn = Knn::new(&others);
+        let (problem, settings) = family.problem(&s.theta).unwrap();
+        let t = std::time::Instant::now();
+        let learned = plan(&problem, &settings, &knn, &s.theta, 10, false).unwrap_or_else(|e| panic!("problem {}: {e}", s.index));
+        times.push(t.elapsed().as_secs_f64());
+        tried += 1;
+        let optimum = s.objective.unwrap();
+        let got = learned.plan.solution.objective;
+        // No plan beats the proven optimum (beyond the gap it was proven to).
+        assert!(got >= optimum * (1.0 - settings.gap) - 1e-9, "problem {}: {got} below the optimum {optimum}", s.index);
+        assert!(learned.plan.solution.bound <= got + 1e-9 && learned.plan.solution.gap >= 0.0);
+        check_constraints(&problem, &settings, &learned.plan);
+        let rel = (got - optimum) / optimum.abs();
+        println!("problem {}: optimum {optimum:.6}, learned {got:.6} (+{:.2} %), {} of {} feasible, {:.3} s", s.index, rel * 100.0, learned.feasible, learned.tried, times.last().unwrap());
+        if rel <= 0.01 {
+            within += 1;
+        }
+    }
+    println!("{within} of {tried} within 1 % of the optimum; median {:.3} s", {
+        times.sort_by(f64::total_cmp);
+        times[times.len() / 2]
+    });
+    // (Measured: 8 of 12, the worst +8.5 %; asserted at 7 of 12.)
+    assert!(within * 12 >= tried * 7, "only {within} of {tried} within 1 %");
+}
+
+/// A climb scenario that names the dataset plans from it (`chimney plan` says so), and a
+/// dataset that does not fit is exit 2 naming the file.
+#[test]
+fn a_scenario_plans_from_its_dataset_and_bad_datasets_are_exit_2() {
+    let dir = common::scratch("strategies");
+    let data = common::root().join("worlds/strategies/climb_step.jsonl");
+    let sc = std::fs::read_to_string(common::root().join("worlds/scenarios/climb_step.toml")).unwrap().replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display()));
+    let with = |file: &std::path::Path, name: &str| {
+        let text = sc.replace("[task.posture]", &format!("[task.posture]\nstrategies = {:?}\nneighbours = 5", file.display().to_string()));
+        assert!(text.contains("strategies ="));
+        let path = dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let chimney = |path: &std::path::Path| std::process::Command::new(env!("CARGO_BIN_EXE_chimney")).arg("plan").arg(path).output().unwrap();
+    let out = chimney(&with(&data, "ok.toml"));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(out.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("from learned strategies: ") && stdout.contains("proposals feasible here"), "{stdout}");
+    let text = std::fs::read_to_string(&data).unwrap();
+    let (header, rest) = text.split_once('\n').unwrap();
+    let first = rest.lines().next().unwrap();
+    let cases = [
+        ("other-robot.jsonl", header.replace("\"robot\":\"SiLVIA\"", "\"robot\":\"SCALER\"") + "\n" + rest, "robot `SCALER`"),
+        ("other-size.jsonl", header.replace("\"rounds\":6", "\"rounds\":5") + "\n", "rounds"),
+        ("empty.jsonl", String::new(), "empty"),
+        ("only-header.jsonl", header.to_string() + "\n", "no solved problem"),
+        ("nan.jsonl", format!("{header}\n{}\n", first.replacen("\"theta\":[", "\"theta\":[NaN,", 1)), ":2:"),
+        ("huge.jsonl", format!("{header}\n{}\n", first.replacen("\"theta\":[", "\"theta\":[1e999,", 1)), ":2:"),
+    ];
+    for (name, body, what) in cases {
+        let file = dir.join(name);
+        std::fs::write(&file, body).unwrap();
+        let out = chimney(&with(&file, &format!("{name}.toml")));
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {stderr}");
+        assert!(stderr.contains("task.posture.strategies") && stderr.contains(name) && stderr.contains(what), "{name}: {stderr}");
+    }
+}
