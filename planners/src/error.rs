@@ -59,18 +59,18 @@ pub enum PlannerError {
 }
 
 impl PlannerError {
-    /// The round of a gait schedule's error and the limb it names, if the limb's
-    /// kinematics are at fault (a target beyond its reach or its joint limits).
-    pub fn unreachable_limb(&self) -> Option<(usize, String)> {
+    /// The limb a gait schedule's error names, if its kinematics are at fault (a target
+    /// beyond its reach or its joint limits).
+    pub fn unreachable_limb(&self) -> Option<String> {
         let limb = |e: &robots::RobotError| match e {
             robots::RobotError::OutOfReach { leg, .. } | robots::RobotError::JointLimit { leg, .. } => Some(leg.clone()),
             robots::RobotError::Unreachable { limb, .. } => Some(limb.clone()),
             _ => None,
         };
         match self {
-            PlannerError::Unreachable { round, leg, .. } => Some((*round, leg.clone())),
-            PlannerError::Instant { round, source, .. } => match source.as_ref() {
-                PlannerError::Robot(e) => limb(e).map(|l| (*round, l)),
+            PlannerError::Unreachable { leg, .. } => Some(leg.clone()),
+            PlannerError::Instant { source, .. } => match source.as_ref() {
+                PlannerError::Robot(e) => limb(e),
                 _ => None,
             },
             _ => None,

@@ -3,6 +3,7 @@
 
 use crate::run::{run, RunOptions};
 use crate::{Loaded, Setup};
+use crate::error::Infeasibility;
 use crate::SimError;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -23,6 +24,15 @@ pub enum PointOutcome {
     Failure,
     /// The point could not be set up (e.g. a parameter the world does not have).
     Error,
+}
+
+impl From<Infeasibility> for PointOutcome {
+    fn from(r: Infeasibility) -> Self {
+        match r {
+            Infeasibility::Kinematics => PointOutcome::InfeasibleKinematics,
+            Infeasibility::Force => PointOutcome::InfeasibleForce,
+        }
+    }
 }
 
 impl PointOutcome {
@@ -125,8 +135,7 @@ pub fn evaluate(base: &Loaded, sweep: &Sweep, point: &SweepPoint) -> PointResult
             SweepMode::Plan => plan_point(&setup, sweep, &mut metrics),
             SweepMode::Simulate => match Setup::plan(setup).and_then(|s| run(&s, &RunOptions { trace_rate: 0.0, ..Default::default() })) {
                 // No plan of it exists: the planners' verdict, as in plan mode.
-                Err(SimError::Infeasible { reason: "infeasible-force", message, .. }) => (PointOutcome::InfeasibleForce, message),
-                Err(SimError::Infeasible { message, .. }) => (PointOutcome::InfeasibleKinematics, message),
+                Err(SimError::Infeasible { reason, message, .. }) => (reason.into(), message),
                 Err(e) => (PointOutcome::Error, e.to_string()),
                 Ok(r) => {
                     metrics.insert("min_body_height".into(), r.min_body_height);
@@ -175,7 +184,7 @@ fn plan_point(setup: &Loaded, sweep: &Sweep, metrics: &mut BTreeMap<String, f64>
     };
     let stance = match crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &grippers) {
         Ok(s) => s,
-        Err(SimError::Infeasible { reason: "infeasible-force", message, .. }) => return (PointOutcome::InfeasibleForce, message),
+        Err(SimError::Infeasible { reason: Infeasibility::Force, message, .. }) => return (PointOutcome::InfeasibleForce, message),
         Err(e) => return (PointOutcome::InfeasibleKinematics, e.to_string()),
     };
     if let worlds::Task::Climb(_) = &setup.scenario.task {
@@ -218,8 +227,7 @@ fn climb_plan_point(setup: &Loaded, stance: &crate::stance::StancePlan, grippers
             (PointOutcome::Feasible, format!("plans {:.3} m; lowest S_tau {s_tau:.2}, S_mu {s_mu:.2}", plan.plan.climb()))
         }
         Ok(crate::tasks::TaskPlan::Hold) => (PointOutcome::Error, "a climb scenario planned as a hold".into()),
-        Err(SimError::Infeasible { reason: "infeasible-force", message, .. }) => (PointOutcome::InfeasibleForce, message),
-        Err(SimError::Infeasible { message, .. }) => (PointOutcome::InfeasibleKinematics, message),
+        Err(SimError::Infeasible { reason, message, .. }) => (reason.into(), message),
         Err(e) => (PointOutcome::Error, e.to_string()),
     }
 }

@@ -9,12 +9,29 @@ pub enum SimError {
     #[error("{path}: {field}: {message}")]
     Stance { path: std::path::PathBuf, field: String, message: String },
     /// The scenario is well formed but asks what the robot cannot do: no plan of it
-    /// exists (`reason`: `infeasible-kinematics`, ...). A run that cannot start for this
-    /// ends as a failure (exit 1), not as bad input.
+    /// exists. A run that cannot start for this ends as a failure (exit 1), not as bad
+    /// input.
     #[error("{path}: {reason}: {message}")]
-    Infeasible { path: std::path::PathBuf, reason: &'static str, message: String },
+    Infeasible { path: std::path::PathBuf, reason: Infeasibility, message: String },
     #[error("{path}: rapier could not load the URDF: {message}")]
     Urdf { path: std::path::PathBuf, message: String },
+}
+
+/// Why no plan exists: the kinematics (a target out of reach or beyond a joint limit) or
+/// the forces (no forces within the torque limits and friction cones).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Infeasibility {
+    Kinematics,
+    Force,
+}
+
+impl std::fmt::Display for Infeasibility {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Infeasibility::Kinematics => "infeasible-kinematics",
+            Infeasibility::Force => "infeasible-force",
+        })
+    }
 }
 
 impl SimError {

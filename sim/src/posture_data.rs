@@ -46,16 +46,17 @@ impl Family {
         let Task::Climb(_) = &base.scenario.task else {
             return Err(SimError::field(&base.scenario, "task.kind", "a posture dataset needs a climb scenario"));
         };
-        let (names, _) = theta_of(&base.world, 0.0);
-        let mut ranges = Vec::new();
-        for s in &base.world.steps {
-            ranges.extend([[s.v - 0.1, s.v + 0.1], [0.1, 0.3], [0.02, 0.06]]);
-        }
-        for o in &base.world.obstacles {
-            let [x, _, z] = o.pose.position;
-            ranges.extend([[x - 0.1, x + 0.1], [z - 0.1, z + 0.1]]);
-        }
-        ranges.push([0.45, 0.7]);
+        let (names, values) = theta_of(&base.world, 0.0);
+        let ranges = names
+            .iter()
+            .zip(&values)
+            .map(|(n, &v)| match n.as_str() {
+                "goal_height" => [0.45, 0.7],
+                n if n.ends_with("_height") => [0.1, 0.3],
+                n if n.ends_with("_depth") => [0.02, 0.06],
+                _ => [v - 0.1, v + 0.1], // a step's v, an obstacle's x and z
+            })
+            .collect();
         Ok(Family { base, names, ranges })
     }
 

@@ -169,13 +169,13 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario, gripp
         // No forces within the torque limits and friction cones: a physical verdict (exit 1),
         // not bad input.
         let fp = planners::force::plan_forces(robot, &posture, &settings).map_err(|e| match e {
-            planners::PlannerError::Infeasible { .. } => SimError::Infeasible { path: scenario.path.clone(), reason: "infeasible-force", message: format!("stance.force_plan: {e}") },
+            planners::PlannerError::Infeasible { .. } => SimError::Infeasible { path: scenario.path.clone(), reason: crate::error::Infeasibility::Force, message: format!("stance.force_plan: {e}") },
             e => err("stance.force_plan".into(), e.to_string()),
         })?;
         for (ci, (c, cmd)) in posture.contacts.iter().zip(&fp.commanded).enumerate() {
             let leg = &robot.legs[c.leg];
             let toward = inv.rotation * -c.normal;
-            let mut q = leg.kinematics.inverse_contact(cmd, &toward).map_err(|e| SimError::Infeasible { path: scenario.path.clone(), reason: "infeasible-kinematics", message: format!("stance.force_plan: the planned push of leg {}: {e}", leg.name) })?;
+            let mut q = leg.kinematics.inverse_contact(cmd, &toward).map_err(|e| SimError::Infeasible { path: scenario.path.clone(), reason: crate::error::Infeasibility::Kinematics, message: format!("stance.force_plan: the planned push of leg {}: {e}", leg.name) })?;
             // Preloaded against the gear play (section 4.3): each goal half the play
             // further the way the servo must push (it delivers −τ), so that the loaded
             // play takes nothing off the planned torque; the hover goals too, so that

@@ -8,10 +8,16 @@ use std::path::{Path, PathBuf};
 use worlds::Sweep;
 
 fn small_sweep(dir: &Path, mode: &str) -> Sweep {
-    let scenario = common::root().join("worlds/scenarios/brace.toml");
+    alpha_mu_sweep(dir, "brace.toml", mode, [0.1, 0.9, 3.0])
+}
+
+/// A sweep of `scenario` (in worlds/scenarios) over α 0, 20, 40° and μ `[from, to, steps]`.
+fn alpha_mu_sweep(dir: &Path, scenario: &str, mode: &str, [from, to, steps]: [f64; 3]) -> Sweep {
+    let scenario = common::root().join("worlds/scenarios").join(scenario);
     let text = format!(
-        "name = 'small'\nscenario = '{}'\nmode = '{mode}'\n[params]\nalpha_deg = {{ from = 0.0, to = 40.0, steps = 3 }}\nmu = {{ from = 0.1, to = 0.9, steps = 3 }}\n",
-        scenario.display()
+        "name = 'small'\nscenario = '{}'\nmode = '{mode}'\n[params]\nalpha_deg = {{ from = 0.0, to = 40.0, steps = 3 }}\nmu = {{ from = {from:?}, to = {to:?}, steps = {} }}\n",
+        scenario.display(),
+        steps as usize
     );
     let path = dir.join("small.toml");
     std::fs::write(&path, text).unwrap();
@@ -200,10 +206,7 @@ fn every_shipped_sweep_loads_and_names_its_points() {
 #[test]
 fn a_climb_sweep_plans_every_point_and_friction_is_monotone() {
     let dir = common::scratch("batch-climb");
-    let scenario = common::root().join("worlds/scenarios/climb_parallel.toml");
-    let text = format!("name = 'climb-small'\nscenario = '{}'\nmode = 'plan'\n[params]\nalpha_deg = {{ from = 0.0, to = 40.0, steps = 3 }}\nmu = {{ from = 0.2, to = 1.0, steps = 5 }}\n", scenario.display());
-    std::fs::write(dir.join("climb.toml"), text).unwrap();
-    let sweep = Sweep::load(dir.join("climb.toml")).unwrap();
+    let sweep = alpha_mu_sweep(&dir, "climb_parallel.toml", "plan", [0.2, 1.0, 5.0]);
     let results = strip(run_batch(&sweep, &options(dir.join("out"), 2, Shard::ALL)).unwrap().results);
     assert_eq!(results.len(), 15);
     let at = |a: f64, m: f64| results.iter().find(|r| (r.params["alpha_deg"] - a).abs() < 1e-9 && (r.params["mu"] - m).abs() < 1e-9).unwrap();

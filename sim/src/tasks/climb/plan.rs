@@ -3,6 +3,7 @@
 //! gait's schedule that executes them.
 
 use crate::stance::StancePlan;
+use crate::error::Infeasibility;
 use crate::SimError;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use planners::control::gait::{self, GaitSettings, Schedule};
@@ -248,12 +249,12 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
         &squared
     };
     let force = crate::stance::force_settings(scenario.stance.force_plan.as_ref(), scenario.physics.gravity);
-    let infeasible = |message: String| SimError::Infeasible { path: scenario.path.clone(), reason: "infeasible-kinematics", message };
+    let infeasible = |reason, message: String| SimError::Infeasible { path: scenario.path.clone(), reason, message };
+    let learned = learned(robot, world, scenario, task, &problem, &posture_settings)?;
+    let knn = learned.as_ref().map(|l| planners::strategies::Knn::new(&l.dataset));
     // Every plan returned is executable: a schedule whose inverse kinematics fails
     // (the boxes are an inner approximation up to the linearised rotation and the
     // deflections) is planned again with that limb's box shrunk, a few times.
-    let learned = learned(robot, world, scenario, task, &problem, &posture_settings)?;
-    let knn = learned.as_ref().map(|l| planners::strategies::Knn::new(&l.dataset));
     let mut problem = problem;
     let mut attempt = 0;
     let mut usage = None;
@@ -267,21 +268,18 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
         };
         let plan = match solved {
             Ok(plan) => plan,
-            Err(planners::PlannerError::PosturePlan(inner)) if matches!(*inner, planners::PlannerError::ProgramInfeasible) && !problem.reach.is_empty() => {
-                return Err(match outside_reach(robot, &problem, &posture_settings) {
-                    Some(message) => infeasible(message),
-                    None => infeasible(format!("no posture plan exists within the step bounds and workspaces: {}", planners::PlannerError::PosturePlan(inner))),
-                });
-            }
             Err(planners::PlannerError::PosturePlan(inner)) if matches!(*inner, planners::PlannerError::ProgramInfeasible) => {
-                return Err(infeasible(format!("no posture plan exists within the step bounds and workspaces: {}", planners::PlannerError::PosturePlan(inner))));
+                // With the boxes, which round and limb the plan without them leaves its box at.
+                let why = if problem.reach.is_empty() { None } else { outside_reach(robot, &problem, &posture_settings) };
+                let message = why.unwrap_or_else(|| format!("no posture plan exists within the step bounds and workspaces: {}", planners::PlannerError::PosturePlan(inner)));
+                return Err(infeasible(Infeasibility::Kinematics, message));
             }
             Err(e) => return Err(err("task", e.to_string())),
         };
         match gait::schedule(robot, &plan, &order, &force, &gait) {
             Ok(schedule) => break (plan, schedule),
             Err(e) => match e.unreachable_limb() {
-                Some((_, limb)) if !problem.reach.is_empty() && attempt < REACH_RETRIES => {
+                Some(limb) if !problem.reach.is_empty() && attempt < REACH_RETRIES => {
                     let c = problem.start.contacts.iter().position(|c| robot.legs[c.leg].name == limb);
                     let Some(c) = c else {
                         return Err(err("task", format!("force plan: {e}")));
@@ -290,8 +288,8 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
                     problem.reach[c].bounds = problem.reach[c].bounds.shrunk(REACH_SHRINK, &keep);
                     attempt += 1;
                 }
-                Some(_) => return Err(infeasible(e.to_string())),
-                None if e.is_force_infeasible() => return Err(SimError::Infeasible { path: scenario.path.clone(), reason: "infeasible-force", message: e.to_string() }),
+                Some(_) => return Err(infeasible(Infeasibility::Kinematics, e.to_string())),
+                None if e.is_force_infeasible() => return Err(infeasible(Infeasibility::Force, e.to_string())),
                 None => return Err(err("task", format!("force plan: {e}"))),
             },
         }
