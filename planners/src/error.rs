@@ -48,6 +48,10 @@ pub enum PlannerError {
     #[error("rounds {first}-{last} (one segment of the plan): {source}")]
     Segment { first: usize, last: usize, source: Box<PlannerError> },
 
+    /// The transition planner (section 5.3): a problem it cannot plan, or no plan.
+    #[error("transition plan: {0}")]
+    Transition(String),
+
     /// The gait schedule.
     #[error("round {round}, instant `{label}`: {source}")]
     Instant { round: usize, label: String, source: Box<PlannerError> },

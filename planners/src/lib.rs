@@ -16,5 +16,6 @@ pub mod mip;
 pub mod posture;
 pub mod reach;
 pub mod strategies;
+pub mod transition;
 
 pub use error::PlannerError;

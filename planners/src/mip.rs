@@ -67,6 +67,9 @@ pub struct Program {
     pub constant: f64,
     /// Sets of binaries of which exactly one is 1 (for the rounding heuristic).
     pub one_hot: Vec<Vec<usize>>,
+    /// Binaries branched on before all others while any is fractional (empty: none
+    /// first). The transition planner branches on its contact sequence first.
+    pub branch_first: Vec<usize>,
 }
 
 impl Program {
@@ -309,7 +312,8 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, Plan
     let fractional = |x: &[f64]| -> Option<usize> {
         // The binary with the largest value among those not yet integral.
         // (Most-fractional and first-index branching were no better here.)
-        (0..x.len()).filter(|&j| p.binary[j] && x[j] > tol && x[j] < 1.0 - tol).max_by(|&a, &b| x[a].total_cmp(&x[b]))
+        let open = |j: &usize| p.binary[*j] && x[*j] > tol && x[*j] < 1.0 - tol;
+        p.branch_first.iter().copied().filter(open).max_by(|&a, &b| x[a].total_cmp(&x[b])).or_else(|| (0..x.len()).filter(open).max_by(|&a, &b| x[a].total_cmp(&x[b])))
     };
     let close = |best: &Option<(f64, Vec<f64>)>, bound: f64| best.as_ref().is_some_and(|(v, _)| v - bound <= settings.gap * v.abs().max(1e-9));
 

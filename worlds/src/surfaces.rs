@@ -36,15 +36,7 @@ impl World {
     pub fn contact_surfaces(&self) -> Vec<ContactSurface> {
         let mut out = Vec::new();
         if let Some(g) = &self.ground {
-            let s = 50.0;
-            let z = g.height;
-            out.push(ContactSurface {
-                name: "ground".into(),
-                kind: SurfaceKind::Ground,
-                polygon: vec![Point3::new(-s, -s, z), Point3::new(s, -s, z), Point3::new(s, s, z), Point3::new(-s, s, z)],
-                normal: Vector3::z(),
-                mu: g.mu,
-            });
+            out.extend(self.ground_cells(g));
         }
         for (wi, wall) in self.walls.iter().enumerate() {
             let Some(face) = wall.face() else { continue };
@@ -160,6 +152,74 @@ impl World {
     }
 }
 
+/// Half the side of the ground's square, m.
+const GROUND_HALF: f64 = 50.0;
+
+impl World {
+    /// The ground less what stands on it: the footprints (axis-aligned bounds in x and
+    /// y) of the obstacles and walls that reach down to it, the free rest split into
+    /// rectangles (grid cells, each row's neighbours merged), so that each is convex. A
+    /// ground nothing stands on is one square, `ground`.
+    fn ground_cells(&self, g: &crate::world::Ground) -> Vec<ContactSurface> {
+        let z = g.height;
+        let s = GROUND_HALF;
+        let mut covered: Vec<[f64; 4]> = Vec::new();
+        let mut footprint = |corners: &[Point3<f64>]| {
+            let (z0, z1) = corners.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), c| (a.min(c.z), b.max(c.z)));
+            if z0 > z + 0.01 || z1 <= z {
+                return;
+            }
+            let r = corners.iter().fold([f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY], |r, c| [r[0].min(c.x), r[1].max(c.x), r[2].min(c.y), r[3].max(c.y)]);
+            covered.push(r.map(|v| v.clamp(-s, s)));
+        };
+        for o in &self.obstacles {
+            let iso = o.pose.isometry();
+            let h = Vector3::from(o.size) * 0.5;
+            let corners: Vec<Point3<f64>> = (0..8).map(|k| iso * Point3::new(if k & 1 == 0 { -h.x } else { h.x }, if k & 2 == 0 { -h.y } else { h.y }, if k & 4 == 0 { -h.z } else { h.z })).collect();
+            footprint(&corners);
+        }
+        for w in &self.walls {
+            let Some(face) = w.face() else { continue };
+            let depth = match w.shape {
+                crate::world::WallShape::Box => w.thickness,
+                crate::world::WallShape::Plane => 2.0 * s,
+            };
+            let corners: Vec<Point3<f64>> = (0..8).map(|k| face.point(if k & 1 == 0 { -0.5 } else { 0.5 } * face.width, if k & 2 == 0 { 0.0 } else { face.height }, if k & 4 == 0 { 0.0 } else { -depth })).collect();
+            footprint(&corners);
+        }
+        let square = |x0: f64, x1: f64, y0: f64, y1: f64| vec![Point3::new(x0, y0, z), Point3::new(x1, y0, z), Point3::new(x1, y1, z), Point3::new(x0, y1, z)];
+        if covered.is_empty() {
+            return vec![ContactSurface { name: "ground".into(), kind: SurfaceKind::Ground, polygon: square(-s, s, -s, s), normal: Vector3::z(), mu: g.mu }];
+        }
+        let cuts = |k: usize| {
+            let mut xs: Vec<f64> = covered.iter().flat_map(|r| [r[2 * k], r[2 * k + 1]]).chain([-s, s]).collect();
+            xs.sort_by(f64::total_cmp);
+            xs.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+            xs
+        };
+        let (xs, ys) = (cuts(0), cuts(1));
+        let mut out = Vec::new();
+        for yj in ys.windows(2) {
+            let mut run: Option<(f64, f64)> = None;
+            let flush = |run: &mut Option<(f64, f64)>, out: &mut Vec<ContactSurface>| {
+                if let Some((x0, x1)) = run.take() {
+                    out.push(ContactSurface { name: format!("ground/{}", out.len()), kind: SurfaceKind::Ground, polygon: square(x0, x1, yj[0], yj[1]), normal: Vector3::z(), mu: g.mu });
+                }
+            };
+            for xi in xs.windows(2) {
+                let (xc, yc) = (0.5 * (xi[0] + xi[1]), 0.5 * (yj[0] + yj[1]));
+                if covered.iter().any(|r| xc > r[0] && xc < r[1] && yc > r[2] && yc < r[3]) {
+                    flush(&mut run, &mut out);
+                } else {
+                    run = Some((run.map_or(xi[0], |r| r.0), xi[1]));
+                }
+            }
+            flush(&mut run, &mut out);
+        }
+        out
+    }
+}
+
 /// The rectangle `[u0, u1, v0, v1]` of `face` that an obstacle touching it (within 1 cm)
 /// covers, if it does.
 fn obstacle_footprint(o: &crate::world::Obstacle, face: &crate::geometry::Face) -> Option<[f64; 4]> {
@@ -230,6 +290,32 @@ mod tests {
         let top = right.iter().find(|c| c.name.ends_with("top")).unwrap();
         assert!((top.normal - nalgebra::Vector3::z()).norm() < 1e-12);
         assert!((top.polygon[0].z - 0.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_ground_leaves_out_what_stands_on_it() {
+        let mut w: World = toml::from_str("[ground]\nmu = 0.9\n[chimney]\ndistance = 1.23\nmu = 1.0\n").unwrap();
+        w.obstacles.push(crate::world::Obstacle { name: "brick".into(), pose: crate::geometry::Pose { position: [0.3, 0.5325, 0.05], rpy_deg: [0.0; 3] }, size: [0.22, 0.165, 0.1], mu: 0.3 });
+        w.expand_and_validate(Path::new("t.toml")).unwrap();
+        let s = w.contact_surfaces();
+        let ground: Vec<_> = s.iter().filter(|c| c.name.starts_with("ground")).collect();
+        let inside = |c: &&crate::ContactSurface, x: f64, y: f64| {
+            let (x0, x1) = (c.polygon[0].x, c.polygon[2].x);
+            let (y0, y1) = (c.polygon[0].y, c.polygon[2].y);
+            x > x0 && x < x1 && y > y0 && y < y1
+        };
+        // Between the walls and beside the brick: ground; under the brick and the walls: not.
+        for (x, y, free) in [(0.0, 0.0, true), (0.0, 0.55, true), (0.3, 0.4, true), (0.3, 0.55, false), (0.0, 0.65, false), (0.0, -0.65, false), (0.0, 0.8, true)] {
+            assert_eq!(ground.iter().filter(|c| inside(c, x, y)).count(), free as usize, "({x}, {y})");
+        }
+        for c in &ground {
+            assert_eq!(c.mu, 0.9);
+            assert!((c.normal - nalgebra::Vector3::z()).norm() < 1e-12);
+        }
+        // The free area: the square less the brick's and the walls' footprints.
+        let area: f64 = ground.iter().map(|c| (c.polygon[2].x - c.polygon[0].x) * (c.polygon[2].y - c.polygon[0].y)).sum();
+        let expected = 100.0 * 100.0 - 0.22 * 0.165 - 2.0 * 3.0 * 0.1;
+        assert!((area - expected).abs() < 1e-6, "{area} vs {expected}");
     }
 
     #[test]
