@@ -22,7 +22,7 @@ pub use error::WorldError;
 pub use geometry::{Face, Pose};
 pub use holds::{Hold, HoldField, HoldSurface};
 pub use rng::SplitMix64;
-pub use scenario::{BusConfig, ClimbTask, ControllerSettings, Faults, FootPlacement, ForcePlanSpec, GraspSettings, PayloadSpec, Placement, FrictionDrop, OnServoFault, PhysicsSettings, Articulation, Scenario, ServoFault, ServoFaultKind, Stance, SuccessCriteria, Task};
+pub use scenario::{BusConfig, ClimbTask, ControllerSettings, Faults, FootPlacement, ForcePlanSpec, GraspSettings, PayloadSpec, Placement, FrictionDrop, OnServoFault, PhysicsSettings, Articulation, Scenario, ServoFault, ServoFaultKind, Stance, SuccessCriteria, Task, TransitionGoal, TransitionTask};
 pub use surfaces::{ContactSurface, SurfaceKind};
 pub use sweep::{ParamRange, RandomSampling, Sweep, SweepMode, SweepParams, SweepPoint};
 pub use world::{Chimney, Ground, Obstacle, FrictionPatch, Step, Wall, WallShape, World};

@@ -304,7 +304,7 @@ fn default_weight() -> f64 {
 /// A foothold: on wall `wall`, where the line through the body point `(x, ·, z)` (body
 /// frame, yawed with the body) along the body's y axis meets the wall's face; or on the
 /// ground (`ground = true`), straight below the body point `(x, y, ·)`.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct FootPlacement {
     pub wall: Option<String>,
@@ -392,6 +392,37 @@ pub struct ClimbTask {
     /// place, push in s; lift_height in m; imu_kp, imu_ki).
     #[serde(default)]
     pub gait: toml::Table,
+    /// A transition first (section 5.3): from the stance (on the ground) to `goal` (on
+    /// the walls), where the climb then starts.
+    pub transition: Option<TransitionTask>,
+}
+
+/// The ground-to-wall transition before a climb (section 5.3).
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TransitionTask {
+    /// The posture it ends in: body position, m, and a foothold per leg (as the stance's).
+    pub goal: TransitionGoal,
+    /// A contact sequence by hand: per round, the legs that lift, each `LEG` or
+    /// `LEG:surface` (the surface it lands on, e.g. `LF:brick-front/top`, `RM:right`);
+    /// absent: the planner chooses.
+    pub sequence: Option<Vec<Vec<String>>>,
+    /// The friction the planner assumes on every surface instead of the world's own
+    /// (the hardware planner of Fig 5.15 did not know the bricks were slick).
+    pub assumed_mu: Option<f64>,
+    /// The planner's settings (`planners::transition::TransitionSettings`: rounds, s_mu,
+    /// s_tau, body_step, foot_step, workspace_radius, leg_workspace, max_force, weights,
+    /// margin, gap, max_nodes).
+    #[serde(default)]
+    pub plan: toml::Table,
+}
+
+/// Where a transition ends.
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct TransitionGoal {
+    pub body_position: [f64; 3],
+    pub feet: BTreeMap<String, FootPlacement>,
 }
 
 fn default_order() -> Vec<String> {
@@ -607,6 +638,19 @@ impl Scenario {
                 _ => {}
             }
         }
+        if let Task::Climb(ClimbTask { transition: Some(t), .. }) = &self.task {
+            for (leg, foot) in &t.goal.feet {
+                let missing = match foot.placement() {
+                    Ok(Placement::Wall { wall, .. }) => world.wall_index(wall).is_none().then(|| ("wall", format!("no wall `{wall}` in {}", self.world_path().display()))),
+                    Ok(Placement::Ground { .. }) => world.ground.is_none().then(|| ("ground", format!("{} has no [ground]", self.world_path().display()))),
+                    Ok(Placement::Hold { .. }) => Some(("hold", "a transition ends on walls or the ground, not holds".to_string())),
+                    Err(_) => None,
+                };
+                if let Some((field, message)) = missing {
+                    return Err(WorldError::invalid(&self.path, format!("task.transition.goal.feet.{leg}.{field}"), message));
+                }
+            }
+        }
         Ok(world)
     }
 
@@ -684,6 +728,24 @@ impl Scenario {
             }
             if !(c.max_force_error > 0.0) {
                 return bad("task.max_force_error", "must be positive");
+            }
+            if let Some(t) = &c.transition {
+                if !t.goal.body_position.iter().all(|v| v.is_finite()) {
+                    return bad("task.transition.goal.body_position", "must be three finite numbers, m");
+                }
+                for (leg, foot) in &t.goal.feet {
+                    if let Err((field, why)) = foot.placement() {
+                        return bad(&format!("task.transition.goal.feet.{leg}.{field}"), why);
+                    }
+                }
+                if t.goal.feet.keys().ne(st.feet.keys()) {
+                    return bad("task.transition.goal.feet", "must give a foothold to exactly the legs [stance.feet] does");
+                }
+                if let Some(mu) = t.assumed_mu {
+                    if !(mu >= 0.0 && mu.is_finite()) {
+                        return bad("task.transition.assumed_mu", "a friction coefficient must be finite and >= 0");
+                    }
+                }
             }
         }
         let f = &self.faults;

@@ -92,12 +92,12 @@ impl ClimbController {
         let s = smoothstep((tau - phase.start) / (phase.end - phase.start));
         let (reference, mut targets) = phase.at(s);
         for (li, t) in targets.iter_mut().enumerate() {
-            if phase.airborne && phase.leg == li {
+            if phase.airborne && phase.moves(li) {
                 continue;
             }
             // The moving leg's measured offset comes in over its push.
-            let w = if phase.leg == li && phase.kind == super::gait::PhaseKind::Push { s } else { 1.0 };
-            if phase.leg != li || phase.kind != super::gait::PhaseKind::Load {
+            let w = if phase.moves(li) && phase.kind == super::gait::PhaseKind::Push { s } else { 1.0 };
+            if !phase.moves(li) || phase.kind != super::gait::PhaseKind::Load {
                 *t += self.offsets[li] * w;
             }
         }
@@ -133,7 +133,7 @@ impl ClimbController {
         }
         // The moving leg is placed from where the body is (leg odometry on the stance
         // feet), so that it lands on its foothold even when the body is off its reference.
-        let estimate = self.odometry(phase, None);
+        let estimate = self.odometry(phase, &[]);
         let g_body = body.inverse().rotation * G;
         // A gripper that has just grasped hands its weight from its own servos to its
         // hold over the first half of its load (a pinned gripper cannot take the step
@@ -146,7 +146,7 @@ impl ClimbController {
             // so that loaded it sits where the force plan put it. (Its commanded contact
             // point alone would leave the wrist free to settle elsewhere, off the plan's
             // torques.)
-            let moving = phase.leg == li;
+            let moving = phase.moves(li);
             let joint_space = leg.kinematics.square.is_some() && !(moving && phase.airborne) && (!phase.open[li] || (moving && phase.kind == super::gait::PhaseKind::Release));
             let loaded = |f_world: Vector3<f64>| -> Option<Vec<f64>> {
                 let contact = phase.footholds[li] + self.offsets[li] + self.admittance.offsets[li];
@@ -211,12 +211,12 @@ impl ClimbController {
     /// The body pose that best fits the stance feet: their contact points from the joint
     /// angles read back over the bus (forward kinematics, body frame) against their
     /// footholds (world), by the Kabsch method. `None` before the first read-back.
-    fn odometry(&self, phase: &super::gait::Phase, without: Option<usize>) -> Option<Isometry3<f64>> {
+    fn odometry(&self, phase: &super::gait::Phase, without: &[usize]) -> Option<Isometry3<f64>> {
         let (reference, _) = phase.at(0.0);
         let mut body_pts = Vec::new();
         let mut world_pts = Vec::new();
         for (li, leg) in self.robot.legs.iter().enumerate() {
-            if (phase.airborne && phase.leg == li) || without == Some(li) {
+            if (phase.airborne && phase.moves(li)) || without.contains(&li) {
                 continue;
             }
             let q: Vec<f64> = leg.joints.iter().map(|&j| self.servos.present[j]).collect::<Option<_>>()?;
@@ -249,23 +249,27 @@ impl ClimbController {
     fn enter(&mut self, k: usize) {
         use super::gait::PhaseKind;
         let phase = &self.schedule.phases[k];
-        let leg = phase.leg;
         match phase.kind {
             PhaseKind::Lift => {
-                self.offsets[leg] = Vector3::zeros();
-                self.admittance.reset(leg);
+                for &leg in &phase.group {
+                    self.offsets[leg] = Vector3::zeros();
+                    self.admittance.reset(leg);
+                }
             }
             PhaseKind::Push => {
-                let Some(body) = self.odometry(phase, Some(leg)) else { return };
-                let l = &self.robot.legs[leg];
-                let Some(q) = l.joints.iter().map(|&j| self.servos.present[j]).collect::<Option<Vec<f64>>>() else { return };
-                let toward = body.rotation.inverse() * phase.toward[leg];
-                let goals: Vec<f64> = l.joints.iter().map(|&j| self.goals[j]).collect();
-                let at = body * self.robot.loaded_contact_point(leg, &q, &goals, &toward, &(body.rotation.inverse() * G));
-                let off = at - phase.footholds[leg];
-                // Along the wall only: the wall itself is where the plan says.
-                let n = phase.toward[leg];
-                self.offsets[leg] = off - n * off.dot(&n);
+                // The body from the legs that stood still, then each placed leg.
+                let Some(body) = self.odometry(phase, &phase.group) else { return };
+                for &leg in &phase.group {
+                    let l = &self.robot.legs[leg];
+                    let Some(q) = l.joints.iter().map(|&j| self.servos.present[j]).collect::<Option<Vec<f64>>>() else { return };
+                    let toward = body.rotation.inverse() * phase.toward[leg];
+                    let goals: Vec<f64> = l.joints.iter().map(|&j| self.goals[j]).collect();
+                    let at = body * self.robot.loaded_contact_point(leg, &q, &goals, &toward, &(body.rotation.inverse() * G));
+                    let off = at - phase.footholds[leg];
+                    // Along the surface only: the surface itself is where the plan says.
+                    let n = phase.toward[leg];
+                    self.offsets[leg] = off - n * off.dot(&n);
+                }
             }
             _ => {}
         }

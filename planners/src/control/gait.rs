@@ -80,9 +80,13 @@ pub enum PhaseKind {
 #[derive(Debug, Clone)]
 pub struct Phase {
     pub kind: PhaseKind,
-    /// The round it moves toward (1-based) and the leg that moves.
+    /// The round it moves toward (1-based) and the leg that moves (the first of its
+    /// group).
     pub round: usize,
     pub leg: usize,
+    /// The legs that move together in this phase: `[leg]` in the one-leg climbing gait,
+    /// a group lifted at once in a transition ([`super::transition_gait`]).
+    pub group: Vec<usize>,
     /// Start and end, s from the start of the climb.
     pub start: f64,
     pub end: f64,
@@ -136,7 +140,7 @@ pub struct Schedule {
 pub const FINGER_RAMP: f64 = 0.1;
 
 /// The least clearance a swing may have over the farther of its two surfaces, m.
-const MIN_CLEARANCE: f64 = 0.01;
+pub(crate) const MIN_CLEARANCE: f64 = 0.01;
 
 fn lerp_pose(a: &Isometry3<f64>, b: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
     let t = a.translation.vector.lerp(&b.translation.vector, s);
@@ -144,6 +148,11 @@ fn lerp_pose(a: &Isometry3<f64>, b: &Isometry3<f64>, s: f64) -> Isometry3<f64> {
 }
 
 impl Phase {
+    /// Whether leg `li` is one of the phase's moving legs.
+    pub fn moves(&self, li: usize) -> bool {
+        self.group.contains(&li)
+    }
+
     /// Body reference and per-leg targets at fraction `s` ∈ [0, 1] of the phase.
     pub fn at(&self, s: f64) -> (Isometry3<f64>, Vec<Point3<f64>>) {
         let body = lerp_pose(&self.body[0], &self.body[1], s);
@@ -160,7 +169,7 @@ impl Phase {
 /// Preloads against the gear play (section 4.3) for the contact legs of `posture` under
 /// force plan `fp`: each joint half its play the way its servo pushes (the servo
 /// delivers `−τ`), into `into` (per robot leg).
-fn preloads(robot: &RobotModel, posture: &Posture, fp: &ForcePlan, into: &mut [Vec<f64>]) {
+pub(crate) fn preloads(robot: &RobotModel, posture: &Posture, fp: &ForcePlan, into: &mut [Vec<f64>]) {
     for (c, contact) in posture.contacts.iter().enumerate() {
         let leg = &robot.legs[contact.leg];
         into[contact.leg] = leg.joints.iter().enumerate().map(|(k, &j)| robot.joints[j].law.preload(fp.torques[c][k])).collect();
@@ -169,35 +178,70 @@ fn preloads(robot: &RobotModel, posture: &Posture, fp: &ForcePlan, into: &mut [V
 
 /// The schedule as it is built: where the body and every foot are commanded at the end
 /// of the last phase, and which round and leg the next phases move.
-struct Builder {
-    t: f64,
-    body: Isometry3<f64>,
+pub(crate) struct Builder {
+    pub(crate) t: f64,
+    pub(crate) body: Isometry3<f64>,
     /// Per robot leg: commanded contact point, contact direction and foothold (world).
-    targets: Vec<Point3<f64>>,
-    toward: Vec<Vector3<f64>>,
-    footholds: Vec<Point3<f64>>,
+    pub(crate) targets: Vec<Point3<f64>>,
+    pub(crate) toward: Vec<Vector3<f64>>,
+    pub(crate) footholds: Vec<Point3<f64>>,
     /// Per robot leg: the preload at the end of the last phase, and the one the next
     /// phase ramps to.
-    preload: Vec<Vec<f64>>,
-    next_preload: Vec<Vec<f64>>,
-    round: usize,
-    leg: usize,
-    open: Vec<bool>,
+    pub(crate) preload: Vec<Vec<f64>>,
+    pub(crate) next_preload: Vec<Vec<f64>>,
+    pub(crate) round: usize,
+    pub(crate) leg: usize,
+    /// The legs the next phases move (`None`: `[leg]`).
+    pub(crate) group: Option<Vec<usize>>,
+    pub(crate) open: Vec<bool>,
     /// Per robot leg: the planned force at the end of the last phase, and the one the
     /// next phase ramps to.
-    forces: Vec<Vector3<f64>>,
-    next_forces: Vec<Vector3<f64>>,
-    phases: Vec<Phase>,
+    pub(crate) forces: Vec<Vector3<f64>>,
+    pub(crate) next_forces: Vec<Vector3<f64>>,
+    pub(crate) phases: Vec<Phase>,
 }
 
 impl Builder {
+    /// A schedule starting at `posture`, its feet commanded as force plan `start` has them.
+    pub(crate) fn new(robot: &RobotModel, posture: &Posture, start: &ForcePlan) -> Builder {
+        let nlegs = robot.legs.len();
+        let zeros: Vec<Vec<f64>> = robot.legs.iter().map(|l| vec![0.0; l.joints.len()]).collect();
+        let mut b = Builder {
+            t: 0.0,
+            body: posture.body,
+            targets: vec![Point3::origin(); nlegs],
+            toward: vec![Vector3::zeros(); nlegs],
+            footholds: vec![Point3::origin(); nlegs],
+            preload: zeros.clone(),
+            next_preload: zeros,
+            round: 0,
+            leg: 0,
+            group: None,
+            open: vec![false; nlegs],
+            forces: vec![Vector3::zeros(); nlegs],
+            next_forces: vec![Vector3::zeros(); nlegs],
+            phases: Vec::new(),
+        };
+        preloads(robot, posture, start, &mut b.next_preload);
+        b.preload = b.next_preload.clone();
+        for (c, contact) in posture.contacts.iter().enumerate() {
+            b.targets[contact.leg] = posture.body * start.commanded[c];
+            b.toward[contact.leg] = -contact.normal;
+            b.footholds[contact.leg] = contact.point;
+            b.forces[contact.leg] = start.forces[c];
+        }
+        b.next_forces = b.forces.clone();
+        b
+    }
+
     /// Appends a phase of `kind` lasting `dt` that ramps the body to `body` and the feet
     /// to `targets`; the moving leg is off its surface in the lift, swing and place.
-    fn ramp(&mut self, kind: PhaseKind, dt: f64, body: Isometry3<f64>, targets: Vec<Point3<f64>>) {
+    pub(crate) fn ramp(&mut self, kind: PhaseKind, dt: f64, body: Isometry3<f64>, targets: Vec<Point3<f64>>) {
         self.phases.push(Phase {
             kind,
             round: self.round,
             leg: self.leg,
+            group: self.group.clone().unwrap_or_else(|| vec![self.leg]),
             start: self.t,
             end: self.t + dt,
             body: [self.body, body],
@@ -218,14 +262,14 @@ impl Builder {
     }
 
     /// Holds the body and ramps only the moving leg's target to `to`.
-    fn move_leg(&mut self, kind: PhaseKind, dt: f64, to: Point3<f64>) {
+    pub(crate) fn move_leg(&mut self, kind: PhaseKind, dt: f64, to: Point3<f64>) {
         let mut targets = self.targets.clone();
         targets[self.leg] = to;
         self.ramp(kind, dt, self.body, targets);
     }
 
     /// The last phase ends at critical instant `instant`: its forces are measured then.
-    fn ends_at(&mut self, instant: usize) {
+    pub(crate) fn ends_at(&mut self, instant: usize) {
         self.phases.last_mut().expect("a phase was added").instant = Some(instant);
     }
 }
@@ -234,24 +278,9 @@ impl Builder {
 /// `order` lists the legs (robot leg indices) in the order they move each round.
 pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: &ForceSettings, gait: &GaitSettings) -> Result<Schedule, PlannerError> {
     let started = std::time::Instant::now();
-    let nlegs = robot.legs.len();
     let start_posture = plan.posture(0);
     let start = plan_forces(robot, &start_posture, force).map_err(|e| PlannerError::Round { round: 0, message: format!("start posture: {e}") })?;
-    let mut b = Builder {
-        t: 0.0,
-        body: start_posture.body,
-        targets: vec![Point3::origin(); nlegs],
-        toward: vec![Vector3::zeros(); nlegs],
-        footholds: vec![Point3::origin(); nlegs],
-        preload: robot.legs.iter().map(|l| vec![0.0; l.joints.len()]).collect(),
-        next_preload: robot.legs.iter().map(|l| vec![0.0; l.joints.len()]).collect(),
-        round: 0,
-        leg: 0,
-        open: vec![false; nlegs],
-        forces: vec![Vector3::zeros(); nlegs],
-        next_forces: vec![Vector3::zeros(); nlegs],
-        phases: Vec::new(),
-    };
+    let mut b = Builder::new(robot, &start_posture, &start);
     let plan_forces_of = |inst: &crate::force::CriticalInstant, fp: &ForcePlan, into: &mut Vec<Vector3<f64>>| {
         into.fill(Vector3::zeros());
         for (c, contact) in inst.posture.contacts.iter().enumerate() {
@@ -260,15 +289,6 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
     };
     let grips = |c: &crate::contact::Contact| c.adhesion > 0.0 || c.pull_off > 0.0;
     let gripper = |leg: usize| robot.grippers.iter().any(|g| g.leg == leg);
-    preloads(robot, &start_posture, &start, &mut b.next_preload);
-    b.preload = b.next_preload.clone();
-    for (c, contact) in start_posture.contacts.iter().enumerate() {
-        b.targets[contact.leg] = start_posture.body * start.commanded[c];
-        b.toward[contact.leg] = -contact.normal;
-        b.footholds[contact.leg] = contact.point;
-        b.forces[contact.leg] = start.forces[c];
-    }
-    b.next_forces = b.forces.clone();
     let mut instants = Vec::new();
     for round in 1..plan.rounds.len() {
         let (from, to) = (plan.posture(round - 1), plan.posture(round));
@@ -347,9 +367,14 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             b.ends_at(instants.len() - 1);
         }
     }
-    // Every foot must reach every target the schedule gives it (inverse kinematics with
-    // the joint limits), at both ends of every phase.
-    for p in &b.phases {
+    check_reach(robot, &b.phases)?;
+    Ok(Schedule { phases: b.phases, instants, start, duration: b.t, force_time: started.elapsed().as_secs_f64() })
+}
+
+/// Every foot must reach every target the schedule gives it (inverse kinematics with
+/// the joint limits), at both ends of every phase.
+pub(crate) fn check_reach(robot: &RobotModel, phases: &[Phase]) -> Result<(), PlannerError> {
+    for p in phases {
         for s in [0.0, 1.0] {
             let (body, targets) = p.at(s);
             for (li, leg) in robot.legs.iter().enumerate() {
@@ -359,7 +384,7 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             }
         }
     }
-    Ok(Schedule { phases: b.phases, instants, start, duration: b.t, force_time: started.elapsed().as_secs_f64() })
+    Ok(())
 }
 
 impl Schedule {

@@ -5,6 +5,7 @@
 pub mod admittance;
 pub mod climb;
 pub mod gait;
+pub mod transition_gait;
 pub mod servos;
 pub mod stance;
 mod wire;

@@ -71,6 +71,44 @@ pub struct ClimbMetrics {
     pub force_plan_time: f64,
     pub rounds: Vec<planners::posture::PlannedRound>,
     pub instants: Vec<InstantRecord>,
+    /// The transition from the ground that came first, if the climb had one.
+    pub transition: Option<TransitionReport>,
+}
+
+/// What the transition planner chose (section 5.3): its contact sequence, rounds and proof.
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct TransitionReport {
+    /// Legs lifted per round as counts (`3-1-2-2`) and by name (`LF LR RM | LM | ...`).
+    pub sequence: String,
+    pub groups: String,
+    /// Whether the sequence was given by hand (`[task.transition] sequence`).
+    pub given: bool,
+    pub rounds: Vec<planners::transition::TransitionRound>,
+    pub region_names: Vec<String>,
+    pub solution: planners::mip::MipSolution,
+    pub iterations: usize,
+    pub moment_residual: f64,
+    pub variables: usize,
+    pub binaries: usize,
+    pub constraints: usize,
+}
+
+impl TransitionReport {
+    pub fn of(plan: &planners::transition::TransitionPlan, given: bool) -> Self {
+        TransitionReport {
+            sequence: plan.sequence(),
+            groups: plan.groups(),
+            given,
+            rounds: plan.rounds.clone(),
+            region_names: plan.region_names.clone(),
+            solution: plan.solution.clone(),
+            iterations: plan.iterations,
+            moment_residual: plan.moment_residual,
+            variables: plan.variables,
+            binaries: plan.binaries,
+            constraints: plan.constraints,
+        }
+    }
 }
 
 /// Median and 90th percentile.

@@ -5,8 +5,9 @@
 
 mod metrics;
 mod plan;
+pub mod transition;
 
-pub use metrics::{percentiles, ClimbMetrics, InstantRecord};
+pub use metrics::{percentiles, ClimbMetrics, InstantRecord, TransitionReport};
 pub use plan::{exact, learned, plan_climb, posture_problem, ClimbPlan, Learned, LearnedUsage, WeakHold, HOLD_AFTER, HOLD_BEFORE};
 
 use super::{PlannedForce, Task, TaskReport};
@@ -78,7 +79,7 @@ impl<'a> Climb<'a> {
     fn metrics(&self, t: f64, end: &BodyState, monitor: &Monitor) -> ClimbMetrics {
         let (plan, c) = (self.plan, &self.climber);
         let tau = c.clock(t) - c.start_time;
-        let rounds_planned = plan.plan.rounds.len() - 1;
+        let rounds_planned = plan.plan.rounds.len() - 1 + plan.transition.as_ref().map_or(0, |t| t.plan.rounds.len() - 1);
         // A round is done when its last phase has ended.
         let phases = &plan.schedule.phases;
         let rounds_done = match phases.iter().find(|p| p.end > tau + 1e-9) {
@@ -129,6 +130,7 @@ impl<'a> Climb<'a> {
             force_plan_time: plan.schedule.force_time,
             rounds: plan.plan.rounds.clone(),
             instants: self.instants.clone(),
+            transition: plan.transition.as_ref().map(|t| TransitionReport::of(&t.plan, t.task.sequence.is_some())),
         }
     }
 
@@ -212,7 +214,7 @@ impl Task for Climb<'_> {
         let phase = &c.schedule.phases[c.schedule.phase_index(tau)?];
         (tau >= 0.0).then(|| {
             (0..self.legs.len())
-                .map(|li| !(phase.leg == li && matches!(phase.kind, PhaseKind::Unload | PhaseKind::Release | PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place | PhaseKind::Grasp | PhaseKind::Load)))
+                .map(|li| !(phase.moves(li) && matches!(phase.kind, PhaseKind::Unload | PhaseKind::Release | PhaseKind::Lift | PhaseKind::Swing | PhaseKind::Place | PhaseKind::Grasp | PhaseKind::Load)))
                 .collect()
         })
     }

@@ -35,6 +35,9 @@ pub struct ClimbPlan {
     /// gripper's path it was left without for want of it.
     pub min_adhesion: f64,
     pub weak_holds: Vec<WeakHold>,
+    /// The transition from the ground before the climb (`[task.transition]`): its plan
+    /// and schedule come first in `schedule`.
+    pub transition: Option<Box<super::transition::TransitionStage>>,
 }
 
 /// A hold the posture planner kept a gripper off: what its GP's cautious bound offers
@@ -276,6 +279,17 @@ fn hold_grips(robot: &RobotModel, world: &World, scenario: &Scenario, stance: &S
 /// critical instant and the gait's schedule.
 pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, stance: &StancePlan, grippers: &[ShearGp]) -> Result<ClimbPlan, SimError> {
     let err = |field: &str, message: String| SimError::field(scenario, field, message);
+    // Starting on the ground: the transition first; the climb starts where it ends.
+    let stage = match &task.transition {
+        Some(t) => {
+            let gait: GaitSettings = settings(scenario, "task.gait", &task.gait)?;
+            check_gait(&gait).map_err(|(field, message)| err(&format!("task.gait.{field}"), message))?;
+            let force = crate::stance::force_settings(scenario.stance.force_plan.as_ref(), scenario.physics.gravity);
+            Some(Box::new(super::transition::plan_transition(robot, world, scenario, t, stance, &force, &gait)?))
+        }
+        None => None,
+    };
+    let stance = stage.as_ref().map_or(stance, |s| &s.goal);
     let (problem, posture_settings, gait, order) = posture_problem(robot, world, scenario, task, stance, grippers)?;
     // On holds, every contact's inverse kinematics squares its gripper (the grasps'
     // states as their adhesion was planned).
@@ -337,7 +351,11 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
         .into_iter()
         .map(|(c, r)| WeakHold { leg: robot.legs[problem.start.contacts[c].leg].name.clone(), hold: problem.regions[r].name.clone(), adhesion: problem.grips[r][c][0] })
         .collect();
-    Ok(ClimbPlan { task: task.clone(), posture_settings, gait, order, plan, schedule, on_holds: !problem.holds.is_empty(), learned: usage, min_adhesion: problem.min_adhesion, weak_holds })
+    let schedule = match &stage {
+        Some(s) => super::transition::join(&s.schedule, &schedule, gait.push),
+        None => schedule,
+    };
+    Ok(ClimbPlan { task: task.clone(), posture_settings, gait, order, plan, schedule, on_holds: !problem.holds.is_empty(), learned: usage, min_adhesion: problem.min_adhesion, weak_holds, transition: stage })
 }
 
 /// Where the grippers hold at the round an instant's error names, on holds (`""` else):

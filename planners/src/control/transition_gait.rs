@@ -1,0 +1,141 @@
+//! The transition's gait (section 5.3) as a timed schedule the climbing controller runs:
+//! each round of a [`TransitionPlan`] lifts its group of legs at once (the others carry
+//! the body: the lift instant), swings them to their next footholds on the ground, a
+//! brick or a wall, places and loads them, then pushes the body to the round's pose with
+//! every foot down. A round that lifts no leg only pushes.
+//!
+//! A swing lifts the foot along its surface's normal by `lift_height`, rises toward the
+//! height it will approach its next foothold from (that foothold lifted along its own
+//! normal) as far as the leg reaches, crosses, and places: a foot going from the ground
+//! to a wall clears what stands between (a brick) rather than cutting across it.
+
+use super::gait::{check_reach, preloads, Builder, GaitSettings, PhaseKind, PlannedInstant, Schedule, MIN_CLEARANCE};
+use crate::contact::Posture;
+use crate::force::{plan_forces, ForcePlan, ForceSettings};
+use crate::transition::TransitionPlan;
+use crate::PlannerError;
+use nalgebra::{Point3, Vector3};
+use robots::RobotModel;
+
+/// The schedule of `plan`, its force plans made with `force` (their μ `assumed_mu`'s
+/// if given, as the plan was made).
+pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings, gait: &GaitSettings, assumed_mu: Option<f64>) -> Result<Schedule, PlannerError> {
+    let started = std::time::Instant::now();
+    let start_posture = plan.posture(0, assumed_mu);
+    let start = plan_forces(robot, &start_posture, force).map_err(|e| PlannerError::Round { round: 0, message: format!("start posture: {e}") })?;
+    let mut b = Builder::new(robot, &start_posture, &start);
+    let mut instants = Vec::new();
+    let forces_of = |posture: &Posture, fp: &ForcePlan, into: &mut Vec<Vector3<f64>>| {
+        into.fill(Vector3::zeros());
+        for (c, contact) in posture.contacts.iter().enumerate() {
+            into[contact.leg] = fp.forces[c];
+        }
+    };
+    let commands_of = |posture: &Posture, fp: &ForcePlan, into: &mut Vec<Point3<f64>>| {
+        for (c, contact) in posture.contacts.iter().enumerate() {
+            into[contact.leg] = posture.body * fp.commanded[c];
+        }
+    };
+    for round in 1..plan.rounds.len() {
+        let group = plan.lifted(round);
+        let (from, to) = (plan.posture(round - 1, assumed_mu), plan.posture(round, assumed_mu));
+        let planned = |label: String, posture: &Posture| plan_forces(robot, posture, force).map(|fp| (label.clone(), fp)).map_err(|e| PlannerError::Instant { round, label, source: Box::new(e) });
+        let (push_label, end) = planned(format!("push {round}"), &to)?;
+        b.round = round;
+        b.leg = group.first().copied().unwrap_or(0);
+        b.group = Some(group.clone());
+        if !group.is_empty() {
+            let names: Vec<&str> = group.iter().map(|&l| robot.legs[l].name.as_str()).collect();
+            let lift = plan.lift_instant(round, assumed_mu);
+            let (label, lift_plan) = planned(format!("lift {}", names.join(" ")), &lift)?;
+            // Unload: the legs that stay take the load (the lift instant), the group goes
+            // to touching.
+            let mut ends = b.targets.clone();
+            commands_of(&lift, &lift_plan, &mut ends);
+            let contact = |p: &Posture, leg: usize| p.contacts.iter().find(|c| c.leg == leg).cloned().expect("every leg is in every round");
+            for &leg in &group {
+                ends[leg] = contact(&from, leg).point;
+            }
+            preloads(robot, &lift, &lift_plan, &mut b.next_preload);
+            for &leg in &group {
+                b.next_preload[leg].fill(0.0);
+            }
+            forces_of(&lift, &lift_plan, &mut b.next_forces);
+            instants.push(PlannedInstant { round, label, posture: lift.clone(), plan: lift_plan });
+            b.ramp(PhaseKind::Unload, gait.unload, from.body, ends);
+            // Lift along the departure normal, rising to the approach height; swing
+            // across; place along the arrival normal (as high as each leg reaches, down to
+            // MIN_CLEARANCE).
+            let body = b.body;
+            let mut waypoints = Vec::new();
+            for &leg in &group {
+                let (a, c) = (contact(&from, leg), contact(&to, leg));
+                let reach = |p: &Point3<f64>, toward: &Vector3<f64>| robot.legs[leg].kinematics.reach_in(&body, p, toward).is_ok();
+                // Risen a share λ of the way to the approach height, as much as it reaches.
+                let points = |h: f64, lambda: f64| {
+                    let (a_up, c_up) = (a.point + a.normal * h, c.point + c.normal * h);
+                    let risen = Point3::new(a_up.x, a_up.y, a_up.z + lambda * (c_up.z - a_up.z).max(0.0));
+                    (risen, c_up)
+                };
+                let ok = |(risen, c_up): (Point3<f64>, Point3<f64>)| reach(&risen, &-a.normal) && reach(&c_up, &-a.normal) && reach(&c_up, &-c.normal);
+                let mut h = gait.lift_height;
+                while h > MIN_CLEARANCE && !ok(points(h, 0.0)) {
+                    h -= 0.0025;
+                }
+                let h = h.max(MIN_CLEARANCE);
+                let mut lambda = 1.0;
+                while lambda > 0.0 && !ok(points(h, lambda)) {
+                    lambda -= 0.05;
+                }
+                waypoints.push((leg, points(h, lambda.max(0.0)), c));
+            }
+            let mut t = b.targets.clone();
+            for (leg, (risen, _), _) in &waypoints {
+                t[*leg] = *risen;
+            }
+            b.ramp(PhaseKind::Lift, gait.lift, body, t);
+            b.ends_at(instants.len() - 1);
+            let mut t = b.targets.clone();
+            for (leg, (_, c_up), c) in &waypoints {
+                t[*leg] = *c_up;
+                b.toward[*leg] = -c.normal;
+                b.footholds[*leg] = c.point;
+            }
+            b.ramp(PhaseKind::Swing, gait.swing, body, t);
+            let mut t = b.targets.clone();
+            for (leg, _, c) in &waypoints {
+                t[*leg] = c.point - c.normal * gait.place_depth;
+            }
+            b.ramp(PhaseKind::Place, gait.place, body, t);
+            // Load: pressed along the normal first (friction holds before the foot takes
+            // its share), then to its planned deflection of the push instant.
+            let mut ends = b.targets.clone();
+            commands_of(&to, &end, &mut ends);
+            preloads(robot, &to, &end, &mut b.next_preload);
+            let mut t = b.targets.clone();
+            for (leg, _, c) in &waypoints {
+                let deflection = ends[*leg] - c.point;
+                t[*leg] = c.point + c.normal * deflection.dot(&c.normal).min(-gait.place_depth);
+            }
+            b.ramp(PhaseKind::Load, 0.5 * gait.load, body, t);
+            forces_of(&to, &end, &mut b.next_forces);
+            let mut t = b.targets.clone();
+            for (leg, _, _) in &waypoints {
+                t[*leg] = ends[*leg];
+            }
+            b.ramp(PhaseKind::Load, 0.5 * gait.load, body, t);
+        } else {
+            preloads(robot, &to, &end, &mut b.next_preload);
+            forces_of(&to, &end, &mut b.next_forces);
+        }
+        let mut ends = b.targets.clone();
+        commands_of(&to, &end, &mut ends);
+        instants.push(PlannedInstant { round, label: push_label, posture: to.clone(), plan: end });
+        b.ramp(PhaseKind::Push, gait.push, to.body, ends);
+        let targets = b.targets.clone();
+        b.ramp(PhaseKind::Settle, gait.settle, to.body, targets);
+        b.ends_at(instants.len() - 1);
+    }
+    check_reach(robot, &b.phases)?;
+    Ok(Schedule { phases: b.phases, instants, start, duration: b.t, force_time: started.elapsed().as_secs_f64() })
+}
