@@ -29,13 +29,16 @@
 //! [`crate::mip`] solves and any MIP solver reads from its MPS export, and branches on the
 //! contact sequence directly. SOS1 would need branching our branch-and-bound does not do;
 //! a relaxed penalty (as in [64]) would not be exact. The moment balance is bilinear in the
-//! toe positions and the forces (eq 5.11); it is written about reference arms
-//! `p̄ − c̄` (the centre of mass `c̄` of the reference posture, its legs by inverse
-//! kinematics) and the program solved again about its own solution until the toes move
-//! less than [`TransitionSettings::tolerance`]: at that fixed point the moments are exact,
-//! and [`TransitionPlan::moment_residual`] reports what is left. The torque limits
-//! (S_τ = 1.8) and the limbs' compliance are the force planner's ([`crate::force`]), which
-//! checks every instant of the plan ([`TransitionPlan::check_forces`]).
+//! toe positions and the forces (eq 5.11), and the torques `Jᵀf + τ_g` depend on the
+//! posture: both are written about a reference posture (its arms `p̄ − c̄` to the centre
+//! of mass `c̄`, its legs' Jacobians and gravity torques by inverse kinematics), the
+//! straight line from the start to the goal for the search; the search's contact
+//! sequence and regions are then kept and the continuous program solved again about its
+//! own solution until the toes move less than [`TransitionSettings::tolerance`]: at that
+//! fixed point moments and torques are exact, and [`TransitionPlan::moment_residual`]
+//! reports what is left. The search's proof (gap, bound) is about its reference; the
+//! force planner ([`crate::force`], the limbs' compliance) checks every instant of the
+//! plan ([`TransitionPlan::check_forces`]).
 
 use crate::contact::{Contact, Posture};
 use crate::force::{plan_forces, ForcePlan, ForceSettings};
@@ -178,8 +181,14 @@ pub struct TransitionPlan {
     pub region_names: Vec<String>,
     #[serde(skip)]
     pub region_data: Vec<Region>,
+    /// The branch-and-bound's search for the contact sequence and regions, about the
+    /// moment arms and torque maps of the straight line from the start to the goal: its
+    /// objective, bound and gap are that program's.
     pub solution: MipSolution,
-    /// Solves of the program (each about the previous one's moment arms).
+    /// The plan's objective with its sequence and regions kept and the continuous part
+    /// solved about its own arms, to their fixed point.
+    pub objective: f64,
+    /// Solves of the program: the search, then the continuous ones.
     pub iterations: usize,
     /// Largest moment imbalance of any lift instant at the plan's own toes and centre of
     /// mass, N·m (what the fixed point of the arms leaves).
@@ -752,11 +761,12 @@ impl TransitionProblem {
         for it in 0..s.iterations.max(1) {
             let refs = self.references(robot, &rounds);
             let (mut prog, lay) = self.build(robot, s, &refs);
-            // Two branch-and-bounds: about the straight line, then about the first plan;
-            // then the contact sequence and regions of the second are kept and only the
-            // continuous part is solved again about its own arms, to their fixed point
-            // (a sequence that changed with every solve would never settle its arms).
-            let search = it < 2;
+            // One branch-and-bound, about the straight line; then its contact sequence and
+            // regions are kept and only the continuous part is solved again about its own
+            // arms, to their fixed point (a sequence that changed with every solve would
+            // never settle its arms; a second search about the first plan's arms doubled
+            // the time and changed no sequence of our scenarios).
+            let search = it < 1;
             if !search {
                 let (_, _, prev) = last.as_ref().expect("searched before");
                 for v in 0..prog.names.len() {
@@ -788,14 +798,17 @@ impl TransitionProblem {
                 break;
             }
         }
-        let (prog, lay, mut sol) = last.expect("solved at least once");
-        // What the last search proved (about its own arms), with every solve's nodes.
-        let proof = proof.expect("searched at least once");
-        (sol.bound, sol.proven) = (proof.bound.min(sol.objective), proof.proven);
-        sol.gap = (sol.objective - sol.bound).max(0.0) / sol.objective.abs().max(1e-9);
-        sol.nodes = total_nodes;
-        sol.time = started.elapsed().as_secs_f64();
+        let (prog, lay, sol) = last.expect("solved at least once");
+        let objective = sol.objective;
         let mut plan = self.plan_of(robot, s, &prog, &lay, sol, iterations);
+        // What the search proved (about the arms it was written about), with every
+        // solve's nodes; the plan's own objective at its fixed point beside it.
+        let mut proof = proof.expect("searched at least once");
+        proof.nodes = total_nodes;
+        proof.time = started.elapsed().as_secs_f64();
+        proof.x.clear();
+        plan.solution = proof;
+        plan.objective = objective;
         plan.time = started.elapsed().as_secs_f64();
         Ok(plan)
     }
@@ -941,6 +954,7 @@ impl TransitionProblem {
             variables: prog.names.len(),
             binaries: prog.binaries(),
             constraints: prog.rows.len() + prog.cones.len(),
+            objective: sol.objective,
             solution: sol,
             iterations,
             moment_residual: residual,

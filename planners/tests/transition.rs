@@ -59,6 +59,8 @@ fn walls_tripod_from_the_ground_every_instant_statically_sound() {
     let plan = p.solve(&robot, &s).unwrap();
     println!("{} ({}), {} nodes, gap {:.4}, {:.2} s", plan.sequence(), plan.groups(), plan.solution.nodes, plan.solution.gap, plan.time);
     assert!(plan.solution.proven && plan.solution.gap <= s.gap + 1e-9, "{:?}", plan.solution);
+    // The fixed point moves the objective little from the search's.
+    assert!((plan.objective - plan.solution.objective).abs() < 0.02 * plan.objective, "{} vs {}", plan.objective, plan.solution.objective);
     // Every leg goes from the ground to its wall in one swing, at most three at a time
     // (a tripod), never fewer than three feet down.
     for f in 0..6 {
@@ -190,4 +192,26 @@ fn the_program_exports_as_mps_with_its_contact_binaries() {
     }
     assert_eq!(prog.branch_first.len(), 18);
     assert_eq!(integer.len(), prog.binaries());
+}
+
+#[test]
+#[ignore]
+fn probe_gait() {
+    let robot = silvia();
+    let w = world("transition_bricks.toml");
+    let mut p = problem(&robot, &w);
+    p.sequence = Some(three_three_three());
+    p.assumed_mu = Some(1.2);
+    let plan = p.solve(&robot, &reduced(3)).unwrap();
+    let g = planners::control::gait::GaitSettings::default();
+    let fs = ForceSettings { s_mu: 1.1, min_normal: 10.0, ..Default::default() };
+    let sch = planners::control::transition_gait::schedule(&robot, &plan, &fs, &g, Some(1.2)).unwrap();
+    for ph in sch.phases.iter().filter(|ph| ph.round == 1) {
+        let (b0, t0) = ph.at(0.0);
+        let (b1, t1) = ph.at(1.0);
+        println!("{:?} {:.2}-{:.2} body {:.3} -> {:.3} RM {:.4?} -> {:.4?} toward {:.2?} foothold {:.3?}", ph.kind, ph.start, ph.end, b0.translation.z, b1.translation.z, t0[4].coords, t1[4].coords, ph.toward[4], ph.footholds[4]);
+    }
+    for i in &sch.instants[..3] {
+        println!("{} body {:.3} cmd {:.4?} forces {:.1?} deflections {:.4?}", i.label, i.posture.body.translation.z, i.plan.commanded.iter().map(|c| c.coords).collect::<Vec<_>>(), i.plan.forces, i.plan.deflections);
+    }
 }

@@ -17,11 +17,13 @@ use crate::PlannerError;
 use nalgebra::{Point3, Vector3};
 use robots::RobotModel;
 
-/// The schedule of `plan`, its force plans made with `force` (their μ `assumed_mu`'s
-/// if given, as the plan was made).
+/// The schedule of `plan`, its force plans made with `force` on the surfaces' own μ; an
+/// instant that has none there is planned on `assumed_mu` if given (what a planner that
+/// believed every surface held that well would command: a hand-given sequence, as on
+/// hardware, is executed even where the world cannot hold it).
 pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings, gait: &GaitSettings, assumed_mu: Option<f64>) -> Result<Schedule, PlannerError> {
     let started = std::time::Instant::now();
-    let start_posture = plan.posture(0, assumed_mu);
+    let start_posture = plan.posture(0, None);
     let start = plan_forces(robot, &start_posture, force).map_err(|e| PlannerError::Round { round: 0, message: format!("start posture: {e}") })?;
     let mut b = Builder::new(robot, &start_posture, &start);
     let mut instants = Vec::new();
@@ -38,16 +40,26 @@ pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings
     };
     for round in 1..plan.rounds.len() {
         let group = plan.lifted(round);
-        let (from, to) = (plan.posture(round - 1, assumed_mu), plan.posture(round, assumed_mu));
-        let planned = |label: String, posture: &Posture| plan_forces(robot, posture, force).map(|fp| (label.clone(), fp)).map_err(|e| PlannerError::Instant { round, label, source: Box::new(e) });
-        let (push_label, end) = planned(format!("push {round}"), &to)?;
+        let (from, to) = (plan.posture(round - 1, None), plan.posture(round, None));
+        let planned = |label: String, posture: &Posture| -> Result<(String, ForcePlan, Posture), PlannerError> {
+            match (plan_forces(robot, posture, force), assumed_mu) {
+                (Ok(fp), _) => Ok((label, fp, posture.clone())),
+                (Err(_), Some(mu)) => {
+                    let mut assumed = posture.clone();
+                    assumed.contacts.iter_mut().for_each(|c| c.mu = mu);
+                    let label = format!("{label} (mu {mu} assumed)");
+                    plan_forces(robot, &assumed, force).map(|fp| (label.clone(), fp, assumed)).map_err(|e| PlannerError::Instant { round, label, source: Box::new(e) })
+                }
+                (Err(e), None) => Err(PlannerError::Instant { round, label, source: Box::new(e) }),
+            }
+        };
+        let (push_label, end, to_planned) = planned(format!("push {round}"), &to)?;
         b.round = round;
         b.leg = group.first().copied().unwrap_or(0);
         b.group = Some(group.clone());
         if !group.is_empty() {
             let names: Vec<&str> = group.iter().map(|&l| robot.legs[l].name.as_str()).collect();
-            let lift = plan.lift_instant(round, assumed_mu);
-            let (label, lift_plan) = planned(format!("lift {}", names.join(" ")), &lift)?;
+            let (label, lift_plan, lift) = planned(format!("lift {}", names.join(" ")), &plan.lift_instant(round, None))?;
             // Unload: the legs that stay take the load (the lift instant), the group goes
             // to touching.
             let mut ends = b.targets.clone();
@@ -108,29 +120,40 @@ pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings
             }
             b.ramp(PhaseKind::Place, gait.place, body, t);
             // Load: pressed along the normal first (friction holds before the foot takes
-            // its share), then to its planned deflection of the push instant.
+            // its share), then to its planned deflection with the body where it still is
+            // (the placed instant: every foot down, the body of the round before; the push
+            // then carries the deflections to the round's own).
+            let (placed_label, placed_plan, placed) = planned(format!("place {}", names.join(" ")), &Posture { body: from.body, contacts: to.contacts.clone() })?;
             let mut ends = b.targets.clone();
-            commands_of(&to, &end, &mut ends);
-            preloads(robot, &to, &end, &mut b.next_preload);
+            commands_of(&placed, &placed_plan, &mut ends);
+            preloads(robot, &placed, &placed_plan, &mut b.next_preload);
             let mut t = b.targets.clone();
             for (leg, _, c) in &waypoints {
                 let deflection = ends[*leg] - c.point;
                 t[*leg] = c.point + c.normal * deflection.dot(&c.normal).min(-gait.place_depth);
             }
             b.ramp(PhaseKind::Load, 0.5 * gait.load, body, t);
-            forces_of(&to, &end, &mut b.next_forces);
-            let mut t = b.targets.clone();
-            for (leg, _, _) in &waypoints {
-                t[*leg] = ends[*leg];
+            forces_of(&placed, &placed_plan, &mut b.next_forces);
+            // A placed foot stays at least half the place depth into its surface: a plan
+            // can command it a little outside (the body's own deflection under the load
+            // would bring it back), but a foot off its surface before the others have
+            // settled never takes its load.
+            for (leg, _, c) in &waypoints {
+                let depth = (ends[*leg] - c.point).dot(&c.normal);
+                ends[*leg] -= c.normal * (depth + 0.5 * gait.place_depth).max(0.0);
             }
-            b.ramp(PhaseKind::Load, 0.5 * gait.load, body, t);
+            b.ramp(PhaseKind::Load, 0.5 * gait.load, body, ends);
+            instants.push(PlannedInstant { round, label: placed_label, posture: placed, plan: placed_plan });
+            b.ends_at(instants.len() - 1);
+            preloads(robot, &to, &end, &mut b.next_preload);
+            forces_of(&to, &end, &mut b.next_forces);
         } else {
             preloads(robot, &to, &end, &mut b.next_preload);
             forces_of(&to, &end, &mut b.next_forces);
         }
         let mut ends = b.targets.clone();
         commands_of(&to, &end, &mut ends);
-        instants.push(PlannedInstant { round, label: push_label, posture: to.clone(), plan: end });
+        instants.push(PlannedInstant { round, label: push_label, posture: to_planned, plan: end });
         b.ramp(PhaseKind::Push, gait.push, to.body, ends);
         let targets = b.targets.clone();
         b.ramp(PhaseKind::Settle, gait.settle, to.body, targets);
