@@ -977,10 +977,7 @@ impl TransitionPlan {
 
     /// Per round, the lifted legs by name, e.g. `LF LR RM | LM | RF RR | LF LR RM`.
     pub fn groups(&self) -> String {
-        (1..self.rounds.len())
-            .map(|i| self.rounds[i].lifted.iter().zip(&self.leg_names).filter(|(l, _)| **l).map(|(_, n)| n.as_str()).collect::<Vec<_>>().join(" "))
-            .collect::<Vec<_>>()
-            .join(" | ")
+        (1..self.rounds.len()).map(|i| self.rounds[i].lifted.iter().zip(&self.leg_names).filter(|(l, _)| **l).map(|(_, n)| n.as_str()).collect::<Vec<_>>().join(" ")).collect::<Vec<_>>().join(" | ")
     }
 
     /// The body pose of round `i`.

@@ -128,27 +128,6 @@ fn bricks_three_three_three_asks_the_bricks_for_more_friction_than_they_have() {
 }
 
 #[test]
-fn bricks_the_planners_own_four_rounds_hold_on_the_bricks_own_friction() {
-    let robot = silvia();
-    let w = world("transition_bricks.toml");
-    let p = problem(&robot, &w);
-    let plan = p.solve(&robot, &reduced(4)).unwrap();
-    println!("{} ({}), {} nodes, gap {:.4}, {:.2} s", plan.sequence(), plan.groups(), plan.solution.nodes, plan.solution.gap, plan.time);
-    assert!(plan.solution.proven);
-    assert_ne!(plan.sequence(), "3-3-3");
-    plan.check_forces(&robot, &force(1.1), 1.8, None).unwrap();
-    // No lift instant asks a foot for more than its surface's mu over 1.1.
-    for i in 1..=4 {
-        for f in 0..6 {
-            let reg = &plan.region_data[plan.rounds[i - 1].regions[f]];
-            let force = Vector3::from(plan.rounds[i].forces[f]);
-            let n = force.dot(&reg.normal);
-            assert!((force - reg.normal * n).norm() <= reg.mu / 1.1 * n + 1e-6, "round {i} {} on {}", plan.leg_names[f], reg.name);
-        }
-    }
-}
-
-#[test]
 fn bad_problems_are_named() {
     let robot = silvia();
     let w = world("transition_bricks.toml");
@@ -192,26 +171,4 @@ fn the_program_exports_as_mps_with_its_contact_binaries() {
     }
     assert_eq!(prog.branch_first.len(), 18);
     assert_eq!(integer.len(), prog.binaries());
-}
-
-#[test]
-#[ignore]
-fn probe_gait() {
-    let robot = silvia();
-    let w = world("transition_bricks.toml");
-    let mut p = problem(&robot, &w);
-    p.sequence = Some(three_three_three());
-    p.assumed_mu = Some(1.2);
-    let plan = p.solve(&robot, &reduced(3)).unwrap();
-    let g = planners::control::gait::GaitSettings::default();
-    let fs = ForceSettings { s_mu: 1.1, min_normal: 10.0, ..Default::default() };
-    let sch = planners::control::transition_gait::schedule(&robot, &plan, &fs, &g, Some(1.2)).unwrap();
-    for ph in sch.phases.iter().filter(|ph| ph.round == 1) {
-        let (b0, t0) = ph.at(0.0);
-        let (b1, t1) = ph.at(1.0);
-        println!("{:?} {:.2}-{:.2} body {:.3} -> {:.3} RM {:.4?} -> {:.4?} toward {:.2?} foothold {:.3?}", ph.kind, ph.start, ph.end, b0.translation.z, b1.translation.z, t0[4].coords, t1[4].coords, ph.toward[4], ph.footholds[4]);
-    }
-    for i in &sch.instants[..3] {
-        println!("{} body {:.3} cmd {:.4?} forces {:.1?} deflections {:.4?}", i.label, i.posture.body.translation.z, i.plan.commanded.iter().map(|c| c.coords).collect::<Vec<_>>(), i.plan.forces, i.plan.deflections);
-    }
 }

@@ -360,14 +360,50 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
     let grippers = crate::grasp::fit_grippers(&setup.robot, &setup.world)?;
     let stance = crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &grippers)?;
     if let Some(path) = mps {
-        let (problem, settings, _, _) = crate::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, &stance, &grippers)?;
+        // A climb after a transition starts from the transition's goal.
+        let goal = match &task.transition {
+            Some(t) => Some(crate::tasks::climb::transition::transition_problem(&setup.robot, &setup.world, &setup.scenario, t, &stance)?.2),
+            None => None,
+        };
+        let (problem, settings, _, _) = crate::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, goal.as_ref().unwrap_or(&stance), &grippers)?;
         let program = problem.program(&settings).map_err(|e| anyhow::anyhow!("{}: task: {e}", scenario.display()))?;
         std::fs::write(path, planners::mip::to_mps(&program, &setup.scenario.name)).with_context(|| format!("{}: cannot write", path.display()))?;
         println!("posture program written to {} (objective constant {:.12e})", path.display(), program.constant);
     }
+    if let (Some(path), Some(t)) = (mps, &task.transition) {
+        let (problem, settings, _) = crate::tasks::climb::transition::transition_problem(&setup.robot, &setup.world, &setup.scenario, t, &stance)?;
+        let program = problem.program(&setup.robot, &settings).map_err(|e| anyhow::anyhow!("{}: task.transition: {e}", scenario.display()))?;
+        let path = path.with_extension("transition.mps");
+        std::fs::write(&path, planners::mip::to_mps(&program, &format!("{}-transition", setup.scenario.name))).with_context(|| format!("{}: cannot write", path.display()))?;
+        println!("transition program written to {} (about the straight line's arms; objective constant {:.12e})", path.display(), program.constant);
+    }
     let started = std::time::Instant::now();
     let climb = crate::tasks::climb::plan_climb(&setup.robot, &setup.world, &setup.scenario, task, &stance, &grippers)?;
     let total = started.elapsed().as_secs_f64();
+    if let Some(t) = &climb.transition {
+        let (p, sol) = (&t.plan, &t.plan.solution);
+        println!(
+            "transition plan: {} rounds, sequence {} ({}){}; {} variables ({} binary), {} constraints; gap {:.2e}{}, {} nodes, {} solves, moments left {:.1e} N·m, {:.3} s",
+            p.rounds.len() - 1,
+            p.sequence(),
+            p.groups(),
+            if t.task.sequence.is_some() { ", given by hand" } else { "" },
+            p.variables,
+            p.binaries,
+            p.constraints,
+            sol.gap,
+            if sol.proven { " (proven)" } else { " (NOT proven: node limit)" },
+            sol.nodes,
+            p.iterations,
+            p.moment_residual,
+            p.time
+        );
+        for (i, r) in p.rounds.iter().enumerate() {
+            let feet: Vec<String> = (0..p.legs.len()).map(|f| format!("{}{}:{}", if r.lifted[f] { "^" } else { "" }, p.leg_names[f], p.region_name(i, f))).collect();
+            println!("  round {i}: body z {:.3} m, {}", r.body_position[2], feet.join(" "));
+        }
+        println!("  (^: lifted in that round)");
+    }
     let (p, sol) = (&climb.plan, &climb.plan.solution);
     println!(
         "posture plan: {} rounds, {} variables ({} binary), {} constraints; objective {:.6}, gap {:.2e}{}, {} nodes, {:.3} s",
@@ -495,6 +531,19 @@ fn print_summary(r: &RunResult, wall: f64) {
             c.force_error_p90 * 100.0,
             c.instants.len()
         );
+        if let Some(t) = &c.transition {
+            println!(
+                "  transition: {} ({}){}, {} rounds, gap {:.2e}{}, {} nodes, moments left {:.1e} N·m",
+                t.sequence,
+                t.groups,
+                if t.given { ", given by hand" } else { "" },
+                t.rounds.len() - 1,
+                t.solution.gap,
+                if t.solution.proven { " (proven)" } else { " (not proven)" },
+                t.solution.nodes,
+                t.moment_residual
+            );
+        }
         println!(
             "  posture plan: {} variables ({} binary), gap {:.2e}{}, {} nodes, {:.3} s; {} force plans in {:.3} s; max yaw {:.1}°",
             c.posture_variables,

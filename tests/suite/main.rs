@@ -27,5 +27,6 @@ mod strategies;
 mod payload;
 mod weak_hold;
 mod structure;
+mod transition;
 mod two_process;
 mod world_features;

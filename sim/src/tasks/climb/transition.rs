@@ -34,7 +34,9 @@ fn goal_stance(robot: &RobotModel, world: &World, scenario: &Scenario, task: &Tr
     goal.stance.feet = task.goal.feet.clone();
     goal.stance.jitter = 0.0;
     plan_stance(robot, world, &goal, &[]).map_err(|e| match e {
-        SimError::Stance { path, field, message } => SimError::Stance { path, field: field.replacen("stance.", "task.transition.goal.", 1), message: format!("the goal posture is unreachable: {message}") },
+        SimError::Stance { path, field, message } => {
+            SimError::Stance { path, field: field.replacen("stance.", "task.transition.goal.", 1), message: format!("the goal posture is unreachable: {message}") }
+        }
         e => e,
     })
 }
@@ -53,7 +55,10 @@ fn sequence(robot: &RobotModel, scenario: &Scenario, rounds: &[Vec<String>]) -> 
                         Some((n, s)) => (n.trim(), Some(s.trim().to_string())),
                         None => (item.trim(), None),
                     };
-                    let leg = legs.iter().position(|l| *l == name).ok_or_else(|| SimError::field(scenario, "task.transition.sequence", format!("round {}: {} has no leg `{name}`; its legs are {legs:?}", i + 1, robot.name)))?;
+                    let leg = legs
+                        .iter()
+                        .position(|l| *l == name)
+                        .ok_or_else(|| SimError::field(scenario, "task.transition.sequence", format!("round {}: {} has no leg `{name}`; its legs are {legs:?}", i + 1, robot.name)))?;
                     Ok(Lift { leg, surface })
                 })
                 .collect()
@@ -61,9 +66,8 @@ fn sequence(robot: &RobotModel, scenario: &Scenario, rounds: &[Vec<String>]) -> 
         .collect()
 }
 
-/// Plans the transition of `task` from `stance`: the contact sequence, the rounds, and
-/// the gait's schedule (force plans at `force`, with the transition's S_μ).
-pub fn plan_transition(robot: &RobotModel, world: &World, scenario: &Scenario, task: &TransitionTask, stance: &StancePlan, force: &ForceSettings, gait: &GaitSettings) -> Result<TransitionStage, SimError> {
+/// The transition planner's problem and settings for `task` from `stance`, checked.
+pub fn transition_problem(robot: &RobotModel, world: &World, scenario: &Scenario, task: &TransitionTask, stance: &StancePlan) -> Result<(TransitionProblem, TransitionSettings, StancePlan), SimError> {
     let err = |field: &str, message: String| SimError::field(scenario, field, message);
     let settings: TransitionSettings = toml::Value::Table(task.plan.clone()).try_into().map_err(|e: toml::de::Error| err("task.transition.plan", e.message().to_string()))?;
     if settings.rounds == 0 || settings.rounds > MAX_ROUNDS {
@@ -79,17 +83,29 @@ pub fn plan_transition(robot: &RobotModel, world: &World, scenario: &Scenario, t
     let end = goal.posture(world);
     // Each foot's workspace ball about its place midway between the start and the goal
     // (body frame).
-    let nominal = start
-        .contacts
-        .iter()
-        .zip(&end.contacts)
-        .map(|(a, b)| nalgebra::Point3::from(((start.body.inverse() * a.point).coords + (end.body.inverse() * b.point).coords) * 0.5))
-        .collect();
+    let nominal = start.contacts.iter().zip(&end.contacts).map(|(a, b)| nalgebra::Point3::from(((start.body.inverse() * a.point).coords + (end.body.inverse() * b.point).coords) * 0.5)).collect();
     let sequence = match &task.sequence {
         Some(s) => Some(sequence(robot, scenario, s)?),
         None => None,
     };
     let problem = TransitionProblem { start, goal: end, nominal, regions: transition_regions(world, settings.margin), sequence, assumed_mu: task.assumed_mu };
+    problem.check(robot, &settings).map_err(|e| err("task.transition", e.to_string()))?;
+    Ok((problem, settings, goal))
+}
+
+/// Plans the transition of `task` from `stance`: the contact sequence, the rounds, and
+/// the gait's schedule (force plans at `force`, with the transition's S_μ).
+pub fn plan_transition(
+    robot: &RobotModel,
+    world: &World,
+    scenario: &Scenario,
+    task: &TransitionTask,
+    stance: &StancePlan,
+    force: &ForceSettings,
+    gait: &GaitSettings,
+) -> Result<TransitionStage, SimError> {
+    let err = |field: &str, message: String| SimError::field(scenario, field, message);
+    let (problem, settings, goal) = transition_problem(robot, world, scenario, task, stance)?;
     let plan = problem.solve(robot, &settings).map_err(|e| match e {
         // No sequence meets the statics and the reach: what the robot cannot do.
         PlannerError::Transition(m) if m.starts_with("no ") => SimError::Infeasible { path: scenario.path.clone(), reason: Infeasibility::Kinematics, message: format!("transition: {m}") },
