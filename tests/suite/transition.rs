@@ -151,3 +151,22 @@ fn bad_transitions_exit_2_naming_the_field() {
         assert!(!e.contains("panicked"), "{e}");
     }
 }
+
+/// The recording shows the contact sequence as a timeline (each foot's surface, −1 while
+/// it swings), the complementarity residuals and one event a round.
+#[test]
+fn the_recording_holds_the_contact_sequence() {
+    let setup = Setup::load(common::root().join("worlds/scenarios/transition_bricks_333.toml")).unwrap();
+    let rrd = common::scratch("transition-rerun").join("t.rrd");
+    let opts = RunOptions { duration: Some(3.0), trace_rate: 0.0, rerun: Some((rrd.to_str().unwrap().to_owned(), 20.0)), ..Default::default() };
+    run(&setup, &opts).unwrap();
+    let v = common::read_rrd(&rrd);
+    let rows = |e: &str| v["rows"][e].as_u64().unwrap_or(0);
+    assert!(v["static"].as_array().unwrap().iter().any(|s| s == "/plan/transition_footholds"));
+    // 3-3-3: LF lifts in rounds 1 and 3 (its start, then a swing and a landing each),
+    // LM once; a residual and an event per round.
+    assert_eq!(rows("/plots/contact/LF"), 1 + 2 * 2, "{}", v["rows"]);
+    assert_eq!(rows("/plots/contact/LM"), 1 + 2);
+    assert_eq!(rows("/plots/complementarity"), 3);
+    assert_eq!(rows("/events/transition"), 3);
+}

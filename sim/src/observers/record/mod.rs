@@ -13,7 +13,8 @@
 //! (μ_c, μ and μ/S_μ), `/plots/torque/<joint>` (|τ| and its limit),
 //! `/plots/body_height`, `/plots/safety` (S_τ and S_μ achieved), `/events` (phases,
 //! failures), `/events/gait` (a climb's phases), `/failures/<kind>` (where each failure
-//! happened). Colours and the layout: [`layout`].
+//! happened); a transition's `/plan/transition_footholds`, `/plots/contact/<leg>` (its
+//! contact sequence), `/plots/complementarity` and `/events/transition`. Colours and the layout: [`layout`].
 
 pub mod layout;
 mod scene;

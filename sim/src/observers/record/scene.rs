@@ -166,6 +166,70 @@ fn log_plan(rec: &RecordingStream, run: &View<'_>) -> RecordingStreamResult<()> 
         let (feet, colors): (Vec<[f32; 3]>, Vec<rerun::Color>) =
             climb.plan.rounds.iter().flat_map(|r| r.feet.iter().zip(&climb.plan.legs).map(|(f, &l)| (f.map(|x| x as f32), leg_tint(l, 0.3)))).unzip();
         rec.log_static("/plan/climb_footholds", &rerun::Points3D::new(feet).with_radii([0.008]).with_colors(colors))?;
+        if let Some(t) = &climb.transition {
+            log_transition(rec, run, t)?;
+        }
+    }
+    Ok(())
+}
+
+/// Which kind of surface a transition's foot is on, as a level of its contact-sequence
+/// plot: the ground 0, an obstacle's top (a brick) 1, a wall 2; lifted −1.
+fn surface_level(name: &str) -> f64 {
+    if name.starts_with("ground") {
+        0.0
+    } else if name.ends_with("/top") {
+        1.0
+    } else {
+        2.0
+    }
+}
+
+/// A transition's plan (section 5.3): its footholds, and ahead on the `sim_time`
+/// timeline the contact sequence (`/plots/contact/<leg>`: the surface level of each
+/// foot, −1 while it swings), each lift instant's largest complementarity residual
+/// (`/plots/complementarity`, eq 5.17b: contact distance × normal force, N·m) and one
+/// event a round (`/events/transition`: what lifts, from where to where).
+fn log_transition(rec: &RecordingStream, run: &View<'_>, t: &crate::tasks::climb::transition::TransitionStage) -> RecordingStreamResult<()> {
+    let p = &t.plan;
+    let (feet, (colors, labels)): (Vec<[f32; 3]>, (Vec<rerun::Color>, Vec<String>)) = p
+        .rounds
+        .iter()
+        .enumerate()
+        .flat_map(|(i, r)| r.feet.iter().enumerate().map(move |(f, x)| (x.map(|v| v as f32), (leg_tint(p.legs[f], 0.5), format!("round {i}: {} on {}", p.leg_names[f], p.region_name(i, f))))))
+        .unzip();
+    rec.log_static("/plan/transition_footholds", &rerun::Points3D::new(feet).with_radii([0.01]).with_colors(colors).with_labels(labels).with_show_labels(false))?;
+    let start = run.setup.scenario.settle_time() + crate::tasks::climb::HOLD_BEFORE;
+    let phases = &t.schedule.phases;
+    let level = |i: usize, f: usize| surface_level(p.region_name(i, f));
+    rec.set_duration_secs("sim_time", 0.0);
+    for (f, name) in p.leg_names.iter().enumerate() {
+        rec.log(format!("/plots/contact/{name}"), &rerun::Scalars::new([level(0, f)]))?;
+    }
+    for i in 1..p.rounds.len() {
+        let round: Vec<_> = phases.iter().filter(|ph| ph.round == i).collect();
+        let (Some(first), Some(last)) = (round.first(), round.last()) else { continue };
+        let at = |kind: planners::control::gait::PhaseKind| round.iter().find(|ph| ph.kind == kind).map(|ph| start + ph.start);
+        let lifted: Vec<usize> = (0..p.legs.len()).filter(|&f| p.rounds[i].lifted[f]).collect();
+        rec.set_duration_secs("sim_time", start + first.start);
+        let moves: Vec<String> = lifted.iter().map(|&f| format!("{} {} → {}", p.leg_names[f], p.region_name(i - 1, f), p.region_name(i, f))).collect();
+        let text = if moves.is_empty() { format!("transition round {i}: the body moves, every foot down") } else { format!("transition round {i}: lift {}", moves.join(", ")) };
+        rec.log("/events/transition", &rerun::TextLog::new(text.as_str()).with_level(rerun::TextLogLevel::INFO))?;
+        let residual = p.rounds[i].complementarity.iter().fold(0.0, |a: f64, c| a.max(c.abs()));
+        if let Some(lift) = at(planners::control::gait::PhaseKind::Lift) {
+            rec.set_duration_secs("sim_time", lift);
+            rec.log("/plots/complementarity", &rerun::Scalars::new([residual]))?;
+            for &f in &lifted {
+                rec.log(format!("/plots/contact/{}", p.leg_names[f]), &rerun::Scalars::new([-1.0]))?;
+            }
+        }
+        if let Some(load) = at(planners::control::gait::PhaseKind::Load) {
+            rec.set_duration_secs("sim_time", load);
+            for &f in &lifted {
+                rec.log(format!("/plots/contact/{}", p.leg_names[f]), &rerun::Scalars::new([level(i, f)]))?;
+            }
+        }
+        let _ = last;
     }
     Ok(())
 }
@@ -210,6 +274,11 @@ fn layout_of(run: &View<'_>) -> Node {
                         // friction) while it holds.
                         if !run.setup.robot.grippers.is_empty() {
                             tabs.push(Node::time_series("grasps: shear vs adhesion limit + friction", &["/grasps/**"]));
+                        }
+                        // A transition's contact sequence: each foot's surface (ground 0,
+                        // brick 1, wall 2, swinging −1) and the complementarity residuals.
+                        if matches!(&run.setup.task, TaskPlan::Climb(c) if c.transition.is_some()) {
+                            tabs.push(Node::time_series("contact sequence: ground 0, brick 1, wall 2, lifted −1", &["/plots/contact/**", "/plots/complementarity"]));
                         }
                         tabs
                     }),
