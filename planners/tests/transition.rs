@@ -172,3 +172,31 @@ fn the_program_exports_as_mps_with_its_contact_binaries() {
     assert_eq!(prog.branch_first.len(), 18);
     assert_eq!(integer.len(), prog.binaries());
 }
+
+/// The sequences the text names are all reachable: an amble (2-2-2) between the walls,
+/// and the 3-1-2-2 of Fig 5.15 past the bricks, each given by hand, hold on the surfaces'
+/// own friction.
+#[test]
+fn amble_and_three_one_two_two_are_reachable() {
+    let robot = silvia();
+    let lift = |leg: usize| Lift { leg, surface: None };
+    let group = |legs: &[usize]| legs.iter().map(|&l| lift(l)).collect::<Vec<_>>();
+    // LF 0, LM 1, LR 2, RF 3, RM 4, RR 5.
+    let mut walls = problem(&robot, &world("transition_walls.toml"));
+    walls.sequence = Some(vec![vec![], group(&[0, 5]), group(&[1, 4]), group(&[2, 3])]);
+    let plan = walls.solve(&robot, &TransitionSettings { rounds: 4, ..Default::default() }).unwrap();
+    assert_eq!(plan.sequence(), "0-2-2-2");
+    plan.check_forces(&robot, &force(1.1), 1.8, None).unwrap();
+    let mut bricks = problem(&robot, &world("transition_bricks.toml"));
+    // The text's 3-1-2-2 as it describes it: LF, LR onto the bricks and RM onto its wall;
+    // LM; RF, RR; "finally LF, LR and RM again" to the wall posture. RM moves in the last
+    // round too (from the ground RM cannot reach its goal on the wall in one round here:
+    // with its last round only LF and LR, there is no plan), so counted by legs it is 3-1-2-3.
+    bricks.sequence = Some(vec![group(&[0, 2, 4]), group(&[1]), group(&[3, 5]), group(&[0, 2])]);
+    assert!(bricks.solve(&robot, &reduced(4)).is_err());
+    bricks.sequence = Some(vec![group(&[0, 2, 4]), group(&[1]), group(&[3, 5]), group(&[0, 2, 4])]);
+    let plan = bricks.solve(&robot, &reduced(4)).unwrap();
+    assert_eq!(plan.sequence(), "3-1-2-3");
+    assert_eq!(plan.groups(), "LF LR RM | LM | RF RR | LF LR RM");
+    plan.check_forces(&robot, &force(1.1), 1.8, None).unwrap();
+}
