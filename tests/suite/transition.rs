@@ -54,15 +54,15 @@ fn silvia_goes_from_the_ground_into_the_chimney_and_climbs_half_a_metre() {
     assert!(c.height_climbed >= 0.64, "climbed {:.3} m", c.height_climbed);
     assert_eq!(c.rounds_done, c.rounds_planned);
     assert_eq!(c.rounds_planned, 3 + 6);
-    // The feet held (measured 0.86 mm) and the forces followed the plans (measured 1.9 %
-    // median, 6.6 % at the 90th percentile), the transition's instants among them.
+    // The feet held (measured 0.83 mm) and the forces followed the plans (measured 1.6 %
+    // median, 6.5 % at the 90th percentile), the transition's instants among them.
     assert!(c.max_slip <= 0.0015, "slip {:.2} mm", c.max_slip * 1e3);
     assert!(c.force_error_median <= 0.05 && c.force_error_p90 <= 0.12, "{:.3} / {:.3}", c.force_error_median, c.force_error_p90);
     let lifts: Vec<_> = c.instants.iter().filter(|i| i.round <= 3 && i.label.starts_with("lift")).collect();
     assert_eq!(lifts.len(), 2, "the two rounds that lift");
     for i in lifts {
         // Three feet carry the robot on the ground: within 15 % of their plan each
-        // (measured: 1.7, 2.8 and 11.4 % at the second round's, RM's the largest).
+        // (measured: 3.6, 3.9 and 11.3 % at the second round's, 9.7, 6.5 and 6.2 % at the third's).
         assert_eq!(i.legs.len(), 3, "{}", i.label);
         assert!(i.errors.iter().all(|e| *e < 0.15), "{}: {:?}", i.label, i.errors);
     }
@@ -95,7 +95,7 @@ fn bricks_three_three_three_slips_on_the_bricks_as_on_hardware() {
             assert!(planned > 0.7, "{leg}: planned shear/normal {planned:.2}");
         }
     }
-    // Both brick feet slid far (measured 108 and 107 mm): the robot slid off them.
+    // Both brick feet slid far (measured 108 and 105 mm): the robot slid off them.
     for f in r.feet.iter().filter(|f| f.leg == "LF" || f.leg == "LR") {
         assert!(f.max_slip > 0.05, "{}: {:.1} mm", f.leg, f.max_slip * 1e3);
     }
@@ -112,7 +112,7 @@ fn bricks_the_planners_own_four_rounds_reach_the_walls() {
     assert_ne!(t.sequence, "3-3-3");
     assert!(!t.given);
     assert_eq!(c.rounds_done, c.rounds_planned);
-    // No foot slid (measured 1.4 mm at most) and the body reached the wall posture.
+    // No foot slid (measured 1.5 mm at most) and the body reached the wall posture.
     assert!(c.max_slip <= 0.003, "slip {:.2} mm", c.max_slip * 1e3);
     assert!(c.height_climbed >= 0.13, "{:.3} m", c.height_climbed);
     // Every lift instant's feet held within their friction in the simulation.

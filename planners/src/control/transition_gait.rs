@@ -17,14 +17,16 @@ use crate::PlannerError;
 use nalgebra::{Point3, Vector3};
 use robots::RobotModel;
 
-/// The schedule of `plan`, its force plans made with `force` on the surfaces' own μ; an
-/// instant that has none there is planned on `assumed_mu` if given (what a planner that
-/// believed every surface held that well would command: a hand-given sequence, as on
-/// hardware, is executed even where the world cannot hold it).
-pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings, gait: &GaitSettings, assumed_mu: Option<f64>) -> Result<Schedule, PlannerError> {
+/// The schedule of `plan`, each instant's force plan made on the surfaces' own μ with
+/// `margin` (a larger S_μ: more friction in reserve) where it has one, else with `force`
+/// (the transition's S_μ, as the plan was made); an instant that has none even then is
+/// planned on `assumed_mu` if given (what a planner that believed every surface held
+/// that well would command: a hand-given sequence, as on hardware, is executed even
+/// where the world cannot hold it).
+pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings, margin: Option<&ForceSettings>, gait: &GaitSettings, assumed_mu: Option<f64>) -> Result<Schedule, PlannerError> {
     let started = std::time::Instant::now();
     let start_posture = plan.posture(0, None);
-    let start = plan_forces(robot, &start_posture, force).map_err(|e| PlannerError::Round { round: 0, message: format!("start posture: {e}") })?;
+    let start = margin.and_then(|m| plan_forces(robot, &start_posture, m).ok()).map_or_else(|| plan_forces(robot, &start_posture, force), Ok).map_err(|e| PlannerError::Round { round: 0, message: format!("start posture: {e}") })?;
     let mut b = Builder::new(robot, &start_posture, &start);
     let mut instants = Vec::new();
     let forces_of = |posture: &Posture, fp: &ForcePlan, into: &mut Vec<Vector3<f64>>| {
@@ -42,7 +44,8 @@ pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings
         let group = plan.lifted(round);
         let (from, to) = (plan.posture(round - 1, None), plan.posture(round, None));
         let planned = |label: String, posture: &Posture| -> Result<(String, ForcePlan, Posture), PlannerError> {
-            match (plan_forces(robot, posture, force), assumed_mu) {
+            let own = margin.and_then(|m| plan_forces(robot, posture, m).ok()).map_or_else(|| plan_forces(robot, posture, force), Ok);
+            match (own, assumed_mu) {
                 (Ok(fp), _) => Ok((label, fp, posture.clone())),
                 (Err(_), Some(mu)) => {
                     let mut assumed = posture.clone();

@@ -111,8 +111,11 @@ pub fn plan_transition(
         PlannerError::Transition(m) if m.starts_with("no ") => SimError::Infeasible { path: scenario.path.clone(), reason: Infeasibility::Kinematics, message: format!("transition: {m}") },
         e => err("task.transition", e.to_string()),
     })?;
+    // The stance's force settings (S_μ 1.8) where an instant has a plan with them, else
+    // the transition's S_μ.
+    let margin = *force;
     let force = ForceSettings { s_mu: settings.s_mu, ..*force };
-    let schedule = planners::control::transition_gait::schedule(robot, &plan, &force, gait, task.assumed_mu).map_err(|e| {
+    let schedule = planners::control::transition_gait::schedule(robot, &plan, &force, Some(&margin).filter(|m| m.s_mu > force.s_mu), gait, task.assumed_mu).map_err(|e| {
         let reason = if e.is_force_infeasible() { Infeasibility::Force } else { Infeasibility::Kinematics };
         SimError::Infeasible { path: scenario.path.clone(), reason, message: format!("transition ({}): {e}", plan.groups()) }
     })?;
