@@ -50,7 +50,7 @@ fn silvia_goes_from_the_ground_into_the_chimney_and_climbs_half_a_metre() {
     assert!(t.rounds.iter().all(|r| r.lifted.iter().filter(|l| **l).count() <= 3), "{}", t.groups);
     assert!(t.moment_residual < 0.05);
     // From 0.21 m on the ground: 0.14 m of transition, then at least 0.5 m up the walls
-    // (measured 0.723 m).
+    // (measured 0.724 m).
     assert!(c.height_climbed >= 0.64, "climbed {:.3} m", c.height_climbed);
     assert_eq!(c.rounds_done, c.rounds_planned);
     assert_eq!(c.rounds_planned, 3 + 6);
