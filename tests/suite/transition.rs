@@ -170,3 +170,32 @@ fn the_recording_holds_the_contact_sequence() {
     assert_eq!(rows("/plots/complementarity"), 3);
     assert_eq!(rows("/events/transition"), 3);
 }
+
+/// The sequence that succeeded on hardware, by hand (the text's 3-1-2-2, 3-1-2-3 by
+/// legs): with LM on its wall before RF and RR lift, the walls brace the robot and the
+/// bricks are asked for little shear; it holds on their own friction, where the 3-3-3
+/// did not.
+#[test]
+fn bricks_three_one_two_two_holds_as_on_hardware() {
+    let r = run_scenario("transition_bricks_3122.toml");
+    let c = r.climb.clone().unwrap();
+    let t = c.transition.clone().unwrap();
+    println!("{} ({}): slip {:.2} mm; {}", t.sequence, t.groups, c.max_slip * 1e3, r.outcome.reason);
+    assert!(r.outcome.success, "{}", r.outcome.reason);
+    assert_eq!(t.groups, "LF LR RM | LM | RF RR | LF LR RM");
+    assert_eq!(c.rounds_done, c.rounds_planned);
+    // The brick feet held (measured 2.99 and 2.82 mm, mostly as they landed).
+    for f in r.feet.iter().filter(|f| f.leg == "LF" || f.leg == "LR") {
+        assert!(f.max_slip < 0.0035, "{}: {:.2} mm", f.leg, f.max_slip * 1e3);
+    }
+    // While they carried the robot in rounds 2 and 3 their shear stayed under their mu
+    // of 0.3 (measured at most 0.20; the 3-3-3's round 2 measured 0.92 as they slid).
+    for i in c.instants.iter().filter(|i| (2..=3).contains(&i.round)) {
+        for (k, leg) in i.legs.iter().enumerate() {
+            if leg == "LF" || leg == "LR" {
+                let u = friction_use(&i.simulated[k], [0.0, 0.0, 1.0]);
+                assert!(u < 0.25, "{} {leg}: shear/normal {u:.2}", i.label);
+            }
+        }
+    }
+}
