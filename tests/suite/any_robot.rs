@@ -751,3 +751,40 @@ fn a_generated_hexapod_braces_with_one_gripper_grasping_a_hold() {
     println!("the wrist sensor's reading as the controller turns it: {sensed:.3?} N");
     assert!((sensed - f).norm() < 0.02 * f.norm(), "sensed {sensed:?} vs grasp {f:?}");
 }
+
+#[test]
+fn a_generated_hexapod_with_four_joint_legs_goes_from_the_ground_onto_the_walls() {
+    // SiLVIA's transition (worlds/scenarios/transition_walls.toml: the transition plan,
+    // its group gait through the buses) with the 4-joint legs, run to the end of the
+    // transition: the planner, its torque maps and the gait's inverse kinematics are all
+    // numerical here.
+    let dir = common::scratch("hexapod4-transition");
+    let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
+    let scenarios = common::root().join("worlds/scenarios");
+    let text = std::fs::read_to_string(scenarios.join("transition_walls.toml")).unwrap()
+        .replace("robot = \"silvia\"", &format!("robot = {:?}", robot.display().to_string()))
+        .replace("world = \"../worlds/", &format!("world = \"{}/../worlds/", scenarios.display()));
+    let path = dir.join("transition.toml");
+    std::fs::write(&path, text).unwrap();
+    let setup = Setup::load(&path).unwrap();
+    let sim::tasks::TaskPlan::Climb(climb) = &setup.task else { panic!("a climb") };
+    let t = climb.transition.as_ref().expect("a transition");
+    let rounds = t.plan.rounds.len() - 1;
+    // Every foot from the ground to its wall, at least three feet down at every lift.
+    for f in 0..6 {
+        assert!(t.plan.region_name(0, f).starts_with("ground") && !t.plan.region_name(rounds, f).starts_with("ground"), "{}", t.plan.groups());
+    }
+    assert!(t.plan.rounds.iter().all(|r| r.lifted.iter().filter(|l| **l).count() <= 3));
+    // Run to the end of the transition (and its ramp into the climb).
+    let end = setup.scenario.settle_time() + sim::tasks::climb::HOLD_BEFORE + t.schedule.duration + climb.gait.push;
+    let r = sim::run(&setup, &sim::RunOptions { duration: Some(end), trace_rate: 0.0, ..Default::default() }).unwrap();
+    let c = r.climb.clone().unwrap();
+    println!("4-joint hexapod transition {} ({}): body {:.3} m at {end:.1} s, slip {:.2} mm, forces median {:.1} %; {:?}", t.plan.sequence(), t.plan.groups(), r.body_end.position[2], c.max_slip * 1e3, c.force_error_median * 100.0, r.outcome.failures.iter().map(|f| &f.detail).collect::<Vec<_>>());
+    // Only the climb it did not get to is short.
+    assert!(r.outcome.failures.iter().all(|f| f.kind == sim::metrics::FailureKind::ClimbShort), "{}", r.outcome.reason);
+    // On the walls at the goal's height (0.35 m), the feet held, the forces as planned
+    // (measured: 0.351 m, 1.63 mm, 1.8 % median; sequence 0-3-3 as SiLVIA's).
+    assert!((r.body_end.position[2] - 0.35).abs() < 0.02, "body at {:.3} m", r.body_end.position[2]);
+    assert!(c.max_slip <= 0.002, "slip {:.2} mm", c.max_slip * 1e3);
+    assert!(c.force_error_median <= 0.1, "forces {:.1} % off", c.force_error_median * 100.0);
+}
