@@ -377,7 +377,6 @@ impl TransitionProblem {
     fn build(&self, robot: &RobotModel, s: &TransitionSettings, refs: &[Vec<Reference>]) -> (Program, Layout) {
         let m = s.rounds;
         let nf = self.start.contacts.len();
-        let inf = f64::INFINITY;
         let mut p = Program::default();
         let start_regions: Vec<usize> = self.start.contacts.iter().map(|c| self.region_of(&c.point).expect("checked")).collect();
         let goal_regions: Vec<usize> = self.goal.contacts.iter().map(|c| self.region_of(&c.point).expect("checked")).collect();
@@ -734,7 +733,6 @@ impl TransitionProblem {
                 }
             }
         }
-        let _ = inf;
         (p, lay)
     }
 
@@ -744,16 +742,7 @@ impl TransitionProblem {
         self.check(robot, s)?;
         let started = std::time::Instant::now();
         let m = s.rounds;
-        let nf = self.start.contacts.len();
-        // First reference: the straight line from the start to the goal.
-        let lerp = |a: &Point3<f64>, b: &Point3<f64>, t: f64| a + (b - a) * t;
-        let mut rounds: Vec<(Vector3<f64>, Vec<Point3<f64>>)> = (0..=m)
-            .map(|i| {
-                let t = i as f64 / m as f64;
-                let body = self.start.body.translation.vector.lerp(&self.goal.body.translation.vector, t);
-                (body, (0..nf).map(|f| lerp(&self.start.contacts[f].point, &self.goal.contacts[f].point, t)).collect())
-            })
-            .collect();
+        let mut rounds = self.straight_line(m);
         let mut total_nodes = 0;
         let mut last: Option<(Program, Layout, MipSolution)> = None;
         let mut proof: Option<MipSolution> = None;
@@ -816,16 +805,19 @@ impl TransitionProblem {
     /// The program about the straight-line reference (for export and inspection).
     pub fn program(&self, robot: &RobotModel, s: &TransitionSettings) -> Result<Program, PlannerError> {
         self.check(robot, s)?;
-        let m = s.rounds;
-        let nf = self.start.contacts.len();
-        let rounds: Vec<(Vector3<f64>, Vec<Point3<f64>>)> = (0..=m)
+        Ok(self.build(robot, s, &self.references(robot, &self.straight_line(s.rounds))).0)
+    }
+
+    /// The first reference: body and toes of each of `m` rounds on the straight line from
+    /// the start to the goal.
+    fn straight_line(&self, m: usize) -> Vec<(Vector3<f64>, Vec<Point3<f64>>)> {
+        (0..=m)
             .map(|i| {
                 let t = i as f64 / m as f64;
                 let body = self.start.body.translation.vector.lerp(&self.goal.body.translation.vector, t);
-                (body, (0..nf).map(|f| self.start.contacts[f].point + (self.goal.contacts[f].point - self.start.contacts[f].point) * t).collect())
+                (body, self.start.contacts.iter().zip(&self.goal.contacts).map(|(a, b)| a.point + (b.point - a.point) * t).collect())
             })
-            .collect();
-        Ok(self.build(robot, s, &self.references(robot, &rounds)).0)
+            .collect()
     }
 
     /// Body and toes of round `i` in solution `x`.

@@ -176,6 +176,23 @@ pub(crate) fn preloads(robot: &RobotModel, posture: &Posture, fp: &ForcePlan, in
     }
 }
 
+/// Per robot leg, into `into`: the world point each contact foot of `posture` is
+/// commanded to under force plan `fp` (others untouched).
+pub(crate) fn commands_into(posture: &Posture, fp: &ForcePlan, into: &mut [Point3<f64>]) {
+    for (c, contact) in posture.contacts.iter().enumerate() {
+        into[contact.leg] = posture.body * fp.commanded[c];
+    }
+}
+
+/// Per robot leg, into `into`: the planned force of `fp` on each contact foot of
+/// `posture`, zero off its surface.
+pub(crate) fn forces_into(posture: &Posture, fp: &ForcePlan, into: &mut [Vector3<f64>]) {
+    into.fill(Vector3::zeros());
+    for (c, contact) in posture.contacts.iter().enumerate() {
+        into[contact.leg] = fp.forces[c];
+    }
+}
+
 /// The schedule as it is built: where the body and every foot are commanded at the end
 /// of the last phase, and which round and leg the next phases move.
 pub(crate) struct Builder {
@@ -281,12 +298,6 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
     let start_posture = plan.posture(0);
     let start = plan_forces(robot, &start_posture, force).map_err(|e| PlannerError::Round { round: 0, message: format!("start posture: {e}") })?;
     let mut b = Builder::new(robot, &start_posture, &start);
-    let plan_forces_of = |inst: &crate::force::CriticalInstant, fp: &ForcePlan, into: &mut Vec<Vector3<f64>>| {
-        into.fill(Vector3::zeros());
-        for (c, contact) in inst.posture.contacts.iter().enumerate() {
-            into[contact.leg] = fp.forces[c];
-        }
-    };
     let grips = |c: &crate::contact::Contact| c.adhesion > 0.0 || c.pull_off > 0.0;
     let gripper = |leg: usize| robot.grippers.iter().any(|g| g.leg == leg);
     let mut instants = Vec::new();
@@ -299,21 +310,16 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
                 .iter()
                 .map(|i| plan_forces(robot, &i.posture, force).map_err(|e| PlannerError::Instant { round, label: i.label.clone(), source: Box::new(e) }))
                 .collect::<Result<_, _>>()?;
-            let world_commands = |inst: &crate::force::CriticalInstant, fp: &ForcePlan, into: &mut Vec<Point3<f64>>| {
-                for (c, contact) in inst.posture.contacts.iter().enumerate() {
-                    into[contact.leg] = inst.posture.body * fp.commanded[c];
-                }
-            };
             let a = from.contacts.iter().find(|c| c.leg == leg).expect("every leg is in both postures");
             let to_hold = to.contacts.iter().find(|c| c.leg == leg).expect("every leg is in both postures");
             // Unload: the others take the load (instant "lift"), the leg goes to touching.
             let mut ends = b.targets.clone();
-            world_commands(&crit[2 * k], &planned[0], &mut ends);
+            commands_into(&crit[2 * k].posture, &planned[0], &mut ends);
             ends[leg] = a.point;
             instants.push(PlannedInstant { round, label: crit[2 * k].label.clone(), posture: crit[2 * k].posture.clone(), plan: planned[0].clone() });
             preloads(robot, &crit[2 * k].posture, &planned[0], &mut b.next_preload);
             b.next_preload[leg].fill(0.0);
-            plan_forces_of(&crit[2 * k], &planned[0], &mut b.next_forces);
+            forces_into(&crit[2 * k].posture, &planned[0], &mut b.next_forces);
             b.ramp(PhaseKind::Unload, gait.unload, crit[2 * k].posture.body, ends);
             // A gripper lets go of its hold before it lifts.
             if gripper(leg) && grips(a) {
@@ -351,7 +357,7 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             // Load: the placed foot pressed to its planned deflection; then push: every
             // foot to its planned deflection as the body moves its share.
             let mut ends = b.targets.clone();
-            world_commands(&crit[2 * k + 1], &planned[1], &mut ends);
+            commands_into(&crit[2 * k + 1].posture, &planned[1], &mut ends);
             // Pressed along the normal first, so that friction holds before the foot takes
             // its share of the weight (else it slides toward its command while light).
             let deflection = ends[leg] - to_hold.point;
@@ -359,7 +365,7 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             // are before their push; the others as they push at the instant.
             preloads(robot, &crit[2 * k + 1].posture, &planned[1], &mut b.next_preload);
             b.move_leg(PhaseKind::Load, 0.5 * gait.load, to_hold.point + to_hold.normal * deflection.dot(&to_hold.normal).min(-gait.place_depth));
-            plan_forces_of(&crit[2 * k + 1], &planned[1], &mut b.next_forces);
+            forces_into(&crit[2 * k + 1].posture, &planned[1], &mut b.next_forces);
             b.move_leg(PhaseKind::Load, 0.5 * gait.load, ends[leg]);
             instants.push(PlannedInstant { round, label: crit[2 * k + 1].label.clone(), posture: crit[2 * k + 1].posture.clone(), plan: planned[1].clone() });
             b.ramp(PhaseKind::Push, gait.push, crit[2 * k + 1].posture.body, ends);

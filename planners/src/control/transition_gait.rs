@@ -9,7 +9,7 @@
 //! normal) as far as the leg reaches, crosses, and places: a foot going from the ground
 //! to a wall clears what stands between (a brick) rather than cutting across it.
 
-use super::gait::{check_reach, preloads, Builder, GaitSettings, PhaseKind, PlannedInstant, Schedule, MIN_CLEARANCE};
+use super::gait::{check_reach, commands_into, forces_into, preloads, Builder, GaitSettings, PhaseKind, PlannedInstant, Schedule, MIN_CLEARANCE};
 use crate::contact::Posture;
 use crate::force::{plan_forces, ForcePlan, ForceSettings};
 use crate::transition::TransitionPlan;
@@ -26,20 +26,12 @@ use robots::RobotModel;
 pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings, margin: Option<&ForceSettings>, gait: &GaitSettings, assumed_mu: Option<f64>) -> Result<Schedule, PlannerError> {
     let started = std::time::Instant::now();
     let start_posture = plan.posture(0, None);
-    let start = margin.and_then(|m| plan_forces(robot, &start_posture, m).ok()).map_or_else(|| plan_forces(robot, &start_posture, force), Ok).map_err(|e| PlannerError::Round { round: 0, message: format!("start posture: {e}") })?;
+    let start = margin
+        .and_then(|m| plan_forces(robot, &start_posture, m).ok())
+        .map_or_else(|| plan_forces(robot, &start_posture, force), Ok)
+        .map_err(|e| PlannerError::Round { round: 0, message: format!("start posture: {e}") })?;
     let mut b = Builder::new(robot, &start_posture, &start);
     let mut instants = Vec::new();
-    let forces_of = |posture: &Posture, fp: &ForcePlan, into: &mut Vec<Vector3<f64>>| {
-        into.fill(Vector3::zeros());
-        for (c, contact) in posture.contacts.iter().enumerate() {
-            into[contact.leg] = fp.forces[c];
-        }
-    };
-    let commands_of = |posture: &Posture, fp: &ForcePlan, into: &mut Vec<Point3<f64>>| {
-        for (c, contact) in posture.contacts.iter().enumerate() {
-            into[contact.leg] = posture.body * fp.commanded[c];
-        }
-    };
     for round in 1..plan.rounds.len() {
         let group = plan.lifted(round);
         let (from, to) = (plan.posture(round - 1, None), plan.posture(round, None));
@@ -66,7 +58,7 @@ pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings
             // Unload: the legs that stay take the load (the lift instant), the group goes
             // to touching.
             let mut ends = b.targets.clone();
-            commands_of(&lift, &lift_plan, &mut ends);
+            commands_into(&lift, &lift_plan, &mut ends);
             let contact = |p: &Posture, leg: usize| p.contacts.iter().find(|c| c.leg == leg).cloned().expect("every leg is in every round");
             for &leg in &group {
                 ends[leg] = contact(&from, leg).point;
@@ -75,7 +67,7 @@ pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings
             for &leg in &group {
                 b.next_preload[leg].fill(0.0);
             }
-            forces_of(&lift, &lift_plan, &mut b.next_forces);
+            forces_into(&lift, &lift_plan, &mut b.next_forces);
             instants.push(PlannedInstant { round, label, posture: lift.clone(), plan: lift_plan });
             b.ramp(PhaseKind::Unload, gait.unload, from.body, ends);
             // Lift along the departure normal, rising to the approach height; swing
@@ -128,7 +120,7 @@ pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings
             // then carries the deflections to the round's own).
             let (placed_label, placed_plan, placed) = planned(format!("place {}", names.join(" ")), &Posture { body: from.body, contacts: to.contacts.clone() })?;
             let mut ends = b.targets.clone();
-            commands_of(&placed, &placed_plan, &mut ends);
+            commands_into(&placed, &placed_plan, &mut ends);
             preloads(robot, &placed, &placed_plan, &mut b.next_preload);
             let mut t = b.targets.clone();
             for (leg, _, c) in &waypoints {
@@ -136,7 +128,7 @@ pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings
                 t[*leg] = c.point + c.normal * deflection.dot(&c.normal).min(-gait.place_depth);
             }
             b.ramp(PhaseKind::Load, 0.5 * gait.load, body, t);
-            forces_of(&placed, &placed_plan, &mut b.next_forces);
+            forces_into(&placed, &placed_plan, &mut b.next_forces);
             // A placed foot stays at least half the place depth into its surface: a plan
             // can command it a little outside (the body's own deflection under the load
             // would bring it back), but a foot off its surface before the others have
@@ -149,13 +141,13 @@ pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings
             instants.push(PlannedInstant { round, label: placed_label, posture: placed, plan: placed_plan });
             b.ends_at(instants.len() - 1);
             preloads(robot, &to, &end, &mut b.next_preload);
-            forces_of(&to, &end, &mut b.next_forces);
+            forces_into(&to, &end, &mut b.next_forces);
         } else {
             preloads(robot, &to, &end, &mut b.next_preload);
-            forces_of(&to, &end, &mut b.next_forces);
+            forces_into(&to, &end, &mut b.next_forces);
         }
         let mut ends = b.targets.clone();
-        commands_of(&to, &end, &mut ends);
+        commands_into(&to, &end, &mut ends);
         instants.push(PlannedInstant { round, label: push_label, posture: to_planned, plan: end });
         b.ramp(PhaseKind::Push, gait.push, to.body, ends);
         let targets = b.targets.clone();

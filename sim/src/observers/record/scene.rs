@@ -208,7 +208,7 @@ fn log_transition(rec: &RecordingStream, run: &View<'_>, t: &crate::tasks::climb
     }
     for i in 1..p.rounds.len() {
         let round: Vec<_> = phases.iter().filter(|ph| ph.round == i).collect();
-        let (Some(first), Some(last)) = (round.first(), round.last()) else { continue };
+        let Some(first) = round.first() else { continue };
         let at = |kind: planners::control::gait::PhaseKind| round.iter().find(|ph| ph.kind == kind).map(|ph| start + ph.start);
         let lifted: Vec<usize> = (0..p.legs.len()).filter(|&f| p.rounds[i].lifted[f]).collect();
         rec.set_duration_secs("sim_time", start + first.start);
@@ -229,7 +229,6 @@ fn log_transition(rec: &RecordingStream, run: &View<'_>, t: &crate::tasks::climb
                 rec.log(format!("/plots/contact/{}", p.leg_names[f]), &rerun::Scalars::new([level(i, f)]))?;
             }
         }
-        let _ = last;
     }
     Ok(())
 }
