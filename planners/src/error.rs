@@ -52,6 +52,16 @@ pub enum PlannerError {
     #[error("transition plan: {0}")]
     Transition(String),
 
+    /// The coupled planner (section 5.2): a problem or envelope it cannot plan with.
+    #[error("coupled plan: {0}")]
+    Coupled(String),
+    /// The coupled planner: a foot whose only region is too slick to stand on.
+    #[error("round {round}: leg {leg}'s only region within its steps, {region}, has μ {mu}: too slick to hold the {tracking} N kept for force tracking at any normal force the envelope allows")]
+    NoFoothold { round: usize, leg: usize, region: String, mu: f64, tracking: f64 },
+    /// P2 could not project P1's solution (section 5.2.2, condition 3 of the theorem).
+    #[error("coupled plan, P1 → P2: {0}")]
+    Projection(String),
+
     /// The gait schedule.
     #[error("round {round}, instant `{label}`: {source}")]
     Instant { round: usize, label: String, source: Box<PlannerError> },

@@ -41,6 +41,7 @@
 use crate::contact::{Posture, PostureModel};
 use crate::PlannerError;
 use crate::compliance::cross_matrix;
+use crate::friction::tangents;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -61,11 +62,17 @@ pub struct ForceSettings {
     pub gravity: f64,
     /// Least normal force of each foot, N (`nᵢᵀfᵢ ≥ f_min`; the dissertation's is 0).
     pub min_normal: f64,
+    /// Shear kept back for the controller's force tracking, N: each cone is
+    /// `‖f_t‖ + tracking ≤ (μ/S_μ) nᵀf` (0, the default, is the dissertation's cone). The
+    /// simulated shear strays from the plan by a few newtons whatever the load (measured:
+    /// a foot on a μ = 0.15 patch planned at 15 N with 0.4 N of shear got 18 N with 2.7 N,
+    /// its whole friction, and slid); the margin makes such a foot press harder.
+    pub tracking: f64,
 }
 
 impl Default for ForceSettings {
     fn default() -> Self {
-        ForceSettings { s_mu: 1.8, weight: 1e-3, relinearizations: 2, gravity: 9.81, min_normal: 0.0 }
+        ForceSettings { s_mu: 1.8, weight: 1e-3, relinearizations: 2, gravity: 9.81, min_normal: 0.0, tracking: 0.0 }
     }
 }
 
@@ -163,12 +170,6 @@ fn grips_at(c: &crate::contact::Contact) -> bool {
     c.adhesion > 0.0 || c.pull_off > 0.0
 }
 
-/// Two unit tangents of a surface of normal `nrm`.
-fn tangents(nrm: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let t1 = nrm.cross(&if nrm.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() }).normalize();
-    (t1, nrm.cross(&t1))
-}
-
 fn build(posture: &Posture, model: &PostureModel, settings: &ForceSettings, fam: Families) -> Program {
     let n = posture.contacts.len();
     let s = 3 * n; // S_τ_inv
@@ -235,7 +236,7 @@ fn build(posture: &Posture, model: &PostureModel, settings: &ForceSettings, fam:
             if let Some(a) = grip {
                 e.push((v_grip(n, a, 2), scale));
             }
-            rows.row(&e, 0.0);
+            rows.row(&e, -settings.tracking);
             for (i, t) in [t1, t2].iter().enumerate() {
                 let mut e: Vec<(usize, f64)> = (0..3).map(|k| (v_force(c, k), -t[k])).collect();
                 if let Some(a) = grip {

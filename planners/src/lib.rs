@@ -8,14 +8,17 @@
 pub mod compliance;
 pub mod contact;
 pub mod control;
+pub mod coupled;
 mod error;
 pub mod force;
+pub mod friction;
 pub mod grasp;
 pub mod horizon;
 pub mod mip;
 pub mod posture;
 pub mod reach;
 pub mod strategies;
+pub mod torque_map;
 pub mod transition;
 
 pub use error::PlannerError;

@@ -305,10 +305,16 @@ pub fn relaxation(p: &Program) -> Result<(f64, Vec<f64>), PlannerError> {
 
 /// Solves `p` to proven optimality (within `settings.gap`) by branch-and-bound.
 pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, PlannerError> {
+    solve_from(p, settings, None)
+}
+
+/// [`solve`] starting from an incumbent: a feasible point of `p` (integral) and its
+/// objective, which prunes every node whose bound it beats from the start.
+pub fn solve_from(p: &Program, settings: &BranchSettings, incumbent: Option<(f64, Vec<f64>)>) -> Result<MipSolution, PlannerError> {
     let started = Instant::now();
     let tol = settings.integrality;
     let mut nodes = 0usize;
-    let mut best: Option<(f64, Vec<f64>)> = None;
+    let mut best: Option<(f64, Vec<f64>)> = incumbent;
     let fractional = |x: &[f64]| -> Option<usize> {
         // The binary with the largest value among those not yet integral.
         // (Most-fractional and first-index branching were no better here.)
@@ -350,6 +356,8 @@ pub fn solve(p: &Program, settings: &BranchSettings) -> Result<MipSolution, Plan
     };
     if fractional(&root.x).is_none() {
         best = Some((root.value, root.x.clone()));
+    } else if best.is_some() {
+        heap.push(Node { bound: root.value, depth: 0, lower: p.lower.clone(), upper: p.upper.clone(), x: root.x });
     } else {
         round(&root.x, &p.lower, &p.upper, &mut nodes, &mut best)?;
         heap.push(Node { bound: root.value, depth: 0, lower: p.lower.clone(), upper: p.upper.clone(), x: root.x });

@@ -283,12 +283,14 @@ pub struct PosturePlan {
 }
 
 /// Indices of the program's variables.
-struct Layout {
-    body: Vec<[usize; 3]>,
-    theta: Vec<[usize; 3]>,
-    feet: Vec<Vec<[usize; 3]>>,
+pub(crate) struct Layout {
+    /// Per round 1..=M (index j − 1): the body point and its turn Θ.
+    pub(crate) body: Vec<[usize; 3]>,
+    pub(crate) theta: Vec<[usize; 3]>,
+    /// Per round 0..=M (round 0 empty: the start), per foot.
+    pub(crate) feet: Vec<Vec<[usize; 3]>>,
     /// (round, foot) → [(region, binary variable or None if forced)]
-    choice: Vec<Vec<Vec<(usize, Option<usize>)>>>,
+    pub(crate) choice: Vec<Vec<Vec<(usize, Option<usize>)>>>,
 }
 
 /// The body pose of a planned round turned from `start` (the exact rotation of its roll,
@@ -347,7 +349,7 @@ impl PostureProblem {
     }
 
     /// Builds the mixed-integer program.
-    fn build(&self, s: &PostureSettings) -> Result<(Program, Layout), PlannerError> {
+    pub(crate) fn build(&self, s: &PostureSettings) -> Result<(Program, Layout), PlannerError> {
         let m = s.rounds;
         let nf = self.start.contacts.len();
         let mut p = Program::default();
@@ -727,6 +729,24 @@ impl PostureProblem {
     /// [`PostureProblem::relaxation`]), else the plan's own objective.
     pub fn solve_strategy(&self, settings: &PostureSettings, strategy: &Strategy, bound: Option<f64>) -> Result<Option<PosturePlan>, PlannerError> {
         let (mut prog, lay) = self.build(settings)?;
+        self.fix_strategy(&mut prog, &lay, settings, strategy)?;
+        let branch = BranchSettings { gap: settings.gap, max_nodes: 1, ..BranchSettings::default() };
+        match mip::solve(&prog, &branch) {
+            Ok(mut sol) => {
+                if let Some(b) = bound {
+                    sol.bound = b.min(sol.objective);
+                    sol.gap = (sol.objective - sol.bound).max(0.0) / sol.objective.abs().max(1e-9);
+                    sol.proven = sol.gap <= settings.gap;
+                }
+                Ok(Some(self.plan_of(settings, &prog, &lay, sol)))
+            }
+            Err(PlannerError::ProgramInfeasible) => Ok(None),
+            Err(e) => Err(PlannerError::PosturePlan(Box::new(e))),
+        }
+    }
+
+    /// Fixes every region choice of `prog` (built by [`PostureProblem::build`]) to `strategy`.
+    pub(crate) fn fix_strategy(&self, prog: &mut Program, lay: &Layout, settings: &PostureSettings, strategy: &Strategy) -> Result<(), PlannerError> {
         let nf = self.start.contacts.len();
         if strategy.regions.len() != settings.rounds || strategy.regions.iter().any(|r| r.len() != nf) {
             return Err(PlannerError::Strategy(format!("{} rounds of {} feet, the problem has {} of {nf}", strategy.regions.len(), strategy.regions.first().map_or(0, |r| r.len()), settings.rounds)));
@@ -746,19 +766,12 @@ impl PostureProblem {
                 }
             }
         }
-        let branch = BranchSettings { gap: settings.gap, max_nodes: 1, ..BranchSettings::default() };
-        match mip::solve(&prog, &branch) {
-            Ok(mut sol) => {
-                if let Some(b) = bound {
-                    sol.bound = b.min(sol.objective);
-                    sol.gap = (sol.objective - sol.bound).max(0.0) / sol.objective.abs().max(1e-9);
-                    sol.proven = sol.gap <= settings.gap;
-                }
-                Ok(Some(self.plan_of(settings, &prog, &lay, sol)))
-            }
-            Err(PlannerError::ProgramInfeasible) => Ok(None),
-            Err(e) => Err(PlannerError::PosturePlan(Box::new(e))),
-        }
+        Ok(())
+    }
+
+    /// The region of each start contact (the first holding it).
+    pub(crate) fn start_regions(&self, settings: &PostureSettings) -> Vec<usize> {
+        self.start.contacts.iter().map(|c| (0..self.regions.len()).find(|&r| self.regions[r].contains(&c.point, 2e-3 + settings.margin.max(settings.hold_margin))).unwrap_or(0)).collect()
     }
 
     /// The continuous relaxation's value, a lower bound on every plan of this problem,
@@ -780,19 +793,14 @@ impl PostureProblem {
         Ok((value, Strategy { regions }))
     }
 
-    fn plan_of(&self, settings: &PostureSettings, prog: &Program, lay: &Layout, sol: MipSolution) -> PosturePlan {
+    pub(crate) fn plan_of(&self, settings: &PostureSettings, prog: &Program, lay: &Layout, sol: MipSolution) -> PosturePlan {
         let x = &sol.x;
         let nf = self.start.contacts.len();
         let mut rounds = vec![PlannedRound {
             body_position: self.start.body.translation.vector.into(),
             rotation: [0.0; 3],
             feet: self.start.contacts.iter().map(|c| c.point.into()).collect(),
-            regions: self
-                .start
-                .contacts
-                .iter()
-                .map(|c| (0..self.regions.len()).find(|&r| self.regions[r].contains(&c.point, 2e-3 + settings.margin.max(settings.hold_margin))).unwrap_or(0))
-                .collect(),
+            regions: self.start_regions(settings),
         }];
         for j in 1..=settings.rounds {
             let mut feet = Vec::new();

@@ -44,6 +44,7 @@ use crate::contact::{Contact, Posture};
 use crate::force::{plan_forces, ForcePlan, ForceSettings};
 use crate::mip::{self, BranchSettings, MipSolution, Program, Sense};
 use crate::posture::Region;
+use crate::torque_map::TorqueMap;
 use crate::PlannerError;
 use nalgebra::{Isometry3, Point3, Translation3, Vector3};
 use robots::RobotModel;
@@ -215,13 +216,6 @@ struct Layout {
     choice: Vec<Vec<Vec<(usize, Option<usize>)>>>,
 }
 
-/// A foot's leg at a reference posture: `τ = Jᵀf + τ_g` (world axes), and its limits.
-struct TorqueMap {
-    jacobian: nalgebra::Matrix3xX<f64>,
-    gravity: Vec<f64>,
-    limit: Vec<f64>,
-}
-
 /// What a lift instant's program is written about, per foot.
 struct Reference {
     /// Toe less centre of mass, world, m.
@@ -274,16 +268,6 @@ pub fn transition_regions(world: &worlds::World, margin: f64) -> Vec<Region> {
         .filter_map(|s| Region::from_surface(s, margin))
         .collect()
 }
-
-/// Tangent directions of a plane of normal `n`.
-fn tangents(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-    let a = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
-    let t1 = n.cross(&a).normalize();
-    (t1, n.cross(&t1))
-}
-
-/// Facets of the friction pyramid: an octagon inscribed in the cone `‖f_t‖ ≤ μ' f_n`.
-const FACETS: usize = 8;
 
 impl TransitionProblem {
     fn mu(&self, r: usize) -> f64 {
@@ -577,11 +561,7 @@ impl TransitionProblem {
                     }
                     let reg = &self.regions[r];
                     let n = reg.normal;
-                    let (t1, t2) = tangents(&n);
-                    let mu = self.mu(r) / s.s_mu * (std::f64::consts::PI / FACETS as f64).cos();
-                    for q in 0..FACETS {
-                        let a = 2.0 * std::f64::consts::PI * q as f64 / FACETS as f64;
-                        let a = t1 * a.cos() + t2 * a.sin() - n * mu;
+                    for (q, a) in crate::friction::pyramid(&n, self.mu(r) / s.s_mu).iter().enumerate() {
                         p.row(format!("cone{i}_{f}_{r}_{q}"), (0..3).map(|k| (fr[k], a[k])).collect(), Sense::Le, 0.0);
                     }
                     // −nᵀf_r ≤ −f_min (H_r − c)
@@ -839,7 +819,6 @@ impl TransitionProblem {
     fn references(&self, robot: &RobotModel, rounds: &[(Vector3<f64>, Vec<Point3<f64>>)]) -> Vec<Vec<Reference>> {
         let g = ForceSettings::default().gravity;
         let r0 = self.start.body.rotation;
-        let g_body = r0.inverse() * Vector3::new(0.0, 0.0, -g);
         (1..rounds.len())
             .map(|i| {
                 let (body, feet) = &rounds[i - 1];
@@ -848,16 +827,8 @@ impl TransitionProblem {
                 feet.iter()
                     .enumerate()
                     .map(|(f, p)| {
-                        let leg = &robot.legs[self.start.contacts[f].leg];
                         let toward = self.region_of(p).map_or(-self.start.contacts[f].normal, |r| -self.regions[r].normal);
-                        let torque = leg.kinematics.reach_in(&pose, p, &toward).ok().map(|q| {
-                            let jb = leg.kinematics.contact_jacobian(&q, &(r0.inverse() * toward));
-                            TorqueMap {
-                                jacobian: r0.to_rotation_matrix().matrix() * jb,
-                                gravity: leg.kinematics.gravity_torque(&q, &g_body).iter().copied().collect(),
-                                limit: leg.joints.iter().map(|&j| robot.joints[j].law.torque_max).collect(),
-                            }
-                        });
+                        let torque = TorqueMap::at(robot, self.start.contacts[f].leg, &pose, p, &toward, g);
                         Reference { arm: p.coords - com, torque }
                     })
                     .collect()

@@ -417,6 +417,9 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
         sol.nodes,
         sol.time
     );
+    if let Some(c) = &climb.coupled {
+        println!("  {}", c.line());
+    }
     if !climb.weak_holds.is_empty() {
         let list: Vec<String> = climb.weak_holds.iter().map(|w| format!("{} not on {} ({:.1} N)", w.leg, w.hold, w.adhesion)).collect();
         println!("  holds left out: a gripper's cautious adhesion there is below {:.1} N ([task.posture] min_adhesion): {}", climb.min_adhesion, list.join(", "));
@@ -543,6 +546,9 @@ fn print_summary(r: &RunResult, wall: f64) {
                 t.solution.nodes,
                 t.moment_residual
             );
+        }
+        if let Some(co) = &c.coupled {
+            println!("  {}", co.line());
         }
         println!(
             "  posture plan: {} variables ({} binary), gap {:.2e}{}, {} nodes, {:.3} s; {} force plans in {:.3} s; max yaw {:.1}°",

@@ -239,7 +239,7 @@ fn preload_body_joints(robot: &RobotModel, world: &World, scenario: &Scenario, p
 pub fn force_settings(spec: Option<&worlds::ForcePlanSpec>, gravity: f64) -> planners::force::ForceSettings {
     let d = planners::force::ForceSettings { gravity, ..Default::default() };
     match spec {
-        Some(f) => planners::force::ForceSettings { s_mu: f.s_mu, weight: f.weight, relinearizations: f.relinearizations, min_normal: f.min_normal_force, ..d },
+        Some(f) => planners::force::ForceSettings { s_mu: f.s_mu, weight: f.weight, relinearizations: f.relinearizations, min_normal: f.min_normal_force, tracking: f.tracking, ..d },
         None => d,
     }
 }

@@ -27,7 +27,7 @@ fn execute(relinearizations: usize, weight: f64) -> (f64, f64) {
     // Without gear play, as the compliance model the plan is made on (with it: 3.4 %,
     // tests/suite/world_features.rs).
     let mut loaded = common::without_play(common::brace());
-    loaded.scenario.stance.force_plan = Some(ForcePlanSpec { s_mu: 1.8, weight, relinearizations, min_normal_force: 0.0 });
+    loaded.scenario.stance.force_plan = Some(ForcePlanSpec { s_mu: 1.8, weight, relinearizations, min_normal_force: 0.0, tracking: 0.0 });
     let setup = Setup::plan(loaded).unwrap();
     let mut run = Run::new(&setup, Default::default()).unwrap();
     let plan = setup.stance.force_plan.clone().unwrap();

@@ -11,6 +11,7 @@ mod brace;
 mod cli;
 mod climb;
 mod compliance;
+mod coupled;
 mod executable_plans;
 mod faults;
 mod force_plan;

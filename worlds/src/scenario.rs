@@ -288,6 +288,11 @@ pub struct ForcePlanSpec {
     /// A climb needs some: a foot planned nearly unloaded slides under the smallest error.
     #[serde(default)]
     pub min_normal_force: f64,
+    /// Shear the controller's force tracking may add to a foot's planned force, N, kept
+    /// back from every cone: `‖f_t‖ + tracking ≤ (μ/S_μ) nᵀf` (0: the dissertation's).
+    /// A foot on a slick patch then presses harder instead of sliding.
+    #[serde(default)]
+    pub tracking: f64,
 }
 
 fn default_relinearizations() -> usize {
@@ -395,6 +400,11 @@ pub struct ClimbTask {
     /// A transition first (section 5.3): from the stance (on the ground) to `goal` (on
     /// the walls), where the climb then starts.
     pub transition: Option<TransitionTask>,
+    /// The coupled position-force planner (section 5.2) instead of the decoupled posture
+    /// planner, when present (`planners::coupled::CoupledSettings`: s_mu, min_normal,
+    /// max_normal, max_shear, w_force, projection, gap, max_nodes; and `envelope`, a file
+    /// of McCormick boxes relative to the scenario, else the heuristic boxes).
+    pub coupled: Option<toml::Table>,
 }
 
 /// The ground-to-wall transition before a climb (section 5.3).

@@ -73,6 +73,8 @@ pub struct ClimbMetrics {
     pub instants: Vec<InstantRecord>,
     /// The transition from the ground that came first, if the climb had one.
     pub transition: Option<TransitionReport>,
+    /// What the coupled planner did, if it made the postures (`[task.coupled]`).
+    pub coupled: Option<super::coupled::CoupledReport>,
 }
 
 /// What the transition planner chose (section 5.3): its contact sequence, rounds and proof.

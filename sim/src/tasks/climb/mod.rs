@@ -3,6 +3,7 @@
 //! instant's foot forces are measured against their force plan as its phase ends, and
 //! the climb is judged on height, rounds and force agreement.
 
+pub mod coupled;
 mod metrics;
 mod plan;
 pub mod transition;
@@ -131,6 +132,7 @@ impl<'a> Climb<'a> {
             rounds: plan.plan.rounds.clone(),
             instants: self.instants.clone(),
             transition: plan.transition.as_ref().map(|t| TransitionReport::of(&t.plan, t.task.sequence.is_some())),
+            coupled: plan.coupled.clone(),
         }
     }
 

@@ -38,6 +38,8 @@ pub struct ClimbPlan {
     /// The transition from the ground before the climb (`[task.transition]`): its plan
     /// and schedule come first in `schedule`.
     pub transition: Option<Box<super::transition::TransitionStage>>,
+    /// What the coupled planner did, if it made the postures (`[task.coupled]`).
+    pub coupled: Option<super::coupled::CoupledReport>,
 }
 
 /// A hold the posture planner kept a gripper off: what its GP's cautious bound offers
@@ -304,6 +306,17 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
     let infeasible = |reason, message: String| SimError::Infeasible { path: scenario.path.clone(), reason, message };
     let learned = learned(robot, world, scenario, task, &problem, &posture_settings)?;
     let knn = learned.as_ref().map(|l| planners::strategies::Knn::new(&l.dataset));
+    let mut coupled = super::coupled::coupled_problem(robot, scenario, task, &problem, &posture_settings, &order)?;
+    if let Some(c) = coupled.as_mut() {
+        // P1's cones keep back what the force plans do for force tracking.
+        c.problem.tracking = force.tracking;
+    }
+    if coupled.is_some() && learned.is_some() {
+        return Err(err("task.coupled", "the coupled planner and learned strategies ([task.posture] strategies) both make the postures: drop one of the two".into()));
+    }
+    // The coupled planner's report and P1's solution, and a plan P2 projected to run next.
+    let mut coupled_state: Option<(super::coupled::CoupledReport, planners::coupled::CoupledPlan)> = None;
+    let mut projected: Option<PosturePlan> = None;
     // Every plan returned is executable: a schedule whose inverse kinematics fails
     // (the boxes are an inner approximation up to the linearised rotation and the
     // deflections) is planned again with that limb's box shrunk, a few times.
@@ -311,8 +324,13 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
     let mut attempt = 0;
     let mut usage = None;
     let (plan, schedule) = loop {
-        let solved = match (&learned, &knn) {
-            (Some(l), Some(knn)) => planners::strategies::plan(&problem, &posture_settings, knn, &l.theta, l.neighbours, true).map(|lp| {
+        let solved = match (projected.take(), &coupled, &learned, &knn) {
+            (Some(plan), ..) => Ok(plan),
+            (None, Some(c), ..) => super::coupled::solve(c, robot, &posture_settings, scenario.physics.gravity).map(|(plan, report, p1)| {
+                coupled_state = Some((report, p1));
+                plan
+            }),
+            (None, None, Some(l), Some(knn)) => planners::strategies::plan(&problem, &posture_settings, knn, &l.theta, l.neighbours, true).map(|lp| {
                 usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact });
                 lp.plan
             }),
@@ -320,6 +338,16 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
         };
         let plan = match solved {
             Ok(plan) => plan,
+            Err(e) if e.is_posture_infeasible() && coupled.is_some() => {
+                return Err(infeasible(Infeasibility::Force, format!("no coupled plan (P1, section 5.2): no postures within the step bounds and workspaces whose instants' forces fit the friction cones and the envelope: {e}")));
+            }
+            Err(e @ planners::PlannerError::Projection(_)) => return Err(infeasible(Infeasibility::Force, e.to_string())),
+            Err(planners::PlannerError::NoFoothold { round, leg, region, mu, tracking }) => {
+                return Err(infeasible(
+                    Infeasibility::Force,
+                    format!("round {round}: leg {}'s only region within its steps, {region}, has μ {mu}: too slick to hold the {tracking} N kept for force tracking ([stance.force_plan] tracking) at the most normal force of the envelope ([task.coupled] max_normal)", robot.legs[leg].name),
+                ))
+            }
             Err(e) if e.is_posture_infeasible() => {
                 // With the boxes, which round and limb the plan without them leaves its box at.
                 let why = if problem.reach.is_empty() { None } else { outside_reach(robot, &problem, &posture_settings) };
@@ -338,9 +366,22 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
                     };
                     let keep = problem.nominal[c];
                     problem.reach[c].bounds = problem.reach[c].bounds.shrunk(REACH_SHRINK, &keep);
+                    if let Some(cp) = coupled.as_mut() {
+                        cp.problem.posture.reach = problem.reach.clone();
+                    }
                     attempt += 1;
                 }
                 Some(_) => return Err(infeasible(Infeasibility::Kinematics, e.to_string())),
+                // P1's postures have an instant without forces: P2 failed to project;
+                // fall back to P by sequential convex programming (once).
+                None if e.is_force_infeasible() && coupled_state.as_ref().is_some_and(|(r, _)| r.projection_failure.is_none()) => {
+                    let (report, p1) = coupled_state.as_mut().expect("checked");
+                    let c = coupled.as_ref().expect("a coupled state has its problem");
+                    match super::coupled::refine(c, robot, &posture_settings, p1, report, e.to_string(), scenario.physics.gravity) {
+                        Ok(plan) => projected = Some(plan.plan),
+                        Err(p) => return Err(infeasible(Infeasibility::Force, format!("coupled plan: P2 failed to project P1's plan ({e}), and the refinement of P found none ({p})"))),
+                    }
+                }
                 None if e.is_force_infeasible() => return Err(infeasible(Infeasibility::Force, format!("{e}{}", holds_at(robot, &plan, &e)))),
                 None => return Err(err("task", format!("force plan: {e}"))),
             },
@@ -355,7 +396,20 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
         Some(s) => super::transition::join(&s.schedule, &schedule, gait.push),
         None => schedule,
     };
-    Ok(ClimbPlan { task: task.clone(), posture_settings, gait, order, plan, schedule, on_holds: !problem.holds.is_empty(), learned: usage, min_adhesion: problem.min_adhesion, weak_holds, transition: stage })
+    Ok(ClimbPlan {
+        task: task.clone(),
+        posture_settings,
+        gait,
+        order,
+        plan,
+        schedule,
+        on_holds: !problem.holds.is_empty(),
+        learned: usage,
+        min_adhesion: problem.min_adhesion,
+        weak_holds,
+        transition: stage,
+        coupled: coupled_state.map(|(r, _)| r),
+    })
 }
 
 /// Where the grippers hold at the round an instant's error names, on holds (`""` else):

@@ -1,0 +1,729 @@
+//! The coupled position-force planner of dissertation section 5.2: the posture plan of
+//! [`crate::posture`] made knowing the forces, so that it does not put a foot where no
+//! force plan exists (a patch of μ = 0, section 5.2.4.2).
+//!
+//! Problem P (5.2.1) adds to the posture program the statics of every critical instant
+//! of the gait (section 5.1.4: each limb's lift, with the others holding, and the push
+//! after it): per instant and foot down a force `f` in the friction cone of the region
+//! the foot stands on (5.15, as the hull of its candidate regions' cones, each shrunk by
+//! S_μ), the force balance (5.10), and the moment balance (5.11) about the body point,
+//! the centre of mass as the text assumes, written with the moment variables
+//! `m_ab = p_a f_b` of (5.13) for the toe's arm `p = p_toe − p_B` and the force, both in
+//! the body frame of the start (`R₀ᵀ(p × f) = (R₀ᵀp) × (R₀ᵀf)`, so any turned start is
+//! written in its own axes):
+//!
+//! ```text
+//! Σ f + R₀ᵀ G = 0,   Σ (m_yz − m_zy, m_zx − m_xz, m_xy − m_yx) = 0          (5.10, 5.14)
+//! ```
+//!
+//! P is bilinear. The 2-stage convex planner P1 → P2 (the theorem of 5.2.2):
+//! - **P1** replaces each `m_ab = p_a f_b` by its McCormick envelope over the box
+//!   `B_S = [p_L, p_U] × [f_L, f_U]` of an [`Envelope`] (and keeps `(p, f)` in the box):
+//!   `m ≥ p_L f + f_L p − p_L f_L`, `m ≥ p_U f + f_U p − p_U f_U`,
+//!   `m ≤ p_U f + f_L p − p_U f_L`, `m ≤ p_L f + f_U p − p_L f_U`. With the region
+//!   binaries of the posture program it is a mixed-integer convex program, solved by
+//!   [`crate::mip`]; without patches to choose among, one convex program.
+//! - **P2** keeps one set of the bilinear variables and projects the other, which makes
+//!   (5.13) linear ([`Projection`]): keep P1's toe and body positions and plan the forces
+//!   (the force planner of section 5.1.4 on every instant, which also has the torque
+//!   limits and the limbs' compliance: [`crate::control::gait::schedule`]), or keep P1's
+//!   forces and regions and plan the positions with the moment balance exact
+//!   ([`CoupledProblem::project_positions`]). The second rarely projects here: the gait's
+//!   instants share footholds (a round's 6 lifts give 18 moment equations over a body and
+//!   six footholds on their walls, 15 unknowns), so forces kept at every instant
+//!   over-determine the positions.
+//! - When P2 fails (condition 3 of the theorem does not hold for the envelope), P itself
+//!   is solved by sequential convex programming from P1's solution
+//!   ([`CoupledProblem::refine`]): the moments linearised about the last solution until it
+//!   is a fixed point, where they are exact.
+//!
+//! P1's box is where the safety margins the text suggests go: the cones are shrunk by
+//! S_μ, and the force box bounds how hard a foot may push (the torque limits are not in
+//! P; the box stands in for them). [`CoupledPlan::moment_residual`] reports how far P1's
+//! own (p, f) are from the moment balance: what the envelope relaxed.
+
+use crate::mip::{self, BranchSettings, MipSolution, Program, Sense};
+use crate::posture::{Layout, PosturePlan, PostureProblem, PostureSettings};
+use crate::torque_map::TorqueMap;
+use crate::PlannerError;
+use nalgebra::{Matrix3, Vector3};
+use robots::RobotModel;
+
+/// Which bilinear variables P2 keeps from P1 (section 5.2.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Projection {
+    /// Keep the positions (and regions), plan the forces.
+    Forces,
+    /// Keep the forces (and regions), plan the positions.
+    Positions,
+}
+
+/// Settings of the coupled planner (`[task.coupled]`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct CoupledSettings {
+    /// Friction safety factor of P1's cones (the force planner's S_μ, 1.8).
+    pub s_mu: f64,
+    /// Torque safety factor of P1's torque limits, written at the start posture's joints
+    /// (the legs' postures in the body change little along a climb; the margin covers it).
+    pub s_tau: f64,
+    /// Least normal force of a foot down, N.
+    pub min_normal: f64,
+    /// The heuristic envelope's most normal force of a foot, N.
+    pub max_normal: f64,
+    /// The heuristic envelope's most shear along each tangent, N (`None`: the weight).
+    pub max_shear: Option<f64>,
+    /// Weight of `Σ‖f‖²` in P1's objective, 1/N² (keeps P1's forces central).
+    pub w_force: f64,
+    /// What P2 projects.
+    pub projection: Projection,
+    /// Which instants P1 holds the statics of.
+    pub instants: Instants,
+    /// Relative optimality gap and node limit of P1's branch-and-bound.
+    pub gap: f64,
+    pub max_nodes: usize,
+}
+
+/// The instants of a round whose statics P1 writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Instants {
+    /// Each limb's lift (the others holding): the instants a foothold must carry.
+    Lifts,
+    /// The lifts and the push after each (every foot down, the body its share further).
+    All,
+}
+
+impl Default for CoupledSettings {
+    fn default() -> Self {
+        CoupledSettings { s_mu: 1.8, s_tau: 1.2, min_normal: 10.0, max_normal: 120.0, max_shear: None, w_force: 1e-7, projection: Projection::Forces, instants: Instants::Lifts, gap: 1e-2, max_nodes: 500 }
+    }
+}
+
+/// One limb's McCormick box `B_S` (section 5.2.2), in the start's body frame: its toe's
+/// arm from the body point, m, and its contact force, N, each `[lower, upper]` per axis.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LimbEnvelope {
+    pub leg: String,
+    pub position: [[f64; 3]; 2],
+    pub force: [[f64; 3]; 2],
+}
+
+/// The envelopes of a robot's contact limbs.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Envelope {
+    pub robot: String,
+    /// How it was made ("heuristic", or the learning that fit it).
+    pub source: String,
+    pub limbs: Vec<LimbEnvelope>,
+}
+
+/// What to plan: the posture problem, the gait's order, the weight and the envelope.
+#[derive(Debug, Clone)]
+pub struct CoupledProblem {
+    pub posture: PostureProblem,
+    /// Per contact (in the order of `posture.start.contacts`): its place in the gait's
+    /// order each round (0 moves first).
+    pub order: Vec<usize>,
+    /// The robot's weight, N (along world −z).
+    pub weight: f64,
+    /// Per contact, in the same order.
+    pub envelope: Vec<LimbEnvelope>,
+    /// Per contact: its leg's torques as a map of its force at the start posture (eq 4.3;
+    /// `None`: no torque rows), for P1's torque limits.
+    pub torques: Vec<Option<TorqueMap>>,
+    /// Shear kept back in every cone for the controller's force tracking, N (the force
+    /// planner's [`crate::force::ForceSettings::tracking`]): `‖f_t‖ + tracking ≤ (μ/S_μ) nᵀf`.
+    /// No foot stands where even `max_normal` cannot hold that much, nor where μ = 0.
+    pub tracking: f64,
+}
+
+/// A critical instant of round `round`: the body `sigma` of the way from the round
+/// before's, contact `lifted` off its surface (none: every foot down), each other contact
+/// on its foothold of round `at[i]` (j − 1 or j).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Instant {
+    pub round: usize,
+    pub sigma: f64,
+    pub lifted: Option<usize>,
+    pub at: Vec<usize>,
+}
+
+/// P1's forces at one instant: per contact, world frame, N (zero for the lifted one).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct InstantForces {
+    pub instant: Instant,
+    pub forces: Vec<[f64; 3]>,
+}
+
+/// What the coupled planner made.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct CoupledPlan {
+    /// The postures: P1's (projection of the forces), or P2's (of the positions).
+    pub plan: PosturePlan,
+    /// P1's search: objective, bound, gap, nodes.
+    pub p1: MipSolution,
+    pub variables: usize,
+    pub binaries: usize,
+    pub constraints: usize,
+    pub projection: Projection,
+    /// P1's forces at every instant.
+    pub forces: Vec<InstantForces>,
+    /// The largest moment imbalance `‖Σ p × f‖` of P1's own positions and forces over the
+    /// instants, N·m: how much the envelope relaxed (5.13).
+    pub moment_residual: f64,
+    /// The same of the returned postures with the returned forces (0 up to the solver's
+    /// tolerance after a projection of the positions or a refinement).
+    pub projected_residual: f64,
+    /// Solves of the refinement ([`CoupledProblem::refine`]; 0: none).
+    pub refinements: usize,
+}
+
+/// Nodes the decoupled search for P1's first incumbent may take.
+pub const INCUMBENT_NODES: usize = 50;
+
+/// The refinement stops when no toe moved more than this between two solves, m.
+pub const REFINE_TOLERANCE: f64 = 1e-3;
+/// And after this many solves at most.
+pub const REFINE_SOLVES: usize = 8;
+
+/// The program's variable values of `plan`'s body and feet (the rest zero), to evaluate
+/// expressions of `lay` on it.
+fn plan_values(plan: &PosturePlan, lay: &Layout) -> Vec<f64> {
+    let n = lay.body.iter().flatten().chain(lay.feet.iter().flatten().flatten()).copied().max().map_or(0, |m| m + 1);
+    let mut x = vec![0.0; n];
+    for (j, r) in plan.rounds.iter().enumerate().skip(1) {
+        for k in 0..3 {
+            x[lay.body[j - 1][k]] = r.body_position[k];
+            for (i, f) in r.feet.iter().enumerate() {
+                x[lay.feet[j][i][k]] = f[k];
+            }
+        }
+    }
+    x
+}
+
+impl CoupledPlan {
+    /// P1's forces in the start's body frame, per instant, per contact.
+    pub fn body_forces(&self) -> Vec<Vec<Vector3<f64>>> {
+        let r = self.plan.start_rotation.inverse();
+        self.forces.iter().map(|i| i.forces.iter().map(|f| r * Vector3::from(*f)).collect()).collect()
+    }
+}
+
+/// An affine expression `Σ aₖ xₖ + c`.
+#[derive(Debug, Clone, Default)]
+struct Affine {
+    terms: Vec<(usize, f64)>,
+    c: f64,
+}
+
+impl Affine {
+    fn value(&self, x: &[f64]) -> f64 {
+        self.terms.iter().map(|&(k, a)| a * x[k]).sum::<f64>() + self.c
+    }
+
+    /// `self + s · other`.
+    fn add(&mut self, other: &Affine, s: f64) {
+        self.terms.extend(other.terms.iter().map(|&(k, a)| (k, a * s)));
+        self.c += s * other.c;
+    }
+}
+
+/// How the statics are written.
+enum Statics<'a> {
+    /// P1: forces free in the envelope, moments by McCormick.
+    Relaxed,
+    /// P2 of the positions: these forces (per instant, per contact, body frame).
+    Fixed(&'a [Vec<Vector3<f64>>]),
+    /// The refinement: moments linearised about a reference (per instant, per contact).
+    Linearized(&'a [Vec<Reference>]),
+}
+
+/// A contact's reference at one instant: its arm and force (body frame) and its leg's
+/// torque map there.
+struct Reference {
+    arm: Vector3<f64>,
+    force: Vector3<f64>,
+    torque: Option<TorqueMap>,
+}
+
+/// Where each instant's forces are in P1.
+struct ForceVars {
+    /// Per instant, per contact: the body-frame force's variables (None: lifted).
+    f: Vec<Vec<Option<[usize; 3]>>>,
+}
+
+impl CoupledProblem {
+    /// The problem of `posture` for `robot`, its contacts moving in the gait's places
+    /// `order`, under gravity `g` (m/s²), with these envelopes (one per contact).
+    pub fn new(robot: &RobotModel, posture: PostureProblem, order: Vec<usize>, g: f64, envelope: Vec<LimbEnvelope>) -> Self {
+        let torques = posture.start.contacts.iter().map(|c| TorqueMap::at(robot, c.leg, &posture.start.body, &c.point, &-c.normal, g)).collect();
+        CoupledProblem { posture, order, weight: robot.total_mass * g, envelope, torques, tracking: 0.0 }
+    }
+
+    /// The instants of every round: per limb in the gait's order, its lift and the push
+    /// after it (as [`crate::force::critical_instants`] makes them).
+    pub fn instants(&self, rounds: usize, which: Instants) -> Vec<Instant> {
+        let n = self.order.len();
+        let mut out = Vec::new();
+        for j in 1..=rounds {
+            for k in 0..n {
+                let lifted = self.order.iter().position(|&o| o == k);
+                out.push(Instant { round: j, sigma: k as f64 / n as f64, lifted, at: self.order.iter().map(|&o| if o < k { j } else { j - 1 }).collect() });
+                if which == Instants::Lifts {
+                    continue;
+                }
+                out.push(Instant { round: j, sigma: (k + 1) as f64 / n as f64, lifted: None, at: self.order.iter().map(|&o| if o <= k { j } else { j - 1 }).collect() });
+            }
+        }
+        out
+    }
+
+    /// The start's orientation as a matrix.
+    fn r0(&self) -> Matrix3<f64> {
+        self.posture.start.body.rotation.to_rotation_matrix().into_inner()
+    }
+
+    /// Body-frame arm of contact `i` at `inst`: `R₀ᵀ(p_i[at] − p_B(σ))`, per axis.
+    fn arm(&self, lay: &Layout, inst: &Instant, i: usize) -> [Affine; 3] {
+        let r0 = self.r0();
+        let body0 = self.posture.start.body.translation.vector;
+        let world = |l: usize| {
+            let mut e = Affine::default();
+            match inst.at[i] {
+                0 => e.c += self.posture.start.contacts[i].point[l],
+                j => e.terms.push((lay.feet[j][i][l], 1.0)),
+            }
+            for (jb, w) in [(inst.round - 1, 1.0 - inst.sigma), (inst.round, inst.sigma)] {
+                if w == 0.0 {
+                    continue;
+                }
+                match jb {
+                    0 => e.c -= w * body0[l],
+                    j => e.terms.push((lay.body[j - 1][l], -w)),
+                }
+            }
+            e
+        };
+        let w = [world(0), world(1), world(2)];
+        std::array::from_fn(|a| {
+            let mut e = Affine::default();
+            for l in 0..3 {
+                e.add(&w[l], r0[(l, a)]);
+            }
+            e
+        })
+    }
+
+    /// Keeps every foot off the regions too slick to hold even the tracking margin at the
+    /// most normal force, `(μ/S_μ) max_normal ≤ tracking`, and any frictionless patch (a
+    /// foot there holds only with its shear exactly zero, which no controller tracks:
+    /// measured, a middle foot planned on μ = 0 with zero shear slid 5 mm at 29 s).
+    fn slick(&self, p: &mut Program, lay: &Layout, s: &CoupledSettings) -> Result<(), PlannerError> {
+        for (j, round) in lay.choice.iter().enumerate() {
+            for (i, group) in round.iter().enumerate() {
+                for &(r, h) in group {
+                    let reg = &self.posture.regions[r];
+                    if reg.mu > 0.0 && reg.mu / s.s_mu * s.max_normal > self.tracking {
+                        continue;
+                    }
+                    match h {
+                        Some(h) => p.upper[h] = 0.0,
+                        None => return Err(PlannerError::NoFoothold { round: j, leg: self.posture.start.contacts[i].leg, region: reg.name.clone(), mu: reg.mu, tracking: self.tracking }),
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The statics of every instant, added to the posture program `p` of `lay`.
+    fn statics(&self, p: &mut Program, lay: &Layout, ps: &PostureSettings, s: &CoupledSettings, how: &Statics) -> ForceVars {
+        let instants = self.instants(ps.rounds, s.instants);
+        let r0 = self.r0();
+        let start_regions = self.posture.start_regions(ps);
+        let g = r0.transpose() * Vector3::new(0.0, 0.0, self.weight);
+        let fcap = self.envelope.iter().flat_map(|e| e.force.iter().flatten()).fold(0.0_f64, |a, v| a.max(v.abs()));
+        let mut vars = ForceVars { f: Vec::new() };
+        for (q, inst) in instants.iter().enumerate() {
+            let mut row_f = Vec::new();
+            let mut moment: [Affine; 3] = Default::default();
+            for i in 0..self.order.len() {
+                if inst.lifted == Some(i) {
+                    row_f.push(None);
+                    continue;
+                }
+                let arm = self.arm(lay, inst, i);
+                let env = &self.envelope[i];
+                // (p × f)_a = p_b f_c − p_c f_b, for (a, b, c) cyclic.
+                const CYCLIC: [(usize, usize, usize); 3] = [(0, 1, 2), (1, 2, 0), (2, 0, 1)];
+                if let Statics::Fixed(forces) = how {
+                    let f = forces[q][i];
+                    for (a, b, c) in CYCLIC {
+                        moment[a].add(&arm[b], f[c]);
+                        moment[a].add(&arm[c], -f[b]);
+                    }
+                    row_f.push(None);
+                    continue;
+                }
+                let fv = [0, 1, 2].map(|k| p.var(format!("f{q}_{i}_{k}"), env.force[0][k], env.force[1][k]));
+                if s.w_force > 0.0 {
+                    for k in 0..3 {
+                        p.add_square(&[(fv[k], 1.0)], 0.0, s.w_force);
+                    }
+                }
+                self.cones(p, lay, s, q, i, inst.at[i], start_regions[i], &fv, &r0, fcap);
+                // Torque limits |Jᵀ R₀ f + τ_g| ≤ τ_max / S_τ (eq 4.3): at the start
+                // posture in P1, at the reference's in the refinement.
+                let torque = match how {
+                    Statics::Linearized(refs) => refs[q][i].torque.as_ref(),
+                    _ => self.torques[i].as_ref(),
+                };
+                if let Some(t) = torque {
+                    for k in 0..t.limit.len() {
+                        let terms: Vec<(usize, f64)> = (0..3).map(|m| (fv[m], (0..3).map(|l| t.jacobian[(l, k)] * r0[(l, m)]).sum::<f64>())).collect();
+                        let limit = t.limit[k] / s.s_tau;
+                        p.row(format!("tau{q}_{i}_{k}+"), terms.clone(), Sense::Le, limit - t.gravity[k]);
+                        p.row(format!("tau{q}_{i}_{k}-"), terms, Sense::Ge, -limit - t.gravity[k]);
+                    }
+                }
+                match how {
+                    Statics::Linearized(refs) => {
+                        // p × f ≈ p̄ × f + p × f̄ − p̄ × f̄ about the reference (p̄, f̄): exact
+                        // there, off by (p − p̄) × (f − f̄).
+                        let (pr, fr) = (refs[q][i].arm, refs[q][i].force);
+                        for (a, b, c) in CYCLIC {
+                            moment[a].terms.push((fv[c], pr[b]));
+                            moment[a].terms.push((fv[b], -pr[c]));
+                            moment[a].add(&arm[b], fr[c]);
+                            moment[a].add(&arm[c], -fr[b]);
+                            moment[a].c -= pr[b] * fr[c] - pr[c] * fr[b];
+                        }
+                    }
+                    _ => {
+                        // The toe's arm inside the box (Mc(B) ≤ 0 ⇒ (p, f) ∈ B).
+                        for a in 0..3 {
+                            p.row(format!("arm{q}_{i}_{a}_hi"), arm[a].terms.clone(), Sense::Le, env.position[1][a] - arm[a].c);
+                            p.row(format!("arm{q}_{i}_{a}_lo"), arm[a].terms.clone(), Sense::Ge, env.position[0][a] - arm[a].c);
+                        }
+                        // McCormick envelopes of m_ab = p_a f_b (5.13), a ≠ b.
+                        let mut m = [[None; 3]; 3];
+                        for a in 0..3 {
+                            for b in (0..3).filter(|&b| b != a) {
+                                let (pl, pu) = (env.position[0][a], env.position[1][a]);
+                                let (fl, fu) = (env.force[0][b], env.force[1][b]);
+                                let corners = [pl * fl, pl * fu, pu * fl, pu * fu];
+                                let lo = corners.iter().copied().fold(f64::INFINITY, f64::min);
+                                let hi = corners.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                                let w = p.var(format!("m{q}_{i}_{a}{b}"), lo, hi);
+                                // m − pp f − ff p (sense) −pp ff, with p = arm (affine).
+                                for (pp, ff, sense, tag) in [(pl, fl, Sense::Ge, "ll"), (pu, fu, Sense::Ge, "uu"), (pu, fl, Sense::Le, "ul"), (pl, fu, Sense::Le, "lu")] {
+                                    let mut terms = vec![(w, 1.0), (fv[b], -pp)];
+                                    terms.extend(arm[a].terms.iter().map(|&(k, v)| (k, -ff * v)));
+                                    p.row(format!("mc{q}_{i}_{a}{b}_{tag}"), terms, sense, -pp * ff + ff * arm[a].c);
+                                }
+                                m[a][b] = Some(w);
+                            }
+                        }
+                        for (a, b, c) in CYCLIC {
+                            moment[a].terms.push((m[b][c].expect("b ≠ c"), 1.0));
+                            moment[a].terms.push((m[c][b].expect("b ≠ c"), -1.0));
+                        }
+                    }
+                }
+                row_f.push(Some(fv));
+            }
+            // Force balance (5.10): Σ f = R₀ᵀ(0, 0, W).
+            if !matches!(how, Statics::Fixed(_)) {
+                for k in 0..3 {
+                    let terms = row_f.iter().flatten().map(|fv| (fv[k], 1.0)).collect();
+                    p.row(format!("force{q}_{k}"), terms, Sense::Eq, g[k]);
+                }
+            }
+            // Moment balance about the body point (5.14).
+            for (a, e) in moment.iter().enumerate() {
+                p.row(format!("moment{q}_{a}"), e.terms.clone(), Sense::Eq, -e.c);
+            }
+            vars.f.push(row_f);
+        }
+        vars
+    }
+
+    /// Contact `i`'s force (body frame `fv`) at instant `q` in the friction cone of the
+    /// region it stands on at round `at`: the hull of its candidate regions' cones,
+    /// `R₀f = Σ_r f_r`, each `f_r` in region r's pyramid (μ_r/S_μ), zero unless `H_r`,
+    /// pressing at least `min_normal` if it is the one.
+    fn cones(&self, p: &mut Program, lay: &Layout, s: &CoupledSettings, q: usize, i: usize, at: usize, start_region: usize, fv: &[usize; 3], r0: &Matrix3<f64>, fcap: f64) {
+        let choices: Vec<(usize, Option<usize>)> = if at == 0 { vec![(start_region, None)] } else { lay.choice[at][i].clone() };
+        // Regions of one plane and one μ have one cone: one part for them all, on when
+        // any of their binaries is (Σ H_r).
+        let mut cones: Vec<(usize, Vec<usize>, bool)> = Vec::new();
+        for &(r, h) in &choices {
+            let reg = &self.posture.regions[r];
+            let same = cones.iter_mut().find(|(c, ..)| {
+                let o = &self.posture.regions[*c];
+                o.mu == reg.mu && (o.normal - reg.normal).norm() < 1e-9 && (o.offset - reg.offset).abs() < 1e-9
+            });
+            match same {
+                Some((_, hs, forced)) => {
+                    hs.extend(h);
+                    *forced |= h.is_none();
+                }
+                None => cones.push((r, h.into_iter().collect(), h.is_none())),
+            }
+        }
+        let mut parts = Vec::new();
+        for (r, hs, forced) in cones {
+            let reg = &self.posture.regions[r];
+            let fr = [0, 1, 2].map(|k| p.var(format!("f{q}_{i}_r{r}_{k}"), -fcap, fcap));
+            let on: Vec<(usize, f64)> = if forced { Vec::new() } else { hs.iter().map(|&h| (h, 1.0)).collect() };
+            if !forced {
+                for k in 0..3 {
+                    for (sign, tag) in [(1.0, "+"), (-1.0, "-")] {
+                        let mut terms = vec![(fr[k], sign)];
+                        terms.extend(on.iter().map(|&(h, _)| (h, -fcap)));
+                        p.row(format!("fr{q}_{i}_{r}_{k}{tag}"), terms, Sense::Le, 0.0);
+                    }
+                }
+            }
+            // aᵀf_r + tracking Σ H ≤ 0 (the margin only where the part is the foot's).
+            for (k, a) in crate::friction::pyramid(&reg.normal, reg.mu / s.s_mu).iter().enumerate() {
+                let mut terms: Vec<(usize, f64)> = (0..3).map(|l| (fr[l], a[l])).collect();
+                terms.extend(on.iter().map(|&(h, _)| (h, self.tracking)));
+                p.row(format!("cone{q}_{i}_{r}_{k}"), terms, Sense::Le, if forced { -self.tracking } else { 0.0 });
+            }
+            // nᵀf_r ≥ f_min Σ H_r
+            let mut terms: Vec<(usize, f64)> = (0..3).map(|l| (fr[l], -reg.normal[l])).collect();
+            let rhs = if forced { -s.min_normal } else { 0.0 };
+            terms.extend(on.iter().map(|&(h, _)| (h, s.min_normal)));
+            p.row(format!("press{q}_{i}_{r}"), terms, Sense::Le, rhs);
+            parts.push(fr);
+        }
+        for k in 0..3 {
+            let mut terms: Vec<(usize, f64)> = (0..3).map(|l| (fv[l], r0[(k, l)])).collect();
+            terms.extend(parts.iter().map(|fr| (fr[k], -1.0)));
+            p.row(format!("fsum{q}_{i}_{k}"), terms, Sense::Eq, 0.0);
+        }
+    }
+
+    /// Checks the problem fits its envelope: one per contact, boxes ordered, finite.
+    fn check(&self, s: &CoupledSettings) -> Result<(), PlannerError> {
+        let bad = |m: String| Err(PlannerError::Coupled(m));
+        if self.envelope.len() != self.order.len() || self.order.len() != self.posture.start.contacts.len() || self.torques.len() != self.order.len() {
+            return bad(format!("{} envelopes and {} places in the order for {} contacts", self.envelope.len(), self.order.len(), self.posture.start.contacts.len()));
+        }
+        for e in &self.envelope {
+            for (what, b) in [("position", &e.position), ("force", &e.force)] {
+                if (0..3).any(|k| !(b[0][k].is_finite() && b[1][k].is_finite() && b[0][k] < b[1][k])) {
+                    return bad(format!("leg {}: its {what} box {b:?} is not [lower, upper] with lower < upper, finite", e.leg));
+                }
+            }
+        }
+        if !(s.s_mu >= 1.0 && s.s_mu.is_finite() && s.s_tau >= 1.0 && s.s_tau.is_finite() ) || !(s.min_normal >= 0.0 && s.min_normal < s.max_normal) || !(s.w_force >= 0.0) || !(s.gap > 0.0) || s.max_nodes == 0 {
+            return bad(format!("settings out of range: {s:?}"));
+        }
+        Ok(())
+    }
+
+    /// P1: the posture program with the instants' statics under the envelope.
+    pub fn program(&self, ps: &PostureSettings, s: &CoupledSettings) -> Result<Program, PlannerError> {
+        self.check(s)?;
+        let (mut p, lay) = self.posture.build(ps)?;
+        self.slick(&mut p, &lay, s)?;
+        self.statics(&mut p, &lay, ps, s, &Statics::Relaxed);
+        Ok(p)
+    }
+
+    /// P1 → P2: P1 solved, then, for [`Projection::Positions`], the positions projected
+    /// (for [`Projection::Forces`] the force planner is P2: the plan's schedule).
+    pub fn solve(&self, ps: &PostureSettings, s: &CoupledSettings) -> Result<CoupledPlan, PlannerError> {
+        self.check(s)?;
+        let (mut p, lay) = self.posture.build(ps)?;
+        self.slick(&mut p, &lay, s)?;
+        let posture_only = p.clone();
+        let vars = self.statics(&mut p, &lay, ps, s, &Statics::Relaxed);
+        let branch = BranchSettings { gap: s.gap, max_nodes: s.max_nodes, ..BranchSettings::default() };
+        let incumbent = if p.binaries() > 0 { self.incumbent(&posture_only, &p, &lay, ps) } else { None };
+        let sol = mip::solve_from(&p, &branch, incumbent).map_err(|e| PlannerError::PosturePlan(Box::new(e)))?;
+        let x = sol.x.clone();
+        let r0 = self.r0();
+        let instants = self.instants(ps.rounds, s.instants);
+        let body: Vec<Vec<Vector3<f64>>> = vars.f.iter().map(|row| row.iter().map(|fv| fv.map_or(Vector3::zeros(), |v| Vector3::new(x[v[0]], x[v[1]], x[v[2]]))).collect()).collect();
+        let moment_residual = self.residual(&lay, &x, &instants, &body);
+        let (variables, binaries, constraints) = (p.names.len(), p.binaries(), p.rows.len() + p.cones.len());
+        let p1_plan = self.posture.plan_of(ps, &p, &lay, sol.clone());
+        let forces = instants.iter().zip(&body).map(|(inst, row)| InstantForces { instant: inst.clone(), forces: row.iter().map(|f| (r0 * f).into()).collect() }).collect();
+        let (plan, projected_residual) = match s.projection {
+            Projection::Forces => (p1_plan, moment_residual),
+            Projection::Positions => self.project_positions(ps, s, &p1_plan, &body)?,
+        };
+        Ok(CoupledPlan { plan, p1: MipSolution { x: Vec::new(), ..sol }, variables, binaries, constraints, projection: s.projection, forces, moment_residual, projected_residual, refinements: 0 })
+    }
+
+    /// A first incumbent for P1: the decoupled posture plan (the posture program alone,
+    /// off the slippery regions), its regions kept in P1 with the statics (one convex
+    /// solve); `None` if its regions have no forces.
+    fn incumbent(&self, posture_only: &Program, p1: &Program, lay: &Layout, ps: &PostureSettings) -> Option<(f64, Vec<f64>)> {
+        let branch = BranchSettings { gap: ps.gap.max(1e-3), max_nodes: ps.max_nodes.min(INCUMBENT_NODES), ..BranchSettings::default() };
+        let decoupled = mip::solve(posture_only, &branch).ok()?;
+        let strategy = self.posture.plan_of(ps, posture_only, lay, decoupled).strategy();
+        let mut fixed = p1.clone();
+        self.posture.fix_strategy(&mut fixed, lay, ps, &strategy).ok()?;
+        let sol = mip::solve(&fixed, &BranchSettings { max_nodes: 1, ..BranchSettings::default() }).ok()?;
+        Some((sol.objective, sol.x))
+    }
+
+    /// P2 keeping P1's forces `forces` (per instant, per contact, body frame) and regions:
+    /// the posture program with the moment balance (5.11) exact, linear in the positions.
+    /// Its plan and moment residual; [`PlannerError::Projection`] when no positions balance
+    /// those forces.
+    pub fn project_positions(&self, ps: &PostureSettings, s: &CoupledSettings, p1: &PosturePlan, forces: &[Vec<Vector3<f64>>]) -> Result<(PosturePlan, f64), PlannerError> {
+        let (mut p, lay) = self.posture.build(ps)?;
+        self.posture.fix_strategy(&mut p, &lay, ps, &p1.strategy())?;
+        self.statics(&mut p, &lay, ps, s, &Statics::Fixed(forces));
+        let branch = BranchSettings { gap: s.gap, max_nodes: 1, ..BranchSettings::default() };
+        match mip::solve(&p, &branch) {
+            Ok(sol) => {
+                let residual = self.residual(&lay, &sol.x, &self.instants(ps.rounds, s.instants), forces);
+                Ok((self.posture.plan_of(ps, &p, &lay, sol), residual))
+            }
+            Err(PlannerError::ProgramInfeasible) => Err(PlannerError::Projection("no positions balance P1's forces' moments in P1's regions (condition 3 of the theorem fails: the envelope over-relaxed, and the instants share footholds, so that forces kept at every instant over-determine the positions)".into())),
+            Err(e) => Err(PlannerError::PosturePlan(Box::new(e))),
+        }
+    }
+
+    /// The fallback when P2 fails to project (section 5.2.2 falls back to an accurate
+    /// formulation): P itself by sequential convex programming. Its bilinear moments are
+    /// linearised about a reference, `p × f ≈ p̄ × f + p × f̄ − p̄ × f̄`, with each leg's
+    /// torque limits at the reference's own posture (not the start's), starting from
+    /// `from` (P1's positions and forces); the first solve is P's mixed-integer program
+    /// (a foothold P1 chose where no forces balance may move to another region), the
+    /// next keep its regions and solve again about each solution until the toes move less
+    /// than [`REFINE_TOLERANCE`]: there the moments are exact (the residual is reported).
+    pub fn refine(&self, robot: &RobotModel, ps: &PostureSettings, s: &CoupledSettings, from: &CoupledPlan, g: f64) -> Result<CoupledPlan, PlannerError> {
+        self.check(s)?;
+        let instants = self.instants(ps.rounds, s.instants);
+        let mut plan = from.plan.clone();
+        let mut forces = from.body_forces();
+        let mut solves = 0;
+        let mut moved = f64::INFINITY;
+        while solves < REFINE_SOLVES && moved >= REFINE_TOLERANCE {
+            let refs = self.references(robot, &plan, &forces, &instants, g);
+            let (mut p, lay) = self.posture.build(ps)?;
+            self.slick(&mut p, &lay, s)?;
+            if solves > 0 {
+                self.posture.fix_strategy(&mut p, &lay, ps, &plan.strategy())?;
+            }
+            let vars = self.statics(&mut p, &lay, ps, s, &Statics::Linearized(&refs));
+            let branch = BranchSettings { gap: s.gap, max_nodes: if solves == 0 { s.max_nodes } else { 1 }, ..BranchSettings::default() };
+            let sol = match mip::solve(&p, &branch) {
+                Ok(sol) => sol,
+                Err(PlannerError::ProgramInfeasible) => {
+                    return Err(PlannerError::Projection(format!("the refinement of P (moments linearised about {}) has no solution at solve {}", if solves == 0 { "P1's plan" } else { "the last solve's" }, solves + 1)))
+                }
+                Err(e) => return Err(PlannerError::PosturePlan(Box::new(e))),
+            };
+            let x = &sol.x;
+            forces = vars.f.iter().map(|row| row.iter().map(|fv| fv.map_or(Vector3::zeros(), |v| Vector3::new(x[v[0]], x[v[1]], x[v[2]]))).collect()).collect();
+            let next = self.posture.plan_of(ps, &p, &lay, sol);
+            moved = next.rounds.iter().zip(&plan.rounds).flat_map(|(a, b)| a.feet.iter().zip(&b.feet).map(|(p, q)| (Vector3::from(*p) - Vector3::from(*q)).norm())).fold(0.0, f64::max);
+            if solves == 0 {
+                moved = f64::INFINITY; // a fixed point is of the regions' last program
+            }
+            plan = next;
+            solves += 1;
+        }
+        let (_, lay) = self.posture.build(ps)?;
+        let x = plan_values(&plan, &lay);
+        let residual = self.residual(&lay, &x, &instants, &forces);
+        let r0 = self.r0();
+        Ok(CoupledPlan {
+            forces: instants.iter().zip(&forces).map(|(inst, row)| InstantForces { instant: inst.clone(), forces: row.iter().map(|f| (r0 * f).into()).collect() }).collect(),
+            plan,
+            projected_residual: residual,
+            refinements: solves,
+            ..from.clone()
+        })
+    }
+
+    /// Each instant's reference per contact: its arm and force in `plan` and `forces`, and
+    /// its leg's torque map at that posture.
+    fn references(&self, robot: &RobotModel, plan: &PosturePlan, forces: &[Vec<Vector3<f64>>], instants: &[Instant], g: f64) -> Vec<Vec<Reference>> {
+        let r0t = self.posture.start.body.rotation.inverse();
+        instants
+            .iter()
+            .zip(forces)
+            .map(|(inst, row)| {
+                let (a, b) = (crate::posture::body_pose(&plan.rounds[inst.round - 1], &plan.start_rotation), crate::posture::body_pose(&plan.rounds[inst.round], &plan.start_rotation));
+                let body = nalgebra::Isometry3::from_parts(a.translation.vector.lerp(&b.translation.vector, inst.sigma).into(), a.rotation.slerp(&b.rotation, inst.sigma));
+                (0..self.order.len())
+                    .map(|i| {
+                        let r = &plan.rounds[inst.at[i]];
+                        let foot = nalgebra::Point3::from(r.feet[i]);
+                        let toward = -plan.region_data[r.regions[i]].normal;
+                        let leg = self.posture.start.contacts[i].leg;
+                        Reference { arm: r0t * (foot.coords - body.translation.vector), force: row[i], torque: TorqueMap::at(robot, leg, &body, &foot, &toward, g) }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The largest `‖Σ_i p_i × f_i‖` over the instants, N·m (positions from `x`).
+    fn residual(&self, lay: &Layout, x: &[f64], instants: &[Instant], forces: &[Vec<Vector3<f64>>]) -> f64 {
+        instants
+            .iter()
+            .zip(forces)
+            .map(|(inst, row)| {
+                let mut m = Vector3::zeros();
+                for (i, f) in row.iter().enumerate() {
+                    if inst.lifted == Some(i) {
+                        continue;
+                    }
+                    let arm = self.arm(lay, inst, i);
+                    m += Vector3::new(arm[0].value(x), arm[1].value(x), arm[2].value(x)).cross(f);
+                }
+                m.norm()
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
+/// The heuristic envelope (the text's "expert" baseline, section 5.2.3): each limb's arm
+/// within its workspace ball about its nominal place, grown by the turn the rotation
+/// bounds allow and by a round's body step (an instant's body is between two rounds'),
+/// and its force pressing `[min_normal, max_normal]` along its start surface's normal
+/// with at most `max_shear` (default the weight) along each tangent.
+pub fn heuristic_envelope(problem: &PostureProblem, ps: &PostureSettings, s: &CoupledSettings, weight: f64, legs: &[String]) -> Vec<LimbEnvelope> {
+    let r0t = problem.start.body.rotation.inverse();
+    let rot = ps.rotation_max.iter().copied().fold(0.0, f64::max);
+    let step = r0t * Vector3::from(ps.body_step);
+    let shear = s.max_shear.unwrap_or(weight);
+    problem
+        .start
+        .contacts
+        .iter()
+        .zip(&problem.nominal)
+        .zip(legs)
+        .map(|((c, v), leg)| {
+            let n = r0t * c.normal;
+            let (t1, t2) = crate::friction::tangents(&n);
+            let mut position = [[0.0; 3]; 2];
+            let mut force = [[0.0; 3]; 2];
+            for k in 0..3 {
+                let ext = ps.workspace_radius + rot * v.coords.norm() + step[k].abs();
+                position[0][k] = v[k] - ext;
+                position[1][k] = v[k] + ext;
+                let (a, b) = (n[k] * s.min_normal, n[k] * s.max_normal);
+                let t = (t1[k].abs() + t2[k].abs()) * shear;
+                force[0][k] = a.min(b) - t;
+                force[1][k] = a.max(b) + t;
+            }
+            LimbEnvelope { leg: leg.clone(), position, force }
+        })
+        .collect()
+}

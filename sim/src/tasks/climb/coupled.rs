@@ -1,0 +1,206 @@
+//! A climb planned by the coupled position-force planner (section 5.2, `[task.coupled]`):
+//! P1 chooses the postures knowing each instant's forces; P2 projects, and when the
+//! projection it was asked for fails, the other one is tried before the climb is called
+//! infeasible.
+
+use crate::SimError;
+use planners::coupled::{heuristic_envelope, CoupledPlan, CoupledProblem, CoupledSettings, Envelope, LimbEnvelope, Projection};
+use planners::posture::{PosturePlan, PostureProblem, PostureSettings};
+use robots::RobotModel;
+use worlds::{ClimbTask, Scenario};
+
+/// The coupled planner's problem and settings for a climb.
+#[derive(Debug, Clone)]
+pub struct Coupled {
+    pub problem: CoupledProblem,
+    pub settings: CoupledSettings,
+    /// Where the envelope came from: its file, or "heuristic".
+    pub envelope_source: String,
+}
+
+/// What the coupled planner did, for the result and `chimney plan`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CoupledReport {
+    /// The projection asked for.
+    pub projection: Projection,
+    /// Why it failed, if it did: the plan is then the refinement's.
+    pub projection_failure: Option<String>,
+    /// Solves of the refinement (0: P2's plan is run).
+    pub refinements: usize,
+    pub envelope: String,
+    /// P1's program and search.
+    pub variables: usize,
+    pub binaries: usize,
+    pub constraints: usize,
+    pub objective: f64,
+    pub gap: f64,
+    pub nodes: usize,
+    pub proven: bool,
+    pub instants: usize,
+    /// N·m: P1's own moment imbalance (what the envelope relaxed), and the plan's with
+    /// P1's forces.
+    pub moment_residual: f64,
+    pub projected_residual: f64,
+    /// P1's and the refinement's wall time, s (not part of the deterministic result).
+    #[serde(skip)]
+    pub time: f64,
+    #[serde(skip)]
+    pub refine_time: f64,
+}
+
+impl CoupledReport {
+    /// One line for `chimney plan` and `chimney run`.
+    pub fn line(&self) -> String {
+        let after = match (&self.projection_failure, self.refinements) {
+            (None, _) => format!("P2 projects the {:?}", self.projection).to_lowercase(),
+            (Some(why), n) => format!("P2 of the {:?} failed ({why}); P refined from P1 in {n} solves", self.projection).replace("Forces", "forces").replace("Positions", "positions"),
+        };
+        format!(
+            "coupled planner (section 5.2): P1 {} variables ({} binary), {} constraints, {} instants, envelope {}; objective {:.6}, gap {:.2e}{}, {} nodes, {:.3} s; moments P1 relaxed {:.1} N·m, plan's {:.1e} N·m; {after}{}",
+            self.variables,
+            self.binaries,
+            self.constraints,
+            self.instants,
+            self.envelope,
+            self.objective,
+            self.gap,
+            if self.proven { " (proven)" } else { " (NOT proven: node limit)" },
+            self.nodes,
+            self.time,
+            self.moment_residual,
+            self.projected_residual,
+            if self.refinements > 0 { format!(" ({:.3} s)", self.refine_time) } else { String::new() }
+        )
+    }
+
+    fn of(plan: &CoupledPlan, envelope: &str) -> Self {
+        CoupledReport {
+            projection: plan.projection,
+            projection_failure: None,
+            refinements: 0,
+            envelope: envelope.into(),
+            variables: plan.variables,
+            binaries: plan.binaries,
+            constraints: plan.constraints,
+            objective: plan.p1.objective,
+            gap: plan.p1.gap,
+            nodes: plan.p1.nodes,
+            proven: plan.p1.proven,
+            instants: plan.forces.len(),
+            moment_residual: plan.moment_residual,
+            projected_residual: plan.projected_residual,
+            time: plan.p1.time,
+            refine_time: 0.0,
+        }
+    }
+}
+
+/// The climb's coupled problem, if `[task.coupled]` asks for it.
+pub fn coupled_problem(robot: &RobotModel, scenario: &Scenario, task: &ClimbTask, problem: &PostureProblem, ps: &PostureSettings, order: &[usize]) -> Result<Option<Coupled>, SimError> {
+    let Some(table) = &task.coupled else { return Ok(None) };
+    let err = |field: &str, message: String| SimError::field(scenario, field, message);
+    let mut table = table.clone();
+    let file = table.remove("envelope");
+    let settings: CoupledSettings = toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| err("task.coupled", e.message().to_string()))?;
+    for (field, v, ok) in [
+        ("s_mu", settings.s_mu, settings.s_mu >= 1.0),
+        ("s_tau", settings.s_tau, settings.s_tau >= 1.0),
+        ("min_normal", settings.min_normal, settings.min_normal >= 0.0),
+        ("max_normal", settings.max_normal, settings.max_normal > settings.min_normal),
+        ("max_shear", settings.max_shear.unwrap_or(1.0), settings.max_shear.unwrap_or(1.0) > 0.0),
+        ("w_force", settings.w_force, settings.w_force >= 0.0),
+        ("gap", settings.gap, settings.gap > 0.0 && settings.gap < 1.0),
+    ] {
+        if !(ok && v.is_finite()) {
+            let what = match field {
+                "s_mu" | "s_tau" => "a safety factor, at least 1",
+                "max_normal" => "a force, N, above min_normal",
+                "gap" => "a relative gap in (0, 1)",
+                "w_force" => "a weight, at least 0",
+                _ => "a force, N, at least 0 (max_shear above 0)",
+            };
+            return Err(err(&format!("task.coupled.{field}"), format!("{v}: {what}")));
+        }
+    }
+    if settings.max_nodes == 0 {
+        return Err(err("task.coupled.max_nodes", "0: at least 1 node".into()));
+    }
+    let legs: Vec<String> = problem.start.contacts.iter().map(|c| robot.legs[c.leg].name.clone()).collect();
+    let weight = robot.total_mass * scenario.physics.gravity;
+    let (envelope, envelope_source) = match file {
+        None => (heuristic_envelope(problem, ps, &settings, weight, &legs), "heuristic".to_string()),
+        Some(v) => {
+            let Some(name) = v.as_str() else { return Err(err("task.coupled.envelope", format!("{v}: a file's path (TOML of McCormick boxes), relative to the scenario"))) };
+            let path = scenario.path.parent().unwrap_or(std::path::Path::new(".")).join(name);
+            let env = read_envelope(&path).map_err(|m| err("task.coupled.envelope", m))?;
+            (fit(&env, &robot.name, &legs).map_err(|m| err("task.coupled.envelope", format!("{}: {m}", path.display())))?, path.display().to_string())
+        }
+    };
+    let order = problem.start.contacts.iter().map(|c| order.iter().position(|&l| l == c.leg).unwrap_or(0)).collect();
+    Ok(Some(Coupled { problem: CoupledProblem::new(robot, problem.clone(), order, scenario.physics.gravity, envelope), settings, envelope_source }))
+}
+
+/// An envelope file: TOML with `robot`, `source` and a `[[limbs]]` table per leg.
+pub fn read_envelope(path: &std::path::Path) -> Result<Envelope, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let env: Envelope = toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.message()))?;
+    for l in &env.limbs {
+        for (what, b) in [("position", &l.position), ("force", &l.force)] {
+            if let Some(k) = (0..3).find(|&k| !(b[0][k].is_finite() && b[1][k].is_finite() && b[0][k] < b[1][k])) {
+                return Err(format!("{}: limbs.{}.{what}: axis {k} is [{}, {}], not [lower, upper] with lower < upper", path.display(), l.leg, b[0][k], b[1][k]));
+            }
+        }
+    }
+    Ok(env)
+}
+
+/// The envelope's boxes for these contact legs, in their order: the file must be of this
+/// robot and have a box for each.
+fn fit(env: &Envelope, robot: &str, legs: &[String]) -> Result<Vec<LimbEnvelope>, String> {
+    if env.robot != robot {
+        return Err(format!("robot: an envelope of `{}`, the scenario's robot is `{robot}`", env.robot));
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for l in &env.limbs {
+        if !legs.contains(&l.leg) {
+            return Err(format!("limbs: leg `{}` is not one of the contact legs {legs:?}", l.leg));
+        }
+        if !seen.insert(&l.leg) {
+            return Err(format!("limbs: leg `{}` has two boxes", l.leg));
+        }
+    }
+    legs.iter().map(|leg| env.limbs.iter().find(|l| &l.leg == leg).cloned().ok_or_else(|| format!("limbs: no box for leg `{leg}` ({} of the {} contact legs have one)", env.limbs.len(), legs.len()))).collect()
+}
+
+/// P1 → P2 with the projection asked for; when P2 of the positions finds none, the
+/// refinement ([`refine`]) at once.
+pub fn solve(c: &Coupled, robot: &RobotModel, ps: &PostureSettings, g: f64) -> Result<(PosturePlan, CoupledReport, CoupledPlan), planners::PlannerError> {
+    match c.problem.solve(ps, &c.settings) {
+        Ok(plan) => {
+            let report = CoupledReport::of(&plan, &c.envelope_source);
+            Ok((plan.plan.clone(), report, plan))
+        }
+        Err(e @ planners::PlannerError::Projection(_)) => {
+            // P1 again, for its plan to refine (P2 of the positions failed on it).
+            let settings = CoupledSettings { projection: Projection::Forces, ..c.settings.clone() };
+            let p1 = c.problem.solve(ps, &settings)?;
+            let mut report = CoupledReport::of(&p1, &c.envelope_source);
+            report.projection = c.settings.projection;
+            let plan = refine(c, robot, ps, &p1, &mut report, e.to_string(), g)?;
+            Ok((plan.plan.clone(), report, plan))
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// The accurate fallback after `failure` (P2 could not project P1's plan): P by
+/// sequential convex programming from P1's solution ([`CoupledProblem::refine`]).
+pub fn refine(c: &Coupled, robot: &RobotModel, ps: &PostureSettings, p1: &CoupledPlan, report: &mut CoupledReport, failure: String, g: f64) -> Result<CoupledPlan, planners::PlannerError> {
+    report.projection_failure = Some(failure);
+    let started = std::time::Instant::now();
+    let plan = c.problem.refine(robot, ps, &c.settings, p1, g)?;
+    report.refinements = plan.refinements;
+    report.projected_residual = plan.projected_residual;
+    report.refine_time = started.elapsed().as_secs_f64();
+    Ok(plan)
+}
