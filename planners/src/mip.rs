@@ -541,9 +541,10 @@ pub fn to_mps(p: &Program, name: &str) -> String {
     let _ = writeln!(s, "BOUNDS");
     for j in 0..p.names.len() {
         let (lo, hi) = (p.lower[j], p.upper[j]);
-        if p.binary[j] {
+        if p.binary[j] && lo != hi {
             let _ = writeln!(s, " BV bnd {}", col(j));
         } else if lo == hi {
+            // (A binary fixed to 0 or 1 too: BV would free it.)
             let _ = writeln!(s, " FX bnd {} {lo:.17e}", col(j));
         } else {
             match (lo.is_finite(), hi.is_finite()) {

@@ -74,8 +74,9 @@ enum Command {
     },
     /// Plan a climbing scenario without simulating it: the posture plan (mixed-integer,
     /// section 5.1.3) with its optimality gap, nodes and time, and the force plan of
-    /// every critical instant (section 5.1.4). Optionally export the posture program
-    /// as MPS for any MIP solver.
+    /// every critical instant (section 5.1.4), or the coupled planner's P1 → P2 (section
+    /// 5.2, `[task.coupled]`). Optionally export the posture program (and the coupled
+    /// planner's P1) as MPS for any MIP solver.
     Plan {
         /// Scenario file with `[task] kind = "climb"`.
         scenario: PathBuf,
@@ -85,6 +86,11 @@ enum Command {
         /// Write the plan (rounds, footholds, regions, solver statistics) as JSON.
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
+        /// Write the coupled planner's McCormick boxes ([task.coupled]: the heuristic ones
+        /// unless the scenario names an envelope file) as an envelope file (TOML), a
+        /// starting point to tighten and name in `[task.coupled] envelope`.
+        #[arg(long, value_name = "FILE")]
+        envelope: Option<PathBuf>,
     },
     /// Write the synthetic spine-gripper shear dataset (section 3.4: the dissertation
     /// gives no data): samples of a documented ground truth plus noise, from a seed,
@@ -247,8 +253,8 @@ pub fn main() -> ExitCode {
         }
         Some(Command::GraspData { samples, seed, out }) => return grasp_data(samples, seed, &out),
         Some(Command::PostureData { scenario, samples, seed, jobs, out }) => return posture_data(&scenario, samples, seed, jobs, &out),
-        Some(Command::Plan { scenario, mps, json }) => {
-            return match plan(&scenario, mps.as_deref(), json.as_deref()) {
+        Some(Command::Plan { scenario, mps, json, envelope }) => {
+            return match plan(&scenario, mps.as_deref(), json.as_deref(), envelope.as_deref()) {
                 Ok(()) => ExitCode::SUCCESS,
                 Err(e) => failed(&e),
             }
@@ -351,7 +357,7 @@ fn run(scenario: &std::path::Path, duration: Option<f64>, json: Option<&std::pat
     Ok(result)
 }
 
-fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<&std::path::Path>) -> anyhow::Result<()> {
+fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<&std::path::Path>, envelope: Option<&std::path::Path>) -> anyhow::Result<()> {
     use anyhow::Context;
     let setup = Loaded::load(scenario)?;
     let worlds::Task::Climb(task) = &setup.scenario.task else {
@@ -369,6 +375,30 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
         let program = problem.program(&settings).map_err(|e| anyhow::anyhow!("{}: task: {e}", scenario.display()))?;
         std::fs::write(path, planners::mip::to_mps(&program, &setup.scenario.name)).with_context(|| format!("{}: cannot write", path.display()))?;
         println!("posture program written to {} (objective constant {:.12e})", path.display(), program.constant);
+    }
+    if (mps.is_some() || envelope.is_some()) && task.coupled.is_some() {
+        let goal = match &task.transition {
+            Some(t) => Some(crate::tasks::climb::transition::transition_problem(&setup.robot, &setup.world, &setup.scenario, t, &stance)?.2),
+            None => None,
+        };
+        let (problem, settings, _, order) = crate::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, goal.as_ref().unwrap_or(&stance), &grippers)?;
+        let mut c = crate::tasks::climb::coupled::coupled_problem(&setup.robot, &setup.scenario, task, &problem, &settings, &order)?.expect("[task.coupled] is there");
+        c.problem.tracking = crate::stance::force_settings(setup.scenario.stance.force_plan.as_ref(), setup.scenario.physics.gravity).tracking;
+        if let Some(path) = mps {
+            let program = c.problem.program(&settings, &c.settings).map_err(|e| anyhow::anyhow!("{}: task.coupled: {e}", scenario.display()))?;
+            let path = path.with_extension("coupled.mps");
+            std::fs::write(&path, planners::mip::to_mps(&program, &format!("{}-coupled-p1", setup.scenario.name))).with_context(|| format!("{}: cannot write", path.display()))?;
+            println!("coupled planner's P1 written to {} (McCormick envelopes of the moments; objective constant {:.12e})", path.display(), program.constant);
+        }
+        if let Some(path) = envelope {
+            let file = planners::coupled::Envelope { robot: setup.robot.name.clone(), source: c.envelope_source.clone(), limbs: c.problem.envelope.clone() };
+            let text = format!("# McCormick boxes of the coupled planner (section 5.2.2) for {}, from {}: per leg, its toe's arm from the body\n# point (m) and its force (N), [lower, upper] per body axis.\n{}", setup.scenario.name, c.envelope_source, toml::to_string(&file)?);
+            std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))?;
+            println!("envelope written to {}", path.display());
+        }
+    }
+    if envelope.is_some() && task.coupled.is_none() {
+        anyhow::bail!("{}: task.coupled: --envelope writes the coupled planner's boxes; this scenario has no [task.coupled]", scenario.display());
     }
     if let (Some(path), Some(t)) = (mps, &task.transition) {
         let (problem, settings, _) = crate::tasks::climb::transition::transition_problem(&setup.robot, &setup.world, &setup.scenario, t, &stance)?;

@@ -788,3 +788,33 @@ fn a_generated_hexapod_with_four_joint_legs_goes_from_the_ground_onto_the_walls(
     assert!(c.max_slip <= 0.002, "slip {:.2} mm", c.max_slip * 1e3);
     assert!(c.force_error_median <= 0.1, "forces {:.1} % off", c.force_error_median * 100.0);
 }
+
+#[test]
+fn a_generated_hexapod_with_four_joint_legs_plans_around_frictionless_patches_with_the_coupled_planner() {
+    // SiLVIA's coupled climb (worlds/scenarios/climb_patches.toml: P1 with every lift
+    // instant's statics, the force planner as P2) with the 4-joint legs: the torque maps,
+    // the limbs' boxes and the schedule's inverse kinematics are numerical. Planned only.
+    let dir = common::scratch("hexapod4-coupled");
+    let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
+    let scenarios = common::root().join("worlds/scenarios");
+    let text = std::fs::read_to_string(scenarios.join("climb_patches.toml")).unwrap()
+        .replace("robot = \"silvia\"", &format!("robot = {:?}", robot.display().to_string()))
+        .replace("world = \"../worlds/", &format!("world = \"{}/../worlds/", scenarios.display()));
+    let path = dir.join("patches.toml");
+    std::fs::write(&path, text).unwrap();
+    let setup = Setup::load(&path).unwrap();
+    let sim::tasks::TaskPlan::Climb(climb) = &setup.task else { panic!("a climb") };
+    let report = climb.coupled.as_ref().expect("the coupled planner made the postures");
+    println!("4-joint hexapod: {}; climbs {:.3} m", report.line(), climb.plan.climb());
+    // Every foothold of every round off the patches, every instant with a force plan
+    // (the schedule exists), and a climb of most of the goal.
+    for r in &climb.plan.rounds {
+        for p in &r.feet {
+            let p = nalgebra::Point3::from(*p);
+            let wall = (0..setup.world.walls.len()).find(|&w| setup.world.walls[w].face().is_some_and(|f| f.coordinates(&p).2.abs() < 1e-3)).unwrap();
+            assert!(setup.world.wall_mu_at(wall, &p) > 0.0, "a foothold at {p:?} on a patch");
+        }
+    }
+    assert_eq!(climb.schedule.instants.len(), 4 * 12);
+    assert!(climb.plan.climb() > 0.3, "{}", climb.plan.climb());
+}

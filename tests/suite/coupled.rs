@@ -12,10 +12,10 @@ use sim::error::Infeasibility;
 use sim::{Setup, SimError};
 
 /// The scenario's plan pieces: the coupled problem, the posture settings and the world.
-fn coupled(name: &str, edit: impl Fn(&mut worlds::ClimbTask)) -> (sim::Loaded, sim::tasks::climb::coupled::Coupled, PostureSettings) {
-    let loaded = sim::Loaded::load(common::root().join("worlds/scenarios").join(name)).unwrap();
+fn coupled(name: &str, edit: impl Fn(&mut worlds::Scenario, &mut worlds::ClimbTask)) -> (sim::Loaded, sim::tasks::climb::coupled::Coupled, PostureSettings) {
+    let mut loaded = sim::Loaded::load(common::root().join("worlds/scenarios").join(name)).unwrap();
     let worlds::Task::Climb(mut task) = loaded.scenario.task.clone() else { panic!("a climb") };
-    edit(&mut task);
+    edit(&mut loaded.scenario, &mut task);
     let stance = sim::stance::plan_stance(&loaded.robot, &loaded.world, &loaded.scenario, &[]).unwrap();
     let (problem, ps, _, order) = sim::tasks::climb::posture_problem(&loaded.robot, &loaded.world, &loaded.scenario, &task, &stance, &[]).unwrap();
     let c = sim::tasks::climb::coupled::coupled_problem(&loaded.robot, &loaded.scenario, &task, &problem, &ps, &order).unwrap().expect("[task.coupled]");
@@ -100,7 +100,7 @@ fn silvia_climbs_around_the_frictionless_patches_with_the_coupled_planner() {
 #[test]
 fn the_refinement_closes_the_moments_p1_relaxed_where_keeping_its_forces_cannot() {
     // Parallel walls, no patches: P1 is one convex program (no binaries).
-    let (loaded, c, ps) = coupled("climb_parallel.toml", |t| {
+    let (loaded, c, ps) = coupled("climb_parallel.toml", |_, t| {
         t.posture.insert("rounds".into(), toml::Value::Integer(4));
         t.height = 0.4;
         t.coupled = Some(toml::Table::new());
@@ -139,4 +139,109 @@ fn the_refinement_closes_the_moments_p1_relaxed_where_keeping_its_forces_cannot(
     let order: Vec<usize> = ["LF", "RM", "LR", "RF", "LM", "RR"].iter().map(|n| loaded.robot.legs.iter().position(|l| &l.name == n).unwrap()).collect();
     let gait = planners::control::gait::GaitSettings::default();
     planners::control::gait::schedule(&loaded.robot, &refined.plan, &order, &force, &gait).expect("every instant of the refined plan has forces");
+}
+
+fn chimney(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_chimney")).args(args).current_dir(common::root()).output().unwrap()
+}
+
+#[test]
+fn an_envelope_file_plans_as_its_boxes_and_a_bad_one_is_exit_2_naming_file_and_field() {
+    let dir = common::scratch("coupled-envelope");
+    let text = std::fs::read_to_string(common::root().join("worlds/scenarios/climb_patches.toml")).unwrap().replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display()));
+    // Parallel walls without patches: P1 is one convex program, planned in a second.
+    let text = text.replace("patch_walls.toml", "parallel_walls.toml");
+    let scenario = dir.join("s.toml");
+    std::fs::write(&scenario, &text).unwrap();
+    let env = dir.join("env.toml");
+    let o = chimney(&["plan", scenario.to_str().unwrap(), "--envelope", env.to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(o.status.code(), Some(0), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    let heuristic = out.lines().find(|l| l.contains("coupled planner")).expect("the coupled planner's line").to_owned();
+    let written = std::fs::read_to_string(&env).unwrap();
+    assert!(written.contains("robot = \"SiLVIA\"") && written.matches("[[limbs]]").count() == 6, "{written}");
+    // The same boxes from the file: the same plan.
+    let with_file = |name: &str, envelope: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text.replace("\n[task.coupled]\n", &format!("\n[task.coupled]\nenvelope = {envelope:?}\n"))).unwrap();
+        p
+    };
+    let o = chimney(&["plan", with_file("f.toml", "env.toml").to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(o.status.code(), Some(0), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    let from_file = out.lines().find(|l| l.contains("coupled planner")).unwrap();
+    let objective = |l: &str| l.split("objective ").nth(1).and_then(|r| r.split(',').next()).unwrap().to_owned();
+    assert_eq!(objective(from_file), objective(&heuristic), "{from_file}\n{heuristic}");
+    assert!(from_file.contains("env.toml"), "{from_file}");
+    // Bad files and settings: exit 2, the file and the field named.
+    let first_limb = written.find("[[limbs]]").unwrap();
+    let second_limb = first_limb + 9 + written[first_limb + 9..].find("[[limbs]]").unwrap();
+    let bad_files = [
+        ("robot.toml", written.replace("robot = \"SiLVIA\"", "robot = \"SCALER\""), "robot"),
+        ("missing.toml", format!("{}{}", &written[..first_limb], &written[second_limb..]), "no box for leg `LF`"),
+        ("order.toml", {
+            let line = written.lines().find(|l| l.starts_with("force = ")).unwrap();
+            written.replacen(line, "force = [[0.0, 0.0, 0.0], [-1.0, -1.0, -1.0]]", 1)
+        }, "limbs.LF.force"),
+        ("typo.toml", written.replacen("force =", "forces =", 1), "forces"),
+    ];
+    for (k, (name, body, field)) in bad_files.iter().enumerate() {
+        std::fs::write(dir.join(name), body).unwrap();
+        let o = chimney(&["plan", with_file(&format!("b{k}.toml"), name).to_str().unwrap()]);
+        let e = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{name}: {e}");
+        assert!(e.contains("task.coupled.envelope") && e.contains(name) && e.contains(field) && !e.contains("panicked"), "{name}: {e}");
+    }
+    let bad_settings = [
+        (text.replace("\n[task.coupled]\n", "\n[task.coupled]\nenvelope = \"nowhere.toml\"\n"), "task.coupled.envelope"),
+        (text.replace("\n[task.coupled]\n", "\n[task.coupled]\nenvelope = 5\n"), "task.coupled.envelope"),
+        (text.replace("\n[task.coupled]\n", "\n[task.coupled]\ns_mu = 0.5\n"), "task.coupled.s_mu"),
+        (text.replace("max_nodes = 40", "max_nodes = 0"), "task.coupled.max_nodes"),
+        (text.replace("\n[task.coupled]\n", "\n[task.coupled]\nprojection = \"sideways\"\n"), "task.coupled"),
+        (text.replace("\n[task.coupled]\n", "\n[task.coupled]\nmax_normal = 5.0\n"), "task.coupled.max_normal"),
+    ];
+    for (k, (body, field)) in bad_settings.iter().enumerate() {
+        let p = dir.join(format!("c{k}.toml"));
+        std::fs::write(&p, body).unwrap();
+        let o = chimney(&["plan", p.to_str().unwrap()]);
+        let e = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{field}: {e}");
+        assert!(e.contains(field) && e.contains(&format!("c{k}.toml")) && !e.contains("panicked"), "{field}: {e}");
+    }
+}
+
+/// P1 exported as MPS and solved by SCIP (pyscipopt, from PyPI) gives our optimum.
+#[test]
+fn scip_finds_p1s_optimum_from_its_mps_export() {
+    // One round between the patched walls: the walls split into cells around the patches
+    // give the region binaries; small enough for SCIP on the conic model (two rounds: 19
+    // binaries, SCIP's incumbent within 1e-6 of ours but not proven in 120 s).
+    let (_, c, ps) = coupled("climb_patches.toml", |s, t| {
+        // The stance 6 cm higher, so that the round's feet may reach the patches' rows.
+        s.stance.body_position[2] += 0.06;
+        t.posture.insert("rounds".into(), toml::Value::Integer(1));
+        t.height = 0.12;
+        let mut table = toml::Table::new();
+        table.insert("gap".into(), toml::Value::Float(1e-7));
+        table.insert("max_nodes".into(), toml::Value::Integer(4000));
+        t.coupled = Some(table);
+    });
+    let program = c.problem.program(&ps, &c.settings).unwrap();
+    let ours = c.problem.solve(&ps, &c.settings).unwrap();
+    assert!(ours.binaries > 0 && ours.p1.proven, "{} binaries, {:?}", ours.binaries, ours.p1);
+    let dir = common::scratch("mps-coupled");
+    let mps = dir.join("p1.mps");
+    std::fs::write(&mps, planners::mip::to_mps(&program, "p1")).unwrap();
+    let out = std::process::Command::new(common::python()).arg(common::root().join("tests/python/solve_mps.py")).arg(&mps).arg("8").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (scip, bound) = (v["objective"].as_f64().unwrap() + program.constant, v["bound"].as_f64().unwrap() + program.constant);
+    println!("P1: ours {:.9} ({} binaries, {} nodes, {:.3} s), SCIP {scip:.9}, bound {bound:.9} ({} nodes, {} s, {})", ours.p1.objective, ours.binaries, ours.p1.nodes, ours.p1.time, v["nodes"], v["time"], v["status"]);
+    // SCIP does not prove this model within minutes (12 binaries: 20,928 nodes in 120 s,
+    // its incumbent 2.7e-6 below ours, within the tolerances), so the check, in 8 s, is
+    // both sides of ours: SCIP finds nothing better, and its bound is not above our
+    // optimum (an MPS export that freed the patches' fixed binaries gave SCIP 0.287
+    // against our 4.18 on two rounds: caught).
+    assert!(scip >= ours.p1.objective * (1.0 - 1e-5), "SCIP {scip} beats ours {}", ours.p1.objective);
+    assert!(bound <= ours.p1.objective * (1.0 + 1e-5), "SCIP's bound {bound} is above our optimum {}", ours.p1.objective);
 }
