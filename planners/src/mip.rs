@@ -368,6 +368,8 @@ pub fn solve_from(p: &Program, settings: &BranchSettings, incumbent: Option<(f64
     let mut stack: Vec<Node> = Vec::new();
     let mut since_rounding = 0usize;
     let (mut lost, mut lost_bound) = (0usize, f64::INFINITY);
+    let mut pruned_bound = f64::INFINITY;
+    let mut closed = false;
     if best.is_none() {
         stack.extend(heap.pop());
     }
@@ -387,6 +389,7 @@ pub fn solve_from(p: &Program, settings: &BranchSettings, incumbent: Option<(f64
         bound = node.bound;
         if close(&best, node.bound) {
             heap.clear();
+            closed = true;
             break;
         }
         if nodes >= settings.max_nodes {
@@ -420,6 +423,8 @@ pub fn solve_from(p: &Program, settings: &BranchSettings, incumbent: Option<(f64
             };
             let Some(r) = r else { continue };
             if best.as_ref().is_some_and(|(v, _)| r.value >= *v - settings.gap * v.abs().max(1e-9)) {
+                // Pruned within the gap: its subtree is bounded by its relaxation.
+                pruned_bound = pruned_bound.min(r.value.max(node.bound));
                 continue;
             }
             if fractional(&r.x).is_none() {
@@ -449,7 +454,10 @@ pub fn solve_from(p: &Program, settings: &BranchSettings, incumbent: Option<(f64
     let Some((objective, x)) = best else {
         return if heap.is_empty() { Err(PlannerError::ProgramInfeasible) } else { Err(PlannerError::NodeLimit { nodes, time }) };
     };
-    let bound = if heap.is_empty() { bound.min(objective) } else { heap.iter().map(|n| n.bound).fold(f64::INFINITY, f64::min).min(objective) }.min(lost_bound);
+    // With the heap empty every subtree was searched, found infeasible, or pruned within
+    // the gap (bounded by its relaxation) — unless the search stopped at a node that
+    // closed the gap, whose bound is then the least left.
+    let bound = if heap.is_empty() { if closed { bound.min(objective) } else { pruned_bound.min(objective) } } else { heap.iter().map(|n| n.bound).fold(f64::INFINITY, f64::min).min(objective) }.min(lost_bound);
     let gap = (objective - bound).max(0.0) / objective.abs().max(1e-9);
     Ok(MipSolution { x, objective, bound, gap, nodes, lost, proven: (heap.is_empty() && lost == 0) || gap <= settings.gap, time })
 }

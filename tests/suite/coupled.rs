@@ -196,7 +196,7 @@ fn an_envelope_file_plans_as_its_boxes_and_a_bad_one_is_exit_2_naming_file_and_f
         (text.replace("\n[task.coupled]\n", "\n[task.coupled]\nenvelope = \"nowhere.toml\"\n"), "task.coupled.envelope"),
         (text.replace("\n[task.coupled]\n", "\n[task.coupled]\nenvelope = 5\n"), "task.coupled.envelope"),
         (text.replace("\n[task.coupled]\n", "\n[task.coupled]\ns_mu = 0.5\n"), "task.coupled.s_mu"),
-        (text.replace("max_nodes = 40", "max_nodes = 0"), "task.coupled.max_nodes"),
+        (text.replace("max_nodes = 300", "max_nodes = 0"), "task.coupled.max_nodes"),
         (text.replace("\n[task.coupled]\n", "\n[task.coupled]\nprojection = \"sideways\"\n"), "task.coupled"),
         (text.replace("\n[task.coupled]\n", "\n[task.coupled]\nmax_normal = 5.0\n"), "task.coupled.max_normal"),
     ];
