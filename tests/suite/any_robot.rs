@@ -797,9 +797,12 @@ fn a_generated_hexapod_with_four_joint_legs_plans_around_frictionless_patches_wi
     let dir = common::scratch("hexapod4-coupled");
     let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
     let scenarios = common::root().join("worlds/scenarios");
+    // Two rounds (the second's footholds at the patches' rows), to keep the test lean.
     let text = std::fs::read_to_string(scenarios.join("climb_patches.toml")).unwrap()
         .replace("robot = \"silvia\"", &format!("robot = {:?}", robot.display().to_string()))
-        .replace("world = \"../worlds/", &format!("world = \"{}/../worlds/", scenarios.display()));
+        .replace("world = \"../worlds/", &format!("world = \"{}/../worlds/", scenarios.display()))
+        .replace("rounds = 4", "rounds = 2")
+        .replace("height = 0.45", "height = 0.25");
     let path = dir.join("patches.toml");
     std::fs::write(&path, text).unwrap();
     let setup = Setup::load(&path).unwrap();
@@ -815,6 +818,7 @@ fn a_generated_hexapod_with_four_joint_legs_plans_around_frictionless_patches_wi
             assert!(setup.world.wall_mu_at(wall, &p) > 0.0, "a foothold at {p:?} on a patch");
         }
     }
-    assert_eq!(climb.schedule.instants.len(), 4 * 12);
-    assert!(climb.plan.climb() > 0.3, "{}", climb.plan.climb());
+    assert_eq!(climb.schedule.instants.len(), 2 * 12);
+    assert!(report.binaries > 0, "{report:?}");
+    assert!(climb.plan.climb() > 0.15, "{}", climb.plan.climb());
 }

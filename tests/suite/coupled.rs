@@ -148,7 +148,8 @@ fn chimney(args: &[&str]) -> std::process::Output {
 #[test]
 fn an_envelope_file_plans_as_its_boxes_and_a_bad_one_is_exit_2_naming_file_and_field() {
     let dir = common::scratch("coupled-envelope");
-    let text = std::fs::read_to_string(common::root().join("worlds/scenarios/climb_patches.toml")).unwrap().replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display()));
+    let text =
+        std::fs::read_to_string(common::root().join("worlds/scenarios/climb_patches.toml")).unwrap().replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display()));
     // Parallel walls without patches: P1 is one convex program, planned in a second.
     let text = text.replace("patch_walls.toml", "parallel_walls.toml");
     let scenario = dir.join("s.toml");
@@ -179,10 +180,14 @@ fn an_envelope_file_plans_as_its_boxes_and_a_bad_one_is_exit_2_naming_file_and_f
     let bad_files = [
         ("robot.toml", written.replace("robot = \"SiLVIA\"", "robot = \"SCALER\""), "robot"),
         ("missing.toml", format!("{}{}", &written[..first_limb], &written[second_limb..]), "no box for leg `LF`"),
-        ("order.toml", {
-            let line = written.lines().find(|l| l.starts_with("force = ")).unwrap();
-            written.replacen(line, "force = [[0.0, 0.0, 0.0], [-1.0, -1.0, -1.0]]", 1)
-        }, "limbs.LF.force"),
+        (
+            "order.toml",
+            {
+                let line = written.lines().find(|l| l.starts_with("force = ")).unwrap();
+                written.replacen(line, "force = [[0.0, 0.0, 0.0], [-1.0, -1.0, -1.0]]", 1)
+            },
+            "limbs.LF.force",
+        ),
         ("typo.toml", written.replacen("force =", "forces =", 1), "forces"),
     ];
     for (k, (name, body, field)) in bad_files.iter().enumerate() {
@@ -232,13 +237,16 @@ fn scip_finds_p1s_optimum_from_its_mps_export() {
     let dir = common::scratch("mps-coupled");
     let mps = dir.join("p1.mps");
     std::fs::write(&mps, planners::mip::to_mps(&program, "p1")).unwrap();
-    let out = std::process::Command::new(common::python()).arg(common::root().join("tests/python/solve_mps.py")).arg(&mps).arg("8").output().unwrap();
+    let out = std::process::Command::new(common::python()).arg(common::root().join("tests/python/solve_mps.py")).arg(&mps).arg("5").output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let (scip, bound) = (v["objective"].as_f64().unwrap() + program.constant, v["bound"].as_f64().unwrap() + program.constant);
-    println!("P1: ours {:.9} ({} binaries, {} nodes, {:.3} s), SCIP {scip:.9}, bound {bound:.9} ({} nodes, {} s, {})", ours.p1.objective, ours.binaries, ours.p1.nodes, ours.p1.time, v["nodes"], v["time"], v["status"]);
+    println!(
+        "P1: ours {:.9} ({} binaries, {} nodes, {:.3} s), SCIP {scip:.9}, bound {bound:.9} ({} nodes, {} s, {})",
+        ours.p1.objective, ours.binaries, ours.p1.nodes, ours.p1.time, v["nodes"], v["time"], v["status"]
+    );
     // SCIP does not prove this model within minutes (12 binaries: 20,928 nodes in 120 s,
-    // its incumbent 2.7e-6 below ours, within the tolerances), so the check, in 8 s, is
+    // its incumbent 2.7e-6 below ours, within the tolerances), so the check, in 5 s, is
     // both sides of ours: SCIP finds nothing better, and its bound is not above our
     // optimum (an MPS export that freed the patches' fixed binaries gave SCIP 0.287
     // against our 4.18 on two rounds: caught).

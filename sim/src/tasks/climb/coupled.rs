@@ -169,7 +169,9 @@ fn fit(env: &Envelope, robot: &str, legs: &[String]) -> Result<Vec<LimbEnvelope>
             return Err(format!("limbs: leg `{}` has two boxes", l.leg));
         }
     }
-    legs.iter().map(|leg| env.limbs.iter().find(|l| &l.leg == leg).cloned().ok_or_else(|| format!("limbs: no box for leg `{leg}` ({} of the {} contact legs have one)", env.limbs.len(), legs.len()))).collect()
+    legs.iter()
+        .map(|leg| env.limbs.iter().find(|l| &l.leg == leg).cloned().ok_or_else(|| format!("limbs: no box for leg `{leg}` ({} of the {} contact legs have one)", env.limbs.len(), legs.len())))
+        .collect()
 }
 
 /// P1 → P2 with the projection asked for; when P2 of the positions finds none, the

@@ -42,6 +42,13 @@
 //! P; the box stands in for them). [`CoupledPlan::moment_residual`] reports how far P1's
 //! own (p, f) are from the moment balance: what the envelope relaxed.
 
+mod envelope;
+mod refine;
+
+pub use envelope::{heuristic_envelope, Envelope, LimbEnvelope};
+use refine::Reference;
+pub use refine::{REFINE_SOLVES, REFINE_TOLERANCE};
+
 use crate::mip::{self, BranchSettings, MipSolution, Program, Sense};
 use crate::posture::{Layout, PosturePlan, PostureProblem, PostureSettings};
 use crate::torque_map::TorqueMap;
@@ -97,28 +104,19 @@ pub enum Instants {
 
 impl Default for CoupledSettings {
     fn default() -> Self {
-        CoupledSettings { s_mu: 1.8, s_tau: 1.2, min_normal: 10.0, max_normal: 120.0, max_shear: None, w_force: 1e-7, projection: Projection::Forces, instants: Instants::Lifts, gap: 1e-2, max_nodes: 500 }
+        CoupledSettings {
+            s_mu: 1.8,
+            s_tau: 1.2,
+            min_normal: 10.0,
+            max_normal: 120.0,
+            max_shear: None,
+            w_force: 1e-7,
+            projection: Projection::Forces,
+            instants: Instants::Lifts,
+            gap: 1e-2,
+            max_nodes: 500,
+        }
     }
-}
-
-/// One limb's McCormick box `B_S` (section 5.2.2), in the start's body frame: its toe's
-/// arm from the body point, m, and its contact force, N, each `[lower, upper]` per axis.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LimbEnvelope {
-    pub leg: String,
-    pub position: [[f64; 3]; 2],
-    pub force: [[f64; 3]; 2],
-}
-
-/// The envelopes of a robot's contact limbs.
-#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Envelope {
-    pub robot: String,
-    /// How it was made ("heuristic", or the learning that fit it).
-    pub source: String,
-    pub limbs: Vec<LimbEnvelope>,
 }
 
 /// What to plan: the posture problem, the gait's order, the weight and the envelope.
@@ -185,27 +183,6 @@ pub struct CoupledPlan {
 /// Nodes the decoupled search for P1's first incumbent may take.
 pub const INCUMBENT_NODES: usize = 50;
 
-/// The refinement stops when no toe moved more than this between two solves, m.
-pub const REFINE_TOLERANCE: f64 = 1e-3;
-/// And after this many solves at most.
-pub const REFINE_SOLVES: usize = 8;
-
-/// The program's variable values of `plan`'s body and feet (the rest zero), to evaluate
-/// expressions of `lay` on it.
-fn plan_values(plan: &PosturePlan, lay: &Layout) -> Vec<f64> {
-    let n = lay.body.iter().flatten().chain(lay.feet.iter().flatten().flatten()).copied().max().map_or(0, |m| m + 1);
-    let mut x = vec![0.0; n];
-    for (j, r) in plan.rounds.iter().enumerate().skip(1) {
-        for k in 0..3 {
-            x[lay.body[j - 1][k]] = r.body_position[k];
-            for (i, f) in r.feet.iter().enumerate() {
-                x[lay.feet[j][i][k]] = f[k];
-            }
-        }
-    }
-    x
-}
-
 impl CoupledPlan {
     /// P1's forces in the start's body frame, per instant, per contact.
     pub fn body_forces(&self) -> Vec<Vec<Vector3<f64>>> {
@@ -241,14 +218,6 @@ enum Statics<'a> {
     Fixed(&'a [Vec<Vector3<f64>>]),
     /// The refinement: moments linearised about a reference (per instant, per contact).
     Linearized(&'a [Vec<Reference>]),
-}
-
-/// A contact's reference at one instant: its arm and force (body frame) and its leg's
-/// torque map there.
-struct Reference {
-    arm: Vector3<f64>,
-    force: Vector3<f64>,
-    torque: Option<TorqueMap>,
 }
 
 /// Where each instant's forces are in P1.
@@ -523,7 +492,12 @@ impl CoupledProblem {
                 }
             }
         }
-        if !(s.s_mu >= 1.0 && s.s_mu.is_finite() && s.s_tau >= 1.0 && s.s_tau.is_finite() ) || !(s.min_normal >= 0.0 && s.min_normal < s.max_normal) || !(s.w_force >= 0.0) || !(s.gap > 0.0) || s.max_nodes == 0 {
+        if !(s.s_mu >= 1.0 && s.s_mu.is_finite() && s.s_tau >= 1.0 && s.s_tau.is_finite())
+            || !(s.min_normal >= 0.0 && s.min_normal < s.max_normal)
+            || !(s.w_force >= 0.0)
+            || !(s.gap > 0.0)
+            || s.max_nodes == 0
+        {
             return bad(format!("settings out of range: {s:?}"));
         }
         Ok(())
@@ -596,83 +570,6 @@ impl CoupledProblem {
         }
     }
 
-    /// The fallback when P2 fails to project (section 5.2.2 falls back to an accurate
-    /// formulation): P itself by sequential convex programming. Its bilinear moments are
-    /// linearised about a reference, `p × f ≈ p̄ × f + p × f̄ − p̄ × f̄`, with each leg's
-    /// torque limits at the reference's own posture (not the start's), starting from
-    /// `from` (P1's positions and forces); the first solve is P's mixed-integer program
-    /// (a foothold P1 chose where no forces balance may move to another region), the
-    /// next keep its regions and solve again about each solution until the toes move less
-    /// than [`REFINE_TOLERANCE`]: there the moments are exact (the residual is reported).
-    pub fn refine(&self, robot: &RobotModel, ps: &PostureSettings, s: &CoupledSettings, from: &CoupledPlan, g: f64) -> Result<CoupledPlan, PlannerError> {
-        self.check(s)?;
-        let instants = self.instants(ps.rounds, s.instants);
-        let mut plan = from.plan.clone();
-        let mut forces = from.body_forces();
-        let mut solves = 0;
-        let mut moved = f64::INFINITY;
-        while solves < REFINE_SOLVES && moved >= REFINE_TOLERANCE {
-            let refs = self.references(robot, &plan, &forces, &instants, g);
-            let (mut p, lay) = self.posture.build(ps)?;
-            self.slick(&mut p, &lay, s)?;
-            if solves > 0 {
-                self.posture.fix_strategy(&mut p, &lay, ps, &plan.strategy())?;
-            }
-            let vars = self.statics(&mut p, &lay, ps, s, &Statics::Linearized(&refs));
-            let branch = BranchSettings { gap: s.gap, max_nodes: if solves == 0 { s.max_nodes } else { 1 }, ..BranchSettings::default() };
-            let sol = match mip::solve(&p, &branch) {
-                Ok(sol) => sol,
-                Err(PlannerError::ProgramInfeasible) => {
-                    return Err(PlannerError::Projection(format!("the refinement of P (moments linearised about {}) has no solution at solve {}", if solves == 0 { "P1's plan" } else { "the last solve's" }, solves + 1)))
-                }
-                Err(e) => return Err(PlannerError::PosturePlan(Box::new(e))),
-            };
-            let x = &sol.x;
-            forces = vars.f.iter().map(|row| row.iter().map(|fv| fv.map_or(Vector3::zeros(), |v| Vector3::new(x[v[0]], x[v[1]], x[v[2]]))).collect()).collect();
-            let next = self.posture.plan_of(ps, &p, &lay, sol);
-            moved = next.rounds.iter().zip(&plan.rounds).flat_map(|(a, b)| a.feet.iter().zip(&b.feet).map(|(p, q)| (Vector3::from(*p) - Vector3::from(*q)).norm())).fold(0.0, f64::max);
-            if solves == 0 {
-                moved = f64::INFINITY; // a fixed point is of the regions' last program
-            }
-            plan = next;
-            solves += 1;
-        }
-        let (_, lay) = self.posture.build(ps)?;
-        let x = plan_values(&plan, &lay);
-        let residual = self.residual(&lay, &x, &instants, &forces);
-        let r0 = self.r0();
-        Ok(CoupledPlan {
-            forces: instants.iter().zip(&forces).map(|(inst, row)| InstantForces { instant: inst.clone(), forces: row.iter().map(|f| (r0 * f).into()).collect() }).collect(),
-            plan,
-            projected_residual: residual,
-            refinements: solves,
-            ..from.clone()
-        })
-    }
-
-    /// Each instant's reference per contact: its arm and force in `plan` and `forces`, and
-    /// its leg's torque map at that posture.
-    fn references(&self, robot: &RobotModel, plan: &PosturePlan, forces: &[Vec<Vector3<f64>>], instants: &[Instant], g: f64) -> Vec<Vec<Reference>> {
-        let r0t = self.posture.start.body.rotation.inverse();
-        instants
-            .iter()
-            .zip(forces)
-            .map(|(inst, row)| {
-                let (a, b) = (crate::posture::body_pose(&plan.rounds[inst.round - 1], &plan.start_rotation), crate::posture::body_pose(&plan.rounds[inst.round], &plan.start_rotation));
-                let body = nalgebra::Isometry3::from_parts(a.translation.vector.lerp(&b.translation.vector, inst.sigma).into(), a.rotation.slerp(&b.rotation, inst.sigma));
-                (0..self.order.len())
-                    .map(|i| {
-                        let r = &plan.rounds[inst.at[i]];
-                        let foot = nalgebra::Point3::from(r.feet[i]);
-                        let toward = -plan.region_data[r.regions[i]].normal;
-                        let leg = self.posture.start.contacts[i].leg;
-                        Reference { arm: r0t * (foot.coords - body.translation.vector), force: row[i], torque: TorqueMap::at(robot, leg, &body, &foot, &toward, g) }
-                    })
-                    .collect()
-            })
-            .collect()
-    }
-
     /// The largest `‖Σ_i p_i × f_i‖` over the instants, N·m (positions from `x`).
     fn residual(&self, lay: &Layout, x: &[f64], instants: &[Instant], forces: &[Vec<Vector3<f64>>]) -> f64 {
         instants
@@ -691,39 +588,4 @@ impl CoupledProblem {
             })
             .fold(0.0, f64::max)
     }
-}
-
-/// The heuristic envelope (the text's "expert" baseline, section 5.2.3): each limb's arm
-/// within its workspace ball about its nominal place, grown by the turn the rotation
-/// bounds allow and by a round's body step (an instant's body is between two rounds'),
-/// and its force pressing `[min_normal, max_normal]` along its start surface's normal
-/// with at most `max_shear` (default the weight) along each tangent.
-pub fn heuristic_envelope(problem: &PostureProblem, ps: &PostureSettings, s: &CoupledSettings, weight: f64, legs: &[String]) -> Vec<LimbEnvelope> {
-    let r0t = problem.start.body.rotation.inverse();
-    let rot = ps.rotation_max.iter().copied().fold(0.0, f64::max);
-    let step = r0t * Vector3::from(ps.body_step);
-    let shear = s.max_shear.unwrap_or(weight);
-    problem
-        .start
-        .contacts
-        .iter()
-        .zip(&problem.nominal)
-        .zip(legs)
-        .map(|((c, v), leg)| {
-            let n = r0t * c.normal;
-            let (t1, t2) = crate::friction::tangents(&n);
-            let mut position = [[0.0; 3]; 2];
-            let mut force = [[0.0; 3]; 2];
-            for k in 0..3 {
-                let ext = ps.workspace_radius + rot * v.coords.norm() + step[k].abs();
-                position[0][k] = v[k] - ext;
-                position[1][k] = v[k] + ext;
-                let (a, b) = (n[k] * s.min_normal, n[k] * s.max_normal);
-                let t = (t1[k].abs() + t2[k].abs()) * shear;
-                force[0][k] = a.min(b) - t;
-                force[1][k] = a.max(b) + t;
-            }
-            LimbEnvelope { leg: leg.clone(), position, force }
-        })
-        .collect()
 }
