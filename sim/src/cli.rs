@@ -208,6 +208,13 @@ enum Command {
 
 /// Runs the CLI; returns the process exit code.
 pub fn main() -> ExitCode {
+    // A reader that stops early (`chimney plan … | head`) ends the process as it ends any
+    // Unix tool, by SIGPIPE, instead of `println!` panicking on the broken pipe.
+    #[cfg(unix)]
+    // SAFETY: restoring a signal's default disposition before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {

@@ -375,3 +375,23 @@ fn a_hold_off_its_wall_is_exit_2_naming_the_world_and_the_hold() {
     assert_eq!(o.status.code(), Some(2), "{e}");
     assert!(e.contains("holds.toml") && e.contains("holds[0] (far).u/v") && e.contains("outside wall `left`"), "{e}");
 }
+
+/// Output into a pipe nobody reads (`chimney plan … | head -1` once head has gone) ends
+/// the process quietly, not with a panic on the broken pipe.
+#[cfg(unix)]
+#[test]
+fn a_closed_stdout_ends_the_cli_without_a_panic() {
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = Command::new(env!("CARGO_BIN_EXE_chimney"))
+        .args(["plan", "worlds/scenarios/climb_parallel.toml"])
+        .current_dir(common::root())
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .unwrap();
+    let e = stderr(&o);
+    assert!(!e.contains("panicked"), "{e}");
+    use std::os::unix::process::ExitStatusExt;
+    assert_eq!(o.status.signal(), Some(13), "ended by SIGPIPE (13 on Linux): {:?}: {e}", o.status);
+}
