@@ -71,6 +71,8 @@ fn silvia_climbs_around_the_frictionless_patches_with_the_coupled_planner() {
     assert!(mu.iter().flatten().all(|m| *m == 1.0), "{mu:?}");
     // P1 relaxed the moments (measured 27 N·m), the force planner projected its postures.
     assert!(report.binaries > 0 && report.instants == 24, "{report:?}");
+    // P1 proven within its 1 % (measured 0.59 % in 150 nodes).
+    assert!(report.proven && report.gap <= 0.01, "{report:?}");
     assert!(report.moment_residual > 1.0, "{report:?}");
     assert_eq!((report.projection, report.projection_failure.clone()), (Projection::Forces, None));
     let r = sim::run(&setup, &sim::RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
