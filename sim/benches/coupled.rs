@@ -35,9 +35,8 @@ fn measure(name: &str, rounds: usize, height: Option<f64>, coupled: bool) -> Mea
     let started = Instant::now();
     let decoupled = sim::tasks::climb::exact(&problem, &ps).unwrap();
     let decoupled_time = started.elapsed().as_secs_f64();
-    let mut c = sim::tasks::climb::coupled::coupled_problem(&setup.robot, &setup.scenario, &task, &problem, &ps, &order).unwrap().unwrap();
+    let c = sim::tasks::climb::coupled::coupled_problem(&setup.robot, &setup.scenario, &task, &problem, &ps, &order).unwrap().unwrap();
     let force = sim::stance::force_settings(setup.scenario.stance.force_plan.as_ref(), setup.scenario.physics.gravity);
-    c.problem.tracking = force.tracking;
     let started = Instant::now();
     let plan = c.problem.solve(&ps, &c.settings).unwrap();
     let p1 = started.elapsed().as_secs_f64();

@@ -372,36 +372,31 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
     };
     let grippers = crate::grasp::fit_grippers(&setup.robot, &setup.world)?;
     let stance = crate::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &grippers)?;
-    if let Some(path) = mps {
+    if mps.is_some() || envelope.is_some() {
         // A climb after a transition starts from the transition's goal.
         let goal = match &task.transition {
             Some(t) => Some(crate::tasks::climb::transition::transition_problem(&setup.robot, &setup.world, &setup.scenario, t, &stance)?.2),
             None => None,
         };
-        let (problem, settings, _, _) = crate::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, goal.as_ref().unwrap_or(&stance), &grippers)?;
-        let program = problem.program(&settings).map_err(|e| anyhow::anyhow!("{}: task: {e}", scenario.display()))?;
-        std::fs::write(path, planners::mip::to_mps(&program, &setup.scenario.name)).with_context(|| format!("{}: cannot write", path.display()))?;
-        println!("posture program written to {} (objective constant {:.12e})", path.display(), program.constant);
-    }
-    if (mps.is_some() || envelope.is_some()) && task.coupled.is_some() {
-        let goal = match &task.transition {
-            Some(t) => Some(crate::tasks::climb::transition::transition_problem(&setup.robot, &setup.world, &setup.scenario, t, &stance)?.2),
-            None => None,
-        };
         let (problem, settings, _, order) = crate::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, goal.as_ref().unwrap_or(&stance), &grippers)?;
-        let mut c = crate::tasks::climb::coupled::coupled_problem(&setup.robot, &setup.scenario, task, &problem, &settings, &order)?.expect("[task.coupled] is there");
-        c.problem.tracking = crate::stance::force_settings(setup.scenario.stance.force_plan.as_ref(), setup.scenario.physics.gravity).tracking;
         if let Some(path) = mps {
-            let program = c.problem.program(&settings, &c.settings).map_err(|e| anyhow::anyhow!("{}: task.coupled: {e}", scenario.display()))?;
-            let path = path.with_extension("coupled.mps");
-            std::fs::write(&path, planners::mip::to_mps(&program, &format!("{}-coupled-p1", setup.scenario.name))).with_context(|| format!("{}: cannot write", path.display()))?;
-            println!("coupled planner's P1 written to {} (McCormick envelopes of the moments; objective constant {:.12e})", path.display(), program.constant);
+            let program = problem.program(&settings).map_err(|e| anyhow::anyhow!("{}: task: {e}", scenario.display()))?;
+            std::fs::write(path, planners::mip::to_mps(&program, &setup.scenario.name)).with_context(|| format!("{}: cannot write", path.display()))?;
+            println!("posture program written to {} (objective constant {:.12e})", path.display(), program.constant);
         }
-        if let Some(path) = envelope {
-            let file = planners::coupled::Envelope { robot: setup.robot.name.clone(), source: c.envelope_source.clone(), limbs: c.problem.envelope.clone() };
-            let text = format!("# McCormick boxes of the coupled planner (section 5.2.2) for {}, from {}: per leg, its toe's arm from the body\n# point (m) and its force (N), [lower, upper] per body axis.\n{}", setup.scenario.name, c.envelope_source, toml::to_string(&file)?);
-            std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))?;
-            println!("envelope written to {}", path.display());
+        if let Some(c) = crate::tasks::climb::coupled::coupled_problem(&setup.robot, &setup.scenario, task, &problem, &settings, &order)? {
+            if let Some(path) = mps {
+                let program = c.problem.program(&settings, &c.settings).map_err(|e| anyhow::anyhow!("{}: task.coupled: {e}", scenario.display()))?;
+                let path = path.with_extension("coupled.mps");
+                std::fs::write(&path, planners::mip::to_mps(&program, &format!("{}-coupled-p1", setup.scenario.name))).with_context(|| format!("{}: cannot write", path.display()))?;
+                println!("coupled planner's P1 written to {} (McCormick envelopes of the moments; objective constant {:.12e})", path.display(), program.constant);
+            }
+            if let Some(path) = envelope {
+                let file = planners::coupled::Envelope { robot: setup.robot.name.clone(), source: c.envelope_source.clone(), limbs: c.problem.envelope.clone() };
+                let text = format!("# McCormick boxes of the coupled planner (section 5.2.2) for {}, from {}: per leg, its toe's arm from the body\n# point (m) and its force (N), [lower, upper] per body axis.\n{}", setup.scenario.name, c.envelope_source, toml::to_string(&file)?);
+                std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))?;
+                println!("envelope written to {}", path.display());
+            }
         }
     }
     if envelope.is_some() && task.coupled.is_none() {

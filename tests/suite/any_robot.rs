@@ -811,13 +811,8 @@ fn a_generated_hexapod_with_four_joint_legs_plans_around_frictionless_patches_wi
     println!("4-joint hexapod: {}; climbs {:.3} m", report.line(), climb.plan.climb());
     // Every foothold of every round off the patches, every instant with a force plan
     // (the schedule exists), and a climb of most of the goal.
-    for r in &climb.plan.rounds {
-        for p in &r.feet {
-            let p = nalgebra::Point3::from(*p);
-            let wall = (0..setup.world.walls.len()).find(|&w| setup.world.walls[w].face().is_some_and(|f| f.coordinates(&p).2.abs() < 1e-3)).unwrap();
-            assert!(setup.world.wall_mu_at(wall, &p) > 0.0, "a foothold at {p:?} on a patch");
-        }
-    }
+    let mu = common::footing_mu(&setup.world, &climb.plan);
+    assert!(mu.iter().flatten().all(|m| *m > 0.0), "a foothold on a patch: {mu:?}");
     assert_eq!(climb.schedule.instants.len(), 2 * 12);
     assert!(report.binaries > 0, "{report:?}");
     assert!(climb.plan.climb() > 0.15, "{}", climb.plan.climb());

@@ -108,3 +108,21 @@ pub fn read_rrd(rrd: &std::path::Path) -> serde_json::Value {
     assert!(out.status.success(), "RrdReader: {}", String::from_utf8_lossy(&out.stderr));
     serde_json::from_slice(&out.stdout).unwrap()
 }
+
+/// μ of the world's wall under each foothold of every round of `plan` (each foothold on
+/// the face of one of its walls).
+pub fn footing_mu(world: &worlds::World, plan: &planners::posture::PosturePlan) -> Vec<Vec<f64>> {
+    plan.rounds
+        .iter()
+        .map(|r| {
+            r.feet
+                .iter()
+                .map(|p| {
+                    let p = nalgebra::Point3::from(*p);
+                    let wall = (0..world.walls.len()).find(|&w| world.walls[w].face().is_some_and(|f| f.coordinates(&p).2.abs() < 1e-3)).expect("every foothold is on a wall");
+                    world.wall_mu_at(wall, &p)
+                })
+                .collect()
+        })
+        .collect()
+}

@@ -22,23 +22,6 @@ fn coupled(name: &str, edit: impl Fn(&mut worlds::Scenario, &mut worlds::ClimbTa
     (loaded, c, ps)
 }
 
-/// μ of the world's surface under each foothold of every round.
-fn footing_mu(world: &worlds::World, plan: &planners::posture::PosturePlan) -> Vec<Vec<f64>> {
-    plan.rounds
-        .iter()
-        .map(|r| {
-            r.feet
-                .iter()
-                .map(|p| {
-                    let p = nalgebra::Point3::from(*p);
-                    let wall = (0..world.walls.len()).find(|&w| world.walls[w].face().is_some_and(|f| f.coordinates(&p).2.abs() < 1e-3)).expect("every foothold is on a wall");
-                    world.wall_mu_at(wall, &p)
-                })
-                .collect()
-        })
-        .collect()
-}
-
 #[test]
 fn the_decoupled_planner_steps_onto_a_frictionless_patch_and_names_the_instant_without_forces() {
     let loaded = sim::Loaded::load(common::root().join("worlds/scenarios/climb_patches.toml")).unwrap();
@@ -48,9 +31,9 @@ fn the_decoupled_planner_steps_onto_a_frictionless_patch_and_names_the_instant_w
     // Its posture plan knows nothing of friction: feet land on the μ = 0 patches ...
     let (problem, ps, _, _) = sim::tasks::climb::posture_problem(&loaded.robot, &loaded.world, &loaded.scenario, &task, &stance, &[]).unwrap();
     let plan = sim::tasks::climb::exact(&problem, &ps).unwrap();
-    let on_patch = footing_mu(&loaded.world, &plan).iter().flatten().filter(|mu| **mu == 0.0).count();
+    let on_patch = common::footing_mu(&loaded.world, &plan).iter().flatten().filter(|mu| **mu == 0.0).count();
     println!("decoupled: {on_patch} footholds on mu = 0");
-    assert!(on_patch >= 2, "{on_patch}");
+    assert_eq!(on_patch, 4, "LM's and RR's footholds of rounds 2 and 3");
     // ... and the force planner then has no forces for an instant: named, exit 1.
     match sim::tasks::climb::plan_climb(&loaded.robot, &loaded.world, &loaded.scenario, &task, &stance, &[]) {
         Err(SimError::Infeasible { reason: Infeasibility::Force, message, .. }) => {
@@ -67,10 +50,10 @@ fn silvia_climbs_around_the_frictionless_patches_with_the_coupled_planner() {
     let sim::tasks::TaskPlan::Climb(climb) = &setup.task else { panic!("a climb") };
     let report = climb.coupled.clone().expect("the coupled planner made the postures");
     // No foothold on a patch, in any round.
-    let mu = footing_mu(&setup.world, &climb.plan);
+    let mu = common::footing_mu(&setup.world, &climb.plan);
     assert!(mu.iter().flatten().all(|m| *m == 1.0), "{mu:?}");
     // P1 relaxed the moments (measured 27 N·m), the force planner projected its postures.
-    assert!(report.binaries > 0 && report.instants == 24, "{report:?}");
+    assert!(report.binaries == 73 && report.instants == 24, "{report:?}");
     // P1 proven within its 1 % (measured 0.59 % in 150 nodes).
     assert!(report.proven && report.gap <= 0.01, "{report:?}");
     assert!(report.moment_residual > 1.0, "{report:?}");

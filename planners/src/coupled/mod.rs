@@ -515,6 +515,16 @@ impl CoupledProblem {
     /// P1 → P2: P1 solved, then, for [`Projection::Positions`], the positions projected
     /// (for [`Projection::Forces`] the force planner is P2: the plan's schedule).
     pub fn solve(&self, ps: &PostureSettings, s: &CoupledSettings) -> Result<CoupledPlan, PlannerError> {
+        let p1 = self.solve_p1(ps, s)?;
+        match s.projection {
+            Projection::Forces => Ok(p1),
+            Projection::Positions => self.projected(ps, s, &p1),
+        }
+    }
+
+    /// P1 alone: its postures and forces (`projection` is [`Projection::Forces`]: the
+    /// force planner projects them when the plan is scheduled).
+    pub fn solve_p1(&self, ps: &PostureSettings, s: &CoupledSettings) -> Result<CoupledPlan, PlannerError> {
         self.check(s)?;
         let (mut p, lay) = self.posture.build(ps)?;
         self.slick(&mut p, &lay, s)?;
@@ -529,13 +539,17 @@ impl CoupledProblem {
         let body: Vec<Vec<Vector3<f64>>> = vars.f.iter().map(|row| row.iter().map(|fv| fv.map_or(Vector3::zeros(), |v| Vector3::new(x[v[0]], x[v[1]], x[v[2]]))).collect()).collect();
         let moment_residual = self.residual(&lay, &x, &instants, &body);
         let (variables, binaries, constraints) = (p.names.len(), p.binaries(), p.rows.len() + p.cones.len());
-        let p1_plan = self.posture.plan_of(ps, &p, &lay, sol.clone());
+        let plan = self.posture.plan_of(ps, &p, &lay, sol.clone());
         let forces = instants.iter().zip(&body).map(|(inst, row)| InstantForces { instant: inst.clone(), forces: row.iter().map(|f| (r0 * f).into()).collect() }).collect();
-        let (plan, projected_residual) = match s.projection {
-            Projection::Forces => (p1_plan, moment_residual),
-            Projection::Positions => self.project_positions(ps, s, &p1_plan, &body)?,
-        };
-        Ok(CoupledPlan { plan, p1: MipSolution { x: Vec::new(), ..sol }, variables, binaries, constraints, projection: s.projection, forces, moment_residual, projected_residual, refinements: 0 })
+        let p1 = MipSolution { x: Vec::new(), ..sol };
+        Ok(CoupledPlan { plan, p1, variables, binaries, constraints, projection: Projection::Forces, forces, moment_residual, projected_residual: moment_residual, refinements: 0 })
+    }
+
+    /// P2 of the positions from P1's plan `p1` ([`CoupledProblem::project_positions`]
+    /// with its forces): the plan with the projected postures.
+    pub fn projected(&self, ps: &PostureSettings, s: &CoupledSettings, p1: &CoupledPlan) -> Result<CoupledPlan, PlannerError> {
+        let (plan, projected_residual) = self.project_positions(ps, s, &p1.plan, &p1.body_forces())?;
+        Ok(CoupledPlan { plan, projection: Projection::Positions, projected_residual, ..p1.clone() })
     }
 
     /// A first incumbent for P1: the decoupled posture plan (the posture program alone,

@@ -137,7 +137,10 @@ pub fn coupled_problem(robot: &RobotModel, scenario: &Scenario, task: &ClimbTask
         }
     };
     let order = problem.start.contacts.iter().map(|c| order.iter().position(|&l| l == c.leg).unwrap_or(0)).collect();
-    Ok(Some(Coupled { problem: CoupledProblem::new(robot, problem.clone(), order, scenario.physics.gravity, envelope), settings, envelope_source }))
+    let mut coupled = CoupledProblem::new(robot, problem.clone(), order, scenario.physics.gravity, envelope);
+    // P1's cones keep back what the force plans do for force tracking.
+    coupled.tracking = crate::stance::force_settings(scenario.stance.force_plan.as_ref(), scenario.physics.gravity).tracking;
+    Ok(Some(Coupled { problem: coupled, settings, envelope_source }))
 }
 
 /// An envelope file: TOML with `robot`, `source` and a `[[limbs]]` table per leg.
@@ -175,24 +178,27 @@ fn fit(env: &Envelope, robot: &str, legs: &[String]) -> Result<Vec<LimbEnvelope>
 }
 
 /// P1 → P2 with the projection asked for; when P2 of the positions finds none, the
-/// refinement ([`refine`]) at once.
+/// refinement ([`refine`]) from the same P1 at once.
 pub fn solve(c: &Coupled, robot: &RobotModel, ps: &PostureSettings, g: f64) -> Result<(PosturePlan, CoupledReport, CoupledPlan), planners::PlannerError> {
-    match c.problem.solve(ps, &c.settings) {
-        Ok(plan) => {
-            let report = CoupledReport::of(&plan, &c.envelope_source);
-            Ok((plan.plan.clone(), report, plan))
-        }
-        Err(e @ planners::PlannerError::Projection(_)) => {
-            // P1 again, for its plan to refine (P2 of the positions failed on it).
-            let settings = CoupledSettings { projection: Projection::Forces, ..c.settings.clone() };
-            let p1 = c.problem.solve(ps, &settings)?;
-            let mut report = CoupledReport::of(&p1, &c.envelope_source);
-            report.projection = c.settings.projection;
-            let plan = refine(c, robot, ps, &p1, &mut report, e.to_string(), g)?;
-            Ok((plan.plan.clone(), report, plan))
-        }
-        Err(e) => Err(e),
-    }
+    let started = std::time::Instant::now();
+    let p1 = c.problem.solve_p1(ps, &c.settings)?;
+    let mut report = CoupledReport::of(&p1, &c.envelope_source);
+    // P1's wall time with its first incumbent's search.
+    report.time = started.elapsed().as_secs_f64();
+    report.projection = c.settings.projection;
+    let plan = match c.settings.projection {
+        Projection::Forces => p1.clone(),
+        Projection::Positions => match c.problem.projected(ps, &c.settings, &p1) {
+            Ok(plan) => {
+                report.projected_residual = plan.projected_residual;
+                plan
+            }
+            Err(e @ planners::PlannerError::Projection(_)) => refine(c, robot, ps, &p1, &mut report, e.to_string(), g)?,
+            Err(e) => return Err(e),
+        },
+    };
+    // The state kept for a later fallback is P1's, whatever P2 made of it.
+    Ok((plan.plan.clone(), report, p1))
 }
 
 /// The accurate fallback after `failure` (P2 could not project P1's plan): P by

@@ -307,10 +307,6 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
     let learned = learned(robot, world, scenario, task, &problem, &posture_settings)?;
     let knn = learned.as_ref().map(|l| planners::strategies::Knn::new(&l.dataset));
     let mut coupled = super::coupled::coupled_problem(robot, scenario, task, &problem, &posture_settings, &order)?;
-    if let Some(c) = coupled.as_mut() {
-        // P1's cones keep back what the force plans do for force tracking.
-        c.problem.tracking = force.tracking;
-    }
     if coupled.is_some() && learned.is_some() {
         return Err(err("task.coupled", "the coupled planner and learned strategies ([task.posture] strategies) both make the postures: drop one of the two".into()));
     }
