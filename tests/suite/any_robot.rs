@@ -600,20 +600,31 @@ fn anymal_c_as_it_comes_stands_on_the_ground() {
     agrees_with_the_model(&setup, 4.0, 0.05, 0.01);
 }
 
+/// A copy of the shipped scenario `name` (with the `edits` replaced in its text) for the
+/// generated hexapod with four-joint legs, written into a scratch folder `dir`: its path.
+fn four_joint_scenario(dir: &str, name: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let dir = common::scratch(dir);
+    let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
+    let scenarios = common::root().join("worlds/scenarios");
+    let mut text = std::fs::read_to_string(scenarios.join(name))
+        .unwrap()
+        .replace("robot = \"silvia\"", &format!("robot = {:?}", robot.display().to_string()))
+        .replace("world = \"../worlds/", &format!("world = \"{}/../worlds/", scenarios.display()));
+    for (from, to) in edits {
+        assert!(text.contains(from), "{name} has no `{from}`");
+        text = text.replace(from, to);
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 #[test]
 fn a_generated_hexapod_with_four_joint_legs_climbs_between_parallel_walls() {
     // SiLVIA's climb (worlds/scenarios/climb_parallel.toml: posture plan, a force plan a
     // critical instant, the one-leg gait through the buses) with the 4-joint legs:
     // every inverse kinematics of the stance, the gait and the odometry is numerical.
-    let dir = common::scratch("hexapod4-climb");
-    let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
-    let scenarios = common::root().join("worlds/scenarios");
-    let text = std::fs::read_to_string(scenarios.join("climb_parallel.toml")).unwrap()
-        .replace("robot = \"silvia\"", &format!("robot = {:?}", robot.display().to_string()))
-        .replace("world = \"../worlds/", &format!("world = \"{}/../worlds/", scenarios.display()));
-    let path = dir.join("climb.toml");
-    std::fs::write(&path, text).unwrap();
-    let setup = Setup::load(&path).unwrap();
+    let setup = Setup::load(four_joint_scenario("hexapod4-climb", "climb_parallel.toml", &[])).unwrap();
     let r = sim::run(&setup, &sim::RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
     let c = r.climb.clone().expect("a climb reports its metrics");
     println!(
@@ -758,15 +769,7 @@ fn a_generated_hexapod_with_four_joint_legs_goes_from_the_ground_onto_the_walls(
     // its group gait through the buses) with the 4-joint legs, run to the end of the
     // transition: the planner, its torque maps and the gait's inverse kinematics are all
     // numerical here.
-    let dir = common::scratch("hexapod4-transition");
-    let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
-    let scenarios = common::root().join("worlds/scenarios");
-    let text = std::fs::read_to_string(scenarios.join("transition_walls.toml")).unwrap()
-        .replace("robot = \"silvia\"", &format!("robot = {:?}", robot.display().to_string()))
-        .replace("world = \"../worlds/", &format!("world = \"{}/../worlds/", scenarios.display()));
-    let path = dir.join("transition.toml");
-    std::fs::write(&path, text).unwrap();
-    let setup = Setup::load(&path).unwrap();
+    let setup = Setup::load(four_joint_scenario("hexapod4-transition", "transition_walls.toml", &[])).unwrap();
     let sim::tasks::TaskPlan::Climb(climb) = &setup.task else { panic!("a climb") };
     let t = climb.transition.as_ref().expect("a transition");
     let rounds = t.plan.rounds.len() - 1;
@@ -794,18 +797,8 @@ fn a_generated_hexapod_with_four_joint_legs_plans_around_frictionless_patches_wi
     // SiLVIA's coupled climb (worlds/scenarios/climb_patches.toml: P1 with every lift
     // instant's statics, the force planner as P2) with the 4-joint legs: the torque maps,
     // the limbs' boxes and the schedule's inverse kinematics are numerical. Planned only.
-    let dir = common::scratch("hexapod4-coupled");
-    let robot = hexapod(&dir, &four_joint_legs(), 0.175, &[0.0, -0.4, 1.0, 0.4]);
-    let scenarios = common::root().join("worlds/scenarios");
     // Two rounds (the second's footholds at the patches' rows), to keep the test lean.
-    let text = std::fs::read_to_string(scenarios.join("climb_patches.toml")).unwrap()
-        .replace("robot = \"silvia\"", &format!("robot = {:?}", robot.display().to_string()))
-        .replace("world = \"../worlds/", &format!("world = \"{}/../worlds/", scenarios.display()))
-        .replace("rounds = 4", "rounds = 2")
-        .replace("height = 0.45", "height = 0.25");
-    let path = dir.join("patches.toml");
-    std::fs::write(&path, text).unwrap();
-    let setup = Setup::load(&path).unwrap();
+    let setup = Setup::load(four_joint_scenario("hexapod4-coupled", "climb_patches.toml", &[("rounds = 4", "rounds = 2"), ("height = 0.45", "height = 0.25")])).unwrap();
     let sim::tasks::TaskPlan::Climb(climb) = &setup.task else { panic!("a climb") };
     let report = climb.coupled.as_ref().expect("the coupled planner made the postures");
     println!("4-joint hexapod: {}; climbs {:.3} m", report.line(), climb.plan.climb());
