@@ -285,6 +285,25 @@ impl LegKinematics {
         }
     }
 
+    /// The 3×N angular Jacobian of the chain's link after joint `upto` (all of them:
+    /// `usize::MAX`) at frames `fr`: its angular velocity `ω = Σ a_k θ̇_k` over the revolute
+    /// joints (a prismatic one turns nothing), a mimic joint's added to its master's
+    /// times its multiplier, through a linkage's actuation map as
+    /// [`Self::point_jacobian`]. A vector `v` fixed in that link moves as `ω × v`.
+    pub fn angular_jacobian(&self, fr: &LegFrames, upto: usize) -> Matrix3xX<f64> {
+        let mut jac = Matrix3xX::zeros(self.chain.dof());
+        for (s, &(c, m)) in self.coordinate_of.iter().enumerate().take(upto.saturating_add(1)) {
+            if fr.motions[s] == Motion::Revolute {
+                let mut dst = jac.column_mut(c);
+                dst += fr.joint_axes[s] * m;
+            }
+        }
+        match &fr.actuation {
+            None => jac,
+            Some(s) => jac * s,
+        }
+    }
+
     /// Forward kinematics: the foot-sphere centre in the body frame, m.
     pub fn foot_center(&self, q: &[f64]) -> Point3<f64> {
         self.frames(q).foot_center

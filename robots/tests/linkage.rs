@@ -111,6 +111,7 @@ fn check_closing(name: &str, leg: &LegKinematics, n: usize, seed: u64, gap: f64)
     let mut rng = Rng(seed);
     let (mut tried, mut done) = (0, 0);
     let (mut worst_j, mut worst_g, mut worst_ik): (f64, f64, f64) = (0.0, 0.0, 0.0);
+    let mut worst_w: f64 = 0.0;
     let g = Vector3::new(0.3, -1.1, -9.81);
     while done < n {
         tried += 1;
@@ -125,6 +126,7 @@ fn check_closing(name: &str, leg: &LegKinematics, n: usize, seed: u64, gap: f64)
         let h = 1e-6;
         let fr = leg.frames(&q);
         let j = leg.point_jacobian(&fr, &fr.foot_center, usize::MAX);
+        let w = leg.angular_jacobian(&fr, usize::MAX);
         let mut fd = DMatrix::zeros(3, q.len());
         let potential = |q: &[f64]| -> f64 { leg.mass_points(q).iter().map(|(m, c)| -m * g.dot(&c.coords)).sum() };
         let tau = leg.gravity_torque(&q, &g);
@@ -134,6 +136,12 @@ fn check_closing(name: &str, leg: &LegKinematics, n: usize, seed: u64, gap: f64)
             b[k] -= h;
             let d = (leg.foot_center(&a) - leg.foot_center(&b)) / (2.0 * h);
             fd.set_column(k, &d);
+            // The foot link's axes turn as ω × v.
+            let (ra, rb) = (leg.frames(&a).foot_link.rotation, leg.frames(&b).foot_link.rotation);
+            for v in [Vector3::x(), Vector3::y(), Vector3::z()] {
+                let dv = (ra * v - rb * v) / (2.0 * h);
+                worst_w = worst_w.max((dv - w.column(k).cross(&(fr.foot_link.rotation * v))).abs().max());
+            }
             let generalized = -(potential(&a) - potential(&b)) / (2.0 * h);
             worst_g = worst_g.max((generalized - tau[k]).abs());
         }
@@ -147,11 +155,12 @@ fn check_closing(name: &str, leg: &LegKinematics, n: usize, seed: u64, gap: f64)
         }
         done += 1;
     }
-    println!("{name}: {n} postures ({tried} drawn): Jacobian within {worst_j:.1e} m/rad of finite differences, gravity within {worst_g:.1e} N·m of the potential's gradient, IK within {worst_ik:.1e} m");
+    println!("{name}: {n} postures ({tried} drawn): Jacobian within {worst_j:.1e} m/rad of finite differences, angular {worst_w:.1e}, gravity within {worst_g:.1e} N·m of the potential's gradient, IK within {worst_ik:.1e} m");
     // Central differences with h = 1e-6 through a Newton-closed linkage (closed to 1e-12 m;
     // a linkage that keeps a gap `gap` is smooth only to about ten times it).
     let tolerance = 1e-6 + 10.0 * gap;
     assert!(worst_j < tolerance, "{name}: Jacobian off finite differences by {worst_j}");
+    assert!(worst_w < 10.0 * tolerance, "{name}: angular Jacobian off finite differences by {worst_w}");
     assert!(worst_g < tolerance, "{name}: gravity torque off the potential's gradient by {worst_g}");
     assert!(worst_ik < 1e-7, "{name}: IK missed by {worst_ik} m");
 }

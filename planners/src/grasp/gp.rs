@@ -66,23 +66,47 @@ fn standardize(s: &[f64; 4], scale: &[(f64, f64); 4]) -> [f64; 4] {
     std::array::from_fn(|k| (s[k] - scale[k].0) / scale[k].1)
 }
 
-/// Log marginal likelihood and its gradient in `(log σ_f, log ℓ, log σ_n)`, with
-/// `∂/∂θ = ½ tr((ααᵀ − (K+σ_n²I)⁻¹) ∂K/∂θ)` (Rasmussen & Williams eq 5.9).
-fn likelihood(x: &[[f64; 4]], y: &DVector<f64>, h: &Hyperparameters) -> Option<(f64, [f64; 3], Cholesky<f64, Dyn>, DVector<f64>)> {
-    let n = x.len();
+/// The kernel at one set of hyperparameters: `K_f`, the Cholesky factor of
+/// `K_f + σ_n² I`, `α = (K_f + σ_n² I)⁻¹ y` and the log marginal likelihood.
+struct Evaluation {
+    kf: DMatrix<f64>,
+    chol: Cholesky<f64, Dyn>,
+    alpha: DVector<f64>,
+    lml: f64,
+}
+
+/// The inputs' pairwise squared distances, which no hyperparameter changes: computed
+/// once a fit.
+fn distances(x: &[[f64; 4]]) -> DMatrix<f64> {
+    DMatrix::from_fn(x.len(), x.len(), |i, j| squared_distance(&x[i], &x[j]))
+}
+
+/// Log marginal likelihood at `h` (Rasmussen & Williams eq 5.8), `d2` the inputs'
+/// [`distances`]; `None` where the kernel is not positive definite.
+fn evaluate(d2: &DMatrix<f64>, y: &DVector<f64>, h: &Hyperparameters) -> Option<Evaluation> {
+    let n = y.len();
     let (sf2, l2, sn2) = (h.sigma_f * h.sigma_f, h.length * h.length, h.sigma_n * h.sigma_n);
-    let d2 = DMatrix::from_fn(n, n, |i, j| squared_distance(&x[i], &x[j]));
     let kf = d2.map(|d| sf2 * (-0.5 * d / l2).exp());
     let k = &kf + DMatrix::identity(n, n) * sn2;
     let chol = Cholesky::new(k)?;
     let alpha = chol.solve(y);
     let log_det: f64 = 2.0 * chol.l_dirty().diagonal().iter().take(n).map(|v| v.ln()).sum::<f64>();
     let lml = -0.5 * y.dot(&alpha) - 0.5 * log_det - 0.5 * n as f64 * (2.0 * std::f64::consts::PI).ln();
-    let w = &alpha * alpha.transpose() - chol.inverse();
-    // ∂K/∂log σ_f = 2 K_f, ∂K/∂log ℓ = K_f ∘ d²/ℓ², ∂K/∂log σ_n = 2 σ_n² I.
-    let trace = |m: &DMatrix<f64>| -> f64 { w.component_mul(m).sum() };
-    let grad = [0.5 * trace(&(&kf * 2.0)), 0.5 * trace(&kf.component_mul(&d2.map(|d| d / l2))), 0.5 * 2.0 * sn2 * w.trace()];
-    Some((lml, grad, chol, alpha))
+    Some(Evaluation { kf, chol, alpha, lml })
+}
+
+/// The log marginal likelihood's gradient in `(log σ_f, log ℓ, log σ_n)` at `e`, with
+/// `∂/∂θ = ½ tr((ααᵀ − (K+σ_n²I)⁻¹) ∂K/∂θ)` (Rasmussen & Williams eq 5.9). It needs
+/// the kernel's inverse, the costliest step of an evaluation, so the ascent asks for it
+/// only at the points it moves to.
+fn gradient(e: &Evaluation, d2: &DMatrix<f64>, h: &Hyperparameters) -> [f64; 3] {
+    let (l2, sn2) = (h.length * h.length, h.sigma_n * h.sigma_n);
+    let w = &e.alpha * e.alpha.transpose() - e.chol.inverse();
+    // ∂K/∂log σ_f = 2 K_f, ∂K/∂log ℓ = K_f ∘ d²/ℓ², ∂K/∂log σ_n = 2 σ_n² I; each trace
+    // `tr(W ∂K) = Σ w_ij ∂K_ij` summed in storage order.
+    let signal = w.iter().zip(e.kf.iter()).fold(0.0, |acc, (w, k)| acc + w * (k * 2.0));
+    let length = w.iter().zip(e.kf.iter().zip(d2.iter())).fold(0.0, |acc, (w, (k, d))| acc + w * (k * (d / l2)));
+    [0.5 * signal, 0.5 * length, 0.5 * 2.0 * sn2 * w.trace()]
 }
 
 impl ShearGp {
@@ -104,9 +128,10 @@ impl ShearGp {
         // Starts: the signal at the data's spread, length scales short to long, the noise
         // a tenth and a hundredth of the spread.
         let mut best: Option<(f64, [f64; 3])> = None;
+        let d2 = distances(&inputs);
         for (length, noise) in [(0.5, 0.1), (1.0, 0.1), (2.0, 0.1), (1.0, 0.01)] {
             let start = [spread.ln(), f64::ln(length), (noise * spread).ln()];
-            if let Some((lml, theta)) = ascend(&inputs, &y, start) {
+            if let Some((lml, theta)) = ascend(&d2, &y, start) {
                 if best.is_none_or(|(b, _)| lml > b) {
                     best = Some((lml, theta));
                 }
@@ -114,7 +139,7 @@ impl ShearGp {
         }
         let (_, theta) = best.ok_or(GpError::NotPositiveDefinite(spread, 1.0, 0.1 * spread))?;
         let hyper = Hyperparameters { sigma_f: theta[0].exp(), length: theta[1].exp(), sigma_n: theta[2].exp() };
-        let (log_likelihood, _, chol, alpha) = likelihood(&inputs, &y, &hyper).ok_or(GpError::NotPositiveDefinite(hyper.sigma_f, hyper.length, hyper.sigma_n))?;
+        let Evaluation { chol, alpha, lml: log_likelihood, .. } = evaluate(&distances(&inputs), &y, &hyper).ok_or(GpError::NotPositiveDefinite(hyper.sigma_f, hyper.length, hyper.sigma_n))?;
         let data_range = super::state::data_range(samples);
         Ok(ShearGp { hyper, scale, mean_shear, data_range, inputs, targets: y, alpha, chol, log_likelihood })
     }
@@ -122,12 +147,13 @@ impl ShearGp {
     /// The log marginal likelihood of the training data at other hyperparameters (the
     /// fitted ones maximise it).
     pub fn log_likelihood_at(&self, h: &Hyperparameters) -> Option<f64> {
-        likelihood(&self.inputs, &self.targets, h).map(|r| r.0)
+        evaluate(&distances(&self.inputs), &self.targets, h).map(|e| e.lml)
     }
 
     /// The gradient of the log marginal likelihood in `(log σ_f, log ℓ, log σ_n)` at `h`.
     pub fn log_likelihood_gradient_at(&self, h: &Hyperparameters) -> Option<[f64; 3]> {
-        likelihood(&self.inputs, &self.targets, h).map(|r| r.1)
+        let d2 = distances(&self.inputs);
+        evaluate(&d2, &self.targets, h).map(|e| gradient(&e, &d2, h))
     }
 
     /// The predictive mean (eq 3.5) and variance (eq 3.6) of the shear adhesion at state
@@ -159,10 +185,11 @@ impl ShearGp {
 /// Gradient ascent on `θ = (log σ_f, log ℓ, log σ_n)` from `start` with a backtracking
 /// step: stops when a step gains under 1e-9 or after 300 steps. `None` if the kernel is
 /// not positive definite at the start.
-fn ascend(x: &[[f64; 4]], y: &DVector<f64>, start: [f64; 3]) -> Option<(f64, [f64; 3])> {
-    let at = |t: &[f64; 3]| likelihood(x, y, &Hyperparameters { sigma_f: t[0].exp(), length: t[1].exp(), sigma_n: t[2].exp() }).map(|r| (r.0, r.1));
+fn ascend(d2: &DMatrix<f64>, y: &DVector<f64>, start: [f64; 3]) -> Option<(f64, [f64; 3])> {
+    let hyper = |t: &[f64; 3]| Hyperparameters { sigma_f: t[0].exp(), length: t[1].exp(), sigma_n: t[2].exp() };
     let mut theta = start;
-    let (mut lml, mut grad) = at(&theta)?;
+    let first = evaluate(d2, y, &hyper(&theta))?;
+    let (mut lml, mut grad) = (first.lml, gradient(&first, d2, &hyper(&theta)));
     let mut step = 0.1;
     for _ in 0..300 {
         let norm = grad.iter().map(|g| g * g).sum::<f64>().sqrt();
@@ -172,9 +199,9 @@ fn ascend(x: &[[f64; 4]], y: &DVector<f64>, start: [f64; 3]) -> Option<(f64, [f6
         let mut moved = false;
         while step > 1e-10 {
             let next: [f64; 3] = std::array::from_fn(|k| (theta[k] + step * grad[k] / norm).clamp(-12.0, 12.0));
-            if let Some((l, g)) = at(&next).filter(|(l, _)| *l > lml) {
-                let gain = l - lml;
-                (theta, lml, grad) = (next, l, g);
+            if let Some(e) = evaluate(d2, y, &hyper(&next)).filter(|e| e.lml > lml) {
+                let gain = e.lml - lml;
+                (theta, lml, grad) = (next, e.lml, gradient(&e, d2, &hyper(&next)));
                 step *= 2.0;
                 moved = gain > 1e-9;
                 break;
