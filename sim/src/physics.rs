@@ -756,6 +756,37 @@ mod tests {
         assert!((d - 0.01).abs() < 1e-5, "{d}");
     }
 
+    /// A tube's faces: each face's collider has the face on its surface (the middle 1 cm
+    /// into the shaft is 1 cm away, and 1 cm behind the face inside the collider), and
+    /// the points 1 cm into the shaft from every face are free of every wall.
+    #[test]
+    fn a_tubes_colliders_are_its_faces() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../worlds/worlds/tube.toml");
+        let world = World::load(&path).unwrap();
+        let robot = RobotModel::load(robots::find_robot("silvia", std::path::Path::new(".")).unwrap()).unwrap();
+        let q = vec![0.0; robot.joints.len()];
+        let physics = Physics::new(&robot, &world, &PhysicsSettings::default(), &Isometry3::translation(0.0, 0.0, 2.5), &q, BuildOptions::default()).unwrap();
+        let surfaces: Vec<_> = world.contact_surfaces().into_iter().filter(|s| s.name.starts_with("shaft/")).collect();
+        assert_eq!(surfaces.len(), 8);
+        let walls: Vec<_> = physics.colliders.iter().filter_map(|(_, c)| match Touchable::decode(c.user_data) {
+            Some(Touchable::Wall(i)) => Some((i, c)),
+            _ => None,
+        }).collect();
+        assert_eq!(walls.len(), 8);
+        for s in &surfaces {
+            let i = world.wall_index(&s.name).unwrap();
+            let c = walls.iter().find(|(k, _)| *k == i).unwrap().1;
+            assert!((c.friction() as f64 - 1.0).abs() < 1e-6);
+            let middle = s.polygon.iter().fold(Vector3::zeros(), |a, p| a + p.coords) / s.polygon.len() as f64;
+            let d = c.shape().distance_to_point(c.position(), to_glam(&(middle + s.normal * 0.01)), true);
+            assert!((d - 0.01).abs() < 1e-5, "{}: {d}", s.name);
+            assert!(c.shape().contains_point(c.position(), to_glam(&(middle - s.normal * 0.01))), "{}", s.name);
+            for (_, other) in &walls {
+                assert!(!other.shape().contains_point(other.position(), to_glam(&(middle + s.normal * 0.01))), "{}: inside another face's wall", s.name);
+            }
+        }
+    }
+
     /// A turned hold's collider: its grasp face lies on the box's surface (every corner,
     /// and the middle 1 cm out is 1 cm away), and it carries the hold's friction.
     #[test]

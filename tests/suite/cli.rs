@@ -376,6 +376,23 @@ fn a_hold_off_its_wall_is_exit_2_naming_the_world_and_the_hold() {
     assert!(e.contains("holds.toml") && e.contains("holds[0] (far).u/v") && e.contains("outside wall `left`"), "{e}");
 }
 
+/// A tube whose cross-section folds in (its walls would stand in the shaft) is exit 2
+/// naming the world file, the tube and the corner.
+#[test]
+fn a_tube_that_folds_in_is_exit_2_naming_the_world_and_the_corner() {
+    let dir = common::scratch("cli-tube");
+    let world = dir.join("folded.toml");
+    let base = std::fs::read_to_string(common::root().join("worlds/worlds/tube.toml")).unwrap();
+    std::fs::write(&world, base.replace("[0.15, 0.615],", "[0.15, 0.3],")).unwrap();
+    let scenario = std::fs::read_to_string(common::root().join("worlds/scenarios/climb_tube.toml")).unwrap().replace("world = \"../worlds/tube.toml\"", &format!("world = \"{}\"", world.display()));
+    let path = dir.join("tube.toml");
+    std::fs::write(&path, scenario).unwrap();
+    let o = chimney(&["plan", path.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(e.contains("folded.toml") && e.contains("tubes[0] (shaft).corners") && e.contains("not convex at corner 2"), "{e}");
+}
+
 /// Output into a pipe nobody reads (`chimney plan … | head -1` once head has gone) ends
 /// the process quietly, not with a panic on the broken pipe.
 #[cfg(unix)]

@@ -82,6 +82,59 @@ fn silvia_climbs_around_the_frictionless_patches_with_the_coupled_planner() {
     assert!(c.simulated_s_mu >= 1.5, "{}", c.simulated_s_mu);
 }
 
+/// Inside a closed shaft of eight planar faces at different angles (worlds/worlds/tube.toml,
+/// Fig 5.12 bottom left), the coupled planner braces each foot on a face of its own and
+/// SiLVIA climbs half a metre through the bus, every foot ending on its planned face.
+#[test]
+fn silvia_climbs_half_a_metre_inside_a_shaft_of_eight_faces() {
+    let setup = Setup::load(common::root().join("worlds/scenarios/climb_tube.toml")).unwrap();
+    let sim::tasks::TaskPlan::Climb(climb) = &setup.task else { panic!("a climb") };
+    let report = climb.coupled.clone().expect("the coupled planner made the postures");
+    assert!(report.proven, "{report:?}");
+    let plan = &climb.plan;
+    let last = plan.rounds.last().unwrap();
+    let faces: Vec<&str> = last.regions.iter().map(|&r| plan.region_names[r].as_str()).collect();
+    // Six faces, one a foot, turned 0-13° about z from each other.
+    let mut distinct = faces.clone();
+    distinct.sort();
+    distinct.dedup();
+    assert!(distinct.len() == 6 && faces.iter().all(|f| f.starts_with("shaft/")), "{faces:?}");
+    let normals: Vec<nalgebra::Vector3<f64>> = faces.iter().map(|f| setup.world.walls[setup.world.wall_index(f).unwrap()].face().unwrap().normal).collect();
+    let mut angles: Vec<f64> = normals.iter().map(|n| n.y.abs().acos().to_degrees()).collect();
+    angles.sort_by(f64::total_cmp);
+    angles.dedup_by(|a, b| (*a - *b).abs() < 1.0);
+    assert!(angles.len() >= 4, "the faces' angles to the walls' line {angles:?}");
+    let r = sim::run(&setup, &sim::RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
+    let c = r.climb.clone().unwrap();
+    println!(
+        "tube: climbed {:.3} m of {:.3} in {}/{} rounds on {faces:?}; slip {:.2} mm; forces median {:.1} % p90 {:.1} %; S_mu {:.2}/{:.2}; {}",
+        c.height_climbed,
+        c.planned_climb,
+        c.rounds_done,
+        c.rounds_planned,
+        c.max_slip * 1e3,
+        c.force_error_median * 100.0,
+        c.force_error_p90 * 100.0,
+        c.planned_s_mu,
+        c.simulated_s_mu,
+        report.line()
+    );
+    assert!(r.outcome.success, "{}", r.outcome.reason);
+    // Measured: 0.580 m of 0.566 planned, slip 0.39 mm, forces 1.5 % / 4.7 %, S_mu 1.76.
+    assert!(c.height_climbed >= 0.5 && (c.height_climbed - c.planned_climb).abs() < 0.03, "{:.3} of {:.3}", c.height_climbed, c.planned_climb);
+    assert_eq!(c.rounds_done, 6);
+    assert!(c.max_slip <= 0.002, "slip {:.2} mm", c.max_slip * 1e3);
+    assert!(c.force_error_median <= 0.04 && c.force_error_p90 <= 0.10, "{:.3} / {:.3}", c.force_error_median, c.force_error_p90);
+    assert!(c.simulated_s_mu >= 1.5, "{}", c.simulated_s_mu);
+    // Each foot ends pressed on its planned face, the contact's normal that face's.
+    for ((foot, face), n) in r.feet.iter().zip(&faces).zip(&normals) {
+        let wall = setup.world.wall_index(face).unwrap();
+        let fc = &foot.final_contact;
+        assert_eq!(fc.touching, Some(sim::physics::Touchable::Wall(wall)), "{}: on {face}?", foot.leg);
+        assert!((nalgebra::Vector3::from(fc.normal) - n).norm() < 1e-3 && fc.normal_force > 15.0, "{}: {fc:?} on {face}", foot.leg);
+    }
+}
+
 #[test]
 fn the_refinement_closes_the_moments_p1_relaxed_where_keeping_its_forces_cannot() {
     // Parallel walls, no patches: P1 is one convex program (no binaries).

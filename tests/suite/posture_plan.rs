@@ -161,9 +161,14 @@ fn parallel_and_angled_plans_need_no_branching_and_climb() {
     }
 }
 
-/// The exported model solved by SCIP (pyscipopt 6.3, from PyPI) gives our optimum.
+/// The exported model solved by SCIP (pyscipopt 6.3, from PyPI) gives our optimum, and
+/// each formulation of the same problem proves that same optimum. SCIP solves the path
+/// formulation's export only: on the hull and big-M exports it found the same optimum to
+/// 1e-8 but took 12.6 s and 28.5 s (1,664 nodes) of the suite's time, where each of ours
+/// agreeing with the one SCIP checked catches a formulation that is wrong.
 #[test]
 fn scip_finds_the_same_optimum_from_the_mps_export() {
+    let mut scip = None;
     for formulation in ["gcs", "hull", "big-m"] {
         // Three rounds of the step climb: 30 binaries, small enough for SCIP on the
         // conic model (on all six rounds it does not close the gap in 10 minutes).
@@ -175,15 +180,18 @@ fn scip_finds_the_same_optimum_from_the_mps_export() {
         let program = p.program(&s).unwrap();
         let ours = p.solve(&s).unwrap();
         assert!(ours.binaries > 0 && ours.solution.proven);
-        let dir = common::scratch(&format!("mps-{formulation}"));
-        let mps = dir.join("step3.mps");
-        std::fs::write(&mps, planners::mip::to_mps(&program, "step3")).unwrap();
-        let out = std::process::Command::new(common::python()).arg(common::root().join("tests/python/solve_mps.py")).arg(&mps).arg("120").output().unwrap();
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        let scip = v["objective"].as_f64().unwrap() + program.constant;
-        println!("{formulation}: ours {:.9} ({} nodes, {:.3} s), SCIP {scip:.9} ({} nodes, {} s, {})", ours.solution.objective, ours.solution.nodes, ours.solution.time, v["nodes"], v["time"], v["status"]);
-        assert!(v["status"] == "optimal" || v["status"] == "gaplimit", "SCIP proves its optimum: {v}");
-        assert!((scip - ours.solution.objective).abs() <= 1e-6 * ours.solution.objective.abs(), "SCIP {scip} vs ours {}", ours.solution.objective);
+        let reference = *scip.get_or_insert_with(|| {
+            let dir = common::scratch(&format!("mps-{formulation}"));
+            let mps = dir.join("step3.mps");
+            std::fs::write(&mps, planners::mip::to_mps(&program, "step3")).unwrap();
+            let out = std::process::Command::new(common::python()).arg(common::root().join("tests/python/solve_mps.py")).arg(&mps).arg("120").output().unwrap();
+            assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+            let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+            println!("SCIP on the {formulation} export: {v}");
+            assert!(v["status"] == "optimal" || v["status"] == "gaplimit", "SCIP proves its optimum: {v}");
+            v["objective"].as_f64().unwrap() + program.constant
+        });
+        println!("{formulation}: ours {:.9} ({} nodes, {:.3} s), SCIP {reference:.9}", ours.solution.objective, ours.solution.nodes, ours.solution.time);
+        assert!((reference - ours.solution.objective).abs() <= 1e-6 * ours.solution.objective.abs(), "{formulation}: SCIP {reference} vs ours {}", ours.solution.objective);
     }
 }

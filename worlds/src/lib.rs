@@ -1,6 +1,6 @@
 //! Where the robot is and what it must do.
 //!
-//! A [`World`] (ground, walls, steps, obstacles, friction patches, holds) is the one source of
+//! A [`World`] (ground, walls, tubes, steps, obstacles, friction patches, holds) is the one source of
 //! world geometry: the simulator builds its colliders from it and the planners take
 //! their contact regions from [`World::contact_surfaces`]. A [`Scenario`] names a
 //! robot and a world, an initial stance, a task, a duration and success criteria.
@@ -16,6 +16,7 @@ mod rng;
 mod scenario;
 mod surfaces;
 mod sweep;
+mod tube;
 mod world;
 
 pub use error::WorldError;
@@ -25,6 +26,7 @@ pub use rng::SplitMix64;
 pub use scenario::{BusConfig, ClimbTask, ControllerSettings, Faults, FootPlacement, ForcePlanSpec, GraspSettings, PayloadSpec, Placement, FrictionDrop, OnServoFault, PhysicsSettings, Articulation, Scenario, ServoFault, ServoFaultKind, Stance, SuccessCriteria, Task, TransitionGoal, TransitionTask};
 pub use surfaces::{ContactSurface, SurfaceKind};
 pub use sweep::{ParamRange, RandomSampling, Sweep, SweepMode, SweepParams, SweepPoint};
+pub use tube::Tube;
 pub use world::{Chimney, Ground, Obstacle, FrictionPatch, Step, Wall, WallShape, World};
 
 /// Reads a TOML file into `T`, naming the file in every error.

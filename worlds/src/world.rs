@@ -17,6 +17,10 @@ pub struct World {
     pub chimney: Option<Chimney>,
     #[serde(default)]
     pub walls: Vec<Wall>,
+    /// Closed shafts of planar faces ([`crate::Tube`]); each face expanded into a wall
+    /// named `<tube>/<k>` on load.
+    #[serde(default)]
+    pub tubes: Vec<crate::Tube>,
     /// Boxes standing out of a wall.
     #[serde(default)]
     pub steps: Vec<Step>,
@@ -75,7 +79,7 @@ pub enum WallShape {
 }
 
 /// A wall, described by its contact face.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Wall {
     pub name: String,
@@ -186,6 +190,16 @@ impl World {
                 });
             }
             self.chimney = Some(c);
+        }
+        for (i, tube) in self.tubes.iter().enumerate() {
+            for wall in tube.walls(path, i)? {
+                // Expanding a world twice (a sweep rebuilds its walls) finds its own faces.
+                match self.walls.iter().find(|w| w.name == wall.name) {
+                    Some(w) if *w == wall => {}
+                    Some(_) => return Err(WorldError::invalid(path, format!("tubes[{i}] ({}).name", tube.name), format!("a wall named `{}` is also listed in [[walls]]", wall.name))),
+                    None => self.walls.push(wall),
+                }
+            }
         }
         self.validate(path)?;
         self.expand_and_validate_holds(path)
