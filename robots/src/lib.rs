@@ -15,6 +15,7 @@ pub mod gripper;
 mod description;
 mod error;
 pub mod fuzzing;
+pub mod generated;
 mod kinematics;
 pub mod linkage;
 mod model;
