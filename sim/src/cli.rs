@@ -547,13 +547,14 @@ fn print_summary(r: &RunResult, wall: f64) {
     if let Some(c) = &r.climb {
         let sol = &c.posture_solution;
         println!(
-            "climb: {:.3} m of {:.3} m planned, {}/{} rounds at {:.2} m/min; max slip {:.2} mm; peak torque {:.0} % of the limit",
+            "climb: {:.3} m of {:.3} m planned, {}/{} rounds at {:.2} m/min; max slip {:.2} mm; feet at most {:.1} mm off their footholds; peak torque {:.0} % of the limit",
             c.height_climbed,
             c.planned_climb,
             c.rounds_done,
             c.rounds_planned,
             c.speed,
             c.max_slip * 1e3,
+            c.max_placement_error * 1e3,
             c.peak_torque_ratio * 100.0
         );
         println!(

@@ -100,3 +100,50 @@ fn a_bad_climb_task_names_its_field() {
         assert!(e.contains("bad.toml") && e.contains(field), "{field}: {e}");
     }
 }
+
+/// A μ = 0.15 patch on the left wall over LM's natural path (worlds/worlds/low_mu_patch.toml:
+/// u −0.12..0.12 m, v 0.55..1.30 m; issue #17, "tried as a new user would"), LM's stance
+/// beside it: the posture plan keeps every foothold at least its regions' margin (3 cm)
+/// off the patch, the simulated feet stand nearer their footholds than that at every
+/// critical instant (measured: 13.7 mm at most, most of it the feet rolling as the legs'
+/// springs give), and SiLVIA climbs.
+#[test]
+fn climbs_beside_a_low_friction_patch_its_feet_nearer_their_footholds_than_the_margin() {
+    let setup = Setup::load(common::root().join("worlds/scenarios/climb_low_mu_patch.toml")).unwrap();
+    let sim::tasks::TaskPlan::Climb(plan) = &setup.task else { panic!("a climb") };
+    let margin = planners::posture::PostureSettings::default().margin;
+    let (world, patch) = (&setup.world, &setup.world.patches[0]);
+    assert_eq!((patch.wall.as_str(), patch.mu), ("left", 0.15));
+    let face = world.walls[world.wall_index("left").unwrap()].face().unwrap();
+    let mut nearest = f64::INFINITY;
+    for round in &plan.plan.rounds {
+        for (foot, &r) in round.feet.iter().zip(&round.regions) {
+            if plan.plan.region_names[r].starts_with("left") {
+                let (u, v, _) = face.coordinates(&nalgebra::Point3::from(*foot));
+                let du = (patch.u[0] - u).max(u - patch.u[1]).max(0.0);
+                let dv = (patch.v[0] - v).max(v - patch.v[1]).max(0.0);
+                nearest = nearest.min(du.hypot(dv));
+            }
+        }
+    }
+    let r = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
+    let c = r.climb.clone().unwrap();
+    println!(
+        "low-mu patch: nearest foothold {:.1} mm off the patch (margin {:.0} mm); feet at most {:.1} mm off their footholds; climbed {:.3} m of {:.3}; slip {:.2} mm; S_mu {:.2}/{:.2}",
+        nearest * 1e3,
+        margin * 1e3,
+        c.max_placement_error * 1e3,
+        c.height_climbed,
+        c.planned_climb,
+        c.max_slip * 1e3,
+        c.planned_s_mu,
+        c.simulated_s_mu
+    );
+    assert!(nearest >= margin - 1e-6, "a foothold {:.1} mm off the patch", nearest * 1e3);
+    assert!(c.max_placement_error > 0.0 && c.max_placement_error < margin, "feet {:.1} mm off their footholds", c.max_placement_error * 1e3);
+    assert!(r.outcome.success, "{}", r.outcome.reason);
+    // Measured: 0.578 m of 0.566, slip 1.44 mm, simulated S_mu 1.74.
+    assert!(c.height_climbed >= 0.5 && c.rounds_done == c.rounds_planned, "{:.3} m", c.height_climbed);
+    assert!(c.max_slip <= 0.002, "slip {:.2} mm", c.max_slip * 1e3);
+    assert!(c.simulated_s_mu >= 1.5, "{}", c.simulated_s_mu);
+}

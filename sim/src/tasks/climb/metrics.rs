@@ -15,6 +15,10 @@ pub struct InstantRecord {
     pub simulated: Vec<[f64; 3]>,
     /// Per foot `|f_sim − f_plan| / |f_plan|`.
     pub errors: Vec<f64>,
+    /// Per foot, how far it stands from its planned foothold along its surface, m: the
+    /// foot centre's offset from the planned contact point less its part along the
+    /// normal (the foot's radius and how far it presses in).
+    pub placement: Vec<f64>,
     /// Planned and simulated friction safety factor `min μ f_n / |f_t|` over its feet (a
     /// grasp's margin is its utilization instead: its feet are left out of the simulated one).
     pub planned_s_mu: f64,
@@ -32,6 +36,10 @@ pub struct ClimbMetrics {
     pub rounds_done: usize,
     /// Largest slide of any foot on its wall while it held, m.
     pub max_slip: f64,
+    /// Largest distance of any foot from its planned foothold along its surface at any
+    /// measured instant, m ([`InstantRecord::placement`]): where feet land and slide to,
+    /// against the margin the posture planner keeps from each region's edges.
+    pub max_placement_error: f64,
     /// Largest |demand| / τ_max of any joint.
     pub peak_torque_ratio: f64,
     /// Lowest planned safety factors over every critical instant, and the simulated ones:

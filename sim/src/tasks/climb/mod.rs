@@ -98,6 +98,7 @@ impl<'a> Climb<'a> {
             rounds_planned,
             rounds_done,
             max_slip: monitor.feet.iter().map(|f| f.max_slip).fold(0.0, f64::max),
+            max_placement_error: self.instants.iter().flat_map(|i| i.placement.iter().copied()).fold(0.0, f64::max),
             peak_torque_ratio: peak,
             planned_s_tau,
             planned_s_mu,
@@ -233,12 +234,14 @@ impl Task for Climb<'_> {
             self.next_phase += 1;
             let Some(i) = p.instant else { continue };
             let inst = &schedule.instants[i];
-            let (mut planned, mut simulated, mut errors) = (vec![], vec![], vec![]);
+            let (mut planned, mut simulated, mut errors, mut placement) = (vec![], vec![], vec![], vec![]);
             let mut s_mu = f64::INFINITY;
             for (ci, contact) in inst.posture.contacts.iter().enumerate() {
                 let fp = inst.plan.forces[ci];
                 let f = feet[contact.leg].0.force();
                 errors.push((f - fp).norm() / fp.norm().max(1e-9));
+                let off = feet[contact.leg].1 - contact.point;
+                placement.push((off - contact.normal * off.dot(&contact.normal)).norm());
                 planned.push(fp.into());
                 simulated.push(f.into());
                 if contact.adhesion == 0.0 && contact.pull_off == 0.0 {
@@ -253,6 +256,7 @@ impl Task for Climb<'_> {
                 planned,
                 simulated,
                 errors,
+                placement,
                 planned_s_mu: inst.plan.s_mu,
                 simulated_s_mu: s_mu,
                 planned_s_tau: inst.plan.s_tau,
