@@ -15,6 +15,9 @@
 use sim::{Run, Setup};
 use std::time::Instant;
 
+/// How far into a climb's gait its own-work share is measured, s of simulated time.
+const CLIMB_INTO: f64 = 5.0;
+
 struct Measured {
     full_steps_per_s: f64,
     physics_steps_per_s: f64,
@@ -124,6 +127,28 @@ fn main() {
             "  {name:<26} {joints:2} servos: robot {:7.0} steps/s ({:?} coordinates), limbs {:7.0} steps/s ({:?}): {:.2}x",
             row[0].0.physics_steps_per_s, row[0].1, row[1].0.physics_steps_per_s, row[1].1, row[1].0.physics_steps_per_s / row[0].0.physics_steps_per_s
         );
+    }
+    // chimney's own work while climbing (the controller's inverse kinematics every bus
+    // cycle, odometry, the bus, sensing, the monitor, the task's bookkeeping) against
+    // physics alone, a stretch of each climb's gait after its first round has begun.
+    println!("chimney's own per-step work while climbing ({} steps each, after {:.0} s of the gait):", steps / 2, CLIMB_INTO);
+    for file in ["climb_parallel.toml", "scaler_climb.toml"] {
+        let s = Setup::load(format!("{scenarios_dir}/{file}")).unwrap();
+        let mut run = Run::new(&s, Default::default()).unwrap();
+        while run.physics().time < s.scenario.settle_time() + CLIMB_INTO {
+            run.step();
+        }
+        let t0 = Instant::now();
+        for _ in 0..steps / 2 {
+            run.step();
+        }
+        let full = (steps / 2) as f64 / t0.elapsed().as_secs_f64();
+        let t0 = Instant::now();
+        for _ in 0..steps / 2 {
+            run.physics_mut().step(1.0);
+        }
+        let physics = (steps / 2) as f64 / t0.elapsed().as_secs_f64();
+        println!("  {file:<22} full loop {full:7.0} steps/s, physics only {physics:7.0}: own work {:.1} % of the physics (target < 10 %)", (physics / full - 1.0) * 100.0);
     }
     println!("  speed-up over baseline: {:.2}x", ours.full_steps_per_s / base.full_steps_per_s);
     println!("  target: >= 10x real time -> {}", if ours.full_steps_per_s * dt >= 10.0 { "met" } else { "NOT met" });
