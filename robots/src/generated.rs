@@ -52,6 +52,19 @@ pub fn four_joint_leg() -> Vec<LegJoint> {
     ]
 }
 
+/// SiLVIA's coxa, femur and tibia (the foot 0.2 m beyond the tibia's joint) then a wrist
+/// of roll, pitch and yaw at the tibia's end: six joints, the foot 0.12 m beyond the
+/// last; a gripper limb's shape.
+pub fn six_joint_leg() -> Vec<LegJoint> {
+    let mut joints = four_joint_leg();
+    joints.truncate(3);
+    joints[2].offset = 0.195;
+    joints.push(LegJoint { name: "wrist_roll", slide: false, axis: [1.0, 0.0, 0.0], offset: 0.2, limits: [-1.5, 1.5], mass: 0.05, com: 0.0 });
+    joints.push(LegJoint { name: "wrist_pitch", slide: false, axis: [0.0, 1.0, 0.0], offset: 0.0, limits: [-1.5, 1.5], mass: 0.05, com: 0.0 });
+    joints.push(LegJoint { name: "wrist_yaw", slide: false, axis: [0.0, 0.0, 1.0], offset: 0.0, limits: [-1.5, 1.5], mass: 0.1, com: 0.05 });
+    joints
+}
+
 /// A hexapod shaped as SiLVIA (body 3.7 kg, [`SILVIA_HIPS`]), its legs the chain
 /// `joints`, the foot sphere (radius 15 mm) `foot` beyond the last joint, each joint a
 /// pair of MX-106 at P gain 850. Writes `robot.toml` and `robot.urdf` into `dir` and

@@ -5,6 +5,11 @@
 //! - The wall time of each simulated climb, and its real-time factor, in each
 //!   articulation (one multibody for the robot, one per leg; issue 19: >= 10x).
 //!
+//! - The obstacle plan's exported model (MPS) solved by SCIP in the same run, for an
+//!   outside reference (issue 18), where `CHIMNEY_PYTHON` names a Python with pyscipopt
+//!   (`.ci/run` installs one in ~/.cache/chimney/venv); `-- --scip-limit S` sets its time
+//!   limit (default 300 s).
+//!
 //! Run: `cargo bench -p sim --bench climb` (`-- plan` for the planning part only).
 
 use sim::{run, Loaded, RunOptions, Setup};
@@ -77,6 +82,7 @@ fn main() {
             sol.time / 0.1
         );
     }
+    scip_on_the_obstacle(sol.objective, *posture);
     for name in ["climb_parallel.toml", "climb_step.toml", "climb_angled.toml"] {
         let (posture, whole, p) = plan(name);
         println!("{name}: posture plan {:.3} s ({} binaries, {} nodes, gap {:.1e}), whole plan {whole:.3} s", posture, p.plan.binaries, p.plan.solution.nodes, p.plan.solution.gap);
@@ -108,4 +114,40 @@ fn main() {
         }
         println!("  limbs / robot: {:.2}x; target >= 10x real time: {}", factors[1] / factors[0], if factors.iter().any(|&f| f >= 10.0) { "met" } else { "NOT met" });
     }
+}
+
+/// SCIP on the obstacle posture plan's MPS export (the path formulation, as the plan
+/// above): its status, optimum, bound and time against ours (`objective`, `time` s).
+fn scip_on_the_obstacle(objective: f64, time: f64) {
+    let args: Vec<String> = std::env::args().collect();
+    let limit: f64 = args.iter().position(|a| a == "--scip-limit").and_then(|i| args.get(i + 1)).and_then(|v| v.parse().ok()).unwrap_or(300.0);
+    let Ok(python) = std::env::var("CHIMNEY_PYTHON") else {
+        println!("SCIP on the obstacle model: skipped (set CHIMNEY_PYTHON to a Python with pyscipopt)");
+        return;
+    };
+    let setup = scenario("climb_obstacle.toml");
+    let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
+    let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
+    let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, &stance, &[]).unwrap();
+    let program = problem.program(&settings).unwrap();
+    let mps = std::env::temp_dir().join(format!("chimney-obstacle-{}.mps", std::process::id()));
+    std::fs::write(&mps, planners::mip::to_mps(&program, "obstacle")).unwrap();
+    let script = format!("{}/../tests/python/solve_mps.py", env!("CARGO_MANIFEST_DIR"));
+    let out = std::process::Command::new(python).arg(script).arg(&mps).arg(limit.to_string()).output().unwrap();
+    let _ = std::fs::remove_file(&mps);
+    if !out.status.success() {
+        println!("SCIP on the obstacle model: failed: {}", String::from_utf8_lossy(&out.stderr));
+        return;
+    }
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (obj, bound) = (v["objective"].as_f64().unwrap_or(f64::NAN) + program.constant, v["bound"].as_f64().unwrap_or(f64::NAN) + program.constant);
+    println!(
+        "SCIP on the obstacle model ({} s limit): {}, objective {obj:.6} (ours {objective:.6}), bound {bound:.6}, gap {:.1e}, {} nodes, {:.1} s -> {:.0}x our {time:.2} s",
+        limit,
+        v["status"],
+        (obj - bound).abs() / obj.abs().max(1e-12),
+        v["nodes"],
+        v["time"].as_f64().unwrap_or(f64::NAN),
+        v["time"].as_f64().unwrap_or(f64::NAN) / time
+    );
 }

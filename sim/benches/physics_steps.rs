@@ -158,12 +158,6 @@ fn main() {
 /// wrist of roll, pitch and yaw after its tibia (six joints, 36), with their feet beyond
 /// the last joint (m) and postures, as tests/suite/any_robot.rs builds them.
 fn generated_legs() -> Vec<(&'static str, Vec<robots::generated::LegJoint>, f64, Vec<f64>)> {
-    use robots::generated::{four_joint_leg, LegJoint};
-    let mut six = four_joint_leg();
-    six.truncate(3);
-    six[2].offset = 0.195;
-    six.push(LegJoint { name: "wrist_roll", slide: false, axis: [1.0, 0.0, 0.0], offset: 0.2, limits: [-1.5, 1.5], mass: 0.05, com: 0.0 });
-    six.push(LegJoint { name: "wrist_pitch", slide: false, axis: [0.0, 1.0, 0.0], offset: 0.0, limits: [-1.5, 1.5], mass: 0.05, com: 0.0 });
-    six.push(LegJoint { name: "wrist_yaw", slide: false, axis: [0.0, 0.0, 1.0], offset: 0.0, limits: [-1.5, 1.5], mass: 0.1, com: 0.05 });
-    vec![("generated, 4-joint legs", four_joint_leg(), 0.175, vec![0.0, -0.4, 1.0, 0.4]), ("generated, 6-joint legs", six, 0.12, vec![0.0, -0.4, 1.0, 0.0, -0.6, 0.0])]
+    use robots::generated::{four_joint_leg, six_joint_leg};
+    vec![("generated, 4-joint legs", four_joint_leg(), 0.175, vec![0.0, -0.4, 1.0, 0.4]), ("generated, 6-joint legs", six_joint_leg(), 0.12, vec![0.0, -0.4, 1.0, 0.0, -0.6, 0.0])]
 }

@@ -602,13 +602,7 @@ fn a_generated_quadruped_on_paired_xm430s_stands_with_a_payload_through_the_buse
 /// tibia) and, on LF, a gripper: a sliding finger on its last link (a law actuator on
 /// the bus), pressing along that link's x.
 fn hexapod_with_a_gripper(dir: &Path) -> PathBuf {
-    let mut joints = four_joint_legs();
-    joints.truncate(3);
-    joints[2].offset = 0.195;
-    joints.push(LegJoint { name: "wrist_roll", slide: false, axis: [1.0, 0.0, 0.0], offset: 0.2, limits: [-1.5, 1.5], mass: 0.05, com: 0.0 });
-    joints.push(LegJoint { name: "wrist_pitch", slide: false, axis: [0.0, 1.0, 0.0], offset: 0.0, limits: [-1.5, 1.5], mass: 0.05, com: 0.0 });
-    joints.push(LegJoint { name: "wrist_yaw", slide: false, axis: [0.0, 0.0, 1.0], offset: 0.0, limits: [-1.5, 1.5], mass: 0.1, com: 0.05 });
-    let path = hexapod(dir, &joints, 0.12, &[0.0, -0.4, 1.0, 0.0, -0.6, 0.0]);
+    let path = hexapod(dir, &robots::generated::six_joint_leg(), 0.12, &[0.0, -0.4, 1.0, 0.0, -0.6, 0.0]);
     let urdf = std::fs::read_to_string(dir.join("robot.urdf")).unwrap().replacen("</robot>", r#"<link name="LF_finger"><inertial><origin xyz="0 0 0"/><mass value="0.03"/><inertia ixx="1e-5" ixy="0" ixz="0" iyy="1e-5" iyz="0" izz="1e-5"/></inertial></link><joint name="LF_finger" type="prismatic"><parent link="LF_wrist_yaw"/><child link="LF_finger"/><origin xyz="0.1 0 0"/><axis xyz="0 1 0"/><limit lower="0.0" upper="0.03" effort="20" velocity="0.1"/></joint></robot>"#, 1);
     std::fs::write(dir.join("robot.urdf"), urdf).unwrap();
     let shear = Path::new(robots::ROBOTS_DIR).join("scaler/grasp_shear.csv");

@@ -58,10 +58,18 @@ fn silvia_climbs_around_the_frictionless_patches_with_the_coupled_planner() {
     assert!(report.proven && report.gap <= 0.01, "{report:?}");
     assert!(report.moment_residual > 1.0, "{report:?}");
     assert_eq!((report.projection, report.projection_failure.clone()), (Projection::Forces, None));
-    let r = sim::run(&setup, &sim::RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
+    // Measured: 0.388 m of 0.382 planned, slip 1.29 mm, forces 1.8 % / 5.7 %, S_mu 1.74.
+    climbs(&setup, &report, "patches", 0.36, 0.02, 4);
+}
+
+/// Runs `setup`'s climb and checks it: success, at least `least` m climbed and within
+/// `off` m of the plan, `rounds` rounds, slip ≤ 2 mm, forces within 4 % / 10 % of the
+/// plans (median / p90), simulated S_μ ≥ 1.5.
+fn climbs(setup: &Setup, report: &sim::tasks::climb::coupled::CoupledReport, name: &str, least: f64, off: f64, rounds: usize) -> sim::RunResult {
+    let r = sim::run(setup, &sim::RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
     let c = r.climb.clone().unwrap();
     println!(
-        "coupled: climbed {:.3} m of {:.3} in {}/{} rounds; slip {:.2} mm; forces median {:.1} % p90 {:.1} %; S_mu {:.2}/{:.2}; {}",
+        "{name}: climbed {:.3} m of {:.3} in {}/{} rounds; slip {:.2} mm; forces median {:.1} % p90 {:.1} %; S_mu {:.2}/{:.2}; {}",
         c.height_climbed,
         c.planned_climb,
         c.rounds_done,
@@ -74,12 +82,12 @@ fn silvia_climbs_around_the_frictionless_patches_with_the_coupled_planner() {
         report.line()
     );
     assert!(r.outcome.success, "{}", r.outcome.reason);
-    // Measured: 0.388 m of 0.382 planned, slip 1.29 mm, forces 1.8 % / 5.7 %, S_mu 1.74.
-    assert!(c.height_climbed >= 0.36 && (c.height_climbed - c.planned_climb).abs() < 0.02, "{:.3} of {:.3}", c.height_climbed, c.planned_climb);
-    assert_eq!(c.rounds_done, 4);
+    assert!(c.height_climbed >= least && (c.height_climbed - c.planned_climb).abs() < off, "{:.3} of {:.3}", c.height_climbed, c.planned_climb);
+    assert_eq!(c.rounds_done, rounds);
     assert!(c.max_slip <= 0.002, "slip {:.2} mm", c.max_slip * 1e3);
     assert!(c.force_error_median <= 0.04 && c.force_error_p90 <= 0.10, "{:.3} / {:.3}", c.force_error_median, c.force_error_p90);
     assert!(c.simulated_s_mu >= 1.5, "{}", c.simulated_s_mu);
+    r
 }
 
 /// Inside a closed shaft of eight planar faces at different angles (worlds/worlds/tube.toml,
@@ -104,28 +112,9 @@ fn silvia_climbs_half_a_metre_inside_a_shaft_of_eight_faces() {
     angles.sort_by(f64::total_cmp);
     angles.dedup_by(|a, b| (*a - *b).abs() < 1.0);
     assert!(angles.len() >= 4, "the faces' angles to the walls' line {angles:?}");
-    let r = sim::run(&setup, &sim::RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
-    let c = r.climb.clone().unwrap();
-    println!(
-        "tube: climbed {:.3} m of {:.3} in {}/{} rounds on {faces:?}; slip {:.2} mm; forces median {:.1} % p90 {:.1} %; S_mu {:.2}/{:.2}; {}",
-        c.height_climbed,
-        c.planned_climb,
-        c.rounds_done,
-        c.rounds_planned,
-        c.max_slip * 1e3,
-        c.force_error_median * 100.0,
-        c.force_error_p90 * 100.0,
-        c.planned_s_mu,
-        c.simulated_s_mu,
-        report.line()
-    );
-    assert!(r.outcome.success, "{}", r.outcome.reason);
-    // Measured: 0.580 m of 0.566 planned, slip 0.39 mm, forces 1.5 % / 4.7 %, S_mu 1.76.
-    assert!(c.height_climbed >= 0.5 && (c.height_climbed - c.planned_climb).abs() < 0.03, "{:.3} of {:.3}", c.height_climbed, c.planned_climb);
-    assert_eq!(c.rounds_done, 6);
-    assert!(c.max_slip <= 0.002, "slip {:.2} mm", c.max_slip * 1e3);
-    assert!(c.force_error_median <= 0.04 && c.force_error_p90 <= 0.10, "{:.3} / {:.3}", c.force_error_median, c.force_error_p90);
-    assert!(c.simulated_s_mu >= 1.5, "{}", c.simulated_s_mu);
+    println!("tube: the feet on {faces:?}");
+    // Measured: 0.579 m of 0.566 planned, slip 0.41 mm, forces 2.2 % / 5.1 %, S_mu 1.76.
+    let r = climbs(&setup, &report, "tube", 0.5, 0.03, 6);
     // Each foot ends pressed on its planned face, the contact's normal that face's.
     for ((foot, face), n) in r.feet.iter().zip(&faces).zip(&normals) {
         let wall = setup.world.wall_index(face).unwrap();
