@@ -664,11 +664,21 @@ fn add_world_colliders(world: &World, bodies: &mut RigidBodySet, colliders: &mut
                 SharedShape::halfspace(to_glam(&face.normal)),
                 Pose::from_translation(to_glam(&face.origin.coords)),
             ),
-            WallShape::Box => {
-                let centre = face.point(0.0, 0.5 * face.height, -0.5 * w.thickness);
-                let half = [0.5 * face.width, 0.5 * face.height, 0.5 * w.thickness].map(|x| x as f32);
-                (SharedShape::cuboid(half[0], half[1], half[2]), face_box_pose(&face, centre))
-            }
+            WallShape::Box => match &w.outline {
+                None => {
+                    let centre = face.point(0.0, 0.5 * face.height, -0.5 * w.thickness);
+                    let half = [0.5 * face.width, 0.5 * face.height, 0.5 * w.thickness].map(|x| x as f32);
+                    (SharedShape::cuboid(half[0], half[1], half[2]), face_box_pose(&face, centre))
+                }
+                // The outline's slab: its corners on the face and `thickness` behind it,
+                // about the outline's middle.
+                Some(o) => {
+                    let mid = o.iter().fold([0.0, 0.0], |a, c| [a[0] + c[0], a[1] + c[1]]).map(|x| x / o.len() as f64);
+                    let centre = face.point(mid[0], mid[1], -0.5 * w.thickness);
+                    let points: Vec<_> = [0.0, -w.thickness].iter().flat_map(|&d| o.iter().map(move |c| (c, d))).map(|(c, d)| to_glam(&(face.point(c[0], c[1], d) - centre))).collect();
+                    (SharedShape::convex_hull(&points).expect("a validated outline spans a slab"), Pose::from_translation(to_glam(&centre.coords)))
+                }
+            },
         };
         let mut c = world_collider(shape, pose, w.mu, w.restitution, Touchable::Wall(i));
         if world.patches.iter().any(|p| p.wall == w.name) {
@@ -761,18 +771,25 @@ mod tests {
     /// the points 1 cm into the shaft from every face are free of every wall.
     #[test]
     fn a_tubes_colliders_are_its_faces() {
-        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../worlds/worlds/tube.toml");
+        for (file, faces) in [("tube.toml", 8), ("tapering_shaft.toml", 4)] {
+            tube_colliders_are_its_faces(file, faces);
+        }
+    }
+
+    /// [`a_tubes_colliders_are_its_faces`] for the shaft of `faces` faces in `file`.
+    fn tube_colliders_are_its_faces(file: &str, faces: usize) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../worlds/worlds").join(file);
         let world = World::load(&path).unwrap();
         let robot = RobotModel::load(robots::find_robot("silvia", std::path::Path::new(".")).unwrap()).unwrap();
         let q = vec![0.0; robot.joints.len()];
         let physics = Physics::new(&robot, &world, &PhysicsSettings::default(), &Isometry3::translation(0.0, 0.0, 2.5), &q, BuildOptions::default()).unwrap();
         let surfaces: Vec<_> = world.contact_surfaces().into_iter().filter(|s| s.name.starts_with("shaft/")).collect();
-        assert_eq!(surfaces.len(), 8);
+        assert_eq!(surfaces.len(), faces);
         let walls: Vec<_> = physics.colliders.iter().filter_map(|(_, c)| match Touchable::decode(c.user_data) {
             Some(Touchable::Wall(i)) => Some((i, c)),
             _ => None,
         }).collect();
-        assert_eq!(walls.len(), 8);
+        assert_eq!(walls.len(), faces);
         for s in &surfaces {
             let i = world.wall_index(&s.name).unwrap();
             let c = walls.iter().find(|(k, _)| *k == i).unwrap().1;

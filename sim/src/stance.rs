@@ -99,7 +99,7 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario, gripp
                     .intersect_line(&through, &across)
                     .ok_or_else(|| err(field.clone(), format!("the body's y axis never meets wall `{name}`")))?;
                 let (u, v, _) = face.coordinates(&contact);
-                if !face.contains(u, v) {
+                if !world.walls[wall].contains(&face, u, v) {
                     return Err(err(field.clone(), format!("foothold ({u:.3}, {v:.3}) m is off the face of wall `{name}`")));
                 }
                 (Some(wall), contact, face.normal)

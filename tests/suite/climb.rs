@@ -18,6 +18,11 @@ const FORCE_P90: f64 = 0.10;
 const MAX_SLIP: f64 = 0.001;
 
 fn climb(scenario: &str) -> sim::tasks::climb::ClimbMetrics {
+    climb_run(scenario).1
+}
+
+/// [`climb`], with the run's whole result.
+fn climb_run(scenario: &str) -> (sim::RunResult, sim::tasks::climb::ClimbMetrics) {
     let setup = Setup::load(common::root().join("worlds/scenarios").join(scenario)).unwrap();
     let r = run(&setup, &RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
     let c = r.climb.clone().expect("a climb reports its metrics");
@@ -40,7 +45,7 @@ fn climb(scenario: &str) -> sim::tasks::climb::ClimbMetrics {
     assert!(c.simulated_s_mu > 0.9 * c.planned_s_mu, "{scenario}: simulated S_mu {:.2}", c.simulated_s_mu);
     // The body ends where the plan puts it, within 3 cm.
     assert!((c.height_climbed - c.planned_climb).abs() < 0.03, "{scenario}: climbed {:.3} m, planned {:.3} m", c.height_climbed, c.planned_climb);
-    c
+    (r, c)
 }
 
 #[test]
@@ -98,6 +103,26 @@ fn a_bad_climb_task_names_its_field() {
         std::fs::write(&p, text.replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display())).replace(from, to)).unwrap();
         let e = Setup::load(&p).and_then(|s| sim::run::Run::new(&s, Default::default()).map(|_| ())).unwrap_err().to_string();
         assert!(e.contains("bad.toml") && e.contains(field), "{field}: {e}");
+    }
+}
+
+/// Up a shaft whose side faces lean in 2° (worlds/worlds/tapering_shaft.toml: trapezoid
+/// faces cut to their outlines): the feet's walls close in as SiLVIA climbs, and each
+/// foot ends pressed on its face along the face's leaning normal.
+#[test]
+fn climbs_a_shaft_whose_faces_lean_in() {
+    let (r, c) = climb_run("climb_tapering.toml");
+    // The walls between the front feet (LF, RF) close in by 2 × tan 2° a metre climbed.
+    let across = |k: usize| c.rounds[k].feet[0][1] - c.rounds[k].feet[3][1];
+    let (first, last) = (across(0), across(c.rounds.len() - 1));
+    let rise = c.rounds.last().unwrap().feet[0][2] - c.rounds[0].feet[0][2];
+    println!("tapering: the front feet {first:.4} m apart at the start, {last:.4} m at the end, {rise:.3} m higher");
+    assert!((first - last - 2.0 * rise * 2f64.to_radians().tan()).abs() < 2e-3, "{first} -> {last} over {rise} m");
+    assert!(c.regions_used.iter().all(|r| r.len() == 1 && r[0].starts_with("shaft/")), "{:?}", c.regions_used);
+    let lean = -2f64.to_radians().sin();
+    for foot in &r.feet {
+        let n = foot.final_contact.normal;
+        assert!((n[2] - lean).abs() < 2e-3 && foot.final_contact.normal_force > 15.0, "{}: {:?}", foot.leg, foot.final_contact);
     }
 }
 

@@ -12,6 +12,7 @@ mod error;
 pub mod fuzzing;
 mod geometry;
 mod holds;
+pub mod outline;
 mod rng;
 mod scenario;
 mod surfaces;

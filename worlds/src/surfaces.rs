@@ -88,10 +88,18 @@ impl World {
             }
             let single = cells.len() == 1 && steps.is_empty();
             for (cell, &(u0, u1, v0, v1, mu)) in cells.iter().enumerate() {
+                // A wall cut to an outline keeps each cell's part inside it.
+                let polygon = match &wall.outline {
+                    None => face.rectangle(u0, u1, v0, v1, 0.0),
+                    Some(o) => crate::outline::clip(&[[u0, v0], [u1, v0], [u1, v1], [u0, v1]], o).iter().map(|c| face.point(c[0], c[1], 0.0)).collect(),
+                };
+                if polygon.is_empty() {
+                    continue;
+                }
                 out.push(ContactSurface {
                     name: if single { wall.name.clone() } else { format!("{}/{cell}", wall.name) },
                     kind: SurfaceKind::Wall,
-                    polygon: face.rectangle(u0, u1, v0, v1, 0.0),
+                    polygon,
                     normal: face.normal,
                     mu,
                 });

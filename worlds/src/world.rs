@@ -98,6 +98,12 @@ pub struct Wall {
     pub mu: f64,
     #[serde(default)]
     pub restitution: f64,
+    /// The face cut to a convex polygon of face coordinates `[u, v]`, m, inside its
+    /// rectangle (a tapering tube's trapezoid faces): its contact regions and its body
+    /// (a `box` wall's slab, the polygon `thickness` deep) are the polygon's. `None`: the
+    /// whole rectangle.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outline: Option<Vec<[f64; 2]>>,
 }
 
 /// A box standing out of a wall's face, placed in the wall's face coordinates.
@@ -187,6 +193,7 @@ impl World {
                     thickness: c.thickness,
                     mu: c.mu,
                     restitution: c.restitution,
+                    outline: None,
                 });
             }
             self.chimney = Some(c);
@@ -230,6 +237,12 @@ impl World {
             }
             if !(0.0..=1.0).contains(&w.restitution) {
                 return Err(WorldError::invalid(path, f("restitution"), "must be in [0, 1]"));
+            }
+            if let Some(o) = &w.outline {
+                crate::outline::check(o, w.width, w.height).map_err(|m| WorldError::invalid(path, f("outline"), m))?;
+                if w.shape == WallShape::Plane {
+                    return Err(WorldError::invalid(path, f("outline"), "an outline cuts a box wall's face; a plane wall has no edges to cut"));
+                }
             }
         }
         for (i, s) in self.steps.iter().enumerate() {
@@ -291,6 +304,12 @@ impl Wall {
     /// The contact face; `None` if the normal is zero or vertical.
     pub fn face(&self) -> Option<Face> {
         Face::new(Point3::from(self.point), Vector3::from(self.normal), self.width, self.height)
+    }
+
+    /// Whether face coordinates `(u, v)` lie on the face: in its rectangle, and in its
+    /// [`Wall::outline`] when it has one.
+    pub fn contains(&self, face: &Face, u: f64, v: f64) -> bool {
+        face.contains(u, v) && self.outline.as_ref().is_none_or(|o| crate::outline::contains(o, u, v))
     }
 }
 
@@ -356,5 +375,10 @@ mod tests {
         w.steps.push(Step { wall: "nope".into(), u: 0.0, v: 0.5, width: 1.0, height: 0.2, depth: 0.04, mu: None });
         let e = w.validate(Path::new("w.toml")).unwrap_err().to_string();
         assert!(e.contains("steps[0].wall") && e.contains("nope"), "{e}");
+        for (extra, words) in [("outline = [[0, 0], [1, 0]]", "at least 3 corners"), ("outline = [[-0.5, 0], [0.5, 0], [0, 4]]", "outside the face's"), ("outline = [[-0.5, 0], [0.5, 0], [0, 1]]\nshape = \"plane\"", "a plane wall has no edges")] {
+            let mut w: World = toml::from_str(&format!("[[walls]]\nname = \"a\"\npoint = [0,0,0]\nnormal = [1,0,0]\nmu = 1.0\n{extra}\n")).unwrap();
+            let e = w.expand_and_validate(Path::new("w.toml")).unwrap_err().to_string();
+            assert!(e.contains("w.toml") && e.contains("walls[0] (a).outline") && e.contains(words), "{extra}: {e}");
+        }
     }
 }

@@ -26,6 +26,15 @@ fn log_world(rec: &RecordingStream, run: &View<'_>) -> RecordingStreamResult<()>
     let world = &run.setup.world;
     for w in &world.walls {
         let Some(face) = w.face() else { continue };
+        if let Some(o) = &w.outline {
+            // A face cut to its outline: the outline's edges, on the face and behind it.
+            let ring = |d: f64| -> Vec<[f32; 3]> { o.iter().chain(o.first()).map(|c| p3(&face.point(c[0], c[1], d))).collect() };
+            rec.log_static(
+                format!("/world/walls/{}", w.name),
+                &rerun::LineStrips3D::new([ring(0.0), ring(-w.thickness)]).with_colors([layout::WALL]).with_labels([format!("{} μ={}", w.name, w.mu)]).with_show_labels(false),
+            )?;
+            continue;
+        }
         let centre = face.point(0.0, 0.5 * face.height, -0.5 * w.thickness);
         rec.log_static(
             format!("/world/walls/{}", w.name),
