@@ -1,10 +1,12 @@
-//! A tube: a closed vertical shaft of planar faces at different angles, the terrain the
-//! coupled planner climbs inside in Fig 5.12 (bottom left) and section 5.2.4.2 of the
+//! A tube: a closed shaft of planar faces at different angles, the terrain the coupled
+//! planner climbs inside in Fig 5.12 (bottom left) and section 5.2.4.2 of the
 //! dissertation. It is given by its cross-section, a convex polygon of corners in the
-//! horizontal plane, and expands on load into one wall per edge (`<name>/<k>`, edge `k`
-//! from corner `k` to corner `k + 1`), each facing into the shaft: the simulator's
-//! colliders, the contact surfaces the planners choose footholds from, friction patches
-//! and stance footholds then treat its faces as any wall.
+//! horizontal plane (and, for faces that lean, its cross-section at the top), and
+//! expands on load into one wall per edge (`<name>/<k>`, edge `k` from corner `k` to
+//! corner `k + 1`), each facing into the shaft; a leaning face is a wall cut to its
+//! quadrilateral ([`crate::Wall::outline`]). The simulator's colliders, the contact
+//! surfaces the planners choose footholds from, friction patches and stance footholds
+//! then treat its faces as any wall.
 
 use crate::world::{Wall, WallShape};
 use crate::WorldError;
