@@ -57,13 +57,15 @@ impl Region {
             // inwardᵀ(p − a) ≥ margin  ⇔  −inwardᵀp ≤ −inwardᵀa − margin
             edges.push((-inward, -inward.dot(&a.coords) - margin));
         }
-        // Shrunk corners: for a rectangle (our walls and steps) each corner moves by the
-        // margin along both of its edges' inward normals.
+        // Shrunk corners: each corner moves to where its two edges' lines, each moved in by
+        // the margin, meet: `x·p = x·q = margin` for the edges' inward normals p, q, so
+        // `x = margin (p + q) / (1 + p·q)` (a rectangle's corner moves by the margin
+        // along both; a triangle's sharp corner further).
         let mut corners = Vec::new();
         for k in 0..poly.len() {
             let prev = -edges[(k + poly.len() - 1) % poly.len()].0;
             let next = -edges[k].0;
-            corners.push(poly[k] + (prev + next) * margin);
+            corners.push(poly[k] + (prev + next) * (margin / (1.0 + prev.dot(&next))));
         }
         let inside = corners.iter().all(|c| edges.iter().all(|(a, b)| a.dot(&c.coords) <= b + 1e-9));
         if !inside {
@@ -874,5 +876,29 @@ impl PosturePlan {
     /// Height the body gains from the start to the last round, m.
     pub fn climb(&self) -> f64 {
         self.rounds.last().map_or(0.0, |r| r.body_position[2]) - self.rounds[0].body_position[2]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A triangle shrunk by a margin: its corners move to where the moved-in edges meet
+    /// (for a right isosceles triangle of legs 1 m and a 0.1 m margin, the right-angle
+    /// corner by (0.1, 0.1), the sharp ones 0.1 / tan 22.5° along the legs), every corner
+    /// on its two edges' lines; too large a margin leaves nothing.
+    #[test]
+    fn a_triangle_shrinks_to_where_its_moved_in_edges_meet() {
+        let surface = |margin: f64| {
+            let s = ContactSurface { name: "t".into(), kind: SurfaceKind::Wall, polygon: vec![Point3::new(0.0, 0.0, 0.0), Point3::new(0.0, 1.0, 0.0), Point3::new(0.0, 0.0, 1.0)], normal: Vector3::x(), mu: 1.0 };
+            Region::from_surface(&s, margin)
+        };
+        let r = surface(0.1).expect("a region left");
+        let sharp = 0.1 / (std::f64::consts::PI / 8.0).tan();
+        assert!((r.min - Point3::new(0.0, 0.1, 0.1)).norm() < 1e-12, "{:?}", r.min);
+        assert!((r.max - Point3::new(0.0, 1.0 - sharp, 1.0 - sharp)).norm() < 1e-12, "{:?}", r.max);
+        assert!(r.contains(&Point3::new(0.0, 0.1, 0.1), 1e-9) && !r.contains(&Point3::new(0.0, 0.09, 0.1), 1e-9));
+        // The incircle's radius is 1 - 1/√2 ≈ 0.29 m: a 0.3 m margin leaves nothing.
+        assert!(surface(0.3).is_none() && surface(0.28).is_some());
     }
 }

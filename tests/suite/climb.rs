@@ -126,6 +126,23 @@ fn climbs_a_shaft_whose_faces_lean_in() {
     }
 }
 
+/// Up the tapering shaft as a triangulated mesh (worlds/worlds/triangulated_shaft.toml):
+/// the posture planner chooses each foot's triangle, LR and RF cross from their side's
+/// lower triangle to its upper one, and every foot ends pressed on the triangle the plan
+/// put it on.
+#[test]
+fn climbs_a_triangulated_shaft_crossing_from_triangle_to_triangle() {
+    let (r, c) = climb_run("climb_triangulated.toml");
+    assert!(c.posture_binaries > 0 && c.posture_solution.proven, "{} binaries", c.posture_binaries);
+    let used: Vec<Vec<&str>> = c.regions_used.iter().map(|r| r.iter().map(String::as_str).collect()).collect();
+    assert_eq!(used, [vec!["shaft/1"], vec!["shaft/1"], vec!["shaft/1", "shaft/2"], vec!["shaft/4", "shaft/5"], vec!["shaft/4"], vec!["shaft/4"]]);
+    let setup = Setup::load(common::root().join("worlds/scenarios/climb_triangulated.toml")).unwrap();
+    for (foot, faces) in r.feet.iter().zip(&used) {
+        let wall = setup.world.wall_index(faces.last().unwrap()).unwrap();
+        assert_eq!(foot.final_contact.touching, Some(sim::physics::Touchable::Wall(wall)), "{}: on {faces:?}?", foot.leg);
+    }
+}
+
 /// A μ = 0.15 patch on the left wall over LM's natural path (worlds/worlds/low_mu_patch.toml:
 /// u −0.12..0.12 m, v 0.55..1.30 m; issue #17, "tried as a new user would"), LM's stance
 /// beside it: the posture plan keeps every foothold at least its regions' margin (3 cm)

@@ -12,6 +12,7 @@ mod error;
 pub mod fuzzing;
 mod geometry;
 mod holds;
+mod mesh;
 pub mod outline;
 mod rng;
 mod scenario;
@@ -27,6 +28,7 @@ pub use rng::SplitMix64;
 pub use scenario::{BusConfig, ClimbTask, ControllerSettings, Faults, FootPlacement, ForcePlanSpec, GraspSettings, PayloadSpec, Placement, FrictionDrop, OnServoFault, PhysicsSettings, Articulation, Scenario, ServoFault, ServoFaultKind, Stance, SuccessCriteria, Task, TransitionGoal, TransitionTask};
 pub use surfaces::{ContactSurface, SurfaceKind};
 pub use sweep::{ParamRange, RandomSampling, Sweep, SweepMode, SweepParams, SweepPoint};
+pub use mesh::Mesh;
 pub use tube::Tube;
 pub use world::{Chimney, Ground, Obstacle, FrictionPatch, Step, Wall, WallShape, World};
 

@@ -21,6 +21,10 @@ pub struct World {
     /// named `<tube>/<k>` on load.
     #[serde(default)]
     pub tubes: Vec<crate::Tube>,
+    /// Planar faces sharing vertices ([`crate::Mesh`]); each face expanded into a wall
+    /// named `<mesh>/<k>` cut to its polygon on load.
+    #[serde(default)]
+    pub meshes: Vec<crate::Mesh>,
     /// Boxes standing out of a wall.
     #[serde(default)]
     pub steps: Vec<Step>,
@@ -198,12 +202,19 @@ impl World {
             }
             self.chimney = Some(c);
         }
-        for (i, tube) in self.tubes.iter().enumerate() {
-            for wall in tube.walls(path, i)? {
+        let generated: Vec<(String, Vec<Wall>)> = self
+            .tubes
+            .iter()
+            .enumerate()
+            .map(|(i, t)| Ok((format!("tubes[{i}] ({}).name", t.name), t.walls(path, i)?)))
+            .chain(self.meshes.iter().enumerate().map(|(i, m)| Ok((format!("meshes[{i}] ({}).name", m.name), m.walls(path, i)?))))
+            .collect::<Result<_, WorldError>>()?;
+        for (field, walls) in generated {
+            for wall in walls {
                 // Expanding a world twice (a sweep rebuilds its walls) finds its own faces.
                 match self.walls.iter().find(|w| w.name == wall.name) {
                     Some(w) if *w == wall => {}
-                    Some(_) => return Err(WorldError::invalid(path, format!("tubes[{i}] ({}).name", tube.name), format!("a wall named `{}` is also listed in [[walls]]", wall.name))),
+                    Some(_) => return Err(WorldError::invalid(path, field, format!("a wall named `{}` is also listed in [[walls]]", wall.name))),
                     None => self.walls.push(wall),
                 }
             }

@@ -15,14 +15,19 @@ fn the_readme_world_loads_with_every_element() {
     let w = World::load(&path).unwrap_or_else(|e| panic!("worlds/README.md: {e}"));
     // left, right, back, and the shaft's four faces.
     let names: Vec<&str> = w.walls.iter().map(|x| x.name.as_str()).collect();
-    assert_eq!(names, ["back", "left", "right", "shaft/0", "shaft/1", "shaft/2", "shaft/3", "funnel/0", "funnel/1", "funnel/2", "funnel/3"]);
+    assert_eq!(names, ["back", "left", "right", "shaft/0", "shaft/1", "shaft/2", "shaft/3", "funnel/0", "funnel/1", "funnel/2", "funnel/3", "slab/0", "slab/1"]);
     // The funnel's faces lean out, each cut to its trapezoid: facing into it and up.
-    for wall in &w.walls[7..] {
+    for wall in &w.walls[7..11] {
         assert!(wall.outline.as_ref().is_some_and(|o| o.len() == 4) && wall.face().unwrap().normal.z > 0.05, "{wall:?}");
     }
     // The back wall leans: its face's up direction tilts back with its normal.
     let back = w.walls[0].face().unwrap();
     assert!((back.normal.z - 0.1 / 1.01f64.sqrt()).abs() < 1e-12 && back.v.x < 0.0, "{back:?}");
+    // The slab's two triangles: one plane leaning back 10°, facing +x.
+    for wall in &w.walls[11..] {
+        let n = wall.face().unwrap().normal;
+        assert!(wall.outline.as_ref().is_some_and(|o| o.len() == 3) && (n.z - (0.35f64).atan2(2.0).sin()).abs() < 1e-9 && n.x > 0.9, "{wall:?}");
+    }
     // The jug and the field's holds (8 a m² over 0.6 m²: 5).
     assert_eq!(w.holds.len(), 1 + 5);
     let surfaces = w.contact_surfaces();

@@ -1,0 +1,141 @@
+//! A mesh: terrain as planar faces sharing vertices (dissertation section 5.2.1, eq
+//! 5.6-5.7: a contact region may be any planar polygon of a triangulated surface).
+//! Each face is a convex planar polygon of the mesh's vertices, given counter-clockwise
+//! seen from the free side, and expands on load into a wall cut to that polygon
+//! (`<name>/<k>`, [`crate::Wall::outline`]), so colliders, contact surfaces and footholds
+//! treat it as any wall. Faces must not be horizontal (a floor is the `[ground]`).
+
+use crate::world::{Wall, WallShape};
+use crate::{Face, WorldError};
+use nalgebra::{Point3, Vector3};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// How far a face's vertex may stand off its plane, m.
+const PLANAR: f64 = 1e-3;
+
+#[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Mesh {
+    pub name: String,
+    /// Its vertices `[x, y, z]`, m.
+    pub vertices: Vec<[f64; 3]>,
+    /// Its faces, each a list of vertex indices counter-clockwise seen from the free side
+    /// (a triangle, or any convex planar polygon).
+    pub faces: Vec<Vec<usize>>,
+    /// Depth of each face's wall behind it, m.
+    #[serde(default = "default_thickness")]
+    pub thickness: f64,
+    pub mu: f64,
+    #[serde(default)]
+    pub restitution: f64,
+}
+
+fn default_thickness() -> f64 {
+    0.1
+}
+
+impl Mesh {
+    /// Its faces as walls cut to their polygons, or what is wrong with it (`index` is its
+    /// place in `[[meshes]]`, for the field in the error).
+    pub fn walls(&self, path: &Path, index: usize) -> Result<Vec<Wall>, WorldError> {
+        let field = |f: &str| format!("meshes[{index}] ({}).{f}", self.name);
+        let bad = |f: &str, m: String| WorldError::invalid(path, field(f), m);
+        if let Some(k) = self.vertices.iter().position(|v| !v.iter().all(|x| x.is_finite())) {
+            return Err(bad("vertices", format!("vertex {k} is not finite")));
+        }
+        if !(self.thickness > 0.0) || !(self.mu.is_finite() && self.mu >= 0.0) {
+            return Err(bad("thickness/mu", "thickness must be positive, mu finite and >= 0".into()));
+        }
+        self.faces.iter().enumerate().map(|(k, face)| self.face_wall(k, face).map_err(|m| bad(&format!("faces[{k}]"), m))).collect()
+    }
+
+    /// Face `k` (its vertex indices) as a wall cut to its polygon.
+    fn face_wall(&self, k: usize, face: &[usize]) -> Result<Wall, String> {
+        if face.len() < 3 {
+            return Err(format!("a face needs at least 3 vertices, got {}", face.len()));
+        }
+        if let Some(&i) = face.iter().find(|&&i| i >= self.vertices.len()) {
+            return Err(format!("vertex {i} does not exist (the mesh has {})", self.vertices.len()));
+        }
+        let p: Vec<Point3<f64>> = face.iter().map(|&i| Point3::from(self.vertices[i])).collect();
+        // Newell's normal: the polygon's area vector, out of the face for corners
+        // counter-clockwise seen from the free side.
+        let area: Vector3<f64> = (0..p.len()).map(|j| p[j].coords.cross(&p[(j + 1) % p.len()].coords)).sum();
+        let Some(normal) = area.try_normalize(1e-12) else {
+            return Err("its vertices enclose no area (all on one line?)".into());
+        };
+        if normal.z.abs() > 0.99 {
+            return Err(format!("it faces {} (normal {:.3?}): a face must not be horizontal; a floor is the [ground]", if normal.z > 0.0 { "up" } else { "down" }, normal.as_slice()));
+        }
+        if let Some((j, off)) = p.iter().map(|q| (q - p[0]).dot(&normal)).enumerate().find(|(_, off)| off.abs() > PLANAR) {
+            return Err(format!("it is not planar: vertex {} is {:.1} mm off its plane", face[j], off.abs() * 1e3));
+        }
+        let plane = Face::new(p[0], normal, 1.0, 1.0).expect("not vertical");
+        let uv: Vec<[f64; 2]> = p.iter().map(|q| {
+            let (u, v, _) = plane.coordinates(q);
+            [u, v]
+        }).collect();
+        let (u0, u1) = uv.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c[0]), hi.max(c[0])));
+        let (v0, v1) = uv.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c[1]), hi.max(c[1])));
+        // The wall's face: its rectangle the polygon's bounds, its origin the middle of
+        // the bounds' bottom edge.
+        let origin = plane.point(0.5 * (u0 + u1), v0, 0.0);
+        let outline: Vec<[f64; 2]> = uv.iter().map(|c| [c[0] - 0.5 * (u0 + u1), c[1] - v0]).collect();
+        crate::outline::check(&outline, u1 - u0, v1 - v0)?;
+        Ok(Wall {
+            name: format!("{}/{k}", self.name),
+            shape: WallShape::Box,
+            point: [origin.x, origin.y, origin.z],
+            normal: [normal.x, normal.y, normal.z],
+            width: u1 - u0,
+            height: v1 - v0,
+            thickness: self.thickness,
+            mu: self.mu,
+            restitution: self.restitution,
+            outline: Some(outline),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::World;
+    use std::path::Path;
+
+    fn world(mesh: &str) -> Result<World, crate::WorldError> {
+        let mut w: World = toml::from_str(&format!("[[meshes]]\nname = \"m\"\nmu = 0.9\n{mesh}\n")).unwrap();
+        w.expand_and_validate(Path::new("mesh.toml")).map(|_| w)
+    }
+
+    /// A wall of two triangles leaning back 10°, seen from +x: two regions, their areas
+    /// the quad's halves, facing +x and up.
+    #[test]
+    fn two_triangles_are_two_regions_of_their_plane() {
+        let t = 10f64.to_radians().tan();
+        let w = world(&format!("vertices = [[0, -1, 0], [0, 1, 0], [{}, 1, 2], [{}, -1, 2]]\nfaces = [[0, 1, 2], [0, 2, 3]]", -2.0 * t, -2.0 * t)).unwrap();
+        let regions: Vec<_> = w.contact_surfaces().into_iter().filter(|s| s.name.starts_with("m/")).collect();
+        assert_eq!(regions.len(), 2);
+        for r in &regions {
+            assert_eq!(r.polygon.len(), 3);
+            let area = (0..3).map(|k| r.polygon[k].coords.cross(&r.polygon[(k + 1) % 3].coords)).sum::<nalgebra::Vector3<f64>>().dot(&r.normal) / 2.0;
+            assert!((area - 2.0 / 10f64.to_radians().cos()).abs() < 1e-9, "{}: {area}", r.name);
+            assert!((r.normal - nalgebra::Vector3::new(10f64.to_radians().cos(), 0.0, 10f64.to_radians().sin())).norm() < 1e-12, "{:?}", r.normal);
+        }
+    }
+
+    #[test]
+    fn bad_meshes_are_errors_naming_the_face() {
+        for (mesh, field, words) in [
+            ("vertices = [[0, 0, 0], [0, 1, 0]]\nfaces = [[0, 1]]", "meshes[0] (m).faces[0]", "at least 3 vertices"),
+            ("vertices = [[0, 0, 0], [0, 1, 0], [0, 1, 1]]\nfaces = [[0, 1, 5]]", "meshes[0] (m).faces[0]", "vertex 5 does not exist"),
+            ("vertices = [[0, 0, 0], [0, 1, 0], [0, 1, 1], [0.01, 0, 1]]\nfaces = [[0, 1, 2, 3]]", "meshes[0] (m).faces[0]", "not planar"),
+            ("vertices = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\nfaces = [[0, 1, 2]]", "meshes[0] (m).faces[0]", "must not be horizontal"),
+            ("vertices = [[0, 0, 0], [0, 0, 1], [0, 0, 2]]\nfaces = [[0, 1, 2]]", "meshes[0] (m).faces[0]", "no area"),
+            ("vertices = [[0, -1, 0], [0, 1, 0], [0, 1, 2], [0, 0, 0.5], [0, -1, 2]]\nfaces = [[0, 1, 2, 3, 4]]", "meshes[0] (m).faces[0]", "not convex"),
+        ] {
+            let e = world(mesh).unwrap_err().to_string();
+            assert!(e.contains("mesh.toml") && e.contains(field) && e.contains(words), "{mesh}: {e}");
+        }
+    }
+}
