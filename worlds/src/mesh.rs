@@ -59,43 +59,50 @@ impl Mesh {
             return Err(format!("vertex {i} does not exist (the mesh has {})", self.vertices.len()));
         }
         let p: Vec<Point3<f64>> = face.iter().map(|&i| Point3::from(self.vertices[i])).collect();
-        // Newell's normal: the polygon's area vector, out of the face for corners
-        // counter-clockwise seen from the free side.
-        let area: Vector3<f64> = (0..p.len()).map(|j| p[j].coords.cross(&p[(j + 1) % p.len()].coords)).sum();
-        let Some(normal) = area.try_normalize(1e-12) else {
-            return Err("its vertices enclose no area (all on one line?)".into());
-        };
-        if normal.z.abs() > 0.99 {
-            return Err(format!("it faces {} (normal {:.3?}): a face must not be horizontal; a floor is the [ground]", if normal.z > 0.0 { "up" } else { "down" }, normal.as_slice()));
-        }
-        if let Some((j, off)) = p.iter().map(|q| (q - p[0]).dot(&normal)).enumerate().find(|(_, off)| off.abs() > PLANAR) {
-            return Err(format!("it is not planar: vertex {} is {:.1} mm off its plane", face[j], off.abs() * 1e3));
-        }
-        let plane = Face::new(p[0], normal, 1.0, 1.0).expect("not vertical");
-        let uv: Vec<[f64; 2]> = p.iter().map(|q| {
-            let (u, v, _) = plane.coordinates(q);
-            [u, v]
-        }).collect();
-        let (u0, u1) = uv.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c[0]), hi.max(c[0])));
-        let (v0, v1) = uv.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c[1]), hi.max(c[1])));
-        // The wall's face: its rectangle the polygon's bounds, its origin the middle of
-        // the bounds' bottom edge.
-        let origin = plane.point(0.5 * (u0 + u1), v0, 0.0);
-        let outline: Vec<[f64; 2]> = uv.iter().map(|c| [c[0] - 0.5 * (u0 + u1), c[1] - v0]).collect();
-        crate::outline::check(&outline, u1 - u0, v1 - v0)?;
-        Ok(Wall {
-            name: format!("{}/{k}", self.name),
-            shape: WallShape::Box,
-            point: [origin.x, origin.y, origin.z],
-            normal: [normal.x, normal.y, normal.z],
-            width: u1 - u0,
-            height: v1 - v0,
-            thickness: self.thickness,
-            mu: self.mu,
-            restitution: self.restitution,
-            outline: Some(outline),
+        planar_wall(format!("{}/{k}", self.name), &p, self.thickness, self.mu, self.restitution).map_err(|(j, m)| match j {
+            Some(j) => m.replace("{vertex}", &format!("vertex {}", face[j])),
+            None => m,
         })
     }
+}
+
+/// The planar convex polygon `p` (counter-clockwise seen from the free side) as a wall
+/// named `name` cut to it: its normal the polygon's (Newell's), its face's rectangle the
+/// polygon's bounds in face coordinates from the middle of their bottom edge. Else what
+/// is wrong with it, and the corner it is about (its message says `{vertex}` there).
+pub(crate) fn planar_wall(name: String, p: &[Point3<f64>], thickness: f64, mu: f64, restitution: f64) -> Result<Wall, (Option<usize>, String)> {
+    let area: Vector3<f64> = (0..p.len()).map(|j| p[j].coords.cross(&p[(j + 1) % p.len()].coords)).sum();
+    let Some(normal) = area.try_normalize(1e-12) else {
+        return Err((None, "its corners enclose no area (all on one line?)".into()));
+    };
+    if normal.z.abs() > 0.99 {
+        return Err((None, format!("it faces {} (normal {:.3?}): a face must not be horizontal; a floor is the [ground]", if normal.z > 0.0 { "up" } else { "down" }, normal.as_slice())));
+    }
+    if let Some((j, off)) = p.iter().map(|q| (q - p[0]).dot(&normal)).enumerate().find(|(_, off)| off.abs() > PLANAR) {
+        return Err((Some(j), format!("it is not planar: {{vertex}} is {:.1} mm off its plane", off.abs() * 1e3)));
+    }
+    let plane = Face::new(p[0], normal, 1.0, 1.0).expect("not vertical");
+    let uv: Vec<[f64; 2]> = p.iter().map(|q| {
+        let (u, v, _) = plane.coordinates(q);
+        [u, v]
+    }).collect();
+    let (u0, u1) = uv.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c[0]), hi.max(c[0])));
+    let (v0, v1) = uv.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c[1]), hi.max(c[1])));
+    let origin = plane.point(0.5 * (u0 + u1), v0, 0.0);
+    let outline: Vec<[f64; 2]> = uv.iter().map(|c| [c[0] - 0.5 * (u0 + u1), c[1] - v0]).collect();
+    crate::outline::check(&outline, u1 - u0, v1 - v0).map_err(|m| (None, m))?;
+    Ok(Wall {
+        name,
+        shape: WallShape::Box,
+        point: [origin.x, origin.y, origin.z],
+        normal: [normal.x, normal.y, normal.z],
+        width: u1 - u0,
+        height: v1 - v0,
+        thickness,
+        mu,
+        restitution,
+        outline: Some(outline),
+    })
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@
 
 use crate::world::{Wall, WallShape};
 use crate::WorldError;
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -96,40 +96,19 @@ impl Tube {
             return bad("top_corners", "the top's corners go round the other way from the bottom's: the faces would cross".into());
         }
         let z1 = self.bottom + self.height;
-        let at = |c: &[f64; 2], z: f64| Vector3::new(c[0], c[1], z);
+        let at = |c: &[f64; 2], z: f64| nalgebra::Point3::new(c[0], c[1], z);
         (0..n)
             .map(|k| {
                 let j = (k + 1) % n;
-                let (b0, b1, t1, t0) = (at(&self.corners[k], self.bottom), at(&self.corners[j], self.bottom), at(&top[j], z1), at(&top[k], z1));
-                // Into the shaft: up the face crossed with along its bottom edge, for a
-                // counter-clockwise cross-section.
-                let normal = ((t0 - b0).cross(&(b1 - b0)) * turn).try_normalize(1e-12).filter(|nm| nm.z.abs() < 0.99);
-                let Some(normal) = normal else {
-                    return Err(WorldError::invalid(path, field("top_corners"), format!("face {k} lies flat: its top edge is over its bottom edge's line")));
-                };
-                let off = (t1 - b0).dot(&normal);
-                if off.abs() > 1e-3 {
-                    return Err(WorldError::invalid(path, field("top_corners"), format!("face {k} is not planar: top corner {j} is {:.1} mm off the plane of its bottom edge and top corner {k}", off.abs() * 1e3)));
+                // Counter-clockwise seen from inside the shaft, for a counter-clockwise
+                // cross-section: along the bottom edge backwards, then up.
+                let mut quad = vec![at(&self.corners[j], self.bottom), at(&self.corners[k], self.bottom), at(&top[k], z1), at(&top[j], z1)];
+                if turn < 0.0 {
+                    quad.reverse();
                 }
-                let face = crate::Face::new(nalgebra::Point3::from(b0), normal, 1.0, 1.0).expect("not vertical");
-                let uv: Vec<[f64; 2]> = [b0, b1, t1, t0].iter().map(|c| {
-                    let (u, v, _) = face.coordinates(&nalgebra::Point3::from(*c));
-                    [u, v]
-                }).collect();
-                let (lo, hi) = uv.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c[0]), hi.max(c[0])));
-                let height = uv.iter().map(|c| c[1]).fold(0.0, f64::max);
-                let middle = face.point(0.5 * (lo + hi), 0.0, 0.0);
-                Ok(Wall {
-                    name: format!("{}/{k}", self.name),
-                    shape: WallShape::Box,
-                    point: [middle.x, middle.y, middle.z],
-                    normal: [normal.x, normal.y, normal.z],
-                    width: hi - lo,
-                    height,
-                    thickness: self.thickness,
-                    mu: self.mu,
-                    restitution: self.restitution,
-                    outline: Some(uv.iter().map(|c| [c[0] - 0.5 * (lo + hi), c[1].max(0.0)]).collect()),
+                crate::mesh::planar_wall(format!("{}/{k}", self.name), &quad, self.thickness, self.mu, self.restitution).map_err(|(c, m)| {
+                    let corner = c.map_or(String::new(), |c| ["bottom corner", "bottom corner", "top corner", "top corner"][if turn < 0.0 { 3 - c } else { c }].to_string() + &format!(" {}", [j, k, k, j][if turn < 0.0 { 3 - c } else { c }]));
+                    WorldError::invalid(path, field("top_corners"), format!("face {k}: {}", m.replace("{vertex}", &corner)))
                 })
             })
             .collect()
