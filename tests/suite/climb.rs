@@ -133,7 +133,8 @@ fn climbs_a_shaft_whose_faces_lean_in() {
 #[test]
 fn climbs_a_triangulated_shaft_crossing_from_triangle_to_triangle() {
     let (r, c) = climb_run("climb_triangulated.toml");
-    assert!(c.posture_binaries > 0 && c.posture_solution.proven, "{} binaries", c.posture_binaries);
+    // The README's 72 binaries (six feet, two triangles a side), the plan proven.
+    assert!(c.posture_binaries == 72 && c.posture_solution.proven, "{} binaries", c.posture_binaries);
     let used: Vec<Vec<&str>> = c.regions_used.iter().map(|r| r.iter().map(String::as_str).collect()).collect();
     assert_eq!(used, [vec!["shaft/1"], vec!["shaft/1"], vec!["shaft/1", "shaft/2"], vec!["shaft/4", "shaft/5"], vec!["shaft/4"], vec!["shaft/4"]]);
     let setup = Setup::load(common::root().join("worlds/scenarios/climb_triangulated.toml")).unwrap();

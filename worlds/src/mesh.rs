@@ -78,8 +78,11 @@ pub(crate) fn planar_wall(name: String, p: &[Point3<f64>], thickness: f64, mu: f
     if normal.z.abs() > 0.99 {
         return Err((None, format!("it faces {} (normal {:.3?}): a face must not be horizontal; a floor is the [ground]", if normal.z > 0.0 { "up" } else { "down" }, normal.as_slice())));
     }
-    if let Some((j, off)) = p.iter().map(|q| (q - p[0]).dot(&normal)).enumerate().find(|(_, off)| off.abs() > PLANAR) {
-        return Err((Some(j), format!("it is not planar: {{vertex}} is {:.1} mm off its plane", off.abs() * 1e3)));
+    // Off the plane through the corners' middle along that normal: the farthest corner.
+    let middle = p.iter().map(|q| q.coords).sum::<Vector3<f64>>() / p.len() as f64;
+    let (j, off) = p.iter().map(|q| (q.coords - middle).dot(&normal).abs()).enumerate().fold((0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+    if off > PLANAR {
+        return Err((Some(j), format!("it is not planar: {{vertex}} is {:.1} mm off its plane", off * 1e3)));
     }
     let plane = Face::new(p[0], normal, 1.0, 1.0).expect("not vertical");
     let uv: Vec<[f64; 2]> = p.iter().map(|q| {
