@@ -14,6 +14,7 @@ pub mod force;
 pub mod friction;
 pub mod grasp;
 pub mod horizon;
+pub mod jsonl;
 pub mod mip;
 pub mod posture;
 pub mod reach;

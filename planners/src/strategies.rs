@@ -46,14 +46,7 @@ pub struct Sample {
     pub proven: bool,
 }
 
-/// A dataset that cannot be used: the file, the line (1-based; 0: the whole file) and why.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{}{}: {message}", path.display(), if *line > 0 { format!(":{line}") } else { String::new() })]
-pub struct DatasetError {
-    pub path: PathBuf,
-    pub line: usize,
-    pub message: String,
-}
+pub use crate::jsonl::DatasetError;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dataset {
@@ -66,30 +59,21 @@ impl Dataset {
     /// Reads a dataset (the header checked, every sample's θ the header's length and
     /// finite, its strategy the header's rounds and feet).
     pub fn read(path: &Path) -> Result<Dataset, DatasetError> {
-        let bad = |line: usize, message: String| DatasetError { path: path.to_path_buf(), line, message };
-        let text = std::fs::read_to_string(path).map_err(|e| bad(0, e.to_string()))?;
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        let (_, first) = lines.next().ok_or_else(|| bad(0, "empty: no header, no samples".into()))?;
-        let header: Header = serde_json::from_str(first).map_err(|e| bad(1, format!("not a dataset header: {e}")))?;
-        if header.format != FORMAT {
-            return Err(bad(1, format!("format `{}`, expected `{FORMAT}`", header.format)));
-        }
-        let mut samples = Vec::new();
-        for (k, line) in lines {
-            let s: Sample = serde_json::from_str(line).map_err(|e| bad(k + 1, e.to_string()))?;
+        let header_ok = |h: &Header| if h.format == FORMAT { Ok(()) } else { Err(format!("format `{}`, expected `{FORMAT}`", h.format)) };
+        let (header, samples) = crate::jsonl::read(path, "a dataset", header_ok, |header: &Header, s: &Sample| {
             if s.theta.len() != header.theta.len() {
-                return Err(bad(k + 1, format!("theta has {} values, the header names {}", s.theta.len(), header.theta.len())));
+                return Err(format!("theta has {} values, the header names {}", s.theta.len(), header.theta.len()));
             }
             if let Some(i) = s.theta.iter().position(|v| !v.is_finite()) {
-                return Err(bad(k + 1, format!("theta.{} ({}) is not a finite number", header.theta[i], s.theta[i])));
+                return Err(format!("theta.{} ({}) is not a finite number", header.theta[i], s.theta[i]));
             }
             if let Some(st) = &s.strategy {
                 if st.regions.len() != header.rounds || st.regions.iter().any(|r| r.len() != header.feet) {
-                    return Err(bad(k + 1, format!("a strategy of {} rounds, the header says {} rounds of {} feet", st.regions.len(), header.rounds, header.feet)));
+                    return Err(format!("a strategy of {} rounds, the header says {} rounds of {} feet", st.regions.len(), header.rounds, header.feet));
                 }
             }
-            samples.push(s);
-        }
+            Ok(())
+        })?;
         Ok(Dataset { path: path.to_path_buf(), header, samples })
     }
 

@@ -5,7 +5,10 @@
 //! - the MICP with envelope (P1 with the regions' binaries), 4 and 8 rounds, between walls
 //!   with μ = 0 patches (climb_patches.toml, its node limit);
 //! - the baseline measured in the same run: the decoupled posture plan of the same
-//!   problems (section 5.1.3), which knows nothing of the forces.
+//!   problems (section 5.1.3), which knows nothing of the forces;
+//! - the MICP without envelope, 4 rounds: the accurate formulation (each moment's
+//!   envelope piecewise on a grid of the arms, a binary a cell), against P1 with the
+//!   envelope in the same run.
 //!
 //! Run: `cargo bench -p sim --bench coupled`.
 
@@ -86,5 +89,24 @@ fn main() {
             m.line
         );
     }
-    println!("MICP without envelope (the gridded accurate formulation of [61]): not built, so the envelope's speed-up over it is not measured here.");
+    // The same 4-round program with the accurate formulation in place of the envelope.
+    let setup = Loaded::load(format!("{}/../worlds/scenarios/climb_patches.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let worlds::Task::Climb(mut task) = setup.scenario.task.clone() else { unreachable!() };
+    task.posture.insert("rounds".into(), toml::Value::Integer(4));
+    let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
+    let (problem, ps, _, order) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance, &[]).unwrap();
+    let c = sim::tasks::climb::coupled::coupled_problem(&setup.robot, &setup.scenario, &task, &problem, &ps, &order).unwrap().unwrap();
+    let with = c.problem.solve_p1(&ps, &c.settings).unwrap();
+    for cells in [2, 4] {
+        let started = Instant::now();
+        let accurate = c.problem.solve_accurate(&ps, &c.settings, cells);
+        let t = started.elapsed().as_secs_f64();
+        match accurate {
+            Ok(a) => println!(
+                "MICP without envelope (the accurate formulation: {cells} cells an arm axis), 4 rounds: {t:.2} s (dissertation 91 s), {} variables ({} binary), {} nodes, gap {:.1e}{}, moments relaxed {:.1} N·m, objective {:.4}; the envelope's speed-up {:.1}x (P1 {:.2} s, objective {:.4}, moments relaxed {:.1} N·m)",
+                a.variables, a.binaries, a.p1.nodes, a.p1.gap, if a.p1.proven { " proven" } else { " NOT proven" }, a.moment_residual, a.p1.objective, t / with.p1.time, with.p1.time, with.p1.objective, with.moment_residual
+            ),
+            Err(e) => println!("MICP without envelope (the accurate formulation: {cells} cells an arm axis), 4 rounds: no plan in {t:.2} s ({e}); P1 with the envelope {:.2} s: the envelope's speed-up at least {:.1}x", with.p1.time, t / with.p1.time),
+        }
+    }
 }

@@ -130,6 +130,85 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         out: PathBuf,
     },
+    /// Envelope learning's data (Algorithm 1, section 5.2.2): single-posture problems about
+    /// the climb scenario's start stance, each foot down on a terrain of its own (its
+    /// plane tilted up to --tilt-max from the start's, moved up to --offset along its
+    /// normal, μ drawn from --mu; which feet are down drawn too), each decided by the
+    /// accurate formulation (McCormick envelopes on a grid of --cells cells an arm axis,
+    /// refined while its solution does not project onto P). A feasible problem's (p, f)
+    /// joins the feasible set; an infeasible one's, with the moments dropped, the
+    /// infeasible set. JSON lines; parallel, with progress; run again, it resumes a dataset
+    /// it finds at --out. `chimney envelope-fit` fits envelopes to it.
+    EnvelopeData {
+        /// A climb scenario (TOML); its `[task.coupled]` settings are the statics'.
+        scenario: PathBuf,
+        /// Problems to solve.
+        #[arg(long, value_name = "N", default_value_t = 400)]
+        samples: usize,
+        /// The sampler's seed.
+        #[arg(long, value_name = "S", default_value_t = 1)]
+        seed: u64,
+        /// Feet down in each problem (default: every contact but one, as each of the
+        /// coupled planner's instants lifts one).
+        #[arg(long, value_name = "N")]
+        down: Option<usize>,
+        /// Cells an arm axis of the accurate formulation's first grid.
+        #[arg(long, value_name = "N", default_value_t = 2)]
+        cells: usize,
+        /// Largest tilt of a foot's terrain from its start normal, degrees.
+        #[arg(long, value_name = "DEG", default_value_t = 30.0)]
+        tilt_max: f64,
+        /// Largest move of a foot's terrain along its normal, m.
+        #[arg(long, value_name = "M", default_value_t = 0.02)]
+        offset: f64,
+        /// μ's range.
+        #[arg(long, value_name = "LO,HI", value_delimiter = ',', default_value = "0.1,1.2")]
+        mu: Vec<f64>,
+        /// Worker threads (default: every core).
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+        /// The dataset to write (or complete).
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+    },
+    /// Fit the coupled planner's envelope to envelope data (section 5.2.2): Algorithm 2
+    /// (the clustering approach), and with --ga the evolutionary one too; then validate
+    /// each, and the heuristic envelope, on held-back data as Table 5.2 does (P1 correct
+    /// feasible and infeasible, P1 → P2 correct feasible by the convex and the "NLP"
+    /// projection). Writes the envelopes as files a scenario names in
+    /// `[task.coupled] envelope`.
+    EnvelopeFit {
+        /// The climb scenario the data is of.
+        scenario: PathBuf,
+        /// The training data (`chimney envelope-data`).
+        #[arg(long, value_name = "FILE")]
+        train: PathBuf,
+        /// Held-back data to validate on, of the same family (default: the training data,
+        /// said in the table).
+        #[arg(long, value_name = "FILE")]
+        validate: Option<PathBuf>,
+        /// Algorithm 2's threshold probability p_th.
+        #[arg(long, value_name = "P", default_value_t = 0.01)]
+        p_th: f64,
+        /// Also run the genetic algorithm.
+        #[arg(long)]
+        ga: bool,
+        /// The genetic algorithm's generations.
+        #[arg(long, value_name = "N", default_value_t = 12)]
+        generations: usize,
+        /// Write the clustering approach's envelope here (TOML).
+        #[arg(long, value_name = "FILE")]
+        out: Option<PathBuf>,
+        /// Write the genetic algorithm's envelope here (TOML).
+        #[arg(long, value_name = "FILE")]
+        ga_out: Option<PathBuf>,
+        /// Write the validation table here (JSON).
+        #[arg(long, value_name = "FILE")]
+        json: Option<PathBuf>,
+        /// Worker threads (default: every core).
+        #[arg(long, value_name = "N")]
+        jobs: Option<usize>,
+    },
     /// Describe a robot as chimney reads it (its URDF and robot.toml): mass, legs and
     /// their joints, actuators, limits and feet, where each foot is at rest, any inertia
     /// repaired, and whether the simulator can build it; exit 2 naming the file and
@@ -260,6 +339,18 @@ pub fn main() -> ExitCode {
         }
         Some(Command::GraspData { samples, seed, out }) => return grasp_data(samples, seed, &out),
         Some(Command::PostureData { scenario, samples, seed, jobs, out }) => return posture_data(&scenario, samples, seed, jobs, &out),
+        Some(Command::EnvelopeData { scenario, samples, seed, down, cells, tilt_max, offset, mu, jobs, out }) => {
+            let family = planners::coupled::learning::family::FamilySettings { tilt_max, offset, mu: [mu.first().copied().unwrap_or(f64::NAN), mu.get(1).copied().unwrap_or(f64::NAN)] };
+            if mu.len() != 2 {
+                eprintln!("error: --mu: two values LO,HI, got {mu:?}");
+                return ExitCode::from(2);
+            }
+            return crate::envelope_cli::data(&scenario, samples, seed, down, cells, family, jobs, &out);
+        }
+        Some(Command::EnvelopeFit { scenario, train, validate, p_th, ga, generations, out, ga_out, json, jobs }) => {
+            let files = crate::envelope_cli::FitFiles { train, validate, out, ga_out, json };
+            return crate::envelope_cli::fit(&scenario, &files, p_th, ga.then_some(generations), jobs);
+        }
         Some(Command::Plan { scenario, mps, json, envelope }) => {
             return match plan(&scenario, mps.as_deref(), json.as_deref(), envelope.as_deref()) {
                 Ok(()) => ExitCode::SUCCESS,
@@ -393,8 +484,7 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
             }
             if let Some(path) = envelope {
                 let file = planners::coupled::Envelope { robot: setup.robot.name.clone(), source: c.envelope_source.clone(), limbs: c.problem.envelope.clone() };
-                let text = format!("# McCormick boxes of the coupled planner (section 5.2.2) for {}, from {}: per leg, its toe's arm from the body\n# point (m) and its force (N), [lower, upper] per body axis.\n{}", setup.scenario.name, c.envelope_source, toml::to_string(&file)?);
-                std::fs::write(path, text).with_context(|| format!("{}: cannot write", path.display()))?;
+                crate::tasks::climb::coupled::write_envelope(path, &file, &format!("{}, from {}", setup.scenario.name, c.envelope_source)).map_err(|e| anyhow::anyhow!(e))?;
                 println!("envelope written to {}", path.display());
             }
         }

@@ -9,7 +9,6 @@ use crate::tasks::climb::posture_problem;
 use crate::{Loaded, SimError};
 use planners::posture::{PostureProblem, PostureSettings};
 use planners::strategies::{Dataset, Header, Sample, FORMAT};
-use std::io::Write;
 use std::path::Path;
 use worlds::{SplitMix64, Task};
 
@@ -119,56 +118,10 @@ impl Family {
 }
 
 /// Writes (or completes) the dataset of `samples` problems of `family` at `out`, on
-/// `jobs` threads; `progress` prints a line a few times a second's worth of problems.
+/// `jobs` threads, with progress (`crate::dataset_job`).
 pub fn generate(family: &Family, samples: usize, seed: u64, jobs: usize, out: &Path, progress: bool) -> Result<Dataset, String> {
     let header = family.header(seed).map_err(|e| e.to_string())?;
-    let mut done = std::collections::BTreeSet::new();
-    if out.exists() {
-        let d = Dataset::read(out).map_err(|e| e.to_string())?;
-        if d.header != header {
-            return Err(format!("{}: a dataset of other problems is there ({:?}); give another --out", out.display(), d.header));
-        }
-        done.extend(d.samples.iter().map(|s| s.index));
-    } else {
-        std::fs::write(out, serde_json::to_string(&header).expect("serializable") + "\n").map_err(|e| format!("{}: {e}", out.display()))?;
-    }
-    let todo: Vec<usize> = (0..samples).filter(|i| !done.contains(i)).collect();
-    let file = std::sync::Mutex::new(std::fs::OpenOptions::new().append(true).open(out).map_err(|e| format!("{}: {e}", out.display()))?);
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let finished = std::sync::atomic::AtomicUsize::new(0);
-    let started = std::time::Instant::now();
-    let failure = std::sync::Mutex::new(None::<String>);
-    std::thread::scope(|scope| {
-        for _ in 0..jobs.max(1) {
-            scope.spawn(|| loop {
-                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(&index) = todo.get(k) else { break };
-                let sample = family.solve(index, family.theta(seed, index));
-                let line = serde_json::to_string(&sample).expect("serializable") + "\n";
-                let mut f = file.lock().expect("a writer panicked");
-                if let Err(e) = f.write_all(line.as_bytes()).and_then(|_| f.flush()) {
-                    *failure.lock().expect("poisoned") = Some(format!("{}: {e}", out.display()));
-                    break;
-                }
-                let n = finished.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                if progress && (n % 10 == 0 || n == todo.len()) {
-                    let t = started.elapsed().as_secs_f64();
-                    eprintln!("{n}/{} problems solved, {t:.1} s elapsed, ETA {:.0} s", todo.len(), t / n as f64 * (todo.len() - n) as f64);
-                }
-            });
-        }
-    });
-    if let Some(e) = failure.into_inner().expect("poisoned") {
-        return Err(e);
-    }
-    // In index order, whatever the jobs: the same bytes for the same samples and seed.
-    let mut d = Dataset::read(out).map_err(|e| e.to_string())?;
-    d.samples.sort_by_key(|s| s.index);
-    let mut text = serde_json::to_string(&d.header).expect("serializable") + "\n";
-    for s in &d.samples {
-        text += &(serde_json::to_string(s).expect("serializable") + "\n");
-    }
-    let tmp = out.with_extension("jsonl.tmp");
-    std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, out)).map_err(|e| format!("{}: {e}", out.display()))?;
-    Ok(d)
+    let read = |p: &Path| Dataset::read(p).map(|d| (d.header, d.samples)).map_err(|e| e.to_string());
+    let samples = crate::dataset_job::generate(out, &header, samples, jobs, progress, "problems", read, |index| family.solve(index, family.theta(seed, index)))?;
+    Ok(Dataset { path: out.to_path_buf(), header, samples })
 }

@@ -12,6 +12,7 @@ mod cli;
 mod climb;
 mod compliance;
 mod coupled;
+mod envelope_learning;
 mod executable_plans;
 mod faults;
 mod force_plan;

@@ -43,9 +43,13 @@
 //! own (p, f) are from the moment balance: what the envelope relaxed.
 
 mod envelope;
+pub mod mccormick;
 mod refine;
+pub mod learning;
+pub mod stance;
 
 pub use envelope::{heuristic_envelope, Envelope, LimbEnvelope};
+use mccormick::Affine;
 use refine::Reference;
 pub use refine::{REFINE_SOLVES, REFINE_TOLERANCE};
 
@@ -191,29 +195,13 @@ impl CoupledPlan {
     }
 }
 
-/// An affine expression `Σ aₖ xₖ + c`.
-#[derive(Debug, Clone, Default)]
-struct Affine {
-    terms: Vec<(usize, f64)>,
-    c: f64,
-}
-
-impl Affine {
-    fn value(&self, x: &[f64]) -> f64 {
-        self.terms.iter().map(|&(k, a)| a * x[k]).sum::<f64>() + self.c
-    }
-
-    /// `self + s · other`.
-    fn add(&mut self, other: &Affine, s: f64) {
-        self.terms.extend(other.terms.iter().map(|&(k, a)| (k, a * s)));
-        self.c += s * other.c;
-    }
-}
-
 /// How the statics are written.
 enum Statics<'a> {
     /// P1: forces free in the envelope, moments by McCormick.
     Relaxed,
+    /// The accurate formulation: as P1, each arm axis's range in the envelope cut into
+    /// this many cells, the moments' envelopes piecewise (binaries of their own).
+    Gridded(usize),
     /// P2 of the positions: these forces (per instant, per contact, body frame).
     Fixed(&'a [Vec<Vector3<f64>>]),
     /// The refinement: moments linearised about a reference (per instant, per contact).
@@ -380,21 +368,20 @@ impl CoupledProblem {
                             p.row(format!("arm{q}_{i}_{a}_lo"), arm[a].terms.clone(), Sense::Ge, env.position[0][a] - arm[a].c);
                         }
                         // McCormick envelopes of m_ab = p_a f_b (5.13), a ≠ b.
+                        let grid: Option<Vec<mccormick::Cells>> = match how {
+                            Statics::Gridded(count) => Some((0..3).map(|a| mccormick::cells(p, &format!("z{q}_{i}_{a}"), &arm[a], [env.position[0][a], env.position[1][a]], *count)).collect()),
+                            _ => None,
+                        };
                         let mut m = [[None; 3]; 3];
                         for a in 0..3 {
                             for b in (0..3).filter(|&b| b != a) {
-                                let (pl, pu) = (env.position[0][a], env.position[1][a]);
-                                let (fl, fu) = (env.force[0][b], env.force[1][b]);
-                                let corners = [pl * fl, pl * fu, pu * fl, pu * fu];
-                                let lo = corners.iter().copied().fold(f64::INFINITY, f64::min);
-                                let hi = corners.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                                let w = p.var(format!("m{q}_{i}_{a}{b}"), lo, hi);
-                                // m − pp f − ff p (sense) −pp ff, with p = arm (affine).
-                                for (pp, ff, sense, tag) in [(pl, fl, Sense::Ge, "ll"), (pu, fu, Sense::Ge, "uu"), (pu, fl, Sense::Le, "ul"), (pl, fu, Sense::Le, "lu")] {
-                                    let mut terms = vec![(w, 1.0), (fv[b], -pp)];
-                                    terms.extend(arm[a].terms.iter().map(|&(k, v)| (k, -ff * v)));
-                                    p.row(format!("mc{q}_{i}_{a}{b}_{tag}"), terms, sense, -pp * ff + ff * arm[a].c);
-                                }
+                                let f = Affine::var(fv[b]);
+                                let name = format!("m{q}_{i}_{a}{b}");
+                                let fb = [env.force[0][b], env.force[1][b]];
+                                let w = match &grid {
+                                    Some(g) => mccormick::gridded(p, &name, &g[a], &f, fb),
+                                    None => mccormick::envelope(p, &name, &arm[a], &f, [env.position[0][a], env.position[1][a]], fb),
+                                };
                                 m[a][b] = Some(w);
                             }
                         }
@@ -525,11 +512,23 @@ impl CoupledProblem {
     /// P1 alone: its postures and forces (`projection` is [`Projection::Forces`]: the
     /// force planner projects them when the plan is scheduled).
     pub fn solve_p1(&self, ps: &PostureSettings, s: &CoupledSettings) -> Result<CoupledPlan, PlannerError> {
+        self.solve_statics(ps, s, &Statics::Relaxed)
+    }
+
+    /// The accurate formulation the text compares P1 with ("MICP without envelope",
+    /// Table 5.3): P1 with each moment's envelope piecewise over `cells` cells of each arm
+    /// axis's range in the envelope (the wide, heuristic boxes make it a formulation of P
+    /// itself, exact as the cells shrink), a binary a cell.
+    pub fn solve_accurate(&self, ps: &PostureSettings, s: &CoupledSettings, cells: usize) -> Result<CoupledPlan, PlannerError> {
+        self.solve_statics(ps, s, &Statics::Gridded(cells.max(1)))
+    }
+
+    fn solve_statics(&self, ps: &PostureSettings, s: &CoupledSettings, how: &Statics) -> Result<CoupledPlan, PlannerError> {
         self.check(s)?;
         let (mut p, lay) = self.posture.build(ps)?;
         self.slick(&mut p, &lay, s)?;
         let posture_only = p.clone();
-        let vars = self.statics(&mut p, &lay, ps, s, &Statics::Relaxed);
+        let vars = self.statics(&mut p, &lay, ps, s, how);
         let branch = BranchSettings { gap: s.gap, max_nodes: s.max_nodes, ..BranchSettings::default() };
         let incumbent = if p.binaries() > 0 { self.incumbent(&posture_only, &p, &lay, ps) } else { None };
         let sol = mip::solve_from(&p, &branch, incumbent).map_err(|e| PlannerError::PosturePlan(Box::new(e)))?;

@@ -143,6 +143,16 @@ pub fn coupled_problem(robot: &RobotModel, scenario: &Scenario, task: &ClimbTask
     Ok(Some(Coupled { problem: coupled, settings, envelope_source }))
 }
 
+/// Writes an envelope file (what [`read_envelope`] reads), its first lines saying what it
+/// is for: `about` (the scenario, how it was made).
+pub fn write_envelope(path: &std::path::Path, env: &Envelope, about: &str) -> Result<(), String> {
+    let text = format!(
+        "# McCormick boxes of the coupled planner (section 5.2.2) for {about}: per leg, its toe's arm from the body\n# point (m) and its force (N), [lower, upper] per body axis.\n{}",
+        toml::to_string(env).map_err(|e| e.to_string())?
+    );
+    std::fs::write(path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))
+}
+
 /// An envelope file: TOML with `robot`, `source` and a `[[limbs]]` table per leg.
 pub fn read_envelope(path: &std::path::Path) -> Result<Envelope, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;

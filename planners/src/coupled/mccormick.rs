@@ -1,0 +1,177 @@
+//! McCormick envelopes of a bilinear moment term `m = p f` (eq 5.13), written into a
+//! [`Program`]: over one box (the coupled planner's P1, section 5.2.2) or over a grid of
+//! cells along `p` with one binary a cell (the accurate formulation the text compares
+//! with, "[61]": exact as the cells shrink).
+
+use crate::mip::{Program, Sense};
+
+/// An affine expression `Σ aₖ xₖ + c` of a program's variables (a toe's arm).
+#[derive(Debug, Clone, Default)]
+pub struct Affine {
+    pub terms: Vec<(usize, f64)>,
+    pub c: f64,
+}
+
+impl Affine {
+    pub fn value(&self, x: &[f64]) -> f64 {
+        self.terms.iter().map(|&(k, a)| a * x[k]).sum::<f64>() + self.c
+    }
+
+    /// `self + s · other`.
+    pub fn add(&mut self, other: &Affine, s: f64) {
+        self.terms.extend(other.terms.iter().map(|&(k, a)| (k, a * s)));
+        self.c += s * other.c;
+    }
+
+    pub fn var(k: usize) -> Affine {
+        Affine { terms: vec![(k, 1.0)], c: 0.0 }
+    }
+}
+
+/// The four McCormick rows of `m = p f` over `[pl, pu] × [fl, fu]`, each scaled by `on`
+/// (a binary: the rows hold at `on = 1` and vanish with `p = f = m = 0` at `on = 0`;
+/// `None`: always on):
+/// `m ≥ pl f + fl p − pl fl`, `m ≥ pu f + fu p − pu fu`, `m ≤ pu f + fl p − pu fl`,
+/// `m ≤ pl f + fu p − pl fu`.
+fn rows(prog: &mut Program, name: &str, m: usize, p: &Affine, f: &Affine, [pl, pu]: [f64; 2], [fl, fu]: [f64; 2], on: Option<usize>) {
+    for (pp, ff, sense, tag) in [(pl, fl, Sense::Ge, "ll"), (pu, fu, Sense::Ge, "uu"), (pu, fl, Sense::Le, "ul"), (pl, fu, Sense::Le, "lu")] {
+        // m − pp f − ff p (sense) −pp ff
+        let mut terms = vec![(m, 1.0)];
+        terms.extend(f.terms.iter().map(|&(k, v)| (k, -pp * v)));
+        terms.extend(p.terms.iter().map(|&(k, v)| (k, -ff * v)));
+        let mut rhs = pp * f.c + ff * p.c;
+        match on {
+            Some(z) => terms.push((z, pp * ff)),
+            None => rhs -= pp * ff,
+        }
+        prog.row(format!("{name}_{tag}"), terms, sense, rhs);
+    }
+}
+
+/// The range of `p f` over the box.
+fn product_range([pl, pu]: [f64; 2], [fl, fu]: [f64; 2]) -> [f64; 2] {
+    let c = [pl * fl, pl * fu, pu * fl, pu * fu];
+    [c.iter().copied().fold(f64::INFINITY, f64::min), c.iter().copied().fold(f64::NEG_INFINITY, f64::max)]
+}
+
+/// A variable `m` in the McCormick envelope of `p f` over `[pl, pu] × [fl, fu]` (the
+/// caller keeps `p` and `f` in the box): the tightest convex relaxation of the product
+/// there, exact on the box's edges.
+pub fn envelope(prog: &mut Program, name: &str, p: &Affine, f: &Affine, pb: [f64; 2], fb: [f64; 2]) -> usize {
+    let [lo, hi] = product_range(pb, fb);
+    let m = prog.var(name.to_string(), lo, hi);
+    rows(prog, name, m, p, f, pb, fb, None);
+    m
+}
+
+/// `p`'s range `[pl, pu]` cut into equal cells, one binary each (exactly one on), and
+/// `p` split into a part per cell, zero unless its cell is on: the grid the piecewise
+/// envelopes of every product with `p` share ([`gridded`]).
+#[derive(Debug, Clone)]
+pub struct Cells {
+    /// Per cell: its bounds, its binary and `p`'s part.
+    pub cells: Vec<([f64; 2], usize, usize)>,
+}
+
+pub fn cells(prog: &mut Program, name: &str, p: &Affine, pb: [f64; 2], count: usize) -> Cells {
+    let width = (pb[1] - pb[0]) / count as f64;
+    let mut sum = p.clone();
+    let mut out = Vec::new();
+    for k in 0..count {
+        let cb = [pb[0] + width * k as f64, pb[0] + width * (k + 1) as f64];
+        let z = prog.binary_var(format!("{name}_z{k}"));
+        let pk = prog.var(format!("{name}_p{k}"), cb[0].min(0.0), cb[1].max(0.0));
+        within(prog, &format!("{name}_{k}"), pk, z, cb);
+        sum.terms.push((pk, -1.0));
+        out.push((cb, z, pk));
+    }
+    prog.row(format!("{name}_sum"), sum.terms, Sense::Eq, -sum.c);
+    let on: Vec<usize> = out.iter().map(|c| c.1).collect();
+    prog.row(format!("{name}_one"), on.iter().map(|&z| (z, 1.0)).collect(), Sense::Eq, 1.0);
+    prog.one_hot.push(on);
+    Cells { cells: out }
+}
+
+/// `l z ≤ v ≤ u z`.
+fn within(prog: &mut Program, name: &str, v: usize, z: usize, [l, u]: [f64; 2]) {
+    prog.row(format!("{name}_lo"), vec![(v, 1.0), (z, -l)], Sense::Ge, 0.0);
+    prog.row(format!("{name}_hi"), vec![(v, 1.0), (z, -u)], Sense::Le, 0.0);
+}
+
+/// A variable `m` for `p f` over `p`'s [`Cells`] and `f ∈ [fl, fu]`: `f` and `m` split
+/// into a part per cell, zero unless its cell is on, each part in its cell's McCormick
+/// envelope (the disaggregated, convex-hull form of the piecewise envelope). Its error is
+/// at most a cell's width times `(fu − fl) / 4`.
+pub fn gridded(prog: &mut Program, name: &str, grid: &Cells, f: &Affine, fb: [f64; 2]) -> usize {
+    let lo = grid.cells.first().map_or(0.0, |c| c.0[0]);
+    let hi = grid.cells.last().map_or(0.0, |c| c.0[1]);
+    let [ml, mh] = product_range([lo, hi], fb);
+    let m = prog.var(name.to_string(), ml, mh);
+    let (mut sum_f, mut sum_m) = (f.clone(), Affine::var(m));
+    for (k, &(cb, z, pk)) in grid.cells.iter().enumerate() {
+        let [cl, ch] = product_range(cb, fb);
+        let fk = prog.var(format!("{name}_f{k}"), fb[0].min(0.0), fb[1].max(0.0));
+        let mk = prog.var(format!("{name}_m{k}"), cl.min(0.0), ch.max(0.0));
+        within(prog, &format!("{name}_{k}_f"), fk, z, fb);
+        rows(prog, &format!("{name}_{k}"), mk, &Affine::var(pk), &Affine::var(fk), cb, fb, Some(z));
+        sum_f.terms.push((fk, -1.0));
+        sum_m.terms.push((mk, -1.0));
+    }
+    for (tag, e) in [("f", sum_f), ("m", sum_m)] {
+        prog.row(format!("{name}_sum{tag}"), e.terms, Sense::Eq, -e.c);
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mip::{self, BranchSettings};
+
+    /// min or max of m with p and f fixed: how far the relaxation lets m stray from p f.
+    fn spread(cells: Option<usize>, pv: f64, fv: f64) -> [f64; 2] {
+        let (pb, fb) = ([-0.2, 0.3], [-50.0, 100.0]);
+        let mut out = [0.0; 2];
+        for (s, sign) in [(0, 1.0), (1, -1.0)] {
+            let mut prog = Program::default();
+            let p = prog.var("p", pb[0], pb[1]);
+            let f = prog.var("f", fb[0], fb[1]);
+            prog.row("pv", vec![(p, 1.0)], Sense::Eq, pv);
+            prog.row("fv", vec![(f, 1.0)], Sense::Eq, fv);
+            let m = match cells {
+                None => envelope(&mut prog, "m", &Affine::var(p), &Affine::var(f), pb, fb),
+                Some(c) => {
+                    let grid = super::cells(&mut prog, "p", &Affine::var(p), pb, c);
+                    gridded(&mut prog, "m", &grid, &Affine::var(f), fb)
+                }
+            };
+            prog.linear[m] = sign;
+            let sol = mip::solve(&prog, &BranchSettings::default()).unwrap();
+            out[s] = sol.x[m];
+        }
+        out
+    }
+
+    #[test]
+    fn the_envelope_holds_the_product_and_the_grid_tightens_it() {
+        let (pv, fv) = (0.07, 20.0);
+        let exact = pv * fv;
+        let one = spread(None, pv, fv);
+        assert!(one[0] <= exact + 1e-6 && exact <= one[1] + 1e-6, "the product is in its envelope: {one:?} ∌ {exact}");
+        let bound = |cells: f64| 0.5 * 150.0 / (4.0 * cells);
+        assert!(one[1] - one[0] > 1.0, "one box is loose in its middle: {one:?}");
+        let mut last = one[1] - one[0];
+        for cells in [2, 4, 8] {
+            let g = spread(Some(cells), pv, fv);
+            let width = g[1] - g[0];
+            assert!(g[0] <= exact + 1e-6 && exact <= g[1] + 1e-6, "{cells} cells hold the product: {g:?} ∌ {exact}");
+            assert!(width <= last + 1e-6, "{cells} cells are no looser than fewer: {width} > {last}");
+            assert!((g[0] - exact).abs() <= bound(cells as f64) + 1e-6 && (g[1] - exact).abs() <= bound(cells as f64) + 1e-6, "{cells} cells within the error bound: {g:?} vs {exact}");
+            last = width;
+        }
+        assert!(last < 0.25 * (one[1] - one[0]), "8 cells tighten one box's spread at least 4x: {last} vs {}", one[1] - one[0]);
+        // On a cell boundary the grid is exact.
+        let g = spread(Some(5), 0.1, fv);
+        assert!((g[1] - g[0]).abs() < 1e-5 && (g[0] - 0.1 * fv).abs() < 1e-5, "exact on a cell edge: {g:?}");
+    }
+}

@@ -1,0 +1,179 @@
+//! `chimney envelope-data` and `chimney envelope-fit` (section 5.2.2's Algorithms 1 and 2,
+//! the genetic algorithm, Table 5.2's validation): bad input is exit 2 naming the file
+//! and field.
+
+use crate::envelope_data::{counts, family_of, generate, header};
+use crate::Loaded;
+use planners::coupled::learning::cluster::{self, ClusterSettings};
+use planners::coupled::learning::family::{Family, FamilySettings};
+use planners::coupled::learning::ga::{self, GaSettings};
+use planners::coupled::learning::validate::{validate, Validation};
+use planners::coupled::learning::Dataset;
+use planners::coupled::{Envelope, LimbEnvelope};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+fn bad(message: impl std::fmt::Display) -> ExitCode {
+    eprintln!("error: {message}");
+    ExitCode::from(2)
+}
+
+fn jobs_or_cores(jobs: Option<usize>) -> usize {
+    jobs.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
+}
+
+/// `chimney envelope-data`.
+#[allow(clippy::too_many_arguments)]
+pub fn data(scenario: &Path, samples: usize, seed: u64, down: Option<usize>, cells: usize, settings: FamilySettings, jobs: Option<usize>, out: &Path) -> ExitCode {
+    if samples == 0 {
+        return bad("--samples: must be at least 1");
+    }
+    if jobs == Some(0) {
+        return bad("--jobs: must be at least 1");
+    }
+    if let Err(m) = settings.check() {
+        return bad(format!("--{}", m.replacen('_', "-", 1)));
+    }
+    let base = match Loaded::load(scenario) {
+        Ok(l) => l,
+        Err(e) => return bad(e),
+    };
+    let contacts = match family_of(&base, 1, cells.max(1), settings.clone()) {
+        Ok((f, _)) => f.base.limbs.len(),
+        Err(e) => return bad(e),
+    };
+    let down = down.unwrap_or(contacts.saturating_sub(1).max(1));
+    let family = match family_of(&base, down, cells, settings) {
+        Ok((f, _)) => f,
+        Err(e) => return bad(e),
+    };
+    let jobs = jobs_or_cores(jobs);
+    let h = header(&family, &base, seed);
+    println!(
+        "chimney envelope-data: {} ({}), {samples} problems of {down} of {:?} feet down, tilts up to {}°, offsets up to {} m, μ in {:?}, grid of {cells} cells an axis, seed {seed}, {jobs} jobs -> {}",
+        base.scenario.name,
+        scenario.display(),
+        h.legs,
+        h.family.tilt_max,
+        h.family.offset,
+        h.family.mu,
+        out.display()
+    );
+    match generate(&family, &h, samples, jobs, out, true) {
+        Ok(d) => {
+            let [f, i, u] = counts(&d);
+            println!("{} problems: {f} feasible, {i} infeasible, {u} undecided (no grid solution or proof within the node limit, or none projecting) -> {}", d.samples.len(), out.display());
+            ExitCode::SUCCESS
+        }
+        Err(e) => bad(e),
+    }
+}
+
+/// The files of `chimney envelope-fit`.
+pub struct FitFiles {
+    pub train: PathBuf,
+    pub validate: Option<PathBuf>,
+    pub out: Option<PathBuf>,
+    pub ga_out: Option<PathBuf>,
+    pub json: Option<PathBuf>,
+}
+
+/// One method's row of the validation table, for `--json`.
+#[derive(serde::Serialize)]
+struct Row {
+    method: String,
+    #[serde(flatten)]
+    validation: Validation,
+    limbs: Vec<LimbEnvelope>,
+}
+
+/// The family `data` is of, from `base`: the header's feet down, cells and ranges.
+fn family_for(base: &Loaded, data: &Dataset) -> Result<(Family, Vec<LimbEnvelope>), String> {
+    let (family, heuristic) = family_of(base, data.header.down, data.header.cells, data.header.family.clone()).map_err(|e| e.to_string())?;
+    let legs: Vec<String> = family.base.limbs.iter().map(|l| l.leg.clone()).collect();
+    data.check_fits(&base.robot.name, &legs).map_err(|e| e.to_string())?;
+    if data.header.scenario != base.scenario.name {
+        return Err(format!("{}:1: scenario: data of `{}`, not of `{}`", data.path.display(), data.header.scenario, base.scenario.name));
+    }
+    Ok((family, heuristic))
+}
+
+/// `chimney envelope-fit`.
+pub fn fit(scenario: &Path, files: &FitFiles, p_th: f64, generations: Option<usize>, jobs: Option<usize>) -> ExitCode {
+    if !(0.0..1.0).contains(&p_th) {
+        return bad(format!("--p-th: {p_th}, a probability in [0, 1)"));
+    }
+    if jobs == Some(0) || generations == Some(0) {
+        return bad("--jobs and --generations: at least 1");
+    }
+    let jobs = jobs_or_cores(jobs);
+    let base = match Loaded::load(scenario) {
+        Ok(l) => l,
+        Err(e) => return bad(e),
+    };
+    let train = match Dataset::read(&files.train) {
+        Ok(d) => d,
+        Err(e) => return bad(e),
+    };
+    let (family, heuristic) = match family_for(&base, &train) {
+        Ok(f) => f,
+        Err(e) => return bad(e),
+    };
+    let held = match &files.validate {
+        Some(p) => match Dataset::read(p) {
+            Ok(d) if (&d.header.legs, d.header.down, d.header.cells, &d.header.family, &d.header.robot) == (&train.header.legs, train.header.down, train.header.cells, &train.header.family, &train.header.robot) => d,
+            Ok(d) => return bad(format!("{}:1: not of the training data's family ({:?} vs {:?})", p.display(), d.header, train.header)),
+            Err(e) => return bad(e),
+        },
+        None => train.clone(),
+    };
+    let [f, i, u] = counts(&train);
+    println!("training data {}: {f} feasible, {i} infeasible, {u} undecided", files.train.display());
+    let mut methods: Vec<(String, Vec<LimbEnvelope>)> = Vec::new();
+    match cluster::fit(&train, &ClusterSettings { p_th, ..ClusterSettings::default() }) {
+        Ok(env) => methods.push(("cluster".into(), env)),
+        Err(e) => return bad(format!("{}: {e}", files.train.display())),
+    }
+    if let Some(generations) = generations {
+        let t = std::time::Instant::now();
+        match ga::search(&family, &train, &GaSettings { generations, ..GaSettings::default() }, jobs) {
+            Ok(r) => {
+                println!("genetic algorithm: {generations} generations in {:.1} s; best a = {:.2}, b = {:.2} on its last draw; mean fitness by generation {:?}", t.elapsed().as_secs_f64(), r.a, r.b, r.history.iter().map(|h| (h.0 * 1e3).round() / 1e3).collect::<Vec<_>>());
+                methods.push(("GA".into(), r.envelope));
+            }
+            Err(e) => return bad(e),
+        }
+    }
+    methods.push(("heuristic".into(), heuristic));
+    let [f, i, _] = counts(&held);
+    println!("validation on {} ({f} feasible, {i} infeasible{}):", held.path.display(), if files.validate.is_none() { "; the training data itself: give --validate for held-back data" } else { "" });
+    println!("{}", Validation::HEADER);
+    let mut rows = Vec::new();
+    for (name, env) in &methods {
+        match validate(&family, &held, env, jobs) {
+            Ok(v) => {
+                println!("{}", v.row(name));
+                rows.push(Row { method: name.clone(), validation: v, limbs: env.clone() });
+            }
+            Err(e) => return bad(e),
+        }
+    }
+    let about = |method: &str| format!("{}, learned by the {method} from {} ({} problems)", base.scenario.name, files.train.display(), train.samples.len());
+    for (path, name, source) in [(&files.out, "cluster", "clustering approach (Algorithm 2)"), (&files.ga_out, "GA", "genetic algorithm")] {
+        let (Some(path), Some((_, env))) = (path, methods.iter().find(|m| m.0 == name)) else { continue };
+        let file = Envelope { robot: base.robot.name.clone(), source: format!("{source}, {}", files.train.display()), limbs: env.clone() };
+        if let Err(e) = crate::tasks::climb::coupled::write_envelope(path, &file, &about(source)) {
+            return bad(e);
+        }
+        println!("{name} envelope written to {}", path.display());
+    }
+    if files.ga_out.is_some() && generations.is_none() {
+        return bad("--ga-out: give --ga to run the genetic algorithm");
+    }
+    if let Some(path) = &files.json {
+        if let Err(e) = std::fs::write(path, serde_json::to_string_pretty(&rows).expect("serializable")) {
+            return bad(format!("{}: {e}", path.display()));
+        }
+    }
+    ExitCode::SUCCESS
+}
