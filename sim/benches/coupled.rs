@@ -103,8 +103,8 @@ fn main() {
         let t = started.elapsed().as_secs_f64();
         match accurate {
             Ok(a) => println!(
-                "MICP without envelope (the accurate formulation: {cells} cells an arm axis), 4 rounds: {t:.2} s (dissertation 91 s), {} variables ({} binary), {} nodes, gap {:.1e}{}, moments relaxed {:.1} N·m, objective {:.4}; the envelope's speed-up {:.1}x (P1 {:.2} s, objective {:.4}, moments relaxed {:.1} N·m)",
-                a.variables, a.binaries, a.p1.nodes, a.p1.gap, if a.p1.proven { " proven" } else { " NOT proven" }, a.moment_residual, a.p1.objective, t / with.p1.time, with.p1.time, with.p1.objective, with.moment_residual
+                "MICP without envelope (the accurate formulation: {cells} cells an arm axis), 4 rounds: {t:.2} s (dissertation 91 s), {} variables ({} binary), {} nodes, gap {:.1e}{}, moments relaxed {:.1} N·m, objective {:.4}; the envelope's speed-up {}{:.1}x (P1 {:.2} s, objective {:.4}, moments relaxed {:.1} N·m)",
+                a.variables, a.binaries, a.p1.nodes, a.p1.gap, if a.p1.proven { " proven" } else { " NOT proven" }, a.moment_residual, a.p1.objective, if a.p1.proven { "" } else { "at least " }, t / with.p1.time, with.p1.time, with.p1.objective, with.moment_residual
             ),
             Err(e) => println!("MICP without envelope (the accurate formulation: {cells} cells an arm axis), 4 rounds: no plan in {t:.2} s ({e}); P1 with the envelope {:.2} s: the envelope's speed-up at least {:.1}x", with.p1.time, t / with.p1.time),
         }

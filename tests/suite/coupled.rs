@@ -62,6 +62,41 @@ fn silvia_climbs_around_the_frictionless_patches_with_the_coupled_planner() {
     climbs(&setup, &report, "patches", 0.36, 0.02, 4);
 }
 
+/// The same climb with the envelope learned from single-posture problems about its
+/// stance (worlds/envelopes/climb_patches.toml, section 5.2.2; tests/suite/envelope_learning.rs):
+/// P1 keeps every foot off the patches within the learned boxes, and the climb holds.
+#[test]
+fn silvia_climbs_around_the_patches_with_the_learned_envelope() {
+    let setup = Setup::load(common::root().join("worlds/scenarios/climb_patches_learned.toml")).unwrap();
+    let sim::tasks::TaskPlan::Climb(climb) = &setup.task else { panic!("a climb") };
+    let report = climb.coupled.clone().expect("the coupled planner made the postures");
+    assert!(report.envelope.ends_with("envelopes/climb_patches.toml"), "{report:?}");
+    let mu = common::footing_mu(&setup.world, &climb.plan);
+    assert!(mu.iter().flatten().all(|m| *m == 1.0), "{mu:?}");
+    // A round's posture (body and feet) is the next round's first lift instant: every foot
+    // but the one lifted there holds its arm inside its learned box.
+    let env = sim::tasks::climb::coupled::read_envelope(&common::root().join("worlds/envelopes/climb_patches.toml")).unwrap();
+    let r0t = climb.plan.start_rotation.inverse();
+    let last = climb.plan.rounds.len() - 1;
+    for (j, round) in climb.plan.rounds.iter().enumerate().take(last).skip(1) {
+        let body = nalgebra::Vector3::from(round.body_position);
+        let outside: Vec<&str> = round
+            .feet
+            .iter()
+            .zip(&env.limbs)
+            .filter(|(foot, e)| {
+                let arm = r0t * (nalgebra::Vector3::from(**foot) - body);
+                (0..3).any(|k| arm[k] < e.position[0][k] - 1e-4 || arm[k] > e.position[1][k] + 1e-4)
+            })
+            .map(|(_, e)| e.leg.as_str())
+            .collect();
+        assert!(outside.len() <= 1, "round {j}: {outside:?} outside their learned boxes");
+    }
+    // Measured: 0.447 m of 0.438 planned, slip 0.74 mm, forces 1.8 % / 5.0 %; P1 stops at
+    // its 60 nodes (its incumbent found early: 300 nodes give the same plan).
+    climbs(&setup, &report, "patches, learned envelope", 0.40, 0.02, 4);
+}
+
 /// Runs `setup`'s climb and checks it: success, at least `least` m climbed and within
 /// `off` m of the plan, `rounds` rounds, slip ≤ 2 mm, forces within 4 % / 10 % of the
 /// plans (median / p90), simulated S_μ ≥ 1.5.
