@@ -107,7 +107,7 @@ fn the_learned_envelope_tells_held_back_problems_apart_better_than_the_heuristic
     // 93.1 % (82.1 %), 99.5 %. Asserted with margins:
     assert!(v.p1_correct_feasible >= 0.9, "cluster: P1 feasible on {:.1} % of P's feasible problems", 100.0 * v.p1_correct_feasible);
     assert!(v.p1_correct_infeasible >= h.p1_correct_infeasible, "cluster {:.1} % correct infeasible vs the heuristic's {:.1} %", 100.0 * v.p1_correct_infeasible, 100.0 * h.p1_correct_infeasible);
-    assert!(v.infeasible_by_moments >= 10, "{v:?}");
+    assert_eq!((v.feasible, v.infeasible, v.infeasible_by_moments), (208, 72, 28), "the README's counts of the held-back problems");
     assert!(
         v.p1_correct_infeasible_by_moments >= h.p1_correct_infeasible_by_moments + 0.1,
         "where only the moments make P infeasible, cluster {:.1} % vs the heuristic's {:.1} %",
@@ -115,6 +115,13 @@ fn the_learned_envelope_tells_held_back_problems_apart_better_than_the_heuristic
         100.0 * h.p1_correct_infeasible_by_moments
     );
     assert!(v.nlp_correct_feasible >= v.p2_correct_feasible && v.nlp_correct_feasible >= 0.9, "{v:?}");
+    // The README's table, each column within 5 points.
+    let columns = |x: &planners::coupled::learning::validate::Validation| [x.p1_correct_feasible, x.p1_correct_infeasible, x.p2_correct_feasible, x.nlp_correct_feasible, x.p1_correct_infeasible_by_moments];
+    for (name, got, readme) in [("cluster", columns(&v), [0.9567, 1.0, 0.6538, 0.9519, 1.0]), ("heuristic", columns(&h), [1.0, 0.9306, 0.649, 0.9952, 0.8214])] {
+        for (g, r) in got.iter().zip(readme) {
+            assert!((g - r).abs() <= 0.05, "{name}: {got:?} vs the README's {readme:?}");
+        }
+    }
     let file = sim::tasks::climb::coupled::read_envelope(&common::root().join("worlds/envelopes/climb_patches.toml")).unwrap();
     assert_eq!(file.limbs, learned, "the shipped envelope is the fit of the shipped data");
 }
