@@ -38,17 +38,13 @@ pub fn data(scenario: &Path, samples: usize, seed: u64, down: Option<usize>, cel
         Ok(l) => l,
         Err(e) => return bad(e),
     };
-    let contacts = match family_of(&base, 1, cells.max(1), settings.clone()) {
-        Ok((f, _)) => f.base.limbs.len(),
-        Err(e) => return bad(e),
-    };
-    let down = down.unwrap_or(contacts.saturating_sub(1).max(1));
     let family = match family_of(&base, down, cells, settings) {
         Ok((f, _)) => f,
         Err(e) => return bad(e),
     };
     let jobs = jobs_or_cores(jobs);
     let h = header(&family, &base, seed);
+    let down = h.down;
     println!(
         "chimney envelope-data: {} ({}), {samples} problems of {down} of {:?} feet down, tilts up to {}°, offsets up to {} m, μ in {:?}, grid of {cells} cells an axis, seed {seed}, {jobs} jobs -> {}",
         base.scenario.name,
@@ -89,7 +85,7 @@ struct Row {
 
 /// The family `data` is of, from `base`: the header's feet down, cells and ranges.
 fn family_for(base: &Loaded, data: &Dataset) -> Result<(Family, Vec<LimbEnvelope>), String> {
-    let (family, heuristic) = family_of(base, data.header.down, data.header.cells, data.header.family.clone()).map_err(|e| e.to_string())?;
+    let (family, heuristic) = family_of(base, Some(data.header.down), data.header.cells, data.header.family.clone()).map_err(|e| e.to_string())?;
     let legs: Vec<String> = family.base.limbs.iter().map(|l| l.leg.clone()).collect();
     data.check_fits(&base.robot.name, &legs).map_err(|e| e.to_string())?;
     if data.header.scenario != base.scenario.name {

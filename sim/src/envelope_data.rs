@@ -17,10 +17,11 @@ use worlds::Task;
 pub const PATCH: f64 = 0.1;
 
 /// The family of `base` (a climb) and the heuristic envelope of its coupled planner (the
-/// "expert" baseline of Table 5.2): `down` feet down in each problem, the accurate
+/// "expert" baseline of Table 5.2): `down` feet down in each problem (`None`: every
+/// contact but one, as each of the gait's lift instants has), the accurate
 /// formulation with `cells` cells an arm axis, θ's ranges `settings`. The statics'
 /// settings are the scenario's `[task.coupled]` (its defaults if it has none).
-pub fn family_of(base: &Loaded, down: usize, cells: usize, settings: FamilySettings) -> Result<(Family, Vec<LimbEnvelope>), SimError> {
+pub fn family_of(base: &Loaded, down: Option<usize>, cells: usize, settings: FamilySettings) -> Result<(Family, Vec<LimbEnvelope>), SimError> {
     let Task::Climb(task) = &base.scenario.task else {
         return Err(SimError::field(&base.scenario, "task.kind", "envelope data needs a climb scenario (its start stance is the family's)"));
     };
@@ -31,6 +32,7 @@ pub fn family_of(base: &Loaded, down: usize, cells: usize, settings: FamilySetti
     let coupled = crate::tasks::climb::coupled::coupled_problem(robot, scenario, task, &problem, &ps, &order)?;
     let coupled_settings = coupled.as_ref().map_or_else(CoupledSettings::default, |c| c.settings.clone());
     let n = problem.start.contacts.len();
+    let down = down.unwrap_or(n.saturating_sub(1).max(1));
     if down == 0 || down > n {
         return Err(SimError::field(scenario, "--down", format!("{down}: feet down in each problem, 1 to the {n} contacts")));
     }

@@ -25,7 +25,7 @@ fn shipped(which: &str) -> Dataset {
 
 fn family(d: &Dataset) -> (Family, Vec<LimbEnvelope>) {
     let base = Loaded::load(common::root().join(SCENARIO)).unwrap();
-    family_of(&base, d.header.down, d.header.cells, d.header.family.clone()).unwrap()
+    family_of(&base, Some(d.header.down), d.header.cells, d.header.family.clone()).unwrap()
 }
 
 fn chimney(args: &[&str]) -> std::process::Output {

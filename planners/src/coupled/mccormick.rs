@@ -123,6 +123,28 @@ pub fn gridded(prog: &mut Program, name: &str, grid: &Cells, f: &Affine, fb: [f6
     m
 }
 
+/// The relaxation of the moment `p × f` (eq 5.11) with the moment variables of eq 5.13,
+/// `m_ab = p_a f_b` for `a ≠ b`, each in its [`envelope`] over the box `[pb, fb]`
+/// (`cells: None`) or [`gridded`] over `cells` cells of each arm axis (one grid an axis,
+/// shared by its two products): per axis `(p × f)_a = m_bc − m_cb`, `(a, b, c)` cyclic, as
+/// affine expressions of the new variables (named `m{tag}_{a}{b}`, grids `z{tag}_{a}`).
+pub fn cross(prog: &mut Program, tag: &str, p: &[Affine; 3], f: &[usize; 3], pb: &[[f64; 3]; 2], fb: &[[f64; 3]; 2], cells: Option<usize>) -> [Affine; 3] {
+    let range = |b: &[[f64; 3]; 2], k: usize| [b[0][k], b[1][k]];
+    let grid: Option<Vec<Cells>> = cells.map(|count| (0..3).map(|a| self::cells(prog, &format!("z{tag}_{a}"), &p[a], range(pb, a), count)).collect());
+    let mut m = [[0usize; 3]; 3];
+    for a in 0..3 {
+        for b in (0..3).filter(|&b| b != a) {
+            let name = format!("m{tag}_{a}{b}");
+            let fv = Affine::var(f[b]);
+            m[a][b] = match &grid {
+                Some(g) => gridded(prog, &name, &g[a], &fv, range(fb, b)),
+                None => envelope(prog, &name, &p[a], &fv, range(pb, a), range(fb, b)),
+            };
+        }
+    }
+    [(0, 1, 2), (1, 2, 0), (2, 0, 1)].map(|(_, b, c)| Affine { terms: vec![(m[b][c], 1.0), (m[c][b], -1.0)], c: 0.0 })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

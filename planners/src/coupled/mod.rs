@@ -368,26 +368,9 @@ impl CoupledProblem {
                             p.row(format!("arm{q}_{i}_{a}_lo"), arm[a].terms.clone(), Sense::Ge, env.position[0][a] - arm[a].c);
                         }
                         // McCormick envelopes of m_ab = p_a f_b (5.13), a ≠ b.
-                        let grid: Option<Vec<mccormick::Cells>> = match how {
-                            Statics::Gridded(count) => Some((0..3).map(|a| mccormick::cells(p, &format!("z{q}_{i}_{a}"), &arm[a], [env.position[0][a], env.position[1][a]], *count)).collect()),
-                            _ => None,
-                        };
-                        let mut m = [[None; 3]; 3];
-                        for a in 0..3 {
-                            for b in (0..3).filter(|&b| b != a) {
-                                let f = Affine::var(fv[b]);
-                                let name = format!("m{q}_{i}_{a}{b}");
-                                let fb = [env.force[0][b], env.force[1][b]];
-                                let w = match &grid {
-                                    Some(g) => mccormick::gridded(p, &name, &g[a], &f, fb),
-                                    None => mccormick::envelope(p, &name, &arm[a], &f, [env.position[0][a], env.position[1][a]], fb),
-                                };
-                                m[a][b] = Some(w);
-                            }
-                        }
-                        for (a, b, c) in CYCLIC {
-                            moment[a].terms.push((m[b][c].expect("b ≠ c"), 1.0));
-                            moment[a].terms.push((m[c][b].expect("b ≠ c"), -1.0));
+                        let cells = if let Statics::Gridded(count) = how { Some(*count) } else { None };
+                        for (x, e) in mccormick::cross(p, &format!("{q}_{i}"), &arm, &fv, &env.position, &env.force, cells).iter().enumerate() {
+                            moment[x].add(e, 1.0);
                         }
                     }
                 }

@@ -267,24 +267,10 @@ impl StanceProblem {
                     }
                 }
                 Moments::Envelope(_) | Moments::Grid(_) => {
-                    let grid: Option<Vec<mccormick::Cells>> = match how {
-                        Moments::Grid(count) => Some((0..3).map(|a| mccormick::cells(&mut p, &format!("z{i}_{a}"), &Affine::var(pv[a]), [bx.position[0][a], bx.position[1][a]], *count)).collect()),
-                        _ => None,
-                    };
-                    let mut m = [[0usize; 3]; 3];
-                    for a in 0..3 {
-                        for b in (0..3).filter(|&b| b != a) {
-                            let (pb, fb) = ([bx.position[0][a], bx.position[1][a]], [bx.force[0][b], bx.force[1][b]]);
-                            let name = format!("m{i}_{a}{b}");
-                            m[a][b] = match &grid {
-                                Some(g) => mccormick::gridded(&mut p, &name, &g[a], &Affine::var(fv[b]), fb),
-                                None => mccormick::envelope(&mut p, &name, &Affine::var(pv[a]), &Affine::var(fv[b]), pb, fb),
-                            };
-                        }
-                    }
-                    for (x, y, z) in CYCLIC {
-                        moment[x].terms.push((m[y][z], 1.0));
-                        moment[x].terms.push((m[z][y], -1.0));
+                    let cells = if let Moments::Grid(count) = how { Some(*count) } else { None };
+                    let arms = pv.map(Affine::var);
+                    for (x, e) in mccormick::cross(&mut p, &i.to_string(), &arms, &fv, &bx.position, &bx.force, cells).iter().enumerate() {
+                        moment[x].add(e, 1.0);
                     }
                 }
             }
