@@ -717,3 +717,29 @@ fn a_generated_hexapod_with_four_joint_legs_plans_around_frictionless_patches_wi
     assert!(report.binaries > 0, "{report:?}");
     assert!(climb.plan.climb() > 0.15, "{}", climb.plan.climb());
 }
+
+#[test]
+fn envelope_data_of_a_generated_hexapod_holds_its_statics() {
+    // Algorithm 1 (section 5.2.2) about the 4-joint hexapod's start between the patched
+    // walls: its own nominal arms, workspace and weight. Every feasible problem's point
+    // balances the weight and the moments; over a few problems of slick terrains (μ in
+    // [0.05, 0.5]) both labels occur.
+    let base = sim::Loaded::load(four_joint_scenario("hexapod4-envelope", "climb_patches.toml", &[])).unwrap();
+    let slick = planners::coupled::learning::family::FamilySettings { mu: [0.05, 0.5], ..Default::default() };
+    let (family, heuristic) = sim::envelope_data::family_of(&base, None, 2, slick).unwrap();
+    assert_eq!((family.down, heuristic.len()), (5, 6));
+    let weight = family.base.body.rotation.inverse() * nalgebra::Vector3::new(0.0, 0.0, family.base.weight);
+    let mut labels = std::collections::BTreeSet::new();
+    for index in 0..10 {
+        let s = family.solve(7, index).unwrap();
+        if s.label == planners::coupled::learning::Label::Feasible {
+            let v = |p: &[f64; 6], k: usize| nalgebra::Vector3::new(p[k], p[k + 1], p[k + 2]);
+            let total: nalgebra::Vector3<f64> = s.points.iter().map(|p| v(p, 3)).sum();
+            let moment: nalgebra::Vector3<f64> = s.points.iter().map(|p| v(p, 0).cross(&v(p, 3))).sum();
+            assert!((total - weight).norm() < 1e-5 * family.base.weight && moment.norm() < 1e-4, "problem {index}: forces {total:?}, moments {moment:?}");
+        }
+        labels.insert(format!("{:?}", s.label));
+    }
+    println!("4-joint hexapod: labels {labels:?}");
+    assert!(labels.contains("Feasible") && labels.contains("Infeasible"), "{labels:?}");
+}
