@@ -20,7 +20,8 @@
 //! in the braced postures) and `vᵢ` the foot's nominal place in the body frame. The goal
 //! `gᵢ = goal_body · vᵢ`. Regions are the wall-like faces of
 //! [`worlds::World::contact_surfaces`] shrunk by a margin, each foot choosing among the
-//! faces turned toward it, or the grasp faces of holds ([`hold_regions`]), each foot
+//! faces turned toward it, and for a robot that starts on the ground the faces turned up
+//! too ([`ground_regions`]: the ground, treads, box tops; any foot on any of them), or the grasp faces of holds ([`hold_regions`]), each foot
 //! choosing among the holds its workspace ball passes along the climb: a gripper grasps
 //! one hold a round, and as one limb moves the others keep theirs.
 
@@ -95,6 +96,25 @@ pub fn wall_regions(world: &World, margin: f64) -> Vec<Region> {
         .filter(|s| matches!(s.kind, SurfaceKind::Wall | SurfaceKind::Step) && s.normal.z.abs() < 0.5)
         .filter_map(|s| Region::from_surface(s, margin))
         .collect()
+}
+
+/// The regions feet may walk on: faces turned up (normal within 60° of world up: the
+/// ground's cells, the treads of stairs and the tops of boxes and steps), shrunk by
+/// `margin` (m). Every foot may stand on any of them (section 5.2.4.1: walking).
+pub fn ground_regions(world: &World, margin: f64) -> Vec<Region> {
+    world
+        .contact_surfaces()
+        .iter()
+        .filter(|s| s.kind != SurfaceKind::Hold && s.normal.z > 0.5)
+        .filter_map(|s| Region::from_surface(s, margin))
+        .collect()
+}
+
+impl Region {
+    /// Whether feet walk on it ([`ground_regions`]) rather than brace against it.
+    pub fn faces_up(&self) -> bool {
+        self.normal.z > 0.5
+    }
 }
 
 /// The regions grippers may grasp: the holds' grasp faces, shrunk by `margin` (m), or
@@ -304,7 +324,7 @@ pub fn body_pose(round: &PlannedRound, start: &UnitQuaternion<f64>) -> Isometry3
 
 impl PostureProblem {
     /// The candidate regions of each foot: faces turned toward it (normal against the
-    /// foot's horizontal offset from the body); holds turned toward the body whose
+    /// foot's horizontal offset from the body), any face turned up; holds turned toward the body whose
     /// middle the foot's workspace ball passes near (within its radius and `slack`) as
     /// the body goes straight from the start to the goal, offering at least
     /// `min_adhesion` ([`PostureProblem::weak`]) unless the foot starts on it.
@@ -321,7 +341,7 @@ impl PostureProblem {
                     .filter(|&r| {
                         let reg = &self.regions[r];
                         if !self.holds.contains(&r) {
-                            return reg.normal.dot(&out) < -0.5;
+                            return reg.faces_up() || reg.normal.dot(&out) < -0.5;
                         }
                         let m = reg.middle();
                         let facing = reg.normal.dot(&(body0 - m.coords)) > 0.0;

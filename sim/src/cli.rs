@@ -647,6 +647,9 @@ fn print_summary(r: &RunResult, wall: f64) {
             c.max_placement_error * 1e3,
             c.peak_torque_ratio * 100.0
         );
+        if c.planned_advance.abs() > 0.05 {
+            println!("  across: {:.3} m of {:.3} m planned", c.advance, c.planned_advance);
+        }
         println!(
             "  safety factors: planned S_tau {:.2}, S_mu {:.2}; simulated {:.2}, {:.2}; forces vs plan: median {:.1} %, 90th pct {:.1} % over {} instants",
             c.planned_s_tau,

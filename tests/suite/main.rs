@@ -31,4 +31,5 @@ mod weak_hold;
 mod structure;
 mod transition;
 mod two_process;
+mod walk;
 mod world_features;

@@ -1,6 +1,6 @@
 //! Where the robot is and what it must do.
 //!
-//! A [`World`] (ground, walls, tubes, steps, obstacles, friction patches, holds) is the one source of
+//! A [`World`] (ground, walls, tubes, meshes, stairs, steps, obstacles, friction patches, holds) is the one source of
 //! world geometry: the simulator builds its colliders from it and the planners take
 //! their contact regions from [`World::contact_surfaces`]. A [`Scenario`] names a
 //! robot and a world, an initial stance, a task, a duration and success criteria.
@@ -17,6 +17,7 @@ pub mod outline;
 mod rng;
 mod scenario;
 mod surfaces;
+mod stairs;
 mod sweep;
 mod tube;
 mod world;
@@ -29,6 +30,7 @@ pub use scenario::{BusConfig, ClimbTask, ControllerSettings, Faults, FootPlaceme
 pub use surfaces::{ContactSurface, SurfaceKind};
 pub use sweep::{ParamRange, RandomSampling, Sweep, SweepMode, SweepParams, SweepPoint};
 pub use mesh::Mesh;
+pub use stairs::Stairs;
 pub use tube::Tube;
 pub use world::{Chimney, Ground, Obstacle, FrictionPatch, Step, Wall, WallShape, World};
 

@@ -382,6 +382,10 @@ pub struct ClimbTask {
     pub goal_yaw_deg: f64,
     /// Success: the body rose at least this much, m.
     pub min_climb: f64,
+    /// Success: the body went at least this far across, m: its horizontal travel along
+    /// the goal's horizontal direction (a walk, section 5.2.4.1; default 0).
+    #[serde(default)]
+    pub min_advance: f64,
     /// The order the legs move in each round (default LF, RM, LR, RF, LM, RR).
     #[serde(default = "default_order")]
     pub order: Vec<String>,
@@ -732,6 +736,9 @@ impl Scenario {
         if let Task::Climb(c) = &self.task {
             if !(c.height.is_finite() && c.min_climb.is_finite()) {
                 return bad("task.height", "height and min_climb must be numbers (m)");
+            }
+            if !(c.min_advance.is_finite() && c.min_advance >= 0.0) {
+                return bad("task.min_advance", "the least horizontal travel, m (>= 0)");
             }
             if c.order.is_empty() {
                 return bad("task.order", "must name the legs in the order they move");

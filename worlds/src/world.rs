@@ -31,6 +31,10 @@ pub struct World {
     /// Boxes between the walls.
     #[serde(default)]
     pub obstacles: Vec<Obstacle>,
+    /// Flights of stairs on the ground ([`crate::Stairs`]); each step expanded into an
+    /// obstacle named `<stairs>/<k>` on load.
+    #[serde(default)]
+    pub stairs: Vec<crate::Stairs>,
     /// Regions of a wall with their own friction coefficient.
     #[serde(default)]
     pub patches: Vec<FrictionPatch>,
@@ -131,7 +135,7 @@ pub struct Step {
 }
 
 /// A box between the walls.
-#[derive(Debug, Clone, Deserialize, Serialize)]
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct Obstacle {
     pub name: String,
@@ -216,6 +220,17 @@ impl World {
                     Some(w) if *w == wall => {}
                     Some(_) => return Err(WorldError::invalid(path, field, format!("a wall named `{}` is also listed in [[walls]]", wall.name))),
                     None => self.walls.push(wall),
+                }
+            }
+        }
+        let ground = self.ground.as_ref().map_or(0.0, |g| g.height);
+        let flights: Vec<(String, Vec<Obstacle>)> = self.stairs.iter().enumerate().map(|(i, s)| Ok((format!("stairs[{i}] ({}).name", s.name), s.obstacles(path, i, ground)?))).collect::<Result<_, WorldError>>()?;
+        for (field, boxes) in flights {
+            for o in boxes {
+                match self.obstacles.iter().find(|b| b.name == o.name) {
+                    Some(b) if *b == o => {}
+                    Some(_) => return Err(WorldError::invalid(path, field, format!("an obstacle named `{}` is also listed in [[obstacles]]", o.name))),
+                    None => self.obstacles.push(o),
                 }
             }
         }

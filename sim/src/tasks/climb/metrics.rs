@@ -32,6 +32,10 @@ pub struct ClimbMetrics {
     /// Body height gained from the start to the end of the run, m, and what the plan gains.
     pub height_climbed: f64,
     pub planned_climb: f64,
+    /// The body's horizontal travel from the start to the end of the run along the
+    /// goal's horizontal direction, m, and what the plan travels (a walk's progress).
+    pub advance: f64,
+    pub planned_advance: f64,
     pub rounds_planned: usize,
     pub rounds_done: usize,
     /// Largest slide of any foot on its wall while it held, m.

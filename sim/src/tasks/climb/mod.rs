@@ -32,6 +32,10 @@ pub struct Climb<'a> {
     legs: Vec<String>,
     /// Body height at the start, m.
     start_height: f64,
+    /// Body position at the start, m, and the goal's horizontal direction (unit; the
+    /// start body's x turned toward `goal_x`'s sign): a walk's travel is measured along it.
+    start_position: nalgebra::Vector3<f64>,
+    along: nalgebra::Vector3<f64>,
     /// Loads the stance, then hands over to the climber.
     stance: StanceController,
     climber: ClimbController,
@@ -60,6 +64,12 @@ impl<'a> Climb<'a> {
             plan,
             legs: robot.legs.iter().map(|l| l.name.clone()).collect(),
             start_height: stance.body_pose.translation.z,
+            start_position: stance.body_pose.translation.vector,
+            along: {
+                let x = stance.body_pose.rotation * nalgebra::Vector3::x();
+                let h = nalgebra::Vector3::new(x.x, x.y, 0.0);
+                h.try_normalize(1e-9).unwrap_or_else(nalgebra::Vector3::x) * if plan.task.goal_x < 0.0 { -1.0 } else { 1.0 }
+            },
             stance: super::hold::stance_controller(robot, scenario, stance),
             climber: ClimbController::new(squared.as_ref().unwrap_or(robot), plan.schedule.clone(), plan.gait, start, servos, stance.q_push.clone()),
             instants: Vec::new(),
@@ -95,6 +105,8 @@ impl<'a> Climb<'a> {
         ClimbMetrics {
             height_climbed: end.position[2] - self.start_height,
             planned_climb: plan.plan.climb(),
+            advance: (nalgebra::Vector3::from(end.position) - self.start_position).dot(&self.along),
+            planned_advance: plan.plan.rounds.last().map_or(0.0, |r| (nalgebra::Vector3::from(r.body_position) - self.start_position).dot(&self.along)),
             rounds_planned,
             rounds_done,
             max_slip: monitor.feet.iter().map(|f| f.max_slip).fold(0.0, f64::max),
@@ -145,6 +157,9 @@ impl<'a> Climb<'a> {
         }
         if m.height_climbed < task.min_climb {
             monitor.record(FailureKind::ClimbShort, t, format!("climbed {:.3} m, less than {} m", m.height_climbed, task.min_climb));
+        }
+        if m.advance < task.min_advance {
+            monitor.record(FailureKind::ClimbShort, t, format!("went {:.3} m across, less than {} m", m.advance, task.min_advance));
         }
         if m.force_error_median > task.max_force_error {
             monitor.record(

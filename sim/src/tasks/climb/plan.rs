@@ -7,7 +7,7 @@ use crate::error::Infeasibility;
 use crate::SimError;
 use nalgebra::{Isometry3, Translation3, UnitQuaternion};
 use planners::control::gait::{self, GaitSettings, Schedule};
-use planners::posture::{hold_regions, wall_regions, LimbReach, PosturePlan, PostureProblem, PostureSettings};
+use planners::posture::{ground_regions, hold_regions, wall_regions, LimbReach, PosturePlan, PostureProblem, PostureSettings};
 use planners::reach::inner_box;
 use planners::grasp::ShearGp;
 use robots::RobotModel;
@@ -167,7 +167,13 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
         let n = r.len();
         (r, (0..n).collect())
     } else {
-        (wall_regions(world, posture_settings.margin), Vec::new())
+        // A robot that starts with a foot on the ground walks: it may also stand on the
+        // faces turned up (the ground, treads, box tops).
+        let mut r = wall_regions(world, posture_settings.margin);
+        if start.contacts.iter().any(|c| c.normal.z > 0.5) {
+            r.extend(ground_regions(world, posture_settings.margin));
+        }
+        (r, Vec::new())
     };
     let grips = if on_holds {
         let needed = scenario.grasping.closing_time + planners::control::gait::FINGER_RAMP;
