@@ -374,12 +374,18 @@ pub enum Task {
 #[serde(deny_unknown_fields)]
 pub struct ClimbTask {
     /// Goal body pose relative to the start: this much higher, m ...
+    #[serde(default)]
     pub height: f64,
     /// ... and shifted this much along x, m, and turned to this yaw, deg.
     #[serde(default)]
     pub goal_x: f64,
     #[serde(default)]
     pub goal_yaw_deg: f64,
+    /// Or the posture the climb ends in (instead of `height`, `goal_x`, `goal_yaw_deg`):
+    /// body position, m, and a foothold per leg as `[stance.feet]` gives them; each foot's
+    /// workspace ball is then about its goal foothold (a climb from the ground onto the
+    /// walls, section 5.2.4.3).
+    pub goal: Option<TransitionGoal>,
     /// Success: the body rose at least this much, m.
     pub min_climb: f64,
     /// Success: the body went at least this far across, m: its horizontal travel along
@@ -431,7 +437,7 @@ pub struct TransitionTask {
     pub plan: toml::Table,
 }
 
-/// Where a transition ends.
+/// Where a transition (or a climb given its goal posture) ends.
 #[derive(Debug, Clone, Deserialize, Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct TransitionGoal {
@@ -736,6 +742,15 @@ impl Scenario {
         if let Task::Climb(c) = &self.task {
             if !(c.height.is_finite() && c.min_climb.is_finite()) {
                 return bad("task.height", "height and min_climb must be numbers (m)");
+            }
+            match &c.goal {
+                Some(_) if c.height != 0.0 || c.goal_x != 0.0 || c.goal_yaw_deg != 0.0 => {
+                    return bad("task.goal", "give the goal posture or height/goal_x/goal_yaw_deg, not both");
+                }
+                None if c.height == 0.0 && c.goal_x == 0.0 && c.goal_yaw_deg == 0.0 && c.transition.is_none() => {
+                    return bad("task.height", "a climb goes somewhere: give height (m), goal_x (m), goal_yaw_deg or the goal posture ([task.goal])");
+                }
+                _ => {}
             }
             if !(c.min_advance.is_finite() && c.min_advance >= 0.0) {
                 return bad("task.min_advance", "the least horizontal travel, m (>= 0)");

@@ -328,19 +328,25 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
             }
             // Lift, swing, place, clear of the farther surface by lift_height, or by as
             // much of it as the leg reaches (down to MIN_CLEARANCE).
+            // (Between surfaces turned more than 60° apart, from the ground onto a wall,
+            // as the transition's gait swings: [`approach`].)
             let n = a.normal;
             let body = b.body;
             let reach = |p: &Point3<f64>, toward: &Vector3<f64>| robot.legs[leg].kinematics.reach_in(&body, p, toward).is_ok();
             let far = n.dot(&a.point.coords).max(n.dot(&to_hold.point.coords));
             let ups = |h: f64| (a.point + n * (far + h - n.dot(&a.point.coords)), to_hold.point + n * (far + h - n.dot(&to_hold.point.coords)));
-            let mut h = gait.lift_height;
-            while h > MIN_CLEARANCE && !{
-                let (au, bu) = ups(h);
-                reach(&au, &-a.normal) && reach(&bu, &-a.normal) && reach(&bu, &-to_hold.normal)
-            } {
-                h -= 0.0025;
-            }
-            let (a_up, b_up) = ups(h.max(MIN_CLEARANCE));
+            let (a_up, b_up) = if a.normal.dot(&to_hold.normal) < 0.5 {
+                approach(robot, leg, &body, a, to_hold, gait)
+            } else {
+                let mut h = gait.lift_height;
+                while h > MIN_CLEARANCE && !{
+                    let (au, bu) = ups(h);
+                    reach(&au, &-a.normal) && reach(&bu, &-a.normal) && reach(&bu, &-to_hold.normal)
+                } {
+                    h -= 0.0025;
+                }
+                ups(h.max(MIN_CLEARANCE))
+            };
             // (The lift instant's forces are measured at the end of the lift.)
             b.move_leg(PhaseKind::Lift, gait.lift, a_up);
             b.ends_at(instants.len() - 1);
@@ -375,6 +381,33 @@ pub fn schedule(robot: &RobotModel, plan: &PosturePlan, order: &[usize], force: 
     }
     check_reach(robot, &b.phases)?;
     Ok(Schedule { phases: b.phases, instants, start, duration: b.t, force_time: started.elapsed().as_secs_f64() })
+}
+
+/// A swing's waypoints from contact `a` to contact `c` of `leg`, the body at `body`: the
+/// foot lifted along `a`'s normal by `lift_height`, risen toward the height it will
+/// approach `c` from (`c` lifted along its own normal) as far as the leg reaches, then
+/// that approach point (`lift_height` shrunk, down to [`MIN_CLEARANCE`], while the leg
+/// cannot reach them): `(risen, approach)`. A foot going from the ground to a wall clears
+/// what stands between rather than cutting across it.
+pub(crate) fn approach(robot: &RobotModel, leg: usize, body: &nalgebra::Isometry3<f64>, a: &crate::contact::Contact, c: &crate::contact::Contact, gait: &GaitSettings) -> (Point3<f64>, Point3<f64>) {
+    let reach = |p: &Point3<f64>, toward: &Vector3<f64>| robot.legs[leg].kinematics.reach_in(body, p, toward).is_ok();
+    // Risen a share λ of the way to the approach height, as much as it reaches.
+    let points = |h: f64, lambda: f64| {
+        let (a_up, c_up) = (a.point + a.normal * h, c.point + c.normal * h);
+        let risen = Point3::new(a_up.x, a_up.y, a_up.z + lambda * (c_up.z - a_up.z).max(0.0));
+        (risen, c_up)
+    };
+    let ok = |(risen, c_up): (Point3<f64>, Point3<f64>)| reach(&risen, &-a.normal) && reach(&c_up, &-a.normal) && reach(&c_up, &-c.normal);
+    let mut h = gait.lift_height;
+    while h > MIN_CLEARANCE && !ok(points(h, 0.0)) {
+        h -= 0.0025;
+    }
+    let h = h.max(MIN_CLEARANCE);
+    let mut lambda = 1.0;
+    while lambda > 0.0 && !ok(points(h, lambda)) {
+        lambda -= 0.05;
+    }
+    points(h, lambda.max(0.0))
 }
 
 /// Every foot must reach every target the schedule gives it (inverse kinematics with

@@ -9,12 +9,12 @@
 //! normal) as far as the leg reaches, crosses, and places: a foot going from the ground
 //! to a wall clears what stands between (a brick) rather than cutting across it.
 
-use super::gait::{check_reach, commands_into, forces_into, preloads, Builder, GaitSettings, PhaseKind, PlannedInstant, Schedule, MIN_CLEARANCE};
+use super::gait::{approach, check_reach, commands_into, forces_into, preloads, Builder, GaitSettings, PhaseKind, PlannedInstant, Schedule};
 use crate::contact::Posture;
 use crate::force::{plan_forces, ForcePlan, ForceSettings};
 use crate::transition::TransitionPlan;
 use crate::PlannerError;
-use nalgebra::{Point3, Vector3};
+
 use robots::RobotModel;
 
 /// The schedule of `plan`, each instant's force plan made on the surfaces' own μ with
@@ -77,24 +77,7 @@ pub fn schedule(robot: &RobotModel, plan: &TransitionPlan, force: &ForceSettings
             let mut waypoints = Vec::new();
             for &leg in &group {
                 let (a, c) = (contact(&from, leg), contact(&to, leg));
-                let reach = |p: &Point3<f64>, toward: &Vector3<f64>| robot.legs[leg].kinematics.reach_in(&body, p, toward).is_ok();
-                // Risen a share λ of the way to the approach height, as much as it reaches.
-                let points = |h: f64, lambda: f64| {
-                    let (a_up, c_up) = (a.point + a.normal * h, c.point + c.normal * h);
-                    let risen = Point3::new(a_up.x, a_up.y, a_up.z + lambda * (c_up.z - a_up.z).max(0.0));
-                    (risen, c_up)
-                };
-                let ok = |(risen, c_up): (Point3<f64>, Point3<f64>)| reach(&risen, &-a.normal) && reach(&c_up, &-a.normal) && reach(&c_up, &-c.normal);
-                let mut h = gait.lift_height;
-                while h > MIN_CLEARANCE && !ok(points(h, 0.0)) {
-                    h -= 0.0025;
-                }
-                let h = h.max(MIN_CLEARANCE);
-                let mut lambda = 1.0;
-                while lambda > 0.0 && !ok(points(h, lambda)) {
-                    lambda -= 0.05;
-                }
-                waypoints.push((leg, points(h, lambda.max(0.0)), c));
+                waypoints.push((leg, approach(robot, leg, &body, &a, &c, gait), c));
             }
             let mut t = b.targets.clone();
             for (leg, (risen, _), _) in &waypoints {

@@ -144,7 +144,22 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
     if start.contacts.len() != order.len() || start.contacts.iter().any(|c| !order.contains(&c.leg)) {
         return Err(err("task.order", "must list exactly the legs with a foothold in [stance.feet]".into()));
     }
-    let nominal: Vec<_> = start.contacts.iter().map(|c| start.body.inverse() * c.point).collect();
+    // Each foot's workspace ball is about its place in the start posture, or in the goal
+    // posture when the task gives one (its footholds are then the feet's goals).
+    let goal_posture = match &task.goal {
+        Some(g) => {
+            let end = super::transition::posture_stance(robot, world, scenario, g, "task.goal.")?.posture(world);
+            if end.contacts.iter().map(|c| c.leg).ne(start.contacts.iter().map(|c| c.leg)) {
+                return Err(err("task.goal.feet", "must place exactly the legs with a foothold in [stance.feet]".into()));
+            }
+            Some(end)
+        }
+        None => None,
+    };
+    let nominal: Vec<_> = match &goal_posture {
+        Some(end) => end.contacts.iter().map(|c| end.body.inverse() * c.point).collect(),
+        None => start.contacts.iter().map(|c| start.body.inverse() * c.point).collect(),
+    };
     // A stance on holds climbs from hold to hold; else on the walls' faces.
     let on_holds = stance.footholds.iter().flatten().any(|f| f.hold.is_some());
     // Up by `height` (world z): straight up between walls, up its face on a wall of
@@ -156,9 +171,10 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
         .find_map(|f| f.hold)
         .and_then(|h| world.walls[world.wall_index(&world.holds[h].wall)?].face())
         .map_or(nalgebra::Vector3::z(), |face| face.v / face.v.z);
-    let goal_body = Translation3::from(up * task.height)
-        * start.body
-        * Isometry3::from_parts(Translation3::new(task.goal_x, 0.0, 0.0), UnitQuaternion::from_euler_angles(0.0, 0.0, task.goal_yaw_deg.to_radians()));
+    let goal_body = match &goal_posture {
+        Some(end) => end.body,
+        None => Translation3::from(up * task.height) * start.body * Isometry3::from_parts(Translation3::new(task.goal_x, 0.0, 0.0), UnitQuaternion::from_euler_angles(0.0, 0.0, task.goal_yaw_deg.to_radians())),
+    };
     let (regions, holds) = if on_holds {
         if let Some((li, _)) = stance.footholds.iter().enumerate().find(|(_, f)| f.as_ref().is_some_and(|f| f.hold.is_none())) {
             return Err(err(&format!("stance.feet.{}", robot.legs[li].name), "a climb on holds starts with every foot on a hold".into()));

@@ -29,14 +29,18 @@ pub struct TransitionStage {
 
 /// The goal posture as a stance: the scenario's stance with the goal's body and feet.
 fn goal_stance(robot: &RobotModel, world: &World, scenario: &Scenario, task: &TransitionTask) -> Result<StancePlan, SimError> {
+    posture_stance(robot, world, scenario, &task.goal, "task.transition.goal.")
+}
+
+/// A goal posture (`field` names it in errors, e.g. `task.goal.`) as a stance: the
+/// scenario's stance with its body and feet.
+pub fn posture_stance(robot: &RobotModel, world: &World, scenario: &Scenario, posture: &worlds::TransitionGoal, field: &str) -> Result<StancePlan, SimError> {
     let mut goal = scenario.clone();
-    goal.stance.body_position = task.goal.body_position;
-    goal.stance.feet = task.goal.feet.clone();
+    goal.stance.body_position = posture.body_position;
+    goal.stance.feet = posture.feet.clone();
     goal.stance.jitter = 0.0;
     plan_stance(robot, world, &goal, &[]).map_err(|e| match e {
-        SimError::Stance { path, field, message } => {
-            SimError::Stance { path, field: field.replacen("stance.", "task.transition.goal.", 1), message: format!("the goal posture is unreachable: {message}") }
-        }
+        SimError::Stance { path, field: f, message } => SimError::Stance { path, field: f.replacen("stance.", field, 1), message: format!("the goal posture is unreachable: {message}") },
         e => e,
     })
 }
