@@ -209,6 +209,27 @@ enum Command {
         #[arg(long, value_name = "N")]
         jobs: Option<usize>,
     },
+    /// Fit a multi-mode envelope (section 5.2.4.3) to envelope data of several kinds of
+    /// terrain (e.g. a ground stance's and a wall stance's `chimney envelope-data`): a
+    /// Gaussian mixture of --clusters components splits the feasible problems, and each
+    /// cluster's boxes are fit by Algorithm 2 against every infeasible problem. Each mode
+    /// is named by its problems' terrains (`ground`, `wall`). Writes a file with
+    /// `[[modes]]` a scenario names in `[task.coupled] envelope`: P1 then puts each limb at
+    /// each posture in one mode, a binary a mode, and reports which it chose.
+    EnvelopeModes {
+        /// The training data, one file a kind of terrain (the same robot, legs and feet down).
+        #[arg(long = "train", value_name = "FILE", required = true)]
+        train: Vec<PathBuf>,
+        /// Clusters (modes), at least 2.
+        #[arg(long, value_name = "N", default_value_t = 2)]
+        clusters: usize,
+        /// Algorithm 2's threshold probability p_th.
+        #[arg(long, value_name = "P", default_value_t = 0.01)]
+        p_th: f64,
+        /// Write the envelope here (TOML).
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+    },
     /// Describe a robot as chimney reads it (its URDF and robot.toml): mass, legs and
     /// their joints, actuators, limits and feet, where each foot is at rest, any inertia
     /// repaired, and whether the simulator can build it; exit 2 naming the file and
@@ -351,6 +372,7 @@ pub fn main() -> ExitCode {
             let files = crate::envelope_cli::FitFiles { train, validate, out, ga_out, json };
             return crate::envelope_cli::fit(&scenario, &files, p_th, ga.then_some(generations), jobs);
         }
+        Some(Command::EnvelopeModes { train, clusters, p_th, out }) => return crate::envelope_cli::modes(&train, clusters, p_th, &out),
         Some(Command::Plan { scenario, mps, json, envelope }) => {
             return match plan(&scenario, mps.as_deref(), json.as_deref(), envelope.as_deref()) {
                 Ok(()) => ExitCode::SUCCESS,
@@ -483,7 +505,7 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
                 println!("coupled planner's P1 written to {} (McCormick envelopes of the moments; objective constant {:.12e})", path.display(), program.constant);
             }
             if let Some(path) = envelope {
-                let file = planners::coupled::Envelope { robot: setup.robot.name.clone(), source: c.envelope_source.clone(), limbs: c.problem.envelope.clone() };
+                let file = planners::coupled::Envelope { robot: setup.robot.name.clone(), source: c.envelope_source.clone(), limbs: if c.problem.modes.is_empty() { c.problem.envelope.clone() } else { Vec::new() }, modes: c.problem.modes.clone() };
                 crate::tasks::climb::coupled::write_envelope(path, &file, &format!("{}, from {}", setup.scenario.name, c.envelope_source)).map_err(|e| anyhow::anyhow!(e))?;
                 println!("envelope written to {}", path.display());
             }

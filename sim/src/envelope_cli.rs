@@ -157,7 +157,7 @@ pub fn fit(scenario: &Path, files: &FitFiles, p_th: f64, generations: Option<usi
     let about = |method: &str| format!("{}, learned by the {method} from {} ({} problems)", base.scenario.name, files.train.display(), train.samples.len());
     for (path, name, source) in [(&files.out, "cluster", "clustering approach (Algorithm 2)"), (&files.ga_out, "GA", "genetic algorithm")] {
         let (Some(path), Some((_, env))) = (path, methods.iter().find(|m| m.0 == name)) else { continue };
-        let file = Envelope { robot: base.robot.name.clone(), source: format!("{source}, {}", files.train.display()), limbs: env.clone() };
+        let file = Envelope { robot: base.robot.name.clone(), source: format!("{source}, {}", files.train.display()), modes: Vec::new(), limbs: env.clone() };
         if let Err(e) = crate::tasks::climb::coupled::write_envelope(path, &file, &about(source)) {
             return bad(e);
         }
@@ -171,5 +171,59 @@ pub fn fit(scenario: &Path, files: &FitFiles, p_th: f64, generations: Option<usi
             return bad(format!("{}: {e}", path.display()));
         }
     }
+    ExitCode::SUCCESS
+}
+
+/// `chimney envelope-modes`.
+pub fn modes(train: &[PathBuf], clusters: usize, p_th: f64, out: &Path) -> ExitCode {
+    if !(0.0..1.0).contains(&p_th) {
+        return bad(format!("--p-th: {p_th}, a probability in [0, 1)"));
+    }
+    if clusters < 2 {
+        return bad(format!("--clusters: {clusters}; a multi-mode envelope has at least 2 (one: chimney envelope-fit)"));
+    }
+    let mut sets = Vec::new();
+    for path in train {
+        match Dataset::read(path) {
+            Ok(d) => sets.push(d),
+            Err(e) => return bad(e),
+        }
+    }
+    let data = match Dataset::combined(&sets) {
+        Ok(d) => d,
+        Err(e) => return bad(e),
+    };
+    for d in &sets {
+        let [f, i, u] = counts(d);
+        println!("training data {} ({}): {f} feasible, {i} infeasible, {u} undecided", d.path.display(), d.header.scenario);
+    }
+    let modes = match planners::coupled::learning::mixture::fit_modes(&data, clusters, &ClusterSettings { p_th, ..ClusterSettings::default() }) {
+        Ok(m) => m,
+        Err(e) => return bad(format!("{}: {e}", train.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(" + "))),
+    };
+    // Which mode holds each file's problems: the clusters against the kinds of terrain.
+    let inside = |m: &planners::coupled::EnvelopeMode, s: &planners::coupled::learning::Sample| {
+        s.down.iter().zip(&s.points).all(|(&l, p)| {
+            let e = &m.limbs[l];
+            (0..3).all(|k| p[k] >= e.position[0][k] && p[k] <= e.position[1][k] && p[k + 3] >= e.force[0][k] && p[k + 3] <= e.force[1][k])
+        })
+    };
+    for d in &sets {
+        let feasible: Vec<_> = d.samples.iter().filter(|s| s.label == planners::coupled::learning::Label::Feasible && !s.points.is_empty()).collect();
+        let infeasible: Vec<_> = d.samples.iter().filter(|s| s.label == planners::coupled::learning::Label::Infeasible && !s.points.is_empty()).collect();
+        let shares: Vec<String> = modes
+            .iter()
+            .map(|m| format!("{}: {} of {} feasible, {} of {} infeasible", m.name, feasible.iter().filter(|s| inside(m, s)).count(), feasible.len(), infeasible.iter().filter(|s| inside(m, s)).count(), infeasible.len()))
+            .collect();
+        println!("  {} in the modes' boxes: {}", d.path.display(), shares.join("; "));
+    }
+    let names: Vec<String> = train.iter().map(|p| p.display().to_string()).collect();
+    let source = format!("Gaussian mixture of {clusters} and Algorithm 2 per cluster, {}", names.join(" + "));
+    let file = Envelope { robot: data.header.robot.clone(), source: source.clone(), limbs: Vec::new(), modes };
+    let about = format!("{} modes ({}), learned by the {source} ({} problems)", clusters, file.modes.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join(", "), data.samples.len());
+    if let Err(e) = crate::tasks::climb::coupled::write_envelope(out, &file, &about) {
+        return bad(e);
+    }
+    println!("envelope of {} modes written to {}", file.modes.len(), out.display());
     ExitCode::SUCCESS
 }

@@ -30,6 +30,7 @@ mod payload;
 mod weak_hold;
 mod structure;
 mod transition;
+mod two_mode;
 mod two_process;
 mod walk;
 mod world_features;

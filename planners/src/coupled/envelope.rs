@@ -16,14 +16,45 @@ pub struct LimbEnvelope {
     pub force: [[f64; 3]; 2],
 }
 
-/// The envelopes of a robot's contact limbs.
+/// The envelopes of a robot's contact limbs: one box a limb (`limbs`), or two or more
+/// mutually exclusive modes of boxes (`modes`; section 5.2.4.3: ground and wall).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Envelope {
     pub robot: String,
     /// How it was made ("heuristic", or the learning that fit it).
     pub source: String,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub limbs: Vec<LimbEnvelope>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub modes: Vec<EnvelopeMode>,
+}
+
+/// One mode of a multi-mode envelope (section 5.2.4.3): its name (`ground`, `wall`) and
+/// a box a limb. P1 puts each limb, at each posture, in one mode's box, a binary a mode.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnvelopeMode {
+    pub name: String,
+    pub limbs: Vec<LimbEnvelope>,
+}
+
+/// Per limb (the same legs in the same order in every mode), the smallest box holding
+/// its box of every mode: the bounds of its variables whatever the mode.
+pub fn hull(modes: &[EnvelopeMode]) -> Vec<LimbEnvelope> {
+    let Some(first) = modes.first() else { return Vec::new() };
+    let mut out = first.limbs.clone();
+    for m in &modes[1..] {
+        for (h, l) in out.iter_mut().zip(&m.limbs) {
+            for k in 0..3 {
+                h.position[0][k] = h.position[0][k].min(l.position[0][k]);
+                h.position[1][k] = h.position[1][k].max(l.position[1][k]);
+                h.force[0][k] = h.force[0][k].min(l.force[0][k]);
+                h.force[1][k] = h.force[1][k].max(l.force[1][k]);
+            }
+        }
+    }
+    out
 }
 
 /// The heuristic envelope (the text's "expert" baseline, section 5.2.3): each limb's arm

@@ -145,6 +145,50 @@ pub fn cross(prog: &mut Program, tag: &str, p: &[Affine; 3], f: &[usize; 3], pb:
     [(0, 1, 2), (1, 2, 0), (2, 0, 1)].map(|(_, b, c)| Affine { terms: vec![(m[b][c], 1.0), (m[c][b], -1.0)], c: 0.0 })
 }
 
+/// The moment `p × f` of a limb whose `(p, f)` lies in one of several mutually exclusive
+/// boxes, the one whose binary in `on` is 1 (the caller keeps exactly one on): the
+/// two-mode formulation of section 5.2.4.3 (a ground box and a wall box). Disaggregated
+/// as [`gridded`] is: `p`, `f` and each `m_ab` split into a part per box, zero unless its
+/// box is on, each part in its box and in its box's McCormick envelope (the convex hull
+/// of the union of the boxes' envelopes). Variables named `p{tag}_{k}_{a}`,
+/// `f{tag}_{k}_{b}`, `m{tag}_{k}_{a}{b}` for box `k`.
+pub fn cross_modes(prog: &mut Program, tag: &str, p: &[Affine; 3], f: &[usize; 3], boxes: &[&([[f64; 3]; 2], [[f64; 3]; 2])], on: &[usize]) -> [Affine; 3] {
+    let mut p_sum = p.clone();
+    let mut f_sum: [Affine; 3] = std::array::from_fn(|b| Affine::var(f[b]));
+    let mut m: [[Affine; 3]; 3] = Default::default();
+    for (k, ((pb, fb), &z)) in boxes.iter().zip(on).enumerate() {
+        let part = |prog: &mut Program, what: &str, a: usize, b: &[[f64; 3]; 2]| {
+            let v = prog.var(format!("{what}{tag}_{k}_{a}"), b[0][a].min(0.0), b[1][a].max(0.0));
+            within(prog, &format!("{what}{tag}_{k}_{a}"), v, z, [b[0][a], b[1][a]]);
+            v
+        };
+        let pk: [usize; 3] = std::array::from_fn(|a| part(prog, "p", a, pb));
+        let fk: [usize; 3] = std::array::from_fn(|b| part(prog, "f", b, fb));
+        for a in 0..3 {
+            p_sum[a].terms.push((pk[a], -1.0));
+            f_sum[a].terms.push((fk[a], -1.0));
+            for b in (0..3).filter(|&b| b != a) {
+                let name = format!("m{tag}_{k}_{a}{b}");
+                let (pr, fr) = ([pb[0][a], pb[1][a]], [fb[0][b], fb[1][b]]);
+                let [lo, hi] = product_range(pr, fr);
+                let mk = prog.var(name.clone(), lo.min(0.0), hi.max(0.0));
+                rows(prog, &name, mk, &Affine::var(pk[a]), &Affine::var(fk[b]), pr, fr, Some(z));
+                m[a][b].terms.push((mk, 1.0));
+            }
+        }
+    }
+    for (what, sums) in [("p", &p_sum), ("f", &f_sum)] {
+        for (a, e) in sums.iter().enumerate() {
+            prog.row(format!("{what}{tag}_sum{a}"), e.terms.clone(), Sense::Eq, -e.c);
+        }
+    }
+    [(0, 1, 2), (1, 2, 0), (2, 0, 1)].map(|(_, b, c)| {
+        let mut e = m[b][c].clone();
+        e.add(&m[c][b], -1.0);
+        e
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -172,6 +216,40 @@ mod tests {
             out[s] = sol.x[m];
         }
         out
+    }
+
+    /// Two disjoint boxes: `(p, f)` lands in the one whose binary is on, and the moment
+    /// is the product exactly on that box's corners; in neither box, infeasible.
+    #[test]
+    fn a_limb_in_one_of_two_boxes_has_its_moment_enveloped_by_that_box() {
+        let ground = ([-0.1, -0.5, -0.3], [0.1, 0.5, -0.1]);
+        let boxes = [([ground.0, ground.1], [[-20.0, -20.0, 10.0], [20.0, 20.0, 60.0]]), ([[-0.1, 0.5, -0.2], [0.1, 0.7, 0.0]], [[-20.0, -60.0, 0.0], [20.0, -10.0, 40.0]])];
+        let solve = |pv: [f64; 3], fv: [f64; 3]| {
+            let mut prog = Program::default();
+            let pa: [usize; 3] = std::array::from_fn(|a| prog.var(format!("p{a}"), -1.0, 1.0));
+            let fa: [usize; 3] = std::array::from_fn(|a| prog.var(format!("f{a}"), -100.0, 100.0));
+            for a in 0..3 {
+                prog.row(format!("pv{a}"), vec![(pa[a], 1.0)], Sense::Eq, pv[a]);
+                prog.row(format!("fv{a}"), vec![(fa[a], 1.0)], Sense::Eq, fv[a]);
+            }
+            let z = [prog.binary_var("z0"), prog.binary_var("z1")];
+            prog.row("one", vec![(z[0], 1.0), (z[1], 1.0)], Sense::Eq, 1.0);
+            prog.one_hot.push(z.to_vec());
+            let p = pa.map(Affine::var);
+            let m = cross_modes(&mut prog, "", &p, &fa, &[&boxes[0], &boxes[1]], &z);
+            // The moment's x axis, pinned to its value: m_yz − m_zy = p_y f_z − p_z f_y.
+            let want = pv[1] * fv[2] - pv[2] * fv[1];
+            prog.row("mx", m[0].terms.clone(), Sense::Eq, want - m[0].c);
+            mip::solve(&prog, &BranchSettings::default()).ok().map(|sol| (sol.x[z[1]].round() as usize, sol.x.clone()))
+        };
+        // A foot on the ground (box 0) and one on the wall (box 1), on their boxes' corners.
+        let (mode, _) = solve([0.1, 0.5, -0.3], [20.0, 20.0, 60.0]).expect("in the ground box");
+        assert_eq!(mode, 0);
+        let (mode, _) = solve([-0.1, 0.7, -0.2], [20.0, -60.0, 40.0]).expect("in the wall box");
+        assert_eq!(mode, 1);
+        // Between the boxes (p_y 0.5 is both boxes' edge, but f_y = −60 is only the wall's
+        // and p_z = −0.3 only the ground's): in neither.
+        assert!(solve([0.0, 0.5, -0.3], [0.0, -60.0, 30.0]).is_none(), "(p, f) in no box is infeasible");
     }
 
     #[test]

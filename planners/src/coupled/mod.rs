@@ -48,7 +48,7 @@ mod refine;
 pub mod learning;
 pub mod stance;
 
-pub use envelope::{heuristic_envelope, Envelope, LimbEnvelope};
+pub use envelope::{heuristic_envelope, hull, Envelope, EnvelopeMode, LimbEnvelope};
 use mccormick::Affine;
 use refine::Reference;
 pub use refine::{REFINE_SOLVES, REFINE_TOLERANCE};
@@ -94,6 +94,20 @@ pub struct CoupledSettings {
     /// Relative optimality gap and node limit of P1's branch-and-bound.
     pub gap: f64,
     pub max_nodes: usize,
+    /// With a multi-mode envelope: what one mode binary chooses for.
+    pub mode_binary: ModeBinary,
+}
+
+/// What a mode binary of a multi-mode envelope (section 5.2.4.3) chooses for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ModeBinary {
+    /// Each limb at each posture: a posture may have feet walking and feet climbing (the
+    /// climbing gait moves one limb at a time from the ground onto the walls).
+    Limb,
+    /// Each posture, all its limbs in one mode (the text's "one binary per posture"; a
+    /// lift instant of the gait may still have feet of two postures, in two modes).
+    Posture,
 }
 
 /// The instants of a round whose statics P1 writes.
@@ -119,6 +133,7 @@ impl Default for CoupledSettings {
             instants: Instants::Lifts,
             gap: 1e-2,
             max_nodes: 500,
+            mode_binary: ModeBinary::Posture,
         }
     }
 }
@@ -132,8 +147,11 @@ pub struct CoupledProblem {
     pub order: Vec<usize>,
     /// The robot's weight, N (along world −z).
     pub weight: f64,
-    /// Per contact, in the same order.
+    /// Per contact, in the same order (with `modes`, the hull of the modes' boxes).
     pub envelope: Vec<LimbEnvelope>,
+    /// Two or more modes of boxes, per contact in the same order (section 5.2.4.3;
+    /// empty: the one `envelope`): P1 puts each limb at each posture in one of them.
+    pub modes: Vec<EnvelopeMode>,
     /// Per contact: its leg's torques as a map of its force at the start posture (eq 4.3;
     /// `None`: no torque rows), for P1's torque limits.
     pub torques: Vec<Option<TorqueMap>>,
@@ -182,6 +200,10 @@ pub struct CoupledPlan {
     pub projected_residual: f64,
     /// Solves of the refinement ([`CoupledProblem::refine`]; 0: none).
     pub refinements: usize,
+    /// With a multi-mode envelope: per round (0 the start), per contact, the mode P1 chose
+    /// (an index into [`CoupledProblem::modes`]; `None` where no instant has the contact
+    /// down on that round's foothold); empty without.
+    pub modes: Vec<Vec<Option<usize>>>,
 }
 
 /// Nodes the decoupled search for P1's first incumbent may take.
@@ -212,6 +234,8 @@ enum Statics<'a> {
 struct ForceVars {
     /// Per instant, per contact: the body-frame force's variables (None: lifted).
     f: Vec<Vec<Option<[usize; 3]>>>,
+    /// With modes: per round, per contact, a binary a mode.
+    modes: Vec<Vec<Vec<usize>>>,
 }
 
 impl CoupledProblem {
@@ -219,7 +243,15 @@ impl CoupledProblem {
     /// `order`, under gravity `g` (m/s²), with these envelopes (one per contact).
     pub fn new(robot: &RobotModel, posture: PostureProblem, order: Vec<usize>, g: f64, envelope: Vec<LimbEnvelope>) -> Self {
         let torques = posture.start.contacts.iter().map(|c| TorqueMap::at(robot, c.leg, &posture.start.body, &c.point, &-c.normal, g)).collect();
-        CoupledProblem { posture, order, weight: robot.total_mass * g, envelope, torques, tracking: 0.0 }
+        CoupledProblem { posture, order, weight: robot.total_mass * g, envelope, modes: Vec::new(), torques, tracking: 0.0 }
+    }
+
+    /// The problem with a multi-mode envelope (section 5.2.4.3): each limb's boxes per mode
+    /// (contact order); `envelope` becomes their hull.
+    pub fn with_modes(mut self, modes: Vec<EnvelopeMode>) -> Self {
+        self.envelope = hull(&modes);
+        self.modes = modes;
+        self
     }
 
     /// The instants of every round: per limb in the gait's order, its lift and the push
@@ -305,7 +337,40 @@ impl CoupledProblem {
         let start_regions = self.posture.start_regions(ps);
         let g = r0.transpose() * Vector3::new(0.0, 0.0, self.weight);
         let fcap = self.envelope.iter().flat_map(|e| e.force.iter().flatten()).fold(0.0_f64, |a, v| a.max(v.abs()));
-        let mut vars = ForceVars { f: Vec::new() };
+        let mut vars = ForceVars { f: Vec::new(), modes: Vec::new() };
+        // A multi-mode envelope (P1 only): a binary a mode per round and contact (or per
+        // round, shared by its contacts), exactly one on.
+        // Only where some instant has the contact down on that round's foothold (the first
+        // limb to move never stands on its start foothold at an instant).
+        if self.modes.len() >= 2 && matches!(how, Statics::Relaxed) {
+            let mut used = vec![vec![false; self.order.len()]; ps.rounds + 1];
+            for inst in &instants {
+                for (i, &j) in inst.at.iter().enumerate() {
+                    used[j][i] |= inst.lifted != Some(i);
+                }
+            }
+            for (j, used) in used.iter().enumerate() {
+                let mut round: Vec<Vec<usize>> = Vec::new();
+                for i in 0..self.order.len() {
+                    if !used[i] {
+                        round.push(Vec::new());
+                        continue;
+                    }
+                    if s.mode_binary == ModeBinary::Posture {
+                        if let Some(z) = round.iter().find(|z| !z.is_empty()) {
+                            round.push(z.clone());
+                            continue;
+                        }
+                    }
+                    let name = if s.mode_binary == ModeBinary::Posture { format!("mode{j}") } else { format!("mode{j}_{i}") };
+                    let z: Vec<usize> = self.modes.iter().map(|m| p.binary_var(format!("{name}_{}", m.name))).collect();
+                    p.row(format!("{name}_one"), z.iter().map(|&v| (v, 1.0)).collect(), Sense::Eq, 1.0);
+                    p.one_hot.push(z.clone());
+                    round.push(z);
+                }
+                vars.modes.push(round);
+            }
+        }
         for (q, inst) in instants.iter().enumerate() {
             let mut row_f = Vec::new();
             let mut moment: [Affine; 3] = Default::default();
@@ -359,6 +424,14 @@ impl CoupledProblem {
                             moment[a].add(&arm[b], fr[c]);
                             moment[a].add(&arm[c], -fr[b]);
                             moment[a].c -= pr[b] * fr[c] - pr[c] * fr[b];
+                        }
+                    }
+                    Statics::Relaxed if !vars.modes.is_empty() => {
+                        // (p, f) in the box of the mode its foothold's round chose.
+                        let boxes: Vec<_> = self.modes.iter().map(|m| (m.limbs[i].position, m.limbs[i].force)).collect();
+                        let refs: Vec<_> = boxes.iter().collect();
+                        for (x, e) in mccormick::cross_modes(p, &format!("{q}_{i}"), &arm, &fv, &refs, &vars.modes[inst.at[i]][i]).iter().enumerate() {
+                            moment[x].add(e, 1.0);
                         }
                     }
                     _ => {
@@ -455,7 +528,10 @@ impl CoupledProblem {
         if self.envelope.len() != self.order.len() || self.order.len() != self.posture.start.contacts.len() || self.torques.len() != self.order.len() {
             return bad(format!("{} envelopes and {} places in the order for {} contacts", self.envelope.len(), self.order.len(), self.posture.start.contacts.len()));
         }
-        for e in &self.envelope {
+        if self.modes.len() == 1 || self.modes.iter().any(|m| m.limbs.len() != self.order.len() || m.limbs.iter().zip(&self.envelope).any(|(l, e)| l.leg != e.leg)) {
+            return bad(format!("{} modes: a multi-mode envelope has two or more, each a box for every contact ({}), in the same order", self.modes.len(), self.order.len()));
+        }
+        for e in self.envelope.iter().chain(self.modes.iter().flat_map(|m| &m.limbs)) {
             for (what, b) in [("position", &e.position), ("force", &e.force)] {
                 if (0..3).any(|k| !(b[0][k].is_finite() && b[1][k].is_finite() && b[0][k] < b[1][k])) {
                     return bad(format!("leg {}: its {what} box {b:?} is not [lower, upper] with lower < upper, finite", e.leg));
@@ -523,8 +599,9 @@ impl CoupledProblem {
         let (variables, binaries, constraints) = (p.names.len(), p.binaries(), p.rows.len() + p.cones.len());
         let plan = self.posture.plan_of(ps, &p, &lay, sol.clone());
         let forces = instants.iter().zip(&body).map(|(inst, row)| InstantForces { instant: inst.clone(), forces: row.iter().map(|f| (r0 * f).into()).collect() }).collect();
+        let modes = vars.modes.iter().map(|round| round.iter().map(|z| (0..z.len()).max_by(|&a, &b| x[z[a]].total_cmp(&x[z[b]]))).collect()).collect();
         let p1 = MipSolution { x: Vec::new(), ..sol };
-        Ok(CoupledPlan { plan, p1, variables, binaries, constraints, projection: Projection::Forces, forces, moment_residual, projected_residual: moment_residual, refinements: 0 })
+        Ok(CoupledPlan { plan, p1, variables, binaries, constraints, projection: Projection::Forces, forces, moment_residual, projected_residual: moment_residual, refinements: 0, modes })
     }
 
     /// P2 of the positions from P1's plan `p1` ([`CoupledProblem::project_positions`]
@@ -543,7 +620,9 @@ impl CoupledProblem {
         let strategy = self.posture.plan_of(ps, posture_only, lay, decoupled).strategy();
         let mut fixed = p1.clone();
         self.posture.fix_strategy(&mut fixed, lay, ps, &strategy).ok()?;
-        let sol = mip::solve(&fixed, &BranchSettings { max_nodes: 1, ..BranchSettings::default() }).ok()?;
+        // (The modes' binaries are left to a short search.)
+        let nodes = if self.modes.is_empty() { 1 } else { INCUMBENT_NODES };
+        let sol = mip::solve(&fixed, &BranchSettings { max_nodes: nodes, ..BranchSettings::default() }).ok()?;
         Some((sol.objective, sol.x))
     }
 

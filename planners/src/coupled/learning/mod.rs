@@ -9,12 +9,14 @@
 //!   its label (feasible, infeasible, undecided) and its (p, f) per foot down: P's
 //!   solution for the feasible set S, P̄'s (the moments dropped) for the infeasible set S̄.
 //!   `chimney envelope-data` makes one (parallel, with progress, resumable).
-//! - [`cluster`]: Algorithm 2 (the clustering approach), [`ga`]: the evolutionary one.
+//! - [`cluster`]: Algorithm 2 (the clustering approach), [`mixture`]: with n clusters
+//!   (a multi-mode envelope: ground and wall), [`ga`]: the evolutionary one.
 //! - [`validate`]: the columns of Table 5.2 on held-back labelled data.
 
 pub mod cluster;
 pub mod family;
 pub mod ga;
+pub mod mixture;
 pub mod validate;
 
 use super::stance::Terrain;
@@ -102,6 +104,26 @@ impl Dataset {
             }
         }
         Ok(())
+    }
+
+    /// Datasets of one robot, its legs and feet down (e.g. a ground stance's and a wall
+    /// stance's) as one: the first's header, naming each's scenario.
+    pub fn combined(sets: &[Dataset]) -> Result<Dataset, DatasetError> {
+        let Some(first) = sets.first() else { return Err(DatasetError { path: PathBuf::new(), line: 0, message: "no dataset".into() }) };
+        let mut out = first.clone();
+        for d in &sets[1..] {
+            let h = &d.header;
+            if (&h.robot, &h.legs, h.down) != (&first.header.robot, &first.header.legs, first.header.down) {
+                return Err(DatasetError {
+                    path: d.path.clone(),
+                    line: 1,
+                    message: format!("robot `{}`, legs {:?}, {} feet down; {} has `{}`, {:?}, {}: the data to combine must share them", h.robot, h.legs, h.down, first.path.display(), first.header.robot, first.header.legs, first.header.down),
+                });
+            }
+            out.header.scenario = format!("{} + {}", out.header.scenario, h.scenario);
+            out.samples.extend(d.samples.iter().cloned());
+        }
+        Ok(out)
     }
 
     /// Per leg of the header, the points of its foot over the samples labelled `label`.

@@ -4,7 +4,7 @@
 //! infeasible.
 
 use crate::SimError;
-use planners::coupled::{heuristic_envelope, CoupledPlan, CoupledProblem, CoupledSettings, Envelope, LimbEnvelope, Projection};
+use planners::coupled::{heuristic_envelope, CoupledPlan, CoupledProblem, CoupledSettings, Envelope, EnvelopeMode, LimbEnvelope, Projection};
 use planners::posture::{PosturePlan, PostureProblem, PostureSettings};
 use robots::RobotModel;
 use worlds::{ClimbTask, Scenario};
@@ -41,6 +41,10 @@ pub struct CoupledReport {
     /// P1's forces.
     pub moment_residual: f64,
     pub projected_residual: f64,
+    /// With a multi-mode envelope (section 5.2.4.3): per round (0 the start), per contact
+    /// leg (as the plan's legs), the mode P1 chose (`ground`, `wall`; `None` where no
+    /// instant has the leg down on that round's foothold); empty without.
+    pub modes: Vec<Vec<Option<String>>>,
     /// P1's and the refinement's wall time, s (not part of the deterministic result).
     #[serde(skip)]
     pub time: f64,
@@ -52,7 +56,7 @@ impl CoupledReport {
     /// One line for `chimney plan` and `chimney run`.
     pub fn line(&self) -> String {
         let after = match (&self.projection_failure, self.refinements) {
-            (None, _) => format!("P2 projects the {:?}", self.projection).to_lowercase(),
+            (None, _) => format!("P2 projects the {}", format!("{:?}", self.projection).to_lowercase()),
             (Some(why), n) => format!("P2 of the {:?} failed ({why}); P refined from P1 in {n} solves", self.projection).replace("Forces", "forces").replace("Positions", "positions"),
         };
         format!(
@@ -70,10 +74,31 @@ impl CoupledReport {
             self.moment_residual,
             self.projected_residual,
             if self.refinements > 0 { format!(" ({:.3} s)", self.refine_time) } else { String::new() }
-        )
+        ) + &self.modes_line()
     }
 
-    fn of(plan: &CoupledPlan, envelope: &str) -> Self {
+    /// The modes P1 chose, round by round: `; modes: 0 ground, 1 wall ×3 + ground ×3, …`.
+    fn modes_line(&self) -> String {
+        if self.modes.is_empty() {
+            return String::new();
+        }
+        let rounds: Vec<String> = self
+            .modes
+            .iter()
+            .enumerate()
+            .map(|(j, round)| {
+                let chosen: Vec<&String> = round.iter().flatten().collect();
+                let mut names = chosen.clone();
+                names.sort();
+                names.dedup();
+                let parts: Vec<String> = names.iter().map(|n| if names.len() == 1 { n.to_string() } else { format!("{n} ×{}", chosen.iter().filter(|m| *m == n).count()) }).collect();
+                format!("{j} {}", parts.join(" + "))
+            })
+            .collect();
+        format!("; modes by round: {}", rounds.join(", "))
+    }
+
+    fn of(plan: &CoupledPlan, envelope: &str, modes: &[EnvelopeMode]) -> Self {
         CoupledReport {
             projection: plan.projection,
             projection_failure: None,
@@ -89,6 +114,7 @@ impl CoupledReport {
             instants: plan.forces.len(),
             moment_residual: plan.moment_residual,
             projected_residual: plan.projected_residual,
+            modes: plan.modes.iter().map(|round| round.iter().map(|k| k.map(|k| modes[k].name.clone())).collect()).collect(),
             time: plan.p1.time,
             refine_time: 0.0,
         }
@@ -127,17 +153,30 @@ pub fn coupled_problem(robot: &RobotModel, scenario: &Scenario, task: &ClimbTask
     }
     let legs: Vec<String> = problem.start.contacts.iter().map(|c| robot.legs[c.leg].name.clone()).collect();
     let weight = robot.total_mass * scenario.physics.gravity;
-    let (envelope, envelope_source) = match file {
-        None => (heuristic_envelope(problem, ps, &settings, weight, &legs), "heuristic".to_string()),
+    let (envelope, modes, envelope_source) = match file {
+        None => (heuristic_envelope(problem, ps, &settings, weight, &legs), Vec::new(), "heuristic".to_string()),
         Some(v) => {
             let Some(name) = v.as_str() else { return Err(err("task.coupled.envelope", format!("{v}: a file's path (TOML of McCormick boxes), relative to the scenario"))) };
             let path = scenario.path.parent().unwrap_or(std::path::Path::new(".")).join(name);
             let env = read_envelope(&path).map_err(|m| err("task.coupled.envelope", m))?;
-            (fit(&env, &robot.name, &legs).map_err(|m| err("task.coupled.envelope", format!("{}: {m}", path.display())))?, path.display().to_string())
+            let bad = |m: String| err("task.coupled.envelope", format!("{}: {m}", path.display()));
+            if env.robot != robot.name {
+                return Err(bad(format!("robot: an envelope of `{}`, the scenario's robot is `{}`", env.robot, robot.name)));
+            }
+            let modes = env
+                .modes
+                .iter()
+                .map(|m| fit(&m.limbs, &legs).map(|limbs| EnvelopeMode { name: m.name.clone(), limbs }).map_err(|e| bad(format!("modes.{}.{e}", m.name))))
+                .collect::<Result<Vec<_>, _>>()?;
+            let limbs = if modes.is_empty() { fit(&env.limbs, &legs).map_err(bad)? } else { planners::coupled::hull(&modes) };
+            (limbs, modes, path.display().to_string())
         }
     };
     let order = problem.start.contacts.iter().map(|c| order.iter().position(|&l| l == c.leg).unwrap_or(0)).collect();
     let mut coupled = CoupledProblem::new(robot, problem.clone(), order, scenario.physics.gravity, envelope);
+    if !modes.is_empty() {
+        coupled = coupled.with_modes(modes);
+    }
     // P1's cones keep back what the force plans do for force tracking.
     coupled.tracking = crate::stance::force_settings(scenario.stance.force_plan.as_ref(), scenario.physics.gravity).tracking;
     Ok(Some(Coupled { problem: coupled, settings, envelope_source }))
@@ -153,28 +192,38 @@ pub fn write_envelope(path: &std::path::Path, env: &Envelope, about: &str) -> Re
     std::fs::write(path, text).map_err(|e| format!("{}: cannot write: {e}", path.display()))
 }
 
-/// An envelope file: TOML with `robot`, `source` and a `[[limbs]]` table per leg.
+/// An envelope file: TOML with `robot`, `source` and a `[[limbs]]` table per leg, or two
+/// or more `[[modes]]` (each a `name` and its `[[modes.limbs]]`).
 pub fn read_envelope(path: &std::path::Path) -> Result<Envelope, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let env: Envelope = toml::from_str(&text).map_err(|e| format!("{}: {}", path.display(), e.message()))?;
-    for l in &env.limbs {
+    match (env.limbs.is_empty(), env.modes.len()) {
+        (true, 0) => return Err(format!("{}: limbs: no boxes (give [[limbs]], or two or more [[modes]])", path.display())),
+        (false, n) if n > 0 => return Err(format!("{}: modes: give [[limbs]] or [[modes]], not both", path.display())),
+        (_, 1) => return Err(format!("{}: modes: one mode; a multi-mode envelope has two or more (one mode is [[limbs]])", path.display())),
+        _ => {}
+    }
+    for (k, m) in env.modes.iter().enumerate() {
+        if m.name.is_empty() || env.modes[..k].iter().any(|o| o.name == m.name) {
+            return Err(format!("{}: modes[{k}].name: `{}`: each mode needs a name of its own", path.display(), m.name));
+        }
+    }
+    let boxes = env.limbs.iter().map(|l| (String::from("limbs"), l)).chain(env.modes.iter().flat_map(|m| m.limbs.iter().map(move |l| (format!("modes.{}.limbs", m.name), l))));
+    for (at, l) in boxes {
         for (what, b) in [("position", &l.position), ("force", &l.force)] {
             if let Some(k) = (0..3).find(|&k| !(b[0][k].is_finite() && b[1][k].is_finite() && b[0][k] < b[1][k])) {
-                return Err(format!("{}: limbs.{}.{what}: axis {k} is [{}, {}], not [lower, upper] with lower < upper", path.display(), l.leg, b[0][k], b[1][k]));
+                return Err(format!("{}: {at}.{}.{what}: axis {k} is [{}, {}], not [lower, upper] with lower < upper", path.display(), l.leg, b[0][k], b[1][k]));
             }
         }
     }
     Ok(env)
 }
 
-/// The envelope's boxes for these contact legs, in their order: the file must be of this
-/// robot and have a box for each.
-fn fit(env: &Envelope, robot: &str, legs: &[String]) -> Result<Vec<LimbEnvelope>, String> {
-    if env.robot != robot {
-        return Err(format!("robot: an envelope of `{}`, the scenario's robot is `{robot}`", env.robot));
-    }
+/// An envelope's (or one mode's) boxes for these contact legs, in their order: a box for
+/// each, no other leg, none twice.
+fn fit(limbs: &[LimbEnvelope], legs: &[String]) -> Result<Vec<LimbEnvelope>, String> {
     let mut seen = std::collections::BTreeSet::new();
-    for l in &env.limbs {
+    for l in limbs {
         if !legs.contains(&l.leg) {
             return Err(format!("limbs: leg `{}` is not one of the contact legs {legs:?}", l.leg));
         }
@@ -183,7 +232,7 @@ fn fit(env: &Envelope, robot: &str, legs: &[String]) -> Result<Vec<LimbEnvelope>
         }
     }
     legs.iter()
-        .map(|leg| env.limbs.iter().find(|l| &l.leg == leg).cloned().ok_or_else(|| format!("limbs: no box for leg `{leg}` ({} of the {} contact legs have one)", env.limbs.len(), legs.len())))
+        .map(|leg| limbs.iter().find(|l| &l.leg == leg).cloned().ok_or_else(|| format!("limbs: no box for leg `{leg}` ({} of the {} contact legs have one)", limbs.len(), legs.len())))
         .collect()
 }
 
@@ -192,7 +241,7 @@ fn fit(env: &Envelope, robot: &str, legs: &[String]) -> Result<Vec<LimbEnvelope>
 pub fn solve(c: &Coupled, robot: &RobotModel, ps: &PostureSettings, g: f64) -> Result<(PosturePlan, CoupledReport, CoupledPlan), planners::PlannerError> {
     let started = std::time::Instant::now();
     let p1 = c.problem.solve_p1(ps, &c.settings)?;
-    let mut report = CoupledReport::of(&p1, &c.envelope_source);
+    let mut report = CoupledReport::of(&p1, &c.envelope_source, &c.problem.modes);
     // P1's wall time with its first incumbent's search.
     report.time = started.elapsed().as_secs_f64();
     report.projection = c.settings.projection;

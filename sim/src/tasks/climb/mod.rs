@@ -158,7 +158,7 @@ impl<'a> Climb<'a> {
         if m.height_climbed < task.min_climb {
             monitor.record(FailureKind::ClimbShort, t, format!("climbed {:.3} m, less than {} m", m.height_climbed, task.min_climb));
         }
-        if m.advance < task.min_advance {
+        if task.min_advance > 0.0 && m.advance < task.min_advance {
             monitor.record(FailureKind::ClimbShort, t, format!("went {:.3} m across, less than {} m", m.advance, task.min_advance));
         }
         if m.force_error_median > task.max_force_error {

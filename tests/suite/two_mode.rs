@@ -1,0 +1,139 @@
+//! The coupled planner's two-mode formulation (section 5.2.4.3, Fig 5.12 top right; issue
+//! #17): a ground mode and a wall mode learned from two kinds of envelope data (a Gaussian
+//! mixture of two, `chimney envelope-modes`), one binary a posture choosing which, so that
+//! SiLVIA's plan from the ground onto the walls switches from walking to climbing by itself
+//! and the binaries say where it does.
+
+use crate::common;
+
+use sim::error::Infeasibility;
+use sim::physics::Touchable;
+use sim::{Setup, SimError};
+
+fn chimney(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_chimney")).args(args).current_dir(common::root()).output().unwrap()
+}
+
+#[test]
+fn silvia_steps_from_the_ground_onto_the_walls_and_the_modes_say_where() {
+    let setup = Setup::load(common::root().join("worlds/scenarios/ground_to_wall.toml")).unwrap();
+    let sim::tasks::TaskPlan::Climb(climb) = &setup.task else { panic!("a climb") };
+    let report = climb.coupled.clone().expect("the coupled planner made the postures");
+    println!("{}", report.line());
+    // One binary a posture over the two learned modes.
+    assert!(report.envelope.ends_with("envelopes/ground_wall.toml"), "{report:?}");
+    assert_eq!(report.modes.len(), 5, "{report:?}");
+    // Each posture's mode is the kind of surface its feet stand on: the start on the
+    // ground (walking), every round after on the walls (climbing).
+    let plan = &climb.plan;
+    for (j, (modes, round)) in report.modes.iter().zip(&plan.rounds).enumerate() {
+        for (c, (mode, &r)) in modes.iter().zip(&round.regions).enumerate() {
+            let Some(mode) = mode else { continue };
+            let up = plan.region_data[r].faces_up();
+            assert_eq!(mode, if up { "ground" } else { "wall" }, "round {j}, contact {c} on {}", plan.region_names[r]);
+        }
+        let chosen: Vec<&String> = modes.iter().flatten().collect();
+        assert!(!chosen.is_empty() && chosen.iter().all(|m| *m == chosen[0]), "round {j}: one mode a posture, {modes:?}");
+    }
+    assert!(report.modes[0].iter().flatten().all(|m| m == "ground") && report.modes[1..].iter().flatten().flatten().all(|m| m == "wall"), "{:?}", report.modes);
+    let r = sim::run(&setup, &sim::RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
+    let c = r.climb.clone().unwrap();
+    println!(
+        "ground to wall: climbed {:.3} m of {:.3} in {}/{} rounds; slip {:.2} mm; forces median {:.1} % p90 {:.1} %; S_mu {:.2}/{:.2}",
+        c.height_climbed,
+        c.planned_climb,
+        c.rounds_done,
+        c.rounds_planned,
+        c.max_slip * 1e3,
+        c.force_error_median * 100.0,
+        c.force_error_p90 * 100.0,
+        c.planned_s_mu,
+        c.simulated_s_mu
+    );
+    assert!(r.outcome.success, "{}", r.outcome.reason);
+    // Measured: 0.142 m of 0.140, slip 1.20 mm, forces 2.3 % / 6.0 %, simulated S_mu 1.58.
+    assert!(c.height_climbed >= 0.12 && (c.height_climbed - c.planned_climb).abs() < 0.01, "{:.3} of {:.3}", c.height_climbed, c.planned_climb);
+    assert!(c.max_slip <= 0.002, "slip {:.2} mm", c.max_slip * 1e3);
+    assert!(c.force_error_median <= 0.04 && c.force_error_p90 <= 0.10, "{:.3} / {:.3}", c.force_error_median, c.force_error_p90);
+    assert!(c.simulated_s_mu >= 1.4, "{}", c.simulated_s_mu);
+    // Every foot ends pressed on its wall, none on the ground.
+    let last = plan.rounds.last().unwrap();
+    for (leg, &reg) in plan.legs.iter().zip(&last.regions) {
+        let name = &setup.robot.legs[*leg].name;
+        let wall = setup.world.wall_index(&plan.region_names[reg]).expect("a wall");
+        let fc = &r.feet.iter().find(|f| &f.leg == name).unwrap().final_contact;
+        assert!(fc.touching == Some(Touchable::Wall(wall)) && fc.normal_force > 15.0, "{name}: {fc:?}");
+    }
+}
+
+/// The wall-only learned envelope (worlds/envelopes/climb_patches.toml) has no box for a
+/// foot on the ground: P1 of the same climb has no solution, named as such (exit 1).
+#[test]
+fn one_wall_mode_cannot_hold_the_start_on_the_ground() {
+    let loaded = sim::Loaded::load(common::root().join("worlds/scenarios/ground_to_wall.toml")).unwrap();
+    let worlds::Task::Climb(mut task) = loaded.scenario.task.clone() else { panic!("a climb") };
+    task.coupled.as_mut().unwrap().insert("envelope".into(), "../envelopes/climb_patches.toml".into());
+    let stance = sim::stance::plan_stance(&loaded.robot, &loaded.world, &loaded.scenario, &[]).unwrap();
+    match sim::tasks::climb::plan_climb(&loaded.robot, &loaded.world, &loaded.scenario, &task, &stance, &[]) {
+        Err(SimError::Infeasible { reason: Infeasibility::Force, message, .. }) => {
+            println!("{message}");
+            assert!(message.contains("no coupled plan"), "{message}");
+        }
+        other => panic!("expected infeasible-force, got {:?}", other.map(|p| p.plan.climb())),
+    }
+}
+
+/// `chimney envelope-modes` on the two shipped datasets reproduces the shipped envelope
+/// byte for byte (the mixture starts deterministically); bad input is exit 2 naming the
+/// file and field, in the command and in a scenario's envelope file.
+#[test]
+fn the_modes_are_learned_again_as_shipped_and_bad_input_is_named() {
+    let dir = common::scratch("two-mode");
+    let out = dir.join("modes.toml");
+    let o = chimney(&["envelope-modes", "--train", "worlds/envelopes/ground_train.jsonl", "--train", "worlds/envelopes/climb_patches_train.jsonl", "--out", out.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(o.status.code(), Some(0), "{text}{}", String::from_utf8_lossy(&o.stderr));
+    println!("{text}");
+    let shipped = std::fs::read_to_string(common::root().join("worlds/envelopes/ground_wall.toml")).unwrap();
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), shipped, "the shipped envelope is what the command makes");
+    // Each file's feasible problems fall in their own mode's boxes, none in the other's.
+    for (file, own, other) in [("ground_train.jsonl", "ground", "wall"), ("climb_patches_train.jsonl", "wall", "ground")] {
+        let line = text.lines().find(|l| l.contains(file) && l.contains("in the modes' boxes")).unwrap();
+        let held = |mode: &str| line.split(&format!("{mode}: ")).nth(1).and_then(|r| r.split(' ').next()).unwrap().parse::<usize>().unwrap();
+        assert!(held(own) >= 150 && held(other) == 0, "{line}");
+    }
+    // Bad input to the command.
+    let robot = dir.join("scaler.jsonl");
+    let data = std::fs::read_to_string(common::root().join("worlds/envelopes/ground_train.jsonl")).unwrap();
+    std::fs::write(&robot, data.replacen("\"robot\":\"SiLVIA\"", "\"robot\":\"SCALER\"", 1)).unwrap();
+    for (args, named) in [
+        (vec!["--train", "worlds/envelopes/ground_train.jsonl", "--clusters", "1"], "--clusters".to_string()),
+        (vec!["--train", "worlds/envelopes/ground_train.jsonl", "--train", robot.to_str().unwrap()], robot.display().to_string()),
+        (vec!["--train", "worlds/envelopes/nowhere.jsonl"], "nowhere.jsonl".to_string()),
+    ] {
+        let mut all = vec!["envelope-modes", "--out", out.to_str().unwrap()];
+        all.extend(args);
+        let o = chimney(&all);
+        let e = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{all:?}: {e}");
+        assert!(e.contains(&named) && !e.contains("panicked"), "{all:?}: {e}");
+    }
+    // Bad multi-mode files named by a scenario.
+    let scenario = std::fs::read_to_string(common::root().join("worlds/scenarios/ground_to_wall.toml")).unwrap().replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display()));
+    let second = shipped.match_indices("[[modes]]").nth(1).unwrap().0;
+    let bad = [
+        ("one.toml", shipped[..second].to_string(), "one mode"),
+        ("twice.toml", shipped.replacen("name = \"wall\"", "name = \"ground\"", 1), "modes[1].name"),
+        ("both.toml", format!("{shipped}\n[[limbs]]\nleg = \"LF\"\nposition = [[0, 0, 0], [1, 1, 1]]\nforce = [[0, 0, 0], [1, 1, 1]]\n"), "not both"),
+        ("leg.toml", shipped.replacen("leg = \"RR\"", "leg = \"LF\"", 1), "modes.ground.limbs"),
+    ];
+    for (name, body, field) in bad {
+        std::fs::write(dir.join(name), &body).unwrap();
+        let s = dir.join(format!("s-{name}"));
+        std::fs::write(&s, scenario.replace("\"../envelopes/ground_wall.toml\"", &format!("{:?}", dir.join(name).display().to_string()))).unwrap();
+        let o = chimney(&["plan", s.to_str().unwrap()]);
+        let e = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{name}: {e}");
+        assert!(e.contains("task.coupled.envelope") && e.contains(name) && e.contains(field) && !e.contains("panicked"), "{name}: {e}");
+    }
+}
