@@ -29,6 +29,12 @@ pub struct Mesh {
     pub mu: f64,
     #[serde(default)]
     pub restitution: f64,
+    /// A closed shaft (a tube of faces): every side edge (one not level, its ends more
+    /// than 1 mm apart in height) is shared by exactly two faces, each going along it the
+    /// other way (both counter-clockwise seen from inside); its open ends are the level
+    /// edges at the bottom and the top. Checked on load.
+    #[serde(default)]
+    pub closed: bool,
 }
 
 fn default_thickness() -> f64 {
@@ -47,7 +53,33 @@ impl Mesh {
         if !(self.thickness > 0.0) || !(self.mu.is_finite() && self.mu >= 0.0) {
             return Err(bad("thickness/mu", "thickness must be positive, mu finite and >= 0".into()));
         }
-        self.faces.iter().enumerate().map(|(k, face)| self.face_wall(k, face).map_err(|m| bad(&format!("faces[{k}]"), m))).collect()
+        let walls = self.faces.iter().enumerate().map(|(k, face)| self.face_wall(k, face).map_err(|m| bad(&format!("faces[{k}]"), m))).collect::<Result<Vec<_>, _>>()?;
+        if self.closed {
+            self.check_closed().map_err(|m| bad("faces", m))?;
+        }
+        Ok(walls)
+    }
+
+    /// That every side edge is two faces', one each way (see [`Mesh::closed`]).
+    fn check_closed(&self) -> Result<(), String> {
+        use std::collections::BTreeMap;
+        // Directed edges (from, to) and the faces that go along them.
+        let mut edges: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
+        for (k, face) in self.faces.iter().enumerate() {
+            for j in 0..face.len() {
+                edges.entry((face[j], face[(j + 1) % face.len()])).or_default().push(k);
+            }
+        }
+        for (&(a, b), faces) in &edges {
+            if faces.len() > 1 {
+                return Err(format!("faces {faces:?} all go from vertex {a} to vertex {b}: two faces sharing an edge go along it opposite ways (is one of them turned the wrong way round?)"));
+            }
+            let level = (self.vertices[a][2] - self.vertices[b][2]).abs() <= 1e-3;
+            if !level && !edges.contains_key(&(b, a)) {
+                return Err(format!("the side edge from vertex {a} to vertex {b} is face {}'s only: the mesh does not close around (closed = true), a face is missing next to it", faces[0]));
+            }
+        }
+        Ok(())
     }
 
     /// Face `k` (its vertex indices) as a wall cut to its polygon.
@@ -120,6 +152,22 @@ mod tests {
 
     /// A wall of two triangles leaning back 10°, seen from +x: two regions, their areas
     /// the quad's halves, facing +x and up.
+    /// A square shaft of four faces closes; without one face, or with one turned round,
+    /// it does not, and the error names the edge.
+    #[test]
+    fn a_closed_mesh_shares_every_side_edge_between_two_faces() {
+        let shaft = |faces: &str| {
+            let text = format!("[[meshes]]\nname = \"m\"\nclosed = true\nmu = 1.0\nvertices = [[1, -1, 0], [1, 1, 0], [-1, 1, 0], [-1, -1, 0], [1, -1, 2], [1, 1, 2], [-1, 1, 2], [-1, -1, 2]]\nfaces = {faces}\n");
+            let mut w: crate::World = toml::from_str(&text).unwrap();
+            w.expand_and_validate(std::path::Path::new("w.toml")).map(|_| w.walls.len()).map_err(|e| e.to_string())
+        };
+        assert_eq!(shaft("[[1, 0, 4, 5], [2, 1, 5, 6], [3, 2, 6, 7], [0, 3, 7, 4]]"), Ok(4));
+        let open = shaft("[[1, 0, 4, 5], [2, 1, 5, 6], [3, 2, 6, 7]]").unwrap_err();
+        assert!(open.contains("meshes[0] (m).faces") && open.contains("does not close") && open.contains("vertex 0 to vertex 4"), "{open}");
+        let turned = shaft("[[1, 0, 4, 5], [2, 1, 5, 6], [3, 2, 6, 7], [4, 7, 3, 0]]").unwrap_err();
+        assert!(turned.contains("opposite ways"), "{turned}");
+    }
+
     #[test]
     fn two_triangles_are_two_regions_of_their_plane() {
         let t = 10f64.to_radians().tan();
