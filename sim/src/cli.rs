@@ -205,6 +205,10 @@ enum Command {
         /// Write the validation table here (JSON).
         #[arg(long, value_name = "FILE")]
         json: Option<PathBuf>,
+        /// Also validate this multi-mode envelope (`chimney envelope-modes`): P1 feasible
+        /// when it is in some mode's boxes.
+        #[arg(long, value_name = "FILE")]
+        modes: Option<PathBuf>,
         /// Worker threads (default: every core).
         #[arg(long, value_name = "N")]
         jobs: Option<usize>,
@@ -368,8 +372,8 @@ pub fn main() -> ExitCode {
             }
             return crate::envelope_cli::data(&scenario, samples, seed, down, cells, family, jobs, &out);
         }
-        Some(Command::EnvelopeFit { scenario, train, validate, p_th, ga, generations, out, ga_out, json, jobs }) => {
-            let files = crate::envelope_cli::FitFiles { train, validate, out, ga_out, json };
+        Some(Command::EnvelopeFit { scenario, train, validate, p_th, ga, generations, out, ga_out, json, modes, jobs }) => {
+            let files = crate::envelope_cli::FitFiles { train, modes, validate, out, ga_out, json };
             return crate::envelope_cli::fit(&scenario, &files, p_th, ga.then_some(generations), jobs);
         }
         Some(Command::EnvelopeModes { train, clusters, p_th, out }) => return crate::envelope_cli::modes(&train, clusters, p_th, &out),

@@ -68,6 +68,8 @@ pub fn data(scenario: &Path, samples: usize, seed: u64, down: Option<usize>, cel
 /// The files of `chimney envelope-fit`.
 pub struct FitFiles {
     pub train: PathBuf,
+    /// A multi-mode envelope to validate beside the fits (`chimney envelope-modes`).
+    pub modes: Option<PathBuf>,
     pub validate: Option<PathBuf>,
     pub out: Option<PathBuf>,
     pub ga_out: Option<PathBuf>,
@@ -141,6 +143,26 @@ pub fn fit(scenario: &Path, files: &FitFiles, p_th: f64, generations: Option<usi
         }
     }
     methods.push(("heuristic".into(), heuristic));
+    // A multi-mode envelope's boxes for this family's legs, each mode's.
+    let mut multi: Option<(String, Vec<Vec<LimbEnvelope>>)> = None;
+    if let Some(path) = &files.modes {
+        let env = match crate::tasks::climb::coupled::read_envelope(path) {
+            Ok(e) => e,
+            Err(e) => return bad(format!("--modes: {e}")),
+        };
+        let legs: Vec<String> = family.base.limbs.iter().map(|l| l.leg.clone()).collect();
+        if env.modes.is_empty() || env.robot != base.robot.name {
+            return bad(format!("--modes: {}: not a multi-mode envelope of {} ([[modes]])", path.display(), base.robot.name));
+        }
+        let mut boxes = Vec::new();
+        for m in &env.modes {
+            match legs.iter().map(|leg| m.limbs.iter().find(|l| &l.leg == leg).cloned().ok_or_else(|| format!("--modes: {}: modes.{}.limbs: no box for leg `{leg}`", path.display(), m.name))).collect::<Result<Vec<_>, _>>() {
+                Ok(b) => boxes.push(b),
+                Err(e) => return bad(e),
+            }
+        }
+        multi = Some((format!("{} modes", env.modes.len()), boxes));
+    }
     let [f, i, _] = counts(&held);
     println!("validation on {} ({f} feasible, {i} infeasible{}):", held.path.display(), if files.validate.is_none() { "; the training data itself: give --validate for held-back data" } else { "" });
     println!("{}", Validation::HEADER);
@@ -150,6 +172,16 @@ pub fn fit(scenario: &Path, files: &FitFiles, p_th: f64, generations: Option<usi
             Ok(v) => {
                 println!("{}", v.row(name));
                 rows.push(Row { method: name.clone(), validation: v, limbs: env.clone() });
+            }
+            Err(e) => return bad(e),
+        }
+    }
+    if let Some((name, boxes)) = &multi {
+        let refs: Vec<&[LimbEnvelope]> = boxes.iter().map(|b| b.as_slice()).collect();
+        match planners::coupled::learning::validate::validate_modes(&family, &held, &refs, jobs) {
+            Ok(v) => {
+                println!("{}", v.row(name));
+                rows.push(Row { method: name.clone(), validation: v, limbs: boxes.concat() });
             }
             Err(e) => return bad(e),
         }

@@ -137,3 +137,35 @@ fn the_modes_are_learned_again_as_shipped_and_bad_input_is_named() {
         assert!(e.contains("task.coupled.envelope") && e.contains(name) && e.contains(field) && !e.contains("panicked"), "{name}: {e}");
     }
 }
+
+/// Table 5.2's columns for the two-mode envelope on each terrain's held-back problems
+/// (P1 with a binary a mode is feasible when P1 in one mode's boxes is): on the walls it
+/// keeps the wall-only fit's record, on the ground it is feasible where P is about as
+/// often as the ground's own fit.
+#[test]
+fn the_two_modes_tell_each_terrains_held_back_problems_apart() {
+    use planners::coupled::learning::validate::{validate, validate_modes, Validation};
+    use planners::coupled::learning::{cluster, Dataset};
+    let env = sim::tasks::climb::coupled::read_envelope(&common::root().join("worlds/envelopes/ground_wall.toml")).unwrap();
+    for (scenario, train, held, want) in [
+        // Measured: 2 modes 97.6 % correct feasible, 100 % correct infeasible (100 % where
+        // only the moments make P infeasible); the wall-only fit 95.7 %, 100 %.
+        ("climb_patches.toml", "climb_patches_train.jsonl", "climb_patches_validate.jsonl", [0.95, 1.0]),
+        // Measured: 87.1 % correct feasible (no held-back ground problem is infeasible with
+        // five feet down); the ground-only fit 89.7 %.
+        ("walk_stairs.toml", "ground_train.jsonl", "ground_validate.jsonl", [0.84, 0.0]),
+    ] {
+        let base = sim::Loaded::load(common::root().join("worlds/scenarios").join(scenario)).unwrap();
+        let held = Dataset::read(&common::root().join("worlds/envelopes").join(held)).unwrap();
+        let (family, _) = sim::envelope_data::family_of(&base, Some(held.header.down), held.header.cells, held.header.family.clone()).unwrap();
+        let legs: Vec<String> = family.base.limbs.iter().map(|l| l.leg.clone()).collect();
+        let boxes: Vec<Vec<_>> = env.modes.iter().map(|m| legs.iter().map(|leg| m.limbs.iter().find(|l| &l.leg == leg).unwrap().clone()).collect()).collect();
+        let refs: Vec<&[_]> = boxes.iter().map(|b| b.as_slice()).collect();
+        let two = validate_modes(&family, &held, &refs, 2).unwrap();
+        let own = cluster::fit(&Dataset::read(&common::root().join("worlds/envelopes").join(train)).unwrap(), &Default::default()).unwrap();
+        let one = validate(&family, &held, &own, 2).unwrap();
+        println!("{scenario}:\n{}\n{}\n{}", Validation::HEADER, two.row("2 modes"), one.row("own fit"));
+        assert!(two.p1_correct_feasible >= want[0] && two.p1_correct_feasible >= one.p1_correct_feasible - 0.05, "{scenario}: {two:?} vs {one:?}");
+        assert!(two.infeasible == 0 || two.p1_correct_infeasible >= want[1].min(one.p1_correct_infeasible), "{scenario}: {two:?} vs {one:?}");
+    }
+}

@@ -35,13 +35,15 @@ pub struct Validation {
 impl Validation {
     /// The row as the table prints it.
     pub fn row(&self, name: &str) -> String {
+        // A share of no problems is not a number: "—".
+        let pct = |share: f64, of: usize, width: usize| if of == 0 { format!("{:>width$}  ", "—") } else { format!("{:>width$.2} %", 100.0 * share) };
         format!(
-            "{name:<10} {:>7.2} % {:>9.2} % {:>9.2} % {:>9.2} % {:>11.2} %   ({} feasible, {} infeasible, {} by the moments; P1 {:.1} ms)",
-            100.0 * self.p1_correct_feasible,
-            100.0 * self.p1_correct_infeasible,
-            100.0 * self.p2_correct_feasible,
-            100.0 * self.nlp_correct_feasible,
-            100.0 * self.p1_correct_infeasible_by_moments,
+            "{name:<10} {} {} {} {} {}   ({} feasible, {} infeasible, {} by the moments; P1 {:.1} ms)",
+            pct(self.p1_correct_feasible, self.feasible, 7),
+            pct(self.p1_correct_infeasible, self.infeasible, 9),
+            pct(self.p2_correct_feasible, self.feasible, 9),
+            pct(self.nlp_correct_feasible, self.feasible, 9),
+            pct(self.p1_correct_infeasible_by_moments, self.infeasible_by_moments, 11),
             self.feasible,
             self.infeasible,
             self.infeasible_by_moments,
@@ -62,6 +64,13 @@ fn by_moments(s: &super::Sample) -> bool {
 
 /// The envelope `env` on the labelled problems of `data`, on `jobs` threads.
 pub fn validate(family: &Family, data: &Dataset, env: &[LimbEnvelope], jobs: usize) -> Result<Validation, PlannerError> {
+    validate_modes(family, data, &[env], jobs)
+}
+
+/// A multi-mode envelope (section 5.2.4.3; one entry: one envelope) on the labelled
+/// problems of `data`: P1 of one posture with a binary a mode is feasible when P1 in some
+/// mode's boxes is, and P2 projects the first such mode's solution.
+pub fn validate_modes(family: &Family, data: &Dataset, modes: &[&[LimbEnvelope]], jobs: usize) -> Result<Validation, PlannerError> {
     let labelled: Vec<usize> = (0..data.samples.len()).filter(|&i| data.samples[i].label != Label::Undecided).collect();
     let next = std::sync::atomic::AtomicUsize::new(0);
     let out = std::sync::Mutex::new(Vec::<(usize, Result<Outcome, PlannerError>)>::new());
@@ -75,7 +84,13 @@ pub fn validate(family: &Family, data: &Dataset, env: &[LimbEnvelope], jobs: usi
                 let c = &family.coupled;
                 let r = (|| -> Result<Outcome, PlannerError> {
                     let t = std::time::Instant::now();
-                    let p1 = problem.solve(c, &Moments::Envelope(env))?;
+                    let mut p1 = None;
+                    for env in modes {
+                        p1 = problem.solve(c, &Moments::Envelope(env))?;
+                        if p1.is_some() {
+                            break;
+                        }
+                    }
                     let time = t.elapsed().as_secs_f64();
                     let Some(p1) = p1 else { return Ok((s.label == Label::Feasible, false, false, false, time)) };
                     if s.label != Label::Feasible {
