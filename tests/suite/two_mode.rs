@@ -97,10 +97,11 @@ fn the_modes_are_learned_again_as_shipped_and_bad_input_is_named() {
     let shipped = std::fs::read_to_string(common::root().join("worlds/envelopes/ground_wall.toml")).unwrap();
     assert_eq!(std::fs::read_to_string(&out).unwrap(), shipped, "the shipped envelope is what the command makes");
     // Each file's feasible problems fall in their own mode's boxes, none in the other's.
-    for (file, own, other) in [("ground_train.jsonl", "ground", "wall"), ("climb_patches_train.jsonl", "wall", "ground")] {
+    // (The README's counts: 262 of the ground's 288, 184 of the walls' 356.)
+    for (file, own, other, count) in [("ground_train.jsonl", "ground", "wall", 262), ("climb_patches_train.jsonl", "wall", "ground", 184)] {
         let line = text.lines().find(|l| l.contains(file) && l.contains("in the modes' boxes")).unwrap();
         let held = |mode: &str| line.split(&format!("{mode}: ")).nth(1).and_then(|r| r.split(' ').next()).unwrap().parse::<usize>().unwrap();
-        assert!(held(own) >= 150 && held(other) == 0, "{line}");
+        assert!(held(own) == count && held(other) == 0, "{line}");
     }
     // Bad input to the command.
     let robot = dir.join("scaler.jsonl");
