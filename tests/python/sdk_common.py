@@ -1,7 +1,7 @@
 """What chimney's official-SDK clients share (sdk_client.py, sdk_modes.py, sdk_bridge.py):
 control-table addresses, opening the buses' ptys, and holding every joint where it is
 (Goal Position = Present Position, torque on)."""
-from dynamixel_sdk import COMM_SUCCESS, GroupSyncRead, GroupSyncWrite, PacketHandler, PortHandler
+from dynamixel_sdk import COMM_RX_TIMEOUT, COMM_SUCCESS, GroupSyncRead, GroupSyncWrite, PacketHandler, PortHandler
 
 MODE, TORQUE, GOAL_CURRENT, GOAL_VELOCITY, GOAL_POSITION = 11, 64, 102, 104, 116
 PRESENT_CURRENT, PRESENT_VELOCITY, PRESENT_POSITION = 126, 128, 132
@@ -13,6 +13,20 @@ def signed(v, bits):
 
 def check(res, err, what):
     assert res == COMM_SUCCESS and err == 0, f"{what}: result {res}, error {err}"
+
+
+def patient(txrx, tries=3):
+    """`txrx()` (a read's `(value, result, error)` or a write's `(result, error)`) again
+    after a status that did not come
+    in time (COMM_RX_TIMEOUT), up to `tries` times in all, as a controller on a busy bus
+    retries: the emulated bus keeps real time only as well as the machine lets it, and a
+    loaded machine (the whole suite on two cores) can miss the SDK's 34 ms timeout. Any
+    other failure is returned at once."""
+    for _ in range(tries - 1):
+        out = txrx()
+        if out[-2] != COMM_RX_TIMEOUT:
+            return out
+    return txrx()
 
 
 def open_buses(paths, baud):

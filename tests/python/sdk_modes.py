@@ -19,7 +19,7 @@ import sys
 import time
 
 from sdk_common import (GOAL_CURRENT, GOAL_POSITION, GOAL_VELOCITY, MODE, PRESENT_CURRENT, PRESENT_POSITION,
-                        PRESENT_VELOCITY, TORQUE, check, hold_where_they_are, open_buses, signed)
+                        PRESENT_VELOCITY, TORQUE, check, hold_where_they_are, open_buses, patient, signed)
 
 # SCALER's two RS-485 chains.
 SCALER_BAUD = 4_000_000
@@ -40,23 +40,24 @@ def main():
     front = ports[0]
 
     def read2(i, addr):
-        v, res, err = (ph.read4ByteTxRx if addr != PRESENT_CURRENT else ph.read2ByteTxRx)(front, i, addr)
+        read = ph.read4ByteTxRx if addr != PRESENT_CURRENT else ph.read2ByteTxRx
+        v, res, err = patient(lambda: read(front, i, addr))
         check(res, err, f"read {addr} of {i}")
         return signed(v, 32 if addr != PRESENT_CURRENT else 16)
 
     def set_mode(ids, mode):
         for i in ids:
-            check(*ph.write1ByteTxRx(front, i, TORQUE, 0), f"torque off {i}")
-            check(*ph.write1ByteTxRx(front, i, MODE, mode), f"mode {mode} on {i}")
-            check(*ph.write1ByteTxRx(front, i, TORQUE, 1), f"torque on {i}")
-            m, res, err = ph.read1ByteTxRx(front, i, MODE)
+            check(*patient(lambda: ph.write1ByteTxRx(front, i, TORQUE, 0)), f"torque off {i}")
+            check(*patient(lambda: ph.write1ByteTxRx(front, i, MODE, mode)), f"mode {mode} on {i}")
+            check(*patient(lambda: ph.write1ByteTxRx(front, i, TORQUE, 1)), f"torque on {i}")
+            m, res, err = patient(lambda: ph.read1ByteTxRx(front, i, MODE))
             check(res, err, f"read mode {i}")
             out["modes"][i] = m
 
     # Velocity mode.
     set_mode([1, 2], 1)
     for i in (1, 2):
-        check(*ph.write4ByteTxRx(front, i, GOAL_VELOCITY, 15), f"goal velocity {i}")
+        check(*patient(lambda: ph.write4ByteTxRx(front, i, GOAL_VELOCITY, 15)), f"goal velocity {i}")
     def settle(key, near, within, count):
         # Poll until `count` reads in a row are within `within` of `near` (the simulator
         # keeps real time only as well as the machine lets it), up to 5 s; keep those.
@@ -70,7 +71,7 @@ def main():
 
     settle("velocity", 15, 1, 10)
     for i in (1, 2):
-        check(*ph.write4ByteTxRx(front, i, GOAL_VELOCITY, 0), f"stop {i}")
+        check(*patient(lambda: ph.write4ByteTxRx(front, i, GOAL_VELOCITY, 0)), f"stop {i}")
     settle("velocity_after_stop", 0, 1, 5)
 
     # Current-based position mode.
@@ -78,9 +79,9 @@ def main():
     start = read2(7, PRESENT_POSITION)
     goal = start + round(0.6 * 4096 / (2 * math.pi))
     for i in (7, 8):
-        check(*ph.write2ByteTxRx(front, i, GOAL_CURRENT, 5), f"goal current {i}")
+        check(*patient(lambda: ph.write2ByteTxRx(front, i, GOAL_CURRENT, 5)), f"goal current {i}")
     for i in (7, 8):
-        check(*ph.write4ByteTxRx(front, i, GOAL_POSITION, goal), f"goal {i}")
+        check(*patient(lambda: ph.write4ByteTxRx(front, i, GOAL_POSITION, goal)), f"goal {i}")
     out["current_goal"] = goal
     out["current_start"] = start
     for _ in range(12):

@@ -315,3 +315,37 @@ fn scip_finds_p1s_optimum_from_its_mps_export() {
     assert!(scip >= ours.p1.objective * (1.0 - 1e-5), "SCIP {scip} beats ours {}", ours.p1.objective);
     assert!(bound <= ours.p1.objective * (1.0 + 1e-5), "SCIP's bound {bound} is above our optimum {}", ours.p1.objective);
 }
+
+/// `fallback = "accurate"`: when P2 cannot project P1's postures, the accurate
+/// formulation (the moments' envelopes piecewise over a grid of the arms, a binary a
+/// cell) makes them instead, and the force planner projects its postures: every instant
+/// has forces. (Here on a one-round climb, the failure handed in: the fallback is what is
+/// tested, not P2's failing.)
+#[test]
+fn the_accurate_formulation_is_the_fallback_when_asked() {
+    let (loaded, c, ps) = coupled("climb_parallel.toml", |_, t| {
+        t.posture.insert("rounds".into(), toml::Value::Integer(1));
+        t.height = 0.1;
+        let mut table = toml::Table::new();
+        table.insert("fallback".into(), "accurate".into());
+        table.insert("max_nodes".into(), toml::Value::Integer(100));
+        t.coupled = Some(table);
+    });
+    let g = loaded.scenario.physics.gravity;
+    let (_, mut report, p1) = sim::tasks::climb::coupled::solve(&c, &loaded.robot, &ps, g).unwrap();
+    let plan = sim::tasks::climb::coupled::refine(&c, &loaded.robot, &ps, &p1, &mut report, "handed in".into(), g).unwrap();
+    println!("{}", report.line());
+    let a = report.accurate.clone().expect("the accurate formulation made the plan");
+    // A binary a cell: 2 cells on each of 3 arm axes, per contact down, per instant.
+    assert_eq!((a.cells, a.binaries), (2, 6 * 5 * 6), "{a:?}");
+    assert!(report.line().contains("accurate formulation") && report.refinements == 0, "{}", report.line());
+    // Its moments are a grid's relaxation, tighter than P1's envelope.
+    assert!(plan.moment_residual < p1.moment_residual, "{} vs P1's {}", plan.moment_residual, p1.moment_residual);
+    let force = sim::stance::force_settings(loaded.scenario.stance.force_plan.as_ref(), g);
+    let order: Vec<usize> = ["LF", "RM", "LR", "RF", "LM", "RR"].iter().map(|n| loaded.robot.legs.iter().position(|l| &l.name == n).unwrap()).collect();
+    let schedule = planners::control::gait::schedule(&loaded.robot, &plan.plan, &order, &force, &planners::control::gait::GaitSettings::default()).expect("every instant of the accurate plan has forces");
+    assert_eq!(schedule.instants.len(), 12);
+    // The grid is inside P1's envelope: its optimum is no better than P1's (measured
+    // objective 3e-3 of the gap from proven, 1.0 cm climbed in its one round).
+    assert!(plan.p1.objective >= p1.p1.objective - 1e-6 && plan.plan.climb() > 0.0, "{} vs P1's {}; climbs {:.4} vs {:.4}", plan.p1.objective, p1.p1.objective, plan.plan.climb(), p1.plan.climb());
+}

@@ -96,6 +96,24 @@ pub struct CoupledSettings {
     pub max_nodes: usize,
     /// With a multi-mode envelope: what one mode binary chooses for.
     pub mode_binary: ModeBinary,
+    /// What solves P when P2 cannot project P1's postures.
+    pub fallback: Fallback,
+    /// Cells an arm axis of the accurate formulation when it is the fallback.
+    pub accurate_cells: usize,
+}
+
+/// What solves P when P2 fails (condition 3 of the theorem does not hold for the envelope).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Fallback {
+    /// Sequential convex programming from P1's solution ([`CoupledProblem::refine`]):
+    /// exact at its fixed point, seconds (the default: the accurate formulation of a
+    /// climb's 4 rounds does not close within 300 nodes, 94 s).
+    Refine,
+    /// The accurate formulation ([`CoupledProblem::solve_accurate`], `accurate_cells`
+    /// cells an arm axis, within `gap` and `max_nodes`), its postures then projected by
+    /// P2 as P1's are.
+    Accurate,
 }
 
 /// What a mode binary of a multi-mode envelope (section 5.2.4.3) chooses for.
@@ -134,6 +152,8 @@ impl Default for CoupledSettings {
             gap: 1e-2,
             max_nodes: 500,
             mode_binary: ModeBinary::Posture,
+            fallback: Fallback::Refine,
+            accurate_cells: 2,
         }
     }
 }

@@ -4,7 +4,7 @@
 //! infeasible.
 
 use crate::SimError;
-use planners::coupled::{heuristic_envelope, CoupledPlan, CoupledProblem, CoupledSettings, Envelope, EnvelopeMode, LimbEnvelope, Projection};
+use planners::coupled::{heuristic_envelope, CoupledPlan, CoupledProblem, CoupledSettings, Envelope, EnvelopeMode, Fallback, LimbEnvelope, Projection};
 use planners::posture::{PosturePlan, PostureProblem, PostureSettings};
 use robots::RobotModel;
 use worlds::{ClimbTask, Scenario};
@@ -45,6 +45,8 @@ pub struct CoupledReport {
     /// leg (as the plan's legs), the mode P1 chose (`ground`, `wall`; `None` where no
     /// instant has the leg down on that round's foothold); empty without.
     pub modes: Vec<Vec<Option<String>>>,
+    /// The accurate formulation's search, if it was the fallback (`fallback = "accurate"`).
+    pub accurate: Option<AccurateReport>,
     /// P1's and the refinement's wall time, s (not part of the deterministic result).
     #[serde(skip)]
     pub time: f64,
@@ -57,6 +59,18 @@ impl CoupledReport {
     pub fn line(&self) -> String {
         let after = match (&self.projection_failure, self.refinements) {
             (None, _) => format!("P2 projects the {}", format!("{:?}", self.projection).to_lowercase()),
+            (Some(why), _) if self.accurate.is_some() => {
+                let a = self.accurate.as_ref().expect("checked");
+                format!(
+                    "P2 of the {} failed ({why}); P by the accurate formulation ({} cells an axis, {} binaries): gap {:.2e}{}, {} nodes",
+                    format!("{:?}", self.projection).to_lowercase(),
+                    a.cells,
+                    a.binaries,
+                    a.gap,
+                    if a.proven { " (proven)" } else { " (NOT proven: node limit)" },
+                    a.nodes
+                )
+            }
             (Some(why), n) => format!("P2 of the {:?} failed ({why}); P refined from P1 in {n} solves", self.projection).replace("Forces", "forces").replace("Positions", "positions"),
         };
         format!(
@@ -73,7 +87,7 @@ impl CoupledReport {
             self.time,
             self.moment_residual,
             self.projected_residual,
-            if self.refinements > 0 { format!(" ({:.3} s)", self.refine_time) } else { String::new() }
+            if self.projection_failure.is_some() { format!(" ({:.3} s)", self.refine_time) } else { String::new() }
         ) + &self.modes_line()
     }
 
@@ -115,6 +129,7 @@ impl CoupledReport {
             moment_residual: plan.moment_residual,
             projected_residual: plan.projected_residual,
             modes: plan.modes.iter().map(|round| round.iter().map(|k| k.map(|k| modes[k].name.clone())).collect()).collect(),
+            accurate: None,
             time: plan.p1.time,
             refine_time: 0.0,
         }
@@ -150,6 +165,9 @@ pub fn coupled_problem(robot: &RobotModel, scenario: &Scenario, task: &ClimbTask
     }
     if settings.max_nodes == 0 {
         return Err(err("task.coupled.max_nodes", "0: at least 1 node".into()));
+    }
+    if !(1..=16).contains(&settings.accurate_cells) {
+        return Err(err("task.coupled.accurate_cells", format!("{}: 1 to 16 cells an arm axis", settings.accurate_cells)));
     }
     let legs: Vec<String> = problem.start.contacts.iter().map(|c| robot.legs[c.leg].name.clone()).collect();
     let weight = robot.total_mass * scenario.physics.gravity;
@@ -260,14 +278,33 @@ pub fn solve(c: &Coupled, robot: &RobotModel, ps: &PostureSettings, g: f64) -> R
     Ok((plan.plan.clone(), report, p1))
 }
 
-/// The accurate fallback after `failure` (P2 could not project P1's plan): P by
-/// sequential convex programming from P1's solution ([`CoupledProblem::refine`]).
+/// The fallback after `failure` (P2 could not project P1's plan), as `[task.coupled]
+/// fallback` says: P by sequential convex programming from P1's solution
+/// ([`CoupledProblem::refine`]), or the accurate formulation
+/// ([`CoupledProblem::solve_accurate`]).
 pub fn refine(c: &Coupled, robot: &RobotModel, ps: &PostureSettings, p1: &CoupledPlan, report: &mut CoupledReport, failure: String, g: f64) -> Result<CoupledPlan, planners::PlannerError> {
     report.projection_failure = Some(failure);
     let started = std::time::Instant::now();
-    let plan = c.problem.refine(robot, ps, &c.settings, p1, g)?;
+    let plan = match c.settings.fallback {
+        Fallback::Refine => c.problem.refine(robot, ps, &c.settings, p1, g)?,
+        Fallback::Accurate => {
+            let plan = c.problem.solve_accurate(ps, &c.settings, c.settings.accurate_cells)?;
+            report.accurate = Some(AccurateReport { cells: c.settings.accurate_cells, binaries: plan.binaries, gap: plan.p1.gap, nodes: plan.p1.nodes, proven: plan.p1.proven });
+            plan
+        }
+    };
     report.refinements = plan.refinements;
     report.projected_residual = plan.projected_residual;
     report.refine_time = started.elapsed().as_secs_f64();
     Ok(plan)
+}
+
+/// The accurate formulation's search when it was the fallback.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct AccurateReport {
+    pub cells: usize,
+    pub binaries: usize,
+    pub gap: f64,
+    pub nodes: usize,
+    pub proven: bool,
 }
