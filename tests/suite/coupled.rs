@@ -35,10 +35,17 @@ fn the_decoupled_planner_steps_onto_a_frictionless_patch_and_names_the_instant_w
     println!("decoupled: {on_patch} footholds on mu = 0");
     assert_eq!(on_patch, 4, "LM's and RR's footholds of rounds 2 and 3");
     // ... and the force planner then has no forces for an instant: named, exit 1.
-    match sim::tasks::climb::plan_climb(&loaded.robot, &loaded.world, &loaded.scenario, &task, &stance, &[]) {
+    let message = no_force_plan(&loaded, &task);
+    assert!(message.contains("round 3") && message.contains("lift LR") && message.contains("friction"), "{message}");
+}
+
+/// `task`'s plan in `loaded` ends infeasible-force (exit 1): its message.
+pub(crate) fn no_force_plan(loaded: &sim::Loaded, task: &worlds::ClimbTask) -> String {
+    let stance = sim::stance::plan_stance(&loaded.robot, &loaded.world, &loaded.scenario, &[]).unwrap();
+    match sim::tasks::climb::plan_climb(&loaded.robot, &loaded.world, &loaded.scenario, task, &stance, &[]) {
         Err(SimError::Infeasible { reason: Infeasibility::Force, message, .. }) => {
             println!("{message}");
-            assert!(message.contains("round 3") && message.contains("lift LR") && message.contains("friction"), "{message}");
+            message
         }
         other => panic!("expected infeasible-force, got {:?}", other.map(|p| p.plan.climb())),
     }
@@ -100,7 +107,7 @@ fn silvia_climbs_around_the_patches_with_the_learned_envelope() {
 /// Runs `setup`'s climb and checks it: success, at least `least` m climbed and within
 /// `off` m of the plan, `rounds` rounds, slip ≤ 2 mm, forces within 4 % / 10 % of the
 /// plans (median / p90), simulated S_μ ≥ 1.5.
-fn climbs(setup: &Setup, report: &sim::tasks::climb::coupled::CoupledReport, name: &str, least: f64, off: f64, rounds: usize) -> sim::RunResult {
+pub(crate) fn climbs(setup: &Setup, report: &sim::tasks::climb::coupled::CoupledReport, name: &str, least: f64, off: f64, rounds: usize) -> sim::RunResult {
     let r = sim::run(setup, &sim::RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
     let c = r.climb.clone().unwrap();
     println!(
@@ -346,6 +353,6 @@ fn the_accurate_formulation_is_the_fallback_when_asked() {
     let schedule = planners::control::gait::schedule(&loaded.robot, &plan.plan, &order, &force, &planners::control::gait::GaitSettings::default()).expect("every instant of the accurate plan has forces");
     assert_eq!(schedule.instants.len(), 12);
     // The grid is inside P1's envelope: its optimum is no better than P1's (measured
-    // objective 3e-3 of the gap from proven, 1.0 cm climbed in its one round).
+    // proven within 0.3 %, 1.0 cm climbed in its one round).
     assert!(plan.p1.objective >= p1.p1.objective - 1e-6 && plan.plan.climb() > 0.0, "{} vs P1's {}; climbs {:.4} vs {:.4}", plan.p1.objective, p1.p1.objective, plan.plan.climb(), p1.plan.climb());
 }

@@ -6,9 +6,8 @@
 
 use crate::common;
 
-use sim::error::Infeasibility;
 use sim::physics::Touchable;
-use sim::{Setup, SimError};
+use sim::Setup;
 
 fn chimney(args: &[&str]) -> std::process::Output {
     std::process::Command::new(env!("CARGO_BIN_EXE_chimney")).args(args).current_dir(common::root()).output().unwrap()
@@ -36,26 +35,8 @@ fn silvia_steps_from_the_ground_onto_the_walls_and_the_modes_say_where() {
         assert!(!chosen.is_empty() && chosen.iter().all(|m| *m == chosen[0]), "round {j}: one mode a posture, {modes:?}");
     }
     assert!(report.modes[0].iter().flatten().all(|m| m == "ground") && report.modes[1..].iter().flatten().flatten().all(|m| m == "wall"), "{:?}", report.modes);
-    let r = sim::run(&setup, &sim::RunOptions { trace_rate: 0.0, ..Default::default() }).unwrap();
-    let c = r.climb.clone().unwrap();
-    println!(
-        "ground to wall: climbed {:.3} m of {:.3} in {}/{} rounds; slip {:.2} mm; forces median {:.1} % p90 {:.1} %; S_mu {:.2}/{:.2}",
-        c.height_climbed,
-        c.planned_climb,
-        c.rounds_done,
-        c.rounds_planned,
-        c.max_slip * 1e3,
-        c.force_error_median * 100.0,
-        c.force_error_p90 * 100.0,
-        c.planned_s_mu,
-        c.simulated_s_mu
-    );
-    assert!(r.outcome.success, "{}", r.outcome.reason);
     // Measured: 0.142 m of 0.140, slip 1.20 mm, forces 2.3 % / 6.0 %, simulated S_mu 1.58.
-    assert!(c.height_climbed >= 0.12 && (c.height_climbed - c.planned_climb).abs() < 0.01, "{:.3} of {:.3}", c.height_climbed, c.planned_climb);
-    assert!(c.max_slip <= 0.002, "slip {:.2} mm", c.max_slip * 1e3);
-    assert!(c.force_error_median <= 0.04 && c.force_error_p90 <= 0.10, "{:.3} / {:.3}", c.force_error_median, c.force_error_p90);
-    assert!(c.simulated_s_mu >= 1.4, "{}", c.simulated_s_mu);
+    let r = crate::coupled::climbs(&setup, &report, "ground to wall", 0.12, 0.01, 4);
     // Every foot ends pressed on its wall, none on the ground.
     let last = plan.rounds.last().unwrap();
     for (leg, &reg) in plan.legs.iter().zip(&last.regions) {
@@ -73,14 +54,8 @@ fn one_wall_mode_cannot_hold_the_start_on_the_ground() {
     let loaded = sim::Loaded::load(common::root().join("worlds/scenarios/ground_to_wall.toml")).unwrap();
     let worlds::Task::Climb(mut task) = loaded.scenario.task.clone() else { panic!("a climb") };
     task.coupled.as_mut().unwrap().insert("envelope".into(), "../envelopes/climb_patches.toml".into());
-    let stance = sim::stance::plan_stance(&loaded.robot, &loaded.world, &loaded.scenario, &[]).unwrap();
-    match sim::tasks::climb::plan_climb(&loaded.robot, &loaded.world, &loaded.scenario, &task, &stance, &[]) {
-        Err(SimError::Infeasible { reason: Infeasibility::Force, message, .. }) => {
-            println!("{message}");
-            assert!(message.contains("no coupled plan"), "{message}");
-        }
-        other => panic!("expected infeasible-force, got {:?}", other.map(|p| p.plan.climb())),
-    }
+    let message = crate::coupled::no_force_plan(&loaded, &task);
+    assert!(message.contains("no coupled plan"), "{message}");
 }
 
 /// `chimney envelope-modes` on the two shipped datasets reproduces the shipped envelope

@@ -4,9 +4,8 @@
 
 use crate::common;
 
-use sim::error::Infeasibility;
 use sim::physics::Touchable;
-use sim::{Setup, SimError};
+use sim::Setup;
 
 /// The decoupled posture planner knows nothing of the statics: on the ground its body
 /// runs ahead of the rear feet, and the last lift of RR finds no forces (exit 1, named).
@@ -15,14 +14,8 @@ fn the_decoupled_planner_walks_the_body_past_its_support_and_names_the_instant()
     let loaded = sim::Loaded::load(common::root().join("worlds/scenarios/walk_stairs.toml")).unwrap();
     let worlds::Task::Climb(mut task) = loaded.scenario.task.clone() else { panic!("a climb") };
     task.coupled = None;
-    let stance = sim::stance::plan_stance(&loaded.robot, &loaded.world, &loaded.scenario, &[]).unwrap();
-    match sim::tasks::climb::plan_climb(&loaded.robot, &loaded.world, &loaded.scenario, &task, &stance, &[]) {
-        Err(SimError::Infeasible { reason: Infeasibility::Force, message, .. }) => {
-            println!("{message}");
-            assert!(message.contains("round 5") && message.contains("lift RR"), "{message}");
-        }
-        other => panic!("expected infeasible-force, got {:?}", other.map(|p| p.plan.climb())),
-    }
+    let message = crate::coupled::no_force_plan(&loaded, &task);
+    assert!(message.contains("round 5") && message.contains("lift RR"), "{message}");
 }
 
 #[test]
