@@ -218,8 +218,9 @@ enum Command {
     /// Gaussian mixture of --clusters components splits the feasible problems, and each
     /// cluster's boxes are fit by Algorithm 2 against every infeasible problem. Each mode
     /// is named by its problems' terrains (`ground`, `wall`). Writes a file with
-    /// `[[modes]]` a scenario names in `[task.coupled] envelope`: P1 then puts each limb at
-    /// each posture in one mode, a binary a mode, and reports which it chose.
+    /// `[[modes]]` a scenario names in `[task.coupled] envelope`: P1 then puts each posture
+    /// (or each limb at each posture: `[task.coupled] mode_binary = "limb"`) in one mode,
+    /// a binary a mode, and reports which it chose.
     EnvelopeModes {
         /// The training data, one file a kind of terrain (the same robot, legs and feet down).
         #[arg(long = "train", value_name = "FILE", required = true)]

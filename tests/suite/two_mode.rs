@@ -145,3 +145,34 @@ fn the_two_modes_tell_each_terrains_held_back_problems_apart() {
         assert!(two.infeasible == 0 || two.p1_correct_infeasible >= want[1].min(one.p1_correct_infeasible), "{scenario}: {two:?} vs {one:?}");
     }
 }
+
+/// `mode_binary = "limb"`: a binary a mode for each limb at each posture (where an
+/// instant has it down there). On the first two rounds of the same climb, every limb's
+/// mode is the kind of surface its foothold of that round is on.
+#[test]
+fn a_mode_a_limb_follows_each_foot_from_the_ground_onto_its_wall() {
+    let mut loaded = sim::Loaded::load(common::root().join("worlds/scenarios/ground_to_wall.toml")).unwrap();
+    let worlds::Task::Climb(mut task) = loaded.scenario.task.clone() else { panic!("a climb") };
+    task.posture.insert("rounds".into(), toml::Value::Integer(2));
+    task.coupled.as_mut().unwrap().insert("mode_binary".into(), "limb".into());
+    task.coupled.as_mut().unwrap().insert("max_nodes".into(), toml::Value::Integer(20));
+    loaded.scenario.task = worlds::Task::Climb(task.clone());
+    let stance = sim::stance::plan_stance(&loaded.robot, &loaded.world, &loaded.scenario, &[]).unwrap();
+    let (problem, ps, _, order) = sim::tasks::climb::posture_problem(&loaded.robot, &loaded.world, &loaded.scenario, &task, &stance, &[]).unwrap();
+    let c = sim::tasks::climb::coupled::coupled_problem(&loaded.robot, &loaded.scenario, &task, &problem, &ps, &order).unwrap().unwrap();
+    let p1 = c.problem.solve_p1(&ps, &c.settings).unwrap();
+    println!("{} binaries; modes {:?}", p1.binaries, p1.modes);
+    // A mode a limb and posture where an instant has the limb down there: the start's
+    // five (the first limb to move never stands on its start foothold at a lift instant),
+    // round 1's six, the last round's five (the last limb to move leaves it unloaded).
+    let used: usize = p1.modes.iter().map(|r| r.iter().flatten().count()).sum();
+    assert_eq!(used, 5 + 6 + 5, "{:?}", p1.modes);
+    let plan = &p1.plan;
+    for (j, (modes, round)) in p1.modes.iter().zip(&plan.rounds).enumerate() {
+        for (mode, &r) in modes.iter().zip(&round.regions) {
+            if let Some(k) = mode {
+                assert_eq!(c.problem.modes[*k].name, if plan.region_data[r].faces_up() { "ground" } else { "wall" }, "round {j}: {}", plan.region_names[r]);
+            }
+        }
+    }
+}

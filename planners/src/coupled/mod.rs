@@ -37,6 +37,16 @@
 //!   ([`CoupledProblem::refine`]): the moments linearised about the last solution until it
 //!   is a fixed point, where they are exact.
 //!
+//! With [`CoupledSettings::fallback`] `Accurate`, the accurate formulation
+//! ([`CoupledProblem::solve_accurate`]) is the fallback instead.
+//!
+//! **Two modes** (section 5.2.4.3): an envelope of two or more [`EnvelopeMode`]s (ground,
+//! wall) gives P1 a binary a mode for each posture ([`ModeBinary::Posture`], the text's)
+//! or each limb and posture ([`ModeBinary::Limb`]), exactly one on, and puts each limb's
+//! (p, f) at each instant in the chosen mode's box of its foothold's round, the moments in
+//! that box's envelope ([`mccormick::cross_modes`]): the trajectory switches from walking
+//! to climbing by itself, and [`CoupledPlan::modes`] says where.
+//!
 //! P1's box is where the safety margins the text suggests go: the cones are shrunk by
 //! S_μ, and the force box bounds how hard a foot may push (the torque limits are not in
 //! P; the box stands in for them). [`CoupledPlan::moment_residual`] reports how far P1's
