@@ -155,6 +155,20 @@ pub struct FrictionPatch {
     pub mu: f64,
 }
 
+/// Elements a shorthand generated (a tube's or mesh's walls, a flight's steps) added to
+/// `list`: one already there by that name must be the same element (expanding a world
+/// twice, as a sweep does when it rebuilds it, finds its own); else what clashes.
+fn merge<T: PartialEq>(list: &mut Vec<T>, generated: Vec<T>, name: impl Fn(&T) -> &String, what: &str, table: &str) -> Result<(), String> {
+    for item in generated {
+        match list.iter().find(|x| name(x) == name(&item)) {
+            Some(x) if *x == item => {}
+            Some(_) => return Err(format!("{what} named `{}` is also listed in {table}", name(&item))),
+            None => list.push(item),
+        }
+    }
+    Ok(())
+}
+
 fn default_wall_width() -> f64 {
     3.0
 }
@@ -214,25 +228,12 @@ impl World {
             .chain(self.meshes.iter().enumerate().map(|(i, m)| Ok((format!("meshes[{i}] ({}).name", m.name), m.walls(path, i)?))))
             .collect::<Result<_, WorldError>>()?;
         for (field, walls) in generated {
-            for wall in walls {
-                // Expanding a world twice (a sweep rebuilds its walls) finds its own faces.
-                match self.walls.iter().find(|w| w.name == wall.name) {
-                    Some(w) if *w == wall => {}
-                    Some(_) => return Err(WorldError::invalid(path, field, format!("a wall named `{}` is also listed in [[walls]]", wall.name))),
-                    None => self.walls.push(wall),
-                }
-            }
+            merge(&mut self.walls, walls, |w| &w.name, "a wall", "[[walls]]").map_err(|m| WorldError::invalid(path, &field, m))?;
         }
         let ground = self.ground.as_ref().map_or(0.0, |g| g.height);
         let flights: Vec<(String, Vec<Obstacle>)> = self.stairs.iter().enumerate().map(|(i, s)| Ok((format!("stairs[{i}] ({}).name", s.name), s.obstacles(path, i, ground)?))).collect::<Result<_, WorldError>>()?;
         for (field, boxes) in flights {
-            for o in boxes {
-                match self.obstacles.iter().find(|b| b.name == o.name) {
-                    Some(b) if *b == o => {}
-                    Some(_) => return Err(WorldError::invalid(path, field, format!("an obstacle named `{}` is also listed in [[obstacles]]", o.name))),
-                    None => self.obstacles.push(o),
-                }
-            }
+            merge(&mut self.obstacles, boxes, |o| &o.name, "an obstacle", "[[obstacles]]").map_err(|m| WorldError::invalid(path, &field, m))?;
         }
         self.validate(path)?;
         self.expand_and_validate_holds(path)
