@@ -98,6 +98,10 @@ fn a_bad_climb_task_names_its_field() {
         ("rounds = 6", "rounds = 6\nrounds_per_day = 3", "task.posture"),
         ("min_climb = 0.5", "min_climb = 0.5\norder = [\"LF\", \"XX\"]", "task.order"),
         ("rounds = 6", "rounds = 0", "task.posture.rounds"),
+        // A goal posture and a height both, or no goal at all.
+        ("min_climb = 0.5", "min_climb = 0.5\ngoal = { body_position = [0.0, 0.0, 1.0], feet = {} }", "task.goal"),
+        ("height = 0.65", "height = 0.0", "task.height"),
+        ("min_climb = 0.5", "min_climb = 0.5\nmin_advance = -1.0", "task.min_advance"),
     ] {
         let p = dir.join("bad.toml");
         std::fs::write(&p, text.replace("world = \"../worlds/", &format!("world = \"{}/worlds/worlds/", common::root().display())).replace(from, to)).unwrap();
