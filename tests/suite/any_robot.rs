@@ -743,3 +743,23 @@ fn envelope_data_of_a_generated_hexapod_holds_its_statics() {
     println!("4-joint hexapod: labels {labels:?}");
     assert!(labels.contains("Feasible") && labels.contains("Infeasible"), "{labels:?}");
 }
+
+#[test]
+fn a_generated_hexapod_plans_its_way_from_the_ground_onto_the_walls() {
+    // ground_to_wall.toml's goal posture, ground regions and ground-to-wall swings with the
+    // 4-joint legs (the decoupled posture planner: the learned envelope is SiLVIA's): every
+    // foot starts on the ground and ends on its wall, and every swing of the schedule
+    // passes the legs' own inverse kinematics with their joint limits.
+    let coupled = "[task.coupled]\nenvelope = \"../envelopes/ground_wall.toml\"\ngap = 0.01\nmax_nodes = 60\n";
+    let loaded = sim::Loaded::load(four_joint_scenario("hexapod4-ground-wall", "ground_to_wall.toml", &[(coupled, "")])).unwrap();
+    let worlds::Task::Climb(task) = loaded.scenario.task.clone() else { panic!("a climb") };
+    let stance = sim::stance::plan_stance(&loaded.robot, &loaded.world, &loaded.scenario, &[]).unwrap();
+    let plan = sim::tasks::climb::plan_climb(&loaded.robot, &loaded.world, &loaded.scenario, &task, &stance, &[]).unwrap();
+    let p = &plan.plan;
+    let up = |round: &planners::posture::PlannedRound| round.regions.iter().map(|&r| p.region_data[r].faces_up()).collect::<Vec<_>>();
+    println!("4-joint hexapod, ground to wall: {} rounds, climbs {:.3} m; regions {:?}", p.rounds.len() - 1, p.climb(), plan.regions_used(loaded.robot.legs.len(), &p.legs));
+    assert!(up(&p.rounds[0]).iter().all(|&u| u), "starts on the ground");
+    assert!(up(p.rounds.last().unwrap()).iter().all(|&u| !u), "ends on the walls");
+    assert!(p.climb() > 0.1, "{}", p.climb());
+    assert!(plan.schedule.instants.len() >= 2 * 6 * (p.rounds.len() - 1), "every instant has forces");
+}
