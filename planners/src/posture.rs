@@ -187,6 +187,10 @@ pub struct PostureSettings {
     /// Rounds per program when a climb is planned in segments ([`crate::horizon`]);
     /// `None` (the default): the whole climb in one program.
     pub segment_rounds: Option<usize>,
+    /// How the branch-and-bound solves its nodes' relaxations: `"kept"` (the default: a
+    /// solver a thread, kept across nodes) or `"rebuilt"` (one set up a node, the
+    /// benchmark's baseline).
+    pub node_solver: mip::NodeSolver,
 }
 
 /// The disjunctive constraint "foot in one of its regions".
@@ -227,6 +231,7 @@ impl Default for PostureSettings {
             formulation: RegionFormulation::Gcs,
             reach: crate::reach::ReachSettings::default(),
             segment_rounds: None,
+            node_solver: mip::NodeSolver::default(),
         }
     }
 }
@@ -313,6 +318,12 @@ pub(crate) struct Layout {
     pub(crate) feet: Vec<Vec<[usize; 3]>>,
     /// (round, foot) → [(region, binary variable or None if forced)]
     pub(crate) choice: Vec<Vec<Vec<(usize, Option<usize>)>>>,
+}
+
+/// Whether foot `i`'s goal cost is written in perspective form on the last round's
+/// regions (the hull and path formulations, when the foot chooses its last region).
+fn perspective_goal(s: &PostureSettings, lay: &Layout, i: usize) -> bool {
+    s.formulation != RegionFormulation::BigM && s.w_goal > 0.0 && lay.choice[s.rounds][i].iter().all(|c| c.1.is_some())
 }
 
 /// The body pose of a planned round turned from `start` (the exact rotation of its roll,
@@ -584,6 +595,17 @@ impl PostureProblem {
                     }
                     group.push((r, h));
                 }
+                if hull && j == m && s.w_goal > 0.0 {
+                    // The feet's goal cost in perspective form on the parts (see `paths`).
+                    let g = self.goal_body * self.nominal[i];
+                    let w = s.w_goal.sqrt();
+                    for (q, &(_, h)) in parts.iter().zip(&group) {
+                        let h = h.expect("a hull's regions are choices");
+                        let t = p.var(format!("goal{i}_{}_t", q[0]), 0.0, inf);
+                        p.rotated_cone(format!("goal{i}_{}", q[0]), t, h, (0..3).map(|k| (vec![(q[k], w), (h, -w * g[k])], 0.0)).collect());
+                        p.linear[t] += 1.0;
+                    }
+                }
                 let hs: Vec<usize> = group.iter().filter_map(|g| g.1).collect();
                 if !hs.is_empty() {
                     p.row(format!("one{j}_{i}"), hs.iter().map(|&h| (h, 1.0)).collect(), Sense::Eq, 1.0);
@@ -606,6 +628,9 @@ impl PostureProblem {
         }
         // ... and its feet at the goal body pose's nominal places.
         for i in 0..nf {
+            if perspective_goal(s, &lay, i) {
+                continue; // on the path edges' copies (see `paths`)
+            }
             let g = self.goal_body * self.nominal[i];
             let f = ft(m, i).unwrap();
             for k in 0..3 {
@@ -726,6 +751,27 @@ impl PostureProblem {
                 }
                 arriving = (0..to.len()).map(|idx| edges.iter().filter(|e| e.1 == idx).map(|e| e.4).collect()).collect();
             }
+            // The feet's goal cost in perspective form, region by region of the last
+            // round: `w ‖q_r − H_r g‖² ≤ t_r H_r`, q_r the copies arriving in region r (the
+            // foot is Σ_r q_r). For integral H the same cost; relaxed, a foot split
+            // between regions pays each part's distance, not its mixture's (Jensen).
+            if perspective_goal(s, lay, i) {
+                let g = self.goal_body * self.nominal[i];
+                for (idx, &(_, sd)) in side(m).iter().enumerate() {
+                    let Side::Choice(h) = sd else { unreachable!("perspective_goal: every region a choice") };
+                    let t = p.var(format!("goal{i}_{idx}_t"), 0.0, f64::INFINITY);
+                    let w = s.w_goal.sqrt();
+                    let components = (0..3)
+                        .map(|k| {
+                            let mut terms: Vec<(usize, f64)> = arriving[idx].iter().map(|b| (b[k], w)).collect();
+                            terms.push((h, -w * g[k]));
+                            (terms, 0.0)
+                        })
+                        .collect();
+                    p.rotated_cone(format!("goal{i}_{idx}"), t, h, components);
+                    p.linear[t] += 1.0;
+                }
+            }
         }
     }
 
@@ -737,7 +783,7 @@ impl PostureProblem {
     /// Plans the rounds.
     pub fn solve(&self, settings: &PostureSettings) -> Result<PosturePlan, PlannerError> {
         let (prog, lay) = self.build(settings)?;
-        let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, ..BranchSettings::default() };
+        let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, node_solver: settings.node_solver, ..BranchSettings::default() };
         let sol = mip::solve(&prog, &branch).map_err(|e| PlannerError::PosturePlan(Box::new(e)))?;
         Ok(self.plan_of(settings, &prog, &lay, sol))
     }

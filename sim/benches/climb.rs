@@ -30,6 +30,15 @@ fn plan(name: &str) -> (f64, f64, sim::tasks::climb::ClimbPlan) {
     (p.plan.solution.time, whole, p)
 }
 
+/// The obstacle climb's posture problem and settings.
+fn obstacle_problem() -> (planners::posture::PostureProblem, planners::posture::PostureSettings) {
+    let setup = scenario("climb_obstacle.toml");
+    let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
+    let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
+    let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, &stance, &[]).unwrap();
+    (problem, settings)
+}
+
 fn main() {
     let plan_only = std::env::args().any(|a| a == "plan");
     // Median of 3 (each plan is deterministic; only the time varies).
@@ -60,6 +69,34 @@ fn main() {
         whole / 0.15,
         whole / 1.38
     );
+    // Today's node solvers against the search as first written (a solver set up per
+    // node), in the same run: per node and per plan.
+    {
+        let mut rows = Vec::new();
+        for how in [planners::mip::NodeSolver::Rebuilt, planners::mip::NodeSolver::Kept] {
+            let (problem, mut settings) = obstacle_problem();
+            settings.node_solver = how;
+            let plan = problem.solve(&settings).unwrap();
+            let sol = plan.solution;
+            println!(
+                "obstacle posture plan, node solver {how:?}: {:.3} s, {} nodes ({:.1} ms a node, two at a time), objective {:.6}, gap {:.1e} ({})",
+                sol.time,
+                sol.nodes,
+                1e3 * sol.time / sol.nodes as f64,
+                sol.objective,
+                sol.gap,
+                if sol.proven { "proven" } else { "not proven" }
+            );
+            rows.push(sol);
+        }
+        println!(
+            "  kept / rebuilt: {:.2}x faster a plan, {:.2}x a node; optima {:.2e} apart -> {:.1}x the 0.5 s target (issue 18)",
+            rows[0].time / rows[1].time,
+            (rows[0].time / rows[0].nodes as f64) / (rows[1].time / rows[1].nodes as f64),
+            (rows[0].objective - rows[1].objective).abs(),
+            rows[1].time / 0.5
+        );
+    }
     // The same 8 rounds in the hull formulation, with a 400-node budget, for comparison.
     {
         let setup = scenario("climb_obstacle.toml");
@@ -80,6 +117,26 @@ fn main() {
             sol.gap,
             if sol.proven { "proven" } else { "not proven" },
             sol.time / 0.1
+        );
+    }
+    // Toward a 0.65 m goal (issue 18: proven within the scenario's node budget).
+    {
+        let setup = scenario("climb_obstacle.toml");
+        let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
+        let mut task = task.clone();
+        task.height = 0.65;
+        let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
+        let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance, &[]).unwrap();
+        let plan = problem.solve(&settings).unwrap();
+        let sol = &plan.solution;
+        println!(
+            "obstacle posture plan toward a 0.65 m goal, {}-node budget: {:.3} s, {} nodes, objective {:.6}, gap {:.1e} ({})",
+            settings.max_nodes,
+            sol.time,
+            sol.nodes,
+            sol.objective,
+            sol.gap,
+            if sol.proven { "proven" } else { "not proven" }
         );
     }
     scip_on_the_obstacle(sol.objective, *posture);

@@ -78,14 +78,29 @@ fn the_accurate_formulations_labels_hold_in_the_statics() {
     let (down, _) = family.theta(9, 0);
     let slick: Vec<Terrain> = down.iter().map(|&i| Terrain { mu: 0.05, ..family.base.limbs[i].terrain.clone() }).collect();
     assert_eq!(family.problem(&down, &slick).decide(s, data.header.cells).unwrap(), Verdict::Infeasible(None));
-    // The command makes the shipped lines again.
+    // The command makes the shipped lines again: the same problems and labels, the
+    // solutions' points to the relaxations' tolerance (the shipped data was made with a
+    // solver set up a node; the search now keeps its solvers, whose scalings differ).
     let out = common::scratch("envelope_learning").join("three.jsonl");
     let _ = std::fs::remove_file(&out);
     let o = chimney(&["envelope-data", SCENARIO, "--samples", "3", "--seed", "1", "--jobs", "2", "--out", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
     let made = std::fs::read_to_string(&out).unwrap();
     let ours = std::fs::read_to_string(common::root().join("worlds/envelopes/climb_patches_train.jsonl")).unwrap();
-    assert_eq!(made.lines().collect::<Vec<_>>(), ours.lines().take(4).collect::<Vec<_>>());
+    let (made, ours): (Vec<&str>, Vec<&str>) = (made.lines().collect(), ours.lines().take(4).collect());
+    assert_eq!(made.len(), ours.len());
+    assert_eq!(made[0], ours[0], "the header");
+    for (a, b) in made[1..].iter().zip(&ours[1..]) {
+        let (mut a, mut b): (serde_json::Value, serde_json::Value) = (serde_json::from_str(a).unwrap(), serde_json::from_str(b).unwrap());
+        let (pa, pb) = (a["points"].take(), b["points"].take());
+        assert_eq!(a, b, "the problem and its label");
+        let flat = |v: &serde_json::Value| v.as_array().unwrap().iter().flat_map(|p| p.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<_>>()).collect::<Vec<f64>>();
+        let (pa, pb) = (flat(&pa), flat(&pb));
+        assert_eq!(pa.len(), pb.len());
+        for (x, y) in pa.iter().zip(&pb) {
+            assert!((x - y).abs() <= 1e-5 * y.abs().max(1.0), "problem {}: point coordinate {x} vs the shipped {y}", a["index"]);
+        }
+    }
 }
 
 /// Table 5.2's columns on the held-back problems: the clustering approach's envelope keeps

@@ -195,3 +195,25 @@ fn scip_finds_the_same_optimum_from_the_mps_export() {
         assert!((reference - ours.solution.objective).abs() <= 1e-6 * ours.solution.objective.abs(), "{formulation}: SCIP {reference} vs ours {}", ours.solution.objective);
     }
 }
+
+/// The search's node solvers (issue 18): the solver kept across nodes, its data updated
+/// (the default), proves the same optimum as one set up a node, within the gap, on every
+/// shipped climb the posture planner plans with binaries (their times are compared in
+/// the climb benchmark: `cargo bench -p sim --bench climb -- plan`).
+#[test]
+fn the_kept_node_solver_proves_the_optimum_one_set_up_a_node_does() {
+    for sc in ["climb_step.toml", "climb_triangulated.toml", "climb_low_mu_patch.toml", "climb_obstacle.toml"] {
+        let (_, p, s) = problem(sc, |_| {});
+        let kept = p.solve(&s).unwrap();
+        let rebuilt = p.solve(&PostureSettings { node_solver: planners::mip::NodeSolver::Rebuilt, ..s }).unwrap();
+        let (a, b) = (&kept.solution, &rebuilt.solution);
+        println!("{sc}: {} binaries; kept {:.9} ({} nodes, {:.3} s), rebuilt {:.9} ({} nodes, {:.3} s)", kept.binaries, a.objective, a.nodes, a.time, b.objective, b.nodes, b.time);
+        assert!(kept.binaries > 0, "{sc}: a search");
+        assert!(a.proven && b.proven, "{sc}: both proven");
+        assert!((a.objective - b.objective).abs() <= s.gap * a.objective.abs(), "{sc}: kept {} vs rebuilt {}", a.objective, b.objective);
+        // Each bound is below the other's optimum (to the relaxations' 1e-7 in objective
+        // units, with a margin of 10): neither proof is wrong.
+        assert!(a.bound <= b.objective + 1e-6 && b.bound <= a.objective + 1e-6, "{sc}: bounds {} {} over optima {} {}", a.bound, b.bound, a.objective, b.objective);
+        check_constraints(&p, &s, &kept);
+    }
+}
