@@ -1,16 +1,75 @@
 //! Learned integer strategies against the exact branch-and-bound (issue 18, item 2;
 //! dissertation chapter 7, reported as chapter 8 reports its methods): problems of the
 //! step climb's family kept out of the shipped dataset (another seed), each solved
-//! exactly and from the K nearest strategies (one convex program each, plus the
-//! relaxation for the bound). Prints the share solved, the share within 1 % of the
-//! optimum and the times, side by side. Targets: <= 10 ms a plan, >= 95 % within 1 %.
+//! exactly, from the K nearest strategies (one convex program each, plus the relaxation
+//! for the bound) and by ReDUCE (the forest's cluster's reduced program). Prints the
+//! share solved, the share within 1 % of the optimum and the times, side by side.
+//! Targets: <= 10 ms a plan, >= 95 % within 1 %.
 //!
 //! Run: `cargo bench -p sim --bench strategies` (`-- N` test problems, default 20).
 
-use planners::strategies::{plan, Dataset, Knn};
+use planners::strategies::reduce::{self, Reduce, ReduceSettings};
+use planners::strategies::{plan, Dataset, Knn, LearnedPlan};
 use sim::posture_data::Family;
 use sim::Loaded;
 use std::time::Instant;
+
+/// One learned method's tally.
+#[derive(Default)]
+struct Column {
+    times: Vec<f64>,
+    solved: usize,
+    within: usize,
+    none: usize,
+    nodes: usize,
+}
+
+impl Column {
+    fn add(&mut self, learned: Result<LearnedPlan, planners::PlannerError>, t: f64, optimum: f64) -> String {
+        self.times.push(t);
+        match learned {
+            Ok(l) => {
+                self.solved += 1;
+                self.nodes += l.plan.solution.nodes;
+                let rel = (l.plan.solution.objective - optimum) / optimum.abs();
+                if rel <= 0.01 {
+                    self.within += 1;
+                }
+                format!("{:.6} (+{:.2} %, {} of {} feasible, {} nodes, gap to the bound {:.1e}, {:.3} s)", l.plan.solution.objective, rel * 100.0, l.feasible, l.tried, l.plan.solution.nodes, l.plan.solution.gap, t)
+            }
+            Err(e) => {
+                self.none += 1;
+                format!("{e}")
+            }
+        }
+    }
+
+    fn report(&self, name: &str, exact: usize, exact_mean: f64) {
+        println!(
+            "  {name}: {}/{exact} solved ({} would fall back to the exact), {} within 1 % of the optimum ({:.0} %), {:.1} nodes a plan, mean {:.3} s, median {:.3} s -> {:.1}x faster than exact; targets: <= 10 ms a plan ({}), >= 95 % within 1 % ({})",
+            self.solved,
+            self.none,
+            self.within,
+            100.0 * self.within as f64 / exact.max(1) as f64,
+            self.nodes as f64 / self.solved.max(1) as f64,
+            mean(&self.times),
+            median(&self.times),
+            exact_mean / mean(&self.times).max(1e-12),
+            if median(&self.times) <= 0.01 { "met" } else { "NOT met" },
+            if self.within as f64 >= 0.95 * exact as f64 { "met" } else { "NOT met" }
+        );
+    }
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut v = v.to_vec();
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied().unwrap_or(0.0)
+}
 
 fn main() {
     let n: usize = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(20);
@@ -18,62 +77,51 @@ fn main() {
     let data = Dataset::read(std::path::Path::new(&format!("{root}/worlds/strategies/climb_step.jsonl"))).unwrap();
     let family = Family::of(Loaded::load(format!("{root}/worlds/scenarios/climb_step.toml")).unwrap()).unwrap();
     let knn = Knn::new(&data);
+    let t = Instant::now();
+    let model = Reduce::fit(&data, &ReduceSettings::default()).unwrap();
+    let fit_time = t.elapsed().as_secs_f64();
     let seed = data.header.seed + 1000; // problems the dataset has not seen
-    let (mut exact_t, mut learned_t) = (Vec::new(), Vec::new());
-    let (mut exact_solved, mut learned_solved, mut within, mut fallbacks, mut exact_nodes) = (0, 0, 0, 0, 0);
+    let (mut exact_t, mut exact_solved, mut exact_nodes) = (Vec::new(), 0, 0);
+    let (mut knn_col, mut reduce_col) = (Column::default(), Column::default());
+    let mut binaries = Vec::new();
     for i in 0..n {
         let theta = family.theta(seed, i);
         let (problem, settings) = family.problem(&theta).unwrap();
+        binaries.push(problem.program(&settings).unwrap().binaries());
         let t = Instant::now();
         let exact = problem.solve(&settings);
-        exact_t.push(t.elapsed().as_secs_f64());
+        let te = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let learned = plan(&problem, &settings, &knn, &theta, 10, false);
-        learned_t.push(t.elapsed().as_secs_f64());
+        let tk = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let reduced = reduce::plan(&problem, &settings, &model, &theta, false);
+        let tr = t.elapsed().as_secs_f64();
         let exact = match exact {
             Ok(e) => e,
             Err(e) => {
-                println!("problem {i}: exact: {e}; learned: {}", match &learned { Ok(l) => format!("{:.6} ({} of {} feasible, gap {:.1e})", l.plan.solution.objective, l.feasible, l.tried, l.plan.solution.gap), Err(e) => e.to_string() });
+                println!("problem {i}: exact: {e}; learned: {}", learned.map(|l| l.plan.solution.objective.to_string()).unwrap_or_else(|e| e.to_string()));
                 continue;
             }
         };
+        exact_t.push(te);
         exact_solved += 1;
         exact_nodes += exact.solution.nodes;
-        match learned {
-            Ok(l) => {
-                learned_solved += 1;
-                let rel = (l.plan.solution.objective - exact.solution.objective) / exact.solution.objective.abs();
-                if rel <= 0.01 {
-                    within += 1;
-                }
-                println!("problem {i}: exact {:.6} ({} nodes, {:.3} s); learned {:.6} (+{:.2} %, {} of {} feasible, gap to the bound {:.1e}, {:.3} s)", exact.solution.objective, exact.solution.nodes, exact_t[i], l.plan.solution.objective, rel * 100.0, l.feasible, l.tried, l.plan.solution.gap, learned_t[i]);
-            }
-            Err(e) => {
-                fallbacks += 1;
-                println!("problem {i}: exact {:.6}; learned: {e}", exact.solution.objective);
-            }
-        }
+        let optimum = exact.solution.objective;
+        println!("problem {i}: exact {optimum:.6} ({} nodes, {te:.3} s)", exact.solution.nodes);
+        println!("  KNN {}", knn_col.add(learned, tk, optimum));
+        println!("  ReDUCE {}", reduce_col.add(reduced, tr, optimum));
     }
-    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    let median = |v: &[f64]| {
-        let mut v = v.to_vec();
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(0.0)
-    };
-    println!("{} training problems ({} distinct strategies), {n} test problems (seed {seed}):", data.samples.len(), {
+    let distinct = {
         let mut s: Vec<_> = data.samples.iter().filter_map(|s| s.strategy.as_ref()).collect();
         s.sort_by_key(|s| format!("{s:?}"));
         s.dedup();
         s.len()
-    });
+    };
+    println!("{} training problems ({distinct} distinct strategies), {n} test problems (seed {seed}):", data.samples.len());
+    let open: Vec<usize> = model.clusters.iter().map(|c| c.open_choices()).collect();
+    println!("  ReDUCE model: {} clusters ({:?} members), open region choices {:?} (the whole programs have {}-{} binaries), fitted in {:.3} s", model.clusters.len(), model.clusters.iter().map(|c| c.members.len()).collect::<Vec<_>>(), open, binaries.iter().min().unwrap_or(&0), binaries.iter().max().unwrap_or(&0), fit_time);
     println!("  exact branch-and-bound: {exact_solved}/{n} solved, {:.1} nodes a plan, mean {:.3} s, median {:.3} s", exact_nodes as f64 / exact_solved.max(1) as f64, mean(&exact_t), median(&exact_t));
-    println!(
-        "  KNN, K = 10: {learned_solved}/{exact_solved} solved ({fallbacks} would fall back to the exact), {within} within 1 % of the optimum ({:.0} %), mean {:.3} s, median {:.3} s -> {:.1}x faster than exact; targets: <= 10 ms a plan ({}), >= 95 % within 1 % ({})",
-        100.0 * within as f64 / exact_solved.max(1) as f64,
-        mean(&learned_t),
-        median(&learned_t),
-        mean(&exact_t) / mean(&learned_t).max(1e-12),
-        if median(&learned_t) <= 0.01 { "met" } else { "NOT met" },
-        if within as f64 >= 0.95 * exact_solved as f64 { "met" } else { "NOT met" }
-    );
+    knn_col.report("KNN, K = 10", exact_solved, mean(&exact_t));
+    reduce_col.report("ReDUCE (random forest to a cluster, its reduced program)", exact_solved, mean(&exact_t));
 }

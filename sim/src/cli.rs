@@ -574,7 +574,11 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
         println!("  holds left out: a gripper's cautious adhesion there is below {:.1} N ([task.posture] min_adhesion): {}", climb.min_adhesion, list.join(", "));
     }
     if let Some(u) = &climb.learned {
-        if u.exact {
+        if u.reduce && u.exact {
+            println!("  ReDUCE: the forest's cluster's reduced program has no plan here; the exact branch-and-bound made it");
+        } else if u.reduce {
+            println!("  from learned strategies (ReDUCE): the forest's cluster's reduced program, proven within the cluster; gap to the whole relaxation's bound {:.2e}", sol.gap);
+        } else if u.exact {
             println!("  learned strategies: none of {} proposals was feasible here; the exact branch-and-bound made it", u.tried);
         } else {
             println!("  from learned strategies: {} of {} proposals feasible here (the nearest, their vote, the relaxation rounded), the best taken; gap to the relaxation's bound {:.2e}", u.feasible, u.tried, sol.gap);

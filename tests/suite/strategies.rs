@@ -9,6 +9,7 @@
 use crate::common;
 use crate::posture_plan::check_constraints;
 
+use planners::strategies::reduce::{self, Reduce, ReduceSettings};
 use planners::strategies::{plan, Dataset, Knn};
 use sim::posture_data::Family;
 use sim::Loaded;
@@ -54,6 +55,55 @@ fn nearest_strategies_plan_problems_kept_out_of_the_dataset() {
     assert!(within * 12 >= tried * 7, "only {within} of {tried} within 1 %");
 }
 
+/// ReDUCE (section 7.2.2.1), each problem kept out in turn: the forest fitted on the
+/// others points it to a cluster, whose reduced program (fewer open region choices than
+/// the whole program's binaries) is proven within the cluster. Never below the proven
+/// optimum, its gap stated against the whole relaxation, every plan through the
+/// constraint check, and within 1 % of the optimum on most.
+#[test]
+fn reduce_plans_problems_kept_out_of_the_dataset_from_their_cluster() {
+    let data = shipped();
+    let family = Family::of(Loaded::load(common::root().join("worlds/scenarios/climb_step.toml")).unwrap()).unwrap();
+    let solved: Vec<_> = data.samples.iter().filter(|s| s.strategy.is_some()).collect();
+    let (mut within, mut tried, mut none) = (0, 0, 0);
+    for s in solved.iter().take(12) {
+        let mut others = data.clone();
+        others.samples.retain(|o| o.index != s.index);
+        let model = Reduce::fit(&others, &ReduceSettings::default()).unwrap();
+        assert!(model.clusters.len() > 1, "{} clusters", model.clusters.len());
+        let (problem, settings) = family.problem(&s.theta).unwrap();
+        let binaries = problem.program(&settings).unwrap().binaries();
+        let c = model.classify(&s.theta).unwrap();
+        let open = model.clusters[c].open_choices();
+        assert!(open < binaries, "problem {}: cluster {c} leaves {open} choices of {binaries}", s.index);
+        tried += 1;
+        let t = std::time::Instant::now();
+        let learned = match reduce::plan(&problem, &settings, &model, &s.theta, false) {
+            Ok(l) => l,
+            Err(e) => {
+                println!("problem {}: cluster {c}: {e}", s.index);
+                none += 1;
+                continue;
+            }
+        };
+        let optimum = s.objective.unwrap();
+        let got = learned.plan.solution.objective;
+        assert!(got >= optimum * (1.0 - settings.gap) - 1e-9, "problem {}: {got} below the optimum {optimum}", s.index);
+        assert!(learned.plan.solution.bound <= got + 1e-9 && learned.plan.solution.gap >= 0.0);
+        check_constraints(&problem, &settings, &learned.plan);
+        let rel = (got - optimum) / optimum.abs();
+        println!("problem {}: optimum {optimum:.6}, ReDUCE {got:.6} (+{:.2} %), cluster {c} of {} ({open} open choices of {binaries}), {} nodes, {:.3} s", s.index, rel * 100.0, model.clusters.len(), learned.plan.solution.nodes, t.elapsed().as_secs_f64());
+        if rel <= 0.01 {
+            within += 1;
+        }
+    }
+    println!("{within} of {tried} within 1 % of the optimum, {none} without a plan in their cluster");
+    // (Measured: 11 of 12 within 1 %, the worst +0.61 %, one cluster without a plan here;
+    // asserted at 9 of 12 and at most 2 without.)
+    assert!(within * 12 >= tried * 9, "only {within} of {tried} within 1 %");
+    assert!(none <= 2, "{none} of {tried} clusters without a plan");
+}
+
 /// A climb scenario that names the dataset plans from it (`chimney plan` says so), and a
 /// dataset that does not fit is exit 2 naming the file.
 #[test]
@@ -73,6 +123,16 @@ fn a_scenario_plans_from_its_dataset_and_bad_datasets_are_exit_2() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("from learned strategies: ") && stdout.contains("proposals feasible here"), "{stdout}");
+    // ReDUCE instead of the nearest strategies; a learner it does not know is exit 2.
+    let ok = with(&data, "ok.toml");
+    for (learner, code, what) in [("reduce", 0, "from learned strategies (ReDUCE)"), ("forest", 2, "task.posture.learner")] {
+        let path = dir.join(format!("{learner}.toml"));
+        std::fs::write(&path, std::fs::read_to_string(&ok).unwrap().replace("neighbours = 5", &format!("neighbours = 5\nlearner = {learner:?}"))).unwrap();
+        let out = chimney(&path);
+        let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        assert_eq!(out.status.code(), Some(code), "{learner}: {text}");
+        assert!(text.contains(what), "{learner}: {text}");
+    }
     let text = std::fs::read_to_string(&data).unwrap();
     let (header, rest) = text.split_once('\n').unwrap();
     let first = rest.lines().next().unwrap();

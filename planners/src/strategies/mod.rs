@@ -6,9 +6,15 @@
 //! plan, with its gap to the relaxation's bound. The exact branch-and-bound runs only
 //! when asked, or when no proposal is feasible.
 //!
+//! [`reduce`] is the other learned model of the chapter (section 7.2.2.1): a random
+//! forest points θ to a cluster of the dataset's strategies, and the program keeps only
+//! that cluster's region choices.
+//!
 //! A dataset is JSON lines: a header (what problem family it is for), then one solved
 //! problem a line, written as they finish (a generation that stops resumes where it
 //! was). `chimney posture-data` makes one.
+
+pub mod reduce;
 
 use crate::posture::{PosturePlan, PostureProblem, PostureSettings, Strategy};
 use crate::PlannerError;

@@ -59,6 +59,8 @@ pub struct LearnedUsage {
     pub feasible: usize,
     /// None was: the exact branch-and-bound made it.
     pub exact: bool,
+    /// ReDUCE's cluster program made it (not the nearest strategies).
+    pub reduce: bool,
 }
 
 fn settings<T: serde::de::DeserializeOwned>(scenario: &Scenario, field: &str, table: &toml::Table) -> Result<T, SimError> {
@@ -108,6 +110,7 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
     let mut table = task.posture.clone();
     table.remove("strategies");
     table.remove("neighbours");
+    table.remove("learner");
     let min_adhesion = table.remove("min_adhesion");
     let posture_settings: PostureSettings = settings(scenario, "task.posture", &table)?;
     let gait: GaitSettings = settings(scenario, "task.gait", &task.gait)?;
@@ -328,6 +331,10 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
     let infeasible = |reason, message: String| SimError::Infeasible { path: scenario.path.clone(), reason, message };
     let learned = learned(robot, world, scenario, task, &problem, &posture_settings)?;
     let knn = learned.as_ref().map(|l| planners::strategies::Knn::new(&l.dataset));
+    let reduce = match &learned {
+        Some(l) if l.learner == Learner::Reduce => Some(planners::strategies::reduce::Reduce::fit(&l.dataset, &Default::default()).map_err(|e| err("task.posture.strategies", e.to_string()))?),
+        _ => None,
+    };
     let mut coupled = super::coupled::coupled_problem(robot, scenario, task, &problem, &posture_settings, &order)?;
     if coupled.is_some() && learned.is_some() {
         return Err(err("task.coupled", "the coupled planner and learned strategies ([task.posture] strategies) both make the postures: drop one of the two".into()));
@@ -348,8 +355,12 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
                 coupled_state = Some((report, p1));
                 plan
             }),
+            (None, None, Some(l), Some(_)) if reduce.is_some() => planners::strategies::reduce::plan(&problem, &posture_settings, reduce.as_ref().expect("fitted"), &l.theta, true).map(|lp| {
+                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: true });
+                lp.plan
+            }),
             (None, None, Some(l), Some(knn)) => planners::strategies::plan(&problem, &posture_settings, knn, &l.theta, l.neighbours, true).map(|lp| {
-                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact });
+                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: false });
                 lp.plan
             }),
             _ => exact(&problem, &posture_settings),
@@ -453,12 +464,25 @@ pub fn exact(problem: &PostureProblem, settings: &PostureSettings) -> Result<Pos
 
 /// Learned integer strategies a climb's posture plan is made from (`[task.posture]
 /// strategies`: a dataset of `chimney posture-data`, relative to the scenario;
-/// `neighbours`: how many of the nearest problems propose theirs, default 10).
+/// `neighbours`: how many of the nearest problems propose theirs, default 10;
+/// `learner`: `"knn"`, the default, or `"reduce"`).
 #[derive(Debug, Clone)]
 pub struct Learned {
     pub dataset: planners::strategies::Dataset,
     pub neighbours: usize,
+    pub learner: Learner,
     pub theta: Vec<f64>,
+}
+
+/// Which learned model proposes the regions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Learner {
+    /// The K nearest problems' strategies, each a convex program
+    /// ([`planners::strategies::plan`]).
+    Knn,
+    /// ReDUCE: a random forest points the problem to a cluster of strategies, whose
+    /// reduced program is solved ([`planners::strategies::reduce`]).
+    Reduce,
 }
 
 /// The scenario's learned strategies, read and checked against its problem.
@@ -471,11 +495,16 @@ pub fn learned(robot: &RobotModel, world: &World, scenario: &Scenario, task: &Cl
         Some(toml::Value::Integer(k)) if (1..=1000).contains(k) => *k as usize,
         Some(other) => return Err(SimError::field(scenario, "task.posture.neighbours", format!("{other}: a count from 1 to 1000"))),
     };
+    let learner = match task.posture.get("learner").map(|v| v.as_str()) {
+        None | Some(Some("knn")) => Learner::Knn,
+        Some(Some("reduce")) => Learner::Reduce,
+        Some(_) => return Err(SimError::field(scenario, "task.posture.learner", format!("{}: \"knn\" (the nearest problems' strategies) or \"reduce\" (a random forest to a cluster's reduced program)", task.posture["learner"]))),
+    };
     let path = scenario.path.parent().unwrap_or(std::path::Path::new(".")).join(file);
     let dataset = planners::strategies::Dataset::read(&path).map_err(|e| SimError::field(scenario, field, e.to_string()))?;
     let (names, theta) = crate::posture_data::theta_of(world, task.height);
     dataset.check_fits(&robot.name, settings.rounds, problem.start.contacts.len(), &names).map_err(|e| SimError::field(scenario, field, e.to_string()))?;
-    Ok(Some(Learned { dataset, neighbours, theta }))
+    Ok(Some(Learned { dataset, neighbours, learner, theta }))
 }
 
 /// Why no plan keeps the limbs in their boxes: the plan without them, and the first
