@@ -191,6 +191,9 @@ pub struct PostureSettings {
     /// solver a thread, kept across nodes) or `"rebuilt"` (one set up a node, the
     /// benchmark's baseline).
     pub node_solver: mip::NodeSolver,
+    /// Which fractional binary a node branches on: `"nearest-one"` (the default) or
+    /// `"pseudo-cost"`.
+    pub branching: mip::Branching,
 }
 
 /// The disjunctive constraint "foot in one of its regions".
@@ -232,6 +235,7 @@ impl Default for PostureSettings {
             reach: crate::reach::ReachSettings::default(),
             segment_rounds: None,
             node_solver: mip::NodeSolver::default(),
+            branching: mip::Branching::default(),
         }
     }
 }
@@ -783,7 +787,7 @@ impl PostureProblem {
     /// Plans the rounds.
     pub fn solve(&self, settings: &PostureSettings) -> Result<PosturePlan, PlannerError> {
         let (prog, lay) = self.build(settings)?;
-        let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, node_solver: settings.node_solver, ..BranchSettings::default() };
+        let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, node_solver: settings.node_solver, branching: settings.branching, ..BranchSettings::default() };
         let sol = mip::solve(&prog, &branch).map_err(|e| PlannerError::PosturePlan(Box::new(e)))?;
         Ok(self.plan_of(settings, &prog, &lay, sol))
     }

@@ -73,13 +73,15 @@ fn main() {
     // node), in the same run: per node and per plan.
     {
         let mut rows = Vec::new();
-        for how in [planners::mip::NodeSolver::Rebuilt, planners::mip::NodeSolver::Kept] {
+        use planners::mip::{Branching, NodeSolver};
+        for (how, branching) in [(NodeSolver::Rebuilt, Branching::NearestOne), (NodeSolver::Kept, Branching::NearestOne), (NodeSolver::Kept, Branching::PseudoCost)] {
             let (problem, mut settings) = obstacle_problem();
             settings.node_solver = how;
+            settings.branching = branching;
             let plan = problem.solve(&settings).unwrap();
             let sol = plan.solution;
             println!(
-                "obstacle posture plan, node solver {how:?}: {:.3} s, {} nodes ({:.1} ms a node, two at a time), objective {:.6}, gap {:.1e} ({})",
+                "obstacle posture plan, node solver {how:?}, branching {branching:?}: {:.3} s, {} nodes ({:.1} ms a node, two at a time), objective {:.6}, gap {:.1e} ({})",
                 sol.time,
                 sol.nodes,
                 1e3 * sol.time / sol.nodes as f64,
@@ -90,10 +92,12 @@ fn main() {
             rows.push(sol);
         }
         println!(
-            "  kept / rebuilt: {:.2}x faster a plan, {:.2}x a node; optima {:.2e} apart -> {:.1}x the 0.5 s target (issue 18)",
+            "  kept / rebuilt: {:.2}x faster a plan, {:.2}x a node; pseudo-costs / nearest one: {:.2}x faster a plan, {:.2}x fewer nodes; optima within {:.2e}; the default (kept, nearest one) {:.1}x the 0.5 s target (issue 18)",
             rows[0].time / rows[1].time,
             (rows[0].time / rows[0].nodes as f64) / (rows[1].time / rows[1].nodes as f64),
-            (rows[0].objective - rows[1].objective).abs(),
+            rows[1].time / rows[2].time,
+            rows[1].nodes as f64 / rows[2].nodes as f64,
+            rows.iter().map(|r| (r.objective - rows[0].objective).abs()).fold(0.0, f64::max),
             rows[1].time / 0.5
         );
     }

@@ -2,7 +2,8 @@
 //! a dive for one until then, both children of a node on two threads.
 
 use super::relax::{relax, KeptSolver, Relaxation};
-use super::{BranchSettings, MipSolution, NodeSolver, Program};
+use super::pseudo::PseudoCosts;
+use super::{BranchSettings, Branching, MipSolution, NodeSolver, Program};
 use crate::PlannerError;
 use std::collections::BinaryHeap;
 use std::time::Instant;
@@ -94,12 +95,19 @@ pub fn solve_from(p: &Program, settings: &BranchSettings, incumbent: Option<(f64
     let tol = settings.integrality;
     let mut nodes = 0usize;
     let mut best: Option<(f64, Vec<f64>)> = incumbent;
-    let fractional = |x: &[f64]| -> Option<usize> {
-        // The binary with the largest value among those not yet integral.
-        // (Most-fractional and first-index branching were no better here.)
+    let mut costs = PseudoCosts::new(p.names.len());
+    // The binary a node at `x` branches on (`None`: `x` is integral): among
+    // `branch_first`'s fractional ones if any, else among all. (Most-fractional,
+    // first-index and pseudo-cost branching were no better than the nearest one.)
+    let choose = |x: &[f64], costs: &PseudoCosts| -> Option<usize> {
         let open = |j: &usize| p.binary[*j] && x[*j] > tol && x[*j] < 1.0 - tol;
-        p.branch_first.iter().copied().filter(open).max_by(|&a, &b| x[a].total_cmp(&x[b])).or_else(|| (0..x.len()).filter(open).max_by(|&a, &b| x[a].total_cmp(&x[b])))
+        let pick = |set: &mut dyn Iterator<Item = usize>| match settings.branching {
+            Branching::NearestOne => set.max_by(|&a, &b| x[a].total_cmp(&x[b])),
+            Branching::PseudoCost => costs.choose(set.map(|j| (j, x[j]))),
+        };
+        pick(&mut p.branch_first.iter().copied().filter(open)).or_else(|| pick(&mut (0..x.len()).filter(open)))
     };
+    let fractional = |x: &[f64]| -> Option<usize> { (0..x.len()).find(|&j| p.binary[j] && x[j] > tol && x[j] < 1.0 - tol) };
     let close = |best: &Option<(f64, Vec<f64>)>, bound: f64| best.as_ref().is_some_and(|(v, _)| v - bound <= settings.gap * v.abs().max(1e-9));
 
     let mut relaxer = Relaxer::new(p, settings.node_solver);
@@ -176,7 +184,7 @@ pub fn solve_from(p: &Program, settings: &BranchSettings, incumbent: Option<(f64
             heap.push(node);
             break;
         }
-        let j = fractional(&node.x).expect("only fractional nodes are queued");
+        let j = choose(&node.x, &costs).expect("only fractional nodes are queued");
         let mut children = Vec::new();
         // Both children's relaxations at once, on two threads.
         let bounds = [1.0, 0.0].map(|value| {
@@ -199,6 +207,7 @@ pub fn solve_from(p: &Program, settings: &BranchSettings, incumbent: Option<(f64
                 r => r?,
             };
             let Some(r) = r else { continue };
+            costs.record(j, node.x[j], value, node.bound, r.value);
             if best.as_ref().is_some_and(|(v, _)| r.value >= *v - settings.gap * v.abs().max(1e-9)) {
                 // Pruned within the gap: its subtree is bounded by its relaxation.
                 pruned_bound = pruned_bound.min(r.value.max(node.bound));
@@ -269,7 +278,6 @@ mod tests {
         p.linear[t] -= 0.05;
         p.row("card", xs.iter().map(|&x| (x, 1.0)).collect(), Sense::Le, 3.0);
         p.cone("ball", vec![(vec![(t, 1.0)], 0.0), (vec![(xs[0], 1.0)], 0.0)], 2.0);
-        let sol = solve(&p, &BranchSettings::default()).unwrap();
         let mut best = f64::INFINITY;
         for mask in 0..64u32 {
             if mask.count_ones() > 3 {
@@ -279,9 +287,12 @@ mod tests {
             let tv: f64 = 0.25; // argmin of 0.1 t² − 0.05 t, inside the ball
             best = best.min((s - 1.3).powi(2) + 0.1 * tv * tv - 0.05 * tv);
         }
-        assert!((sol.objective - best).abs() < 1e-6, "{} vs {best}", sol.objective);
-        assert!(sol.proven && sol.gap <= 1e-6);
-        assert!(sol.bound <= sol.objective + 1e-9);
+        for branching in [Branching::NearestOne, Branching::PseudoCost] {
+            let sol = solve(&p, &BranchSettings { branching, ..BranchSettings::default() }).unwrap();
+            assert!((sol.objective - best).abs() < 1e-6, "{branching:?}: {} vs {best}", sol.objective);
+            assert!(sol.proven && sol.gap <= 1e-6);
+            assert!(sol.bound <= sol.objective + 1e-9);
+        }
     }
 
     /// The kept solvers substitute the binaries a node fixes (here in the objective's

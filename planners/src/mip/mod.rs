@@ -12,6 +12,7 @@
 
 mod branch;
 mod mps;
+mod pseudo;
 mod relax;
 
 pub use branch::{relaxation, solve, solve_from};
@@ -139,11 +140,28 @@ pub struct BranchSettings {
     pub integrality: f64,
     /// How each node's relaxation is solved.
     pub node_solver: NodeSolver,
+    /// Which fractional binary a node branches on.
+    pub branching: Branching,
+}
+
+/// Which fractional binary a node branches on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Branching {
+    /// The fractional binary nearest 1: its "1" child often keeps the parent's bound and
+    /// dives toward an incumbent, its "0" child is often pruned.
+    #[default]
+    NearestOne,
+    /// The best product of the predicted bound rises down and up, from what branching
+    /// on each binary did before (pseudo-costs). Measured on the obstacle climb's
+    /// posture plan: 234 nodes where the nearest one takes 156 (`cargo bench -p sim
+    /// --bench climb -- plan`), so not the default.
+    PseudoCost,
 }
 
 impl Default for BranchSettings {
     fn default() -> Self {
-        BranchSettings { gap: 1e-6, max_nodes: 20_000, integrality: 1e-6, node_solver: NodeSolver::default() }
+        BranchSettings { gap: 1e-6, max_nodes: 20_000, integrality: 1e-6, node_solver: NodeSolver::default(), branching: Branching::default() }
     }
 }
 

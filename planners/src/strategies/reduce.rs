@@ -203,7 +203,7 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, model: &Reduce
             }
         }
     }
-    let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, node_solver: settings.node_solver, ..BranchSettings::default() };
+    let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, node_solver: settings.node_solver, branching: settings.branching, ..BranchSettings::default() };
     match mip::solve(&prog, &branch) {
         Ok(mut sol) => {
             if let Some(b) = bound {
