@@ -18,6 +18,18 @@ fn shipped() -> Dataset {
     Dataset::read(&common::root().join("worlds/strategies/climb_step.jsonl")).unwrap()
 }
 
+/// A learned plan for the dataset's problem `s` against its proven optimum: never below
+/// it (beyond the gap it was proven to), its bound and gap consistent, through the
+/// constraint check. The optimum, the plan's objective and how far above it is.
+fn judge(problem: &planners::posture::PostureProblem, settings: &planners::posture::PostureSettings, plan: &planners::posture::PosturePlan, s: &planners::strategies::Sample) -> (f64, f64, f64) {
+    let optimum = s.objective.unwrap();
+    let got = plan.solution.objective;
+    assert!(got >= optimum * (1.0 - settings.gap) - 1e-9, "problem {}: {got} below the optimum {optimum}", s.index);
+    assert!(plan.solution.bound <= got + 1e-9 && plan.solution.gap >= 0.0);
+    check_constraints(problem, settings, plan);
+    (optimum, got, (got - optimum) / optimum.abs())
+}
+
 #[test]
 fn nearest_strategies_plan_problems_kept_out_of_the_dataset() {
     let data = shipped();
@@ -35,13 +47,7 @@ fn nearest_strategies_plan_problems_kept_out_of_the_dataset() {
         let learned = plan(&problem, &settings, &knn, &s.theta, 10, false).unwrap_or_else(|e| panic!("problem {}: {e}", s.index));
         times.push(t.elapsed().as_secs_f64());
         tried += 1;
-        let optimum = s.objective.unwrap();
-        let got = learned.plan.solution.objective;
-        // No plan beats the proven optimum (beyond the gap it was proven to).
-        assert!(got >= optimum * (1.0 - settings.gap) - 1e-9, "problem {}: {got} below the optimum {optimum}", s.index);
-        assert!(learned.plan.solution.bound <= got + 1e-9 && learned.plan.solution.gap >= 0.0);
-        check_constraints(&problem, &settings, &learned.plan);
-        let rel = (got - optimum) / optimum.abs();
+        let (optimum, got, rel) = judge(&problem, &settings, &learned.plan, s);
         println!("problem {}: optimum {optimum:.6}, learned {got:.6} (+{:.2} %), {} of {} feasible, {:.3} s", s.index, rel * 100.0, learned.feasible, learned.tried, times.last().unwrap());
         if rel <= 0.01 {
             within += 1;
@@ -86,12 +92,7 @@ fn reduce_plans_problems_kept_out_of_the_dataset_from_their_cluster() {
                 continue;
             }
         };
-        let optimum = s.objective.unwrap();
-        let got = learned.plan.solution.objective;
-        assert!(got >= optimum * (1.0 - settings.gap) - 1e-9, "problem {}: {got} below the optimum {optimum}", s.index);
-        assert!(learned.plan.solution.bound <= got + 1e-9 && learned.plan.solution.gap >= 0.0);
-        check_constraints(&problem, &settings, &learned.plan);
-        let rel = (got - optimum) / optimum.abs();
+        let (optimum, got, rel) = judge(&problem, &settings, &learned.plan, s);
         println!("problem {}: optimum {optimum:.6}, ReDUCE {got:.6} (+{:.2} %), cluster {c} of {} ({open} open choices of {binaries}), {} nodes, {:.3} s", s.index, rel * 100.0, model.clusters.len(), learned.plan.solution.nodes, t.elapsed().as_secs_f64());
         if rel <= 0.01 {
             within += 1;

@@ -201,3 +201,13 @@ pub struct MipSolution {
     pub time: f64,
 }
 
+impl MipSolution {
+    /// This solution judged against a lower bound of a larger program it is part of
+    /// (its relaxation's value): the bound, the gap to it, and proven if within `gap`.
+    pub fn against_bound(&mut self, bound: f64, gap: f64) {
+        self.bound = bound.min(self.objective);
+        self.gap = (self.objective - self.bound).max(0.0) / self.objective.abs().max(1e-9);
+        self.proven = self.gap <= gap;
+    }
+}
+

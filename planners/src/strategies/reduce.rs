@@ -207,9 +207,7 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, model: &Reduce
     match mip::solve(&prog, &branch) {
         Ok(mut sol) => {
             if let Some(b) = bound {
-                sol.bound = b.min(sol.objective);
-                sol.gap = (sol.objective - sol.bound).max(0.0) / sol.objective.abs().max(1e-9);
-                sol.proven = sol.gap <= settings.gap;
+                sol.against_bound(b, settings.gap);
             }
             Ok(LearnedPlan { plan: problem.plan_of(settings, &prog, &lay, sol), tried: 1, feasible: 1, exact: false })
         }
