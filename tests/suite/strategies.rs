@@ -1,6 +1,6 @@
 //! Learned integer strategies (issue 18, item 2; chapter 7): the shipped dataset of
 //! solved step-climb problems (`chimney posture-data worlds/scenarios/climb_step.toml
-//! --samples 120 --seed 1 --out worlds/strategies/climb_step.jsonl`), each problem kept
+//! --samples 600 --seed 1 --out worlds/strategies/climb_step.jsonl`), each problem kept
 //! out in turn (leave-one-out): the K nearest of the others propose their strategies,
 //! and the best feasible one is the plan. It never beats the proven optimum, always
 //! passes the posture planner's constraint check, and is within 1 % of the optimum on
@@ -57,8 +57,9 @@ fn nearest_strategies_plan_problems_kept_out_of_the_dataset() {
         times.sort_by(f64::total_cmp);
         times[times.len() / 2]
     });
-    // (Measured: 8 of 12, the worst +8.5 %; asserted at 7 of 12.)
-    assert!(within * 12 >= tried * 7, "only {within} of {tried} within 1 %");
+    // (Measured: 12 of 12, the worst +0.99 %, with the 600-problem dataset; 8 of 12, the
+    // worst +8.5 %, with the 120 it had before. Asserted at 10 of 12.)
+    assert!(within * 12 >= tried * 10, "only {within} of {tried} within 1 %");
 }
 
 /// ReDUCE (section 7.2.2.1), each problem kept out in turn: the forest fitted on the
@@ -99,8 +100,9 @@ fn reduce_plans_problems_kept_out_of_the_dataset_from_their_cluster() {
         }
     }
     println!("{within} of {tried} within 1 % of the optimum, {none} without a plan in their cluster");
-    // (Measured: 11 of 12 within 1 %, the worst +0.61 %, one cluster without a plan here;
-    // asserted at 9 of 12 and at most 2 without.)
+    // (Measured: 11 of 12 within 1 %, the miss +61 % (its cluster's regions do not hold
+    // the optimal strategy), every cluster with a plan; asserted at 9 of 12 and at most
+    // 2 without.)
     assert!(within * 12 >= tried * 9, "only {within} of {tried} within 1 %");
     assert!(none <= 2, "{none} of {tried} clusters without a plan");
 }

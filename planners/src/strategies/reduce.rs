@@ -27,8 +27,9 @@ use smartcore::metrics::distance::Distances;
 #[serde(deny_unknown_fields, default)]
 pub struct ReduceSettings {
     /// DBSCAN's radius: in how many entries (a foot's region at a round) two strategies
-    /// may differ and still be neighbours. (On the step climb's dataset, 119 strategies
-    /// of 36 entries: 3 chains them all into one cluster; 2, the default, makes 11.)
+    /// may differ and still be neighbours. (On the step climb's dataset, 598 strategies
+    /// of 36 entries: 2 chains 531 of them into one cluster, leaving it nearly the whole
+    /// program; 1, the default, makes 48 of up to 94, 12-33 choices left open.)
     pub radius: usize,
     /// DBSCAN's core: how many strategies (itself included) within the radius make a
     /// strategy a core of its cluster.
@@ -41,7 +42,7 @@ pub struct ReduceSettings {
 
 impl Default for ReduceSettings {
     fn default() -> Self {
-        ReduceSettings { radius: 2, min_samples: 3, trees: 150, seed: 0 }
+        ReduceSettings { radius: 1, min_samples: 3, trees: 150, seed: 0 }
     }
 }
 
