@@ -126,6 +126,13 @@ fn a_scenario_plans_from_its_dataset_and_bad_datasets_are_exit_2() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("from learned strategies: ") && stdout.contains("proposals feasible here"), "{stdout}");
+    // A learner without a dataset is exit 2 naming it.
+    let alone = dir.join("learner-alone.toml");
+    std::fs::write(&alone, sc.replace("[task.posture]", "[task.posture]\nlearner = \"reduce\"")).unwrap();
+    let out = chimney(&alone);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("task.posture.learner") && stderr.contains("strategies"), "{stderr}");
     // ReDUCE instead of the nearest strategies; a learner it does not know is exit 2.
     let ok = with(&data, "ok.toml");
     for (learner, code, what) in [("reduce", 0, "from learned strategies (ReDUCE)"), ("forest", 2, "task.posture.learner")] {

@@ -12,24 +12,35 @@ use std::time::Instant;
 /// made when first needed.
 struct Relaxer<'p> {
     p: &'p Program,
-    kept: Option<[Option<KeptSolver>; 2]>,
+    kept: Option<[Slot; 2]>,
+}
+
+/// A thread's kept solver: not made yet, made, or not possible for this program.
+enum Slot {
+    Unset,
+    Ready(Box<KeptSolver>),
+    Failed,
 }
 
 impl<'p> Relaxer<'p> {
     fn new(p: &'p Program, how: NodeSolver) -> Self {
-        Relaxer { p, kept: (how == NodeSolver::Kept).then(|| [None, None]) }
+        Relaxer { p, kept: (how == NodeSolver::Kept).then(|| [Slot::Unset, Slot::Unset]) }
     }
 
     /// The relaxation with bounds `lower`, `upper`, by solver `slot`.
-    fn solve(p: &Program, slot: Option<&mut Option<KeptSolver>>, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>, PlannerError> {
+    fn solve(p: &Program, slot: Option<&mut Slot>, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>, PlannerError> {
         let Some(slot) = slot else { return relax(p, lower, upper) };
-        if slot.is_none() {
-            // (A program the solver cannot be set up for is left to `relax`, which says why.)
-            *slot = KeptSolver::new(p).ok();
+        if let Slot::Unset = slot {
+            // (A program the solver cannot be set up for is left to `relax`, which says
+            // why; it is not tried again.)
+            *slot = match KeptSolver::new(p) {
+                Ok(k) => Slot::Ready(Box::new(k)),
+                Err(_) => Slot::Failed,
+            };
         }
         match slot {
-            Some(s) => s.solve(p, lower, upper),
-            None => relax(p, lower, upper),
+            Slot::Ready(s) => s.solve(p, lower, upper),
+            _ => relax(p, lower, upper),
         }
     }
 
@@ -40,7 +51,7 @@ impl<'p> Relaxer<'p> {
     /// Two relaxations at once, on two threads.
     fn two(&mut self, nodes: &[(f64, Vec<f64>, Vec<f64>); 2]) -> Vec<Result<Option<Relaxation>, PlannerError>> {
         let p = self.p;
-        let slots: [Option<&mut Option<KeptSolver>>; 2] = match self.kept.as_mut() {
+        let slots: [Option<&mut Slot>; 2] = match self.kept.as_mut() {
             Some([a, b]) => [Some(a), Some(b)],
             None => [None, None],
         };

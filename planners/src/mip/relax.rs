@@ -36,11 +36,18 @@ pub(crate) struct Relaxation {
 /// proof went wrong by 1e-4, its bound above the true optimum.)
 const TOL: f64 = 1e-7;
 
+/// The gap an AlmostSolved relaxation (Clarabel's reduced tolerances, taken when it
+/// stalls short of `TOL`) may end with, scaled the same way: 1e-5 in objective units,
+/// a tenth of the 1e-4 relative gap of a 0.1 objective.
+const REDUCED_TOL: f64 = 1e-5;
+
 fn settings(p: &Program) -> DefaultSettings<f64> {
     DefaultSettings {
         verbose: false,
         tol_gap_abs: TOL,
         tol_gap_rel: TOL / p.constant.abs().max(1.0),
+        reduced_tol_gap_abs: REDUCED_TOL,
+        reduced_tol_gap_rel: REDUCED_TOL / p.constant.abs().max(1.0),
         tol_feas: TOL,
         tol_ktratio: 1e-5,
         presolve_enable: false,
@@ -251,6 +258,8 @@ impl KeptSolver {
             }
         }
         if changed || self.dirty {
+            // Dirty until every update is in (one that fails leaves the data mixed).
+            self.dirty = true;
             let s = &mut self.solver;
             let err = |e| PlannerError::Relaxation(format!("data update: {e:?}"));
             s.update_A(&av).map_err(err)?;

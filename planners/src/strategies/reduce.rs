@@ -114,10 +114,12 @@ impl Reduce {
         let eps = (s.radius as f64 + 0.5) / (rounds * feet) as f64;
         let params = DBSCANParameters::default().with_distance(Distances::hamming()).with_eps(eps).with_min_samples(s.min_samples.max(1)).with_algorithm(KNNAlgorithmName::LinearSearch);
         let dbscan: DBSCAN<f64, u32, DenseMatrix<f64>, Vec<u32>, _> = DBSCAN::fit(&coded, params).map_err(|e| failed("DBSCAN", e))?;
-        // 0: noise, k: the k-th cluster.
+        // Each strategy labelled by the fitted model (the cluster most of its neighbours
+        // within the radius are in; 0: noise, k: the k-th cluster): smartcore keeps the
+        // fit's own labels private.
         let labels: Vec<u32> = dbscan.predict(&coded).map_err(|e| failed("DBSCAN", e))?;
         let differ = |a: &[f64], b: &[f64]| a.iter().zip(b).filter(|(x, y)| x != y).count();
-        // A strategy DBSCAN leaves as noise joins its nearest clustered one's cluster
+        // A strategy labelled noise joins its nearest clustered one's cluster
         // (ties: the earlier); with no cluster at all, all are one.
         let mut label: Vec<Option<u32>> = labels.iter().map(|&l| (l > 0).then_some(l)).collect();
         if label.iter().all(|l| l.is_none()) {
@@ -187,8 +189,14 @@ impl Reduce {
 pub fn plan(problem: &PostureProblem, settings: &PostureSettings, model: &Reduce, theta: &[f64], fallback: bool) -> Result<LearnedPlan, PlannerError> {
     let c = model.classify(theta)?;
     let cluster = &model.clusters[c];
-    if cluster.regions.len() != settings.rounds || cluster.regions.iter().any(|r| r.len() != problem.start.contacts.len()) {
-        return Err(PlannerError::Strategy(format!("ReDUCE: the model's strategies are {} rounds; this problem plans {}", cluster.regions.len(), settings.rounds)));
+    let feet = problem.start.contacts.len();
+    if cluster.regions.len() != settings.rounds || cluster.regions.iter().any(|r| r.len() != feet) {
+        return Err(PlannerError::Strategy(format!(
+            "ReDUCE: the model's strategies are {} rounds of {} feet; this problem plans {} rounds of {feet}",
+            cluster.regions.len(),
+            cluster.regions.first().map_or(0, |r| r.len()),
+            settings.rounds
+        )));
     }
     let bound = problem.relaxation(settings).ok().map(|r| r.0);
     let (mut prog, lay) = problem.build(settings)?;
@@ -212,7 +220,7 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, model: &Reduce
             }
             Ok(LearnedPlan { plan: problem.plan_of(settings, &prog, &lay, sol), tried: 1, feasible: 1, exact: false })
         }
-        Err(PlannerError::ProgramInfeasible) if fallback => Ok(LearnedPlan { plan: problem.solve(settings)?, tried: 1, feasible: 0, exact: true }),
+        Err(PlannerError::ProgramInfeasible | PlannerError::NodeLimit { .. }) if fallback => Ok(LearnedPlan { plan: problem.solve(settings)?, tried: 1, feasible: 0, exact: true }),
         Err(PlannerError::ProgramInfeasible) => Err(PlannerError::Strategy(format!("ReDUCE: cluster {c}'s reduced program ({} open region choices) has no plan here", cluster.open_choices()))),
         Err(e) => Err(PlannerError::PosturePlan(Box::new(e))),
     }

@@ -487,7 +487,14 @@ pub enum Learner {
 
 /// The scenario's learned strategies, read and checked against its problem.
 pub fn learned(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, problem: &PostureProblem, settings: &PostureSettings) -> Result<Option<Learned>, SimError> {
-    let Some(v) = task.posture.get("strategies") else { return Ok(None) };
+    let Some(v) = task.posture.get("strategies") else {
+        for field in ["learner", "neighbours"] {
+            if task.posture.contains_key(field) {
+                return Err(SimError::field(scenario, &format!("task.posture.{field}"), "is for learned strategies: name their dataset too ([task.posture] strategies = \"…jsonl\")"));
+            }
+        }
+        return Ok(None);
+    };
     let field = "task.posture.strategies";
     let Some(file) = v.as_str() else { return Err(SimError::field(scenario, field, "a dataset's path (JSON lines of `chimney posture-data`)")) };
     let neighbours = match task.posture.get("neighbours") {
