@@ -330,6 +330,23 @@ fn perspective_goal(s: &PostureSettings, lay: &Layout, i: usize) -> bool {
     s.formulation != RegionFormulation::BigM && s.w_goal > 0.0 && lay.choice[s.rounds][i].iter().all(|c| c.1.is_some())
 }
 
+/// A foot's goal cost in one region of its last round, in perspective form:
+/// `w ‖Σ q − h g‖² ≤ t h` (a rotated cone), `t` added to the objective; `copies` the
+/// foot's position variables (summed) in that region, `h` the region's binary.
+fn goal_cone(p: &mut Program, name: &str, copies: &[[usize; 3]], h: usize, g: &Point3<f64>, w_goal: f64) {
+    let w = w_goal.sqrt();
+    let t = p.var(format!("{name}_t"), 0.0, f64::INFINITY);
+    let components = (0..3)
+        .map(|k| {
+            let mut terms: Vec<(usize, f64)> = copies.iter().map(|c| (c[k], w)).collect();
+            terms.push((h, -w * g[k]));
+            (terms, 0.0)
+        })
+        .collect();
+    p.rotated_cone(name.to_string(), t, h, components);
+    p.linear[t] += 1.0;
+}
+
 /// The body pose of a planned round turned from `start` (the exact rotation of its roll,
 /// pitch, yaw).
 pub fn body_pose(round: &PlannedRound, start: &UnitQuaternion<f64>) -> Isometry3<f64> {
@@ -602,12 +619,9 @@ impl PostureProblem {
                 if hull && j == m && s.w_goal > 0.0 {
                     // The feet's goal cost in perspective form on the parts (see `paths`).
                     let g = self.goal_body * self.nominal[i];
-                    let w = s.w_goal.sqrt();
                     for (q, &(_, h)) in parts.iter().zip(&group) {
                         let h = h.expect("a hull's regions are choices");
-                        let t = p.var(format!("goal{i}_{}_t", q[0]), 0.0, inf);
-                        p.rotated_cone(format!("goal{i}_{}", q[0]), t, h, (0..3).map(|k| (vec![(q[k], w), (h, -w * g[k])], 0.0)).collect());
-                        p.linear[t] += 1.0;
+                        goal_cone(&mut p, &format!("goal{i}_{}", q[0]), std::slice::from_ref(q), h, &g, s.w_goal);
                     }
                 }
                 let hs: Vec<usize> = group.iter().filter_map(|g| g.1).collect();
@@ -763,17 +777,7 @@ impl PostureProblem {
                 let g = self.goal_body * self.nominal[i];
                 for (idx, &(_, sd)) in side(m).iter().enumerate() {
                     let Side::Choice(h) = sd else { unreachable!("perspective_goal: every region a choice") };
-                    let t = p.var(format!("goal{i}_{idx}_t"), 0.0, f64::INFINITY);
-                    let w = s.w_goal.sqrt();
-                    let components = (0..3)
-                        .map(|k| {
-                            let mut terms: Vec<(usize, f64)> = arriving[idx].iter().map(|b| (b[k], w)).collect();
-                            terms.push((h, -w * g[k]));
-                            (terms, 0.0)
-                        })
-                        .collect();
-                    p.rotated_cone(format!("goal{i}_{idx}"), t, h, components);
-                    p.linear[t] += 1.0;
+                    goal_cone(p, &format!("goal{i}_{idx}"), &arriving[idx], h, &g, s.w_goal);
                 }
             }
         }

@@ -30,12 +30,15 @@ fn plan(name: &str) -> (f64, f64, sim::tasks::climb::ClimbPlan) {
     (p.plan.solution.time, whole, p)
 }
 
-/// The obstacle climb's posture problem and settings.
-fn obstacle_problem() -> (planners::posture::PostureProblem, planners::posture::PostureSettings) {
+/// The obstacle climb's posture problem and settings, its task changed by `edit` (the
+/// world has no holds: no grippers to fit).
+fn obstacle_problem(edit: impl FnOnce(&mut worlds::ClimbTask)) -> (planners::posture::PostureProblem, planners::posture::PostureSettings) {
     let setup = scenario("climb_obstacle.toml");
     let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
+    let mut task = task.clone();
+    edit(&mut task);
     let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
-    let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, &stance, &[]).unwrap();
+    let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance, &[]).unwrap();
     (problem, settings)
 }
 
@@ -75,7 +78,7 @@ fn main() {
         let mut rows = Vec::new();
         use planners::mip::{Branching, NodeSolver};
         for (how, branching) in [(NodeSolver::Rebuilt, Branching::NearestOne), (NodeSolver::Kept, Branching::NearestOne), (NodeSolver::Kept, Branching::PseudoCost)] {
-            let (problem, mut settings) = obstacle_problem();
+            let (problem, mut settings) = obstacle_problem(|_| {});
             settings.node_solver = how;
             settings.branching = branching;
             let plan = problem.solve(&settings).unwrap();
@@ -103,13 +106,10 @@ fn main() {
     }
     // The same 8 rounds in the hull formulation, with a 400-node budget, for comparison.
     {
-        let setup = scenario("climb_obstacle.toml");
-        let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
-        let mut task = task.clone();
-        task.posture.insert("formulation".into(), toml::Value::String("hull".into()));
-        task.posture.insert("max_nodes".into(), toml::Value::Integer(400));
-        let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
-        let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance, &sim::grasp::fit_grippers(&setup.robot, &setup.world).unwrap()).unwrap();
+        let (problem, settings) = obstacle_problem(|task| {
+            task.posture.insert("formulation".into(), toml::Value::String("hull".into()));
+            task.posture.insert("max_nodes".into(), toml::Value::Integer(400));
+        });
         let plan = problem.solve(&settings).unwrap();
         let sol = &plan.solution;
         println!(
@@ -125,12 +125,7 @@ fn main() {
     }
     // Toward a 0.65 m goal (issue 18: proven within the scenario's node budget).
     {
-        let setup = scenario("climb_obstacle.toml");
-        let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
-        let mut task = task.clone();
-        task.height = 0.65;
-        let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
-        let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance, &[]).unwrap();
+        let (problem, settings) = obstacle_problem(|task| task.height = 0.65);
         let plan = problem.solve(&settings).unwrap();
         let sol = &plan.solution;
         println!(
@@ -186,10 +181,7 @@ fn scip_on_the_obstacle(objective: f64, time: f64) {
         println!("SCIP on the obstacle model: skipped (set CHIMNEY_PYTHON to a Python with pyscipopt)");
         return;
     };
-    let setup = scenario("climb_obstacle.toml");
-    let worlds::Task::Climb(task) = &setup.scenario.task else { unreachable!() };
-    let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
-    let (problem, settings, _, _) = sim::tasks::climb::posture_problem(&setup.robot, &setup.world, &setup.scenario, task, &stance, &[]).unwrap();
+    let (problem, settings) = obstacle_problem(|_| {});
     let program = problem.program(&settings).unwrap();
     let mps = std::env::temp_dir().join(format!("chimney-obstacle-{}.mps", std::process::id()));
     std::fs::write(&mps, planners::mip::to_mps(&program, "obstacle")).unwrap();
