@@ -412,14 +412,22 @@ impl LegKinematics {
     }
 
     /// Inverse kinematics for a contact point: the foot touches `contact` with its
-    /// sphere surface in direction `toward_contact` from its centre.
+    /// sphere surface in direction `toward_contact` from its centre. A squared gripper
+    /// is also turned along `toward_contact`, the solution nearest the reference
+    /// posture ([`LegKinematics::reach_square`]).
     pub fn inverse_contact(&self, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<Vec<f64>, RobotError> {
+        self.inverse_contact_from(contact, toward_contact, None)
+    }
+
+    /// [`Self::inverse_contact`], a squared gripper's reach started from `warm` (the
+    /// last solution, for a controller that tracks a target) when it is near: the same
+    /// solution, to 1e-9, sooner.
+    pub fn inverse_contact_from(&self, contact: &Point3<f64>, toward_contact: &Vector3<f64>, warm: Option<&[f64]>) -> Result<Vec<f64>, RobotError> {
         let toward = toward_contact.normalize();
         let center = contact - toward * self.foot_radius;
-        let q = self.inverse(&center)?;
         match &self.square {
-            None => Ok(q),
-            Some(axis) => self.reach_oriented(&center, axis, &toward, &q),
+            None => self.inverse(&center),
+            Some(axis) => self.reach_square(&center, axis, &toward, warm),
         }
     }
 
@@ -427,8 +435,13 @@ impl LegKinematics {
     /// put the foot on `contact` (world frame), touching it in direction `toward_contact`
     /// (world) from the foot centre, with the body at pose `body` (world from body).
     pub fn reach_in(&self, body: &Isometry3<f64>, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<Vec<f64>, RobotError> {
+        self.reach_in_from(body, contact, toward_contact, None)
+    }
+
+    /// [`Self::reach_in`] from a warm start ([`Self::inverse_contact_from`]).
+    pub fn reach_in_from(&self, body: &Isometry3<f64>, contact: &Point3<f64>, toward_contact: &Vector3<f64>, warm: Option<&[f64]>) -> Result<Vec<f64>, RobotError> {
         let inv = body.inverse();
-        self.inverse_contact(&(inv * contact), &(inv.rotation * toward_contact))
+        self.inverse_contact_from(&(inv * contact), &(inv.rotation * toward_contact), warm)
     }
 }
 

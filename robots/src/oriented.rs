@@ -6,6 +6,21 @@ use crate::error::RobotError;
 use crate::kinematics::LegKinematics;
 use nalgebra::{DMatrix, DVector, Point3, Vector3};
 
+/// The squared reach's lever on a direction, m: an axis 0.01 rad off weighs as 1 mm.
+const LEVER: f64 = 0.1;
+
+/// How far a warm start may be from its target for the squared reach to start from it,
+/// m and rad: farther, the reach starts cold (from the position inverse).
+const WARM_MISS: f64 = 5e-3;
+const WARM_TURN: f64 = 5e-2;
+
+/// The squared reach's largest step, rad.
+const MAX_SLIDE: f64 = 0.1;
+
+/// The squared reach's damping of singular directions, m (a direction of the limb that
+/// moves its residual less than this per radian is not stepped along at full length).
+const DAMPING: f64 = 1e-3;
+
 impl LegKinematics {
     /// Joint angles from `q0` that put the foot centre on `center` (body frame) with the
     /// foot link's axis `axis` (its own frame) along `along` (body frame): damped
@@ -17,32 +32,9 @@ impl LegKinematics {
     /// controller solves this for every gripper at every bus cycle).
     /// An error if it ends more than 0.1 mm or 0.01 rad off.
     pub fn reach_oriented(&self, center: &Point3<f64>, axis: &Vector3<f64>, along: &Vector3<f64>, q0: &[f64]) -> Result<Vec<f64>, RobotError> {
-        const LEVER: f64 = 0.1;
         let (along, axis) = (along.normalize(), axis.normalize());
+        let residual = |q: &[f64]| self.square_residual(q, center, &axis, &along);
         let n = q0.len();
-        // The residual at q and its Jacobian there, from the one set of frames (`None`
-        // beyond the workspace).
-        let residual = |q: &[f64]| -> Option<(DVector<f64>, DMatrix<f64>)> {
-            let fr = self.frames(q);
-            let p = fr.foot_center;
-            let a = fr.foot_link.rotation * axis;
-            let r = DVector::from_vec(vec![p.x - center.x, p.y - center.y, p.z - center.z, LEVER * (a.x - along.x), LEVER * (a.y - along.y), LEVER * (a.z - along.z)]);
-            if !r.iter().all(|v| v.is_finite()) {
-                return None;
-            }
-            let (jp, jw) = (self.point_jacobian(&fr, &p, usize::MAX), self.angular_jacobian(&fr, usize::MAX));
-            let mut jac = DMatrix::zeros(6, n);
-            for k in 0..n {
-                jac.fixed_view_mut::<3, 1>(0, k).copy_from(&jp.column(k));
-                jac.fixed_view_mut::<3, 1>(3, k).copy_from(&(jw.column(k).cross(&a) * LEVER));
-            }
-            Some((r, jac))
-        };
-        let clamp = |q: &mut Vec<f64>| {
-            for (v, l) in q.iter_mut().zip(&self.limits) {
-                *v = v.clamp(l[0], l[1]);
-            }
-        };
         let mut q = q0.to_vec();
         let (mut r, mut jac) = residual(&q).ok_or_else(|| self.unreachable(center, f64::INFINITY))?;
         let mut lambda = 1e-3;
@@ -57,7 +49,7 @@ impl LegKinematics {
                 let lhs = &jtj + DMatrix::identity(n, n) * lambda;
                 let Some(step) = lhs.lu().solve(&jtr) else { break };
                 let mut next: Vec<f64> = q.iter().zip(step.iter()).map(|(v, s)| v - s).collect();
-                clamp(&mut next);
+                self.clamp(&mut next);
                 if let Some((rn, jn)) = residual(&next).filter(|(rn, _)| rn.norm() < r.norm()) {
                     (q, r, jac) = (next, rn, jn);
                     lambda = (lambda * 0.3).max(1e-9);
@@ -77,7 +69,156 @@ impl LegKinematics {
         Ok(q)
     }
 
+    /// The squared reach's residual `[p(q) − center; LEVER (axis(q) − along)]` at `q`
+    /// and its Jacobian `[J_p; LEVER ω × axis(q)]`, from one set of frames (`None`
+    /// beyond the workspace). `axis` and `along` unit vectors.
+    fn square_residual(&self, q: &[f64], center: &Point3<f64>, axis: &Vector3<f64>, along: &Vector3<f64>) -> Option<(DVector<f64>, DMatrix<f64>)> {
+        let fr = self.frames(q);
+        let p = fr.foot_center;
+        let a = fr.foot_link.rotation * axis;
+        let r = DVector::from_vec(vec![p.x - center.x, p.y - center.y, p.z - center.z, LEVER * (a.x - along.x), LEVER * (a.y - along.y), LEVER * (a.z - along.z)]);
+        if !r.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let (jp, jw) = (self.point_jacobian(&fr, &p, usize::MAX), self.angular_jacobian(&fr, usize::MAX));
+        let mut jac = DMatrix::zeros(6, q.len());
+        for k in 0..q.len() {
+            jac.fixed_view_mut::<3, 1>(0, k).copy_from(&jp.column(k));
+            jac.fixed_view_mut::<3, 1>(3, k).copy_from(&(jw.column(k).cross(&a) * LEVER));
+        }
+        Some((r, jac))
+    }
+
+    fn clamp(&self, q: &mut [f64]) {
+        for (v, l) in q.iter_mut().zip(&self.limits) {
+            *v = v.clamp(l[0], l[1]);
+        }
+    }
+
     fn unreachable(&self, center: &Point3<f64>, miss: f64) -> RobotError {
         RobotError::Unreachable { limb: self.name.clone(), target: [center.x, center.y, center.z], miss }
     }
+
+    /// The squared reach of a limb with more joints than its five conditions (a foot
+    /// centre and an axis): of the joint angles that meet them, the one nearest the
+    /// limb's reference posture (least `‖q − q_ref‖²`, inside the limits). The
+    /// conditions leave such a limb a family of solutions (SCALER's six-joint gripper
+    /// limbs one), and Gauss-Newton from wherever it starts lands on any of them: this
+    /// names one, a function of the target alone, so that a controller may start each
+    /// bus cycle from its last solution (`warm`, issue #19: the position inverse and a
+    /// Gauss-Newton from it were 13 % of SCALER's climbing step) and get the planner's.
+    ///
+    /// Projected Newton on the Lagrangian: each step `Δq = −J⁺ r + (I − J⁺J)(q_ref − q)`
+    /// ([`Self::reach_oriented`]'s residual and Jacobian; the slide along the solutions
+    /// at most [`MAX_SLIDE`]), joints at a limit the step would pass held there. From a
+    /// warm start within 5 mm and 0.05 rad of the target, else from Gauss-Newton's reach
+    /// from the position inverse ([`Self::inverse`], [`Self::reach_oriented`]), until a
+    /// step is under 1e-9 rad. An error if it ends more than 0.1 mm or 0.01 rad off.
+    pub fn reach_square(&self, center: &Point3<f64>, axis: &Vector3<f64>, along: &Vector3<f64>, warm: Option<&[f64]>) -> Result<Vec<f64>, RobotError> {
+        let (along, axis) = (along.normalize(), axis.normalize());
+        let n = self.limits.len();
+        let residual = |q: &[f64]| self.square_residual(q, center, &axis, &along);
+        let near = |r: &DVector<f64>| r.rows(0, 3).norm() < WARM_MISS && r.rows(3, 3).norm() / LEVER < WARM_TURN;
+        let start = match warm.filter(|w| w.len() == n).map(|w| (w.to_vec(), residual(w))) {
+            Some((w, Some((r, j)))) if near(&r) => (w, r, j),
+            _ => {
+                let q = self.inverse(center)?;
+                let q = self.reach_oriented(center, &axis, &along, &q).unwrap_or(q);
+                let (r, j) = residual(&q).ok_or_else(|| self.unreachable(center, f64::INFINITY))?;
+                (q, r, j)
+            }
+        };
+        let (mut q, mut r, mut jac) = start;
+        let mut slide = MAX_SLIDE;
+        for _ in 0..100 {
+            let Some(step) = self.square_step(&q, &r, &jac, slide) else { break };
+            if step.norm() < 1e-9 {
+                break;
+            }
+            let mut next: Vec<f64> = q.iter().zip(step.iter()).map(|(v, s)| v + s).collect();
+            self.clamp(&mut next);
+            let moved = next.iter().zip(&q).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+            // A step that leaves the conditions farther than a tenth of its second order
+            // is refused, and the next one shortened.
+            match residual(&next).filter(|(rn, _)| rn.norm() <= r.norm().max(0.1 * moved * moved)) {
+                Some((rn, jn)) => {
+                    (q, r, jac) = (next, rn, jn);
+                    slide = (slide * 2.0).min(MAX_SLIDE);
+                }
+                None if slide > 1e-9 => slide /= 4.0,
+                None => break,
+            }
+        }
+        let (miss, turn) = (r.rows(0, 3).norm(), r.rows(3, 3).norm() / LEVER);
+        if miss > 1e-4 || turn > 1e-2 {
+            return self.reach_oriented(center, &axis, &along, &q);
+        }
+        Ok(q)
+    }
+
+    /// One step of [`Self::reach_square`] at `q`, its slide at most `max_slide`: `None`
+    /// if the Jacobian is degenerate.
+    fn square_step(&self, q: &[f64], r: &DVector<f64>, jac: &DMatrix<f64>, max_slide: f64) -> Option<DVector<f64>> {
+        let n = q.len();
+        let toward = DVector::from_iterator(n, q.iter().zip(&self.reference).map(|(v, r)| r - v));
+        let mut held = vec![false; n];
+        let mut step = DVector::zeros(n);
+        for _ in 0..=n {
+            let mut j = jac.clone();
+            for (k, h) in held.iter().enumerate() {
+                if *h {
+                    j.column_mut(k).fill(0.0);
+                }
+            }
+            let (pinv, mut null) = inverse_and_null(&j)?;
+            for (k, h) in held.iter().enumerate() {
+                if *h {
+                    null.row_mut(k).fill(0.0);
+                    null.column_mut(k).fill(0.0);
+                }
+            }
+            step = &null * &toward - &pinv * r;
+            if step.norm() > max_slide {
+                step *= max_slide / step.norm();
+            }
+            let mut more = false;
+            for k in 0..n {
+                let [lo, hi] = self.limits[k];
+                if !held[k] && ((q[k] <= lo && step[k] < 0.0) || (q[k] >= hi && step[k] > 0.0)) {
+                    held[k] = true;
+                    more = true;
+                }
+            }
+            if !more {
+                break;
+            }
+        }
+        Some(step)
+    }
+}
+
+/// Singular values of the squared reach's Jacobian below this are its null space, m/rad.
+const NULL: f64 = 1e-7;
+
+/// Of `j`, by its SVD: the damped inverse `V diag(σ / (σ² + λ²)) Uᵀ` (`λ` =
+/// [`DAMPING`]: the Moore-Penrose inverse away from singular postures, bounded at them,
+/// a wrist whose outer axes line up, SCALER's reference posture), and the projector on
+/// its null space `I − V_k V_kᵀ` (`V_k` the directions of singular values above
+/// [`NULL`]; exact, so that the slide cannot pull the reach off its conditions).
+fn inverse_and_null(j: &DMatrix<f64>) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+    let n = j.ncols();
+    let svd = j.clone().svd(true, true);
+    let (u, v_t) = (svd.u?, svd.v_t?);
+    if !svd.singular_values.iter().all(|s| s.is_finite()) {
+        return None;
+    }
+    let scaled = DMatrix::from_diagonal(&svd.singular_values.map(|s| s / (s * s + DAMPING * DAMPING)));
+    let mut null = DMatrix::identity(n, n);
+    for (k, s) in svd.singular_values.iter().enumerate() {
+        if *s > NULL {
+            let v = v_t.row(k).transpose();
+            null -= &v * v.transpose();
+        }
+    }
+    Some((v_t.transpose() * scaled * u.transpose(), null))
 }

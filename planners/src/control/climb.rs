@@ -40,6 +40,9 @@ pub struct ClimbController {
     pub halted_at: Option<f64>,
     /// Admittance on the grasping grippers' wrist sensors (eq 3.1).
     pub admittance: super::admittance::Admittance,
+    /// Per leg: its last inverse kinematics' joint angles, where a squared gripper's
+    /// reach starts the next cycle (`LegKinematics::reach_in_from`: the same solution).
+    warm: Vec<Option<Vec<f64>>>,
 }
 
 impl ClimbController {
@@ -61,6 +64,7 @@ impl ClimbController {
             unreachable: vec![0; n],
             halted_at: None,
             admittance: super::admittance::Admittance::new(robot, gait.admittance, gait.admittance_limit),
+            warm: vec![None; n],
         }
     }
 
@@ -147,10 +151,17 @@ impl ClimbController {
             // point alone would leave the wrist free to settle elsewhere, off the plan's
             // torques.)
             let moving = phase.moves(li);
+            // The leg's inverse kinematics, from its last solution; the newest kept.
+            let solved = std::cell::RefCell::new(None);
+            let reach = |frame: &Isometry3<f64>, at: &nalgebra::Point3<f64>| -> Option<Vec<f64>> {
+                let q = leg.kinematics.reach_in_from(frame, at, &phase.toward[li], self.warm[li].as_deref()).ok()?;
+                *solved.borrow_mut() = Some(q.clone());
+                Some(q)
+            };
             let joint_space = leg.kinematics.square.is_some() && !(moving && phase.airborne) && (!phase.open[li] || (moving && phase.kind == super::gait::PhaseKind::Release));
             let loaded = |f_world: Vector3<f64>| -> Option<Vec<f64>> {
                 let contact = phase.footholds[li] + self.offsets[li] + self.admittance.offsets[li];
-                let q = leg.kinematics.reach_in(&body, &contact, &phase.toward[li]).ok()?;
+                let q = reach(&body, &contact)?;
                 let toward = body.rotation.inverse() * phase.toward[li];
                 let tau = leg.kinematics.contact_jacobian(&q, &toward).transpose() * (body.rotation.inverse() * f_world) + leg.kinematics.gravity_torque(&q, &g_body);
                 Some(q.iter().enumerate().zip(phase.preload_at(li, s)).map(|((j, v), p)| v - tau[j] / self.robot.joints[leg.joints[j]].law.stiffness - p).collect())
@@ -166,7 +177,7 @@ impl ClimbController {
                     Some(est) if airborne => Isometry3::from_parts(est.translation, imu.unwrap_or(est.rotation)),
                     _ => body,
                 };
-                let mut q = leg.kinematics.reach_in(&frame, &targets[li], &phase.toward[li]).ok()?;
+                let mut q = reach(&frame, &targets[li])?;
                 if airborne {
                     // Hold the leg's own weight: k (goal − q) = −τ_g (and its flexures' sag),
                     // preloaded half the play the way each servo holds it.
@@ -186,6 +197,9 @@ impl ClimbController {
                 (true, Some(placed)) => goals(true).map(|light| light.iter().zip(&placed).map(|(a, b)| a + (b - a) * s).collect()),
                 (_, q) => q,
             };
+            if let Some(q) = solved.into_inner() {
+                self.warm[li] = Some(q);
+            }
             let Some(q) = q else {
                 self.unreachable[li] += 1;
                 continue;
