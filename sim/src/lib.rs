@@ -37,6 +37,7 @@ pub mod physics;
 pub mod plot;
 pub mod posture_data;
 pub mod result;
+pub mod robot_bodies;
 pub mod run;
 pub mod sensors;
 pub mod servo;

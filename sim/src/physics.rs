@@ -1,17 +1,18 @@
-//! The rapier world: one multibody for the robot (from its URDF) and fixed colliders
-//! for the world, with the settings rapier-notes.md measured for compliant legged robots.
+//! The rapier world: the robot (from its URDF, `crate::robot_bodies`), any other robots
+//! put in beside it, and fixed colliders for the world, with the settings
+//! rapier-notes.md measured for compliant legged robots.
 
 use crate::convert::{to_glam, to_na, to_na_point};
+use crate::robot_bodies::{RobotBodies, Sets};
 use crate::servo::Servo;
 use crate::SimError;
 use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d::prelude::*;
-use rapier3d_urdf::{UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 use robots::RobotModel;
 use worlds::{PhysicsSettings, WallShape, World};
 
-const ROBOT_GROUP: Group = Group::GROUP_1;
-const WORLD_GROUP: Group = Group::GROUP_2;
+pub(crate) const ROBOT_GROUP: Group = Group::GROUP_1;
+pub(crate) const WORLD_GROUP: Group = Group::GROUP_2;
 
 /// What a world collider is, stored in its `user_data`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -97,30 +98,17 @@ pub struct Physics {
     soft_bodies: SoftBodySet,
     ccd: CCDSolver,
     hooks: FrictionPatches,
-    /// The robot's body (multibody root).
-    pub body: RigidBodyHandle,
-    /// Every link body of the robot, and its URDF link name.
-    pub links: Vec<RigidBodyHandle>,
-    pub link_names: Vec<String>,
-    /// Per `RobotModel::joints` entry.
-    pub joints: Vec<JointHandle>,
-    /// Per `RobotModel::legs` entry: the foot sphere collider.
-    pub feet: Vec<ColliderHandle>,
-    /// The links' flexures (`[physics] link_compliance`), passive springs.
-    pub flexures: Vec<JointHandle>,
-    /// The legs with loop closures: their passive joints (`crate::linkages`).
-    closed_legs: Vec<crate::linkages::ClosedLeg>,
-    /// Per `RobotModel::ft_sensors` entry: where it sits and what it carries.
-    pub ft: Vec<FtMount>,
+    /// The robot's bodies, joints and sensors in rapier (the one the run controls).
+    pub robot: RobotBodies,
+    /// Other robots in the same world, each holding its servos' goals
+    /// ([`Physics::add_robot`]).
+    pub others: Vec<RobotBodies>,
+    /// How robots are articulated here (`[physics] articulation`).
+    articulation: worlds::Articulation,
     /// The links pinned to the world (grasps), in the order pinned.
     pub pins: Vec<Pin>,
-    /// Each mimic joint that copies an actuated joint: its handle, the master's index in
-    /// `joints`, multiplier and offset (for its start; the coupling holds it after).
-    mimics: Vec<(JointHandle, usize, f64, f64)>,
     /// Rest coordinates of the body's free joint (the pose a holding hand keeps).
     hold_rest: Option<[f32; 6]>,
-    /// With `articulation = "limbs"`: each limb's mount's fixed joint to the body.
-    pub mounts: Vec<ImpulseJointHandle>,
     /// Simulated time, s (`steps · dt`, in f64).
     pub time: f64,
     dt: f64,
@@ -188,103 +176,10 @@ impl Physics {
         let mut colliders = ColliderSet::new();
         let world_body = add_world_colliders(world, &mut bodies, &mut colliders);
 
-        // The robot: rapier3d-urdf builds links and joints; masses come only from <inertial>
-        // (validated by RobotModel::load).
-        let options_urdf = UrdfLoaderOptions {
-            create_colliders_from_collision_shapes: true,
-            create_colliders_from_visual_shapes: false,
-            apply_imported_mass_props: true,
-            enable_joint_collisions: false,
-            make_roots_fixed: options.fixed_base,
-            collider_blueprint: ColliderBuilder::default()
-                .density(0.0)
-                .friction(1.0e3)
-                .friction_combine_rule(CoefficientCombineRule::Min)
-                .restitution(0.0)
-                .restitution_combine_rule(CoefficientCombineRule::Max)
-                .collision_groups(InteractionGroups::new(ROBOT_GROUP, WORLD_GROUP, InteractionTestMode::And)),
-            rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
-            shift: to_pose(body_pose),
-            ..Default::default()
-        };
-        let (mut urdf, springs) = crate::structure::flexed_urdf(robot);
-        let limbs = settings.articulation == worlds::Articulation::Limbs && !options.fixed_base;
-        let mount_joints = if limbs { crate::mounts::add_mounts(robot, &mut urdf) } else { Vec::new() };
-        let mut urdf_robot = UrdfRobot::from_robot(&urdf, options_urdf, robot.urdf_path.parent().unwrap_or(std::path::Path::new(".")));
-        let link_index: Vec<usize> = urdf_robot.links.iter().map(|l| l.urdf_link_index).collect();
-        let urdf_err = |message: String| SimError::Urdf { path: robot.urdf_path.clone(), message };
-        let body_urdf = urdf.links.iter().position(|l| l.name == robot.body_link).expect("validated");
-        let body_k = link_index.iter().position(|i| *i == body_urdf).ok_or_else(|| urdf_err(format!("body link `{}` was dropped by the loader", robot.body_link)))?;
-        let mount_index: Vec<usize> = mount_joints.iter().map(|n| urdf.joints.iter().position(|u| u.name == *n).expect("added")).collect();
-        let taken = crate::articulation::take_mount_joints(&mut urdf_robot, &mount_index);
-        let joint_index: Vec<usize> = urdf_robot.joints.iter().map(|j| j.urdf_joint_index).collect();
         let mut multibody_joints = MultibodyJointSet::new();
-        let handles = urdf_robot.insert_using_multibody_joints(
-            &mut bodies,
-            &mut colliders,
-            &mut multibody_joints,
-            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS,
-        );
-        let body = handles.links[body_k].body;
-        let axis_of = |ui: usize| if urdf.joints[ui].joint_type == urdf_rs::JointType::Prismatic { 0 } else { 3 };
         let mut impulse_joints = ImpulseJointSet::new();
-        let mounts: Vec<ImpulseJointHandle> = taken
-            .into_iter()
-            .map(|j| impulse_joints.insert(handles.links[j.link1].body, handles.links[j.link2].body, crate::articulation::mount_data(j.joint), true))
-            .collect();
-        let joint_handle = |name: &str| -> Result<JointHandle, SimError> {
-            let ui = urdf.joints.iter().position(|u| u.name == name).expect("validated");
-            let k = joint_index.iter().position(|i| *i == ui).ok_or_else(|| urdf_err(format!("joint `{name}` was dropped by the loader")))?;
-            let h = &handles.joints[k];
-            let handle = h.joint.ok_or_else(|| urdf_err(format!("joint `{name}` is not a multibody joint")))?;
-            Ok(JointHandle { handle, body: h.link2, axis: axis_of(ui) })
-        };
-        let joints = robot.joints.iter().map(|j| joint_handle(&j.name)).collect::<Result<Vec<_>, _>>()?;
-        let flexures = springs.iter().map(|s| joint_handle(&s.joint)).collect::<Result<Vec<_>, _>>()?;
-        let closed_legs = crate::linkages::ClosedLeg::of(robot, &joint_handle)?;
-        let mut mimics = Vec::new();
-        for j in urdf.joints.iter().filter(|j| j.mimic.is_some()) {
-            let m = j.mimic.as_ref().expect("filtered");
-            if let Some(master) = robot.joint_index(&m.joint) {
-                mimics.push((joint_handle(&j.name)?, master, m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0)));
-            }
-        }
-        crate::linkages::couple_mimics(&urdf, &mut multibody_joints, &joint_handle)?;
-        let mut feet = Vec::new();
-        for leg in &robot.legs {
-            // A flexed foot link's far half carries the foot.
-            let flexed = leg.flexures.iter().any(|f| f.link == leg.foot_link);
-            let foot_link = if flexed { crate::structure::distal(&leg.foot_link) } else { leg.foot_link.clone() };
-            let link_urdf = urdf.links.iter().position(|l| l.name == foot_link).expect("validated");
-            let k = link_index.iter().position(|i| *i == link_urdf).expect("foot link has a body");
-            // The foot sphere is the only ball collider of its link.
-            let foot = handles.links[k]
-                .colliders
-                .iter()
-                .map(|c| c.handle)
-                .find(|h| colliders[*h].shape().as_ball().is_some())
-                .ok_or_else(|| urdf_err(format!("link `{}` has no sphere collider for foot `{}`", leg.foot_link, leg.foot)))?;
-            feet.push(foot);
-        }
-        if robot.world_contact == robots::WorldContact::Feet {
-            for c in handles.links.iter().flat_map(|l| &l.colliders).map(|c| c.handle).filter(|h| !feet.contains(h)) {
-                colliders[c].set_collision_groups(InteractionGroups::none());
-            }
-        }
-        let links: Vec<RigidBodyHandle> = handles.links.iter().map(|l| l.body).collect();
-        let link_names: Vec<String> = link_index.iter().map(|&i| urdf.links[i].name.clone()).collect();
-        let mut ft = Vec::new();
-        for f in &robot.ft_sensors {
-            let carried = |name: &String| f.carries.iter().any(|c| c == name || crate::structure::distal(c) == *name);
-            let ks: Vec<usize> = (0..links.len()).filter(|&k| carried(&link_names[k])).collect();
-            let body = link_names.iter().position(|n| *n == f.link).map(|k| links[k]).ok_or_else(|| urdf_err(format!("sensor `{}`: link `{}` has no body", f.name, f.link)))?;
-            ft.push(FtMount {
-                body,
-                origin: f.origin,
-                bodies: ks.iter().map(|&k| links[k]).collect(),
-                colliders: ks.iter().flat_map(|&k| handles.links[k].colliders.iter().map(|c| c.handle)).collect(),
-            });
-        }
+        let mut sets = Sets { bodies: &mut bodies, colliders: &mut colliders, multibody_joints: &mut multibody_joints, impulse_joints: &mut impulse_joints };
+        let (robot_bodies, springs) = RobotBodies::build(robot, settings.articulation, body_pose, options, &mut sets)?;
 
         let mut physics = Physics {
             world_body,
@@ -301,47 +196,23 @@ impl Physics {
             soft_bodies: SoftBodySet::new(),
             ccd: CCDSolver::new(),
             hooks: FrictionPatches { world: world.clone(), drops: Vec::new(), time: 0.0 },
-            body,
-            links,
-            link_names,
-            joints,
-            feet,
-            flexures,
-            closed_legs,
-            ft,
+            robot: robot_bodies,
+            others: Vec::new(),
+            articulation: settings.articulation,
             pins: Vec::new(),
-            mimics,
             hold_rest: None,
-            mounts,
             time: 0.0,
             dt: settings.dt,
             steps: 0,
         };
-        physics.set_joint_positions(q);
         {
-            let Physics { bodies, impulse_joints, links, link_names, .. } = &mut physics;
-            let body_of = |name: &str| link_names.iter().position(|n| n == name).map(|k| links[k]);
-            crate::linkages::close_loops(robot, bodies, impulse_joints, &body_of)?;
+            let Physics { robot: rb, bodies, multibody_joints, impulse_joints, .. } = &mut physics;
+            rb.start(robot, &springs, q, bodies, multibody_joints, impulse_joints)?;
         }
         if !options.fixed_base {
             let (mb, _) = physics.multibody_joints.get(physics.robot_multibody()).expect("robot multibody");
             let c = mb.root().joint().coords();
             physics.hold_rest = Some([c[0], c[1], c[2], c[3], c[4], c[5]]);
-        }
-        // No hidden damping: the servo's back-EMF term is the joints' only damping.
-        for m in physics.multibodies() {
-            if let Some(mb) = physics.multibody_joints.get_multibody_mut(m) {
-                mb.damping_mut().fill(0.0);
-            }
-        }
-        // Each flexure: its spring about its straight rest, and its damping.
-        for (h, s) in physics.flexures.iter().zip(&springs) {
-            if let Some((mb, link_id)) = physics.multibody_joints.get_mut(h.handle) {
-                let link = mb.link_mut(link_id).expect("link of its own multibody");
-                link.joint.set_spring(3, s.stiffness as f32, 0.0);
-                let dof = link.assembly_id();
-                mb.damping_mut()[dof] = s.damping as f32;
-            }
         }
         Ok(physics)
     }
@@ -349,68 +220,29 @@ impl Physics {
     /// A joint of the multibody the body is the root of (with `articulation = "robot"`,
     /// the robot's one multibody; with `limbs`, the body's own, its anchor or body joints).
     fn robot_multibody(&self) -> MultibodyJointHandle {
-        let of_body = |j: &&JointHandle| self.multibody_joints.rigid_body_link(j.body).map(|l| l.multibody) == self.multibody_joints.rigid_body_link(self.body).map(|l| l.multibody);
-        if let Some(j) = self.joints.iter().find(of_body) {
+        let of_body = |j: &&JointHandle| self.multibody_joints.rigid_body_link(j.body).map(|l| l.multibody) == self.multibody_joints.rigid_body_link(self.robot.body).map(|l| l.multibody);
+        if let Some(j) = self.robot.joints.iter().find(of_body) {
             return j.handle;
         }
         // The body's anchor (crate::mounts), the body's one child in its multibody.
-        let body_name = self.links.iter().position(|h| *h == self.body).map(|k| self.link_names[k].clone()).unwrap_or_default();
-        let anchor = self.link_names.iter().position(|n| *n == crate::mounts::anchor(&body_name)).map(|k| self.links[k]);
-        MultibodyJointHandle(anchor.unwrap_or(self.body).0)
+        let body_name = self.robot.links.iter().position(|h| *h == self.robot.body).map(|k| self.robot.link_names[k].clone()).unwrap_or_default();
+        let anchor = self.robot.link_names.iter().position(|n| *n == crate::mounts::anchor(&body_name)).map(|k| self.robot.links[k]);
+        MultibodyJointHandle(anchor.unwrap_or(self.robot.body).0)
     }
 
     /// The robot's multibodies (one, or one per limb), each once, in link order.
     fn multibodies(&self) -> Vec<MultibodyIndex> {
-        let mut out: Vec<MultibodyIndex> = Vec::new();
-        for h in &self.links {
-            if let Some(id) = self.multibody_joints.rigid_body_link(*h) {
-                if !out.contains(&id.multibody) {
-                    out.push(id.multibody);
-                }
-            }
-        }
-        out
+        self.robot.multibodies(&self.multibody_joints)
     }
 
     /// Puts the joints at `q` (rad) and updates the link poses; velocities unchanged.
     pub fn set_joint_positions(&mut self, q: &[f64]) {
-        let mut targets: Vec<(JointHandle, f64)> = self.joints.iter().copied().zip(q.iter().copied()).collect();
-        for leg in &self.closed_legs {
-            targets.extend(leg.passive_positions(q).unwrap_or_default());
-        }
-        targets.extend(self.mimics.iter().map(|(h, m, a, b)| (*h, a * q[*m] + b)));
-        // Each multibody's displacements: its joints', and for a leg's, its root's (the
-        // mount's) from its parent's pose (the body's multibody first, in link order).
-        let multibodies = self.multibodies();
-        let mut disps: Vec<Vec<f32>> = multibodies.iter().map(|m| vec![0.0f32; self.multibody_joints.get_multibody(*m).map_or(0, |mb| mb.ndofs())]).collect();
-        for (jh, qi) in &targets {
-            let Some((mb, link_id)) = self.multibody_joints.get(jh.handle) else { continue };
-            let link = mb.link(link_id).expect("link of its own multibody");
-            let Some(m) = self.multibody_joints.rigid_body_link(jh.body).map(|id| id.multibody) else { continue };
-            let Some(k) = multibodies.iter().position(|x| *x == m) else { continue };
-            let current = link.joint().coords()[jh.axis];
-            disps[k][link.assembly_id()] = *qi as f32 - current;
-        }
-        for (k, m) in multibodies.iter().enumerate() {
-            // A limb's root, its mount: posed from the body (posed already, multibodies
-            // being in link order).
-            let root = self.multibody_joints.get_multibody(*m).expect("listed").root().rigid_body_handle();
-            if let Some(j) = self.mounts.iter().filter_map(|h| self.impulse_joints.get(*h)).find(|j| j.body2() == root) {
-                let to = crate::articulation::child_pose(self.bodies[j.body1()].position(), &j.data);
-                let mb = self.multibody_joints.get_multibody(*m).expect("listed");
-                let d = crate::articulation::free_displacement(mb.root().local_to_world(), &to);
-                disps[k][..6].copy_from_slice(&d);
-            }
-            let mb = self.multibody_joints.get_multibody_mut(*m).expect("listed");
-            mb.apply_displacements(&disps[k]);
-            mb.forward_kinematics(&self.bodies, true);
-            mb.update_rigid_bodies(&mut self.bodies, true);
-        }
+        self.robot.set_joint_positions(q, &mut self.bodies, &mut self.multibody_joints, &self.impulse_joints);
     }
 
     /// Joint position (rad) and speed (rad/s) of every actuated joint.
     pub fn joint_states(&self, out: &mut [(f64, f64)]) {
-        for (jh, o) in self.joints.iter().zip(out.iter_mut()) {
+        for (jh, o) in self.robot.joints.iter().zip(out.iter_mut()) {
             if let Some((mb, link_id)) = self.multibody_joints.get(jh.handle) {
                 let link = mb.link(link_id).expect("link of its own multibody");
                 *o = (link.joint().coords()[jh.axis] as f64, mb.joint_velocity(link)[0] as f64);
@@ -420,17 +252,36 @@ impl Physics {
 
     /// Sets each joint's implicit spring and damping to deliver its servo's law.
     pub fn command_servos(&mut self, servos: &[Servo]) {
+        let lag = self.spring_lag();
+        command(&self.robot.joints, servos, &mut self.multibody_joints, lag);
+    }
+
+    /// How far a saturated servo's spring leads its joint ([`Servo::spring_command`]), s.
+    fn spring_lag(&self) -> f64 {
         let substeps = self.params.num_solver_iterations.max(1) as f64;
-        let lag = self.dt * (substeps + 1.0) / (2.0 * substeps);
-        for (jh, s) in self.joints.iter().zip(servos) {
-            let (rest, k, b) = s.spring_command(lag);
-            if let Some((mb, link_id)) = self.multibody_joints.get_mut(jh.handle) {
-                let link = mb.link_mut(link_id).expect("link of its own multibody");
-                link.joint.set_spring(jh.axis, k as f32, rest as f32); // the joint's one DoF
-                let dof = link.assembly_id();
-                mb.damping_mut()[dof] = b as f32;
-            }
+        self.dt * (substeps + 1.0) / (2.0 * substeps)
+    }
+
+    /// Builds another robot into this world: its own multibodies, feet and sensors (its
+    /// links touch the world, never another robot), its body at `body_pose`, its joints
+    /// at `q`, each servo's law an implicit spring toward `goals` (per
+    /// `RobotModel::joints`), set once from its state at `q`: no bus, no controller,
+    /// no update of a saturated law or of backlash as it moves. A robot that stands
+    /// where it is put, for measuring what robots sharing a world cost (issue #19's
+    /// growth curve). Its index in [`Physics::others`].
+    pub fn add_robot(&mut self, robot: &RobotModel, body_pose: &Isometry3<f64>, q: &[f64], goals: &[f64]) -> Result<usize, SimError> {
+        let n = robot.joints.len();
+        if q.len() != n || goals.len() != n {
+            return Err(SimError::Urdf { path: robot.urdf_path.clone(), message: format!("add_robot: {} positions and {} goals for {n} joints", q.len(), goals.len()) });
         }
+        let mut sets = Sets { bodies: &mut self.bodies, colliders: &mut self.colliders, multibody_joints: &mut self.multibody_joints, impulse_joints: &mut self.impulse_joints };
+        let (other, springs) = RobotBodies::build(robot, self.articulation, body_pose, BuildOptions::default(), &mut sets)?;
+        other.start(robot, &springs, q, &mut self.bodies, &mut self.multibody_joints, &mut self.impulse_joints)?;
+        let servos: Vec<Servo> = robot.joints.iter().zip(goals).zip(q).map(|((j, g), p)| Servo { position: *p, ..Servo::new(j.law, *g) }).collect();
+        let lag = self.spring_lag();
+        command(&other.joints, &servos, &mut self.multibody_joints, lag);
+        self.others.push(other);
+        Ok(self.others.len() - 1)
     }
 
     /// A hand holding the body at its initial pose: an implicit spring-damper on the
@@ -471,7 +322,7 @@ impl Physics {
     /// How far each limb mount's fixed joint to the body has come apart (`articulation =
     /// "limbs"`): distance (m) and angle (rad) between its two frames.
     pub fn mount_errors(&self) -> Vec<(f64, f64)> {
-        self.mounts.iter().filter_map(|h| self.impulse_joints.get(*h)).map(|j| crate::articulation::joint_error(&self.bodies, j)).collect()
+        self.robot.mounts.iter().filter_map(|h| self.impulse_joints.get(*h)).map(|j| crate::articulation::joint_error(&self.bodies, j)).collect()
     }
 
     /// Advances by one time step with gravity scaled by `gravity_scale`.
@@ -513,8 +364,8 @@ impl Physics {
 
     /// The world pose of URDF link `link`'s body, if it has one.
     pub fn link_pose(&self, link: &str) -> Option<Isometry3<f64>> {
-        let k = self.link_names.iter().position(|n| n == link)?;
-        Some(self.pose_of(self.links[k]))
+        let k = self.robot.link_names.iter().position(|n| n == link)?;
+        Some(self.pose_of(self.robot.links[k]))
     }
 
     /// Pins link `link` to the world at world point `anchor` (a grasp: a ball joint to
@@ -522,8 +373,8 @@ impl Physics {
     /// gripper's finger, if any) contacts with the world off while pinned; `None` if it
     /// has no body.
     pub fn pin(&mut self, link: &str, anchor: &Point3<f64>, finger: Option<&str>) -> Option<Pin> {
-        let k = self.link_names.iter().position(|n| n == link)?;
-        let body = self.links[k];
+        let k = self.robot.link_names.iter().position(|n| n == link)?;
+        let body = self.robot.links[k];
         let local = self.pose_of(body).inverse() * anchor;
         // To the world's own body, with the link's contacts with the world off while it
         // holds: the pin is the grasp and carries all of its force (a contact pressing
@@ -531,9 +382,9 @@ impl Physics {
         // holds in).
         let joint = GenericJointBuilder::new(JointAxesMask::LIN_AXES).local_anchor1(to_glam(&anchor.coords)).local_anchor2(to_glam(&local.coords)).contacts_enabled(false).build();
         let handle = self.impulse_joints.insert(self.world_body, body, joint, true);
-        let finger = finger.and_then(|f| self.link_names.iter().position(|n| n == f)).map(|k| {
+        let finger = finger.and_then(|f| self.robot.link_names.iter().position(|n| n == f)).map(|k| {
             let free = GenericJointBuilder::new(JointAxesMask::empty()).contacts_enabled(false).build();
-            self.impulse_joints.insert(self.world_body, self.links[k], free, true)
+            self.impulse_joints.insert(self.world_body, self.robot.links[k], free, true)
         });
         let pin = Pin { joint: handle, finger, body, local };
         self.pins.push(pin);
@@ -561,12 +412,12 @@ impl Physics {
 
     /// Body pose in the world.
     pub fn body_pose(&self) -> Isometry3<f64> {
-        from_pose(self.bodies[self.body].position())
+        from_pose(self.bodies[self.robot.body].position())
     }
 
     /// Body linear (m/s) and angular (rad/s) velocity in the world.
     pub fn body_velocity(&self) -> (Vector3<f64>, Vector3<f64>) {
-        let b = &self.bodies[self.body];
+        let b = &self.bodies[self.robot.body];
         (to_na(b.linvel()), to_na(b.angvel()))
     }
 
@@ -578,7 +429,7 @@ impl Physics {
     /// World position of a foot sphere's centre.
     pub fn foot_center(&self, leg: usize) -> Point3<f64> {
         // From the body pose: a collider's own pose is only synced at the next step.
-        let c = &self.colliders[self.feet[leg]];
+        let c = &self.colliders[self.robot.feet[leg]];
         let parent = c.parent().expect("feet are attached to links");
         let local = c.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
         to_na_point((self.bodies[parent].position() * local).translation)
@@ -586,14 +437,14 @@ impl Physics {
 
     /// Velocity of the material point of foot `leg` at `point` (world), m/s.
     pub fn foot_point_velocity(&self, leg: usize, point: &Point3<f64>) -> Vector3<f64> {
-        let parent = self.colliders[self.feet[leg]].parent().expect("feet are attached to links");
+        let parent = self.colliders[self.robot.feet[leg]].parent().expect("feet are attached to links");
         to_na(self.bodies[parent].velocity_at_point(crate::convert::to_glam(&point.coords)))
     }
 
     /// The fastest linear speed of any robot link, and whether any state is not finite.
     pub fn max_link_speed(&self) -> f64 {
         let mut fastest = 0.0f64;
-        for h in &self.links {
+        for h in &self.robot.links {
             let b = &self.bodies[*h];
             let v = b.linvel().length() as f64;
             let p = b.position().translation;
@@ -611,7 +462,7 @@ impl Physics {
     }
 }
 
-fn to_pose(iso: &Isometry3<f64>) -> Pose {
+pub(crate) fn to_pose(iso: &Isometry3<f64>) -> Pose {
     let q = iso.rotation.coords; // (i, j, k, w)
     Pose::from_parts(
         to_glam(&iso.translation.vector),
@@ -625,6 +476,20 @@ fn from_pose(p: &Pose) -> Isometry3<f64> {
         nalgebra::Translation3::from(to_na(p.translation)),
         nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(r.w as f64, r.x as f64, r.y as f64, r.z as f64)),
     )
+}
+
+/// Sets each joint's implicit spring and damping to deliver its servo's law
+/// ([`Servo::spring_command`]).
+fn command(joints: &[JointHandle], servos: &[Servo], multibody_joints: &mut MultibodyJointSet, lag: f64) {
+    for (jh, s) in joints.iter().zip(servos) {
+        let (rest, k, b) = s.spring_command(lag);
+        if let Some((mb, link_id)) = multibody_joints.get_mut(jh.handle) {
+            let link = mb.link_mut(link_id).expect("link of its own multibody");
+            link.joint.set_spring(jh.axis, k as f32, rest as f32); // the joint's one DoF
+            let dof = link.assembly_id();
+            mb.damping_mut()[dof] = b as f32;
+        }
+    }
 }
 
 fn world_collider(shape: SharedShape, pose: Pose, mu: f64, restitution: f64, what: Touchable) -> Collider {

@@ -49,7 +49,11 @@ impl FootContact {
 /// point, the whole-step normal impulse and the tangent impulses in the solver's tangent
 /// basis (built from the normal by `orthonormal_vector`), all applied to collider 1.
 pub fn foot_contact(physics: &Physics, leg: usize) -> FootContact {
-    let foot = physics.feet[leg];
+    collider_contact(physics, physics.robot.feet[leg])
+}
+
+/// [`foot_contact`] of any foot collider (another robot's in the world, say).
+pub fn collider_contact(physics: &Physics, foot: ColliderHandle) -> FootContact {
     let inv_dt = 1.0 / physics.params.dt as f64;
     let mut force = Vector3::zeros();
     let mut best: Option<(f64, Touchable, Vector3<f64>, f64)> = None;
@@ -137,7 +141,7 @@ pub struct Wrench {
 /// in its link's axes. Quasi-static: the carried links' inertia is not in it (at rest,
 /// the wrench the sensor passes to the limb; moving, short of it by their `m·a`).
 pub fn force_torque(physics: &Physics, k: usize) -> Wrench {
-    let mount = &physics.ft[k];
+    let mount = &physics.robot.ft[k];
     let inv_dt = 1.0 / physics.params.dt as f64;
     let pose = physics.pose_of(mount.body);
     let origin = pose * mount.origin;
@@ -194,5 +198,5 @@ pub struct Readings {
 /// The readings after the last step, the IMU as `imu` reads it.
 pub fn readings(physics: &Physics, imu: nalgebra::UnitQuaternion<f64>) -> Readings {
     let w = physics.body_pose().rotation.inverse() * physics.body_velocity().1;
-    Readings { imu, angular_velocity: w.into(), force_torque: (0..physics.ft.len()).map(|k| force_torque(physics, k)).collect() }
+    Readings { imu, angular_velocity: w.into(), force_torque: (0..physics.robot.ft.len()).map(|k| force_torque(physics, k)).collect() }
 }

@@ -89,7 +89,7 @@ fn a_generated_hexapod_with_one_multibody_per_leg_braces_as_the_compliance_model
     loaded.scenario.physics.articulation = worlds::Articulation::Limbs;
     let setup = Setup::plan(loaded).unwrap();
     let run = Run::new(&setup, Default::default()).unwrap();
-    assert_eq!(run.physics().mounts.len(), 6);
+    assert_eq!(run.physics().robot.mounts.len(), 6);
     let mut coordinates = run.physics().coordinates();
     coordinates.sort();
     assert_eq!(coordinates, vec![6, 10, 10, 10, 10, 10, 10]);
@@ -131,8 +131,8 @@ fn a_generated_hexapod_whose_tarsus_mimics_its_tibia_braces_as_the_compliance_mo
     }
     let p = run.physics();
     let angle = |name: &str| {
-        let k = p.link_names.iter().position(|n| n == name).unwrap();
-        let (_, _, _, link) = p.multibody_joints.iter().find(|(_, _, _, l)| l.rigid_body_handle() == p.links[k]).unwrap();
+        let k = p.robot.link_names.iter().position(|n| n == name).unwrap();
+        let (_, _, _, link) = p.multibody_joints.iter().find(|(_, _, _, l)| l.rigid_body_handle() == p.robot.links[k]).unwrap();
         link.joint().coords()[3] as f64
     };
     for leg in ["LF", "RM"] {
@@ -172,7 +172,7 @@ fn a_force_torque_sensor_at_an_ankle_reads_what_its_servo_holds() {
     let leg = setup.robot.legs.iter().position(|l| l.name == "LM").unwrap();
     let foot = run.feet()[leg].0.force();
     let m = setup.robot.urdf.links.iter().find(|l| l.name == "LM_tarsus").unwrap().inertial.mass.value;
-    let pose = run.physics().pose_of(run.physics().ft[0].body);
+    let pose = run.physics().pose_of(run.physics().robot.ft[0].body);
     let expected = pose.rotation.inverse() * (foot + nalgebra::Vector3::new(0.0, 0.0, -9.81 * m));
     assert!((nalgebra::Vector3::from(w.force) - expected).norm() < 1e-6 * expected.norm().max(1.0), "{:?} vs {expected}", w.force);
     // The IMU reads the body's orientation through the same interface (its last sample,

@@ -122,9 +122,9 @@ fn braced_in(articulation: Articulation) -> (Vec<nalgebra::Vector3<f64>>, f64, f
     let forces = run.feet().iter().map(|(c, _)| c.force()).collect();
     let worst = run.physics().mount_errors().into_iter().fold((0.0f64, 0.0f64), |w, e| (w.0.max(e.0), w.1.max(e.1)));
     if articulation == Articulation::Limbs {
-        assert_eq!(run.physics().mounts.len(), setup.robot.legs.len(), "one mount per leg");
+        assert_eq!(run.physics().robot.mounts.len(), setup.robot.legs.len(), "one mount per leg");
     } else {
-        assert!(run.physics().mounts.is_empty());
+        assert!(run.physics().robot.mounts.is_empty());
     }
     (forces, z, z - z1, worst)
 }

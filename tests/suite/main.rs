@@ -24,6 +24,7 @@ mod posture_plan;
 mod rerun_recording;
 mod scaler;
 mod sdk_pty;
+mod shared_world;
 mod single_leg;
 mod strategies;
 mod payload;

@@ -173,7 +173,7 @@ impl Recorder {
         let rec = sink.open(&format!("chimney-{}-{}", sc.name, sc.seed), &format!("{} (seed {})", sc.name, sc.seed), &properties).map_err(err)?;
         let every = ((1.0 / rate) / sc.physics.dt).round().max(1.0) as u64;
         let s_mu = crate::stance::force_settings(sc.stance.force_plan.as_ref(), sc.physics.gravity).s_mu.max(1.0);
-        let links = run.physics.link_names.clone();
+        let links = run.physics.robot.link_names.clone();
         let series = Series { legs: robot.legs.len(), joints: robot.joints.len() };
         let mut scalars: Vec<(String, usize, Vec<f64>)> = robot.legs.iter().map(|l| (format!("/plots/normal/{}", l.name), 2, Vec::new())).collect();
         scalars.extend(robot.legs.iter().map(|l| (format!("/plots/friction/{}", l.name), 3, Vec::new())));
@@ -202,7 +202,7 @@ impl Recorder {
             return;
         }
         self.columns.times.push(t);
-        for (k, h) in run.physics.links.iter().enumerate() {
+        for (k, h) in run.physics.robot.links.iter().enumerate() {
             let pose = run.physics.pose_of(*h);
             let (tr, q) = &mut self.columns.transforms[k];
             tr.push(v3(&pose.translation.vector));

@@ -94,7 +94,7 @@ fn log_world(rec: &RecordingStream, run: &View<'_>) -> RecordingStreamResult<()>
 fn log_robot(rec: &RecordingStream, run: &View<'_>) -> RecordingStreamResult<()> {
     let robot = &run.setup.robot;
     let legs = link_legs(robot);
-    for name in &run.physics.link_names {
+    for name in &run.physics.robot.link_names {
         let Some(link) = robot.urdf.links.iter().find(|l| &l.name == name) else { continue };
         let color = legs.get(name).copied().flatten().map_or(layout::BODY, leg_color);
         for (k, vis) in link.visual.iter().enumerate() {
