@@ -421,7 +421,7 @@ impl LegKinematics {
 
     /// [`Self::inverse_contact`], a squared gripper's reach started from `warm` (the
     /// last solution, for a controller that tracks a target) when it is near: the same
-    /// solution, to 1e-9, sooner.
+    /// solution (within 1e-8 rad in robots/tests/square_reach.rs), sooner.
     pub fn inverse_contact_from(&self, contact: &Point3<f64>, toward_contact: &Vector3<f64>, warm: Option<&[f64]>) -> Result<Vec<f64>, RobotError> {
         let toward = toward_contact.normalize();
         let center = contact - toward * self.foot_radius;

@@ -14,8 +14,11 @@ const LEVER: f64 = 0.1;
 const WARM_MISS: f64 = 5e-3;
 const WARM_TURN: f64 = 5e-2;
 
-/// The squared reach's largest step, rad.
+/// The squared reach's longest slide along its family of solutions a step, rad.
 const MAX_SLIDE: f64 = 0.1;
+
+/// How near a joint limit the squared reach counts a joint as at it, rad.
+const LIMIT_TOL: f64 = 1e-12;
 
 /// The squared reach's damping of singular directions, m (a direction of the limb that
 /// moves its residual less than this per radian is not stepped along at full length).
@@ -101,19 +104,24 @@ impl LegKinematics {
 
     /// The squared reach of a limb with more joints than its five conditions (a foot
     /// centre and an axis): of the joint angles that meet them, the one nearest the
-    /// limb's reference posture (least `‖q − q_ref‖²`, inside the limits). The
-    /// conditions leave such a limb a family of solutions (SCALER's six-joint gripper
-    /// limbs one), and Gauss-Newton from wherever it starts lands on any of them: this
-    /// names one, a function of the target alone, so that a controller may start each
-    /// bus cycle from its last solution (`warm`, issue #19: the position inverse and a
-    /// Gauss-Newton from it were 13 % of SCALER's climbing step) and get the planner's.
+    /// limb's reference posture (least `‖q − q_ref‖²` inside the limits, on the family
+    /// of solutions the start lies on). The conditions leave such a limb a family of
+    /// solutions (SCALER's six-joint gripper limbs one), and Gauss-Newton from wherever
+    /// it starts lands on any of them: this names one, so that a controller may start
+    /// each bus cycle from its last solution (`warm`) and get the planner's (issue #19:
+    /// the position inverse and a Gauss-Newton from it every cycle were most of the
+    /// climb controller's work).
     ///
     /// Projected Newton on the Lagrangian: each step `Δq = −J⁺ r + (I − J⁺J)(q_ref − q)`
-    /// ([`Self::reach_oriented`]'s residual and Jacobian; the slide along the solutions
-    /// at most [`MAX_SLIDE`]), joints at a limit the step would pass held there. From a
-    /// warm start within 5 mm and 0.05 rad of the target, else from Gauss-Newton's reach
-    /// from the position inverse ([`Self::inverse`], [`Self::reach_oriented`]), until a
-    /// step is under 1e-9 rad. An error if it ends more than 0.1 mm or 0.01 rad off.
+    /// ([`Self::reach_oriented`]'s residual and Jacobian; the slide along the family at
+    /// most [`MAX_SLIDE`], shortened when a step would leave the conditions; a step cut
+    /// at the first joint limit it reaches, a joint at a limit that the step would pass
+    /// held there), until a step is under 1e-9 rad. From a warm start within 5 mm and
+    /// 0.05 rad of the target, else from Gauss-Newton's reach from the position inverse
+    /// ([`Self::inverse`], [`Self::reach_oriented`]). If it stops short (100 steps, or
+    /// no step left that keeps to the conditions) more than 1e-8 m or 1e-7 rad off, the
+    /// answer is Gauss-Newton's reach from where it stopped (a solution, not the
+    /// nearest); an error if that ends more than 0.1 mm or 0.01 rad off.
     pub fn reach_square(&self, center: &Point3<f64>, axis: &Vector3<f64>, along: &Vector3<f64>, warm: Option<&[f64]>) -> Result<Vec<f64>, RobotError> {
         let (along, axis) = (along.normalize(), axis.normalize());
         let n = self.limits.len();
@@ -130,39 +138,51 @@ impl LegKinematics {
         };
         let (mut q, mut r, mut jac) = start;
         let mut slide = MAX_SLIDE;
+        let mut converged = false;
         for _ in 0..100 {
-            let Some(step) = self.square_step(&q, &r, &jac, slide) else { break };
-            if step.norm() < 1e-9 {
+            let Some((step, whole, pull)) = self.square_step(&q, &r, &jac, slide) else { break };
+            if whole < 1e-9 {
+                // The correction and the slide (orthogonal) both under it.
+                converged = true;
                 break;
             }
+            let moved = step.norm();
             let mut next: Vec<f64> = q.iter().zip(step.iter()).map(|(v, s)| v + s).collect();
             self.clamp(&mut next);
-            let moved = next.iter().zip(&q).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
             // A step that leaves the conditions farther than a tenth of its second order
-            // is refused, and the next one shortened.
+            // is refused, and the slide shortened below the pull it had.
             match residual(&next).filter(|(rn, _)| rn.norm() <= r.norm().max(0.1 * moved * moved)) {
                 Some((rn, jn)) => {
                     (q, r, jac) = (next, rn, jn);
                     slide = (slide * 2.0).min(MAX_SLIDE);
                 }
-                None if slide > 1e-9 => slide /= 4.0,
-                None => break,
+                None => {
+                    slide = slide.min(pull) / 4.0;
+                    if slide < 1e-12 {
+                        break;
+                    }
+                }
             }
         }
         let (miss, turn) = (r.rows(0, 3).norm(), r.rows(3, 3).norm() / LEVER);
+        if !converged && (miss > 1e-8 || turn > 1e-7) {
+            return self.reach_oriented(center, &axis, &along, &q);
+        }
         if miss > 1e-4 || turn > 1e-2 {
             return self.reach_oriented(center, &axis, &along, &q);
         }
         Ok(q)
     }
 
-    /// One step of [`Self::reach_square`] at `q`, its slide at most `max_slide`: `None`
-    /// if the Jacobian is degenerate.
-    fn square_step(&self, q: &[f64], r: &DVector<f64>, jac: &DMatrix<f64>, max_slide: f64) -> Option<DVector<f64>> {
+    /// One step of [`Self::reach_square`] at `q`, its slide at most `max_slide`, cut at
+    /// the first joint limit it reaches; with the slide's full length (the reference's
+    /// pull along the family) and its length before the cut. `None` if the Jacobian is
+    /// degenerate.
+    fn square_step(&self, q: &[f64], r: &DVector<f64>, jac: &DMatrix<f64>, max_slide: f64) -> Option<(DVector<f64>, f64, f64)> {
         let n = q.len();
         let toward = DVector::from_iterator(n, q.iter().zip(&self.reference).map(|(v, r)| r - v));
         let mut held = vec![false; n];
-        let mut step = DVector::zeros(n);
+        let (mut step, mut pull) = (DVector::zeros(n), 0.0);
         for _ in 0..=n {
             let mut j = jac.clone();
             for (k, h) in held.iter().enumerate() {
@@ -177,14 +197,13 @@ impl LegKinematics {
                     null.column_mut(k).fill(0.0);
                 }
             }
-            step = &null * &toward - &pinv * r;
-            if step.norm() > max_slide {
-                step *= max_slide / step.norm();
-            }
+            let slide = &null * &toward;
+            pull = slide.norm();
+            step = slide * (max_slide / pull).min(1.0) - &pinv * r;
             let mut more = false;
             for k in 0..n {
                 let [lo, hi] = self.limits[k];
-                if !held[k] && ((q[k] <= lo && step[k] < 0.0) || (q[k] >= hi && step[k] > 0.0)) {
+                if !held[k] && ((q[k] <= lo + LIMIT_TOL && step[k] < 0.0) || (q[k] >= hi - LIMIT_TOL && step[k] > 0.0)) {
                     held[k] = true;
                     more = true;
                 }
@@ -193,7 +212,30 @@ impl LegKinematics {
                 break;
             }
         }
-        Some(step)
+        // Cut at the first limit the step reaches: that joint lands on it, and is held
+        // the next step if the pull is still past it.
+        let mut cut = 1.0f64;
+        for k in 0..n {
+            let [lo, hi] = self.limits[k];
+            if step[k] > 0.0 && q[k] + step[k] > hi {
+                cut = cut.min((hi - q[k]).max(0.0) / step[k]);
+            } else if step[k] < 0.0 && q[k] + step[k] < lo {
+                cut = cut.min((lo - q[k]).min(0.0) / step[k]);
+            }
+        }
+        let whole = step.norm();
+        let mut step = step * cut;
+        // The joint that cut it lands on its limit exactly.
+        for k in 0..n {
+            let [lo, hi] = self.limits[k];
+            let to = q[k] + step[k];
+            if (to - hi).abs() < LIMIT_TOL {
+                step[k] = hi - q[k];
+            } else if (to - lo).abs() < LIMIT_TOL {
+                step[k] = lo - q[k];
+            }
+        }
+        Some((step, whole, pull))
     }
 }
 

@@ -5,7 +5,8 @@
 //! and on a serial six-joint limb generated here, at random targets the limb reaches:
 //! the conditions met, the solution stationary in distance to the reference along the
 //! family (or held at a limit), no farther from it than Gauss-Newton from the position
-//! inverse lands, and a warm start 1 mm and 0.01 rad away giving the cold solution.
+//! inverse lands, and a warm start (the solution of a target 1 mm and 0.01 rad away, or
+//! the posture the target was made from) giving the cold solution.
 
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use robots::{LegKinematics, RobotModel};
@@ -48,10 +49,8 @@ fn check(name: &str, leg: &LegKinematics, targets: usize, seed: u64) {
         if !center.coords.iter().all(|v| v.is_finite()) {
             continue;
         }
-        let Ok(cold) = leg.reach_square(&center, &axis, &along, None) else {
-            assert!(done > 0, "{name}: the reference's own target not reached");
-            continue;
-        };
+        // A target of a posture inside the limits: it has a solution, the reach must find one.
+        let cold = leg.reach_square(&center, &axis, &along, None).unwrap_or_else(|e| panic!("{name}: {q_s:?}'s own target: {e}"));
         if done == 0 {
             assert!(distance(&cold, &leg.reference) < 1e-6, "{name}: the reference's own target reached at {cold:?}");
         }
@@ -78,8 +77,12 @@ fn check(name: &str, leg: &LegKinematics, targets: usize, seed: u64) {
         // A warm start from a target 1 mm and 0.01 rad away gets the same solution.
         let turned = UnitQuaternion::from_scaled_axis(Vector3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5).normalize() * 0.01);
         let (c2, a2) = (center + Vector3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5).normalize() * 1e-3, turned * along);
-        let (Ok(cold2), Ok(warm2)) = (leg.reach_square(&c2, &axis, &a2, None), leg.reach_square(&c2, &axis, &a2, Some(&cold))) else { continue };
-        worst_warm = worst_warm.max(distance(&cold2, &warm2));
+        let Ok(cold2) = leg.reach_square(&c2, &axis, &a2, None) else { continue };
+        let warm2 = leg.reach_square(&c2, &axis, &a2, Some(&cold)).unwrap_or_else(|e| panic!("{name}: the warm start fails where the cold one does not: {e}"));
+        // And started from the posture the target was made from (a solution of it, on
+        // its family): the same nearest one.
+        let from_own = leg.reach_square(&center, &axis, &along, Some(&q_s)).unwrap();
+        worst_warm = worst_warm.max(distance(&cold2, &warm2)).max(distance(&cold, &from_own));
         done += 1;
     }
     println!("{name}: {targets} targets ({tries} tried): slope along the family at most {worst_slope:.1e}, warm vs cold {worst_warm:.1e} rad, up to {gained:.3} rad nearer the reference than Gauss-Newton");

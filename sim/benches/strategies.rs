@@ -2,7 +2,8 @@
 //! dissertation chapter 7, reported as chapter 8 reports its methods): problems of the
 //! step climb's family kept out of the shipped dataset (another seed), each solved
 //! exactly, from the K nearest strategies (one convex program each, plus the relaxation
-//! for the bound) and by ReDUCE (the forest's cluster's reduced program). Prints the
+//! for the bound) and by ReDUCE (the reduced programs of the clusters the forest votes
+//! for most: two, the default; one, the dissertation's; one at a wider radius). Prints the
 //! share solved, the share within 1 % of the optimum and the times, side by side.
 //! Targets: <= 10 ms a plan, >= 95 % within 1 %.
 //!
@@ -80,12 +81,14 @@ fn main() {
     let t = Instant::now();
     let model = Reduce::fit(&data, &ReduceSettings::default()).unwrap();
     let fit_time = t.elapsed().as_secs_f64();
-    // A wider DBSCAN radius: larger clusters, more regions left open.
-    let wide_settings = ReduceSettings { radius: ReduceSettings::default().radius + 1, ..ReduceSettings::default() };
+    // The forest's one cluster (the dissertation's ReDUCE), and with a wider DBSCAN
+    // radius: larger clusters, more regions left open.
+    let one = Reduce::fit(&data, &ReduceSettings { clusters: 1, ..ReduceSettings::default() }).unwrap();
+    let wide_settings = ReduceSettings { radius: ReduceSettings::default().radius + 1, clusters: 1, ..ReduceSettings::default() };
     let wide = Reduce::fit(&data, &wide_settings).unwrap();
     let seed = data.header.seed + 1000; // problems the dataset has not seen
     let (mut exact_t, mut exact_solved, mut exact_nodes) = (Vec::new(), 0, 0);
-    let (mut knn_col, mut reduce_col, mut wide_col) = (Column::default(), Column::default(), Column::default());
+    let (mut knn_col, mut reduce_col, mut one_col, mut wide_col) = (Column::default(), Column::default(), Column::default(), Column::default());
     let mut binaries = Vec::new();
     for i in 0..n {
         let theta = family.theta(seed, i);
@@ -100,6 +103,9 @@ fn main() {
         let t = Instant::now();
         let reduced = reduce::plan(&problem, &settings, &model, &theta, false);
         let tr = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let reduced_one = reduce::plan(&problem, &settings, &one, &theta, false);
+        let to = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let reduced_wide = reduce::plan(&problem, &settings, &wide, &theta, false);
         let tw = t.elapsed().as_secs_f64();
@@ -117,6 +123,7 @@ fn main() {
         println!("problem {i}: exact {optimum:.6} ({} nodes, {te:.3} s)", exact.solution.nodes);
         println!("  KNN {}", knn_col.add(learned, tk, optimum));
         println!("  ReDUCE {}", reduce_col.add(reduced, tr, optimum));
+        println!("  ReDUCE, one cluster {}", one_col.add(reduced_one, to, optimum));
         println!("  ReDUCE, radius {} {}", wide_settings.radius, wide_col.add(reduced_wide, tw, optimum));
     }
     let distinct = {
@@ -130,7 +137,8 @@ fn main() {
     println!("  ReDUCE model: {} clusters ({:?} members), open region choices {:?} (the whole programs have {}-{} binaries), fitted in {:.3} s", model.clusters.len(), model.clusters.iter().map(|c| c.members.len()).collect::<Vec<_>>(), open, binaries.iter().min().unwrap_or(&0), binaries.iter().max().unwrap_or(&0), fit_time);
     println!("  exact branch-and-bound: {exact_solved}/{n} solved, {:.1} nodes a plan, mean {:.3} s, median {:.3} s", exact_nodes as f64 / exact_solved.max(1) as f64, mean(&exact_t), median(&exact_t));
     knn_col.report("KNN, K = 10", exact_solved, mean(&exact_t));
-    reduce_col.report(&format!("ReDUCE (random forest to a cluster, its reduced program), radius {}", ReduceSettings::default().radius), exact_solved, mean(&exact_t));
+    reduce_col.report(&format!("ReDUCE (the forest's {} most voted clusters, each its reduced program, the best kept), radius {}", ReduceSettings::default().clusters, ReduceSettings::default().radius), exact_solved, mean(&exact_t));
+    one_col.report("ReDUCE, the forest's one cluster", exact_solved, mean(&exact_t));
     println!("  ReDUCE model, radius {}: {} clusters, open region choices up to {}", wide_settings.radius, wide.clusters.len(), wide.clusters.iter().map(|c| c.open_choices()).max().unwrap_or(0));
-    wide_col.report(&format!("ReDUCE, radius {}", wide_settings.radius), exact_solved, mean(&exact_t));
+    wide_col.report(&format!("ReDUCE, radius {}, one cluster", wide_settings.radius), exact_solved, mean(&exact_t));
 }

@@ -268,15 +268,30 @@ impl Physics {
     /// `RobotModel::joints`), set once from its state at `q`: no bus, no controller,
     /// no update of a saturated law or of backlash as it moves. A robot that stands
     /// where it is put, for measuring what robots sharing a world cost (issue #19's
-    /// growth curve). Its index in [`Physics::others`].
+    /// growth curve). It is floating and articulated as `[physics] articulation` says.
+    /// Its index in [`Physics::others`]; a robot that cannot be built leaves nothing.
     pub fn add_robot(&mut self, robot: &RobotModel, body_pose: &Isometry3<f64>, q: &[f64], goals: &[f64]) -> Result<usize, SimError> {
         let n = robot.joints.len();
         if q.len() != n || goals.len() != n {
-            return Err(SimError::Urdf { path: robot.urdf_path.clone(), message: format!("add_robot: {} positions and {} goals for {n} joints", q.len(), goals.len()) });
+            return Err(SimError::Stance { path: robot.urdf_path.clone(), field: "add_robot".into(), message: format!("{} positions and {} goals for {n} joints", q.len(), goals.len()) });
         }
-        let mut sets = Sets { bodies: &mut self.bodies, colliders: &mut self.colliders, multibody_joints: &mut self.multibody_joints, impulse_joints: &mut self.impulse_joints };
-        let (other, springs) = RobotBodies::build(robot, self.articulation, body_pose, BuildOptions::default(), &mut sets)?;
-        other.start(robot, &springs, q, &mut self.bodies, &mut self.multibody_joints, &mut self.impulse_joints)?;
+        let before: std::collections::HashSet<RigidBodyHandle> = self.bodies.iter().map(|(h, _)| h).collect();
+        let built = {
+            let mut sets = Sets { bodies: &mut self.bodies, colliders: &mut self.colliders, multibody_joints: &mut self.multibody_joints, impulse_joints: &mut self.impulse_joints };
+            RobotBodies::build(robot, self.articulation, body_pose, BuildOptions::default(), &mut sets)
+        };
+        let started = built.and_then(|(other, springs)| other.start(robot, &springs, q, &mut self.bodies, &mut self.multibody_joints, &mut self.impulse_joints).map(|_| other));
+        let other = match started {
+            Ok(other) => other,
+            Err(e) => {
+                // Nothing of a robot that could not be built stays in the world.
+                let added: Vec<RigidBodyHandle> = self.bodies.iter().map(|(h, _)| h).filter(|h| !before.contains(h)).collect();
+                for h in added {
+                    self.bodies.remove(h, &mut self.islands, &mut self.colliders, &mut self.impulse_joints, &mut self.multibody_joints, &mut self.soft_bodies, true);
+                }
+                return Err(e);
+            }
+        };
         let servos: Vec<Servo> = robot.joints.iter().zip(goals).zip(q).map(|((j, g), p)| Servo { position: *p, ..Servo::new(j.law, *g) }).collect();
         let lag = self.spring_lag();
         command(&other.joints, &servos, &mut self.multibody_joints, lag);

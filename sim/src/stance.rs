@@ -126,7 +126,9 @@ pub fn plan_stance(robot: &RobotModel, world: &World, scenario: &Scenario, gripp
         if let Some(g) = robot.grippers.iter().find(|g| robot.legs[g.leg].name == leg.name).filter(|_| on_hold.is_some()) {
             let radius = leg.kinematics.foot_radius;
             let along = inv.rotation * -normal;
-            let square = |c: Point3<f64>, q: &[f64]| leg.kinematics.reach_oriented(&(inv * (c + normal * radius)), &g.approach, &along, q).map_err(|e| err(field.clone(), format!("placing the gripper square to its surface: {e}")));
+            // The squared reach the planners and the controller take (the solution nearest
+            // the limb's reference), from the foot's.
+            let square = |c: Point3<f64>, q: &[f64]| leg.kinematics.reach_square(&(inv * (c + normal * radius)), &g.approach, &along, Some(q)).map_err(|e| err(field.clone(), format!("placing the gripper square to its surface: {e}")));
             touch = square(contact, &touch)?;
             push = square(contact - normal * st.push, &touch)?;
         }

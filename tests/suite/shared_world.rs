@@ -64,6 +64,7 @@ fn a_second_robot_in_the_world_is_braced_as_the_first_and_leaves_it_alone() {
     let theirs: Vec<Vector3<f64>> = other.feet.iter().map(|f| collider_contact(physics, *f).force()).collect();
     let ours: Vec<Vector3<f64>> = (0..setup.robot.legs.len()).map(|l| foot_contact(physics, l).force()).collect();
     let lift: f64 = theirs.iter().map(|f| f.z).sum();
+    assert!(ours.iter().chain(&theirs).all(|f| f.norm() > 1.0), "a foot without force: ours {ours:?}, theirs {theirs:?}");
     let worst = theirs.iter().zip(&ours).map(|(a, b)| (a - b).norm() / b.norm()).fold(0.0, f64::max);
     println!("second robot: settled {:.4} mm, then {:.4} mm in the last {} steps, its feet carry {lift:.2} N of its {weight:.2} N weight, each foot within {:.3} % of the first robot's", moved * 1e3, creep * 1e3, STEPS / 2, worst * 100.0);
     // The first robot, as it was alone.
@@ -71,6 +72,7 @@ fn a_second_robot_in_the_world_is_braced_as_the_first_and_leaves_it_alone() {
     let force = (0..setup.robot.legs.len())
         .map(|l| {
             let (a, b) = (foot_contact(physics, l).force(), foot_contact(alone.physics(), l).force());
+            assert!(b.norm() > 1.0, "foot {l} carries nothing alone");
             (a - b).norm() / b.norm()
         })
         .fold(0.0, f64::max);

@@ -63,8 +63,9 @@ fn nearest_strategies_plan_problems_kept_out_of_the_dataset() {
 }
 
 /// ReDUCE (section 7.2.2.1), each problem kept out in turn: the forest fitted on the
-/// others points it to a cluster, whose reduced program (fewer open region choices than
-/// the whole program's binaries) is proven within the cluster. Never below the proven
+/// others ranks the clusters for it, and the reduced programs of the two most voted
+/// (fewer open region choices than the whole program's binaries) are proven within
+/// their clusters, the better kept. Never below the proven
 /// optimum, its gap stated against the whole relaxation, every plan through the
 /// constraint check, and within 1 % of the optimum on most.
 #[test]
@@ -100,9 +101,10 @@ fn reduce_plans_problems_kept_out_of_the_dataset_from_their_cluster() {
         }
     }
     println!("{within} of {tried} within 1 % of the optimum, {none} without a plan in their cluster");
-    // (Measured: 11 of 12 within 1 %, the miss +61 % (its cluster's regions do not hold
-    // the optimal strategy), every cluster with a plan; asserted at 9 of 12 and at most
-    // 2 without.)
+    // (Measured: 12 of 12 within 1 % from the two clusters most voted for; 11 of 12 from
+    // smartcore's forest's one cluster, the miss +61 %, its regions not holding the
+    // optimal strategy; every cluster with a plan. Asserted at 9 of 12 and at most 2
+    // without.)
     assert!(within * 12 >= tried * 9, "only {within} of {tried} within 1 %");
     assert!(none <= 2, "{none} of {tried} clusters without a plan");
 }

@@ -41,8 +41,9 @@ pub struct ClimbController {
     /// Admittance on the grasping grippers' wrist sensors (eq 3.1).
     pub admittance: super::admittance::Admittance,
     /// Per leg: its last inverse kinematics' joint angles, where a squared gripper's
-    /// reach starts the next cycle (`LegKinematics::reach_in_from`: the same solution).
-    warm: Vec<Option<Vec<f64>>>,
+    /// reach starts the next cycle (`LegKinematics::reach_in_from`: the same solution),
+    /// one for its foothold (joint space) and one for its commanded target.
+    warm: Vec<[Option<Vec<f64>>; 2]>,
 }
 
 impl ClimbController {
@@ -64,7 +65,7 @@ impl ClimbController {
             unreachable: vec![0; n],
             halted_at: None,
             admittance: super::admittance::Admittance::new(robot, gait.admittance, gait.admittance_limit),
-            warm: vec![None; n],
+            warm: vec![[None, None]; n],
         }
     }
 
@@ -151,17 +152,18 @@ impl ClimbController {
             // point alone would leave the wrist free to settle elsewhere, off the plan's
             // torques.)
             let moving = phase.moves(li);
-            // The leg's inverse kinematics, from its last solution; the newest kept.
-            let solved = std::cell::RefCell::new(None);
-            let reach = |frame: &Isometry3<f64>, at: &nalgebra::Point3<f64>| -> Option<Vec<f64>> {
-                let q = leg.kinematics.reach_in_from(frame, at, &phase.toward[li], self.warm[li].as_deref()).ok()?;
-                *solved.borrow_mut() = Some(q.clone());
+            // The leg's inverse kinematics (`slot` 0 for its foothold, 1 for its target),
+            // from its last solution there; the new ones kept.
+            let solved = std::cell::RefCell::new([None, None]);
+            let reach = |slot: usize, frame: &Isometry3<f64>, at: &nalgebra::Point3<f64>| -> Option<Vec<f64>> {
+                let q = leg.kinematics.reach_in_from(frame, at, &phase.toward[li], self.warm[li][slot].as_deref()).ok()?;
+                solved.borrow_mut()[slot] = Some(q.clone());
                 Some(q)
             };
             let joint_space = leg.kinematics.square.is_some() && !(moving && phase.airborne) && (!phase.open[li] || (moving && phase.kind == super::gait::PhaseKind::Release));
             let loaded = |f_world: Vector3<f64>| -> Option<Vec<f64>> {
                 let contact = phase.footholds[li] + self.offsets[li] + self.admittance.offsets[li];
-                let q = reach(&body, &contact)?;
+                let q = reach(0, &body, &contact)?;
                 let toward = body.rotation.inverse() * phase.toward[li];
                 let tau = leg.kinematics.contact_jacobian(&q, &toward).transpose() * (body.rotation.inverse() * f_world) + leg.kinematics.gravity_torque(&q, &g_body);
                 Some(q.iter().enumerate().zip(phase.preload_at(li, s)).map(|((j, v), p)| v - tau[j] / self.robot.joints[leg.joints[j]].law.stiffness - p).collect())
@@ -177,7 +179,7 @@ impl ClimbController {
                     Some(est) if airborne => Isometry3::from_parts(est.translation, imu.unwrap_or(est.rotation)),
                     _ => body,
                 };
-                let mut q = reach(&frame, &targets[li])?;
+                let mut q = reach(1, &frame, &targets[li])?;
                 if airborne {
                     // Hold the leg's own weight: k (goal − q) = −τ_g (and its flexures' sag),
                     // preloaded half the play the way each servo holds it.
@@ -197,8 +199,10 @@ impl ClimbController {
                 (true, Some(placed)) => goals(true).map(|light| light.iter().zip(&placed).map(|(a, b)| a + (b - a) * s).collect()),
                 (_, q) => q,
             };
-            if let Some(q) = solved.into_inner() {
-                self.warm[li] = Some(q);
+            for (slot, q) in solved.into_inner().into_iter().enumerate() {
+                if q.is_some() {
+                    self.warm[li][slot] = q;
+                }
             }
             let Some(q) = q else {
                 self.unreachable[li] += 1;

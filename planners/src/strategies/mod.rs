@@ -14,6 +14,7 @@
 //! problem a line, written as they finish (a generation that stops resumes where it
 //! was). `chimney posture-data` makes one.
 
+pub mod forest;
 pub mod reduce;
 
 use crate::posture::{PosturePlan, PostureProblem, PostureSettings, Strategy};

@@ -9,8 +9,11 @@
 //! regions), proven within the cluster by the same branch-and-bound, its gap stated
 //! against the whole program's relaxation bound.
 //!
-//! Weighed: smartcore (DBSCAN and a seeded random forest in one crate, pure Rust) against
-//! linfa (DBSCAN in linfa-clustering, but no random forest in its released crates).
+//! The forest ranks the clusters by its votes ([`super::forest`]): the plan tries the
+//! `clusters` most voted for, each a reduced program, and keeps the best.
+//!
+//! Weighed: smartcore (DBSCAN and CART trees in one crate, pure Rust) against linfa
+//! (DBSCAN in linfa-clustering, but no random forest in its released crates).
 
 use super::{Dataset, LearnedPlan};
 use crate::mip::{self, BranchSettings};
@@ -18,7 +21,7 @@ use crate::posture::{PostureProblem, PostureSettings};
 use crate::PlannerError;
 use smartcore::algorithm::neighbour::KNNAlgorithmName;
 use smartcore::cluster::dbscan::{DBSCANParameters, DBSCAN};
-use smartcore::ensemble::random_forest_classifier::{RandomForestClassifier, RandomForestClassifierParameters};
+use super::forest::Forest;
 use smartcore::linalg::basic::matrix::DenseMatrix;
 use smartcore::metrics::distance::Distances;
 
@@ -38,11 +41,14 @@ pub struct ReduceSettings {
     pub trees: u16,
     /// Seed of the forest's bootstrap samples and split candidates.
     pub seed: u64,
+    /// Clusters a plan tries, the forest's most voted for first (each a reduced
+    /// program); the best plan is kept.
+    pub clusters: usize,
 }
 
 impl Default for ReduceSettings {
     fn default() -> Self {
-        ReduceSettings { radius: 1, min_samples: 3, trees: 150, seed: 0 }
+        ReduceSettings { radius: 1, min_samples: 3, trees: 150, seed: 0, clusters: 2 }
     }
 }
 
@@ -64,14 +70,14 @@ impl Cluster {
     }
 }
 
-type Forest = RandomForestClassifier<f64, u32, DenseMatrix<f64>, Vec<u32>>;
-
 /// The fitted model: the clusters and the classifier θ → cluster.
 pub struct Reduce {
     pub clusters: Vec<Cluster>,
     /// `None` when there is one cluster.
     forest: Option<Forest>,
     theta_len: usize,
+    /// Clusters a plan tries ([`ReduceSettings::clusters`]).
+    tries: usize,
 }
 
 fn failed(what: &str, e: impl std::fmt::Display) -> PlannerError {
@@ -160,69 +166,92 @@ impl Reduce {
             .collect();
         let forest = if clusters.len() > 1 {
             let thetas: Vec<Vec<f64>> = solved.iter().map(|x| x.theta.clone()).collect();
-            let x = DenseMatrix::from_2d_vec(&thetas).map_err(|e| failed("θ", e))?;
-            let params = RandomForestClassifierParameters::default().with_n_trees(s.trees.max(1)).with_seed(s.seed);
-            Some(RandomForestClassifier::fit(&x, &class, params).map_err(|e| failed("the random forest", e))?)
+            Some(Forest::fit(&thetas, &class, s.trees.max(1) as usize, s.seed)?)
         } else {
             None
         };
-        Ok(Reduce { clusters, forest, theta_len: data.header.theta.len() })
+        Ok(Reduce { clusters, forest, theta_len: data.header.theta.len(), tries: s.clusters.max(1) })
     }
 
-    /// The cluster the forest points θ to (the forest's majority vote).
+    /// The cluster the forest points θ to (the most votes).
     pub fn classify(&self, theta: &[f64]) -> Result<usize, PlannerError> {
+        Ok(self.ranked(theta)?.first().copied().unwrap_or(0))
+    }
+
+    /// The clusters by the forest's votes for θ, most first (those with no vote left
+    /// out; the one cluster when there is one).
+    pub fn ranked(&self, theta: &[f64]) -> Result<Vec<usize>, PlannerError> {
         if theta.len() != self.theta_len || theta.iter().any(|v| !v.is_finite()) {
             return Err(PlannerError::Strategy(format!("ReDUCE: θ {theta:?}: {} finite values expected", self.theta_len)));
         }
-        let Some(forest) = &self.forest else { return Ok(0) };
-        let x = DenseMatrix::from_2d_vec(&vec![theta.to_vec()]).map_err(|e| failed("θ", e))?;
-        let c = forest.predict(&x).map_err(|e| failed("the random forest", e))?;
-        Ok(c[0] as usize)
+        match &self.forest {
+            None => Ok(vec![0]),
+            Some(f) => f.ranked(theta),
+        }
     }
 }
 
-/// The plan for `problem` (θ = `theta`) from the cluster the forest points it to: the
-/// posture program with only the cluster's region choices, proven within them (the
-/// settings' gap and node budget), its gap to the whole program's relaxation bound;
-/// the exact branch-and-bound if the reduced program has no plan (or the error, if
-/// `fallback` is false).
+/// The plan for `problem` (θ = `theta`) from the clusters the forest votes for most
+/// ([`ReduceSettings::clusters`] of them): for each, the posture program with only the
+/// cluster's region choices, proven within them (the settings' gap and node budget);
+/// the best of them, its gap to the whole program's relaxation bound; the exact
+/// branch-and-bound if no reduced program has a plan (or the error, if `fallback` is
+/// false).
 pub fn plan(problem: &PostureProblem, settings: &PostureSettings, model: &Reduce, theta: &[f64], fallback: bool) -> Result<LearnedPlan, PlannerError> {
-    let c = model.classify(theta)?;
-    let cluster = &model.clusters[c];
+    let ranked = model.ranked(theta)?;
     let feet = problem.start.contacts.len();
-    if cluster.regions.len() != settings.rounds || cluster.regions.iter().any(|r| r.len() != feet) {
+    if let Some(c) = model.clusters.iter().find(|c| c.regions.len() != settings.rounds || c.regions.iter().any(|r| r.len() != feet)) {
         return Err(PlannerError::Strategy(format!(
             "ReDUCE: the model's strategies are {} rounds of {} feet; this problem plans {} rounds of {feet}",
-            cluster.regions.len(),
-            cluster.regions.first().map_or(0, |r| r.len()),
+            c.regions.len(),
+            c.regions.first().map_or(0, |r| r.len()),
             settings.rounds
         )));
     }
     let bound = problem.relaxation(settings).ok().map(|r| r.0);
-    let (mut prog, lay) = problem.build(settings)?;
-    for j in 1..=settings.rounds {
-        for (i, group) in lay.choice[j].iter().enumerate() {
-            let keep = &cluster.regions[j - 1][i];
-            for &(r, h) in group {
-                if let Some(v) = h {
-                    if !keep.contains(&problem.regions[r].name) {
-                        prog.upper[v] = 0.0;
+    let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, node_solver: settings.node_solver, branching: settings.branching, ..BranchSettings::default() };
+    let mut best: Option<(mip::MipSolution, mip::Program, crate::posture::Layout)> = None;
+    let (mut tried, mut feasible, mut last_error) = (0, 0, None);
+    for &c in ranked.iter().take(model.tries) {
+        let cluster = &model.clusters[c];
+        let (mut prog, lay) = problem.build(settings)?;
+        for j in 1..=settings.rounds {
+            for (i, group) in lay.choice[j].iter().enumerate() {
+                let keep = &cluster.regions[j - 1][i];
+                for &(r, h) in group {
+                    if let Some(v) = h {
+                        if !keep.contains(&problem.regions[r].name) {
+                            prog.upper[v] = 0.0;
+                        }
                     }
                 }
             }
         }
+        tried += 1;
+        match mip::solve(&prog, &branch) {
+            Ok(sol) => {
+                feasible += 1;
+                if best.as_ref().is_none_or(|(b, _, _)| sol.objective < b.objective) {
+                    best = Some((sol, prog, lay));
+                }
+            }
+            Err(e @ (PlannerError::ProgramInfeasible | PlannerError::NodeLimit { .. })) => last_error = Some((c, cluster.open_choices(), e)),
+            Err(e) => return Err(PlannerError::PosturePlan(Box::new(e))),
+        }
     }
-    let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, node_solver: settings.node_solver, branching: settings.branching, ..BranchSettings::default() };
-    match mip::solve(&prog, &branch) {
-        Ok(mut sol) => {
+    match best {
+        Some((mut sol, prog, lay)) => {
             if let Some(b) = bound {
                 sol.against_bound(b, settings.gap);
             }
-            Ok(LearnedPlan { plan: problem.plan_of(settings, &prog, &lay, sol), tried: 1, feasible: 1, exact: false })
+            Ok(LearnedPlan { plan: problem.plan_of(settings, &prog, &lay, sol), tried, feasible, exact: false })
         }
-        Err(PlannerError::ProgramInfeasible | PlannerError::NodeLimit { .. }) if fallback => Ok(LearnedPlan { plan: problem.solve(settings)?, tried: 1, feasible: 0, exact: true }),
-        Err(PlannerError::ProgramInfeasible) => Err(PlannerError::Strategy(format!("ReDUCE: cluster {c}'s reduced program ({} open region choices) has no plan here", cluster.open_choices()))),
-        Err(e) => Err(PlannerError::PosturePlan(Box::new(e))),
+        None if fallback => Ok(LearnedPlan { plan: problem.solve(settings)?, tried, feasible: 0, exact: true }),
+        None => Err(match last_error {
+            Some((c, open, PlannerError::ProgramInfeasible)) => PlannerError::Strategy(format!("ReDUCE: cluster {c}'s reduced program ({open} open region choices) has no plan here")),
+            Some((_, _, e)) => PlannerError::PosturePlan(Box::new(e)),
+            None => PlannerError::Strategy("ReDUCE: no cluster to try".into()),
+        }),
     }
 }
 
@@ -248,7 +277,7 @@ mod tests {
         }
         let header = Header { format: FORMAT.into(), robot: "r".into(), scenario: "s".into(), rounds: 2, feet: 2, theta: vec!["x".into(), "y".into()], seed: 0 };
         let data = Dataset { path: "mem.jsonl".into(), header, samples };
-        let model = Reduce::fit(&data, &ReduceSettings { radius: 1, min_samples: 3, trees: 20, seed: 1 }).unwrap();
+        let model = Reduce::fit(&data, &ReduceSettings { radius: 1, min_samples: 3, trees: 20, seed: 1, clusters: 2 }).unwrap();
         assert_eq!(model.clusters.len(), 2, "{:?}", model.clusters);
         let low = &model.clusters[0];
         assert_eq!(low.members, (0..40).step_by(2).collect::<Vec<_>>());
