@@ -182,16 +182,22 @@ fn main() {
         while run.physics().time < s.scenario.settle_time() + CLIMB_INTO {
             run.step();
         }
-        let t0 = Instant::now();
-        for _ in 0..steps / 2 {
-            run.step();
+        // In alternating blocks of 100 steps (the machine's speed drifts over a run).
+        let (mut full_time, mut physics_time) = (0.0, 0.0);
+        for _ in 0..(steps / 200).max(1) {
+            let t0 = Instant::now();
+            for _ in 0..100 {
+                run.step();
+            }
+            full_time += t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            for _ in 0..100 {
+                run.physics_mut().step(1.0);
+            }
+            physics_time += t0.elapsed().as_secs_f64();
         }
-        let full = (steps / 2) as f64 / t0.elapsed().as_secs_f64();
-        let t0 = Instant::now();
-        for _ in 0..steps / 2 {
-            run.physics_mut().step(1.0);
-        }
-        let physics = (steps / 2) as f64 / t0.elapsed().as_secs_f64();
+        let blocks = (steps / 200).max(1) as f64 * 100.0;
+        let (full, physics) = (blocks / full_time, blocks / physics_time);
         println!("  {file:<22} full loop {full:7.0} steps/s, physics only {physics:7.0}: own work {:.1} % of the physics (target < 10 %)", (physics / full - 1.0) * 100.0);
     }
     println!("  speed-up over baseline: {:.2}x", ours.full_steps_per_s / base.full_steps_per_s);
