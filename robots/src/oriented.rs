@@ -165,10 +165,8 @@ impl LegKinematics {
             }
         }
         let (miss, turn) = (r.rows(0, 3).norm(), r.rows(3, 3).norm() / LEVER);
-        if !converged && (miss > 1e-8 || turn > 1e-7) {
-            return self.reach_oriented(center, &axis, &along, &q);
-        }
-        if miss > 1e-4 || turn > 1e-2 {
+        let (most_miss, most_turn) = if converged { (1e-4, 1e-2) } else { (1e-8, 1e-7) };
+        if miss > most_miss || turn > most_turn {
             return self.reach_oriented(center, &axis, &along, &q);
         }
         Ok(q)

@@ -80,14 +80,13 @@ fn measure(setup: &Setup, steps: usize) -> (Measured, Run<'_>) {
 /// The task for the MuJoCo script, from a settled run.
 fn task_json(setup: &Setup, run: &Run, urdf_path: &std::path::Path, steps: usize) -> serde_json::Value {
     let robot = &setup.robot;
-    let mut q = vec![(0.0, 0.0); robot.joints.len()];
-    run.physics().joint_states(&mut q);
+    let q = run.physics().joint_positions();
     let joints: Vec<serde_json::Value> = robot
         .joints
         .iter()
         .zip(run.servos())
         .zip(&q)
-        .map(|((j, s), (qi, _))| {
+        .map(|((j, s), qi)| {
             let (rest, k, b) = s.spring_command(0.0);
             serde_json::json!({ "name": j.name, "q": qi, "rest": rest, "k": k, "b": b, "tau_max": s.law.torque_max })
         })

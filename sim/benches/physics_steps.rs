@@ -148,9 +148,7 @@ fn main() {
                 run.step();
             }
             let goals: Vec<f64> = run.servos().iter().map(|v| v.goal).collect();
-            let mut q = vec![(0.0, 0.0); goals.len()];
-            run.physics().joint_states(&mut q);
-            let q: Vec<f64> = q.iter().map(|(p, _)| *p).collect();
+            let q = run.physics().joint_positions();
             let pose = run.physics().body_pose();
             for k in 1..robots {
                 let at = nalgebra::Translation3::new(1.0 * k as f64, 0.0, 0.0) * pose;

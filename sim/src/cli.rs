@@ -575,9 +575,9 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
     }
     if let Some(u) = &climb.learned {
         if u.reduce && u.exact {
-            println!("  ReDUCE: the forest's cluster's reduced program has no plan here; the exact branch-and-bound made it");
+            println!("  ReDUCE: the reduced programs of the {} clusters the forest votes for most have no plan here; the exact branch-and-bound made it", u.tried);
         } else if u.reduce {
-            println!("  from learned strategies (ReDUCE): the forest's cluster's reduced program, proven within the cluster; gap to the whole relaxation's bound {:.2e}", sol.gap);
+            println!("  from learned strategies (ReDUCE): the best of the reduced programs of the {} clusters the forest votes for most ({} with a plan), proven within its cluster; gap to the whole relaxation's bound {:.2e}", u.tried, u.feasible, sol.gap);
         } else if u.exact {
             println!("  learned strategies: none of {} proposals was feasible here; the exact branch-and-bound made it", u.tried);
         } else {

@@ -250,6 +250,13 @@ impl Physics {
         }
     }
 
+    /// Position (rad) of every actuated joint, per `RobotModel::joints`.
+    pub fn joint_positions(&self) -> Vec<f64> {
+        let mut q = vec![(0.0, 0.0); self.robot.joints.len()];
+        self.joint_states(&mut q);
+        q.into_iter().map(|(p, _)| p).collect()
+    }
+
     /// Sets each joint's implicit spring and damping to deliver its servo's law.
     pub fn command_servos(&mut self, servos: &[Servo]) {
         let lag = self.spring_lag();

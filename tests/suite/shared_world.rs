@@ -17,13 +17,6 @@ const G: f64 = 9.81;
 /// How long both robots stand after the second is put in, s (0.5 s at dt 1 ms).
 const STEPS: usize = 500;
 
-/// Every actuated joint's position from the physics, rad.
-fn positions(run: &Run) -> Vec<f64> {
-    let mut q = vec![(0.0, 0.0); run.physics().robot.joints.len()];
-    run.physics().joint_states(&mut q);
-    q.iter().map(|(p, _)| *p).collect()
-}
-
 #[test]
 fn a_second_robot_in_the_world_is_braced_as_the_first_and_leaves_it_alone() {
     let mut loaded = sim::Loaded::load(common::brace()).unwrap();
@@ -43,7 +36,7 @@ fn a_second_robot_in_the_world_is_braced_as_the_first_and_leaves_it_alone() {
     let shift = Translation3::new(1.0, 0.0, 0.0);
     let pose = shift * shared.physics().body_pose();
     let goals: Vec<f64> = shared.servos().iter().map(|s| s.goal).collect();
-    let q = positions(&shared);
+    let q = shared.physics().joint_positions();
     let index = shared.physics_mut().add_robot(&setup.robot, &pose, &q, &goals).unwrap();
     assert_eq!(index, 0);
     let mut halfway = Vector3::zeros();
@@ -86,3 +79,36 @@ fn a_second_robot_in_the_world_is_braced_as_the_first_and_leaves_it_alone() {
 }
 
 
+
+/// Any robot goes in beside the first (a hexapod of six-joint legs generated here, its
+/// own URDF: 36 servos, six feet, falling to the ground 1 m along): built whole, the
+/// first robot as it was alone (measured 1.3 nm off after 0.3 s: rapier orders its
+/// contacts' sums otherwise with the other robot's on the ground; asserted 1 µm); and
+/// positions of the wrong size are an error naming `add_robot` that leaves the world as
+/// it was.
+#[test]
+fn a_generated_robot_goes_in_beside_the_first_and_a_bad_one_leaves_nothing() {
+    let dir = common::scratch("shared-world");
+    let path = robots::generated::hexapod(&dir, &robots::generated::six_joint_leg(), 0.12, &[0.0, -0.4, 1.0, 0.0, -0.6, 0.0]).unwrap();
+    let other = robots::RobotModel::load(&path).unwrap();
+    let setup = Setup::load(common::brace()).unwrap();
+    let mut alone = Run::new(&setup, Default::default()).unwrap();
+    let mut shared = Run::new(&setup, Default::default()).unwrap();
+    let bodies = shared.physics().bodies.len();
+    let q = vec![0.0; other.joints.len()];
+    let pose = nalgebra::Isometry3::translation(1.0, 0.0, 0.4);
+    let bad = shared.physics_mut().add_robot(&other, &pose, &q[1..], &q).unwrap_err().to_string();
+    assert!(bad.contains("add_robot") && bad.contains("35 positions"), "{bad}");
+    assert_eq!(shared.physics().bodies.len(), bodies, "a robot that was not built left bodies");
+    shared.physics_mut().add_robot(&other, &pose, &q, &q).unwrap();
+    let built = &shared.physics().others[0];
+    assert_eq!((built.joints.len(), built.feet.len()), (36, 6));
+    assert!(shared.physics().bodies.len() > bodies + 36, "its links are in the world");
+    for _ in 0..300 {
+        alone.step();
+        shared.step();
+    }
+    let (a, b) = (alone.physics().body_pose().translation.vector, shared.physics().body_pose().translation.vector);
+    assert!((a - b).norm() < 1e-6, "the generated robot moved the first by {} m", (a - b).norm());
+    std::fs::remove_dir_all(&dir).ok();
+}
