@@ -86,7 +86,7 @@ impl Bus {
     /// joint as it was when that servo answered (the request is taken as one packet:
     /// several packets in one request all count as sent before the first status).
     pub fn transact_sensing(&mut self, request: &[u8], sense: &mut dyn FnMut(u8, f64, &mut Device)) -> Transaction {
-        let mut response = Vec::new();
+        let mut response = Vec::with_capacity(4 * request.len().max(64));
         let mut delay = 0.0;
         let bt = byte_time(self.baud);
         for frame in self.parser.feed(request) {

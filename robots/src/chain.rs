@@ -176,24 +176,27 @@ impl Chain {
     /// For each joint (mimic joints included), the coordinate it moves with and how
     /// much: `(k, 1)` for the k-th coordinate, `(master, multiplier)` for a mimic joint.
     pub fn coordinate_of(&self) -> Vec<(usize, f64)> {
+        self.coordinate_each().collect()
+    }
+
+    /// [`Chain::coordinate_of`] joint by joint, without a vector (hot paths).
+    pub fn coordinate_each(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
         let mut k = 0;
-        self.joints.iter().map(|j| match j.mimic {
+        self.joints.iter().map(move |j| match j.mimic {
             None => {
                 k += 1;
                 (k - 1, 1.0)
             }
             Some((m, a, _)) => (m, a),
-        }).collect()
+        })
     }
 
     /// Each joint's value (mimic joints included) from the coordinates `q`.
     pub fn joint_values(&self, q: &[f64]) -> Vec<f64> {
-        let mut k = 0;
-        let direct: Vec<Option<f64>> = self.joints.iter().map(|j| if j.mimic.is_none() { k += 1; Some(q[k - 1]) } else { None }).collect();
-        self.joints.iter().zip(&direct).map(|(j, d)| d.unwrap_or_else(|| {
-            let (m, a, b) = j.mimic.expect("not direct: a mimic");
-            a * q[m] + b
-        })).collect()
+        self.joints.iter().zip(self.coordinate_each()).map(|(j, (c, _))| match j.mimic {
+            None => q[c],
+            Some((m, a, b)) => a * q[m] + b,
+        }).collect()
     }
 
     /// Each joint's frame (at its origin, before it moves) and the tip's frame, in the
@@ -257,7 +260,19 @@ impl Chain {
     /// As [`Chain::point_jacobian`], from the joints' `frames` ([`Chain::frames`]).
     pub fn jacobian_at(&self, frames: &[Isometry3<f64>], p: &Point3<f64>, upto: usize) -> DMatrix<f64> {
         let mut jac = DMatrix::zeros(3, self.dof());
-        for (s, ((j, f), (c, m))) in self.joints.iter().zip(frames).zip(self.coordinate_of()).enumerate() {
+        self.jacobian_columns(frames, p, upto, |c, col| {
+            let mut dst = jac.column_mut(c);
+            dst += col;
+        });
+        jac
+    }
+
+    /// The columns of [`Chain::jacobian_at`] as they are made, without a matrix: `add(c,
+    /// column)` for each joint up to `upto`, `c` its coordinate (a mimic joint's column,
+    /// times its multiplier, given to its master's), for callers that place them in a
+    /// larger Jacobian (a linkage's tree coordinates).
+    pub fn jacobian_columns(&self, frames: &[Isometry3<f64>], p: &Point3<f64>, upto: usize, mut add: impl FnMut(usize, Vector3<f64>)) {
+        for (s, ((j, f), (c, m))) in self.joints.iter().zip(frames).zip(self.coordinate_each()).enumerate() {
             if s > upto {
                 break;
             }
@@ -266,11 +281,8 @@ impl Chain {
                 Motion::Revolute => a.cross(&(p - f * Point3::origin())),
                 Motion::Prismatic => a,
             };
-            for r in 0..3 {
-                jac[(r, c)] += m * col[r];
-            }
+            add(c, col * m);
         }
-        jac
     }
 }
 

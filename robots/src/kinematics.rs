@@ -438,12 +438,24 @@ impl LegKinematics {
         self.reach_in_from(body, contact, toward_contact, None)
     }
 
-    /// [`Self::reach_in`] from a warm start ([`Self::inverse_contact_from`]).
+    /// [`Self::reach_in`] for a controller tracking its target from its last solution
+    /// `warm`: a squared gripper's reach converged to [`TRACKING`] rather than 1e-9 rad,
+    /// an error where it cannot meet the target from there ([`Self::track_square`]).
     pub fn reach_in_from(&self, body: &Isometry3<f64>, contact: &Point3<f64>, toward_contact: &Vector3<f64>, warm: Option<&[f64]>) -> Result<Vec<f64>, RobotError> {
         let inv = body.inverse();
-        self.inverse_contact_from(&(inv * contact), &(inv.rotation * toward_contact), warm)
+        let toward = (inv.rotation * toward_contact).normalize();
+        let center = inv * contact - toward * self.foot_radius;
+        match &self.square {
+            None => self.inverse(&center),
+            Some(axis) => self.track_square(&center, axis, &toward, warm, TRACKING),
+        }
     }
 }
+
+/// How near a tracking reach's goals are to the exact ones, rad: a thousandth of a
+/// Dynamixel's position step (2π/4096 = 1.5e-3 rad), so that the goal a servo is sent
+/// is the exact one's but where the two round to neighbouring steps.
+pub const TRACKING: f64 = 1e-6;
 
 #[cfg(test)]
 mod tests {

@@ -27,7 +27,7 @@ mod summary;
 
 pub use description::{BodyJointSpec, BusSpec, FtSensorSpec, InvalidInertia, JointSpec, LawSpec, DEFAULT_SLIDE_TICK, LoopSpec, WorldContact, LegSpec, RobotDescription, ServoModelSpec, StructureSpec};
 pub use error::RobotError;
-pub use kinematics::{force_from_torques, Analytic, LegFrames, LegKinematics};
+pub use kinematics::{force_from_torques, Analytic, LegFrames, LegKinematics, TRACKING};
 pub use model::{find_robot, FtSensor, known_robots, massless, rigid_group, rigid_inertia, shared_robots_dir, Joint, Leg, RobotModel, MAX_LEGS, MAX_LEG_JOINTS, ROBOTS_DIR};
 pub use linkage::{Linkage, LoopClosure};
 pub use payload::{Payload, PAYLOAD_LINK};

@@ -102,12 +102,12 @@ pub const GAP: f64 = 1e-5;
 fn pseudo_solve(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Option<DMatrix<f64>> {
     // The normal equations where `A` has full column rank and is well conditioned (the
     // passive joints of a linkage away from its singular postures), else the SVD.
-    let ata = a.transpose() * a;
-    if let Some(chol) = ata.clone().cholesky() {
-        let d = ata.diagonal();
-        let (lo, hi) = (chol.l().diagonal().iter().fold(f64::INFINITY, |m, v| m.min(v * v)), d.max());
+    let ata = a.tr_mul(a);
+    let hi = (0..ata.nrows()).map(|i| ata[(i, i)]).fold(0.0, f64::max);
+    if let Some(chol) = ata.cholesky() {
+        let lo = (0..chol.l_dirty().nrows()).map(|i| chol.l_dirty()[(i, i)].powi(2)).fold(f64::INFINITY, f64::min);
         if lo > 1e-8 * hi {
-            return Some(chol.solve(&(a.transpose() * b)));
+            return Some(chol.solve(&a.tr_mul(b)));
         }
     }
     let svd = a.clone().svd(true, true);
@@ -195,22 +195,6 @@ impl Linkage {
         self.closure_state(u).0
     }
 
-    /// The point `p` (root frame)'s Jacobian through chain `c`'s joints up to `upto`,
-    /// in the tree's coordinates (3 × `coordinates.len()`).
-    fn tree_jacobian(&self, c: usize, u: &[f64], p: &Point3<f64>, upto: usize) -> DMatrix<f64> {
-        self.to_tree(c, &self.chains[c].point_jacobian(&self.chain_coordinates(c, u), p, upto))
-    }
-
-    /// Chain `c`'s 3×N Jacobian `j` in the tree's coordinates.
-    fn to_tree(&self, c: usize, j: &DMatrix<f64>) -> DMatrix<f64> {
-        let mut out = DMatrix::zeros(3, self.coordinates.len());
-        for (col, &k) in self.slots[c].iter().enumerate() {
-            let mut dst = out.column_mut(k);
-            dst += j.column(col);
-        }
-        out
-    }
-
     /// `Φ = ∂φ/∂u`, `3·closures × coordinates`.
     pub fn constraint_jacobian(&self, u: &[f64]) -> DMatrix<f64> {
         self.closure_state(u).1
@@ -221,14 +205,18 @@ impl Linkage {
         let mut r = DVector::zeros(3 * self.closures.len());
         let mut phi = DMatrix::zeros(3 * self.closures.len(), self.coordinates.len());
         for (k, cl) in self.closures.iter().enumerate() {
-            let ends: Vec<(Point3<f64>, DMatrix<f64>)> = (0..2).map(|e| {
+            // The second end's point and Jacobian minus the first's, straight into place.
+            for (e, sign) in [(0, -1.0), (1, 1.0)] {
                 let c = 1 + 2 * k + e;
                 let (frames, tip) = self.chains[c].frames(&self.chain_coordinates(c, u));
                 let p = tip * cl.points[e];
-                (p, self.to_tree(c, &self.chains[c].jacobian_at(&frames, &p, usize::MAX)))
-            }).collect();
-            r.fixed_rows_mut::<3>(3 * k).copy_from(&(ends[1].0 - ends[0].0));
-            phi.rows_mut(3 * k, 3).copy_from(&(&ends[1].1 - &ends[0].1));
+                let mut gap = r.fixed_rows_mut::<3>(3 * k);
+                gap += p.coords * sign;
+                self.chains[c].jacobian_columns(&frames, &p, usize::MAX, |col, v| {
+                    let mut dst = phi.fixed_view_mut::<3, 1>(3 * k, self.slots[c][col]);
+                    dst += v * sign;
+                });
+            }
         }
         (r, phi)
     }
@@ -290,11 +278,18 @@ impl Linkage {
                 return Some(x.clone());
             }
         }
-        let u = match self.planar {
-            Some(p) => self.solve_planar(&p, a)?,
-            None => self.follow(&self.reference, a)?,
+        let (u, s) = match self.planar {
+            Some(p) => {
+                let (u, phi) = self.solve_planar(&p, a)?;
+                let s = self.actuation_from(&phi);
+                (u, s)
+            }
+            None => {
+                let u = self.follow(&self.reference, a)?;
+                let s = self.actuation(&u);
+                (u, s)
+            }
         };
-        let s = self.actuation(&u);
         let x: Assembly = std::sync::Arc::new((u, s));
         if let Ok(mut memo) = self.memo.0.lock() {
             if memo.len() >= MEMO {
@@ -314,19 +309,19 @@ impl Linkage {
     /// Each side's circle at `u` (its passive joints' own angles do not move it): the
     /// passive joint's origin, its axis, and the closure point relative to the origin
     /// with the joint at zero, all in the root frame.
-    fn circles(&self, p: &Planar, u: &[f64]) -> [(Point3<f64>, Vector3<f64>, Vector3<f64>); 2] {
+    fn circles(&self, p: &Planar, u: &[f64]) -> [(Point3<f64>, Vector3<f64>, Vector3<f64>, Vec<nalgebra::Isometry3<f64>>); 2] {
         [0, 1].map(|e| {
             let c = 1 + e;
             let chain = &self.chains[c];
             let mut q = self.chain_coordinates(c, u);
             let (_, ji) = p.side[e];
-            let col = chain.coordinate_of()[ji].0;
+            let col = chain.coordinate_each().nth(ji).expect("a joint of the chain").0;
             q[col] = 0.0;
             let (frames, tip) = chain.frames(&q);
             let f = frames[ji];
             let o = f * Point3::origin();
             let n = f.rotation * chain.joints[ji].axis.into_inner();
-            (o, n, tip * self.closures[0].points[e] - o)
+            (o, n, tip * self.closures[0].points[e] - o, frames)
         })
     }
 
@@ -353,7 +348,7 @@ impl Linkage {
             return None;
         }
         let mut p = Planar { side, mode: 1.0 };
-        let [(o1, n1, _), (o2, n2, _)] = self.circles(&p, &self.reference);
+        let [(o1, n1, _, _), (o2, n2, _, _)] = self.circles(&p, &self.reference);
         if n1.cross(&n2).norm() > 1e-9 || self.residual(&self.reference).norm() > CLOSED {
             return None;
         }
@@ -362,20 +357,24 @@ impl Linkage {
         let d = (o2 - o1) - n * (o2 - o1).dot(&n);
         p.mode = if n.cross(&d).dot(&(closed - o1)) >= 0.0 { 1.0 } else { -1.0 };
         // The closed form must reproduce the reference.
-        let u = self.solve_planar(&p, &self.actuated.iter().map(|&k| self.reference[k]).collect::<Vec<_>>())?;
+        let (u, _) = self.solve_planar(&p, &self.actuated.iter().map(|&k| self.reference[k]).collect::<Vec<_>>())?;
         (self.residual(&u).norm() < 1e-10).then_some(p)
     }
 
-    /// The planar closed form at actuated `a` (`None` where the circles do not meet).
-    fn solve_planar(&self, p: &Planar, a: &[f64]) -> Option<Vec<f64>> {
+    /// The planar closed form at actuated `a` (`None` where the circles do not meet),
+    /// with the closure's Jacobian `Φ` there ([`Self::constraint_jacobian`]) from the
+    /// frames the circles were found with (a passive joint, the last of its chain,
+    /// moves no joint frame of it: only the closure point, `o + R(n, θ) w`).
+    fn solve_planar(&self, p: &Planar, a: &[f64]) -> Option<(Vec<f64>, DMatrix<f64>)> {
         let mut u = self.reference.clone();
         for (i, &k) in self.actuated.iter().enumerate() {
             u[k] = a[i];
         }
-        let [(o1, n1, w1), (o2, n2, w2)] = self.circles(p, &u);
+        let sides = self.circles(p, &u);
+        let [(o1, n1, w1, _), (o2, _, w2, _)] = &sides;
         let n = n1.normalize();
         let flat = |v: Vector3<f64>| v - n * v.dot(&n);
-        let (r1, r2) = (flat(w1).norm(), flat(w2).norm());
+        let (r1, r2) = (flat(*w1).norm(), flat(*w2).norm());
         let d = flat(o2 - o1);
         let dist = d.norm();
         if !(dist > 0.0) || dist > r1 + r2 || dist < (r1 - r2).abs() {
@@ -385,19 +384,33 @@ impl Linkage {
         let h = (r1 * r1 - along * along).max(0.0).sqrt();
         let dh = d / dist;
         let c = o1 + dh * along + n.cross(&dh) * (p.mode * h);
-        for (e, (o, axis, w)) in [(o1, n1, w1), (o2, n2, w2)].into_iter().enumerate() {
-            let (from, to) = (flat(w), flat(c - o));
-            let mut theta = axis.normalize().dot(&from.cross(&to)).atan2(from.dot(&to));
+        let mut phi = DMatrix::zeros(3, self.coordinates.len());
+        for (e, (o, axis, w, frames)) in sides.iter().enumerate() {
+            let axis = nalgebra::Unit::new_normalize(*axis);
+            let (from, to) = (flat(*w), flat(c - o));
+            let mut theta = axis.dot(&from.cross(&to)).atan2(from.dot(&to));
             let k = p.side[e].0;
             theta += std::f64::consts::TAU * ((self.reference[k] - theta) / std::f64::consts::TAU).round();
             u[k] = theta;
+            // This side's closure point, and its Jacobian into Φ (the second side's minus
+            // the first's, as `closure_state`).
+            let at = o + nalgebra::UnitQuaternion::from_axis_angle(&axis, theta) * w;
+            let sign = if e == 0 { -1.0 } else { 1.0 };
+            self.chains[1 + e].jacobian_columns(frames, &at, usize::MAX, |col, v| {
+                let mut dst = phi.fixed_view_mut::<3, 1>(0, self.slots[1 + e][col]);
+                dst += v * sign;
+            });
         }
-        Some(u)
+        Some((u, phi))
     }
 
     /// The actuation map `S = ∂u/∂a` at the closed posture `u` (module docs).
     pub fn actuation(&self, u: &[f64]) -> DMatrix<f64> {
-        let phi = self.constraint_jacobian(u);
+        self.actuation_from(&self.constraint_jacobian(u))
+    }
+
+    /// The actuation map from the closures' Jacobian `phi` at a closed posture.
+    fn actuation_from(&self, phi: &DMatrix<f64>) -> DMatrix<f64> {
         let (phi_a, phi_p) = (phi.select_columns(&self.actuated), phi.select_columns(&self.passive));
         let dp = pseudo_solve(&phi_p, &phi_a).unwrap_or_else(|| DMatrix::from_element(self.passive.len(), self.actuated.len(), f64::NAN));
         let mut s = DMatrix::zeros(self.coordinates.len(), self.actuated.len());
@@ -432,9 +445,12 @@ impl Linkage {
     /// [`Self::gravity_torque`] with the actuation map `s` at `u` given.
     pub fn gravity_torque_with(&self, u: &[f64], s: &DMatrix<f64>, g: &Vector3<f64>) -> DVector<f64> {
         let points = self.mass_points(u);
+        // Each chain's joint frames once, every mass's Jacobian from them.
+        let frames: Vec<Vec<nalgebra::Isometry3<f64>>> = (0..self.chains.len()).map(|c| self.chains[c].frames(&self.chain_coordinates(c, u)).0).collect();
         let mut tau_u = DVector::zeros(self.coordinates.len());
         for (&(c, j, m, _), (_, p)) in self.masses.iter().zip(&points) {
-            tau_u += self.tree_jacobian(c, u, p, j).transpose() * (g * m);
+            let f = g * m;
+            self.chains[c].jacobian_columns(&frames[c], p, j, |col, v| tau_u[self.slots[c][col]] += v.dot(&f));
         }
         s.transpose() * tau_u
     }

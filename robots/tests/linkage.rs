@@ -82,20 +82,24 @@ fn temp(name: &str) -> PathBuf {
 }
 
 /// The planar closed form (`robots::linkage::Planar`, a 5-bar's circle intersection)
-/// equals Gauss-Newton's assembly at `n` random postures the linkage closes at.
+/// equals Gauss-Newton's assembly at `n` random postures the linkage closes at, and its
+/// actuation map (from the circles' frames) the general one at the closed posture.
 fn closed_form_is_the_general_one(name: &str, leg: &LegKinematics, n: usize, seed: u64) {
     let link = leg.linkage.as_ref().unwrap();
     assert!(link.planar.is_some(), "{name}: a planar loop");
     let mut rng = Rng(seed);
-    let (mut worst, mut done) = (0.0f64, 0);
+    let (mut worst, mut worst_map, mut done) = (0.0f64, 0.0f64, 0);
     while done < n {
         let a: Vec<f64> = leg.limits.iter().zip(&leg.reference).map(|(l, r)| ((r - 0.6).max(l[0])) + rng.unit() * ((r + 0.6).min(l[1]) - (r - 0.6).max(l[0]))).collect();
         let (Some(fast), Some(general)) = (link.assemble(&a), link.assemble_general(&a)) else { continue };
         worst = worst.max(fast.iter().zip(&general).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max));
+        let map = &link.assembly(&a).unwrap().1;
+        worst_map = worst_map.max((map - link.actuation(&general)).abs().max());
         done += 1;
     }
-    println!("{name}: the closed form within {worst:.1e} rad of Gauss-Newton at {n} postures");
+    println!("{name}: the closed form within {worst:.1e} rad of Gauss-Newton at {n} postures, its actuation map within {worst_map:.1e}");
     assert!(worst < 1e-9, "{name}: closed form {worst} rad off");
+    assert!(worst_map < 1e-8, "{name}: the closed form's actuation map {worst_map} off");
 }
 
 /// The leg's loops close, its Jacobian equals finite differences of the foot through the

@@ -35,6 +35,9 @@ pub struct Admittance {
     pub measured: Vec<Option<Vector3<f64>>>,
     /// Per robot leg: the correction of its commanded contact point (world, m).
     pub offsets: Vec<Vector3<f64>>,
+    /// Per robot leg: the joint angles last sensed at and its foot link's turn there
+    /// (the angles change once a bus cycle, the sensor is read every step).
+    foot_turns: Vec<Option<(Vec<f64>, UnitQuaternion<f64>)>>,
 }
 
 impl Admittance {
@@ -47,7 +50,7 @@ impl Admittance {
             })
             .collect();
         let n = robot.legs.len();
-        Admittance { damping, limit, mounts, measured: vec![None; n], offsets: vec![Vector3::zeros(); n] }
+        Admittance { damping, limit, mounts, measured: vec![None; n], offsets: vec![Vector3::zeros(); n], foot_turns: vec![None; n] }
     }
 
     /// Whether it acts at all.
@@ -64,7 +67,14 @@ impl Admittance {
             let leg = &robot.legs[li];
             let Some(q) = leg.joints.iter().map(|&j| present[j]).collect::<Option<Vec<f64>>>() else { continue };
             let Some(f) = forces.get(m.sensor) else { continue };
-            let foot = leg.kinematics.frames(&q).foot_link.rotation;
+            let foot = match &self.foot_turns[li] {
+                Some((at, turn)) if *at == q => *turn,
+                _ => {
+                    let turn = leg.kinematics.frames(&q).foot_link.rotation;
+                    self.foot_turns[li] = Some((q, turn));
+                    turn
+                }
+            };
             let world = imu * foot * UnitQuaternion::from_rotation_matrix(&m.in_foot);
             self.measured[li] = Some(world * Vector3::from(*f) + Vector3::new(0.0, 0.0, m.carried * g));
         }
