@@ -6,7 +6,9 @@
 //! the conditions met, the solution stationary in distance to the reference along the
 //! family (or held at a limit), no farther from it than Gauss-Newton from the position
 //! inverse lands, and a warm start (the solution of a target 1 mm and 0.01 rad away, or
-//! the posture the target was made from) giving the cold solution.
+//! the posture the target was made from) giving the cold solution; tracked as the climb
+//! controller does (`track_square`), a moving target stays with the exact reach, and
+//! one out of reach is an error.
 
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use robots::{LegKinematics, RobotModel};
@@ -33,7 +35,7 @@ fn jacobian(leg: &LegKinematics, q: &[f64], axis: &Vector3<f64>) -> DMatrix<f64>
 fn check(name: &str, leg: &LegKinematics, targets: usize, seed: u64) {
     let axis = leg.square.expect("a squared limb");
     let mut rng = Rng(seed);
-    let (mut done, mut tries, mut worst_warm, mut worst_slope, mut gained) = (0, 0, 0.0f64, 0.0f64, 0.0f64);
+    let (mut done, mut tries, mut worst_warm, mut worst_slope, mut gained, mut worst_track) = (0, 0, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
     while done < targets {
         tries += 1;
         assert!(tries < 50 * targets, "{name}: too few reachable targets");
@@ -83,11 +85,24 @@ fn check(name: &str, leg: &LegKinematics, targets: usize, seed: u64) {
         // its family): the same nearest one.
         let from_own = leg.reach_square(&center, &axis, &along, Some(&q_s)).unwrap();
         worst_warm = worst_warm.max(distance(&cold2, &warm2)).max(distance(&cold, &from_own));
+        // Tracked as a controller does (each cycle from its last answer, to
+        // `robots::TRACKING`): a target moving 20 µm a cycle stays with the exact reach.
+        let (dir, mut last) = (Vector3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5).normalize(), cold.clone());
+        for k in 1..=20 {
+            let c = center + dir * (2e-5 * k as f64);
+            let Ok(exact) = leg.reach_square(&c, &axis, &along, Some(&last)) else { break };
+            last = leg.track_square(&c, &axis, &along, Some(&last), robots::TRACKING).unwrap_or_else(|e| panic!("{name}: tracking fails where the exact reach does not: {e}"));
+            worst_track = worst_track.max(distance(&exact, &last));
+        }
+        // A target far out of reach is an error from the last answer, not a posture.
+        assert!(leg.track_square(&(center + dir * 1.0), &axis, &along, Some(&last), robots::TRACKING).is_err(), "{name}: a target 1 m away tracked");
         done += 1;
     }
-    println!("{name}: {targets} targets ({tries} tried): slope along the family at most {worst_slope:.1e}, warm vs cold {worst_warm:.1e} rad, up to {gained:.3} rad nearer the reference than Gauss-Newton");
+    println!("{name}: {targets} targets ({tries} tried): slope along the family at most {worst_slope:.1e}, warm vs cold {worst_warm:.1e} rad, tracked within {worst_track:.1e} rad of the exact reach, up to {gained:.3} rad nearer the reference than Gauss-Newton");
     assert!(worst_slope < 1e-7, "{name}: not the nearest solution, slope {worst_slope}");
     assert!(worst_warm < 1e-7, "{name}: a warm start gives another solution, {worst_warm} rad away");
+    // Converged to 1e-6 rad a step: within ten of it.
+    assert!(worst_track < 1e-5, "{name}: tracking {worst_track} rad off the exact reach");
 }
 
 #[test]
