@@ -416,26 +416,26 @@ impl LegKinematics {
     /// is also turned along `toward_contact`, the solution nearest the reference
     /// posture ([`LegKinematics::reach_square`]).
     pub fn inverse_contact(&self, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<Vec<f64>, RobotError> {
-        self.inverse_contact_from(contact, toward_contact, None)
-    }
-
-    /// [`Self::inverse_contact`], a squared gripper's reach started from `warm` (the
-    /// last solution, for a controller that tracks a target) when it is near: the same
-    /// solution (within 1e-8 rad in robots/tests/square_reach.rs), sooner.
-    pub fn inverse_contact_from(&self, contact: &Point3<f64>, toward_contact: &Vector3<f64>, warm: Option<&[f64]>) -> Result<Vec<f64>, RobotError> {
-        let toward = toward_contact.normalize();
-        let center = contact - toward * self.foot_radius;
+        let (center, toward) = self.center_touching(contact, toward_contact);
         match &self.square {
             None => self.inverse(&center),
-            Some(axis) => self.reach_square(&center, axis, &toward, warm),
+            Some(axis) => self.reach_square(&center, axis, &toward, None),
         }
+    }
+
+    /// The foot centre that touches `contact` in direction `toward_contact`, and that
+    /// direction as a unit vector.
+    fn center_touching(&self, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> (Point3<f64>, Vector3<f64>) {
+        let toward = toward_contact.normalize();
+        (contact - toward * self.foot_radius, toward)
     }
 
     /// Inverse kinematics for a contact point given in the world: the joint angles that
     /// put the foot on `contact` (world frame), touching it in direction `toward_contact`
     /// (world) from the foot centre, with the body at pose `body` (world from body).
     pub fn reach_in(&self, body: &Isometry3<f64>, contact: &Point3<f64>, toward_contact: &Vector3<f64>) -> Result<Vec<f64>, RobotError> {
-        self.reach_in_from(body, contact, toward_contact, None)
+        let inv = body.inverse();
+        self.inverse_contact(&(inv * contact), &(inv.rotation * toward_contact))
     }
 
     /// [`Self::reach_in`] for a controller tracking its target from its last solution
@@ -443,8 +443,7 @@ impl LegKinematics {
     /// an error where it cannot meet the target from there ([`Self::track_square`]).
     pub fn reach_in_from(&self, body: &Isometry3<f64>, contact: &Point3<f64>, toward_contact: &Vector3<f64>, warm: Option<&[f64]>) -> Result<Vec<f64>, RobotError> {
         let inv = body.inverse();
-        let toward = (inv.rotation * toward_contact).normalize();
-        let center = inv * contact - toward * self.foot_radius;
+        let (center, toward) = self.center_touching(&(inv * contact), &(inv.rotation * toward_contact));
         match &self.square {
             None => self.inverse(&center),
             Some(axis) => self.track_square(&center, axis, &toward, warm, TRACKING),

@@ -279,11 +279,7 @@ impl Linkage {
             }
         }
         let (u, s) = match self.planar {
-            Some(p) => {
-                let (u, phi) = self.solve_planar(&p, a)?;
-                let s = self.actuation_from(&phi);
-                (u, s)
-            }
+            Some(p) => self.solve_planar(&p, a).map(|(u, phi)| (u, self.actuation_from(&phi)))?,
             None => {
                 let u = self.follow(&self.reference, a)?;
                 let s = self.actuation(&u);
@@ -308,7 +304,8 @@ impl Linkage {
 
     /// Each side's circle at `u` (its passive joints' own angles do not move it): the
     /// passive joint's origin, its axis, and the closure point relative to the origin
-    /// with the joint at zero, all in the root frame.
+    /// with the joint at zero, all in the root frame; and the chain's joint frames
+    /// ([`Chain::frames`]: the same at any passive angle, its joint being the last).
     fn circles(&self, p: &Planar, u: &[f64]) -> [(Point3<f64>, Vector3<f64>, Vector3<f64>, Vec<nalgebra::Isometry3<f64>>); 2] {
         [0, 1].map(|e| {
             let c = 1 + e;

@@ -217,20 +217,14 @@ impl LegKinematics {
         let mut held = vec![false; n];
         let (mut step, mut pull) = (DVector::zeros(n), 0.0);
         for _ in 0..=n {
-            let held_j;
-            let j = if held.iter().any(|h| *h) {
-                let mut j = jac.clone();
-                for (k, h) in held.iter().enumerate() {
-                    if *h {
-                        j.column_mut(k).fill(0.0);
-                    }
+            // The held joints' columns zeroed (a copy only when one is held).
+            let mut j = std::borrow::Cow::Borrowed(jac);
+            for (k, h) in held.iter().enumerate() {
+                if *h {
+                    j.to_mut().column_mut(k).fill(0.0);
                 }
-                held_j = j;
-                &held_j
-            } else {
-                jac
-            };
-            let (pinv, mut null) = inverse_and_null(j, axis)?;
+            }
+            let (pinv, mut null) = inverse_and_null(&j, axis)?;
             for (k, h) in held.iter().enumerate() {
                 if *h {
                     null.row_mut(k).fill(0.0);

@@ -41,7 +41,7 @@ pub struct ClimbController {
     /// Admittance on the grasping grippers' wrist sensors (eq 3.1).
     pub admittance: super::admittance::Admittance,
     /// Per leg: its last inverse kinematics' joint angles, where a squared gripper's
-    /// reach starts the next cycle (`LegKinematics::reach_in_from`: the same solution),
+    /// reach starts the next cycle (`LegKinematics::reach_in_from`: the exact solution to 1e-6 rad),
     /// one for its foothold (joint space) and one for its commanded target.
     warm: Vec<[Option<Vec<f64>>; 2]>,
 }
