@@ -47,16 +47,32 @@ pub fn crc16(data: &[u8]) -> u16 {
     crc16_update(0, data)
 }
 
-/// Continues a CRC over more bytes (fast sync read replies carry running CRCs).
+/// Continues a CRC over more bytes (fast sync read replies carry running CRCs): a byte
+/// a table lookup (every status of every bus cycle is encoded and parsed through it).
 pub fn crc16_update(mut crc: u16, data: &[u8]) -> u16 {
     for &b in data {
-        crc ^= (b as u16) << 8;
-        for _ in 0..8 {
-            crc = if crc & 0x8000 != 0 { (crc << 1) ^ 0x8005 } else { crc << 1 };
-        }
+        crc = (crc << 8) ^ CRC_TABLE[((crc >> 8) as u8 ^ b) as usize];
     }
     crc
 }
+
+/// The CRC of each byte value `v` shifted into the top of a zero register: the
+/// polynomial's eight steps on `v << 8`.
+const CRC_TABLE: [u16; 256] = {
+    let mut table = [0u16; 256];
+    let mut v = 0;
+    while v < 256 {
+        let mut crc = (v as u16) << 8;
+        let mut bit = 0;
+        while bit < 8 {
+            crc = if crc & 0x8000 != 0 { (crc << 1) ^ 0x8005 } else { crc << 1 };
+            bit += 1;
+        }
+        table[v] = crc;
+        v += 1;
+    }
+    table
+};
 
 /// Inserts `FD` after every `FF FF FD` (the body after the header).
 pub fn stuff(body: &[u8]) -> Vec<u8> {
@@ -219,6 +235,10 @@ mod tests {
         // e-Manual: READ Present Position ID1 ends in CRC 1D 15.
         let p = hex::decode("fffffd0001070002840004001d15").unwrap();
         assert_eq!(crc16(&p[..p.len() - 2]), 0x151D);
+        // The catalogue's check value of CRC-16/BUYPASS.
+        assert_eq!(crc16(b"123456789"), 0xFEE8);
+        // A running CRC over two pieces is the CRC of the whole.
+        assert_eq!(crc16_update(crc16(&p[..5]), &p[5..p.len() - 2]), 0x151D);
     }
 
     #[test]
