@@ -404,6 +404,17 @@ impl PostureProblem {
 
     /// Builds the mixed-integer program.
     pub(crate) fn build(&self, s: &PostureSettings) -> Result<(Program, Layout), PlannerError> {
+        self.build_for(s, None)
+    }
+
+    /// Builds the program, with every region choice fixed to `strategy`'s if given: then
+    /// each foot's region rows sit on the foot itself and its step cost on its step, as
+    /// for a foot with one region to choose, whatever `s.formulation` (with every choice
+    /// made, the formulations are one program, and the paths' copies, flows and cones
+    /// would only repeat the foot: the obstacle climb's 2,244 variables become 192). An
+    /// error when the strategy does not fit (another number of rounds or feet, a region
+    /// the foot cannot reach at that round).
+    fn build_for(&self, s: &PostureSettings, strategy: Option<&Strategy>) -> Result<(Program, Layout), PlannerError> {
         let m = s.rounds;
         let nf = self.start.contacts.len();
         let mut p = Program::default();
@@ -411,6 +422,13 @@ impl PostureProblem {
         let body0 = self.start.body.translation.vector;
         let theta0 = [0.0; 3];
         let candidates = self.candidates(s, self.min_adhesion);
+        if let Some(st) = strategy {
+            if st.regions.len() != m || st.regions.iter().any(|r| r.len() != nf) {
+                return Err(PlannerError::Strategy(format!("{} rounds of {} feet, the problem has {m} of {nf}", st.regions.len(), st.regions.first().map_or(0, |r| r.len()))));
+            }
+        }
+        // The paths' edges, flows and copies: only while regions are chosen.
+        let paths = s.formulation == RegionFormulation::Gcs && strategy.is_none();
         for (i, c) in candidates.iter().enumerate() {
             if c.is_empty() {
                 return Err(PlannerError::NoRegion { leg: self.start.contacts[i].leg });
@@ -462,7 +480,7 @@ impl PostureProblem {
             for i in 0..nf {
                 let p0: [f64; 3] = self.start.contacts[i].point.into();
                 // (With paths, the foot step cost is on the path edges instead.)
-                let w = if s.formulation == RegionFormulation::Gcs { [0.0; 3] } else { s.w_foot };
+                let w = if paths { [0.0; 3] } else { s.w_foot };
                 step(&mut p, &format!("foot{j}_{i}"), ft(j, i).unwrap(), ft(j - 1, i), p0, s.foot_step, w);
             }
         }
@@ -558,11 +576,21 @@ impl PostureProblem {
                 if reachable.is_empty() {
                     return Err(PlannerError::NoRegion { leg: self.start.contacts[i].leg });
                 }
+                let reachable = match strategy {
+                    None => reachable,
+                    Some(st) => {
+                        let name = &st.regions[j - 1][i];
+                        match reachable.iter().find(|&&r| &self.regions[r].name == name) {
+                            Some(&r) => vec![r],
+                            None => return Err(PlannerError::Strategy(format!("round {j}, foot {i}: region `{name}` is not one it can reach"))),
+                        }
+                    }
+                };
                 let forced = reachable.len() == 1;
                 let mut group = Vec::new();
                 let hull = s.formulation == RegionFormulation::Hull && !forced;
                 // Paths: the region rows sit on the path edges' copies (see `paths`).
-                let on_paths = s.formulation == RegionFormulation::Gcs && !forced;
+                let on_paths = paths && !forced;
                 // Hull: p = Σ_r q_r, each q_r in its region scaled by H_r.
                 let mut parts = Vec::new();
                 if hull {
@@ -632,7 +660,7 @@ impl PostureProblem {
                 lay.choice[j].push(group);
             }
         }
-        if s.formulation == RegionFormulation::Gcs {
+        if paths {
             self.paths(&mut p, s, &lay, &candidates);
         }
         // Goal: the body of the last round at the goal (if weighted) ...
@@ -802,10 +830,11 @@ impl PostureProblem {
     /// no solution here; an error when the strategy does not fit this problem (a region
     /// this foot cannot choose at that round, another number of rounds or feet). Its
     /// `solution.bound` is `bound` if given (the relaxation's, see
-    /// [`PostureProblem::relaxation`]), else the plan's own objective.
+    /// [`PostureProblem::relaxation`]), else the plan's own objective. The program is the
+    /// strategy's own ([`PostureProblem::build_for`]), not the search's with its binaries
+    /// fixed: the same optimum, a tenth of the variables.
     pub fn solve_strategy(&self, settings: &PostureSettings, strategy: &Strategy, bound: Option<f64>) -> Result<Option<PosturePlan>, PlannerError> {
-        let (mut prog, lay) = self.build(settings)?;
-        self.fix_strategy(&mut prog, &lay, settings, strategy)?;
+        let (prog, lay) = self.build_for(settings, Some(strategy))?;
         let branch = BranchSettings { gap: settings.gap, max_nodes: 1, ..BranchSettings::default() };
         match mip::solve(&prog, &branch) {
             Ok(mut sol) => {

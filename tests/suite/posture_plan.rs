@@ -215,5 +215,17 @@ fn the_kept_node_solver_proves_the_optimum_one_set_up_a_node_does() {
         // units, with a margin of 10): neither proof is wrong.
         assert!(a.bound <= b.objective + 1e-6 && b.bound <= a.objective + 1e-6, "{sc}: bounds {} {} over optima {} {}", a.bound, b.bound, a.objective, b.objective);
         check_constraints(&p, &s, &kept);
+        // The optimal strategy's own program (its regions fixed, what the learned
+        // strategies solve): the search's optimum (within the gap, and never below the
+        // proof's bound), with no binary and under a fifth of the search's variables.
+        let own = p.solve_strategy(&s, &kept.strategy(), Some(a.bound)).unwrap().expect("the optimal strategy is feasible");
+        let o = &own.solution;
+        println!("{sc}: the optimal strategy's own program, {} variables (the search's {}): {:.9} in {:.4} s", own.variables, kept.variables, o.objective, o.time);
+        assert_eq!(own.binaries, 0, "{sc}");
+        assert!(own.variables * 5 < kept.variables, "{sc}: {} variables of {}", own.variables, kept.variables);
+        assert!((o.objective - a.objective).abs() <= s.gap * a.objective.abs(), "{sc}: own program {} vs the search's {}", o.objective, a.objective);
+        assert!(o.objective >= a.bound - 1e-6 && o.gap <= s.gap, "{sc}: {} under the bound {}", o.objective, a.bound);
+        assert_eq!(own.strategy(), kept.strategy(), "{sc}");
+        check_constraints(&p, &s, &own);
     }
 }
