@@ -683,6 +683,14 @@ impl PostureProblem {
                 p.add_square(&[(f[k], 1.0)], -g[k], s.w_goal);
             }
         }
+        if strategy.is_some() {
+            // Each foot's bounds are implied once its region is chosen (its region's rows
+            // keep it inside the region, its step rows within j steps of the start): rows
+            // the solver need not carry.
+            for v in lay.feet.iter().flatten().flatten() {
+                (p.lower[*v], p.upper[*v]) = (f64::NEG_INFINITY, f64::INFINITY);
+            }
+        }
         Ok((p, lay))
     }
 

@@ -158,11 +158,15 @@ pub struct LearnedPlan {
 
 /// The best plan for `problem` (θ = `theta`) of the `k` nearest strategies, of their
 /// vote (each foot's region at each round the one most of them choose) and of the
-/// relaxation's rounding, each a convex program (on two threads), its gap measured
-/// against the relaxation's bound; the exact branch-and-bound if none is feasible (or
-/// the error, if `fallback` is false).
+/// relaxation's rounding, each a convex program, its gap measured against the
+/// relaxation's bound; the exact branch-and-bound if none is feasible (or the error, if
+/// `fallback` is false).
+///
+/// Two threads share the work: one solves the relaxation first (for the bound and its
+/// rounding) while the other starts on the proposals, then both take proposals as they
+/// come. Which thread solves which changes nothing: each solve is single-threaded and
+/// deterministic, and the best is picked in proposal order.
 pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, theta: &[f64], k: usize, fallback: bool) -> Result<LearnedPlan, PlannerError> {
-    let relaxed = problem.relaxation(settings).ok();
     let near = knn.propose(theta, k);
     let mut proposals: Vec<Strategy> = near.iter().map(|s| (*s).clone()).collect();
     if let Some(vote) = vote(&near) {
@@ -170,21 +174,31 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, the
             proposals.push(vote);
         }
     }
-    if let Some((_, rounded)) = &relaxed {
-        if !proposals.contains(rounded) {
-            proposals.push(rounded.clone());
+    let solve = |st: &Strategy| problem.solve_strategy(settings, st, None).ok().flatten();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let take = || {
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let Some(st) = proposals.get(i) else { return done };
+            done.push((i, solve(st)));
         }
-    }
-    let bound = relaxed.as_ref().map(|r| r.0);
-    let solve = |st: &Strategy| problem.solve_strategy(settings, st, bound).ok().flatten();
-    let half = proposals.len().div_ceil(2);
-    let plans: Vec<Option<PosturePlan>> = std::thread::scope(|scope| {
-        let (a, b) = proposals.split_at(half);
-        let other = scope.spawn(|| b.iter().map(solve).collect::<Vec<_>>());
-        let mut plans: Vec<_> = a.iter().map(solve).collect();
+    };
+    let (relaxed, rounded, mut plans) = std::thread::scope(|scope| {
+        let other = scope.spawn(take);
+        let relaxed = problem.relaxation(settings).ok();
+        // The relaxation's rounding, when no proposal is it: the last proposal.
+        let rounded = relaxed.as_ref().filter(|(_, r)| !proposals.contains(r)).map(|(_, r)| (r.clone(), solve(r)));
+        let mut plans = take();
         plans.extend(other.join().expect("a strategy's solve panicked"));
-        plans
+        (relaxed, rounded, plans)
     });
+    plans.sort_by_key(|(i, _)| *i);
+    let mut plans: Vec<Option<PosturePlan>> = plans.into_iter().map(|(_, p)| p).collect();
+    if let Some((strategy, plan)) = rounded {
+        proposals.push(strategy);
+        plans.push(plan);
+    }
     let feasible = plans.iter().filter(|p| p.is_some()).count();
     // The lowest objective; ties to the earliest proposal (the nearest).
     let best = plans.into_iter().flatten().fold(None::<PosturePlan>, |b, p| match b {
@@ -192,7 +206,12 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, the
         _ => Some(p),
     });
     match best {
-        Some(plan) => Ok(LearnedPlan { plan, tried: proposals.len(), feasible, exact: false }),
+        Some(mut plan) => {
+            if let Some((bound, _)) = relaxed {
+                plan.solution.against_bound(bound, settings.gap);
+            }
+            Ok(LearnedPlan { plan, tried: proposals.len(), feasible, exact: false })
+        }
         None if fallback => Ok(LearnedPlan { plan: problem.solve(settings)?, tried: proposals.len(), feasible, exact: true }),
         None => Err(PlannerError::Strategy(format!("none of the {} proposed strategies is feasible here", proposals.len()))),
     }
