@@ -32,6 +32,10 @@ use crate::PlannerError;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use worlds::{ContactSurface, SurfaceKind, World};
 
+/// How far a strategy's padding rows (a region's last edge repeated) are loosened, m:
+/// never binding, a foot being within a step of a metre of nothing.
+const PAD: f64 = 1.0;
+
 /// A convex contact region: a polygon on a plane `nᵀp = d`, as half-planes `aᵀp ≤ b`.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Region {
@@ -576,6 +580,11 @@ impl PostureProblem {
                 if reachable.is_empty() {
                     return Err(PlannerError::NoRegion { leg: self.start.contacts[i].leg });
                 }
+                // With a strategy, each foot's region rows are as many as the most any of
+                // its reachable regions needs (the last edge repeated, loosened by a
+                // metre), so that every strategy's program has one structure and one
+                // solver serves them all ([`crate::strategies::StrategySolver`]).
+                let width = reachable.iter().map(|&r| self.regions[r].edges.len()).max().unwrap_or(0);
                 let reachable = match strategy {
                     None => reachable,
                     Some(st) => {
@@ -612,6 +621,9 @@ impl PostureProblem {
                         continue;
                     }
                     let mut rows: Vec<(Vector3<f64>, f64)> = reg.edges.clone();
+                    if let (Some(&(a, bb)), Some(_)) = (reg.edges.last(), strategy) {
+                        rows.resize(width, (a, bb + PAD));
+                    }
                     rows.push((reg.normal, reg.offset));
                     rows.push((-reg.normal, -reg.offset));
                     for (e, (a, bb)) in rows.into_iter().enumerate() {
@@ -830,6 +842,11 @@ impl PostureProblem {
         let branch = BranchSettings { gap: settings.gap, max_nodes: settings.max_nodes, node_solver: settings.node_solver, branching: settings.branching, ..BranchSettings::default() };
         let sol = mip::solve(&prog, &branch).map_err(|e| PlannerError::PosturePlan(Box::new(e)))?;
         Ok(self.plan_of(settings, &prog, &lay, sol))
+    }
+
+    /// `strategy`'s own program ([`PostureProblem::build_for`]) and its layout.
+    pub(crate) fn strategy_program(&self, settings: &PostureSettings, strategy: &Strategy) -> Result<(Program, Layout), PlannerError> {
+        self.build_for(settings, Some(strategy))
     }
 
     /// The plan of an integer strategy (each foot's region at each round, by name: see

@@ -10,7 +10,7 @@
 //! Run: `cargo bench -p sim --bench strategies` (`-- N` test problems, default 20).
 
 use planners::strategies::reduce::{self, Reduce, ReduceSettings};
-use planners::strategies::{plan, Dataset, Knn, LearnedPlan};
+use planners::strategies::{plan, Dataset, Knn, LearnedPlan, StrategySolver};
 use sim::posture_data::Family;
 use sim::Loaded;
 use std::time::Instant;
@@ -90,6 +90,9 @@ fn main() {
     let (mut exact_t, mut exact_solved, mut exact_nodes) = (Vec::new(), 0, 0);
     let (mut knn_col, mut reduce_col, mut one_col, mut wide_col) = (Column::default(), Column::default(), Column::default(), Column::default());
     let mut binaries = Vec::new();
+    // Each proposal's convex program solved by a solver set up for it alone, and by one
+    // kept solver a problem (set up for the first, the others written into its data).
+    let (mut own_t, mut kept_t, mut strategies) = (0.0, 0.0, 0usize);
     for i in 0..n {
         let theta = family.theta(seed, i);
         let (problem, settings) = family.problem(&theta).unwrap();
@@ -97,6 +100,21 @@ fn main() {
         let t = Instant::now();
         let exact = problem.solve(&settings);
         let te = t.elapsed().as_secs_f64();
+        let proposals = knn.propose(&theta, 10);
+        let t = Instant::now();
+        let own: Vec<_> = proposals.iter().map(|st| problem.solve_strategy(&settings, st, None).ok().flatten().map(|p| p.solution.objective)).collect();
+        own_t += t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let mut solver = StrategySolver::new(&problem, &settings, proposals[0]).unwrap();
+        let kept: Vec<_> = proposals.iter().map(|st| solver.solve(st).ok().flatten().map(|p| p.solution.objective)).collect();
+        kept_t += t.elapsed().as_secs_f64();
+        strategies += proposals.len();
+        for (o, k) in own.iter().zip(&kept) {
+            assert_eq!(o.is_some(), k.is_some(), "problem {i}: a strategy feasible to one solver only");
+            if let (Some(o), Some(k)) = (o, k) {
+                assert!((o - k).abs() <= 1e-6 * o.abs().max(1.0), "problem {i}: {o} by its own solver, {k} by the kept one");
+            }
+        }
         let t = Instant::now();
         let learned = plan(&problem, &settings, &knn, &theta, 10, false);
         let tk = t.elapsed().as_secs_f64();
@@ -136,6 +154,7 @@ fn main() {
     let open: Vec<usize> = model.clusters.iter().map(|c| c.open_choices()).collect();
     println!("  ReDUCE model: {} clusters ({:?} members), open region choices {:?} (the whole programs have {}-{} binaries), fitted in {:.3} s", model.clusters.len(), model.clusters.iter().map(|c| c.members.len()).collect::<Vec<_>>(), open, binaries.iter().min().unwrap_or(&0), binaries.iter().max().unwrap_or(&0), fit_time);
     println!("  exact branch-and-bound: {exact_solved}/{n} solved, {:.1} nodes a plan, mean {:.3} s, median {:.3} s", exact_nodes as f64 / exact_solved.max(1) as f64, mean(&exact_t), median(&exact_t));
+    println!("  a strategy's convex program, one thread: {:.2} ms by a solver set up for it alone, {:.2} ms by one kept solver a problem ({:.2}x; {strategies} strategies)", 1e3 * own_t / strategies.max(1) as f64, 1e3 * kept_t / strategies.max(1) as f64, own_t / kept_t.max(1e-12));
     knn_col.report("KNN, K = 10", exact_solved, mean(&exact_t));
     reduce_col.report(&format!("ReDUCE (the forest's {} most voted clusters, each its reduced program, the best kept), radius {}", ReduceSettings::default().clusters, ReduceSettings::default().radius), exact_solved, mean(&exact_t));
     one_col.report("ReDUCE, the forest's one cluster", exact_solved, mean(&exact_t));

@@ -10,7 +10,7 @@ use crate::common;
 use crate::posture_plan::check_constraints;
 
 use planners::strategies::reduce::{self, Reduce, ReduceSettings};
-use planners::strategies::{plan, Dataset, Knn};
+use planners::strategies::{plan, Dataset, Knn, StrategySolver};
 use sim::posture_data::Family;
 use sim::Loaded;
 
@@ -60,6 +60,47 @@ fn nearest_strategies_plan_problems_kept_out_of_the_dataset() {
     // (Measured: 12 of 12, the worst +0.99 %, with the 600-problem dataset; 8 of 12, the
     // worst +8.5 %, with the 120 it had before. Asserted at 10 of 12.)
     assert!(within * 12 >= tried * 10, "only {within} of {tried} within 1 %");
+}
+
+/// One kept solver for every strategy a problem's neighbours propose (each strategy's
+/// data written into a solver set up for the first's): each plan as a solver set up for
+/// that strategy alone gives it (within the interior-point tolerance), through the
+/// constraint check, every strategy written into the one structure, and two solvers
+/// set up alike agree bit for bit whatever order they solve in (a learned plan does not
+/// depend on which thread solved which proposal).
+#[test]
+fn one_kept_solver_solves_each_strategy_as_its_own_solver_does() {
+    let data = shipped();
+    let family = Family::of(Loaded::load(common::root().join("worlds/scenarios/climb_step.toml")).unwrap()).unwrap();
+    let knn = Knn::new(&data);
+    let theta = family.theta(data.header.seed + 7, 0); // a problem the dataset has not seen
+    let (problem, settings) = family.problem(&theta).unwrap();
+    let proposals = knn.propose(&theta, 10);
+    let mut a = StrategySolver::new(&problem, &settings, proposals[0]).unwrap();
+    let mut b = StrategySolver::new(&problem, &settings, proposals[0]).unwrap();
+    let mut feasible = 0;
+    let forward: Vec<_> = proposals.iter().map(|st| a.solve(st).unwrap()).collect();
+    for (st, kept) in proposals.iter().zip(&forward) {
+        let own = problem.solve_strategy(&settings, st, None).unwrap();
+        match (kept, own) {
+            (Some(k), Some(o)) => {
+                let (x, y) = (k.solution.objective, o.solution.objective);
+                // (Both stop within 1e-7 in objective units of the optimum, ~0.3 here.)
+                assert!((x - y).abs() <= 1e-6 * y.abs().max(1.0), "kept {x} vs its own solver's {y}");
+                check_constraints(&problem, &settings, k);
+                feasible += 1;
+            }
+            (None, None) => {}
+            (k, o) => panic!("kept solver {:?}, its own {:?}", k.as_ref().map(|p| p.solution.objective), o.map(|p| p.solution.objective)),
+        }
+    }
+    assert!(feasible >= 2, "{feasible} of {} proposals feasible: too few to compare", proposals.len());
+    assert_eq!(a.rewritten(), proposals.len(), "a strategy's program of another structure");
+    let backward: Vec<_> = proposals.iter().rev().map(|st| b.solve(st).unwrap()).collect();
+    for (f, r) in forward.iter().zip(backward.iter().rev()) {
+        let bits = |p: &Option<planners::posture::PosturePlan>| p.as_ref().map(|p| p.solution.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        assert_eq!(bits(f), bits(r), "the same strategy solved after others differs");
+    }
 }
 
 /// ReDUCE (section 7.2.2.1), each problem kept out in turn: the forest fitted on the

@@ -11,6 +11,11 @@
 //!   variable), `b` and `q` take its value; a bound the node moves only rewrites its
 //!   row's `b`.
 //!
+//! A kept solver also solves other programs of its root's structure
+//! ([`KeptSolver::solve_like`]: the same variables, the same terms in every row and
+//! cone, the same finite bounds; other values), all its data rewritten: the strategies
+//! of one posture problem, each its own convex program ([`super::Resolver`]).
+//!
 //! Both solve the same program to the same tolerances; their optima agree within them,
 //! not bit for bit (different scalings).
 
@@ -189,6 +194,8 @@ pub(crate) struct KeptSolver {
     p_entries: Vec<Vec<(usize, usize)>>,
     /// Whether the data in the solver is not the root's (the last node changed it).
     dirty: bool,
+    /// Programs [`KeptSolver::solve_like`] wrote into this solver's data.
+    pub(crate) rewritten: usize,
 }
 
 impl KeptSolver {
@@ -207,7 +214,34 @@ impl KeptSolver {
                 }
             }
         }
-        Ok(KeptSolver { solver, root, root_lower: p.lower.clone(), root_upper: p.upper.clone(), p_entries, dirty: false })
+        Ok(KeptSolver { solver, root, root_lower: p.lower.clone(), root_upper: p.upper.clone(), p_entries, dirty: false, rewritten: 0 })
+    }
+
+    /// The optimum of `q`'s relaxation, a program of the root's structure (its
+    /// assembled `A` and `P` of the root's sparsity, the same cones and bound rows), by
+    /// rewriting all the solver's data; a program of another structure, or one the kept
+    /// solver stalls on, is solved by [`relax`].
+    pub(crate) fn solve_like(&mut self, q: &Program) -> Result<Option<Relaxation>, PlannerError> {
+        let d = assemble(q, &q.lower, &q.upper);
+        let r = &self.root;
+        let same = d.a.colptr == r.a.colptr && d.a.rowval == r.a.rowval && d.pm.colptr == r.pm.colptr && d.pm.rowval == r.pm.rowval && d.cones == r.cones && d.upper_row == r.upper_row && d.lower_row == r.lower_row;
+        if !same {
+            return relax(q, &q.lower, &q.upper);
+        }
+        self.dirty = true; // (the root's data is not in the solver any more)
+        self.rewritten += 1;
+        let s = &mut self.solver;
+        let err = |e| PlannerError::Relaxation(format!("data update: {e:?}"));
+        s.update_A(&d.a.nzval).map_err(err)?;
+        s.update_P(&d.pm.nzval).map_err(err)?;
+        s.update_q(&q.linear).map_err(err)?;
+        s.update_b(&d.b).map_err(err)?;
+        s.solve();
+        match outcome(s) {
+            Outcome::Solved(x) => Ok(Some(Relaxation { value: q.objective(&x), x })),
+            Outcome::Infeasible => Ok(None),
+            Outcome::Failed(_) => relax(q, &q.lower, &q.upper),
+        }
     }
 
     /// The relaxation with bounds `lower`, `upper`. A node whose bounds this solver's

@@ -16,6 +16,9 @@
 
 pub mod forest;
 pub mod reduce;
+mod solver;
+
+pub use solver::StrategySolver;
 
 use crate::posture::{PosturePlan, PostureProblem, PostureSettings, Strategy};
 use crate::PlannerError;
@@ -174,22 +177,30 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, the
             proposals.push(vote);
         }
     }
-    let solve = |st: &Strategy| problem.solve_strategy(settings, st, None).ok().flatten();
+    // Each thread's solver is set up for the first proposal that fits the problem (see
+    // `StrategySolver::new`); without one, each strategy is set up on its own.
+    let first = proposals.iter().find(|st| problem.strategy_program(settings, st).is_ok());
+    let solver = || first.and_then(|st| StrategySolver::new(problem, settings, st).ok());
+    let solve = |solver: &mut Option<StrategySolver>, st: &Strategy| match solver {
+        Some(s) => s.solve(st).ok().flatten(),
+        None => problem.solve_strategy(settings, st, None).ok().flatten(),
+    };
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let take = || {
+    let take = |solver: &mut Option<StrategySolver>| {
         let mut done = Vec::new();
         loop {
             let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
             let Some(st) = proposals.get(i) else { return done };
-            done.push((i, solve(st)));
+            done.push((i, solve(solver, st)));
         }
     };
     let (relaxed, rounded, mut plans) = std::thread::scope(|scope| {
-        let other = scope.spawn(take);
+        let other = scope.spawn(|| take(&mut solver()));
         let relaxed = problem.relaxation(settings).ok();
+        let mut mine = solver();
         // The relaxation's rounding, when no proposal is it: the last proposal.
-        let rounded = relaxed.as_ref().filter(|(_, r)| !proposals.contains(r)).map(|(_, r)| (r.clone(), solve(r)));
-        let mut plans = take();
+        let rounded = relaxed.as_ref().filter(|(_, r)| !proposals.contains(r)).map(|(_, r)| (r.clone(), solve(&mut mine, r)));
+        let mut plans = take(&mut mine);
         plans.extend(other.join().expect("a strategy's solve panicked"));
         (relaxed, rounded, plans)
     });
