@@ -10,7 +10,7 @@
 //! Run: `cargo bench -p sim --bench strategies` (`-- N` test problems, default 20).
 
 use planners::strategies::reduce::{self, Reduce, ReduceSettings};
-use planners::strategies::{plan, Dataset, Knn, LearnedPlan, StrategySolver};
+use planners::strategies::{plan, Dataset, Knn, KnnSettings, LearnedPlan, StrategySolver};
 use sim::posture_data::Family;
 use sim::Loaded;
 use std::time::Instant;
@@ -62,6 +62,9 @@ impl Column {
     }
 }
 
+/// The neighbours of the KNN columns without the relaxation's bound.
+const UNBOUNDED: [usize; 3] = [10, 3, 1];
+
 fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
@@ -89,6 +92,7 @@ fn main() {
     let seed = data.header.seed + 1000; // problems the dataset has not seen
     let (mut exact_t, mut exact_solved, mut exact_nodes) = (Vec::new(), 0, 0);
     let (mut knn_col, mut reduce_col, mut one_col, mut wide_col) = (Column::default(), Column::default(), Column::default(), Column::default());
+    let mut unbounded_cols: Vec<Column> = UNBOUNDED.iter().map(|_| Column::default()).collect();
     let mut binaries = Vec::new();
     // Each proposal's convex program solved by a solver set up for it alone, and by one
     // kept solver a problem (set up for the first, the others written into its data).
@@ -116,8 +120,17 @@ fn main() {
             }
         }
         let t = Instant::now();
-        let learned = plan(&problem, &settings, &knn, &theta, 10, false);
+        let learned = plan(&problem, &settings, &knn, &theta, &KnnSettings { fallback: false, ..KnnSettings::default() });
         let tk = t.elapsed().as_secs_f64();
+        // Without the relaxation's bound (online replanning), at K = 10, 3 and 1.
+        let unbounded: Vec<_> = UNBOUNDED
+            .iter()
+            .map(|&neighbours| {
+                let t = Instant::now();
+                let l = plan(&problem, &settings, &knn, &theta, &KnnSettings { neighbours, bound: false, fallback: false });
+                (l, t.elapsed().as_secs_f64())
+            })
+            .collect();
         let t = Instant::now();
         let reduced = reduce::plan(&problem, &settings, &model, &theta, false);
         let tr = t.elapsed().as_secs_f64();
@@ -140,6 +153,9 @@ fn main() {
         let optimum = exact.solution.objective;
         println!("problem {i}: exact {optimum:.6} ({} nodes, {te:.3} s)", exact.solution.nodes);
         println!("  KNN {}", knn_col.add(learned, tk, optimum));
+        for ((l, t), (&k, col)) in unbounded.into_iter().zip(UNBOUNDED.iter().zip(&mut unbounded_cols)) {
+            println!("  KNN, K = {k}, no bound {}", col.add(l, t, optimum));
+        }
         println!("  ReDUCE {}", reduce_col.add(reduced, tr, optimum));
         println!("  ReDUCE, one cluster {}", one_col.add(reduced_one, to, optimum));
         println!("  ReDUCE, radius {} {}", wide_settings.radius, wide_col.add(reduced_wide, tw, optimum));
@@ -156,6 +172,9 @@ fn main() {
     println!("  exact branch-and-bound: {exact_solved}/{n} solved, {:.1} nodes a plan, mean {:.3} s, median {:.3} s", exact_nodes as f64 / exact_solved.max(1) as f64, mean(&exact_t), median(&exact_t));
     println!("  a strategy's convex program, one thread: {:.2} ms by a solver set up for it alone, {:.2} ms by one kept solver a problem ({:.2}x; {strategies} strategies)", 1e3 * own_t / strategies.max(1) as f64, 1e3 * kept_t / strategies.max(1) as f64, own_t / kept_t.max(1e-12));
     knn_col.report("KNN, K = 10", exact_solved, mean(&exact_t));
+    for (k, col) in UNBOUNDED.iter().zip(&unbounded_cols) {
+        col.report(&format!("KNN, K = {k}, no relaxation bound"), exact_solved, mean(&exact_t));
+    }
     reduce_col.report(&format!("ReDUCE (the forest's {} most voted clusters, each its reduced program, the best kept), radius {}", ReduceSettings::default().clusters, ReduceSettings::default().radius), exact_solved, mean(&exact_t));
     one_col.report("ReDUCE, the forest's one cluster", exact_solved, mean(&exact_t));
     println!("  ReDUCE model, radius {}: {} clusters, open region choices up to {}", wide_settings.radius, wide.clusters.len(), wide.clusters.iter().map(|c| c.open_choices()).max().unwrap_or(0));

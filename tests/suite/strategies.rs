@@ -10,7 +10,7 @@ use crate::common;
 use crate::posture_plan::check_constraints;
 
 use planners::strategies::reduce::{self, Reduce, ReduceSettings};
-use planners::strategies::{plan, Dataset, Knn, StrategySolver};
+use planners::strategies::{plan, Dataset, Knn, KnnSettings, StrategySolver};
 use sim::posture_data::Family;
 use sim::Loaded;
 
@@ -44,7 +44,7 @@ fn nearest_strategies_plan_problems_kept_out_of_the_dataset() {
         let knn = Knn::new(&others);
         let (problem, settings) = family.problem(&s.theta).unwrap();
         let t = std::time::Instant::now();
-        let learned = plan(&problem, &settings, &knn, &s.theta, 10, false).unwrap_or_else(|e| panic!("problem {}: {e}", s.index));
+        let learned = plan(&problem, &settings, &knn, &s.theta, &KnnSettings { fallback: false, ..KnnSettings::default() }).unwrap_or_else(|e| panic!("problem {}: {e}", s.index));
         times.push(t.elapsed().as_secs_f64());
         tried += 1;
         let (optimum, got, rel) = judge(&problem, &settings, &learned.plan, s);
@@ -176,15 +176,27 @@ fn a_scenario_plans_from_its_dataset_and_bad_datasets_are_exit_2() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(stderr.contains("task.posture.learner") && stderr.contains("strategies"), "{stderr}");
-    // ReDUCE instead of the nearest strategies; a learner it does not know is exit 2.
+    // ReDUCE instead of the nearest strategies; a learner it does not know is exit 2; the
+    // nearest without the relaxation's bound say their gap is unknown; a bound that is
+    // not true or false, or one for ReDUCE, is exit 2.
     let ok = with(&data, "ok.toml");
-    for (learner, code, what) in [("reduce", 0, "from learned strategies (ReDUCE)"), ("forest", 2, "task.posture.learner")] {
-        let path = dir.join(format!("{learner}.toml"));
-        std::fs::write(&path, std::fs::read_to_string(&ok).unwrap().replace("neighbours = 5", &format!("neighbours = 5\nlearner = {learner:?}"))).unwrap();
+    let cases = [
+        ("reduce", "learner = \"reduce\"", 0, "from learned strategies (ReDUCE)"),
+        ("forest", "learner = \"forest\"", 2, "task.posture.learner"),
+        ("unbounded", "relaxation_bound = false", 0, "its gap unknown ([task.posture] relaxation_bound = false)"),
+        ("bound-one", "relaxation_bound = 1", 2, "task.posture.relaxation_bound"),
+        ("reduce-bound", "learner = \"reduce\"\nrelaxation_bound = false", 2, "task.posture.relaxation_bound"),
+    ];
+    for (name, line, code, what) in cases {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, std::fs::read_to_string(&ok).unwrap().replace("neighbours = 5", &format!("neighbours = 5\n{line}"))).unwrap();
         let out = chimney(&path);
         let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-        assert_eq!(out.status.code(), Some(code), "{learner}: {text}");
-        assert!(text.contains(what), "{learner}: {text}");
+        assert_eq!(out.status.code(), Some(code), "{name}: {text}");
+        assert!(text.contains(what), "{name}: {text}");
+        if name == "unbounded" {
+            assert!(text.contains("NOT proven: learned"), "{text}");
+        }
     }
     let text = std::fs::read_to_string(&data).unwrap();
     let (header, rest) = text.split_once('\n').unwrap();

@@ -159,18 +159,41 @@ pub struct LearnedPlan {
     pub exact: bool,
 }
 
-/// The best plan for `problem` (θ = `theta`) of the `k` nearest strategies, of their
-/// vote (each foot's region at each round the one most of them choose) and of the
-/// relaxation's rounding, each a convex program, its gap measured against the
-/// relaxation's bound; the exact branch-and-bound if none is feasible (or the error, if
-/// `fallback` is false).
+/// How [`plan`] proposes and judges: how many neighbours, whether the relaxation bounds
+/// the gap, whether the exact search runs when no proposal is feasible.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KnnSettings {
+    /// The K nearest problems whose strategies are proposed.
+    pub neighbours: usize,
+    /// Whether the whole program's relaxation is solved too, for the bound the plan's
+    /// gap is stated against (and its rounding, one more proposal). It is the largest
+    /// part of a plan's time (the step climb's: ~50 ms, against ~6 ms a proposal); without
+    /// it the plan's bound is unknown (−∞, gap ∞, not proven).
+    pub bound: bool,
+    /// Whether the exact branch-and-bound plans when no proposal is feasible (else the
+    /// error).
+    pub fallback: bool,
+}
+
+impl Default for KnnSettings {
+    fn default() -> Self {
+        KnnSettings { neighbours: 10, bound: true, fallback: true }
+    }
+}
+
+/// The best plan for `problem` (θ = `theta`) of the `k.neighbours` nearest strategies,
+/// of their vote (each foot's region at each round the one most of them choose) and, with
+/// `k.bound`, of the relaxation's rounding, each a convex program, its gap measured
+/// against the relaxation's bound; the exact branch-and-bound if none is feasible (or
+/// the error, without `k.fallback`).
 ///
 /// Two threads share the work: one solves the relaxation first (for the bound and its
 /// rounding) while the other starts on the proposals, then both take proposals as they
-/// come. Which thread solves which changes nothing: each solve is single-threaded and
-/// deterministic, and the best is picked in proposal order.
-pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, theta: &[f64], k: usize, fallback: bool) -> Result<LearnedPlan, PlannerError> {
-    let near = knn.propose(theta, k);
+/// come, each thread on one kept solver ([`StrategySolver`]). Which thread solves which
+/// changes nothing: each solve is single-threaded and deterministic, both solvers are set
+/// up alike, and the best is picked in proposal order.
+pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, theta: &[f64], k: &KnnSettings) -> Result<LearnedPlan, PlannerError> {
+    let near = knn.propose(theta, k.neighbours);
     let mut proposals: Vec<Strategy> = near.iter().map(|s| (*s).clone()).collect();
     if let Some(vote) = vote(&near) {
         if !proposals.contains(&vote) {
@@ -196,7 +219,7 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, the
     };
     let (relaxed, rounded, mut plans) = std::thread::scope(|scope| {
         let other = scope.spawn(|| take(&mut solver()));
-        let relaxed = problem.relaxation(settings).ok();
+        let relaxed = if k.bound { problem.relaxation(settings).ok() } else { None };
         let mut mine = solver();
         // The relaxation's rounding, when no proposal is it: the last proposal.
         let rounded = relaxed.as_ref().filter(|(_, r)| !proposals.contains(r)).map(|(_, r)| (r.clone(), solve(&mut mine, r)));
@@ -218,12 +241,12 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, the
     });
     match best {
         Some(mut plan) => {
-            if let Some((bound, _)) = relaxed {
-                plan.solution.against_bound(bound, settings.gap);
-            }
+            // (No relaxation, or none solved: nothing bounds the optimum from below.)
+            let bound = relaxed.map_or(f64::NEG_INFINITY, |(bound, _)| bound);
+            plan.solution.against_bound(bound, settings.gap);
             Ok(LearnedPlan { plan, tried: proposals.len(), feasible, exact: false })
         }
-        None if fallback => Ok(LearnedPlan { plan: problem.solve(settings)?, tried: proposals.len(), feasible, exact: true }),
+        None if k.fallback => Ok(LearnedPlan { plan: problem.solve(settings)?, tried: proposals.len(), feasible, exact: true }),
         None => Err(PlannerError::Strategy(format!("none of the {} proposed strategies is feasible here", proposals.len()))),
     }
 }

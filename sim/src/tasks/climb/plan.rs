@@ -110,6 +110,7 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
     let mut table = task.posture.clone();
     table.remove("strategies");
     table.remove("neighbours");
+    table.remove("relaxation_bound");
     table.remove("learner");
     let min_adhesion = table.remove("min_adhesion");
     let posture_settings: PostureSettings = settings(scenario, "task.posture", &table)?;
@@ -359,7 +360,7 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
                 usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: true });
                 lp.plan
             }),
-            (None, None, Some(l), Some(knn)) => planners::strategies::plan(&problem, &posture_settings, knn, &l.theta, l.neighbours, true).map(|lp| {
+            (None, None, Some(l), Some(knn)) => planners::strategies::plan(&problem, &posture_settings, knn, &l.theta, &planners::strategies::KnnSettings { neighbours: l.neighbours, bound: l.relaxation_bound, fallback: true }).map(|lp| {
                 usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: false });
                 lp.plan
             }),
@@ -465,11 +466,15 @@ pub fn exact(problem: &PostureProblem, settings: &PostureSettings) -> Result<Pos
 /// Learned integer strategies a climb's posture plan is made from (`[task.posture]
 /// strategies`: a dataset of `chimney posture-data`, relative to the scenario;
 /// `neighbours`: how many of the nearest problems propose theirs, default 10;
-/// `learner`: `"knn"`, the default, or `"reduce"`).
+/// `relaxation_bound`: whether the whole program's relaxation bounds the plan's gap,
+/// default true (false: faster, the gap unknown; see
+/// [`planners::strategies::KnnSettings::bound`]); `learner`: `"knn"`, the default, or
+/// `"reduce"`).
 #[derive(Debug, Clone)]
 pub struct Learned {
     pub dataset: planners::strategies::Dataset,
     pub neighbours: usize,
+    pub relaxation_bound: bool,
     pub learner: Learner,
     pub theta: Vec<f64>,
 }
@@ -488,7 +493,7 @@ pub enum Learner {
 /// The scenario's learned strategies, read and checked against its problem.
 pub fn learned(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, problem: &PostureProblem, settings: &PostureSettings) -> Result<Option<Learned>, SimError> {
     let Some(v) = task.posture.get("strategies") else {
-        for field in ["learner", "neighbours"] {
+        for field in ["learner", "neighbours", "relaxation_bound"] {
             if task.posture.contains_key(field) {
                 return Err(SimError::field(scenario, &format!("task.posture.{field}"), "is for learned strategies: name their dataset too ([task.posture] strategies = \"…jsonl\")"));
             }
@@ -502,6 +507,11 @@ pub fn learned(robot: &RobotModel, world: &World, scenario: &Scenario, task: &Cl
         Some(toml::Value::Integer(k)) if (1..=1000).contains(k) => *k as usize,
         Some(other) => return Err(SimError::field(scenario, "task.posture.neighbours", format!("{other}: a count from 1 to 1000"))),
     };
+    let relaxation_bound = match task.posture.get("relaxation_bound") {
+        None => true,
+        Some(toml::Value::Boolean(b)) => *b,
+        Some(other) => return Err(SimError::field(scenario, "task.posture.relaxation_bound", format!("{other}: true (the plan's gap stated against the relaxation's bound) or false (faster, the gap unknown)"))),
+    };
     let learner = match task.posture.get("learner").map(|v| v.as_str()) {
         None | Some(Some("knn")) => Learner::Knn,
         Some(Some("reduce")) => Learner::Reduce,
@@ -511,7 +521,10 @@ pub fn learned(robot: &RobotModel, world: &World, scenario: &Scenario, task: &Cl
     let dataset = planners::strategies::Dataset::read(&path).map_err(|e| SimError::field(scenario, field, e.to_string()))?;
     let (names, theta) = crate::posture_data::theta_of(world, task.height);
     dataset.check_fits(&robot.name, settings.rounds, problem.start.contacts.len(), &names).map_err(|e| SimError::field(scenario, field, e.to_string()))?;
-    Ok(Some(Learned { dataset, neighbours, learner, theta }))
+    if learner == Learner::Reduce && task.posture.contains_key("relaxation_bound") {
+        return Err(SimError::field(scenario, "task.posture.relaxation_bound", "is for the nearest strategies (learner = \"knn\"): ReDUCE proves its cluster's program and always states the gap against the relaxation"));
+    }
+    Ok(Some(Learned { dataset, neighbours, relaxation_bound, learner, theta }))
 }
 
 /// Why no plan keeps the limbs in their boxes: the plan without them, and the first
