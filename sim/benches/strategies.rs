@@ -5,6 +5,10 @@
 //! for the bound) and by ReDUCE (the reduced programs of the clusters the forest votes
 //! for most: two, the default; one, the dissertation's; one at a wider radius). Prints the
 //! share solved, the share within 1 % of the optimum and the times, side by side.
+//! Where the learners fall short it says why: the dataset's best (every distinct strategy
+//! of the dataset solved on the problem: what a perfect choice among them would give),
+//! the K at which the KNN's order first reaches a strategy within 1 %, and a learning
+//! curve (KNN from the dataset's first 150 and 300 problems).
 //! Targets: <= 10 ms a plan, >= 95 % within 1 %.
 //!
 //! Run: `cargo bench -p sim --bench strategies` (`-- N` test problems, default 20).
@@ -65,6 +69,10 @@ impl Column {
 /// The neighbours of the KNN columns without the relaxation's bound.
 const UNBOUNDED: [usize; 3] = [10, 3, 1];
 
+/// The learning curve: KNN (K = 10, no bound) from the dataset's first this many
+/// problems, beside the whole dataset's column.
+const SUBSETS: [usize; 2] = [150, 300];
+
 fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
@@ -94,6 +102,13 @@ fn main() {
     let (mut knn_col, mut reduce_col, mut one_col, mut wide_col) = (Column::default(), Column::default(), Column::default(), Column::default());
     let mut unbounded_cols: Vec<Column> = UNBOUNDED.iter().map(|_| Column::default()).collect();
     let mut binaries = Vec::new();
+    let subsets: Vec<Dataset> = SUBSETS.iter().map(|&m| Dataset { samples: data.samples[..m.min(data.samples.len())].to_vec(), ..data.clone() }).collect();
+    let subset_knns: Vec<Knn> = subsets.iter().map(Knn::new).collect();
+    let mut subset_cols: Vec<Column> = SUBSETS.iter().map(|_| Column::default()).collect();
+    // The dataset's best: every distinct strategy of the dataset solved on the problem,
+    // the best kept (a perfect choice among the dataset's strategies), and the rank in
+    // the KNN's order of the first within 1 % of the optimum (the K a KNN would need).
+    let (mut oracle_within, mut ranks) = (0usize, Vec::new());
     // Each proposal's convex program solved by a solver set up for it alone, and by one
     // kept solver a problem (set up for the first, the others written into its data).
     let (mut own_t, mut kept_t, mut strategies) = (0.0, 0.0, 0usize);
@@ -131,6 +146,17 @@ fn main() {
                 (l, t.elapsed().as_secs_f64())
             })
             .collect();
+        let subset_plans: Vec<_> = subset_knns
+            .iter()
+            .map(|k| {
+                let t = Instant::now();
+                let l = plan(&problem, &settings, k, &theta, &KnnSettings { bound: false, fallback: false, ..KnnSettings::default() });
+                (l, t.elapsed().as_secs_f64())
+            })
+            .collect();
+        let all = knn.propose(&theta, usize::MAX);
+        let mut solver = StrategySolver::new(&problem, &settings, all[0]).unwrap();
+        let values: Vec<Option<f64>> = all.iter().map(|st| solver.solve(st).ok().flatten().map(|p| p.solution.objective)).collect();
         let t = Instant::now();
         let reduced = reduce::plan(&problem, &settings, &model, &theta, false);
         let tr = t.elapsed().as_secs_f64();
@@ -156,6 +182,16 @@ fn main() {
         for ((l, t), (&k, col)) in unbounded.into_iter().zip(UNBOUNDED.iter().zip(&mut unbounded_cols)) {
             println!("  KNN, K = {k}, no bound {}", col.add(l, t, optimum));
         }
+        for ((l, t), (&m, col)) in subset_plans.into_iter().zip(SUBSETS.iter().zip(&mut subset_cols)) {
+            println!("  KNN, K = 10, no bound, the first {m} problems {}", col.add(l, t, optimum));
+        }
+        let best = values.iter().flatten().copied().fold(f64::INFINITY, f64::min);
+        let rank = values.iter().position(|v| v.is_some_and(|v| (v - optimum) / optimum.abs() <= 0.01)).map(|r| r + 1);
+        if rank.is_some() {
+            oracle_within += 1;
+        }
+        ranks.push(rank);
+        println!("  the dataset's best of {} strategies: {best:.6} (+{:.2} %), the first within 1 % the {} nearest", all.len(), 100.0 * (best - optimum) / optimum.abs(), rank.map_or("none".to_string(), |r| format!("{r}th")));
         println!("  ReDUCE {}", reduce_col.add(reduced, tr, optimum));
         println!("  ReDUCE, one cluster {}", one_col.add(reduced_one, to, optimum));
         println!("  ReDUCE, radius {} {}", wide_settings.radius, wide_col.add(reduced_wide, tw, optimum));
@@ -179,4 +215,16 @@ fn main() {
     one_col.report("ReDUCE, the forest's one cluster", exact_solved, mean(&exact_t));
     println!("  ReDUCE model, radius {}: {} clusters, open region choices up to {}", wide_settings.radius, wide.clusters.len(), wide.clusters.iter().map(|c| c.open_choices()).max().unwrap_or(0));
     wide_col.report(&format!("ReDUCE, radius {}, one cluster", wide_settings.radius), exact_solved, mean(&exact_t));
+    for (m, col) in SUBSETS.iter().zip(&subset_cols) {
+        col.report(&format!("KNN, K = 10, no relaxation bound, the dataset's first {m} problems"), exact_solved, mean(&exact_t));
+    }
+    let mut found: Vec<usize> = ranks.iter().flatten().copied().collect();
+    found.sort_unstable();
+    let need = |share: f64| found.get(((share * exact_solved as f64).ceil() as usize).saturating_sub(1)).map_or("more than the dataset has".to_string(), |k| k.to_string());
+    println!(
+        "  the dataset's best strategy (all its distinct strategies solved): {oracle_within}/{exact_solved} within 1 % of the optimum ({:.0} %); the first within 1 % is the K-th nearest, K = {found:?}; K for 90 %: {}, for 95 %: {}",
+        100.0 * oracle_within as f64 / exact_solved.max(1) as f64,
+        need(0.90),
+        need(0.95)
+    );
 }

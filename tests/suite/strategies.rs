@@ -103,6 +103,36 @@ fn one_kept_solver_solves_each_strategy_as_its_own_solver_does() {
     }
 }
 
+/// A learned plan without the relaxation's bound (`KnnSettings::bound` false): its bound
+/// −∞, its gap ∞, not proven, through the constraint check; the same proposals as with
+/// the bound but the relaxation's rounding, so never better than the bounded plan and
+/// equal to it bit for bit unless the rounding won. Each plan is the same bit for bit
+/// when made again (two threads share its proposals, in whatever order they come).
+#[test]
+fn a_plan_without_the_relaxation_bound_states_no_gap_and_plans_do_not_depend_on_the_threads() {
+    let data = shipped();
+    let family = Family::of(Loaded::load(common::root().join("worlds/scenarios/climb_step.toml")).unwrap()).unwrap();
+    let knn = Knn::new(&data);
+    let theta = family.theta(data.header.seed + 7, 1); // a problem the dataset has not seen
+    let (problem, settings) = family.problem(&theta).unwrap();
+    let knn_plan = |bound: bool| plan(&problem, &settings, &knn, &theta, &KnnSettings { bound, fallback: false, ..KnnSettings::default() }).unwrap();
+    let bounded = knn_plan(true);
+    let unbounded = knn_plan(false);
+    let (b, u) = (&bounded.plan.solution, &unbounded.plan.solution);
+    assert!(b.bound.is_finite() && b.bound <= b.objective + 1e-9, "bounded: bound {}", b.bound);
+    assert!(u.bound == f64::NEG_INFINITY && u.gap == f64::INFINITY && !u.proven, "unbounded: bound {}, gap {}, proven {}", u.bound, u.gap, u.proven);
+    check_constraints(&problem, &settings, &unbounded.plan);
+    assert!(u.objective >= b.objective, "without the bound {} below the bounded {}", u.objective, b.objective);
+    if u.objective != b.objective {
+        assert_eq!(bounded.tried, unbounded.tried + 1, "the bounded plan is better ({} vs {}) but not by the relaxation's rounding", b.objective, u.objective);
+    }
+    let bits = |p: &planners::strategies::LearnedPlan| p.plan.solution.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    for _ in 0..3 {
+        assert_eq!(bits(&knn_plan(true)), bits(&bounded), "a bounded plan made again differs");
+        assert_eq!(bits(&knn_plan(false)), bits(&unbounded), "an unbounded plan made again differs");
+    }
+}
+
 /// ReDUCE (section 7.2.2.1), each problem kept out in turn: the forest fitted on the
 /// others ranks the clusters for it, and the reduced programs of the two most voted
 /// (fewer open region choices than the whole program's binaries) are proven within

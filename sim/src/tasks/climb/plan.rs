@@ -61,6 +61,10 @@ pub struct LearnedUsage {
     pub exact: bool,
     /// ReDUCE's cluster program made it (not the nearest strategies).
     pub reduce: bool,
+    /// Whether the whole program's relaxation was asked for the plan's bound
+    /// (`[task.posture] relaxation_bound`; ReDUCE always asks). Asked and the bound still
+    /// −∞: the relaxation did not solve.
+    pub relaxation_bound: bool,
 }
 
 fn settings<T: serde::de::DeserializeOwned>(scenario: &Scenario, field: &str, table: &toml::Table) -> Result<T, SimError> {
@@ -357,11 +361,11 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
                 plan
             }),
             (None, None, Some(l), Some(_)) if reduce.is_some() => planners::strategies::reduce::plan(&problem, &posture_settings, reduce.as_ref().expect("fitted"), &l.theta, true).map(|lp| {
-                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: true });
+                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: true, relaxation_bound: true });
                 lp.plan
             }),
             (None, None, Some(l), Some(knn)) => planners::strategies::plan(&problem, &posture_settings, knn, &l.theta, &planners::strategies::KnnSettings { neighbours: l.neighbours, bound: l.relaxation_bound, fallback: true }).map(|lp| {
-                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: false });
+                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: false, relaxation_bound: l.relaxation_bound });
                 lp.plan
             }),
             _ => exact(&problem, &posture_settings),
