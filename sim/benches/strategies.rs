@@ -8,12 +8,15 @@
 //! Where the learners fall short it says why: the dataset's best (every distinct strategy
 //! of the dataset solved on the problem: what a perfect choice among them would give),
 //! the K at which the KNN's order first reaches a strategy within 1 %, and a learning
-//! curve (KNN from the dataset's first 150 and 300 problems).
+//! curve (KNN from the dataset's first 150 and 300 problems). The KNN columns measure
+//! by the metric learned from the dataset (a scenario's default, `planners::strategies::
+//! metric`); one column by θ's spread alone, the chapter's Euclidean distance.
 //! Targets: <= 10 ms a plan, >= 95 % within 1 %.
 //!
 //! Run: `cargo bench -p sim --bench strategies` (`-- N` test problems, default 20).
 
 use planners::strategies::reduce::{self, Reduce, ReduceSettings};
+use planners::strategies::metric::{self, MetricSettings};
 use planners::strategies::{plan, Dataset, Knn, KnnSettings, LearnedPlan, StrategySolver};
 use sim::posture_data::Family;
 use sim::Loaded;
@@ -88,7 +91,13 @@ fn main() {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
     let data = Dataset::read(std::path::Path::new(&format!("{root}/worlds/strategies/climb_step.jsonl"))).unwrap();
     let family = Family::of(Loaded::load(format!("{root}/worlds/scenarios/climb_step.toml")).unwrap()).unwrap();
-    let knn = Knn::new(&data);
+    // The nearest by the metric learned from the dataset (a scenario's default), and by
+    // θ's spread alone (section 7.2.2.2's Euclidean distance).
+    let t = Instant::now();
+    let metric = metric::fit(&data, &MetricSettings::default());
+    let metric_time = t.elapsed().as_secs_f64();
+    let knn = Knn::with_scale(&data, metric.scale.clone());
+    let spread_knn = Knn::new(&data);
     let t = Instant::now();
     let model = Reduce::fit(&data, &ReduceSettings::default()).unwrap();
     let fit_time = t.elapsed().as_secs_f64();
@@ -103,12 +112,13 @@ fn main() {
     let mut unbounded_cols: Vec<Column> = UNBOUNDED.iter().map(|_| Column::default()).collect();
     let mut binaries = Vec::new();
     let subsets: Vec<Dataset> = SUBSETS.iter().map(|&m| Dataset { samples: data.samples[..m.min(data.samples.len())].to_vec(), ..data.clone() }).collect();
-    let subset_knns: Vec<Knn> = subsets.iter().map(Knn::new).collect();
+    let subset_knns: Vec<Knn> = subsets.iter().map(|d| Knn::with_scale(d, metric::fit(d, &MetricSettings::default()).scale)).collect();
     let mut subset_cols: Vec<Column> = SUBSETS.iter().map(|_| Column::default()).collect();
     // The dataset's best: every distinct strategy of the dataset solved on the problem,
     // the best kept (a perfect choice among the dataset's strategies), and the rank in
     // the KNN's order of the first within 1 % of the optimum (the K a KNN would need).
-    let (mut oracle_within, mut ranks) = (0usize, Vec::new());
+    let (mut oracle_within, mut ranks, mut spread_ranks) = (0usize, Vec::new(), Vec::new());
+    let mut spread_col = Column::default();
     // Each proposal's convex program solved by a solver set up for it alone, and by one
     // kept solver a problem (set up for the first, the others written into its data).
     let (mut own_t, mut kept_t, mut strategies) = (0.0, 0.0, 0usize);
@@ -154,6 +164,9 @@ fn main() {
                 (l, t.elapsed().as_secs_f64())
             })
             .collect();
+        let t = Instant::now();
+        let spread_plan = plan(&problem, &settings, &spread_knn, &theta, &KnnSettings { bound: false, fallback: false, ..KnnSettings::default() });
+        let tm = t.elapsed().as_secs_f64();
         let all = knn.propose(&theta, usize::MAX);
         let mut solver = StrategySolver::new(&problem, &settings, all[0]).unwrap();
         let values: Vec<Option<f64>> = all.iter().map(|st| solver.solve(st).ok().flatten().map(|p| p.solution.objective)).collect();
@@ -191,6 +204,10 @@ fn main() {
             oracle_within += 1;
         }
         ranks.push(rank);
+        let value: std::collections::HashMap<&planners::posture::Strategy, Option<f64>> = all.iter().copied().zip(values.iter().copied()).collect();
+        let spread_rank = spread_knn.propose(&theta, usize::MAX).iter().position(|st| value[st].is_some_and(|v| (v - optimum) / optimum.abs() <= 0.01)).map(|r| r + 1);
+        spread_ranks.push(spread_rank);
+        println!("  KNN, K = 10, no bound, by θ's spread alone {} (the first within 1 % the {} nearest)", spread_col.add(spread_plan, tm, optimum), spread_rank.map_or("none".to_string(), |r| format!("{r}th")));
         println!("  the dataset's best of {} strategies: {best:.6} (+{:.2} %), the first within 1 % the {} nearest", all.len(), 100.0 * (best - optimum) / optimum.abs(), rank.map_or("none".to_string(), |r| format!("{r}th")));
         println!("  ReDUCE {}", reduce_col.add(reduced, tr, optimum));
         println!("  ReDUCE, one cluster {}", one_col.add(reduced_one, to, optimum));
@@ -218,13 +235,23 @@ fn main() {
     for (m, col) in SUBSETS.iter().zip(&subset_cols) {
         col.report(&format!("KNN, K = 10, no relaxation bound, the dataset's first {m} problems"), exact_solved, mean(&exact_t));
     }
-    let mut found: Vec<usize> = ranks.iter().flatten().copied().collect();
-    found.sort_unstable();
-    let need = |share: f64| found.get(((share * exact_solved as f64).ceil() as usize).saturating_sub(1)).map_or("more than the dataset has".to_string(), |k| k.to_string());
+    let need = |ranks: &[Option<usize>], share: f64| {
+        let mut found: Vec<usize> = ranks.iter().flatten().copied().collect();
+        found.sort_unstable();
+        let k = found.get(((share * exact_solved as f64).ceil() as usize).saturating_sub(1)).map_or("more than the dataset has".to_string(), |k| k.to_string());
+        (found, k)
+    };
+    let (found, k90) = need(&ranks, 0.90);
     println!(
-        "  the dataset's best strategy (all its distinct strategies solved): {oracle_within}/{exact_solved} within 1 % of the optimum ({:.0} %); the first within 1 % is the K-th nearest, K = {found:?}; K for 90 %: {}, for 95 %: {}",
-        100.0 * oracle_within as f64 / exact_solved.max(1) as f64,
-        need(0.90),
-        need(0.95)
+        "  the learned metric: weights {:?} on θ's spread-scaled components {:?}; the dataset's problems finding their own strategy among their 10 nearest: {} of {} by the spread alone, {} weighted; fitted in {metric_time:.3} s",
+        metric.weights, data.header.theta, metric.matched_unweighted, metric.judged, metric.matched
     );
+    println!(
+        "  the dataset's best strategy (all its distinct strategies solved): {oracle_within}/{exact_solved} within 1 % of the optimum ({:.0} %); by the learned metric the first within 1 % is the K-th nearest, K = {found:?}; K for 90 %: {k90}, for 95 %: {}",
+        100.0 * oracle_within as f64 / exact_solved.max(1) as f64,
+        need(&ranks, 0.95).1
+    );
+    let (found, k90) = need(&spread_ranks, 0.90);
+    println!("  by θ's spread alone: K = {found:?}; K for 90 %: {k90}, for 95 %: {}", need(&spread_ranks, 0.95).1);
+    spread_col.report("KNN, K = 10, no relaxation bound, by θ's spread alone", exact_solved, mean(&exact_t));
 }

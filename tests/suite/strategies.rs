@@ -1,7 +1,8 @@
 //! Learned integer strategies (issue 18, item 2; chapter 7): the shipped dataset of
 //! solved step-climb problems (`chimney posture-data worlds/scenarios/climb_step.toml
 //! --samples 600 --seed 1 --out worlds/strategies/climb_step.jsonl`), each problem kept
-//! out in turn (leave-one-out): the K nearest of the others propose their strategies,
+//! out in turn (leave-one-out): the K nearest of the others (by the metric learned from
+//! them) propose their strategies,
 //! and the best feasible one is the plan. It never beats the proven optimum, always
 //! passes the posture planner's constraint check, and is within 1 % of the optimum on
 //! most; a scenario names a dataset and plans from it; bad datasets are exit 2.
@@ -9,6 +10,7 @@
 use crate::common;
 use crate::posture_plan::check_constraints;
 
+use planners::strategies::metric::{self, MetricSettings};
 use planners::strategies::reduce::{self, Reduce, ReduceSettings};
 use planners::strategies::{plan, Dataset, Knn, KnnSettings, StrategySolver};
 use sim::posture_data::Family;
@@ -41,7 +43,8 @@ fn nearest_strategies_plan_problems_kept_out_of_the_dataset() {
     for s in solved.iter().take(12) {
         let mut others = data.clone();
         others.samples.retain(|o| o.index != s.index);
-        let knn = Knn::new(&others);
+        // The nearest by the metric learned from the others (a scenario's default).
+        let knn = Knn::with_scale(&others, metric::fit(&others, &MetricSettings::default()).scale);
         let (problem, settings) = family.problem(&s.theta).unwrap();
         let t = std::time::Instant::now();
         let learned = plan(&problem, &settings, &knn, &s.theta, &KnnSettings { fallback: false, ..KnnSettings::default() }).unwrap_or_else(|e| panic!("problem {}: {e}", s.index));
@@ -60,6 +63,24 @@ fn nearest_strategies_plan_problems_kept_out_of_the_dataset() {
     // (Measured: 12 of 12, the worst +0.99 %, with the 600-problem dataset; 8 of 12, the
     // worst +8.5 %, with the 120 it had before. Asserted at 10 of 12.)
     assert!(within * 12 >= tried * 10, "only {within} of {tried} within 1 %");
+}
+
+/// The metric learned from the shipped dataset by leave-one-out (`planners::strategies::
+/// metric`): more of its problems find their own strategy among their 10 nearest than by
+/// θ's spread alone, and the steps' depths (2-6 cm, which no foothold stands on) weigh
+/// less than where the steps are.
+#[test]
+fn the_learned_metric_finds_more_problems_their_strategy_and_weighs_the_depths_least() {
+    let data = shipped();
+    let m = metric::fit(&data, &MetricSettings::default());
+    println!("weights {:?} on {:?}: {} of {} find their own strategy among their 10 nearest ({} by the spread alone)", m.weights, data.header.theta, m.matched, m.judged, m.matched_unweighted);
+    // (Measured: 402 of 452 against 318; weights [2, 2, 0, 2, 2, 0, 1]. Asserted: 40 more.)
+    assert!(m.matched >= m.matched_unweighted + 40, "{} weighted against {} by the spread", m.matched, m.matched_unweighted);
+    let weight = |name: &str| m.weights[data.header.theta.iter().position(|t| t == name).unwrap()];
+    for step in ["step0", "step1"] {
+        let depth = weight(&format!("{step}_depth"));
+        assert!(depth < weight(&format!("{step}_v")) && depth < weight(&format!("{step}_height")), "{step}: weights {:?}", m.weights);
+    }
 }
 
 /// One kept solver for every strategy a problem's neighbours propose (each strategy's
@@ -208,7 +229,8 @@ fn a_scenario_plans_from_its_dataset_and_bad_datasets_are_exit_2() {
     assert!(stderr.contains("task.posture.learner") && stderr.contains("strategies"), "{stderr}");
     // ReDUCE instead of the nearest strategies; a learner it does not know is exit 2; the
     // nearest without the relaxation's bound say their gap is unknown; a bound that is
-    // not true or false, or one for ReDUCE, is exit 2.
+    // not true or false, or one for ReDUCE, is exit 2; the nearest by θ's spread alone
+    // (not the learned metric) plan; a metric it does not know, or one for ReDUCE, is exit 2.
     let ok = with(&data, "ok.toml");
     let cases = [
         ("reduce", "learner = \"reduce\"", 0, "from learned strategies (ReDUCE)"),
@@ -216,6 +238,9 @@ fn a_scenario_plans_from_its_dataset_and_bad_datasets_are_exit_2() {
         ("unbounded", "relaxation_bound = false", 0, "its gap unknown ([task.posture] relaxation_bound = false)"),
         ("bound-one", "relaxation_bound = 1", 2, "task.posture.relaxation_bound"),
         ("reduce-bound", "learner = \"reduce\"\nrelaxation_bound = false", 2, "task.posture.relaxation_bound"),
+        ("spread", "metric = \"spread\"", 0, "from learned strategies: "),
+        ("metric-bad", "metric = \"cosine\"", 2, "task.posture.metric"),
+        ("reduce-metric", "learner = \"reduce\"\nmetric = \"spread\"", 2, "task.posture.metric"),
     ];
     for (name, line, code, what) in cases {
         let path = dir.join(format!("{name}.toml"));

@@ -15,6 +15,7 @@
 //! was). `chimney posture-data` makes one.
 
 pub mod forest;
+pub mod metric;
 pub mod reduce;
 mod solver;
 
@@ -116,16 +117,14 @@ pub struct Knn<'a> {
 }
 
 impl<'a> Knn<'a> {
+    /// Each component of θ scaled by its spread over the dataset.
     pub fn new(data: &'a Dataset) -> Self {
-        let n = data.header.theta.len();
-        let solved: Vec<&Sample> = data.samples.iter().filter(|s| s.strategy.is_some()).collect();
-        let scale = (0..n)
-            .map(|k| {
-                let m = solved.iter().map(|s| s.theta[k]).sum::<f64>() / solved.len().max(1) as f64;
-                let var = solved.iter().map(|s| (s.theta[k] - m).powi(2)).sum::<f64>() / solved.len().max(1) as f64;
-                if var > 0.0 { 1.0 / var.sqrt() } else { 0.0 }
-            })
-            .collect();
+        Knn { data, scale: metric::spread_scale(data) }
+    }
+
+    /// Each component of θ scaled by `scale` (a [`metric::Metric`]'s), one a component.
+    pub fn with_scale(data: &'a Dataset, scale: Vec<f64>) -> Self {
+        assert_eq!(scale.len(), data.header.theta.len(), "a scale a component of θ");
         Knn { data, scale }
     }
 

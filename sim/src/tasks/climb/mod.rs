@@ -9,7 +9,7 @@ mod plan;
 pub mod transition;
 
 pub use metrics::{percentiles, ClimbMetrics, InstantRecord, TransitionReport};
-pub use plan::{exact, learned, plan_climb, posture_problem, ClimbPlan, Learned, LearnedUsage, WeakHold, HOLD_AFTER, HOLD_BEFORE};
+pub use plan::{exact, learned, plan_climb, posture_problem, ClimbPlan, KnnMetric, Learned, LearnedUsage, WeakHold, HOLD_AFTER, HOLD_BEFORE};
 
 use super::{PlannedForce, Task, TaskReport};
 use crate::metrics::{FailureKind, Monitor};

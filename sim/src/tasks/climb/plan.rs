@@ -116,6 +116,7 @@ pub fn posture_problem(robot: &RobotModel, world: &World, scenario: &Scenario, t
     table.remove("neighbours");
     table.remove("relaxation_bound");
     table.remove("learner");
+    table.remove("metric");
     let min_adhesion = table.remove("min_adhesion");
     let posture_settings: PostureSettings = settings(scenario, "task.posture", &table)?;
     let gait: GaitSettings = settings(scenario, "task.gait", &task.gait)?;
@@ -335,7 +336,13 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
     let force = crate::stance::force_settings(scenario.stance.force_plan.as_ref(), scenario.physics.gravity);
     let infeasible = |reason, message: String| SimError::Infeasible { path: scenario.path.clone(), reason, message };
     let learned = learned(robot, world, scenario, task, &problem, &posture_settings)?;
-    let knn = learned.as_ref().map(|l| planners::strategies::Knn::new(&l.dataset));
+    let knn = learned.as_ref().map(|l| match (l.learner, l.metric) {
+        (Learner::Knn, KnnMetric::Learned) => {
+            let fitted = planners::strategies::metric::fit(&l.dataset, &planners::strategies::metric::MetricSettings { neighbours: l.neighbours, ..Default::default() });
+            planners::strategies::Knn::with_scale(&l.dataset, fitted.scale)
+        }
+        _ => planners::strategies::Knn::new(&l.dataset),
+    });
     let reduce = match &learned {
         Some(l) if l.learner == Learner::Reduce => Some(planners::strategies::reduce::Reduce::fit(&l.dataset, &Default::default()).map_err(|e| err("task.posture.strategies", e.to_string()))?),
         _ => None,
@@ -473,14 +480,27 @@ pub fn exact(problem: &PostureProblem, settings: &PostureSettings) -> Result<Pos
 /// `relaxation_bound`: whether the whole program's relaxation bounds the plan's gap,
 /// default true (false: faster, the gap unknown; see
 /// [`planners::strategies::KnnSettings::bound`]); `learner`: `"knn"`, the default, or
-/// `"reduce"`).
+/// `"reduce"`; `metric`: how the nearest are measured, `"learned"`, the default, or
+/// `"spread"`).
 #[derive(Debug, Clone)]
 pub struct Learned {
     pub dataset: planners::strategies::Dataset,
     pub neighbours: usize,
     pub relaxation_bound: bool,
     pub learner: Learner,
+    pub metric: KnnMetric,
     pub theta: Vec<f64>,
+}
+
+/// How the nearest problems are measured in θ.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KnnMetric {
+    /// Each component scaled by its spread and a weight fitted to the dataset by
+    /// leave-one-out ([`planners::strategies::metric`]; ~0.1-0.3 s a plan's setup on the
+    /// step climb's 600 problems).
+    Learned,
+    /// Each component scaled by its spread alone (section 7.2.2.2's Euclidean distance).
+    Spread,
 }
 
 /// Which learned model proposes the regions.
@@ -497,7 +517,7 @@ pub enum Learner {
 /// The scenario's learned strategies, read and checked against its problem.
 pub fn learned(robot: &RobotModel, world: &World, scenario: &Scenario, task: &ClimbTask, problem: &PostureProblem, settings: &PostureSettings) -> Result<Option<Learned>, SimError> {
     let Some(v) = task.posture.get("strategies") else {
-        for field in ["learner", "neighbours", "relaxation_bound"] {
+        for field in ["learner", "neighbours", "relaxation_bound", "metric"] {
             if task.posture.contains_key(field) {
                 return Err(SimError::field(scenario, &format!("task.posture.{field}"), "is for learned strategies: name their dataset too ([task.posture] strategies = \"…jsonl\")"));
             }
@@ -521,6 +541,11 @@ pub fn learned(robot: &RobotModel, world: &World, scenario: &Scenario, task: &Cl
         Some(Some("reduce")) => Learner::Reduce,
         Some(_) => return Err(SimError::field(scenario, "task.posture.learner", format!("{}: \"knn\" (the nearest problems' strategies) or \"reduce\" (a random forest to a cluster's reduced program)", task.posture["learner"]))),
     };
+    let metric = match task.posture.get("metric").map(|v| v.as_str()) {
+        None | Some(Some("learned")) => KnnMetric::Learned,
+        Some(Some("spread")) => KnnMetric::Spread,
+        Some(_) => return Err(SimError::field(scenario, "task.posture.metric", format!("{}: \"learned\" (θ's components weighted as the dataset shows they bear on the strategy) or \"spread\" (each scaled by its spread alone)", task.posture["metric"]))),
+    };
     let path = scenario.path.parent().unwrap_or(std::path::Path::new(".")).join(file);
     let dataset = planners::strategies::Dataset::read(&path).map_err(|e| SimError::field(scenario, field, e.to_string()))?;
     let (names, theta) = crate::posture_data::theta_of(world, task.height);
@@ -528,7 +553,10 @@ pub fn learned(robot: &RobotModel, world: &World, scenario: &Scenario, task: &Cl
     if learner == Learner::Reduce && task.posture.contains_key("relaxation_bound") {
         return Err(SimError::field(scenario, "task.posture.relaxation_bound", "is for the nearest strategies (learner = \"knn\"): ReDUCE proves its cluster's program and always states the gap against the relaxation"));
     }
-    Ok(Some(Learned { dataset, neighbours, relaxation_bound, learner, theta }))
+    if learner == Learner::Reduce && task.posture.contains_key("metric") {
+        return Err(SimError::field(scenario, "task.posture.metric", "is for the nearest strategies (learner = \"knn\"): ReDUCE's forest measures nothing"));
+    }
+    Ok(Some(Learned { dataset, neighbours, relaxation_bound, learner, metric, theta }))
 }
 
 /// Why no plan keeps the limbs in their boxes: the plan without them, and the first
