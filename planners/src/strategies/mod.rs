@@ -147,7 +147,9 @@ impl<'a> Knn<'a> {
     }
 }
 
-/// A plan from learned strategies, and how it was found.
+/// A plan from learned strategies, and how it was found. Its solution's `time` is the
+/// whole learned plan's wall time (proposals, relaxation, and the exact search if it ran),
+/// not the chosen strategy's solve alone.
 #[derive(Debug, Clone)]
 pub struct LearnedPlan {
     pub plan: PosturePlan,
@@ -192,6 +194,7 @@ impl Default for KnnSettings {
 /// changes nothing: each solve is single-threaded and deterministic, both solvers are set
 /// up alike, and the best is picked in proposal order.
 pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, theta: &[f64], k: &KnnSettings) -> Result<LearnedPlan, PlannerError> {
+    let started = std::time::Instant::now();
     let near = knn.propose(theta, k.neighbours);
     let mut proposals: Vec<Strategy> = near.iter().map(|s| (*s).clone()).collect();
     if let Some(vote) = vote(&near) {
@@ -243,9 +246,14 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, the
             // (No relaxation, or none solved: nothing bounds the optimum from below.)
             let bound = relaxed.map_or(f64::NEG_INFINITY, |(bound, _)| bound);
             plan.solution.against_bound(bound, settings.gap);
+            plan.solution.time = started.elapsed().as_secs_f64();
             Ok(LearnedPlan { plan, tried: proposals.len(), feasible, exact: false })
         }
-        None if k.fallback => Ok(LearnedPlan { plan: problem.solve(settings)?, tried: proposals.len(), feasible, exact: true }),
+        None if k.fallback => {
+            let mut plan = problem.solve(settings)?;
+            plan.solution.time = started.elapsed().as_secs_f64();
+            Ok(LearnedPlan { plan, tried: proposals.len(), feasible, exact: true })
+        }
         None => Err(PlannerError::Strategy(format!("none of the {} proposed strategies is feasible here", proposals.len()))),
     }
 }

@@ -198,6 +198,7 @@ impl Reduce {
 /// branch-and-bound if no reduced program has a plan (or the error, if `fallback` is
 /// false).
 pub fn plan(problem: &PostureProblem, settings: &PostureSettings, model: &Reduce, theta: &[f64], fallback: bool) -> Result<LearnedPlan, PlannerError> {
+    let started = std::time::Instant::now();
     let ranked = model.ranked(theta)?;
     let feet = problem.start.contacts.len();
     if let Some(c) = model.clusters.iter().find(|c| c.regions.len() != settings.rounds || c.regions.iter().any(|r| r.len() != feet)) {
@@ -244,9 +245,15 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, model: &Reduce
             if let Some(b) = bound {
                 sol.against_bound(b, settings.gap);
             }
-            Ok(LearnedPlan { plan: problem.plan_of(settings, &prog, &lay, sol), tried, feasible, exact: false })
+            let mut plan = problem.plan_of(settings, &prog, &lay, sol);
+            plan.solution.time = started.elapsed().as_secs_f64();
+            Ok(LearnedPlan { plan, tried, feasible, exact: false })
         }
-        None if fallback => Ok(LearnedPlan { plan: problem.solve(settings)?, tried, feasible: 0, exact: true }),
+        None if fallback => {
+            let mut plan = problem.solve(settings)?;
+            plan.solution.time = started.elapsed().as_secs_f64();
+            Ok(LearnedPlan { plan, tried, feasible: 0, exact: true })
+        }
         None => Err(match last_error {
             Some((c, open, PlannerError::ProgramInfeasible)) => PlannerError::Strategy(format!("ReDUCE: cluster {c}'s reduced program ({open} open region choices) has no plan here")),
             Some((_, _, e)) => PlannerError::PosturePlan(Box::new(e)),
