@@ -562,7 +562,7 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
         p.constraints,
         sol.objective,
         sol.gap,
-        proof(sol.proven, p.segments, if climb.learned.is_some_and(|u| !u.exact) { "NOT proven: learned, see below" } else { "NOT proven: node limit" }),
+        proof(sol.proven, p.segments, if climb.learned.as_ref().is_some_and(|u| !u.exact) { "NOT proven: learned, see below" } else { "NOT proven: node limit" }),
         sol.nodes,
         sol.time
     );
@@ -583,7 +583,11 @@ fn plan(scenario: &std::path::Path, mps: Option<&std::path::Path>, json: Option<
         } else {
             let judged = if sol.bound.is_finite() { format!("gap to the relaxation's bound {:.2e}", sol.gap) } else { if u.relaxation_bound { "its gap unknown (the relaxation did not solve)".into() } else { "its gap unknown ([task.posture] relaxation_bound = false)".into() } };
             let what = if sol.bound.is_finite() { "the nearest, their vote, the relaxation rounded" } else { "the nearest and their vote" };
-            println!("  from learned strategies: {} of {} proposals feasible here ({what}), the best taken; {judged}", u.feasible, u.tried);
+            let near = match &u.weights {
+                Some(w) => format!("nearest by the learned metric, θ's weights {w:?}"),
+                None => "nearest by θ's spread".into(),
+            };
+            println!("  from learned strategies: {} of {} proposals feasible here ({what}; {near}), the best taken; {judged}", u.feasible, u.tried);
         }
     }
     let names: Vec<&str> = setup.robot.legs.iter().map(|l| l.name.as_str()).collect();

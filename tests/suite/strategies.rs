@@ -219,7 +219,7 @@ fn a_scenario_plans_from_its_dataset_and_bad_datasets_are_exit_2() {
     let out = chimney(&with(&data, "ok.toml"));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(out.status.code(), Some(0), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
-    assert!(stdout.contains("from learned strategies: ") && stdout.contains("proposals feasible here"), "{stdout}");
+    assert!(stdout.contains("from learned strategies: ") && stdout.contains("proposals feasible here") && stdout.contains("nearest by the learned metric, θ's weights ["), "{stdout}");
     // A learner without a dataset is exit 2 naming it.
     let alone = dir.join("learner-alone.toml");
     std::fs::write(&alone, sc.replace("[task.posture]", "[task.posture]\nlearner = \"reduce\"")).unwrap();
@@ -238,7 +238,7 @@ fn a_scenario_plans_from_its_dataset_and_bad_datasets_are_exit_2() {
         ("unbounded", "relaxation_bound = false", 0, "its gap unknown ([task.posture] relaxation_bound = false)"),
         ("bound-one", "relaxation_bound = 1", 2, "task.posture.relaxation_bound"),
         ("reduce-bound", "learner = \"reduce\"\nrelaxation_bound = false", 2, "task.posture.relaxation_bound"),
-        ("spread", "metric = \"spread\"", 0, "from learned strategies: "),
+        ("spread", "metric = \"spread\"", 0, "nearest by θ's spread)"),
         ("metric-bad", "metric = \"cosine\"", 2, "task.posture.metric"),
         ("reduce-metric", "learner = \"reduce\"\nmetric = \"spread\"", 2, "task.posture.metric"),
     ];

@@ -52,7 +52,7 @@ pub struct WeakHold {
 }
 
 /// How a posture plan came from learned strategies.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct LearnedUsage {
     /// Strategies proposed and how many were feasible here.
     pub tried: usize,
@@ -65,6 +65,9 @@ pub struct LearnedUsage {
     /// (`[task.posture] relaxation_bound`; ReDUCE always asks). Asked and the bound still
     /// −∞: the relaxation did not solve.
     pub relaxation_bound: bool,
+    /// The learned metric's weight on each of θ's components, spread-scaled (`None`: by
+    /// the spread alone, or ReDUCE).
+    pub weights: Option<Vec<f64>>,
 }
 
 fn settings<T: serde::de::DeserializeOwned>(scenario: &Scenario, field: &str, table: &toml::Table) -> Result<T, SimError> {
@@ -336,12 +339,10 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
     let force = crate::stance::force_settings(scenario.stance.force_plan.as_ref(), scenario.physics.gravity);
     let infeasible = |reason, message: String| SimError::Infeasible { path: scenario.path.clone(), reason, message };
     let learned = learned(robot, world, scenario, task, &problem, &posture_settings)?;
-    let knn = learned.as_ref().map(|l| match (l.learner, l.metric) {
-        (Learner::Knn, KnnMetric::Learned) => {
-            let fitted = planners::strategies::metric::fit(&l.dataset, &planners::strategies::metric::MetricSettings { neighbours: l.neighbours, ..Default::default() });
-            planners::strategies::Knn::with_scale(&l.dataset, fitted.scale)
-        }
-        _ => planners::strategies::Knn::new(&l.dataset),
+    let fitted = learned.as_ref().filter(|l| (l.learner, l.metric) == (Learner::Knn, KnnMetric::Learned)).map(|l| planners::strategies::metric::fit(&l.dataset, &planners::strategies::metric::MetricSettings { neighbours: l.neighbours, ..Default::default() }));
+    let knn = learned.as_ref().map(|l| match &fitted {
+        Some(m) => planners::strategies::Knn::with_scale(&l.dataset, m.scale.clone()),
+        None => planners::strategies::Knn::new(&l.dataset),
     });
     let reduce = match &learned {
         Some(l) if l.learner == Learner::Reduce => Some(planners::strategies::reduce::Reduce::fit(&l.dataset, &Default::default()).map_err(|e| err("task.posture.strategies", e.to_string()))?),
@@ -368,11 +369,11 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
                 plan
             }),
             (None, None, Some(l), Some(_)) if reduce.is_some() => planners::strategies::reduce::plan(&problem, &posture_settings, reduce.as_ref().expect("fitted"), &l.theta, true).map(|lp| {
-                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: true, relaxation_bound: true });
+                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: true, relaxation_bound: true, weights: None });
                 lp.plan
             }),
             (None, None, Some(l), Some(knn)) => planners::strategies::plan(&problem, &posture_settings, knn, &l.theta, &planners::strategies::KnnSettings { neighbours: l.neighbours, bound: l.relaxation_bound, fallback: true }).map(|lp| {
-                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: false, relaxation_bound: l.relaxation_bound });
+                usage = Some(LearnedUsage { tried: lp.tried, feasible: lp.feasible, exact: lp.exact, reduce: false, relaxation_bound: l.relaxation_bound, weights: fitted.as_ref().map(|m| m.weights.clone()) });
                 lp.plan
             }),
             _ => exact(&problem, &posture_settings),
