@@ -54,6 +54,13 @@ pub fn spread_scale(data: &Dataset) -> Vec<f64> {
         .collect()
 }
 
+/// [`fit`]'s metric, fitted once a process for each dataset and settings (a sweep's
+/// points share it; see [`super::kept`]).
+pub fn fitted(data: &Dataset, settings: &MetricSettings) -> std::sync::Arc<Metric> {
+    static KEPT: super::kept::Kept<MetricSettings, Metric> = super::kept::Kept::new();
+    KEPT.get(data, settings, || Ok::<_, std::convert::Infallible>(fit(data, settings))).unwrap_or_else(|e| match e {})
+}
+
 /// The weights by leave-one-out on `data` (see the module's doc).
 pub fn fit(data: &Dataset, settings: &MetricSettings) -> Metric {
     let base = spread_scale(data);
@@ -200,5 +207,25 @@ mod tests {
         }
         // The same dataset, the same weights, bit for bit.
         assert_eq!(fit(&data, &MetricSettings { neighbours: 3, ..MetricSettings::default() }), m);
+    }
+
+    /// A metric asked for again (a sweep's next point) is the one kept, the same as a
+    /// fresh fit; another dataset or other settings are fitted anew.
+    #[test]
+    fn a_fitted_metric_is_kept_for_its_dataset_and_settings_only() {
+        let data = banded(300);
+        let settings = MetricSettings { neighbours: 3, ..MetricSettings::default() };
+        let a = fitted(&data, &settings);
+        let b = fitted(&data, &settings);
+        assert!(std::sync::Arc::ptr_eq(&a, &b), "fitted twice");
+        assert_eq!(*a, fit(&data, &settings));
+        let mut fewer = data.clone();
+        fewer.samples.truncate(150);
+        let c = fitted(&fewer, &settings);
+        assert!(!std::sync::Arc::ptr_eq(&a, &c));
+        assert_eq!(*c, fit(&fewer, &settings));
+        let d = fitted(&data, &MetricSettings { neighbours: 5, ..MetricSettings::default() });
+        assert!(!std::sync::Arc::ptr_eq(&a, &d));
+        assert_eq!(*d, fit(&data, &MetricSettings { neighbours: 5, ..MetricSettings::default() }));
     }
 }

@@ -15,6 +15,7 @@
 //! was). `chimney posture-data` makes one.
 
 pub mod forest;
+mod kept;
 pub mod metric;
 pub mod reduce;
 mod solver;

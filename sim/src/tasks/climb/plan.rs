@@ -339,13 +339,13 @@ pub fn plan_climb(robot: &RobotModel, world: &World, scenario: &Scenario, task: 
     let force = crate::stance::force_settings(scenario.stance.force_plan.as_ref(), scenario.physics.gravity);
     let infeasible = |reason, message: String| SimError::Infeasible { path: scenario.path.clone(), reason, message };
     let learned = learned(robot, world, scenario, task, &problem, &posture_settings)?;
-    let fitted = learned.as_ref().filter(|l| (l.learner, l.metric) == (Learner::Knn, KnnMetric::Learned)).map(|l| planners::strategies::metric::fit(&l.dataset, &planners::strategies::metric::MetricSettings { neighbours: l.neighbours, ..Default::default() }));
+    let fitted = learned.as_ref().filter(|l| (l.learner, l.metric) == (Learner::Knn, KnnMetric::Learned)).map(|l| planners::strategies::metric::fitted(&l.dataset, &planners::strategies::metric::MetricSettings { neighbours: l.neighbours, ..Default::default() }));
     let knn = learned.as_ref().map(|l| match &fitted {
         Some(m) => planners::strategies::Knn::with_scale(&l.dataset, m.scale.clone()),
         None => planners::strategies::Knn::new(&l.dataset),
     });
     let reduce = match &learned {
-        Some(l) if l.learner == Learner::Reduce => Some(planners::strategies::reduce::Reduce::fit(&l.dataset, &Default::default()).map_err(|e| err("task.posture.strategies", e.to_string()))?),
+        Some(l) if l.learner == Learner::Reduce => Some(planners::strategies::reduce::Reduce::fitted(&l.dataset, &Default::default()).map_err(|e| err("task.posture.strategies", e.to_string()))?),
         _ => None,
     };
     let mut coupled = super::coupled::coupled_problem(robot, scenario, task, &problem, &posture_settings, &order)?;
