@@ -84,8 +84,20 @@ def main():
         check(*patient(lambda: ph.write4ByteTxRx(front, i, GOAL_POSITION, goal)), f"goal {i}")
     out["current_goal"] = goal
     out["current_start"] = start
+    def state(i):
+        # Present Current, Velocity and Position (126-135, contiguous) in one exchange:
+        # the three of one instant, however long the machine makes the client wait
+        # between exchanges (read apart, a fast shoulder's position ran ahead of its
+        # velocity on a loaded machine).
+        data, res, err = patient(lambda: ph.readTxRx(front, i, PRESENT_CURRENT, 10))
+        check(res, err, f"read {PRESENT_CURRENT}-{PRESENT_CURRENT + 9} of {i}")
+        le = lambda b: sum(x << (8 * k) for k, x in enumerate(b))
+        return signed(le(data[0:2]), 16), signed(le(data[2:6]), 32), signed(le(data[6:10]), 32)
+
+    assert PRESENT_VELOCITY == PRESENT_CURRENT + 2 and PRESENT_POSITION == PRESENT_CURRENT + 6
     for _ in range(12):
-        out["current"].append([read2(7, PRESENT_CURRENT), read2(8, PRESENT_CURRENT), read2(7, PRESENT_VELOCITY), read2(7, PRESENT_POSITION)])
+        current7, velocity7, position7 = state(7)
+        out["current"].append([current7, read2(8, PRESENT_CURRENT), velocity7, position7])
         time.sleep(0.03)
     for port in ports:
         port.closePort()

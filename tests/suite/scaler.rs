@@ -111,8 +111,10 @@ fn the_official_sdk_drives_scalers_xm430s_in_velocity_and_current_based_position
     // A constant torque from rest: v² = 2·a·(θ − θ₀), the same a at every read (a
     // spurious damping would have it fall off as the speed grows).
     let start = read["current_start"].as_f64().unwrap();
-    // (Reads 60 ticks on or more: each register is read in its own exchange, and the
-    // integer units and the reads' skew weigh on the first few ticks.)
+    // (Reads 60 ticks on or more: the integer units weigh on the first few ticks. The
+    // client reads shoulder 7's current, velocity and position in one exchange, so each
+    // read's three are of one instant: read apart, a loaded machine once let the position
+    // run 133 ticks ahead of its velocity, v²/Δθ 39.6 against 54.)
     let accel: Vec<f64> = moving.iter().filter(|r| r[3] - start > 60.0).map(|r| r[2] * r[2] / (r[3] - start)).collect();
     let (lo, hi) = accel.iter().fold((f64::INFINITY, 0.0f64), |(l, h), a| (l.min(*a), h.max(*a)));
     println!("current-based: v²/(θ − θ₀) from {lo:.2} to {hi:.2} units²/tick over {} reads", accel.len());
