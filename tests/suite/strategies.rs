@@ -67,19 +67,22 @@ fn nearest_strategies_plan_problems_kept_out_of_the_dataset() {
 
 /// The metric learned from the shipped dataset by leave-one-out (`planners::strategies::
 /// metric`): more of its problems find their own strategy among their 10 nearest than by
-/// θ's spread alone, and the steps' depths (2-6 cm, which no foothold stands on) weigh
-/// less than where the steps are.
+/// θ's spread alone, the steps' depths (2-6 cm, which no foothold stands on) weigh
+/// nothing, and every other component at least its spread's share.
 #[test]
 fn the_learned_metric_finds_more_problems_their_strategy_and_weighs_the_depths_least() {
     let data = shipped();
     let m = metric::fit(&data, &MetricSettings::default());
     println!("weights {:?} on {:?}: {} of {} find their own strategy among their 10 nearest ({} by the spread alone)", m.weights, data.header.theta, m.matched, m.judged, m.matched_unweighted);
-    // (Measured: 402 of 452 against 318; weights [2, 2, 0, 2, 2, 0, 1]. Asserted: 40 more.)
+    // (Measured: 402 of 452 against 318; weights [2, 2, 0, 2, 2, 0, 1]. Asserted: 40 more,
+    // the depths' 0 and the others at least 1.)
     assert!(m.matched >= m.matched_unweighted + 40, "{} weighted against {} by the spread", m.matched, m.matched_unweighted);
-    let weight = |name: &str| m.weights[data.header.theta.iter().position(|t| t == name).unwrap()];
-    for step in ["step0", "step1"] {
-        let depth = weight(&format!("{step}_depth"));
-        assert!(depth < weight(&format!("{step}_v")) && depth < weight(&format!("{step}_height")), "{step}: weights {:?}", m.weights);
+    for (name, w) in data.header.theta.iter().zip(&m.weights) {
+        if name.ends_with("_depth") {
+            assert_eq!(*w, 0.0, "{name}: weights {:?}", m.weights);
+        } else {
+            assert!(*w >= 1.0, "{name}: weights {:?}", m.weights);
+        }
     }
 }
 

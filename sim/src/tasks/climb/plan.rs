@@ -497,8 +497,8 @@ pub struct Learned {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum KnnMetric {
     /// Each component scaled by its spread and a weight fitted to the dataset by
-    /// leave-one-out ([`planners::strategies::metric`]; ~0.1-0.3 s a plan's setup on the
-    /// step climb's 600 problems).
+    /// leave-one-out ([`planners::strategies::metric`]; ~0.3 s on the step climb's 600
+    /// problems, once a process: a sweep's points share it).
     Learned,
     /// Each component scaled by its spread alone (section 7.2.2.2's Euclidean distance).
     Spread,
