@@ -726,6 +726,24 @@ impl PostureProblem {
             terms.push((y, -reg.offset));
             p.row(format!("{name}_n"), terms, Sense::Eq, 0.0);
         };
+        // A copy `v` of the foot `f` (its share `y` of the flow) within `y` times the
+        // foot's bounds (the step bounds from the start, the regions' extent), where they
+        // are tighter than `reg`'s own extent: valid (for y = 1 the copy is the foot)
+        // and, relaxed, a foot split between paths can no longer put one path's share
+        // beyond where the foot itself can be at that round, its mixture still inside
+        // (on the obstacle climb the root's gap falls from 9.4 % to 3.9 % and the proof
+        // from 156 nodes to 97).
+        let in_bounds = |p: &mut Program, name: &str, v: [usize; 3], y: usize, reg: &Region, f: [usize; 3]| {
+            for k in 0..3 {
+                let (lo, hi) = (p.lower[f[k]], p.upper[f[k]]);
+                if hi < reg.max[k] - 1e-9 {
+                    p.row(format!("{name}_hi{k}"), vec![(v[k], 1.0), (y, -hi)], Sense::Le, 0.0);
+                }
+                if lo > reg.min[k] + 1e-9 {
+                    p.row(format!("{name}_lo{k}"), vec![(v[k], 1.0), (y, -lo)], Sense::Ge, 0.0);
+                }
+            }
+        };
         let m = s.rounds;
         for i in 0..self.start.contacts.len() {
             let p0 = self.start.contacts[i].point;
@@ -762,9 +780,13 @@ impl PostureProblem {
                                     p.row(format!("{name}_a{k}"), vec![(a[k], 1.0), (y, -p0[k])], Sense::Eq, 0.0);
                                 }
                             }
-                            _ => in_region(p, &format!("{name}_a"), a, y, &self.regions[ra]),
+                            _ => {
+                                in_region(p, &format!("{name}_a"), a, y, &self.regions[ra]);
+                                in_bounds(p, &format!("{name}_a"), a, y, &self.regions[ra], lay.feet[j][i]);
+                            }
                         }
                         in_region(p, &format!("{name}_b"), b, y, &self.regions[rb]);
+                        in_bounds(p, &format!("{name}_b"), b, y, &self.regions[rb], lay.feet[j + 1][i]);
                         let mut components = Vec::new();
                         for k in 0..3 {
                             p.row(format!("{name}_max{k}"), vec![(b[k], 1.0), (a[k], -1.0), (y, -s.foot_step[k])], Sense::Le, 0.0);

@@ -84,10 +84,11 @@ fn main() {
             let plan = problem.solve(&settings).unwrap();
             let sol = plan.solution;
             println!(
-                "obstacle posture plan, node solver {how:?}, branching {branching:?}: {:.3} s, {} nodes ({:.1} ms a node, two at a time), objective {:.6}, gap {:.1e} ({})",
+                "obstacle posture plan, node solver {how:?}, branching {branching:?}: {:.3} s, {} nodes ({:.1} ms a node, two at a time; {:.1} interior-point iterations a node), objective {:.6}, gap {:.1e} ({})",
                 sol.time,
                 sol.nodes,
                 1e3 * sol.time / sol.nodes as f64,
+                sol.iterations as f64 / sol.nodes as f64,
                 sol.objective,
                 sol.gap,
                 if sol.proven { "proven" } else { "not proven" }
@@ -129,10 +130,11 @@ fn main() {
         let plan = problem.solve(&settings).unwrap();
         let sol = &plan.solution;
         println!(
-            "obstacle posture plan toward a 0.65 m goal, {}-node budget: {:.3} s, {} nodes, objective {:.6}, gap {:.1e} ({})",
+            "obstacle posture plan toward a 0.65 m goal, {}-node budget: {:.3} s, {} nodes ({} interior-point iterations), objective {:.6}, gap {:.1e} ({})",
             settings.max_nodes,
             sol.time,
             sol.nodes,
+            sol.iterations,
             sol.objective,
             sol.gap,
             if sol.proven { "proven" } else { "not proven" }

@@ -149,6 +149,34 @@ fn the_obstacle_plan_is_proven_optimal_turns_the_body_and_uses_three_regions_per
     assert!(hull.solution.bound <= sol.objective * (1.0 + s.gap), "a bound above the optimum");
 }
 
+/// Toward a 0.65 m goal, out of the 8 rounds' reach past the ledges, the path
+/// formulation still proves its plan within the scenario's node budget (issue 18): each
+/// edge's copies of a foot are kept within their share of the foot's own bounds, so a
+/// foot split between paths in the relaxation cannot send one path's share beyond where
+/// the foot can be at that round (without those rows 3000 nodes left an 80 % gap, their
+/// best plan 1.89 against the optimum 0.396).
+#[test]
+fn toward_a_goal_out_of_reach_the_obstacle_plan_is_proven_within_its_node_budget() {
+    let height = 0.65;
+    let setup = Loaded::load(common::root().join("worlds/scenarios/climb_obstacle.toml")).unwrap();
+    let Task::Climb(task) = &setup.scenario.task else { panic!("a climb") };
+    let task = worlds::ClimbTask { height, ..task.clone() };
+    let stance = sim::stance::plan_stance(&setup.robot, &setup.world, &setup.scenario, &[]).unwrap();
+    let (p, s, _, _) = posture_problem(&setup.robot, &setup.world, &setup.scenario, &task, &stance, &[]).unwrap();
+    assert_eq!(s.max_nodes, 3000, "the scenario's node budget");
+    let (root, _) = p.relaxation(&s).unwrap();
+    let plan = p.solve(&s).unwrap();
+    let sol = &plan.solution;
+    println!("obstacle toward {height} m: root {root:.6}, objective {:.6}, {} nodes, {} interior-point iterations, {:.3} s, climbs {:.3} m", sol.objective, sol.nodes, sol.iterations, sol.time, plan.climb());
+    assert!(sol.proven && sol.gap <= s.gap, "not proven: gap {:.1e} after {} nodes", sol.gap, sol.nodes);
+    // Measured 87 nodes, the root's bound 2.6 % under the optimum (7.1 % without the
+    // copies' bounds).
+    assert!(sol.nodes <= 300, "{} nodes", sol.nodes);
+    assert!(root <= sol.objective * (1.0 + s.gap) && root >= 0.95 * sol.objective, "root bound {root:.6}, optimum {:.6}", sol.objective);
+    check_constraints(&p, &s, &plan);
+    assert!(plan.climb() < height - 0.02, "the goal is out of reach, yet the plan climbs {:.3} m", plan.climb());
+}
+
 #[test]
 fn parallel_and_angled_plans_need_no_branching_and_climb() {
     for sc in ["climb_parallel.toml", "climb_angled.toml"] {

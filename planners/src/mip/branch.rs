@@ -13,6 +13,8 @@ use std::time::Instant;
 struct Relaxer<'p> {
     p: &'p Program,
     kept: Option<[Slot; 2]>,
+    /// Interior-point iterations of the solves not made by a kept solver, per thread.
+    iterations: [u64; 2],
 }
 
 /// A thread's kept solver: not made yet, made, or not possible for this program.
@@ -24,12 +26,13 @@ enum Slot {
 
 impl<'p> Relaxer<'p> {
     fn new(p: &'p Program, how: NodeSolver) -> Self {
-        Relaxer { p, kept: (how == NodeSolver::Kept).then(|| [Slot::Unset, Slot::Unset]) }
+        Relaxer { p, kept: (how == NodeSolver::Kept).then(|| [Slot::Unset, Slot::Unset]), iterations: [0; 2] }
     }
 
-    /// The relaxation with bounds `lower`, `upper`, by solver `slot`.
-    fn solve(p: &Program, slot: Option<&mut Slot>, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>, PlannerError> {
-        let Some(slot) = slot else { return relax(p, lower, upper) };
+    /// The relaxation with bounds `lower`, `upper`, by solver `slot` (the iterations
+    /// of a solve it leaves to `relax` added to `iterations`).
+    fn solve(p: &Program, slot: Option<&mut Slot>, lower: &[f64], upper: &[f64], iterations: &mut u64) -> Result<Option<Relaxation>, PlannerError> {
+        let Some(slot) = slot else { return relax(p, lower, upper, iterations) };
         if let Slot::Unset = slot {
             // (A program the solver cannot be set up for is left to `relax`, which says
             // why; it is not tried again.)
@@ -40,12 +43,12 @@ impl<'p> Relaxer<'p> {
         }
         match slot {
             Slot::Ready(s) => s.solve(p, lower, upper),
-            _ => relax(p, lower, upper),
+            _ => relax(p, lower, upper, iterations),
         }
     }
 
     fn one(&mut self, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>, PlannerError> {
-        Self::solve(self.p, self.kept.as_mut().map(|k| &mut k[0]), lower, upper)
+        Self::solve(self.p, self.kept.as_mut().map(|k| &mut k[0]), lower, upper, &mut self.iterations[0])
     }
 
     /// Two relaxations at once, on two threads.
@@ -55,10 +58,19 @@ impl<'p> Relaxer<'p> {
             Some([a, b]) => [Some(a), Some(b)],
             None => [None, None],
         };
+        let counts: Vec<&mut u64> = self.iterations.iter_mut().collect();
         std::thread::scope(|scope| {
-            let handles: Vec<_> = slots.into_iter().zip(nodes).map(|(slot, (_, lo, hi))| scope.spawn(move || Self::solve(p, slot, lo, hi))).collect();
+            let handles: Vec<_> = slots.into_iter().zip(counts).zip(nodes).map(|((slot, count), (_, lo, hi))| scope.spawn(move || Self::solve(p, slot, lo, hi, count))).collect();
             handles.into_iter().map(|h| h.join().expect("a relaxation thread panicked")).collect()
         })
+    }
+}
+
+impl Relaxer<'_> {
+    /// Interior-point iterations of every relaxation solved so far.
+    fn iterations(&self) -> u64 {
+        let kept: u64 = self.kept.iter().flatten().map(|s| if let Slot::Ready(k) = s { k.iterations } else { 0 }).sum();
+        kept + self.iterations.iter().sum::<u64>()
     }
 }
 
@@ -91,7 +103,7 @@ impl Ord for Node {
 /// `p`'s continuous relaxation (binaries in [0, 1]): its value, a lower bound, and its
 /// solution.
 pub fn relaxation(p: &Program) -> Result<(f64, Vec<f64>), PlannerError> {
-    relax(p, &p.lower, &p.upper)?.map(|r| (r.value, r.x)).ok_or(PlannerError::ProgramInfeasible)
+    relax(p, &p.lower, &p.upper, &mut 0)?.map(|r| (r.value, r.x)).ok_or(PlannerError::ProgramInfeasible)
 }
 
 /// Solves `p` to proven optimality (within `settings.gap`) by branch-and-bound.
@@ -256,7 +268,7 @@ pub fn solve_from(p: &Program, settings: &BranchSettings, incumbent: Option<(f64
     // closed the gap, whose bound is then the least left.
     let bound = if heap.is_empty() { if closed { bound.min(objective) } else { pruned_bound.min(objective) } } else { heap.iter().map(|n| n.bound).fold(f64::INFINITY, f64::min).min(objective) }.min(lost_bound);
     let gap = (objective - bound).max(0.0) / objective.abs().max(1e-9);
-    Ok(MipSolution { x, objective, bound, gap, nodes, lost, proven: (heap.is_empty() && lost == 0) || gap <= settings.gap, time })
+    Ok(MipSolution { x, objective, bound, gap, nodes, lost, proven: (heap.is_empty() && lost == 0) || gap <= settings.gap, iterations: relaxer.iterations(), time })
 }
 
 #[cfg(test)]

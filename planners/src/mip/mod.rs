@@ -204,8 +204,9 @@ impl Resolver {
             return Err(PlannerError::Relaxation(format!("a program of {} binaries given to a convex programs' solver", p.binaries())));
         }
         let started = std::time::Instant::now();
+        let before = self.0.iterations;
         let r = self.0.solve_like(p)?.ok_or(PlannerError::ProgramInfeasible)?;
-        Ok(MipSolution { objective: r.value, bound: r.value, gap: 0.0, nodes: 1, proven: true, lost: 0, time: started.elapsed().as_secs_f64(), x: r.x })
+        Ok(MipSolution { objective: r.value, bound: r.value, gap: 0.0, nodes: 1, proven: true, lost: 0, iterations: self.0.iterations - before, time: started.elapsed().as_secs_f64(), x: r.x })
     }
 
     /// How many programs were solved in this solver's own data (of its structure), not
@@ -232,6 +233,9 @@ pub struct MipSolution {
     /// Nodes whose relaxation the solver could not finish (even on a retry): set aside,
     /// their parents' bounds kept in `bound`.
     pub lost: usize,
+    /// Interior-point iterations of all its relaxations (a measure of its work that,
+    /// unlike the time, does not depend on the machine).
+    pub iterations: u64,
     /// Wall time, s (not serialized: results are deterministic).
     #[serde(skip)]
     pub time: f64,

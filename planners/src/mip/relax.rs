@@ -168,12 +168,14 @@ fn outcome(solver: &DefaultSolver<f64>) -> Outcome {
 
 /// Solves the continuous relaxation with variable bounds `lower`, `upper`, setting a
 /// solver up for it alone.
-pub(crate) fn relax(p: &Program, lower: &[f64], upper: &[f64]) -> Result<Option<Relaxation>, PlannerError> {
+/// Its interior-point iterations are added to `iterations` (retries included).
+pub(crate) fn relax(p: &Program, lower: &[f64], upper: &[f64], iterations: &mut u64) -> Result<Option<Relaxation>, PlannerError> {
     let d = assemble(p, lower, upper);
     let mut last = String::new();
     for settings in [settings(p), retry_settings(p)] {
         let mut solver = DefaultSolver::new(&d.pm, &p.linear, &d.a, &d.b, &d.cones, settings).map_err(|e| PlannerError::Relaxation(format!("{e:?}")))?;
         solver.solve();
+        *iterations += u64::from(solver.info.iterations);
         match outcome(&solver) {
             Outcome::Solved(x) => return Ok(Some(Relaxation { value: p.objective(&x), x })),
             Outcome::Infeasible => return Ok(None),
@@ -196,6 +198,9 @@ pub(crate) struct KeptSolver {
     dirty: bool,
     /// Programs [`KeptSolver::solve_like`] wrote into this solver's data.
     pub(crate) rewritten: usize,
+    /// Interior-point iterations of every solve it made (those it left to [`relax`]
+    /// included).
+    pub(crate) iterations: u64,
 }
 
 impl KeptSolver {
@@ -214,7 +219,7 @@ impl KeptSolver {
                 }
             }
         }
-        Ok(KeptSolver { solver, root, root_lower: p.lower.clone(), root_upper: p.upper.clone(), p_entries, dirty: false, rewritten: 0 })
+        Ok(KeptSolver { solver, root, root_lower: p.lower.clone(), root_upper: p.upper.clone(), p_entries, dirty: false, rewritten: 0, iterations: 0 })
     }
 
     /// The optimum of `q`'s relaxation, a program of the root's structure (its
@@ -226,7 +231,7 @@ impl KeptSolver {
         let r = &self.root;
         let same = d.a.colptr == r.a.colptr && d.a.rowval == r.a.rowval && d.pm.colptr == r.pm.colptr && d.pm.rowval == r.pm.rowval && d.cones == r.cones && d.upper_row == r.upper_row && d.lower_row == r.lower_row;
         if !same {
-            return relax(q, &q.lower, &q.upper);
+            return relax(q, &q.lower, &q.upper, &mut self.iterations);
         }
         self.dirty = true; // (the root's data is not in the solver any more)
         self.rewritten += 1;
@@ -237,10 +242,11 @@ impl KeptSolver {
         s.update_q(&q.linear).map_err(err)?;
         s.update_b(&d.b).map_err(err)?;
         s.solve();
+        self.iterations += u64::from(s.info.iterations);
         match outcome(s) {
             Outcome::Solved(x) => Ok(Some(Relaxation { value: q.objective(&x), x })),
             Outcome::Infeasible => Ok(None),
-            Outcome::Failed(_) => relax(q, &q.lower, &q.upper),
+            Outcome::Failed(_) => relax(q, &q.lower, &q.upper, &mut self.iterations),
         }
     }
 
@@ -258,7 +264,7 @@ impl KeptSolver {
             }
             changed = true;
             if self.root_lower[j] == self.root_upper[j] {
-                return relax(p, lower, upper);
+                return relax(p, lower, upper, &mut self.iterations);
             }
             if lo == hi {
                 // Substituted: its column out of A (but for its bound rows) and P.
@@ -283,12 +289,12 @@ impl KeptSolver {
             match (hi == self.root_upper[j], r.upper_row[j]) {
                 (true, _) => {}
                 (false, Some(row)) => b[row] = hi,
-                (false, None) => return relax(p, lower, upper),
+                (false, None) => return relax(p, lower, upper, &mut self.iterations),
             }
             match (lo == self.root_lower[j], r.lower_row[j]) {
                 (true, _) => {}
                 (false, Some(row)) => b[row] = -lo,
-                (false, None) => return relax(p, lower, upper),
+                (false, None) => return relax(p, lower, upper, &mut self.iterations),
             }
         }
         if changed || self.dirty {
@@ -303,6 +309,7 @@ impl KeptSolver {
             self.dirty = changed;
         }
         self.solver.solve();
+        self.iterations += u64::from(self.solver.info.iterations);
         match outcome(&self.solver) {
             Outcome::Solved(mut x) => {
                 for (j, v) in fixed {
@@ -311,7 +318,7 @@ impl KeptSolver {
                 Ok(Some(Relaxation { value: p.objective(&x), x }))
             }
             Outcome::Infeasible => Ok(None),
-            Outcome::Failed(_) => relax(p, lower, upper),
+            Outcome::Failed(_) => relax(p, lower, upper, &mut self.iterations),
         }
     }
 }
