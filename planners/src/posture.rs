@@ -212,8 +212,9 @@ pub enum RegionFormulation {
     /// (Marcucci, Petersen, von Wrangel, Tedrake, "Motion planning around obstacles with
     /// convex optimization", 2023): per pair of rounds and pair of regions one step apart,
     /// a flow `y`, copies of the two positions scaled by it, and the step cost in
-    /// perspective form `‖Δ‖²_W / y ≤ t`. The same integer program; a relaxation that
-    /// cannot mix positions of sequences the foot could not walk.
+    /// perspective form `‖Δ‖²_W / y ≤ t`, each copy within `y` times the foot's bounds at
+    /// its round. The same integer program; a relaxation that cannot mix positions of
+    /// sequences the foot could not walk.
     Gcs,
 }
 

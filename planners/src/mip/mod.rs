@@ -155,7 +155,7 @@ pub enum Branching {
     NearestOne,
     /// The best product of the predicted bound rises down and up, from what branching
     /// on each binary did before (pseudo-costs). Measured on the obstacle climb's
-    /// posture plan: 234 nodes where the nearest one takes 156 (`cargo bench -p sim
+    /// posture plan: 150 nodes where the nearest one takes 97 (`cargo bench -p sim
     /// --bench climb -- plan`), so not the default.
     PseudoCost,
 }
