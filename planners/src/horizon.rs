@@ -78,6 +78,7 @@ fn append(mut plan: PosturePlan, next: PosturePlan) -> PosturePlan {
     a.bound += b.bound;
     a.gap = a.gap.max(b.gap);
     a.nodes += b.nodes;
+    a.iterations += b.iterations;
     a.proven &= b.proven;
     a.lost += b.lost;
     a.time += b.time;

@@ -724,6 +724,7 @@ impl TransitionProblem {
         let m = s.rounds;
         let mut rounds = self.straight_line(m);
         let mut total_nodes = 0;
+        let mut total_ip_iterations = 0;
         let mut last: Option<(Program, Layout, MipSolution)> = None;
         let mut proof: Option<MipSolution> = None;
         let mut iterations = 0;
@@ -755,6 +756,7 @@ impl TransitionProblem {
                 e => PlannerError::PosturePlan(Box::new(e)),
             })?;
             total_nodes += sol.nodes;
+            total_ip_iterations += sol.iterations;
             iterations += 1;
             if search {
                 proof = Some(sol.clone());
@@ -774,6 +776,7 @@ impl TransitionProblem {
         // solve's nodes; the plan's own objective at its fixed point beside it.
         let mut proof = proof.expect("searched at least once");
         proof.nodes = total_nodes;
+        proof.iterations = total_ip_iterations;
         proof.time = started.elapsed().as_secs_f64();
         proof.x.clear();
         plan.solution = proof;
