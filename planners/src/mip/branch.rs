@@ -51,6 +51,12 @@ impl<'p> Relaxer<'p> {
         Self::solve(self.p, self.kept.as_mut().map(|k| &mut k[0]), lower, upper, &mut self.iterations[0])
     }
 
+    /// Interior-point iterations of every relaxation solved so far.
+    fn iterations(&self) -> u64 {
+        let kept: u64 = self.kept.iter().flatten().map(|s| if let Slot::Ready(k) = s { k.iterations } else { 0 }).sum();
+        kept + self.iterations.iter().sum::<u64>()
+    }
+
     /// Two relaxations at once, on two threads.
     fn two(&mut self, nodes: &[(f64, Vec<f64>, Vec<f64>); 2]) -> Vec<Result<Option<Relaxation>, PlannerError>> {
         let p = self.p;
@@ -63,14 +69,6 @@ impl<'p> Relaxer<'p> {
             let handles: Vec<_> = slots.into_iter().zip(counts).zip(nodes).map(|((slot, count), (_, lo, hi))| scope.spawn(move || Self::solve(p, slot, lo, hi, count))).collect();
             handles.into_iter().map(|h| h.join().expect("a relaxation thread panicked")).collect()
         })
-    }
-}
-
-impl Relaxer<'_> {
-    /// Interior-point iterations of every relaxation solved so far.
-    fn iterations(&self) -> u64 {
-        let kept: u64 = self.kept.iter().flatten().map(|s| if let Slot::Ready(k) = s { k.iterations } else { 0 }).sum();
-        kept + self.iterations.iter().sum::<u64>()
     }
 }
 

@@ -85,8 +85,6 @@ fn failed(what: &str, e: impl std::fmt::Display) -> PlannerError {
 }
 
 impl Reduce {
-    /// Clusters the dataset's solved problems and fits the forest (deterministic: the
-    /// same dataset and settings give the same model).
     /// [`Reduce::fit`]'s model, fitted once a process for each dataset and settings (a
     /// sweep's points share it; see [`super::kept`]).
     pub fn fitted(data: &Dataset, s: &ReduceSettings) -> Result<std::sync::Arc<Reduce>, PlannerError> {
@@ -94,6 +92,8 @@ impl Reduce {
         KEPT.get(data, s, || Reduce::fit(data, s))
     }
 
+    /// Clusters the dataset's solved problems and fits the forest (deterministic: the
+    /// same dataset and settings give the same model).
     pub fn fit(data: &Dataset, s: &ReduceSettings) -> Result<Reduce, PlannerError> {
         let solved: Vec<&super::Sample> = data.samples.iter().filter(|x| x.strategy.is_some()).collect();
         if solved.is_empty() {
