@@ -131,8 +131,13 @@ fn the_obstacle_plan_is_proven_optimal_turns_the_body_and_uses_three_regions_per
     let (_, p, s) = problem("climb_obstacle.toml", |_| {});
     let plan = p.solve(&s).unwrap();
     let sol = &plan.solution;
-    println!("obstacle, 8 rounds, {:?}: {} vars ({} binary), {} nodes, {:.3} s, objective {:.6}, gap {:.1e}", s.formulation, plan.variables, plan.binaries, sol.nodes, sol.time, sol.objective, sol.gap);
+    let (root, _) = p.relaxation(&s).unwrap();
+    println!("obstacle, 8 rounds, {:?}: {} vars ({} binary), {} nodes, {} interior-point iterations, {:.3} s, objective {:.6}, gap {:.1e}, root {root:.6}", s.formulation, plan.variables, plan.binaries, sol.nodes, sol.iterations, sol.time, sol.objective, sol.gap);
     assert!(sol.proven && sol.gap <= s.gap, "gap {}", sol.gap);
+    // Measured 97 nodes and the root's bound 3.9 % under the optimum (156 nodes and
+    // 9.4 % before the paths' copies were bounded).
+    assert!(sol.nodes <= 120, "{} nodes", sol.nodes);
+    assert!(root >= 0.95 * sol.objective && root <= sol.objective * (1.0 + s.gap), "root bound {root:.6}, optimum {:.6}", sol.objective);
     assert!((sol.gap - (sol.objective - sol.bound) / sol.objective.abs()).abs() < 1e-12);
     check_constraints(&p, &s, &plan);
     let yaw = plan.rounds.iter().map(|r| r.rotation[2].abs()).fold(0.0, f64::max).to_degrees();
