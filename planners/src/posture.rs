@@ -327,6 +327,31 @@ pub(crate) struct Layout {
     pub(crate) feet: Vec<Vec<[usize; 3]>>,
     /// (round, foot) → [(region, binary variable or None if forced)]
     pub(crate) choice: Vec<Vec<Vec<(usize, Option<usize>)>>>,
+    /// A strategy's program only: (round, foot) → where its region rows are
+    /// ([`PostureProblem::write_strategy`]).
+    pub(crate) region_rows: Vec<Vec<RegionRows>>,
+}
+
+/// Where a foot's region rows sit in a strategy's program, and what they may be.
+#[derive(Debug, Clone)]
+pub(crate) struct RegionRows {
+    /// The first of its `width + 2` rows.
+    first: usize,
+    width: usize,
+    /// The regions it can reach that round.
+    reachable: Vec<usize>,
+}
+
+/// A region's rows `aᵀp ≤ b` in a strategy's program: its edges (the last repeated,
+/// loosened by [`PAD`], to `width`), then its plane as two.
+fn strategy_region_rows(reg: &Region, width: usize) -> Vec<(Vector3<f64>, f64)> {
+    let mut rows: Vec<(Vector3<f64>, f64)> = reg.edges.clone();
+    if let Some(&(a, b)) = reg.edges.last() {
+        rows.resize(width, (a, b + PAD));
+    }
+    rows.push((reg.normal, reg.offset));
+    rows.push((-reg.normal, -reg.offset));
+    rows
 }
 
 /// Whether foot `i`'s goal cost is written in perspective form on the last round's
@@ -443,7 +468,7 @@ impl PostureProblem {
                 return Err(PlannerError::StartOutside { leg: self.start.contacts[i].leg, point: p0.into() });
             }
         }
-        let mut lay = Layout { body: vec![], theta: vec![], feet: vec![vec![]; m + 1], choice: vec![vec![]; m + 1] };
+        let mut lay = Layout { body: vec![], theta: vec![], feet: vec![vec![]; m + 1], choice: vec![vec![]; m + 1], region_rows: vec![vec![]; m + 1] };
         for j in 1..=m {
             lay.body.push([0, 1, 2].map(|k| p.var(format!("body{j}_{k}"), -inf, inf)));
             lay.theta.push([0, 1, 2].map(|k| p.var(format!("theta{j}_{k}"), -s.rotation_max[k], s.rotation_max[k])));
@@ -465,15 +490,16 @@ impl PostureProblem {
         let b = |j: usize| if j == 0 { None } else { Some(lay.body[j - 1]) };
         let th = |j: usize| if j == 0 { None } else { Some(lay.theta[j - 1]) };
         let ft = |j: usize, i: usize| if j == 0 { None } else { Some(lay.feet[j][i]) };
-        // Step bounds and step costs.
+        // Step bounds and step costs (the bounds lazy rows: a strategy's optimum meets none
+        // of them on the step climb's family, see `mip::Resolver`).
         let step = |p: &mut Program, name: &str, cur: [usize; 3], prev: Option<[usize; 3]>, prev0: [f64; 3], bound: [f64; 3], w: [f64; 3]| {
             for k in 0..3 {
                 let (terms, c) = match prev {
                     Some(pv) => (vec![(cur[k], 1.0), (pv[k], -1.0)], 0.0),
                     None => (vec![(cur[k], 1.0)], -prev0[k]),
                 };
-                p.row(format!("{name}_max{k}"), terms.clone(), Sense::Le, bound[k] - c);
-                p.row(format!("{name}_min{k}"), terms.clone(), Sense::Ge, -bound[k] - c);
+                p.lazy_row(format!("{name}_max{k}"), terms.clone(), Sense::Le, bound[k] - c);
+                p.lazy_row(format!("{name}_min{k}"), terms.clone(), Sense::Ge, -bound[k] - c);
                 if w[k] > 0.0 {
                     p.add_square(&terms, c, w[k]);
                 }
@@ -512,7 +538,8 @@ impl PostureProblem {
         // The gait moves the body a share per limb (section 5.1.4): limb i swings at σ =
         // `share`; its old foothold is held from σ = 0 (the round before's stance) to
         // there, its new one from there to σ = 1, and the body between two ends is their
-        // convex combination, inside too.
+        // convex combination, inside too. Lazy rows: few hold with equality at a
+        // strategy's optimum (`mip::Resolver`).
         for (i, limb) in self.reach.iter().enumerate() {
             let v = self.start.body.rotation * self.nominal[i].coords;
             let vx = crate::compliance::cross_matrix(&v);
@@ -560,8 +587,8 @@ impl PostureProblem {
                         }
                         let name = format!("reach{j}_{i}_{jf}_{lift}_{at}_{k}");
                         let nk = self.nominal[i][k];
-                        p.row(format!("{name}_hi"), terms.clone(), Sense::Le, limb.bounds.hi[k] - nk - c);
-                        p.row(format!("{name}_lo"), terms, Sense::Ge, limb.bounds.lo[k] - nk - c);
+                        p.lazy_row(format!("{name}_hi"), terms.clone(), Sense::Le, limb.bounds.hi[k] - nk - c);
+                        p.lazy_row(format!("{name}_lo"), terms, Sense::Ge, limb.bounds.lo[k] - nk - c);
                     }
                 }
             }
@@ -589,11 +616,9 @@ impl PostureProblem {
                 let reachable = match strategy {
                     None => reachable,
                     Some(st) => {
-                        let name = &st.regions[j - 1][i];
-                        match reachable.iter().find(|&&r| &self.regions[r].name == name) {
-                            Some(&r) => vec![r],
-                            None => return Err(PlannerError::Strategy(format!("round {j}, foot {i}: region `{name}` is not one it can reach"))),
-                        }
+                        let r = self.strategy_region(st, j, i, &reachable)?;
+                        lay.region_rows[j].push(RegionRows { first: p.rows.len(), width, reachable });
+                        vec![r]
                     }
                 };
                 let forced = reachable.len() == 1;
@@ -621,12 +646,15 @@ impl PostureProblem {
                         group.push((r, h));
                         continue;
                     }
-                    let mut rows: Vec<(Vector3<f64>, f64)> = reg.edges.clone();
-                    if let (Some(&(a, bb)), Some(_)) = (reg.edges.last(), strategy) {
-                        rows.resize(width, (a, bb + PAD));
-                    }
-                    rows.push((reg.normal, reg.offset));
-                    rows.push((-reg.normal, -reg.offset));
+                    let rows = match strategy {
+                        Some(_) => strategy_region_rows(reg, width),
+                        None => {
+                            let mut rows = reg.edges.clone();
+                            rows.push((reg.normal, reg.offset));
+                            rows.push((-reg.normal, -reg.offset));
+                            rows
+                        }
+                    };
                     for (e, (a, bb)) in rows.into_iter().enumerate() {
                         let name = format!("reg{j}_{i}_{r}_{e}");
                         match h {
@@ -872,6 +900,13 @@ impl PostureProblem {
         self.build_for(settings, Some(strategy))
     }
 
+    /// The convex program of `strategy` (every region choice fixed), as
+    /// [`PostureProblem::solve_strategy`] solves it: for export ([`crate::mip::to_mps`])
+    /// or inspection.
+    pub fn strategy_model(&self, settings: &PostureSettings, strategy: &Strategy) -> Result<Program, PlannerError> {
+        self.build_for(settings, Some(strategy)).map(|(p, _)| p)
+    }
+
     /// The plan of an integer strategy (each foot's region at each round, by name: see
     /// [`PosturePlan::strategy`]): the convex program left when every region choice is
     /// fixed (chapter 7's "convex formulation", section 7.2.2.2). `Ok(None)` when it has
@@ -894,6 +929,45 @@ impl PostureProblem {
             Err(PlannerError::ProgramInfeasible) => Ok(None),
             Err(e) => Err(PlannerError::PosturePlan(Box::new(e))),
         }
+    }
+
+    /// The region `strategy` gives foot `i` at round `j`, one of those it can reach then.
+    fn strategy_region(&self, strategy: &Strategy, j: usize, i: usize, reachable: &[usize]) -> Result<usize, PlannerError> {
+        let name = &strategy.regions[j - 1][i];
+        reachable.iter().copied().find(|&r| &self.regions[r].name == name).ok_or_else(|| PlannerError::Strategy(format!("round {j}, foot {i}: region `{name}` is not one it can reach")))
+    }
+
+    /// Rewrites a strategy's program (`prog`, `lay`: [`PostureProblem::strategy_program`]'s)
+    /// into `strategy`'s: only the feet's region rows differ between two strategies, so
+    /// this gives the program `strategy_program` builds for `strategy`, row for row
+    /// (tested), without building the rest again (the reachable boxes, the step rows:
+    /// most of a strategy's rows).
+    pub(crate) fn write_strategy(&self, prog: &mut Program, lay: &mut Layout, settings: &PostureSettings, strategy: &Strategy) -> Result<(), PlannerError> {
+        let nf = self.start.contacts.len();
+        if strategy.regions.len() != settings.rounds || strategy.regions.iter().any(|r| r.len() != nf) {
+            return Err(PlannerError::Strategy(format!("{} rounds of {} feet, the problem has {} of {nf}", strategy.regions.len(), strategy.regions.first().map_or(0, |r| r.len()), settings.rounds)));
+        }
+        // Every region first, so that a strategy that does not fit leaves `prog` as it was.
+        let mut chosen = vec![Vec::with_capacity(nf); settings.rounds + 1];
+        for j in 1..=settings.rounds {
+            for i in 0..nf {
+                chosen[j].push(self.strategy_region(strategy, j, i, &lay.region_rows[j][i].reachable)?);
+            }
+        }
+        for j in 1..=settings.rounds {
+            for i in 0..nf {
+                let (r, at) = (chosen[j][i], &lay.region_rows[j][i]);
+                let f = lay.feet[j][i];
+                for (e, (a, b)) in strategy_region_rows(&self.regions[r], at.width).into_iter().enumerate() {
+                    let row = &mut prog.rows[at.first + e];
+                    row.name = format!("reg{j}_{i}_{r}_{e}");
+                    row.terms = (0..3).map(|k| (f[k], a[k])).filter(|t| t.1 != 0.0).collect();
+                    row.rhs = b;
+                }
+                lay.choice[j][i] = vec![(r, None)];
+            }
+        }
+        Ok(())
     }
 
     /// Fixes every region choice of `prog` (built by [`PostureProblem::build`]) to `strategy`.

@@ -87,11 +87,12 @@ fn the_learned_metric_finds_more_problems_their_strategy_and_weighs_the_depths_l
 }
 
 /// One kept solver for every strategy a problem's neighbours propose (each strategy's
-/// data written into a solver set up for the first's): each plan as a solver set up for
-/// that strategy alone gives it (within the interior-point tolerance), through the
-/// constraint check, every strategy written into the one structure, and two solvers
-/// set up alike agree bit for bit whatever order they solve in (a learned plan does not
-/// depend on which thread solved which proposal).
+/// data written into a solver of one structure, holding only the lazy rows the
+/// strategies so far needed): each plan as a solver set up for that strategy alone with
+/// every row gives it (within the interior-point tolerance), through the constraint
+/// check (which checks every row, the lazy ones too); the solver holds fewer than a
+/// third of the rows; two solvers given the same strategies in the same order agree bit
+/// for bit, in another order within the tolerance.
 #[test]
 fn one_kept_solver_solves_each_strategy_as_its_own_solver_does() {
     let data = shipped();
@@ -103,7 +104,18 @@ fn one_kept_solver_solves_each_strategy_as_its_own_solver_does() {
     let mut a = StrategySolver::new(&problem, &settings, proposals[0]).unwrap();
     let mut b = StrategySolver::new(&problem, &settings, proposals[0]).unwrap();
     let mut feasible = 0;
-    let forward: Vec<_> = proposals.iter().map(|st| a.solve(st).unwrap()).collect();
+    let forward: Vec<_> = proposals
+        .iter()
+        .map(|st| {
+            let plan = a.solve(st).unwrap();
+            // Its program rewritten from the last one's is the one built for it alone.
+            let own = problem.strategy_model(&settings, st).unwrap();
+            let rows = |p: &planners::mip::Program| p.rows.iter().map(|r| format!("{} {:?} {:?} {} {}", r.name, r.terms, r.sense, r.rhs, r.lazy)).collect::<Vec<_>>();
+            assert_eq!(rows(a.program()), rows(&own), "a rewritten program's rows");
+            assert_eq!((&a.program().lower, &a.program().upper, &a.program().linear), (&own.lower, &own.upper, &own.linear));
+            plan
+        })
+        .collect();
     for (st, kept) in proposals.iter().zip(&forward) {
         let own = problem.solve_strategy(&settings, st, None).unwrap();
         match (kept, own) {
@@ -119,11 +131,23 @@ fn one_kept_solver_solves_each_strategy_as_its_own_solver_does() {
         }
     }
     assert!(feasible >= 2, "{feasible} of {} proposals feasible: too few to compare", proposals.len());
-    assert_eq!(a.rewritten(), proposals.len(), "a strategy's program of another structure");
-    let backward: Vec<_> = proposals.iter().rev().map(|st| b.solve(st).unwrap()).collect();
+    // (Each time the rows grew, the strategy was solved again, by a solver set up anew.)
+    assert_eq!(a.rewritten(), proposals.len() + a.grown(), "a strategy's program of another structure");
+    let all = problem.program(&settings).unwrap(); // (the search's: more rows than a strategy's)
+    assert!(3 * a.rows() < all.rows.len(), "the kept solver holds {} rows", a.rows());
+    let bits = |p: &Option<planners::posture::PosturePlan>| p.as_ref().map(|p| p.solution.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+    let again: Vec<_> = proposals.iter().map(|st| b.solve(st).unwrap()).collect();
+    for (f, g) in forward.iter().zip(&again) {
+        assert_eq!(bits(f), bits(g), "the same strategies in the same order differ");
+    }
+    let mut c = StrategySolver::new(&problem, &settings, proposals[0]).unwrap();
+    let backward: Vec<_> = proposals.iter().rev().map(|st| c.solve(st).unwrap()).collect();
     for (f, r) in forward.iter().zip(backward.iter().rev()) {
-        let bits = |p: &Option<planners::posture::PosturePlan>| p.as_ref().map(|p| p.solution.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
-        assert_eq!(bits(f), bits(r), "the same strategy solved after others differs");
+        let (x, y) = (f.as_ref().map(|p| p.solution.objective), r.as_ref().map(|p| p.solution.objective));
+        assert_eq!(x.is_some(), y.is_some(), "feasible in one order only");
+        if let (Some(x), Some(y)) = (x, y) {
+            assert!((x - y).abs() <= 1e-6 * y.abs().max(1.0), "{x} forward, {y} backward");
+        }
     }
 }
 

@@ -14,11 +14,12 @@ mod branch;
 mod mps;
 mod pseudo;
 mod relax;
+mod resolve;
 
 pub use branch::{relaxation, solve, solve_from};
 pub use mps::to_mps;
+pub use resolve::Resolver;
 
-use crate::PlannerError;
 use std::collections::BTreeMap;
 
 /// `=`, `≤` or `≥`.
@@ -36,6 +37,10 @@ pub struct Row {
     pub terms: Vec<(usize, f64)>,
     pub sense: Sense,
     pub rhs: f64,
+    /// One of many rows few solutions touch (the posture planner's reachable boxes and
+    /// step bounds), which a [`Resolver`] leaves out until a solution violates it
+    /// (constraint generation). A row like any other to the branch-and-bound and in MPS.
+    pub lazy: bool,
 }
 
 /// `‖(a₁ᵀx + c₁, …, a_kᵀx + c_k)‖₂ ≤ radius`.
@@ -97,7 +102,13 @@ impl Program {
 
     pub fn row(&mut self, name: impl Into<String>, terms: Vec<(usize, f64)>, sense: Sense, rhs: f64) {
         let terms = terms.into_iter().filter(|t| t.1 != 0.0).collect();
-        self.rows.push(Row { name: name.into(), terms, sense, rhs });
+        self.rows.push(Row { name: name.into(), terms, sense, rhs, lazy: false });
+    }
+
+    /// A [`Row::lazy`] row.
+    pub fn lazy_row(&mut self, name: impl Into<String>, terms: Vec<(usize, f64)>, sense: Sense, rhs: f64) {
+        self.row(name, terms, sense, rhs);
+        self.rows.last_mut().expect("just pushed").lazy = true;
     }
 
     pub fn cone(&mut self, name: impl Into<String>, components: Vec<(Vec<(usize, f64)>, f64)>, radius: f64) {
@@ -178,42 +189,6 @@ pub enum NodeSolver {
     /// A solver set up for each node (its fixed binaries as equality rows): the search
     /// as it was first written, kept as the benchmark's baseline.
     Rebuilt,
-}
-
-/// One Clarabel solver for many convex programs of one structure (the same variables,
-/// the same terms in every row and cone, the same finite bounds, other values): set up
-/// once (its equilibration, its KKT matrix's ordering and symbolic factorization) for
-/// the first, every later one written into it by data updates. A program of another
-/// structure is solved by a solver of its own.
-///
-/// A program's optimum depends only on the program it was set up for and the program
-/// solved, not on what it solved before (tested), so two solvers set up for one program
-/// solve every other alike.
-pub struct Resolver(relax::KeptSolver);
-
-impl Resolver {
-    /// A solver set up for `p`'s structure.
-    pub fn new(p: &Program) -> Result<Resolver, PlannerError> {
-        relax::KeptSolver::new(p).map(Resolver)
-    }
-
-    /// The optimum of `p`'s continuous relaxation (`p` itself when it has no binaries):
-    /// a solution proven by its own bound, or [`PlannerError::ProgramInfeasible`].
-    pub fn solve(&mut self, p: &Program) -> Result<MipSolution, PlannerError> {
-        if p.binaries() > 0 {
-            return Err(PlannerError::Relaxation(format!("a program of {} binaries given to a convex programs' solver", p.binaries())));
-        }
-        let started = std::time::Instant::now();
-        let before = self.0.iterations;
-        let r = self.0.solve_like(p)?.ok_or(PlannerError::ProgramInfeasible)?;
-        Ok(MipSolution { objective: r.value, bound: r.value, gap: 0.0, nodes: 1, proven: true, lost: 0, iterations: self.0.iterations - before, time: started.elapsed().as_secs_f64(), x: r.x })
-    }
-
-    /// How many programs were solved in this solver's own data (of its structure), not
-    /// by one set up for them alone.
-    pub fn rewritten(&self) -> usize {
-        self.0.rewritten
-    }
 }
 
 /// The best solution found and what proves it.

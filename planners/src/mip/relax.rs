@@ -61,6 +61,16 @@ fn settings(p: &Program) -> DefaultSettings<f64> {
     }
 }
 
+/// Without iterative refinement of the KKT solves: the same termination tests (on the
+/// true residuals), each iteration ~25 % cheaper. Measured on the step climb's family
+/// (a strategy's program: 144 variables, 12 iterations): 2.2 ms a solve against 3.0 ms,
+/// the optima within 1e-8; but the obstacle climb's whole relaxation stalls
+/// (InsufficientProgress) without it. So only for the strategies' solvers, whose stalls
+/// are solved again with it ([`KeptSolver::solve_like`]'s fallback).
+fn unrefined_settings(p: &Program) -> DefaultSettings<f64> {
+    DefaultSettings { iterative_refinement_enable: false, ..settings(p) }
+}
+
 /// A solve that stalls (InsufficientProgress: measured on some of the step climb's
 /// family) is tried once more with ten times the regularization and more iterations.
 fn retry_settings(p: &Program) -> DefaultSettings<f64> {
@@ -79,8 +89,10 @@ struct Assembled {
     lower_row: Vec<Option<usize>>,
 }
 
-fn assemble(p: &Program, lower: &[f64], upper: &[f64]) -> Assembled {
+/// With `keep`, only the rows it marks (a reduced program: see [`super::Resolver`]).
+fn assemble(p: &Program, lower: &[f64], upper: &[f64], keep: Option<&[bool]>) -> Assembled {
     let n = p.names.len();
+    let kept = |r: usize| keep.is_none_or(|k| k[r]);
     let (mut ri, mut rj, mut rv, mut b) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut push = |terms: &[(usize, f64)], rhs: f64, b: &mut Vec<f64>| {
         let r = b.len();
@@ -93,7 +105,7 @@ fn assemble(p: &Program, lower: &[f64], upper: &[f64]) -> Assembled {
         r
     };
     // Zero cone: equalities and fixed variables.
-    for row in p.rows.iter().filter(|r| r.sense == Sense::Eq) {
+    for (_, row) in p.rows.iter().enumerate().filter(|(r, row)| row.sense == Sense::Eq && kept(*r)) {
         push(&row.terms, row.rhs, &mut b);
     }
     for j in 0..n {
@@ -102,7 +114,7 @@ fn assemble(p: &Program, lower: &[f64], upper: &[f64]) -> Assembled {
         }
     }
     let zeros = b.len();
-    for row in &p.rows {
+    for (_, row) in p.rows.iter().enumerate().filter(|(r, _)| kept(*r)) {
         match row.sense {
             Sense::Le => _ = push(&row.terms, row.rhs, &mut b),
             Sense::Ge => _ = push(&row.terms.iter().map(|&(j, v)| (j, -v)).collect::<Vec<_>>(), -row.rhs, &mut b),
@@ -170,7 +182,12 @@ fn outcome(solver: &DefaultSolver<f64>) -> Outcome {
 /// solver up for it alone.
 /// Its interior-point iterations are added to `iterations` (retries included).
 pub(crate) fn relax(p: &Program, lower: &[f64], upper: &[f64], iterations: &mut u64) -> Result<Option<Relaxation>, PlannerError> {
-    let d = assemble(p, lower, upper);
+    relax_rows(p, lower, upper, None, iterations)
+}
+
+/// [`relax`] of the program reduced to the rows `keep` marks (all without it).
+pub(crate) fn relax_rows(p: &Program, lower: &[f64], upper: &[f64], keep: Option<&[bool]>, iterations: &mut u64) -> Result<Option<Relaxation>, PlannerError> {
+    let d = assemble(p, lower, upper, keep);
     let mut last = String::new();
     for settings in [settings(p), retry_settings(p)] {
         let mut solver = DefaultSolver::new(&d.pm, &p.linear, &d.a, &d.b, &d.cones, settings).map_err(|e| PlannerError::Relaxation(format!("{e:?}")))?;
@@ -191,6 +208,8 @@ pub(crate) struct KeptSolver {
     root: Assembled,
     root_lower: Vec<f64>,
     root_upper: Vec<f64>,
+    /// The rows it was set up with (all without it).
+    keep: Option<Vec<bool>>,
     /// Per variable: the entries of `P`'s upper triangle in its row or column, as
     /// (index into `P`'s values, the other variable).
     p_entries: Vec<Vec<(usize, usize)>>,
@@ -206,8 +225,16 @@ pub(crate) struct KeptSolver {
 impl KeptSolver {
     /// A solver for `p` with its own bounds (the search's root).
     pub(crate) fn new(p: &Program) -> Result<KeptSolver, PlannerError> {
-        let root = assemble(p, &p.lower, &p.upper);
-        let solver = DefaultSolver::new(&root.pm, &p.linear, &root.a, &root.b, &root.cones, settings(p)).map_err(|e| PlannerError::Relaxation(format!("{e:?}")))?;
+        KeptSolver::with_rows(p, None, true)
+    }
+
+    /// A solver for `p` reduced to the rows `keep` marks (all without it), without
+    /// iterative refinement unless `refine` ([`unrefined_settings`]); the programs it
+    /// solves like `p` ([`KeptSolver::solve_like`]) are reduced alike.
+    pub(crate) fn with_rows(p: &Program, keep: Option<Vec<bool>>, refine: bool) -> Result<KeptSolver, PlannerError> {
+        let root = assemble(p, &p.lower, &p.upper, keep.as_deref());
+        let settings = if refine { settings(p) } else { unrefined_settings(p) };
+        let solver = DefaultSolver::new(&root.pm, &p.linear, &root.a, &root.b, &root.cones, settings).map_err(|e| PlannerError::Relaxation(format!("{e:?}")))?;
         let n = p.names.len();
         let mut p_entries = vec![Vec::new(); n];
         for col in 0..n {
@@ -219,7 +246,7 @@ impl KeptSolver {
                 }
             }
         }
-        Ok(KeptSolver { solver, root, root_lower: p.lower.clone(), root_upper: p.upper.clone(), p_entries, dirty: false, rewritten: 0, iterations: 0 })
+        Ok(KeptSolver { solver, root, root_lower: p.lower.clone(), root_upper: p.upper.clone(), keep, p_entries, dirty: false, rewritten: 0, iterations: 0 })
     }
 
     /// The optimum of `q`'s relaxation, a program of the root's structure (its
@@ -227,11 +254,12 @@ impl KeptSolver {
     /// rewriting all the solver's data; a program of another structure, or one the kept
     /// solver stalls on, is solved by [`relax`].
     pub(crate) fn solve_like(&mut self, q: &Program) -> Result<Option<Relaxation>, PlannerError> {
-        let d = assemble(q, &q.lower, &q.upper);
+        let keep = self.keep.as_deref();
+        let d = assemble(q, &q.lower, &q.upper, keep);
         let r = &self.root;
         let same = d.a.colptr == r.a.colptr && d.a.rowval == r.a.rowval && d.pm.colptr == r.pm.colptr && d.pm.rowval == r.pm.rowval && d.cones == r.cones && d.upper_row == r.upper_row && d.lower_row == r.lower_row;
         if !same {
-            return relax(q, &q.lower, &q.upper, &mut self.iterations);
+            return relax_rows(q, &q.lower, &q.upper, keep, &mut self.iterations);
         }
         self.dirty = true; // (the root's data is not in the solver any more)
         self.rewritten += 1;
@@ -246,7 +274,7 @@ impl KeptSolver {
         match outcome(s) {
             Outcome::Solved(x) => Ok(Some(Relaxation { value: q.objective(&x), x })),
             Outcome::Infeasible => Ok(None),
-            Outcome::Failed(_) => relax(q, &q.lower, &q.upper, &mut self.iterations),
+            Outcome::Failed(_) => relax_rows(q, &q.lower, &q.upper, self.keep.as_deref(), &mut self.iterations),
         }
     }
 
@@ -264,7 +292,7 @@ impl KeptSolver {
             }
             changed = true;
             if self.root_lower[j] == self.root_upper[j] {
-                return relax(p, lower, upper, &mut self.iterations);
+                return relax_rows(p, lower, upper, self.keep.as_deref(), &mut self.iterations);
             }
             if lo == hi {
                 // Substituted: its column out of A (but for its bound rows) and P.
@@ -289,12 +317,12 @@ impl KeptSolver {
             match (hi == self.root_upper[j], r.upper_row[j]) {
                 (true, _) => {}
                 (false, Some(row)) => b[row] = hi,
-                (false, None) => return relax(p, lower, upper, &mut self.iterations),
+                (false, None) => return relax_rows(p, lower, upper, self.keep.as_deref(), &mut self.iterations),
             }
             match (lo == self.root_lower[j], r.lower_row[j]) {
                 (true, _) => {}
                 (false, Some(row)) => b[row] = -lo,
-                (false, None) => return relax(p, lower, upper, &mut self.iterations),
+                (false, None) => return relax_rows(p, lower, upper, self.keep.as_deref(), &mut self.iterations),
             }
         }
         if changed || self.dirty {
@@ -318,7 +346,7 @@ impl KeptSolver {
                 Ok(Some(Relaxation { value: p.objective(&x), x }))
             }
             Outcome::Infeasible => Ok(None),
-            Outcome::Failed(_) => relax(p, lower, upper, &mut self.iterations),
+            Outcome::Failed(_) => relax_rows(p, lower, upper, self.keep.as_deref(), &mut self.iterations),
         }
     }
 }

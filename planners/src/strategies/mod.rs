@@ -189,11 +189,11 @@ impl Default for KnnSettings {
 /// against the relaxation's bound; the exact branch-and-bound if none is feasible (or
 /// the error, without `k.fallback`).
 ///
-/// Two threads share the work: one solves the relaxation first (for the bound and its
-/// rounding) while the other starts on the proposals, then both take proposals as they
-/// come, each thread on one kept solver ([`StrategySolver`]). Which thread solves which
-/// changes nothing: each solve is single-threaded and deterministic, both solvers are set
-/// up alike, and the best is picked in proposal order.
+/// Two threads share the work, each on one kept solver ([`StrategySolver`]): with
+/// `k.bound`, one solves the relaxation (for the bound) and its rounding while the other
+/// solves the proposals; without, each solves every other proposal. Which thread solves
+/// which is fixed, each solve is single-threaded and deterministic, and the best is
+/// picked in proposal order, so a plan is the same bit for bit each time.
 pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, theta: &[f64], k: &KnnSettings) -> Result<LearnedPlan, PlannerError> {
     let started = std::time::Instant::now();
     let near = knn.propose(theta, k.neighbours);
@@ -211,22 +211,19 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, the
         Some(s) => s.solve(st).ok().flatten(),
         None => problem.solve_strategy(settings, st, None).ok().flatten(),
     };
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let take = |solver: &mut Option<StrategySolver>| {
-        let mut done = Vec::new();
-        loop {
-            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            let Some(st) = proposals.get(i) else { return done };
-            done.push((i, solve(solver, st)));
-        }
-    };
+    // Which thread solves which proposal is fixed: a kept solver's plans depend on what
+    // it solved before (`StrategySolver::new`). With the bound, this thread solves the
+    // relaxation (the larger part: ~100 ms on the step climb against ~3 ms a proposal)
+    // and its rounding, the other every proposal; without, each takes every other one.
+    let shares = if k.bound { 1 } else { 2 };
+    let share = |t: usize, solver: &mut Option<StrategySolver>| proposals.iter().enumerate().skip(t).step_by(shares).map(|(i, st)| (i, solve(solver, st))).collect::<Vec<_>>();
     let (relaxed, rounded, mut plans) = std::thread::scope(|scope| {
-        let other = scope.spawn(|| take(&mut solver()));
+        let other = scope.spawn(|| share(0, &mut solver()));
         let relaxed = if k.bound { problem.relaxation(settings).ok() } else { None };
         let mut mine = solver();
         // The relaxation's rounding, when no proposal is it: the last proposal.
         let rounded = relaxed.as_ref().filter(|(_, r)| !proposals.contains(r)).map(|(_, r)| (r.clone(), solve(&mut mine, r)));
-        let mut plans = take(&mut mine);
+        let mut plans = if k.bound { Vec::new() } else { share(1, &mut mine) };
         plans.extend(other.join().expect("a strategy's solve panicked"));
         (relaxed, rounded, plans)
     });
