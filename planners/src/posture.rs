@@ -547,7 +547,7 @@ impl PostureProblem {
             let p0 = self.start.contacts[i].point.coords;
             let sigma = limb.share;
             for j in 1..=m {
-                for (jf, lift, at) in [(j - 1, 0.0, sigma), (j - 1, 1.0, sigma), (j, 1.0, sigma), (j, 0.0, sigma), (j, 0.0, 1.0)] {
+                for (case, (jf, lift, at)) in [(j - 1, 0.0, sigma), (j - 1, 1.0, sigma), (j, 1.0, sigma), (j, 0.0, sigma), (j, 0.0, 1.0)].into_iter().enumerate() {
                     // u_l as terms and a constant, per world axis l.
                     let u: Vec<(Vec<(usize, f64)>, f64)> = (0..3)
                         .map(|l| {
@@ -585,7 +585,7 @@ impl PostureProblem {
                         if terms.is_empty() {
                             continue; // the start's own foothold and body: not the planner's
                         }
-                        let name = format!("reach{j}_{i}_{jf}_{lift}_{at}_{k}");
+                        let name = format!("reach{j}_{i}_c{case}_{k}"); // (case: which of the five)
                         let nk = self.nominal[i][k];
                         p.lazy_row(format!("{name}_hi"), terms.clone(), Sense::Le, limb.bounds.hi[k] - nk - c);
                         p.lazy_row(format!("{name}_lo"), terms, Sense::Ge, limb.bounds.lo[k] - nk - c);

@@ -73,11 +73,17 @@ where
     }
     let (h, mut lines) = read(out)?;
     lines.sort_by_key(|s| s.index());
-    let mut text = serde_json::to_string(&h).expect("serializable") + "\n";
-    for s in &lines {
+    rewrite(out, &h, &lines)?;
+    Ok(lines)
+}
+
+/// Writes the dataset `header` and `lines` to `out` whole (through a temporary file, so
+/// that a failure leaves the old one).
+pub fn rewrite<H: serde::Serialize, S: serde::Serialize>(out: &Path, header: &H, lines: &[S]) -> Result<(), String> {
+    let mut text = serde_json::to_string(header).expect("serializable") + "\n";
+    for s in lines {
         text += &(serde_json::to_string(s).expect("serializable") + "\n");
     }
     let tmp = out.with_extension("jsonl.tmp");
-    std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, out)).map_err(|e| format!("{}: {e}", out.display()))?;
-    Ok(lines)
+    std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, out)).map_err(|e| format!("{}: {e}", out.display()))
 }

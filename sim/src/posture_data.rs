@@ -8,7 +8,7 @@
 use crate::tasks::climb::posture_problem;
 use crate::{Loaded, SimError};
 use planners::posture::{PostureProblem, PostureSettings};
-use planners::strategies::{Dataset, Header, Sample, FORMAT};
+use planners::strategies::{active_rows, Dataset, Header, Sample, FORMAT};
 use std::path::Path;
 use worlds::{SplitMix64, Task};
 
@@ -107,13 +107,28 @@ impl Family {
         })
     }
 
-    /// Solves problem θ exactly.
+    /// Solves problem θ exactly, with its plan's active lazy rows.
     pub fn solve(&self, index: usize, theta: Vec<f64>) -> Sample {
-        let solved = self.problem(&theta).map_err(|e| e.to_string()).and_then(|(p, s)| p.solve(&s).map_err(|e| e.to_string()));
+        let solved = self.problem(&theta).map_err(|e| e.to_string()).and_then(|(p, s)| {
+            let plan = p.solve(&s).map_err(|e| e.to_string())?;
+            let active = active_rows(&p, &s, &plan.strategy()).map_err(|e| e.to_string())?;
+            Ok((plan, active))
+        });
         match solved {
-            Ok(plan) => Sample { index, theta, strategy: Some(plan.strategy()), objective: Some(plan.solution.objective), nodes: plan.solution.nodes, proven: plan.solution.proven },
-            Err(_) => Sample { index, theta, strategy: None, objective: None, nodes: 0, proven: false },
+            Ok((plan, active)) => Sample { index, theta, strategy: Some(plan.strategy()), objective: Some(plan.solution.objective), nodes: plan.solution.nodes, proven: plan.solution.proven, active: Some(active.unwrap_or_default()) },
+            Err(_) => Sample { index, theta, strategy: None, objective: None, nodes: 0, proven: false, active: None },
         }
+    }
+
+    /// `sample` with its strategy's active lazy rows, found again on its θ (for a dataset
+    /// written before they were kept).
+    fn with_active(&self, mut sample: Sample) -> Result<Sample, String> {
+        if let (Some(strategy), None) = (&sample.strategy, &sample.active) {
+            let (p, s) = self.problem(&sample.theta).map_err(|e| e.to_string())?;
+            let active = active_rows(&p, &s, strategy).map_err(|e| format!("problem {}: {e}", sample.index))?;
+            sample.active = Some(active.unwrap_or_default());
+        }
+        Ok(sample)
     }
 }
 
@@ -122,6 +137,31 @@ impl Family {
 pub fn generate(family: &Family, samples: usize, seed: u64, jobs: usize, out: &Path, progress: bool) -> Result<Dataset, String> {
     let header = family.header(seed).map_err(|e| e.to_string())?;
     let read = |p: &Path| Dataset::read(p).map(|d| (d.header, d.samples)).map_err(|e| e.to_string());
-    let samples = crate::dataset_job::generate(out, &header, samples, jobs, progress, "problems", read, |index| family.solve(index, family.theta(seed, index)))?;
+    let mut samples = crate::dataset_job::generate(out, &header, samples, jobs, progress, "problems", read, |index| family.solve(index, family.theta(seed, index)))?;
+    // A dataset of before the active rows were kept: each sample's found again (one
+    // convex program each), the file rewritten.
+    let old: Vec<usize> = (0..samples.len()).filter(|&k| samples[k].strategy.is_some() && samples[k].active.is_none()).collect();
+    if !old.is_empty() {
+        if progress {
+            eprintln!("{}: finding the active rows of {} problems solved before they were kept", out.display(), old.len());
+        }
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let found = std::sync::Mutex::new(Vec::new());
+        std::thread::scope(|scope| {
+            for _ in 0..jobs.max(1) {
+                scope.spawn(|| loop {
+                    let Some(&k) = old.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed)) else { break };
+                    let r = family.with_active(samples[k].clone());
+                    found.lock().expect("poisoned").push((k, r));
+                });
+            }
+        });
+        let mut found = found.into_inner().expect("poisoned");
+        found.sort_by_key(|(k, _)| *k); // (the first problem's error, if any)
+        for (k, r) in found {
+            samples[k] = r?;
+        }
+        crate::dataset_job::rewrite(out, &header, &samples)?;
+    }
     Ok(Dataset { path: out.to_path_buf(), header, samples })
 }

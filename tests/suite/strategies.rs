@@ -151,6 +151,53 @@ fn one_kept_solver_solves_each_strategy_as_its_own_solver_does() {
     }
 }
 
+/// Each solved problem of a dataset keeps its plan's active lazy rows (the reachable
+/// boxes and step bounds it meets within 2 cm: section 7.1.2's stored active sets), and
+/// `chimney posture-data` fills them in for a dataset written before they were kept (the
+/// shipped file's first four problems, their rows taken out): the same rows as the
+/// shipped ones, a small share of the lazy rows. Seeded with its own rows, a problem's
+/// strategy solver needs no row they lack, and its plan is the exact optimum stored.
+#[test]
+fn a_dataset_keeps_each_plans_active_rows_and_posture_data_fills_in_an_old_ones() {
+    let dir = common::scratch("active-rows");
+    let shipped_text = std::fs::read_to_string(common::root().join("worlds/strategies/climb_step.jsonl")).unwrap();
+    let old: Vec<String> = shipped_text
+        .lines()
+        .take(5)
+        .map(|line| {
+            let mut v: serde_json::Value = serde_json::from_str(line).unwrap();
+            v.as_object_mut().unwrap().remove("active");
+            v.to_string()
+        })
+        .collect();
+    let out = dir.join("old.jsonl");
+    std::fs::write(&out, old.join("\n") + "\n").unwrap();
+    let scenario = common::root().join("worlds/scenarios/climb_step.toml");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_chimney")).args(["posture-data", scenario.to_str().unwrap(), "--samples", "4", "--seed", "1", "--jobs", "2", "--out", out.to_str().unwrap()]).output().unwrap();
+    assert!(run.status.success(), "{}", String::from_utf8_lossy(&run.stderr));
+    let filled = Dataset::read(&out).unwrap();
+    let shipped = shipped();
+    assert_eq!(filled.samples.len(), 4);
+    let family = Family::of(Loaded::load(&scenario).unwrap()).unwrap();
+    for (f, s) in filled.samples.iter().zip(&shipped.samples) {
+        assert_eq!((&f.theta, &f.strategy, f.objective), (&s.theta, &s.strategy, s.objective), "problem {}: more than its rows changed", f.index);
+        let Some(strategy) = &f.strategy else { continue };
+        let active = f.active.as_ref().expect("filled in");
+        assert_eq!(Some(active), s.active.as_ref(), "problem {}: other rows than the shipped file's", f.index);
+        let (problem, settings) = family.problem(&f.theta).unwrap();
+        let prog = problem.strategy_model(&settings, strategy).unwrap();
+        let lazy = prog.rows.iter().filter(|r| r.lazy).count();
+        assert!(!active.is_empty() && 5 * active.len() < lazy, "problem {}: {} of {lazy} lazy rows active", f.index, active.len());
+        let names: Vec<&str> = active.iter().map(String::as_str).collect();
+        let mut solver = StrategySolver::seeded(&problem, &settings, strategy, &names).unwrap();
+        let plan = solver.solve(strategy).unwrap().expect("its own strategy is feasible");
+        assert_eq!(solver.grown(), 0, "problem {}: its own active rows did not suffice", f.index);
+        let optimum = f.objective.unwrap();
+        assert!((plan.solution.objective - optimum).abs() <= 1e-6 * optimum.abs().max(1.0), "problem {}: {} against the stored optimum {optimum}", f.index, plan.solution.objective);
+        check_constraints(&problem, &settings, &plan);
+    }
+}
+
 /// A learned plan without the relaxation's bound (`KnnSettings::bound` false): its bound
 /// −∞, its gap ∞, not proven, through the constraint check; the same proposals as with
 /// the bound but the relaxation's rounding, so never better than the bounded plan and

@@ -18,7 +18,7 @@ mod resolve;
 
 pub use branch::{relaxation, solve, solve_from};
 pub use mps::to_mps;
-pub use resolve::Resolver;
+pub use resolve::{near_lazy_rows, Resolver};
 
 use std::collections::BTreeMap;
 

@@ -57,7 +57,20 @@ pub struct Resolver {
 impl Resolver {
     /// A solver for programs of `p`'s structure (set up at the first).
     pub fn new(p: &Program) -> Resolver {
-        Resolver { kept: None, keep: p.rows.iter().map(|r| !r.lazy).collect(), iterations: 0, rewritten: 0, grown: 0 }
+        Resolver::seeded(p, &[])
+    }
+
+    /// As [`Resolver::new`], holding from the start the lazy rows `seed` (indices into
+    /// `p.rows`; those out of range ignored): the rows a similar program's solution met
+    /// or nearly met ([`near_lazy_rows`]), so that the first programs need not find them.
+    pub fn seeded(p: &Program, seed: &[usize]) -> Resolver {
+        let mut keep: Vec<bool> = p.rows.iter().map(|r| !r.lazy).collect();
+        for &r in seed {
+            if let Some(k) = keep.get_mut(r) {
+                *k = true;
+            }
+        }
+        Resolver { kept: None, keep, iterations: 0, rewritten: 0, grown: 0 }
     }
 
     /// The optimum of `p`'s continuous relaxation (`p` itself when it has no binaries),
@@ -116,19 +129,27 @@ impl Resolver {
     }
 }
 
+/// The lazy rows of `p` that `x` meets within [`NEAR`] (or violates): its active set
+/// among them, widened, to seed a solver of similar programs ([`Resolver::seeded`]).
+pub fn near_lazy_rows(p: &Program, x: &[f64]) -> Vec<usize> {
+    (0..p.rows.len()).filter(|&r| p.rows[r].lazy && slack(p, r, x) < NEAR).collect()
+}
+
+/// Row `r`'s slack at `x` (negative: violated; an equality's, minus its miss).
+fn slack(p: &Program, r: usize, x: &[f64]) -> f64 {
+    let row = &p.rows[r];
+    let ax: f64 = row.terms.iter().map(|&(j, v)| v * x[j]).sum();
+    match row.sense {
+        Sense::Le => row.rhs - ax,
+        Sense::Ge => ax - row.rhs,
+        Sense::Eq => -(ax - row.rhs).abs(),
+    }
+}
+
 /// Marks in `keep` the lazy rows `x` violates and, if any, those it nearly meets (see
 /// [`NEAR`]); whether it violated any.
 fn add_needed(p: &Program, x: &[f64], keep: &mut [bool]) -> bool {
-    let slack = |r: usize| {
-        let row = &p.rows[r];
-        let ax: f64 = row.terms.iter().map(|&(j, v)| v * x[j]).sum();
-        match row.sense {
-            Sense::Le => row.rhs - ax,
-            Sense::Ge => ax - row.rhs,
-            Sense::Eq => -(ax - row.rhs).abs(),
-        }
-    };
-    let out: Vec<(usize, f64)> = (0..p.rows.len()).filter(|&r| !keep[r]).map(|r| (r, slack(r))).collect();
+    let out: Vec<(usize, f64)> = (0..p.rows.len()).filter(|&r| !keep[r]).map(|r| (r, slack(p, r, x))).collect();
     let violated = out.iter().any(|&(r, s)| s < -VIOLATION * p.rows[r].rhs.abs().max(1.0));
     if violated {
         for (r, s) in out {

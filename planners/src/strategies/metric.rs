@@ -185,7 +185,7 @@ mod tests {
             .map(|i| {
                 let theta = vec![frac(i as f64 * 0.618_033_988_7), frac(i as f64 * 0.754_877_666_2 + 0.1), frac(i as f64 * 0.569_840_290_9 + 0.3)];
                 let band = (theta[0] * 20.0).floor() as usize;
-                Sample { index: i, strategy: Some(Strategy { regions: vec![vec![format!("band/{band}")]] }), objective: Some(1.0), nodes: 1, proven: true, theta }
+                Sample { index: i, strategy: Some(Strategy { regions: vec![vec![format!("band/{band}")]] }), objective: Some(1.0), nodes: 1, proven: true, theta, active: None }
             })
             .collect();
         let header = Header { format: FORMAT.into(), robot: "test".into(), scenario: "bands".into(), rounds: 1, feet: 1, theta: vec!["a".into(), "b".into(), "c".into()], seed: 0 };

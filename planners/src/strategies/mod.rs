@@ -56,6 +56,22 @@ pub struct Sample {
     pub objective: Option<f64>,
     pub nodes: usize,
     pub proven: bool,
+    /// The lazy rows (reachable boxes, step bounds; by name) its plan meets or nearly
+    /// meets, as [`active_rows`] finds them: its active set among them, which seeds the
+    /// strategy solvers of the problems it is near (section 7.1.2's stored active sets).
+    /// `None` in a dataset written before they were kept (`chimney posture-data` fills
+    /// them in).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub active: Option<Vec<String>>,
+}
+
+/// The lazy rows of `strategy`'s program (on `problem`) its plan meets within
+/// [`crate::mip::near_lazy_rows`]'s reach, by name; `None` when it has no plan there.
+pub fn active_rows(problem: &PostureProblem, settings: &PostureSettings, strategy: &Strategy) -> Result<Option<Vec<String>>, PlannerError> {
+    let mut solver = StrategySolver::new(problem, settings, strategy)?;
+    let Some(plan) = solver.solve(strategy)? else { return Ok(None) };
+    let prog = solver.program();
+    Ok(Some(crate::mip::near_lazy_rows(prog, &plan.solution.x).into_iter().map(|r| prog.rows[r].name.clone()).collect()))
 }
 
 pub use crate::jsonl::DatasetError;
@@ -131,14 +147,18 @@ impl<'a> Knn<'a> {
 
     /// Up to `k` distinct strategies, of the nearest solved problems first.
     pub fn propose(&self, theta: &[f64], k: usize) -> Vec<&'a Strategy> {
+        self.propose_samples(theta, k).into_iter().map(|s| s.strategy.as_ref().expect("a solved problem")).collect()
+    }
+
+    /// The solved problems of [`Knn::propose`]'s strategies (the nearest of each).
+    pub fn propose_samples(&self, theta: &[f64], k: usize) -> Vec<&'a Sample> {
         let d = |s: &Sample| s.theta.iter().zip(theta).zip(&self.scale).map(|((a, b), w)| ((a - b) * w).powi(2)).sum::<f64>();
         let mut near: Vec<(&Sample, f64)> = self.data.samples.iter().filter(|s| s.strategy.is_some()).map(|s| (s, d(s))).collect();
         near.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.index.cmp(&b.0.index)));
-        let mut out: Vec<&Strategy> = Vec::new();
+        let mut out: Vec<&Sample> = Vec::new();
         for (s, _) in near {
-            let st = s.strategy.as_ref().expect("filtered");
-            if !out.contains(&st) {
-                out.push(st);
+            if !out.iter().any(|o| o.strategy == s.strategy) {
+                out.push(s);
                 if out.len() == k {
                     break;
                 }
@@ -196,17 +216,20 @@ impl Default for KnnSettings {
 /// picked in proposal order, so a plan is the same bit for bit each time.
 pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, theta: &[f64], k: &KnnSettings) -> Result<LearnedPlan, PlannerError> {
     let started = std::time::Instant::now();
-    let near = knn.propose(theta, k.neighbours);
+    let samples = knn.propose_samples(theta, k.neighbours);
+    let near: Vec<&Strategy> = samples.iter().map(|s| s.strategy.as_ref().expect("a solved problem")).collect();
     let mut proposals: Vec<Strategy> = near.iter().map(|s| (*s).clone()).collect();
+    // The solvers hold from the start the rows the proposals' own plans met.
+    let seed: std::collections::BTreeSet<&str> = samples.iter().flat_map(|s| s.active.iter().flatten().map(String::as_str)).collect();
+    let seed: Vec<&str> = seed.into_iter().collect();
     if let Some(vote) = vote(&near) {
         if !proposals.contains(&vote) {
             proposals.push(vote);
         }
     }
-    // Each thread's solver is set up for the first proposal that fits the problem (see
-    // `StrategySolver::new`); without one, each strategy is set up on its own.
-    let first = proposals.iter().find(|st| problem.strategy_program(settings, st).is_ok());
-    let solver = || first.and_then(|st| StrategySolver::new(problem, settings, st).ok());
+    // Each thread's solver is for the structure of the first proposal that fits the
+    // problem (see `StrategySolver::new`); without one, each strategy is set up on its own.
+    let solver = || proposals.iter().find_map(|st| StrategySolver::seeded(problem, settings, st, &seed).ok());
     let solve = |solver: &mut Option<StrategySolver>, st: &Strategy| match solver {
         Some(s) => s.solve(st).ok().flatten(),
         None => problem.solve_strategy(settings, st, None).ok().flatten(),

@@ -287,7 +287,7 @@ mod tests {
             let x = if low { 0.1 } else { 0.9 } + 0.001 * k as f64;
             // Within a family, the second round alternates between two regions.
             let s = if low { st("a", if k % 4 == 0 { "a" } else { "b" }) } else { st("c", "d") };
-            samples.push(Sample { index: k, theta: vec![x, (k % 5) as f64], strategy: Some(s), objective: Some(1.0), nodes: 1, proven: true });
+            samples.push(Sample { index: k, theta: vec![x, (k % 5) as f64], strategy: Some(s), objective: Some(1.0), nodes: 1, proven: true, active: None });
         }
         let header = Header { format: FORMAT.into(), robot: "r".into(), scenario: "s".into(), rounds: 2, feet: 2, theta: vec!["x".into(), "y".into()], seed: 0 };
         let data = Dataset { path: "mem.jsonl".into(), header, samples };

@@ -37,8 +37,21 @@ impl<'a> StrategySolver<'a> {
     /// order give the same plans bit for bit, another order the same within the
     /// interior-point tolerance.
     pub fn new(problem: &'a PostureProblem, settings: &'a PostureSettings, first: &Strategy) -> Result<Self, PlannerError> {
+        StrategySolver::seeded(problem, settings, first, &[])
+    }
+
+    /// As [`StrategySolver::new`], holding from the start the lazy rows named `seed`
+    /// (a dataset's [`super::Sample::active`]; names this problem's programs do not have
+    /// are ignored).
+    pub fn seeded(problem: &'a PostureProblem, settings: &'a PostureSettings, first: &Strategy, seed: &[&str]) -> Result<Self, PlannerError> {
         let (prog, lay) = problem.strategy_program(settings, first)?;
-        Ok(StrategySolver { problem, settings, resolver: Resolver::new(&prog), prog, lay })
+        let rows = if seed.is_empty() {
+            Vec::new()
+        } else {
+            let index: std::collections::HashMap<&str, usize> = prog.rows.iter().enumerate().map(|(r, row)| (row.name.as_str(), r)).collect();
+            seed.iter().filter_map(|n| index.get(n).copied()).collect()
+        };
+        Ok(StrategySolver { problem, settings, resolver: Resolver::seeded(&prog, &rows), prog, lay })
     }
 
     /// The plan of `strategy`, as [`PostureProblem::solve_strategy`] gives it (its bound
