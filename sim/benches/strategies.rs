@@ -70,7 +70,7 @@ impl Column {
 }
 
 /// The neighbours of the KNN columns without the relaxation's bound.
-const UNBOUNDED: [usize; 3] = [10, 3, 1];
+const UNBOUNDED: [usize; 4] = [10, 8, 3, 1];
 
 /// The learning curve: KNN (K = 10, no bound) from the dataset's first this many
 /// problems, beside the whole dataset's column.
@@ -122,6 +122,7 @@ fn main() {
     // Each proposal's convex program solved by a solver set up for it alone, and by one
     // kept solver a problem (set up for the first, the others written into its data).
     let (mut own_t, mut kept_t, mut strategies) = (0.0, 0.0, 0usize);
+    let (mut seeded_t, mut grown, mut seeded_grown) = (0.0, 0usize, 0usize);
     for i in 0..n {
         let theta = family.theta(seed, i);
         let (problem, settings) = family.problem(&theta).unwrap();
@@ -137,7 +138,23 @@ fn main() {
         let mut solver = StrategySolver::new(&problem, &settings, proposals[0]).unwrap();
         let kept: Vec<_> = proposals.iter().map(|st| solver.solve(st).ok().flatten().map(|p| p.solution.objective)).collect();
         kept_t += t.elapsed().as_secs_f64();
+        grown += solver.grown();
+        // Seeded with the proposals' stored active rows, as a learned plan's solvers are.
+        let samples = knn.propose_samples(&theta, 10);
+        let seed: std::collections::BTreeSet<&str> = samples.iter().flat_map(|s| s.active.iter().flatten().map(String::as_str)).collect();
+        let seed: Vec<&str> = seed.into_iter().collect();
+        let t = Instant::now();
+        let mut seeded = StrategySolver::seeded(&problem, &settings, proposals[0], &seed).unwrap();
+        let from_seed: Vec<_> = proposals.iter().map(|st| seeded.solve(st).ok().flatten().map(|p| p.solution.objective)).collect();
+        seeded_t += t.elapsed().as_secs_f64();
+        seeded_grown += seeded.grown();
         strategies += proposals.len();
+        for (o, k) in own.iter().zip(&from_seed) {
+            assert_eq!(o.is_some(), k.is_some(), "problem {i}: a strategy feasible to one solver only");
+            if let (Some(o), Some(k)) = (o, k) {
+                assert!((o - k).abs() <= 1e-6 * o.abs().max(1.0), "problem {i}: {o} by its own solver, {k} by the seeded one");
+            }
+        }
         for (o, k) in own.iter().zip(&kept) {
             assert_eq!(o.is_some(), k.is_some(), "problem {i}: a strategy feasible to one solver only");
             if let (Some(o), Some(k)) = (o, k) {
@@ -223,7 +240,14 @@ fn main() {
     let open: Vec<usize> = model.clusters.iter().map(|c| c.open_choices()).collect();
     println!("  ReDUCE model: {} clusters ({:?} members), open region choices {:?} (the whole programs have {}-{} binaries), fitted in {:.3} s", model.clusters.len(), model.clusters.iter().map(|c| c.members.len()).collect::<Vec<_>>(), open, binaries.iter().min().unwrap_or(&0), binaries.iter().max().unwrap_or(&0), fit_time);
     println!("  exact branch-and-bound: {exact_solved}/{n} solved, {:.1} nodes a plan, mean {:.3} s, median {:.3} s", exact_nodes as f64 / exact_solved.max(1) as f64, mean(&exact_t), median(&exact_t));
-    println!("  a strategy's convex program, one thread: {:.2} ms by a solver set up for it alone, {:.2} ms by one kept solver a problem ({:.2}x; {strategies} strategies)", 1e3 * own_t / strategies.max(1) as f64, 1e3 * kept_t / strategies.max(1) as f64, own_t / kept_t.max(1e-12));
+    println!(
+        "  a strategy's convex program, one thread: {:.2} ms by a solver set up for it alone (every row), {:.2} ms by one kept solver a problem ({:.2}x; its lazy rows grew {grown} times), {:.2} ms by one seeded with the proposals' active rows ({:.2}x; grew {seeded_grown} times); {strategies} strategies",
+        1e3 * own_t / strategies.max(1) as f64,
+        1e3 * kept_t / strategies.max(1) as f64,
+        own_t / kept_t.max(1e-12),
+        1e3 * seeded_t / strategies.max(1) as f64,
+        own_t / seeded_t.max(1e-12)
+    );
     knn_col.report("KNN, K = 10", exact_solved, mean(&exact_t));
     for (k, col) in UNBOUNDED.iter().zip(&unbounded_cols) {
         col.report(&format!("KNN, K = {k}, no relaxation bound"), exact_solved, mean(&exact_t));

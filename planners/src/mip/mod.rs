@@ -8,7 +8,9 @@
 //! the largest binary of each one-hot group for an early incumbent; nodes are explored
 //! best bound first, so the reported gap is a proof ([`branch`]). Each node's relaxation
 //! is one Clarabel solve, by a solver kept across the search or one set up for the node
-//! ([`NodeSolver`], [`relax`]).
+//! ([`NodeSolver`], [`relax`]). Many convex programs of one structure (the strategies of
+//! a posture problem) are solved by one [`Resolver`], which holds only the lazy rows
+//! ([`Row::lazy`]) their solutions need.
 
 mod branch;
 mod mps;

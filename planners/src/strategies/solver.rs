@@ -2,18 +2,27 @@
 //!
 //! With every region chosen, two strategies' programs differ only in the values of their
 //! feet's region rows: each foot has as many as its widest reachable region needs
-//! ([`PostureProblem::strategy_program`]), with the same terms. So a solver set up for
-//! one strategy's program solves every other by rewriting its data ([`Resolver`]): the
-//! setup (equilibration, the KKT matrix's ordering and symbolic factorization, and the
-//! assembly before it) once a thread, not once a strategy. And it holds only the lazy
-//! rows (reachable boxes, step bounds) the strategies so far needed, generated as they
-//! need them: ~300 of the 1,752 rows on the step climb's family ([`Resolver`]).
+//! ([`PostureProblem::strategy_program`]), with the same terms. So
+//! - the program is built once and each next strategy's region rows written into it
+//!   ([`PostureProblem::write_strategy`]; the reachable boxes and step rows, most of the
+//!   program, are not built again);
+//! - a solver set up for one strategy's program solves every other by rewriting its data
+//!   ([`Resolver`]): the setup (equilibration, the KKT matrix's ordering and symbolic
+//!   factorization, and the assembly before it) once a thread, not once a strategy;
+//! - the solver holds only the lazy rows (reachable boxes, step bounds) the strategies
+//!   so far needed, generated as they need them, starting from those the proposals' own
+//!   plans met (a dataset's [`super::Sample::active`]): ~300-400 of the 1,752 rows on
+//!   the step climb's family;
+//! - without iterative refinement (see `mip::relax`).
 //!
 //! Measured on the step climb's family (6 rounds, 144 variables; `cargo bench -p sim
-//! --bench strategies`, its line "a strategy's convex program"): with every row, a strategy's program
-//! solved in ~7 ms (12 interior-point iterations); with the generated rows and without
-//! iterative refinement, ~2.5 ms when the rows it needs are in, ~6 ms when they grow
-//! (a solver set up anew for them; about one strategy in three).
+//! --bench strategies`, its line "a strategy's convex program", one thread, the ten
+//! nearest strategies of each of 20 problems): 8.8 ms a strategy set up alone with every
+//! row (12 interior-point iterations); 2.6 ms on one seeded solver a problem (the rows
+//! grew 40 times in 200 strategies, each time the strategy solved again by a solver set
+//! up anew; 85 times unseeded, 2.9 ms). Half of a solve is now qdldl's factorization:
+//! each round's 24 variables couple to the next's through the boxes, so the KKT system
+//! factors as a block band, which no row left out thins.
 
 use crate::mip::{Program, Resolver};
 use crate::posture::{Layout, PosturePlan, PostureProblem, PostureSettings, Strategy};
