@@ -335,22 +335,23 @@ pub(crate) struct Layout {
 /// Where a foot's region rows sit in a strategy's program, and what they may be.
 #[derive(Debug, Clone)]
 pub(crate) struct RegionRows {
-    /// The first of its `width + 2` rows.
+    /// The first of its `width + 1` rows.
     first: usize,
     width: usize,
     /// The regions it can reach that round.
     reachable: Vec<usize>,
 }
 
-/// A region's rows `aᵀp ≤ b` in a strategy's program: its edges (the last repeated,
-/// loosened by [`PAD`], to `width`), then its plane as two.
-fn strategy_region_rows(reg: &Region, width: usize) -> Vec<(Vector3<f64>, f64)> {
-    let mut rows: Vec<(Vector3<f64>, f64)> = reg.edges.clone();
+/// A region's rows in a strategy's program: its edges `aᵀp ≤ b` (the last repeated,
+/// loosened by [`PAD`], to `width`), then its plane `nᵀp = d`, an equality (as two
+/// opposite inequalities it took the interior-point solver more iterations:
+/// measured on the step climb's family, see [`crate::strategies::StrategySolver`]).
+fn strategy_region_rows(reg: &Region, width: usize) -> Vec<(Vector3<f64>, f64, Sense)> {
+    let mut rows: Vec<(Vector3<f64>, f64, Sense)> = reg.edges.iter().map(|&(a, b)| (a, b, Sense::Le)).collect();
     if let Some(&(a, b)) = reg.edges.last() {
-        rows.resize(width, (a, b + PAD));
+        rows.resize(width, (a, b + PAD, Sense::Le));
     }
-    rows.push((reg.normal, reg.offset));
-    rows.push((-reg.normal, -reg.offset));
+    rows.push((reg.normal, reg.offset, Sense::Eq));
     rows
 }
 
@@ -646,15 +647,16 @@ impl PostureProblem {
                         group.push((r, h));
                         continue;
                     }
-                    let rows = match strategy {
-                        Some(_) => strategy_region_rows(reg, width),
-                        None => {
-                            let mut rows = reg.edges.clone();
-                            rows.push((reg.normal, reg.offset));
-                            rows.push((-reg.normal, -reg.offset));
-                            rows
+                    if strategy.is_some() {
+                        for (e, (a, bb, sense)) in strategy_region_rows(reg, width).into_iter().enumerate() {
+                            p.row(format!("reg{j}_{i}_{r}_{e}"), (0..3).map(|k| (f[k], a[k])).collect(), sense, bb);
                         }
-                    };
+                        group.push((r, h));
+                        continue;
+                    }
+                    let mut rows = reg.edges.clone();
+                    rows.push((reg.normal, reg.offset));
+                    rows.push((-reg.normal, -reg.offset));
                     for (e, (a, bb)) in rows.into_iter().enumerate() {
                         let name = format!("reg{j}_{i}_{r}_{e}");
                         match h {
@@ -958,11 +960,11 @@ impl PostureProblem {
             for i in 0..nf {
                 let (r, at) = (chosen[j][i], &lay.region_rows[j][i]);
                 let f = lay.feet[j][i];
-                for (e, (a, b)) in strategy_region_rows(&self.regions[r], at.width).into_iter().enumerate() {
+                for (e, (a, b, sense)) in strategy_region_rows(&self.regions[r], at.width).into_iter().enumerate() {
                     let row = &mut prog.rows[at.first + e];
                     row.name = format!("reg{j}_{i}_{r}_{e}");
                     row.terms = (0..3).map(|k| (f[k], a[k])).filter(|t| t.1 != 0.0).collect();
-                    row.rhs = b;
+                    (row.rhs, row.sense) = (b, sense);
                 }
                 lay.choice[j][i] = vec![(r, None)];
             }
