@@ -111,9 +111,12 @@ enum Command {
     /// Solve posture problems for learned integer strategies (chapter 7): the climb
     /// scenario's terrain and goal varied at random (its steps' height, size and depth,
     /// its obstacles' place, the climb's height), each problem proven optimal by the
-    /// branch-and-bound, its parameters and region strategy a line of a JSON-lines
-    /// dataset. Parallel, with progress; run again, it resumes a dataset it finds at
-    /// --out. `cargo bench -p sim --bench strategies` measures what the strategies buy.
+    /// branch-and-bound, its parameters, region strategy and active rows (the reachable
+    /// boxes and step bounds its plan meets, which seed the solvers of problems near it)
+    /// a line of a JSON-lines dataset. Parallel, with progress; run again, it resumes a
+    /// dataset it finds at --out (and fills in the active rows of one written before they
+    /// were kept). `cargo bench -p sim --bench strategies` measures what the strategies
+    /// buy.
     PostureData {
         /// A climb scenario (TOML).
         scenario: PathBuf,
