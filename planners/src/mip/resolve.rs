@@ -14,8 +14,9 @@
 //! so far needed, found by constraint generation: a solution that violates a lazy row
 //! left out is set aside, the rows it violates or nearly meets join, and the program is
 //! solved again by a solver set up for the grown rows, until none is violated. On the
-//! step climb's family the rows grow a few times over a problem's first proposals, to
-//! ~260 of 1,752.
+//! step climb's family the rows grow a few times over a problem's ten proposals, to
+//! ~300-400 of 1,752 (fewer times when seeded with rows similar programs needed:
+//! [`Resolver::seeded`]).
 //!
 //! Exact, not a heuristic: the reduced program is a relaxation of the whole one (fewer
 //! rows), so its optimum, once it meets every row left out, is the whole program's.

@@ -17,10 +17,10 @@
 //!
 //! Measured on the step climb's family (6 rounds, 144 variables; `cargo bench -p sim
 //! --bench strategies`, its line "a strategy's convex program", one thread, the ten
-//! nearest strategies of each of 20 problems): 8.8 ms a strategy set up alone with every
-//! row (12 interior-point iterations); 2.6 ms on one seeded solver a problem (the rows
-//! grew 40 times in 200 strategies, each time the strategy solved again by a solver set
-//! up anew; 85 times unseeded, 2.9 ms). Half of a solve is now qdldl's factorization:
+//! nearest strategies of each of 40 problems): 7.5 ms a strategy set up alone with every
+//! row (12 interior-point iterations); 2.3 ms on one seeded solver a problem (the rows
+//! grew 86 times in 400 strategies, each time the strategy solved again by a solver set
+//! up anew; 188 times unseeded, 2.5 ms). Half of a solve is now qdldl's factorization:
 //! each round's 24 variables couple to the next's through the boxes, so the KKT system
 //! factors as a block band, which no row left out thins.
 
