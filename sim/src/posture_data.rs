@@ -107,28 +107,27 @@ impl Family {
         })
     }
 
-    /// Solves problem θ exactly, with its plan's active lazy rows.
+    /// Solves problem θ exactly, with its plan's active lazy rows (`None` if its
+    /// strategy's own program could not give them: the plan is kept, its rows left to a
+    /// later `posture-data` run).
     pub fn solve(&self, index: usize, theta: Vec<f64>) -> Sample {
-        let solved = self.problem(&theta).map_err(|e| e.to_string()).and_then(|(p, s)| {
-            let plan = p.solve(&s).map_err(|e| e.to_string())?;
-            let active = active_rows(&p, &s, &plan.strategy()).map_err(|e| e.to_string())?;
-            Ok((plan, active))
-        });
+        let solved = self.problem(&theta).map_err(|e| e.to_string()).and_then(|(p, s)| Ok((p.solve(&s).map_err(|e| e.to_string())?, p, s)));
         match solved {
-            Ok((plan, active)) => Sample { index, theta, strategy: Some(plan.strategy()), objective: Some(plan.solution.objective), nodes: plan.solution.nodes, proven: plan.solution.proven, active: Some(active.unwrap_or_default()) },
+            Ok((plan, p, s)) => {
+                let strategy = plan.strategy();
+                let active = active_rows(&p, &s, &strategy).ok().flatten();
+                Sample { index, theta, strategy: Some(strategy), objective: Some(plan.solution.objective), nodes: plan.solution.nodes, proven: plan.solution.proven, active }
+            }
             Err(_) => Sample { index, theta, strategy: None, objective: None, nodes: 0, proven: false, active: None },
         }
     }
 
-    /// `sample` with its strategy's active lazy rows, found again on its θ (for a dataset
-    /// written before they were kept).
-    fn with_active(&self, mut sample: Sample) -> Result<Sample, String> {
-        if let (Some(strategy), None) = (&sample.strategy, &sample.active) {
-            let (p, s) = self.problem(&sample.theta).map_err(|e| e.to_string())?;
-            let active = active_rows(&p, &s, strategy).map_err(|e| format!("problem {}: {e}", sample.index))?;
-            sample.active = Some(active.unwrap_or_default());
-        }
-        Ok(sample)
+    /// The active lazy rows of `sample`'s strategy, found again on its θ (for a dataset
+    /// written before they were kept), or why not.
+    fn active_of(&self, sample: &Sample) -> Result<Vec<String>, String> {
+        let strategy = sample.strategy.as_ref().expect("a solved problem");
+        let (p, s) = self.problem(&sample.theta).map_err(|e| e.to_string())?;
+        active_rows(&p, &s, strategy).map_err(|e| e.to_string())?.ok_or_else(|| "its strategy has no plan on its own program".to_string())
     }
 }
 
@@ -151,15 +150,19 @@ pub fn generate(family: &Family, samples: usize, seed: u64, jobs: usize, out: &P
             for _ in 0..jobs.max(1) {
                 scope.spawn(|| loop {
                     let Some(&k) = old.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed)) else { break };
-                    let r = family.with_active(samples[k].clone());
+                    let r = family.active_of(&samples[k]);
                     found.lock().expect("poisoned").push((k, r));
                 });
             }
         });
         let mut found = found.into_inner().expect("poisoned");
-        found.sort_by_key(|(k, _)| *k); // (the first problem's error, if any)
+        found.sort_by_key(|(k, _)| *k);
         for (k, r) in found {
-            samples[k] = r?;
+            match r {
+                Ok(active) => samples[k].active = Some(active),
+                // (Kept as it was: its plan stays, its solvers start unseeded.)
+                Err(e) => eprintln!("{}: problem {}: its active rows not found: {e}", out.display(), samples[k].index),
+            }
         }
         crate::dataset_job::rewrite(out, &header, &samples)?;
     }

@@ -133,8 +133,7 @@ fn one_kept_solver_solves_each_strategy_as_its_own_solver_does() {
     assert!(feasible >= 2, "{feasible} of {} proposals feasible: too few to compare", proposals.len());
     // (Each time the rows grew, the strategy was solved again, by a solver set up anew.)
     assert_eq!(a.rewritten(), proposals.len() + a.grown(), "a strategy's program of another structure");
-    let all = problem.program(&settings).unwrap(); // (the search's: more rows than a strategy's)
-    assert!(3 * a.rows() < all.rows.len(), "the kept solver holds {} rows", a.rows());
+    assert!(3 * a.rows() < a.program().rows.len(), "the kept solver holds {} of {} rows", a.rows(), a.program().rows.len());
     let bits = |p: &Option<planners::posture::PosturePlan>| p.as_ref().map(|p| p.solution.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
     let again: Vec<_> = proposals.iter().map(|st| b.solve(st).unwrap()).collect();
     for (f, g) in forward.iter().zip(&again) {
@@ -200,9 +199,10 @@ fn a_dataset_keeps_each_plans_active_rows_and_posture_data_fills_in_an_old_ones(
 
 /// A learned plan without the relaxation's bound (`KnnSettings::bound` false): its bound
 /// −∞, its gap ∞, not proven, through the constraint check; the same proposals as with
-/// the bound but the relaxation's rounding, so never better than the bounded plan and
-/// equal to it bit for bit unless the rounding won. Each plan is the same bit for bit
-/// when made again (two threads share its proposals, in whatever order they come).
+/// the bound but the relaxation's rounding, so never better than the bounded plan
+/// (within the interior-point tolerance: the two split their proposals between the
+/// solvers differently) and equal to it within it unless the rounding won. Each plan is
+/// the same bit for bit when made again (each thread solves a fixed share).
 #[test]
 fn a_plan_without_the_relaxation_bound_states_no_gap_and_plans_do_not_depend_on_the_threads() {
     let data = shipped();
@@ -217,8 +217,9 @@ fn a_plan_without_the_relaxation_bound_states_no_gap_and_plans_do_not_depend_on_
     assert!(b.bound.is_finite() && b.bound <= b.objective + 1e-9, "bounded: bound {}", b.bound);
     assert!(u.bound == f64::NEG_INFINITY && u.gap == f64::INFINITY && !u.proven, "unbounded: bound {}, gap {}, proven {}", u.bound, u.gap, u.proven);
     check_constraints(&problem, &settings, &unbounded.plan);
-    assert!(u.objective >= b.objective, "without the bound {} below the bounded {}", u.objective, b.objective);
-    if u.objective != b.objective {
+    let tol = 1e-6 * b.objective.abs().max(1.0);
+    assert!(u.objective >= b.objective - tol, "without the bound {} below the bounded {}", u.objective, b.objective);
+    if u.objective > b.objective + tol {
         assert_eq!(bounded.tried, unbounded.tried + 1, "the bounded plan is better ({} vs {}) but not by the relaxation's rounding", b.objective, u.objective);
     }
     let bits = |p: &planners::strategies::LearnedPlan| p.plan.solution.x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();

@@ -210,6 +210,8 @@ pub(crate) struct KeptSolver {
     root_upper: Vec<f64>,
     /// The rows it was set up with (all without it).
     keep: Option<Vec<bool>>,
+    /// Whether its solves refine their KKT solutions ([`unrefined_settings`]).
+    refine: bool,
     /// Per variable: the entries of `P`'s upper triangle in its row or column, as
     /// (index into `P`'s values, the other variable).
     p_entries: Vec<Vec<(usize, usize)>>,
@@ -246,7 +248,7 @@ impl KeptSolver {
                 }
             }
         }
-        Ok(KeptSolver { solver, root, root_lower: p.lower.clone(), root_upper: p.upper.clone(), keep, p_entries, dirty: false, rewritten: 0, iterations: 0 })
+        Ok(KeptSolver { solver, root, root_lower: p.lower.clone(), root_upper: p.upper.clone(), keep, refine, p_entries, dirty: false, rewritten: 0, iterations: 0 })
     }
 
     /// The optimum of `q`'s relaxation, a program of the root's structure (its
@@ -271,7 +273,11 @@ impl KeptSolver {
         s.update_b(&d.b).map_err(err)?;
         s.solve();
         self.iterations += u64::from(s.info.iterations);
+        // Unrefined, only a full solve is taken: one at Clarabel's reduced tolerances
+        // (AlmostSolved) is solved again, refined.
+        let almost = !self.refine && s.solution.status == SolverStatus::AlmostSolved;
         match outcome(s) {
+            Outcome::Solved(_) if almost => relax_rows(q, &q.lower, &q.upper, self.keep.as_deref(), &mut self.iterations),
             Outcome::Solved(x) => Ok(Some(Relaxation { value: q.objective(&x), x })),
             Outcome::Infeasible => Ok(None),
             Outcome::Failed(_) => relax_rows(q, &q.lower, &q.upper, self.keep.as_deref(), &mut self.iterations),

@@ -15,7 +15,7 @@
 //! left out is set aside, the rows it violates or nearly meets join, and the program is
 //! solved again by a solver set up for the grown rows, until none is violated. On the
 //! step climb's family the rows grow a few times over a problem's ten proposals, to
-//! ~300-400 of 1,752 (fewer times when seeded with rows similar programs needed:
+//! ~250-400 of 1,536 (fewer times when seeded with rows similar programs needed:
 //! [`Resolver::seeded`]).
 //!
 //! Exact, not a heuristic: the reduced program is a relaxation of the whole one (fewer
@@ -76,8 +76,8 @@ impl Resolver {
 
     /// The optimum of `p`'s continuous relaxation (`p` itself when it has no binaries),
     /// every lazy row met: a solution proven by its own bound, or
-    /// [`PlannerError::ProgramInfeasible`]. A program of another structure is solved
-    /// with all its rows by a solver of its own.
+    /// [`PlannerError::ProgramInfeasible`]. A program of another structure is solved by
+    /// solvers of its own (with all its rows if it has another number of rows).
     pub fn solve(&mut self, p: &Program) -> Result<MipSolution, PlannerError> {
         if p.binaries() > 0 {
             return Err(PlannerError::Relaxation(format!("a program of {} binaries given to a convex programs' solver", p.binaries())));
@@ -92,7 +92,14 @@ impl Resolver {
                     Some(k) => k,
                     None => self.kept.insert(KeptSolver::with_rows(p, Some(self.keep.clone()), false)?),
                 };
-                let Some(r) = kept.solve_like(p)? else { break None };
+                let before = kept.rewritten;
+                let solved = kept.solve_like(p)?;
+                if kept.rewritten == before {
+                    // Another structure (solved by a solver of its own): its rows are
+                    // generated apart, the kept solver and its rows left as they are.
+                    break self.apart(p, solved)?;
+                }
+                let Some(r) = solved else { break None };
                 if !add_needed(p, &r.x, &mut self.keep) {
                     break Some(r);
                 }
@@ -108,12 +115,27 @@ impl Resolver {
         Ok(MipSolution { objective: r.value, bound: r.value, gap: 0.0, nodes: 1, proven: true, lost: 0, iterations, time: started.elapsed().as_secs_f64(), x: r.x })
     }
 
+    /// Generates the lazy rows of `p`, a program of another structure than the kept
+    /// solver's, from `solved` (its solve with the kept rows), each round by a solver of
+    /// its own.
+    fn apart(&mut self, p: &Program, mut solved: Option<Relaxation>) -> Result<Option<Relaxation>, PlannerError> {
+        let mut keep = self.keep.clone();
+        loop {
+            let Some(r) = solved else { return Ok(None) };
+            if !add_needed(p, &r.x, &mut keep) {
+                return Ok(Some(r));
+            }
+            solved = relax_rows(p, &p.lower, &p.upper, Some(&keep), &mut self.iterations)?;
+        }
+    }
+
     fn iterations(&self) -> u64 {
         self.iterations + self.kept.as_ref().map_or(0, |k| k.iterations)
     }
 
-    /// How many programs were solved in a kept solver's data (of its structure), not
-    /// by one set up for them alone.
+    /// How many solves were made in a kept solver's data (of its structure; the first
+    /// on a solver set up for it counts too, and each solve again after the rows grew),
+    /// not by one set up for a program of another structure.
     pub fn rewritten(&self) -> usize {
         self.rewritten + self.kept.as_ref().map_or(0, |k| k.rewritten)
     }

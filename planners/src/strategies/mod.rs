@@ -236,7 +236,7 @@ pub fn plan(problem: &PostureProblem, settings: &PostureSettings, knn: &Knn, the
     };
     // Which thread solves which proposal is fixed: a kept solver's plans depend on what
     // it solved before (`StrategySolver::new`). With the bound, this thread solves the
-    // relaxation (the larger part: ~100 ms on the step climb against ~3 ms a proposal)
+    // relaxation (the larger part: ~55-65 ms on the step climb against ~2-3 ms a proposal)
     // and its rounding, the other every proposal; without, each takes every other one.
     let shares = if k.bound { 1 } else { 2 };
     let share = |t: usize, solver: &mut Option<StrategySolver>| proposals.iter().enumerate().skip(t).step_by(shares).map(|(i, st)| (i, solve(solver, st))).collect::<Vec<_>>();

@@ -11,7 +11,7 @@
 //!   factorization, and the assembly before it) once a thread, not once a strategy;
 //! - the solver holds only the lazy rows (reachable boxes, step bounds) the strategies
 //!   so far needed, generated as they need them, starting from those the proposals' own
-//!   plans met (a dataset's [`super::Sample::active`]): ~300-400 of the 1,752 rows on
+//!   plans met (a dataset's [`super::Sample::active`]): ~250-400 of the 1,536 rows on
 //!   the step climb's family;
 //! - without iterative refinement (see `mip::relax`).
 //!
