@@ -186,6 +186,9 @@ fn a_dataset_keeps_each_plans_active_rows_and_posture_data_fills_in_an_old_ones(
         let (problem, settings) = family.problem(&f.theta).unwrap();
         let prog = problem.strategy_model(&settings, strategy).unwrap();
         let lazy = prog.rows.iter().filter(|r| r.lazy).count();
+        // The README's counts: 1,536 rows, 1,356 of them lazy (1,068 reachable-box rows,
+        // 288 step bounds).
+        assert_eq!((prog.rows.len(), lazy, prog.rows.iter().filter(|r| r.lazy && r.name.starts_with("reach")).count()), (1536, 1356, 1068));
         assert!(!active.is_empty() && 5 * active.len() < lazy, "problem {}: {} of {lazy} lazy rows active", f.index, active.len());
         let names: Vec<&str> = active.iter().map(String::as_str).collect();
         let mut solver = StrategySolver::seeded(&problem, &settings, strategy, &names).unwrap();
@@ -338,6 +341,7 @@ fn a_scenario_plans_from_its_dataset_and_bad_datasets_are_exit_2() {
         ("only-header.jsonl", header.to_string() + "\n", "no solved problem"),
         ("nan.jsonl", format!("{header}\n{}\n", first.replacen("\"theta\":[", "\"theta\":[NaN,", 1)), ":2:"),
         ("huge.jsonl", format!("{header}\n{}\n", first.replacen("\"theta\":[", "\"theta\":[1e999,", 1)), ":2:"),
+        ("active-not-names.jsonl", format!("{header}\n{}\n", first.replacen("\"active\":[", "\"active\":[7,", 1)), ":2:"),
     ];
     for (name, body, what) in cases {
         let file = dir.join(name);
