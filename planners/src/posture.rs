@@ -26,7 +26,7 @@
 //! one hold a round, and as one limb moves the others keep theirs.
 
 use crate::contact::{Contact, Posture};
-use crate::mip::{self, BranchSettings, MipSolution, Program, Sense};
+use crate::mip::{self, BranchSettings, MipSolution, Program, Row, Sense};
 use crate::reach::ReachBox;
 use crate::PlannerError;
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -346,13 +346,15 @@ pub(crate) struct RegionRows {
 /// loosened by [`PAD`], to `width`), then its plane `nᵀp = d`, an equality (as two
 /// opposite inequalities it took the interior-point solver more iterations:
 /// measured on the step climb's family, see [`crate::strategies::StrategySolver`]).
-fn strategy_region_rows(reg: &Region, width: usize) -> Vec<(Vector3<f64>, f64, Sense)> {
+/// They are foot `f`'s (variables) at round `j`, foot `i`, region `r`.
+fn strategy_region_rows(reg: &Region, width: usize, (j, i, r): (usize, usize, usize), f: [usize; 3]) -> Vec<Row> {
     let mut rows: Vec<(Vector3<f64>, f64, Sense)> = reg.edges.iter().map(|&(a, b)| (a, b, Sense::Le)).collect();
     if let Some(&(a, b)) = reg.edges.last() {
         rows.resize(width, (a, b + PAD, Sense::Le));
     }
     rows.push((reg.normal, reg.offset, Sense::Eq));
-    rows
+    let row = |(e, (a, rhs, sense)): (usize, (Vector3<f64>, f64, Sense))| Row { name: format!("reg{j}_{i}_{r}_{e}"), terms: (0..3).map(|k| (f[k], a[k])).filter(|t| t.1 != 0.0).collect(), sense, rhs, lazy: false };
+    rows.into_iter().enumerate().map(row).collect()
 }
 
 /// Whether foot `i`'s goal cost is written in perspective form on the last round's
@@ -454,9 +456,7 @@ impl PostureProblem {
         let theta0 = [0.0; 3];
         let candidates = self.candidates(s, self.min_adhesion);
         if let Some(st) = strategy {
-            if st.regions.len() != m || st.regions.iter().any(|r| r.len() != nf) {
-                return Err(PlannerError::Strategy(format!("{} rounds of {} feet, the problem has {m} of {nf}", st.regions.len(), st.regions.first().map_or(0, |r| r.len()))));
-            }
+            self.check_shape(s, st)?;
         }
         // The paths' edges, flows and copies: only while regions are chosen.
         let paths = s.formulation == RegionFormulation::Gcs && strategy.is_none();
@@ -648,9 +648,7 @@ impl PostureProblem {
                         continue;
                     }
                     if strategy.is_some() {
-                        for (e, (a, bb, sense)) in strategy_region_rows(reg, width).into_iter().enumerate() {
-                            p.row(format!("reg{j}_{i}_{r}_{e}"), (0..3).map(|k| (f[k], a[k])).collect(), sense, bb);
-                        }
+                        p.rows.extend(strategy_region_rows(reg, width, (j, i, r), f));
                         group.push((r, h));
                         continue;
                     }
@@ -933,6 +931,15 @@ impl PostureProblem {
         }
     }
 
+    /// That `strategy` has the problem's rounds and feet.
+    fn check_shape(&self, settings: &PostureSettings, strategy: &Strategy) -> Result<(), PlannerError> {
+        let nf = self.start.contacts.len();
+        if strategy.regions.len() != settings.rounds || strategy.regions.iter().any(|r| r.len() != nf) {
+            return Err(PlannerError::Strategy(format!("{} rounds of {} feet, the problem has {} of {nf}", strategy.regions.len(), strategy.regions.first().map_or(0, |r| r.len()), settings.rounds)));
+        }
+        Ok(())
+    }
+
     /// The region `strategy` gives foot `i` at round `j`, one of those it can reach then.
     fn strategy_region(&self, strategy: &Strategy, j: usize, i: usize, reachable: &[usize]) -> Result<usize, PlannerError> {
         let name = &strategy.regions[j - 1][i];
@@ -946,9 +953,7 @@ impl PostureProblem {
     /// most of a strategy's rows).
     pub(crate) fn write_strategy(&self, prog: &mut Program, lay: &mut Layout, settings: &PostureSettings, strategy: &Strategy) -> Result<(), PlannerError> {
         let nf = self.start.contacts.len();
-        if strategy.regions.len() != settings.rounds || strategy.regions.iter().any(|r| r.len() != nf) {
-            return Err(PlannerError::Strategy(format!("{} rounds of {} feet, the problem has {} of {nf}", strategy.regions.len(), strategy.regions.first().map_or(0, |r| r.len()), settings.rounds)));
-        }
+        self.check_shape(settings, strategy)?;
         // Every region first, so that a strategy that does not fit leaves `prog` as it was.
         let mut chosen = vec![Vec::with_capacity(nf); settings.rounds + 1];
         for j in 1..=settings.rounds {
@@ -959,12 +964,8 @@ impl PostureProblem {
         for j in 1..=settings.rounds {
             for i in 0..nf {
                 let (r, at) = (chosen[j][i], &lay.region_rows[j][i]);
-                let f = lay.feet[j][i];
-                for (e, (a, b, sense)) in strategy_region_rows(&self.regions[r], at.width).into_iter().enumerate() {
-                    let row = &mut prog.rows[at.first + e];
-                    row.name = format!("reg{j}_{i}_{r}_{e}");
-                    row.terms = (0..3).map(|k| (f[k], a[k])).filter(|t| t.1 != 0.0).collect();
-                    (row.rhs, row.sense) = (b, sense);
+                for (e, row) in strategy_region_rows(&self.regions[r], at.width, (j, i, r), lay.feet[j][i]).into_iter().enumerate() {
+                    prog.rows[at.first + e] = row;
                 }
                 lay.choice[j][i] = vec![(r, None)];
             }
@@ -975,9 +976,7 @@ impl PostureProblem {
     /// Fixes every region choice of `prog` (built by [`PostureProblem::build`]) to `strategy`.
     pub(crate) fn fix_strategy(&self, prog: &mut Program, lay: &Layout, settings: &PostureSettings, strategy: &Strategy) -> Result<(), PlannerError> {
         let nf = self.start.contacts.len();
-        if strategy.regions.len() != settings.rounds || strategy.regions.iter().any(|r| r.len() != nf) {
-            return Err(PlannerError::Strategy(format!("{} rounds of {} feet, the problem has {} of {nf}", strategy.regions.len(), strategy.regions.first().map_or(0, |r| r.len()), settings.rounds)));
-        }
+        self.check_shape(settings, strategy)?;
         for j in 1..=settings.rounds {
             for i in 0..nf {
                 let name = &strategy.regions[j - 1][i];

@@ -87,3 +87,22 @@ pub fn rewrite<H: serde::Serialize, S: serde::Serialize>(out: &Path, header: &H,
     let tmp = out.with_extension("jsonl.tmp");
     std::fs::write(&tmp, text).and_then(|_| std::fs::rename(&tmp, out)).map_err(|e| format!("{}: {e}", out.display()))
 }
+
+/// `f` of each of `items` on `jobs` threads, in the items' order.
+pub fn parallel_map<T: Sync, R: Send>(items: &[T], jobs: usize, f: impl Fn(&T) -> R + Sync) -> Vec<R> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done = std::sync::Mutex::new(Vec::with_capacity(items.len()));
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.max(1) {
+            scope.spawn(|| loop {
+                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(item) = items.get(k) else { break };
+                let r = f(item);
+                done.lock().expect("a worker panicked").push((k, r));
+            });
+        }
+    });
+    let mut done = done.into_inner().expect("a worker panicked");
+    done.sort_by_key(|(k, _)| *k);
+    done.into_iter().map(|(_, r)| r).collect()
+}

@@ -144,20 +144,8 @@ pub fn generate(family: &Family, samples: usize, seed: u64, jobs: usize, out: &P
         if progress {
             eprintln!("{}: finding the active rows of {} problems solved before they were kept", out.display(), old.len());
         }
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let found = std::sync::Mutex::new(Vec::new());
-        std::thread::scope(|scope| {
-            for _ in 0..jobs.max(1) {
-                scope.spawn(|| loop {
-                    let Some(&k) = old.get(next.fetch_add(1, std::sync::atomic::Ordering::Relaxed)) else { break };
-                    let r = family.active_of(&samples[k]);
-                    found.lock().expect("poisoned").push((k, r));
-                });
-            }
-        });
-        let mut found = found.into_inner().expect("poisoned");
-        found.sort_by_key(|(k, _)| *k);
-        for (k, r) in found {
+        let found = crate::dataset_job::parallel_map(&old, jobs, |&k| family.active_of(&samples[k]));
+        for (k, r) in old.into_iter().zip(found) {
             match r {
                 Ok(active) => samples[k].active = Some(active),
                 // (Kept as it was: its plan stays, its solvers start unseeded.)
